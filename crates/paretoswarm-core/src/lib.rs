@@ -1,0 +1,19 @@
+//! paretoswarm-core: the pure computational core of paretoswarm.
+//!
+//! No I/O, no Python, no global state: every function takes plain data and returns
+//! a [`Result`]. See the seed thesis "Pareto Optimal Pathfinding" (Roger, 2020) for the
+//! method; each module links the section it implements.
+
+pub mod alternatives;
+pub mod astar;
+pub mod components;
+pub mod error;
+pub mod grid;
+pub mod transform;
+
+pub use alternatives::{alternative_paths, candidate_paths, PathOptions};
+pub use astar::{shortest_path, Heuristic, Path, SearchBuffer};
+pub use components::{connected_components, Components};
+pub use error::{Error, Result};
+pub use grid::{Cell, CellIndex, Grid};
+pub use transform::WorldTransform;

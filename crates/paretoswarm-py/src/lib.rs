@@ -1,0 +1,201 @@
+//! Thin PyO3 layer over paretoswarm-core: conversions, GIL release, and errors mapped to
+//! the exception classes of `paretoswarm.errors`. No algorithm lives here.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use paretoswarm_core as core;
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+
+type Xyz = (u32, u32, u32);
+
+/// Name of the `paretoswarm.errors` class for a core error.
+fn error_class(err: &core::Error) -> &'static str {
+    match err {
+        core::Error::InvalidInput(_) => "InvalidInputError",
+        core::Error::NoSolution(_) => "NoSolutionError",
+        core::Error::LimitReached(_) => "LimitReachedError",
+    }
+}
+
+/// Turn a core error into the matching `paretoswarm.errors` exception.
+fn to_py_err(py: Python<'_>, err: core::Error) -> PyErr {
+    let exception = py
+        .import("paretoswarm.errors")
+        .and_then(|m| m.getattr(error_class(&err)))
+        .and_then(|cls| cls.call1((err.to_string(),)));
+    match exception {
+        Ok(value) => PyErr::from_value(value),
+        Err(e) => e,
+    }
+}
+
+/// Run core code without the GIL, turning a Rust panic into a Python RuntimeError
+/// instead of letting it cross into Python as a PanicException.
+fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
+    py.detach(|| catch_unwind(AssertUnwindSafe(f)))
+        .map_err(|_| {
+            PyRuntimeError::new_err(
+                "internal error in paretoswarm-core (please report it with the input)",
+            )
+        })
+}
+
+fn heuristic(name: &str) -> Result<core::Heuristic, core::Error> {
+    match name.to_ascii_lowercase().as_str() {
+        "l1" | "manhattan" => Ok(core::Heuristic::L1),
+        "l2" | "euclidean" => Ok(core::Heuristic::L2),
+        other => Err(core::Error::InvalidInput(format!(
+            "unknown heuristic {other:?} (expected l1 or l2)"
+        ))),
+    }
+}
+
+/// An occupancy grid held by the core. `blocked` holds one byte per cell (non-zero =
+/// obstacle) in x-fastest order, i.e. a numpy array of shape (nx, ny, nz) in Fortran order.
+#[pyclass(name = "Grid", module = "paretoswarm._core", frozen)]
+struct PyGrid {
+    inner: core::Grid,
+}
+
+#[pymethods]
+impl PyGrid {
+    #[new]
+    fn new(py: Python<'_>, dims: Xyz, blocked: &[u8]) -> PyResult<PyGrid> {
+        let flags = blocked.iter().map(|&b| b != 0).collect();
+        core::Grid::new([dims.0, dims.1, dims.2], flags)
+            .map(|inner| PyGrid { inner })
+            .map_err(|e| to_py_err(py, e))
+    }
+
+    /// (nx, ny, nz) in cells.
+    #[getter]
+    fn dims(&self) -> Xyz {
+        let [x, y, z] = self.inner.dims();
+        (x, y, z)
+    }
+
+    /// Number of free cells.
+    fn free_count(&self) -> usize {
+        self.inner.free_count()
+    }
+
+    /// Connected components of the free cells: (labels as little-endian u32 bytes in flat
+    /// order, 0xFFFFFFFF for obstacles; component sizes in cells).
+    fn components<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyBytes>, Vec<u32>)> {
+        let c = detached(py, || core::connected_components(&self.inner))?;
+        let bytes: Vec<u8> = c.labels.iter().flat_map(|l| l.to_le_bytes()).collect();
+        Ok((PyBytes::new(py, &bytes), c.sizes))
+    }
+
+    /// Candidate paths for each (start, goal) pair. Returns one entry per query, in order:
+    /// a list of paths (each a list of (x, y, z) cells), or a tuple (error class, message).
+    #[pyo3(signature = (queries, k=1, penalty=2.0, heuristic="l1", threads=None))]
+    fn paths(
+        &self,
+        py: Python<'_>,
+        queries: Vec<(Xyz, Xyz)>,
+        k: usize,
+        penalty: f64,
+        heuristic: &str,
+        threads: Option<usize>,
+    ) -> PyResult<Vec<Py<PyAny>>> {
+        let options = core::PathOptions {
+            k,
+            penalty,
+            heuristic: self::heuristic(heuristic).map_err(|e| to_py_err(py, e))?,
+        };
+        let grid = &self.inner;
+        let mut flat = Vec::with_capacity(queries.len());
+        for &(s, g) in &queries {
+            let s = grid
+                .checked_index([s.0, s.1, s.2])
+                .map_err(|e| to_py_err(py, e))?;
+            let g = grid
+                .checked_index([g.0, g.1, g.2])
+                .map_err(|e| to_py_err(py, e))?;
+            flat.push((s, g));
+        }
+        let results = detached(py, || core::candidate_paths(grid, &flat, &options, threads))?;
+        results
+            .into_iter()
+            .map(|r| match r {
+                Ok(paths) => {
+                    let cells: Vec<Vec<Xyz>> = paths
+                        .iter()
+                        .map(|p| {
+                            p.iter()
+                                .map(|&i| grid.cell(i))
+                                .map(|[x, y, z]| (x, y, z))
+                                .collect()
+                        })
+                        .collect();
+                    Ok(cells.into_pyobject(py)?.into_any().unbind())
+                }
+                Err(e) => Ok((error_class(&e), e.to_string())
+                    .into_pyobject(py)?
+                    .into_any()
+                    .unbind()),
+            })
+            .collect()
+    }
+}
+
+/// Grid <-> world transform held by the core (metres; a cell's centre is
+/// origin + index * cell_size).
+#[pyclass(name = "WorldTransform", module = "paretoswarm._core", frozen)]
+struct PyTransform {
+    inner: core::WorldTransform,
+}
+
+#[pymethods]
+impl PyTransform {
+    #[new]
+    fn new(py: Python<'_>, cell_size: [f64; 3], origin: [f64; 3]) -> PyResult<PyTransform> {
+        core::WorldTransform::new(cell_size, origin)
+            .map(|inner| PyTransform { inner })
+            .map_err(|e| to_py_err(py, e))
+    }
+
+    /// The seed's room convention (see the core's `WorldTransform::from_room`).
+    #[staticmethod]
+    fn from_room(
+        py: Python<'_>,
+        dims: Xyz,
+        room_xy: [f64; 2],
+        z_range: [f64; 2],
+    ) -> PyResult<PyTransform> {
+        core::WorldTransform::from_room([dims.0, dims.1, dims.2], room_xy, z_range)
+            .map(|inner| PyTransform { inner })
+            .map_err(|e| to_py_err(py, e))
+    }
+
+    #[getter]
+    fn cell_size(&self) -> [f64; 3] {
+        self.inner.cell_size
+    }
+
+    #[getter]
+    fn origin(&self) -> [f64; 3] {
+        self.inner.origin
+    }
+
+    /// Centres (metres) of the given cells.
+    fn to_world(&self, cells: Vec<[u32; 3]>) -> Vec<[f64; 3]> {
+        cells.into_iter().map(|c| self.inner.to_world(c)).collect()
+    }
+
+    /// Nearest cells (signed, unchecked against bounds) of the given points (metres).
+    fn to_cell(&self, points: Vec<[f64; 3]>) -> Vec<[i64; 3]> {
+        points.into_iter().map(|p| self.inner.to_cell(p)).collect()
+    }
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGrid>()?;
+    m.add_class::<PyTransform>()?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,150 @@
+"""The ``paretoswarm`` command line: a thin layer over `paretoswarm.api`.
+
+Every user error prints one line on stderr and exits 2 (bad input) or 3 (no solution).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from enum import Enum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .api import CandidatePaths, candidate_paths
+from .errors import ParetoswarmError
+from .examples import example_path
+from .formats import detect_map_format, load_map, save_map
+from .formats.thesis_map import has_ring
+from .scenario import load_scenario, scenario_json_schema
+
+app = typer.Typer(
+    name="paretoswarm",
+    help="Plan collision-free, time-optimal coordinations for robot fleets in 3D grid worlds.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+out = Console(highlight=False)
+err = Console(stderr=True, highlight=False)
+
+
+class HeuristicName(str, Enum):
+    l1 = "l1"
+    l2 = "l2"
+
+
+class MapFormat(str, Enum):
+    thesis = "thesis"
+    movingai = "movingai"
+    voxel = "3dmap"
+
+
+def _paths_table(found: CandidatePaths) -> Table:
+    table = Table(title=f"candidate paths (k={found.k}, penalty={found.penalty:g}, heuristic={found.heuristic})")
+    for column in ("robot", "start", "goal", "paths", "lengths (steps)"):
+        table.add_column(column)
+    for r in found.scenario.robots:
+        lengths = [len(p) - 1 for p in found.paths[r.name]]
+        table.add_row(r.name, str(r.start), str(r.goal), str(len(lengths)), " ".join(map(str, lengths)))
+    return table
+
+
+@app.command()
+def paths(
+    scenario: Annotated[Path, typer.Argument(help="scenario YAML file")],
+    k: Annotated[int | None, typer.Option("--k", help="distinct paths per robot [scenario, else 4]")] = None,
+    penalty: Annotated[float | None, typer.Option(help="reuse penalty p of f = g + h + b(n)·p [2]")] = None,
+    heuristic: Annotated[HeuristicName | None, typer.Option(help="A* heuristic [l1]")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="write the paths as JSON")] = None,
+) -> None:
+    """Candidate paths for every robot: A* plus alternatives under the reuse penalty."""
+    sc = load_scenario(scenario)
+    found = candidate_paths(sc, paths=k, penalty=penalty, heuristic=heuristic.value if heuristic else None)
+    out.print(_paths_table(found))
+    if output is not None:
+        found.save(output)
+        out.print(f"wrote {output}")
+
+
+@app.command()
+def info(map_file: Annotated[Path, typer.Argument(metavar="MAP", help="a .map (seed or MovingAI) or .3dmap")]) -> None:
+    """Dimensions, free cells and connected components of a map."""
+    world = load_map(map_file)
+    _, sizes = world.components
+    nx, ny, nz = world.dims
+    rows = [
+        ("format", world.format),
+        ("dims (x, y, z)", f"{nx} x {ny} x {nz}"),
+        ("cells", f"{nx * ny * nz}"),
+        ("free cells", f"{world.free_count}"),
+        ("components", f"{len(sizes)}" + (f" (largest {max(sizes)} cells)" if sizes else "")),
+        ("cell size (m)", " x ".join(f"{c:.4g}" for c in world.cell_size)),
+        ("centre of cell (0,0,0) (m)", ", ".join(f"{c:.4g}" for c in world.origin)),
+    ]
+    table = Table(title=str(map_file), show_header=False)
+    for key, value in rows:
+        table.add_row(key, value)
+    out.print(table)
+
+
+@app.command()
+def convert(
+    source: Annotated[Path, typer.Argument(metavar="IN", help="map to read")],
+    target: Annotated[Path, typer.Argument(metavar="OUT", help="map to write")],
+    to: Annotated[MapFormat | None, typer.Option(help="output format [by OUT's suffix; .map: the other one]")] = None,
+) -> None:
+    """Convert maps: seed .map <-> MovingAI 2D .map (one plane), .3dmap -> seed .map.
+
+    Writing a seed .map adds the boundary ring when the map lacks it (cells then shift by
+    +1 in x and y); a seed map written as MovingAI keeps its ring, so cells stay the same.
+    """
+    kind = detect_map_format(source)
+    world = load_map(source)
+    if to is not None:
+        fmt = to.value
+    elif target.suffix.lower() == ".3dmap":
+        fmt = "3dmap"
+    else:
+        fmt = "movingai" if kind == "thesis" else "thesis"
+    shifted = fmt == "thesis" and not has_ring(world.blocked)
+    save_map(world, target, fmt)
+    note = " (boundary ring added: cells shift by +1 in x and y)" if shifted else ""
+    out.print(f"wrote {target} as {fmt} from {kind} {source}{note}")
+
+
+@app.command()
+def schema() -> None:
+    """Print the JSON schema of the scenario YAML format."""
+    out.print_json(json.dumps(scenario_json_schema()))
+
+
+@app.command()
+def demo() -> None:
+    """Run the built-in example: the seed's doughnut, four drones through one hole."""
+    scenario_file = example_path("doughnut.yaml")
+    sc = load_scenario(scenario_file)
+    out.print(f"scenario {scenario_file} on map {sc.world.source} ({' x '.join(map(str, sc.world.dims))} cells)")
+    found = candidate_paths(sc)
+    out.print(_paths_table(found))
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: run the app, turning paretoswarm errors into one line and an exit code.
+    Usage errors are typer's (exit 2); it exits by itself on success."""
+    try:
+        app(args=argv, prog_name="paretoswarm")
+    except ParetoswarmError as e:
+        err.print(f"paretoswarm: error: {e}", soft_wrap=True, markup=False)
+        sys.exit(e.exit_code)
+    except KeyboardInterrupt:
+        err.print("paretoswarm: interrupted")
+        sys.exit(130)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,59 @@
+"""Map and scenario file formats: the seed's ``.map``, MovingAI 2D ``.map``/``.scen`` and
+MovingAI 3D ``.3dmap``/``.3dscen``. Every reader raises `FormatError` naming file and line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import FormatError
+from ..world import World
+from .movingai import read_movingai_map, read_movingai_scen, write_movingai_map
+from .thesis_map import read_thesis_map, write_thesis_map
+from .voxel3d import read_3dmap, read_3dscen, write_3dmap
+
+__all__ = [
+    "detect_map_format",
+    "load_map",
+    "read_3dmap",
+    "read_3dscen",
+    "read_movingai_map",
+    "read_movingai_scen",
+    "read_thesis_map",
+    "save_map",
+    "write_3dmap",
+    "write_movingai_map",
+    "write_thesis_map",
+]
+
+MAP_FORMATS = ("thesis", "movingai", "3dmap")
+
+
+def detect_map_format(path: str | Path) -> str:
+    """``thesis``, ``movingai`` or ``3dmap``: by suffix, and for ``.map`` by the first line
+    (MovingAI maps start with ``type``)."""
+    path = Path(path)
+    if path.suffix.lower() == ".3dmap":
+        return "3dmap"
+    try:
+        with path.open(encoding="utf-8", errors="replace") as f:
+            for line in f:
+                if line.strip():
+                    return "movingai" if line.split()[0].lower() == "type" else "thesis"
+    except OSError as e:
+        raise FormatError(path, None, f"cannot read the file ({e.strerror})") from None
+    raise FormatError(path, None, "the file is empty")
+
+
+def load_map(path: str | Path) -> World:
+    """Read any supported map file into a `World`."""
+    kind = detect_map_format(path)
+    reader = {"thesis": read_thesis_map, "movingai": read_movingai_map, "3dmap": read_3dmap}[kind]
+    return reader(path)
+
+
+def save_map(world: World, path: str | Path, fmt: str) -> None:
+    """Write ``world`` in format ``fmt`` (one of `MAP_FORMATS`)."""
+    writer = {"thesis": write_thesis_map, "movingai": write_movingai_map, "3dmap": write_3dmap}.get(fmt)
+    if writer is None:
+        raise FormatError(path, None, f"unknown map format {fmt!r} (expected one of {', '.join(MAP_FORMATS)})")
+    writer(world, path)

@@ -1,0 +1,126 @@
+"""MovingAI's 2D benchmark formats (Sturtevant, "Benchmarks for Grid-Based Pathfinding").
+
+``.map``: a header ``type <name>`` / ``height H`` / ``width W`` / ``map``, then H rows of W
+characters; ``.`` ``G`` ``S`` are passable, ``@`` ``O`` ``T`` ``W`` are not, and any other
+character is an error. Row y is the y-th line after ``map``, x the column; z = 0.
+
+``.scen``: ``version 1`` then one tab-separated row per query: bucket, map, map width, map
+height, start x, start y, goal x, goal y, optimal length (8-connected, with diagonal cost
+√2: not comparable with our 4-connected lengths).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+from ..world import World
+from ._text import parse_float, parse_int, read_lines
+
+PASSABLE = frozenset(".GS")
+IMPASSABLE = frozenset("@OTW")
+
+
+def read_movingai_map(path: str | Path) -> World:
+    """Read a MovingAI 2D ``.map``; cells are 1 m with the centre of (0, 0) at the origin."""
+    lines = read_lines(path)
+    height, width, first_row = _parse_header(lines, path)
+    rows = lines[first_row : first_row + height]
+    if len(rows) < height:
+        raise FormatError(path, len(lines), f"expected {height} map rows, the file ends after {len(rows)}")
+    blocked = np.zeros((width, height, 1), dtype=bool)
+    for y, row in enumerate(rows):
+        line_no = first_row + y + 1
+        row = row.rstrip("\r")
+        if len(row) != width:
+            raise FormatError(path, line_no, f"map row has {len(row)} characters, expected width {width}")
+        for x, ch in enumerate(row):
+            if ch in IMPASSABLE:
+                blocked[x, y, 0] = True
+            elif ch not in PASSABLE:
+                raise FormatError(path, line_no, f"unknown terrain {ch!r} at x={x} (expected one of . G S @ O T W)")
+    extra = [i for i, line in enumerate(lines[first_row + height :], start=first_row + height + 1) if line.strip()]
+    if extra:
+        raise FormatError(path, extra[0], f"unexpected text after the {height} map rows")
+    return World(blocked, source=str(path), format="movingai")
+
+
+def _parse_header(lines: list[str], path) -> tuple[int, int, int]:
+    expected = ("type", "height", "width", "map")
+    values: dict[str, str] = {}
+    for index, key in enumerate(expected):
+        if index >= len(lines):
+            raise FormatError(path, index + 1, f"truncated header: expected a '{key}' line")
+        parts = lines[index].split()
+        if not parts or parts[0].lower() != key:
+            got = lines[index].strip()[:40]
+            raise FormatError(path, index + 1, f"expected a '{key}' header line, got {got!r}")
+        if key != "map":
+            if len(parts) != 2:
+                raise FormatError(path, index + 1, f"'{key}' needs exactly one value")
+            values[key] = parts[1]
+    height = parse_int(path, 2, values["height"], "height")
+    width = parse_int(path, 3, values["width"], "width")
+    if height <= 0 or width <= 0:
+        raise FormatError(path, 2 if height <= 0 else 3, f"height and width must be positive, got {height}x{width}")
+    return height, width, 4
+
+
+def write_movingai_map(world: World, path: str | Path) -> None:
+    """Write a one-plane world as a MovingAI ``.map`` (``.`` free, ``@`` blocked)."""
+    if not world.is_2d:
+        raise FormatError(path, None, f"a MovingAI 2D map has one plane; this world has {world.dims[2]}")
+    nx, ny, _ = world.dims
+    rows = ["".join("@" if world.blocked[x, y, 0] else "." for x in range(nx)) for y in range(ny)]
+    text = f"type octile\nheight {ny}\nwidth {nx}\nmap\n" + "\n".join(rows) + "\n"
+    Path(path).write_text(text, encoding="utf-8")
+
+
+@dataclass(frozen=True)
+class ScenRow:
+    """One query of a MovingAI scenario; cells are ``(x, y, z)`` grid indices."""
+
+    line: int
+    bucket: int
+    map_name: str
+    start: tuple[int, int, int]
+    goal: tuple[int, int, int]
+    optimal: float
+
+
+def read_movingai_scen(path: str | Path, world: World | None = None) -> list[ScenRow]:
+    """Read a MovingAI 2D ``.scen``; with ``world``, check the map size and the cells."""
+    lines = read_lines(path)
+    if not lines or lines[0].split()[:1] != ["version"]:
+        raise FormatError(path, 1, "expected a 'version 1' first line")
+    rows = []
+    for line_no, raw in enumerate(lines[1:], start=2):
+        if not raw.strip():
+            continue
+        parts = raw.split("\t") if "\t" in raw else raw.split()
+        parts = [p.strip() for p in parts]
+        if len(parts) != 9:
+            raise FormatError(path, line_no, f"expected 9 tab-separated fields, got {len(parts)}")
+        bucket, name = parse_int(path, line_no, parts[0], "bucket"), parts[1]
+        width, height, sx, sy, gx, gy = (
+            parse_int(path, line_no, v, w)
+            for v, w in zip(parts[2:8], ("map width", "map height", "start x", "start y", "goal x", "goal y"), strict=True)
+        )
+        optimal = parse_float(path, line_no, parts[8], "optimal length")
+        if world is not None:
+            _check_against_world(path, line_no, world, width, height, (sx, sy), (gx, gy))
+        rows.append(ScenRow(line_no, bucket, name, (sx, sy, 0), (gx, gy, 0), optimal))
+    return rows
+
+
+def _check_against_world(path, line_no, world: World, width, height, start, goal) -> None:
+    if (width, height) != world.dims[:2]:
+        raise FormatError(
+            path, line_no, f"scenario is for a {width}x{height} map, the map is {world.dims[0]}x{world.dims[1]}"
+        )
+    for what, (x, y) in (("start", start), ("goal", goal)):
+        if not world.in_bounds((x, y, 0)):
+            raise FormatError(path, line_no, f"{what} ({x}, {y}) is outside the {width}x{height} map")
