@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import json
 import sys
-from enum import Enum
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
@@ -33,12 +33,12 @@ out = Console(highlight=False)
 err = Console(stderr=True, highlight=False)
 
 
-class HeuristicName(str, Enum):
+class HeuristicName(StrEnum):
     l1 = "l1"
     l2 = "l2"
 
 
-class MapFormat(str, Enum):
+class MapFormat(StrEnum):
     thesis = "thesis"
     movingai = "movingai"
     voxel = "3dmap"
@@ -56,7 +56,7 @@ def _paths_table(found: CandidatePaths) -> Table:
 
 @app.command()
 def paths(
-    scenario: Annotated[Path, typer.Argument(help="scenario YAML file")],
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="scenario YAML file")],
     k: Annotated[int | None, typer.Option("--k", help="distinct paths per robot [scenario, else 4]")] = None,
     penalty: Annotated[float | None, typer.Option(help="reuse penalty p of f = g + h + b(n)·p [2]")] = None,
     heuristic: Annotated[HeuristicName | None, typer.Option(help="A* heuristic [l1]")] = None,
@@ -72,7 +72,9 @@ def paths(
 
 
 @app.command()
-def info(map_file: Annotated[Path, typer.Argument(metavar="MAP", help="a .map (seed or MovingAI) or .3dmap")]) -> None:
+def info(
+    map_file: Annotated[Path, typer.Argument(metavar="MAP", help="a .map (seed or MovingAI) or .3dmap")],
+) -> None:
     """Dimensions, free cells and connected components of a map."""
     world = load_map(map_file)
     _, sizes = world.components
@@ -134,16 +136,21 @@ def demo() -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    """Entry point: run the app, turning paretoswarm errors into one line and an exit code.
-    Usage errors are typer's (exit 2); it exits by itself on success."""
+    """Entry point: run the app; every user error becomes one line on stderr and an exit
+    code (2 bad input or usage, 3 no solution)."""
+    args = sys.argv[1:] if argv is None else list(argv)
     try:
-        app(args=argv, prog_name="paretoswarm")
+        code = app(args=args or ["--help"], prog_name="paretoswarm", standalone_mode=False)
+    except typer.TyperException as e:  # usage errors: unknown option, bad value, ...
+        err.print(f"paretoswarm: error: {e.format_message()} (see --help)", soft_wrap=True, markup=False)
+        sys.exit(e.exit_code)
     except ParetoswarmError as e:
         err.print(f"paretoswarm: error: {e}", soft_wrap=True, markup=False)
         sys.exit(e.exit_code)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, typer.Abort):
         err.print("paretoswarm: interrupted")
         sys.exit(130)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

@@ -164,8 +164,12 @@ def scenario_from_spec(
     world = place_world(world, spec)
     lines = robot_lines or [None] * len(spec.robots)
     robots = [
-        Robot(r.name, _to_cell(world, r.start, spec.units, r.name, "start", source, line),
-              _to_cell(world, r.goal, spec.units, r.name, "goal", source, line), line)
+        Robot(
+            r.name,
+            _to_cell(world, r.start, spec.units, r.name, "start", source, line),
+            _to_cell(world, r.goal, spec.units, r.name, "goal", source, line),
+            line,
+        )
         for r, line in zip(spec.robots, lines, strict=True)
     ]
     check_robots(world, robots, source)
@@ -220,7 +224,11 @@ def check_robots(world: World, robots: list[Robot], source: str | None = None) -
     for r in robots:
         if not world.connected(r.start, r.goal):
             raise _robot_error(
-                source, r.line, r.name, f"goal {r.goal} is not reachable from start {r.start}", NoSolutionError
+                source,
+                r.line,
+                r.name,
+                f"goal {r.goal} is not reachable from start {r.start}",
+                NoSolutionError,
             )
 
 

@@ -24,11 +24,7 @@ pub struct PathOptions {
 
 impl Default for PathOptions {
     fn default() -> Self {
-        PathOptions {
-            k: 1,
-            penalty: 2.0,
-            heuristic: Heuristic::L1,
-        }
+        PathOptions { k: 1, penalty: 2.0, heuristic: Heuristic::L1 }
     }
 }
 
@@ -38,10 +34,7 @@ impl PathOptions {
             return invalid("paths per robot must be at least 1");
         }
         if !(self.penalty.is_finite() && self.penalty >= 0.0) {
-            return invalid(format!(
-                "penalty must be a finite number ≥ 0, got {}",
-                self.penalty
-            ));
+            return invalid(format!("penalty must be a finite number ≥ 0, got {}", self.penalty));
         }
         Ok(())
     }
@@ -67,17 +60,11 @@ pub fn alternative_paths(
             break; // without a penalty every round repeats the first path
         }
         rounds += 1;
-        let Some(path) = search(
-            grid,
-            start,
-            goal,
-            options.heuristic,
-            options.penalty,
-            buffer,
-        ) else {
+        let Some(path) = search(grid, start, goal, options.heuristic, options.penalty, buffer) else {
             break;
         };
-        for &cell in &path[1..path.len().saturating_sub(1)] {
+        let interior = path.len().saturating_sub(2);
+        for &cell in path.iter().skip(1).take(interior) {
             let uses = &mut buffer.uses[cell as usize];
             *uses = uses.saturating_add(1);
         }
@@ -107,18 +94,12 @@ pub fn candidate_paths(
     let run = || {
         queries
             .par_iter()
-            .map_init(
-                || SearchBuffer::new(grid.len()),
-                |buf, &(s, g)| alternative_paths(grid, s, g, options, buf),
-            )
+            .map_init(|| SearchBuffer::new(grid.len()), |buf, &(s, g)| alternative_paths(grid, s, g, options, buf))
             .collect()
     };
     match threads {
         None => run(),
-        Some(n) => match rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-        {
+        Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() {
             Ok(pool) => pool.install(run),
             Err(_) => run(),
         },
@@ -137,64 +118,45 @@ mod tests {
     fn penalty_gives_distinct_paths_the_first_one_shortest() {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
-        let opts = PathOptions {
-            k: 4,
-            penalty: 2.0,
-            heuristic: Heuristic::L1,
-        };
-        let paths =
-            alternative_paths(&g, g.index([0, 0, 0]), g.index([5, 5, 0]), &opts, &mut buf).unwrap();
+        let opts = PathOptions { k: 4, penalty: 2.0, heuristic: Heuristic::L1 };
+        let paths = alternative_paths(&g, g.index([0, 0, 0]), g.index([5, 5, 0]), &opts, &mut buf).unwrap();
         assert_eq!(paths.len(), 4);
         assert_eq!(paths[0].len(), 11);
         for (i, p) in paths.iter().enumerate() {
             assert!(paths[..i].iter().all(|q| q != p));
         }
-        assert!(
-            buf.uses.iter().all(|&u| u == 0),
-            "reuse counts must be reset"
-        );
+        assert!(buf.uses.iter().all(|&u| u == 0), "reuse counts must be reset");
+    }
+
+    #[test]
+    fn start_equal_to_goal_gives_the_one_cell_path() {
+        let g = open_plane();
+        let mut buf = SearchBuffer::new(g.len());
+        let opts = PathOptions { k: 3, ..PathOptions::default() };
+        assert_eq!(alternative_paths(&g, 7, 7, &opts, &mut buf).unwrap(), vec![vec![7]]);
     }
 
     #[test]
     fn zero_penalty_gives_one_path() {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
-        let opts = PathOptions {
-            k: 4,
-            penalty: 0.0,
-            heuristic: Heuristic::L1,
-        };
-        assert_eq!(
-            alternative_paths(&g, 0, 35, &opts, &mut buf).unwrap().len(),
-            1
-        );
+        let opts = PathOptions { k: 4, penalty: 0.0, heuristic: Heuristic::L1 };
+        assert_eq!(alternative_paths(&g, 0, 35, &opts, &mut buf).unwrap().len(), 1);
     }
 
     #[test]
     fn a_corridor_has_a_single_path() {
         let g = Grid::empty([7, 1, 1]).unwrap();
         let mut buf = SearchBuffer::new(g.len());
-        let opts = PathOptions {
-            k: 3,
-            penalty: 5.0,
-            heuristic: Heuristic::L1,
-        };
-        assert_eq!(
-            alternative_paths(&g, 0, 6, &opts, &mut buf).unwrap().len(),
-            1
-        );
+        let opts = PathOptions { k: 3, penalty: 5.0, heuristic: Heuristic::L1 };
+        assert_eq!(alternative_paths(&g, 0, 6, &opts, &mut buf).unwrap().len(), 1);
     }
 
     #[test]
     fn batch_keeps_query_order_and_is_deterministic() {
         let g = open_plane();
-        let queries: Vec<_> = (0..20)
-            .map(|i| (i as CellIndex, 35 - i as CellIndex))
-            .collect();
-        let opts = PathOptions {
-            k: 3,
-            ..PathOptions::default()
-        };
+        let queries: Vec<_> = (0..20).map(|i| (i as CellIndex, 35 - i as CellIndex)).collect();
+        let opts = PathOptions { k: 3, ..PathOptions::default() };
         let a = candidate_paths(&g, &queries, &opts, None);
         let b = candidate_paths(&g, &queries, &opts, Some(1));
         assert_eq!(a, b);
@@ -208,15 +170,9 @@ mod tests {
     fn bad_options_are_rejected() {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
-        let opts = PathOptions {
-            k: 0,
-            ..PathOptions::default()
-        };
+        let opts = PathOptions { k: 0, ..PathOptions::default() };
         assert!(alternative_paths(&g, 0, 1, &opts, &mut buf).is_err());
-        let opts = PathOptions {
-            penalty: f64::NAN,
-            ..PathOptions::default()
-        };
+        let opts = PathOptions { penalty: f64::NAN, ..PathOptions::default() };
         assert!(alternative_paths(&g, 0, 1, &opts, &mut buf).is_err());
     }
 }

@@ -55,11 +55,7 @@ impl Ord for OpenNode {
     /// Max-heap order: lowest f first, then the deepest node (largest g, which walks
     /// straight through the many f-ties of a grid), then the lowest cell index.
     fn cmp(&self, other: &Self) -> Ordering {
-        other
-            .f
-            .total_cmp(&self.f)
-            .then(self.g.total_cmp(&other.g))
-            .then(other.cell.cmp(&self.cell))
+        other.f.total_cmp(&self.f).then(self.g.total_cmp(&other.g)).then(other.cell.cmp(&self.cell))
     }
 }
 
@@ -131,16 +127,11 @@ pub fn shortest_path(
     buffer: &mut SearchBuffer,
 ) -> Result<Path> {
     check_endpoints(grid, start, goal)?;
-    search(grid, start, goal, heuristic, 0.0, buffer)
-        .ok_or_else(|| unreachable_goal(grid, start, goal))
+    search(grid, start, goal, heuristic, 0.0, buffer).ok_or_else(|| unreachable_goal(grid, start, goal))
 }
 
 pub(crate) fn unreachable_goal(grid: &Grid, start: CellIndex, goal: CellIndex) -> Error {
-    Error::NoSolution(format!(
-        "goal {:?} is not reachable from start {:?}",
-        grid.cell(goal),
-        grid.cell(start)
-    ))
+    Error::NoSolution(format!("goal {:?} is not reachable from start {:?}", grid.cell(goal), grid.cell(start)))
 }
 
 /// A* where entering cell `n` costs `1 + penalty * buffer.uses[n]` (the seed's
@@ -161,11 +152,7 @@ pub(crate) fn search(
     buffer.g[start as usize] = 0.0;
     buffer.seen[start as usize] = generation;
     let h0 = heuristic.estimate(grid.cell(start), goal_cell);
-    buffer.heap.push(OpenNode {
-        f: h0,
-        g: 0.0,
-        cell: start,
-    });
+    buffer.heap.push(OpenNode { f: h0, g: 0.0, cell: start });
     while let Some(node) = buffer.heap.pop() {
         let current = node.cell as usize;
         if buffer.closed[current] == generation {
@@ -220,14 +207,7 @@ mod tests {
         dist[start as usize] = 0;
         while let Some(c) = queue.pop_front() {
             let [x, y, z] = grid.cell(c).map(i64::from);
-            for d in [
-                [1, 0, 0],
-                [-1, 0, 0],
-                [0, 1, 0],
-                [0, -1, 0],
-                [0, 0, 1],
-                [0, 0, -1],
-            ] {
+            for d in [[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]] {
                 let n = [x + d[0], y + d[1], z + d[2]];
                 if !grid.contains(n) {
                     continue;
@@ -267,10 +247,7 @@ mod tests {
     fn start_equal_to_goal_is_a_one_cell_path() {
         let g = Grid::empty([3, 3, 3]).unwrap();
         let mut buf = SearchBuffer::new(g.len());
-        assert_eq!(
-            shortest_path(&g, 4, 4, Heuristic::L1, &mut buf).unwrap(),
-            vec![4]
-        );
+        assert_eq!(shortest_path(&g, 4, 4, Heuristic::L1, &mut buf).unwrap(), vec![4]);
     }
 
     #[test]
@@ -285,20 +262,18 @@ mod tests {
     }
 
     fn random_grid() -> impl Strategy<Value = Grid> {
-        (1u32..9, 1u32..9, 1u32..4, 0.0f64..0.45, any::<u64>()).prop_map(
-            |(nx, ny, nz, density, seed)| {
-                let mut state = seed | 1;
-                let blocked = (0..nx * ny * nz)
-                    .map(|_| {
-                        state ^= state << 13;
-                        state ^= state >> 7;
-                        state ^= state << 17;
-                        (state % 1000) as f64 / 1000.0 < density
-                    })
-                    .collect();
-                Grid::new([nx, ny, nz], blocked).unwrap()
-            },
-        )
+        (1u32..9, 1u32..9, 1u32..4, 0.0f64..0.45, any::<u64>()).prop_map(|(nx, ny, nz, density, seed)| {
+            let mut state = seed | 1;
+            let blocked = (0..nx * ny * nz)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 7;
+                    state ^= state << 17;
+                    (state % 1000) as f64 / 1000.0 < density
+                })
+                .collect();
+            Grid::new([nx, ny, nz], blocked).unwrap()
+        })
     }
 
     proptest! {

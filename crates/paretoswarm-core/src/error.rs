@@ -17,9 +17,7 @@ pub enum Error {
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Error::InvalidInput(m) | Error::NoSolution(m) | Error::LimitReached(m) => {
-                f.write_str(m)
-            }
+            Error::InvalidInput(m) | Error::NoSolution(m) | Error::LimitReached(m) => f.write_str(m),
         }
     }
 }

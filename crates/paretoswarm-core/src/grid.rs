@@ -22,21 +22,15 @@ pub struct Grid {
 impl Grid {
     /// A grid of `dims = [nx, ny, nz]` cells with `blocked` flags in flat order (x fastest).
     pub fn new(dims: [u32; 3], blocked: Vec<bool>) -> Result<Grid> {
-        if dims.iter().any(|&d| d == 0) {
+        if dims.contains(&0) {
             return invalid(format!("grid dimensions must be positive, got {dims:?}"));
         }
         let cells = dims.iter().map(|&d| d as u64).product::<u64>();
         if cells > u32::MAX as u64 {
-            return invalid(format!(
-                "grid of {cells} cells is too large (at most {})",
-                u32::MAX
-            ));
+            return invalid(format!("grid of {cells} cells is too large (at most {})", u32::MAX));
         }
         if blocked.len() as u64 != cells {
-            return invalid(format!(
-                "grid {dims:?} needs {cells} occupancy flags, got {}",
-                blocked.len()
-            ));
+            return invalid(format!("grid {dims:?} needs {cells} occupancy flags, got {}", blocked.len()));
         }
         Ok(Grid { dims, blocked })
     }
@@ -165,9 +159,6 @@ mod tests {
     fn bad_dimensions_are_rejected() {
         assert!(Grid::new([0, 1, 1], vec![]).is_err());
         assert!(Grid::new([2, 2, 1], vec![false; 3]).is_err());
-        assert!(Grid::empty([2, 2, 1])
-            .unwrap()
-            .checked_index([2, 0, 0])
-            .is_err());
+        assert!(Grid::empty([2, 2, 1]).unwrap().checked_index([2, 0, 0]).is_err());
     }
 }

@@ -35,20 +35,14 @@ fn to_py_err(py: Python<'_>, err: core::Error) -> PyErr {
 /// instead of letting it cross into Python as a PanicException.
 fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
     py.detach(|| catch_unwind(AssertUnwindSafe(f)))
-        .map_err(|_| {
-            PyRuntimeError::new_err(
-                "internal error in paretoswarm-core (please report it with the input)",
-            )
-        })
+        .map_err(|_| PyRuntimeError::new_err("internal error in paretoswarm-core (please report it with the input)"))
 }
 
 fn heuristic(name: &str) -> Result<core::Heuristic, core::Error> {
     match name.to_ascii_lowercase().as_str() {
         "l1" | "manhattan" => Ok(core::Heuristic::L1),
         "l2" | "euclidean" => Ok(core::Heuristic::L2),
-        other => Err(core::Error::InvalidInput(format!(
-            "unknown heuristic {other:?} (expected l1 or l2)"
-        ))),
+        other => Err(core::Error::InvalidInput(format!("unknown heuristic {other:?} (expected l1 or l2)"))),
     }
 }
 
@@ -64,9 +58,7 @@ impl PyGrid {
     #[new]
     fn new(py: Python<'_>, dims: Xyz, blocked: &[u8]) -> PyResult<PyGrid> {
         let flags = blocked.iter().map(|&b| b != 0).collect();
-        core::Grid::new([dims.0, dims.1, dims.2], flags)
-            .map(|inner| PyGrid { inner })
-            .map_err(|e| to_py_err(py, e))
+        core::Grid::new([dims.0, dims.1, dims.2], flags).map(|inner| PyGrid { inner }).map_err(|e| to_py_err(py, e))
     }
 
     /// (nx, ny, nz) in cells.
@@ -101,20 +93,13 @@ impl PyGrid {
         heuristic: &str,
         threads: Option<usize>,
     ) -> PyResult<Vec<Py<PyAny>>> {
-        let options = core::PathOptions {
-            k,
-            penalty,
-            heuristic: self::heuristic(heuristic).map_err(|e| to_py_err(py, e))?,
-        };
+        let options =
+            core::PathOptions { k, penalty, heuristic: self::heuristic(heuristic).map_err(|e| to_py_err(py, e))? };
         let grid = &self.inner;
         let mut flat = Vec::with_capacity(queries.len());
         for &(s, g) in &queries {
-            let s = grid
-                .checked_index([s.0, s.1, s.2])
-                .map_err(|e| to_py_err(py, e))?;
-            let g = grid
-                .checked_index([g.0, g.1, g.2])
-                .map_err(|e| to_py_err(py, e))?;
+            let s = grid.checked_index([s.0, s.1, s.2]).map_err(|e| to_py_err(py, e))?;
+            let g = grid.checked_index([g.0, g.1, g.2]).map_err(|e| to_py_err(py, e))?;
             flat.push((s, g));
         }
         let results = detached(py, || core::candidate_paths(grid, &flat, &options, threads))?;
@@ -124,19 +109,11 @@ impl PyGrid {
                 Ok(paths) => {
                     let cells: Vec<Vec<Xyz>> = paths
                         .iter()
-                        .map(|p| {
-                            p.iter()
-                                .map(|&i| grid.cell(i))
-                                .map(|[x, y, z]| (x, y, z))
-                                .collect()
-                        })
+                        .map(|p| p.iter().map(|&i| grid.cell(i)).map(|[x, y, z]| (x, y, z)).collect())
                         .collect();
                     Ok(cells.into_pyobject(py)?.into_any().unbind())
                 }
-                Err(e) => Ok((error_class(&e), e.to_string())
-                    .into_pyobject(py)?
-                    .into_any()
-                    .unbind()),
+                Err(e) => Ok((error_class(&e), e.to_string()).into_pyobject(py)?.into_any().unbind()),
             })
             .collect()
     }
@@ -153,19 +130,12 @@ struct PyTransform {
 impl PyTransform {
     #[new]
     fn new(py: Python<'_>, cell_size: [f64; 3], origin: [f64; 3]) -> PyResult<PyTransform> {
-        core::WorldTransform::new(cell_size, origin)
-            .map(|inner| PyTransform { inner })
-            .map_err(|e| to_py_err(py, e))
+        core::WorldTransform::new(cell_size, origin).map(|inner| PyTransform { inner }).map_err(|e| to_py_err(py, e))
     }
 
     /// The seed's room convention (see the core's `WorldTransform::from_room`).
     #[staticmethod]
-    fn from_room(
-        py: Python<'_>,
-        dims: Xyz,
-        room_xy: [f64; 2],
-        z_range: [f64; 2],
-    ) -> PyResult<PyTransform> {
+    fn from_room(py: Python<'_>, dims: Xyz, room_xy: [f64; 2], z_range: [f64; 2]) -> PyResult<PyTransform> {
         core::WorldTransform::from_room([dims.0, dims.1, dims.2], room_xy, z_range)
             .map(|inner| PyTransform { inner })
             .map_err(|e| to_py_err(py, e))

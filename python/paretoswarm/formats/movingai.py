@@ -107,7 +107,9 @@ def read_movingai_scen(path: str | Path, world: World | None = None) -> list[Sce
         bucket, name = parse_int(path, line_no, parts[0], "bucket"), parts[1]
         width, height, sx, sy, gx, gy = (
             parse_int(path, line_no, v, w)
-            for v, w in zip(parts[2:8], ("map width", "map height", "start x", "start y", "goal x", "goal y"), strict=True)
+            for v, w in zip(
+                parts[2:8], ("map width", "map height", "start x", "start y", "goal x", "goal y"), strict=True
+            )
         )
         optimal = parse_float(path, line_no, parts[8], "optimal length")
         if world is not None:
@@ -119,7 +121,9 @@ def read_movingai_scen(path: str | Path, world: World | None = None) -> list[Sce
 def _check_against_world(path, line_no, world: World, width, height, start, goal) -> None:
     if (width, height) != world.dims[:2]:
         raise FormatError(
-            path, line_no, f"scenario is for a {width}x{height} map, the map is {world.dims[0]}x{world.dims[1]}"
+            path,
+            line_no,
+            f"scenario is for a {width}x{height} map, the map is {world.dims[0]}x{world.dims[1]}",
         )
     for what, (x, y) in (("start", start), ("goal", goal)):
         if not world.in_bounds((x, y, 0)):

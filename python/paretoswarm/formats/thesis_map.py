@@ -35,7 +35,9 @@ def parse_thesis_map(lines: list[str], path: str | Path = "<text>") -> np.ndarra
         first_line = plane[0][0]
         if len(plane) != height:
             raise FormatError(
-                path, first_line, f"plane z={z} has {len(plane)} rows, but plane z=0 has {height} (truncated plane?)"
+                path,
+                first_line,
+                f"plane z={z} has {len(plane)} rows, but plane z=0 has {height} (truncated plane?)",
             )
         for line_no, row in plane:
             if len(row) != width:
@@ -75,7 +77,9 @@ def _parse_row(path, line_no: int, text: str) -> list[int]:
 def _check_ring(path, z: int, plane, width: int, height: int) -> None:
     if width < 3 or height < 3:
         raise FormatError(
-            path, plane[0][0], f"plane z={z} is {width}x{height}; a plane needs at least 3x3 cells (ring and inside)"
+            path,
+            plane[0][0],
+            f"plane z={z} is {width}x{height}; a plane needs at least 3x3 cells (ring and inside)",
         )
     for index in (0, height - 1):
         line_no, row = plane[index]
