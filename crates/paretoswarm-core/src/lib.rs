@@ -17,3 +17,6 @@ pub use components::{connected_components, Components};
 pub use error::{Error, Result};
 pub use grid::{Cell, CellIndex, Grid};
 pub use transform::WorldTransform;
+pub mod convexify;
+pub mod projection;
+pub mod solver;

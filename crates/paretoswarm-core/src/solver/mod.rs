@@ -1,0 +1,110 @@
+//! Solvers of the coordination space: each takes the projections of one instance and
+//! returns a coordination, the joint index state at every time step (seed §3.3–3.4).
+//!
+//! The model: robot r's index x_r ∈ [0, len_r − 1] moves by −1, 0 or +1 per step, all robots
+//! at once. A state is free when no two robots share a cell (vertex conflict); a step is free
+//! when no two robots exchange cells (swap conflict) and, with [`StepRule::Strict`], when no
+//! robot enters a cell another robot is leaving (following conflict).
+
+pub mod exact;
+pub mod greedy;
+
+use std::time::Instant;
+
+use crate::projection::Projections;
+
+/// Which simultaneous moves of two robots collide.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum StepRule {
+    /// Swapping cells collides.
+    #[default]
+    Cell,
+    /// Also: entering a cell that another robot leaves in the same step.
+    Strict,
+}
+
+/// Limits and rules shared by the solvers.
+#[derive(Debug, Clone, Copy)]
+pub struct SolveOptions {
+    pub rule: StepRule,
+    /// Give up (with `LimitReached`) after expanding this many states.
+    pub max_expansions: u64,
+    /// Give up at this instant.
+    pub deadline: Option<Instant>,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions { rule: StepRule::Cell, max_expansions: 5_000_000, deadline: None }
+    }
+}
+
+/// What a solver did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SolveStats {
+    pub solver: &'static str,
+    pub expanded: u64,
+    pub generated: u64,
+    /// Backtracks of the greedy solver (pockets marked).
+    pub backtracks: u64,
+    /// Number of independent robot groups solved separately.
+    pub groups: usize,
+}
+
+/// A coordination: `states[t][r]` is robot r's path index at time t; `states[0]` is all
+/// zeros and the last state is every path's end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coordination {
+    pub states: Vec<Vec<u32>>,
+    pub stats: SolveStats,
+}
+
+impl Coordination {
+    /// Number of steps (the makespan).
+    pub fn makespan(&self) -> usize {
+        self.states.len().saturating_sub(1)
+    }
+}
+
+/// True when robots r (from `xr` to `yr`) and s (from `xs` to `ys`) may make this step
+/// together: the end state is free and the step has no swap (or following) conflict.
+pub(crate) fn step_free(proj: &Projections, pair: usize, r: usize, xr: u32, yr: u32, xs: u32, ys: u32, rule: StepRule) -> bool {
+    if proj.pair_blocked(pair, r, yr, ys) {
+        return false;
+    }
+    if xr == yr || xs == ys {
+        return true;
+    }
+    let r_enters_s_cell = proj.pair_blocked(pair, r, yr, xs);
+    let s_enters_r_cell = proj.pair_blocked(pair, r, xr, ys);
+    match rule {
+        StepRule::Cell => !(r_enters_s_cell && s_enters_r_cell),
+        StepRule::Strict => !(r_enters_s_cell || s_enters_r_cell),
+    }
+}
+
+/// Merge coordinations of disjoint robot groups into one of `n` robots: each group's states
+/// are padded with its final state up to the longest.
+pub(crate) fn merge_groups(n: usize, parts: Vec<(Vec<usize>, Coordination)>, solver: &'static str) -> Coordination {
+    let steps = parts.iter().map(|(_, c)| c.states.len()).max().unwrap_or(1);
+    let mut states = vec![vec![0u32; n]; steps];
+    let mut stats = SolveStats { solver, groups: parts.len(), ..SolveStats::default() };
+    for (robots, c) in parts {
+        for (t, state) in states.iter_mut().enumerate() {
+            let src = &c.states[t.min(c.states.len() - 1)];
+            for (k, &r) in robots.iter().enumerate() {
+                state[r] = src[k];
+            }
+        }
+        stats.expanded += c.stats.expanded;
+        stats.generated += c.stats.generated;
+        stats.backtracks += c.stats.backtracks;
+    }
+    Coordination { states, stats }
+}
+
+/// The coordination of robots that meet nobody: everyone walks straight to the end.
+pub(crate) fn straight(lens: &[u32]) -> Vec<Vec<u32>> {
+    let steps = lens.iter().map(|&l| l as usize).max().unwrap_or(1).max(1);
+    (0..steps).map(|t| lens.iter().map(|&l| (t as u32).min(l - 1)).collect()).collect()
+}

@@ -1,0 +1,152 @@
+//! The coordination solvers against a brute-force BFS over joint states, on thousands of
+//! small random instances. The oracle reads cells directly, not the projections.
+
+use std::collections::{HashMap, VecDeque};
+
+use paretoswarm_core::projection::Projections;
+use paretoswarm_core::solver::exact::solve_exact;
+use paretoswarm_core::solver::greedy::solve_greedy;
+use paretoswarm_core::solver::{SolveOptions, StepRule};
+use paretoswarm_core::Error;
+
+type Paths = Vec<Vec<u32>>;
+
+struct Rng(u64);
+impl Rng {
+    fn below(&mut self, m: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % m
+    }
+}
+
+/// Random simple walks on a w x w grid (cells x + w*y), distinct starts and distinct ends.
+fn random_instance(rng: &mut Rng, n: usize, w: u32, max_len: u64) -> Paths {
+    loop {
+        let mut paths = Vec::new();
+        for _ in 0..n {
+            let mut cell = rng.below((w * w) as u64) as u32;
+            let mut path = vec![cell];
+            let len = 1 + rng.below(max_len);
+            for _ in 0..len {
+                let (x, y) = (cell % w, cell / w);
+                let options: Vec<u32> = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .filter_map(|&(dx, dy)| {
+                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                        (nx >= 0 && ny >= 0 && nx < w as i32 && ny < w as i32).then(|| nx as u32 + w * ny as u32)
+                    })
+                    .filter(|c| !path.contains(c))
+                    .collect();
+                if options.is_empty() {
+                    break;
+                }
+                cell = options[rng.below(options.len() as u64) as usize];
+                path.push(cell);
+            }
+            paths.push(path);
+        }
+        let starts: std::collections::HashSet<_> = paths.iter().map(|p| p[0]).collect();
+        let ends: std::collections::HashSet<_> = paths.iter().map(|p| *p.last().unwrap()).collect();
+        if starts.len() == n && ends.len() == n {
+            return paths;
+        }
+    }
+}
+
+fn step_ok(paths: &Paths, x: &[u32], y: &[u32], rule: StepRule) -> bool {
+    let n = paths.len();
+    for a in 0..n {
+        for b in a + 1..n {
+            let (ca0, ca1) = (paths[a][x[a] as usize], paths[a][y[a] as usize]);
+            let (cb0, cb1) = (paths[b][x[b] as usize], paths[b][y[b] as usize]);
+            if ca1 == cb1 {
+                return false;
+            }
+            let (ma, mb) = (ca0 != ca1, cb0 != cb1);
+            if ma && mb && ca1 == cb0 && cb1 == ca0 {
+                return false;
+            }
+            if rule == StepRule::Strict && ma && mb && (ca1 == cb0 || cb1 == ca0) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Minimal makespan by BFS over all joint states, moves in {-1, 0, +1}^n.
+fn bfs_makespan(paths: &Paths, rule: StepRule) -> Option<usize> {
+    let n = paths.len();
+    let start = vec![0u32; n];
+    let goal: Vec<u32> = paths.iter().map(|p| p.len() as u32 - 1).collect();
+    if !step_ok(paths, &start, &start, rule) || !step_ok(paths, &goal, &goal, rule) {
+        return None;
+    }
+    let mut dist = HashMap::from([(start.clone(), 0usize)]);
+    let mut queue = VecDeque::from([start]);
+    while let Some(x) = queue.pop_front() {
+        let d = dist[&x];
+        if x == goal {
+            return Some(d);
+        }
+        for code in 0..3usize.pow(n as u32) {
+            let mut y = x.clone();
+            let mut c = code;
+            let mut ok = true;
+            for r in 0..n {
+                let v = x[r] as i64 + (c % 3) as i64 - 1;
+                c /= 3;
+                if v < 0 || v > goal[r] as i64 {
+                    ok = false;
+                    break;
+                }
+                y[r] = v as u32;
+            }
+            if ok && !dist.contains_key(&y) && step_ok(paths, &x, &y, rule) {
+                dist.insert(y.clone(), d + 1);
+                queue.push_back(y);
+            }
+        }
+    }
+    None
+}
+
+fn check_coordination(paths: &Paths, states: &[Vec<u32>], rule: StepRule) {
+    let goal: Vec<u32> = paths.iter().map(|p| p.len() as u32 - 1).collect();
+    assert!(states[0].iter().all(|&v| v == 0));
+    assert_eq!(states.last().unwrap(), &goal);
+    for w in states.windows(2) {
+        assert!(w[0].iter().zip(&w[1]).all(|(a, b)| a.abs_diff(*b) <= 1), "jump {w:?}");
+        assert!(step_ok(paths, &w[0], &w[1], rule), "conflict in step {w:?} of {paths:?}");
+    }
+}
+
+#[test]
+fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
+    let mut rng = Rng(0x1234_5678_9abc_def1);
+    let mut solved = 0;
+    for case in 0..3000 {
+        let n = 2 + (case % 3);
+        let rule = if case % 4 == 3 { StepRule::Strict } else { StepRule::Cell };
+        let paths = random_instance(&mut rng, n, 4, 6);
+        let proj = Projections::build(&paths);
+        let options = SolveOptions { rule, ..SolveOptions::default() };
+        let want = bfs_makespan(&paths, rule);
+        match (solve_exact(&proj, &options), want) {
+            (Ok(c), Some(t)) => {
+                check_coordination(&paths, &c.states, rule);
+                assert_eq!(c.makespan(), t, "exact is not optimal on {paths:?}");
+                solved += 1;
+            }
+            (Err(Error::NoSolution(_)), None) => {}
+            (got, want) => panic!("exact {got:?} but BFS {want:?} on {paths:?}"),
+        }
+        if let Ok(c) = solve_greedy(&proj, &options) {
+            check_coordination(&paths, &c.states, rule);
+            assert!(want.is_some_and(|t| c.makespan() >= t));
+        }
+    }
+    assert!(solved > 1500, "too few solvable instances: {solved}");
+}
