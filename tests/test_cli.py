@@ -28,17 +28,20 @@ def assert_one_line_error(result, code: int, words: str):
 def test_help_lists_every_command():
     result = run("--help")
     assert result.returncode == 0
-    for command in ("paths", "info", "convert", "demo", "schema"):
+    commands = ("paths", "plan", "validate", "info", "convert", "demo", "schema")
+    for command in commands:
         assert command in result.stdout
-    for command in ("paths", "info", "convert", "demo", "schema"):
+    for command in commands:
         assert run(command, "--help").returncode == 0
 
 
-def test_demo_prints_paths_for_every_drone():
-    result = run("demo")
+def test_demo_plans_and_writes_a_valid_plan(tmp_path):
+    result = run("demo", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     for name in ("cf1", "cf2", "cf3", "cf4"):
         assert name in result.stdout
+    assert "makespan" in result.stdout and "proven minimal" in result.stdout
+    assert run("validate", str(tmp_path / "paretoswarm-demo" / "plan.json")).returncode == 0
 
 
 def test_paths_writes_json(tmp_path, fixtures):

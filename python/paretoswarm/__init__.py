@@ -5,7 +5,7 @@ plan -> validate / render / export. See the README for the formats and the CLI.
 """
 
 from ._core import __version__
-from .api import CandidatePaths, candidate_paths
+from .api import CandidatePaths, candidate_paths, plan
 from .errors import (
     FormatError,
     InvalidInputError,
@@ -14,11 +14,14 @@ from .errors import (
     ParetoswarmError,
 )
 from .formats import load_map
+from .plan import Plan, RobotPlan
 from .scenario import Robot, Scenario, load_scenario, scenario_from_movingai
 from .world import World
 
 __all__ = [
     "CandidatePaths",
+    "Plan",
+    "RobotPlan",
     "FormatError",
     "InvalidInputError",
     "LimitReachedError",
@@ -31,5 +34,6 @@ __all__ = [
     "candidate_paths",
     "load_map",
     "load_scenario",
+    "plan",
     "scenario_from_movingai",
 ]

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 from . import errors
+from .plan import Plan, RobotPlan
 from .scenario import Scenario
+from .validate import validate_plan
 from .world import Cell
 
 PATHS_FORMAT = "paretoswarm.paths/1"
@@ -71,3 +74,69 @@ def candidate_paths(
             raise getattr(errors, cls)(f"robot {robot.name!r}: {message}")
         found[robot.name] = [[tuple(c) for c in path] for path in result]
     return CandidatePaths(scenario, found, k, p, h)
+
+
+SOLVERS = ("auto", "exact", "lg2")
+
+
+def plan(
+    scenario: Scenario,
+    solver: str | None = None,
+    paths: int | None = None,
+    penalty: float | None = None,
+    heuristic: str | None = None,
+    strict: bool | None = None,
+    time_limit: float | None = None,
+) -> Plan:
+    """Plan a coordination for ``scenario``: candidate paths per robot, then the best
+    combination by branch and bound, each coordinated by ``solver`` (``auto``, ``exact``,
+    ``lg2``). Options default to the scenario's. The returned plan has passed the
+    independent validator. ``time_limit`` is in seconds."""
+    opts = scenario.planner
+    solver = solver or opts.solver
+    if solver not in SOLVERS:
+        raise errors.InvalidInputError(f"unknown solver {solver!r} (expected one of {', '.join(SOLVERS)})")
+    model = "strict" if strict else scenario.collision.model
+    if model == "envelope":
+        raise errors.InvalidInputError("collision model 'envelope' is not available yet; use cell or strict")
+    found = candidate_paths(scenario, paths=paths, penalty=penalty, heuristic=heuristic)
+    names = scenario.names
+    started = time.perf_counter()
+    out = scenario.world.grid.coordinate(
+        [found.paths[n] for n in names],
+        names,
+        solver=solver,
+        strict=model == "strict",
+        time_limit=opts.time_limit if time_limit is None else time_limit,
+    )
+    elapsed = time.perf_counter() - started
+    robots = []
+    for r, choice, indices in zip(scenario.robots, out["choice"], out["schedules"], strict=True):
+        path = found.paths[r.name][choice]
+        schedule = [path[i] for i in indices]
+        end = len(path) - 1
+        arrival = max((t + 1 for t, i in enumerate(indices) if i != end), default=0)
+        robots.append(RobotPlan(r.name, r.start, r.goal, path, choice, schedule, arrival))
+    arrivals = [r.arrival for r in robots]
+    result = Plan(
+        map=scenario.world.source,
+        cell_size=scenario.world.cell_size,
+        origin=scenario.world.origin,
+        collision=model,
+        makespan=max(arrivals),
+        sum_of_costs=sum(arrivals),
+        lower_bound=max(len(r.path) - 1 for r in robots),
+        robots=robots,
+        solver={
+            "name": solver,
+            **{k: v for k, v in out.items() if k not in ("choice", "schedules")},
+            "paths_per_robot": found.k,
+            "penalty": found.penalty,
+            "heuristic": found.heuristic,
+            "time_s": round(elapsed, 6),
+        },
+    )
+    problems = validate_plan(result, scenario.world.blocked)
+    if problems:
+        raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")
+    return result

@@ -16,11 +16,14 @@ from rich.console import Console
 from rich.table import Table
 
 from .api import CandidatePaths, candidate_paths
-from .errors import ParetoswarmError
+from .api import plan as make_plan
+from .errors import FormatError, ParetoswarmError
 from .examples import example_path
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
-from .scenario import load_scenario, scenario_json_schema
+from .plan import Plan
+from .scenario import load_scenario, scenario_from_movingai, scenario_json_schema
+from .validate import validate_plan
 
 app = typer.Typer(
     name="paretoswarm",
@@ -36,6 +39,12 @@ err = Console(stderr=True, highlight=False)
 class HeuristicName(StrEnum):
     l1 = "l1"
     l2 = "l2"
+
+
+class SolverName(StrEnum):
+    auto = "auto"
+    exact = "exact"
+    lg2 = "lg2"
 
 
 class MapFormat(StrEnum):
@@ -69,6 +78,75 @@ def paths(
     if output is not None:
         found.save(output)
         out.print(f"wrote {output}")
+
+
+def _plan_table(p: Plan) -> Table:
+    s = p.solver
+    proof = "proven minimal over all combinations" if s.get("proven_optimal") else "not proven minimal"
+    table = Table(
+        title=f"makespan {p.makespan} (lower bound {p.lower_bound}), sum of costs {p.sum_of_costs}, "
+        f"{s.get('solver')} in {s.get('time_s', 0):.3f} s, {proof}"
+    )
+    for column in ("robot", "path", "path length", "arrival", "waits", "backs"):
+        table.add_column(column, justify="right")
+    for r in p.robots:
+        table.add_row(r.name, str(r.path_index), str(len(r.path) - 1), str(r.arrival), str(r.waits), str(r.backs))
+    return table
+
+
+@app.command()
+def plan(
+    scenario: Annotated[Path | None, typer.Argument(metavar="SCENARIO", help="scenario YAML file")] = None,
+    output: Annotated[Path, typer.Option("-o", "--output", help="plan JSON to write")] = Path("plan.json"),
+    solver: Annotated[SolverName | None, typer.Option(help="coordination solver [scenario, else auto]")] = None,
+    paths_per_robot: Annotated[int | None, typer.Option("--paths", help="candidate paths per robot m [4]")] = None,
+    penalty: Annotated[float | None, typer.Option(help="reuse penalty p [2]")] = None,
+    strict: Annotated[bool, typer.Option("--strict", help="also forbid following conflicts")] = False,
+    time_limit: Annotated[float | None, typer.Option(help="seconds before giving up [60]")] = None,
+    map_file: Annotated[Path | None, typer.Option("--map", help="MovingAI map (with --scen)")] = None,
+    scen: Annotated[Path | None, typer.Option("--scen", help="MovingAI .scen or .3dscen (with --map)")] = None,
+    agents: Annotated[int, typer.Option(help="with --scen: use its first N rows")] = 10,
+) -> None:
+    """Plan a coordination: candidate paths, best combination, validated plan JSON.
+
+    Exit code 3 (with the reason) when no coordination exists or the time limit is reached.
+    """
+    if scenario is not None:
+        sc = load_scenario(scenario)
+    elif map_file is not None and scen is not None:
+        sc = scenario_from_movingai(map_file, scen, agents)
+    else:
+        raise typer.BadParameter("give a SCENARIO, or --map and --scen")
+    with err.status("planning..."):
+        p = make_plan(
+            sc,
+            solver=solver.value if solver else None,
+            paths=paths_per_robot,
+            penalty=penalty,
+            strict=strict or None,
+            time_limit=time_limit,
+        )
+    out.print(_plan_table(p))
+    p.save(output)
+    out.print(f"wrote {output} (validated)")
+
+
+@app.command()
+def validate(plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")]) -> None:
+    """Check a plan with the independent validator; exit code 1 with the reason if invalid."""
+    p = Plan.load(plan_file)
+    if p.map is None:
+        raise FormatError(plan_file, None, "the plan names no map to check it against")
+    problems = validate_plan(p, load_map(p.map).blocked)
+    if problems:
+        err.print(
+            f"paretoswarm: invalid plan {plan_file}: {problems[0]}"
+            + (f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""),
+            markup=False,
+            soft_wrap=True,
+        )
+        raise typer.Exit(1)
+    out.print(f"{plan_file}: valid ({len(p.robots)} robots, makespan {p.makespan})")
 
 
 @app.command()
@@ -127,12 +205,19 @@ def schema() -> None:
 
 @app.command()
 def demo() -> None:
-    """Run the built-in example: the seed's doughnut, four drones through one hole."""
+    """Run the built-in example: the seed's doughnut, four drones through one hole.
+
+    Prints the candidate paths and the plan, and writes ./paretoswarm-demo/plan.json."""
     scenario_file = example_path("doughnut.yaml")
     sc = load_scenario(scenario_file)
     out.print(f"scenario {scenario_file} on map {sc.world.source} ({' x '.join(map(str, sc.world.dims))} cells)")
-    found = candidate_paths(sc)
-    out.print(_paths_table(found))
+    out.print(_paths_table(candidate_paths(sc)))
+    p = make_plan(sc)
+    out.print(_plan_table(p))
+    folder = Path("paretoswarm-demo")
+    folder.mkdir(exist_ok=True)
+    p.save(folder / "plan.json")
+    out.print(f"wrote {folder / 'plan.json'} (validated)")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -78,7 +78,8 @@ mod tests {
     /// The fixed point straight from the definition, cell by cell, until nothing changes.
     fn convexify_by_definition(space: &PairSpace) -> Vec<Vec<bool>> {
         let (la, lb) = (space.len_a() as usize, space.len_b() as usize);
-        let mut b: Vec<Vec<bool>> = (0..la).map(|i| (0..lb).map(|j| space.blocked(i as u32, j as u32)).collect()).collect();
+        let mut b: Vec<Vec<bool>> =
+            (0..la).map(|i| (0..lb).map(|j| space.blocked(i as u32, j as u32)).collect()).collect();
         let at = |b: &Vec<Vec<bool>>, i: usize, j: usize| i >= la || j >= lb || b[i][j];
         loop {
             let mut changed = false;

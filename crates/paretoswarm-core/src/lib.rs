@@ -6,6 +6,7 @@
 
 pub mod alternatives;
 pub mod astar;
+pub mod combinations;
 pub mod components;
 pub mod error;
 pub mod grid;
@@ -19,4 +20,5 @@ pub use grid::{Cell, CellIndex, Grid};
 pub use transform::WorldTransform;
 pub mod convexify;
 pub mod projection;
+pub mod schedule;
 pub mod solver;

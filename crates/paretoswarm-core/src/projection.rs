@@ -97,6 +97,9 @@ pub(crate) fn merge_runs(values: impl IntoIterator<Item = u32>) -> Vec<(u32, u32
     runs
 }
 
+/// Two robots `(a, b)`, a < b.
+pub type RobotPair = (usize, usize);
+
 /// All projections of an instance: one [`PairSpace`] per conflicting pair.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Projections {
@@ -132,7 +135,7 @@ impl Projections {
         }
         conflicts.sort_unstable();
         let lens: Vec<u32> = paths.iter().map(|p| p.len() as u32).collect();
-        let mut grouped: Vec<((usize, usize), Vec<(u32, u32)>)> = Vec::new();
+        let mut grouped: Vec<(RobotPair, Vec<(u32, u32)>)> = Vec::new();
         for (a, b, i, j) in conflicts {
             let key = (a as usize, b as usize);
             match grouped.last_mut() {
@@ -140,10 +143,8 @@ impl Projections {
                 _ => grouped.push((key, vec![(i, j)])),
             }
         }
-        let pairs = grouped
-            .into_iter()
-            .map(|((a, b), pts)| ((a, b), PairSpace::from_points(lens[a], lens[b], pts)))
-            .collect();
+        let pairs =
+            grouped.into_iter().map(|((a, b), pts)| ((a, b), PairSpace::from_points(lens[a], lens[b], pts))).collect();
         Projections::from_pairs(lens, pairs)
     }
 

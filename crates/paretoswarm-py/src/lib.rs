@@ -117,6 +117,93 @@ impl PyGrid {
             })
             .collect()
     }
+
+    /// Choose one candidate path per robot and coordinate them (branch and bound over the
+    /// combinations; see the core's `combinations` module). `candidates[r]` lists robot r's
+    /// paths as cell lists. Time limit in seconds.
+    // Python keyword arguments, each one option: a struct would only move them around.
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=200_000))]
+    fn coordinate(
+        &self,
+        py: Python<'_>,
+        candidates: Vec<Vec<Vec<Xyz>>>,
+        names: Vec<String>,
+        solver: &str,
+        strict: bool,
+        time_limit: Option<f64>,
+        auto_budget: u64,
+    ) -> PyResult<PlanOutput> {
+        let grid = &self.inner;
+        let mut flat: Vec<Vec<core::Path>> = Vec::with_capacity(candidates.len());
+        for cands in &candidates {
+            let mut paths = Vec::with_capacity(cands.len());
+            for path in cands {
+                let cells: Result<Vec<_>, _> = path.iter().map(|&(x, y, z)| grid.checked_index([x, y, z])).collect();
+                paths.push(cells.map_err(|e| to_py_err(py, e))?);
+            }
+            flat.push(paths);
+        }
+        let deadline = time_limit.map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
+        let rule = if strict { core::solver::StepRule::Strict } else { core::solver::StepRule::Cell };
+        let options = core::combinations::PlanOptions {
+            solver: solver_kind(solver).map_err(|e| to_py_err(py, e))?,
+            solve: core::solver::SolveOptions { rule, deadline, ..core::solver::SolveOptions::default() },
+            auto_budget,
+            names,
+        };
+        let result =
+            detached(py, || core::combinations::plan_combinations(&flat, &options))?.map_err(|e| to_py_err(py, e))?;
+        let c = &result.coordination;
+        let s = &result.stats;
+        Ok(PlanOutput {
+            choice: result.choice.clone(),
+            schedules: (0..flat.len()).map(|r| core::schedule::robot_schedule(c, r)).collect(),
+            solver: c.stats.solver.to_string(),
+            solvers_used: s.solvers_used.iter().map(|x| x.to_string()).collect(),
+            expanded: c.stats.expanded,
+            generated: c.stats.generated,
+            backtracks: c.stats.backtracks,
+            groups: c.stats.groups,
+            combinations_total: s.total,
+            combinations_evaluated: s.evaluated,
+            combinations_pruned: s.pruned,
+            pair_searches: s.pair_searches,
+            lower_bound_all_combinations: s.lower_bound,
+            proven_optimal: s.proven_optimal,
+        })
+    }
+}
+
+/// The result of `Grid.coordinate`, as plain Python data.
+#[derive(IntoPyObject)]
+struct PlanOutput {
+    /// Chosen candidate index per robot.
+    choice: Vec<usize>,
+    /// Per robot, its path index at each time step 0..=makespan.
+    schedules: Vec<Vec<u32>>,
+    solver: String,
+    solvers_used: Vec<String>,
+    expanded: u64,
+    generated: u64,
+    backtracks: u64,
+    groups: usize,
+    combinations_total: f64,
+    combinations_evaluated: u64,
+    combinations_pruned: f64,
+    pair_searches: u64,
+    lower_bound_all_combinations: usize,
+    proven_optimal: bool,
+}
+
+fn solver_kind(name: &str) -> Result<core::combinations::SolverKind, core::Error> {
+    use core::combinations::SolverKind;
+    match name {
+        "exact" => Ok(SolverKind::Exact),
+        "lg2" => Ok(SolverKind::Lg2),
+        "auto" => Ok(SolverKind::Auto),
+        other => Err(core::Error::InvalidInput(format!("unknown solver {other:?} (expected exact, lg2 or auto)"))),
+    }
 }
 
 /// Grid <-> world transform held by the core (metres; a cell's centre is

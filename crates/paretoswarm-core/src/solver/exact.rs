@@ -167,7 +167,7 @@ fn enumerate(proj: &Projections, state: &[u32], rule: StepRule, r: usize, next: 
         let free = proj.partners[r]
             .iter()
             .take_while(|(s, _)| *s < r)
-            .all(|&(s, pair)| step_free(proj, pair, r, x, y, state[s], next[s], rule));
+            .all(|&(s, pair)| step_free(proj, pair, r, (x, y), (state[s], next[s]), rule));
         if free {
             enumerate(proj, state, rule, r + 1, next, out);
         }

@@ -80,7 +80,7 @@ fn advance(
             }
             y[r] = x[r] + 1;
             let free = convex.partners[r].iter().all(|&(s, pair)| !convex.pair_blocked(pair, r, y[r], y[s]))
-                && raw.partners[r].iter().all(|&(s, pair)| step_free(raw, pair, r, x[r], y[r], x[s], y[s], rule));
+                && raw.partners[r].iter().all(|&(s, pair)| step_free(raw, pair, r, (x[r], y[r]), (x[s], y[s]), rule));
             if free {
                 last = Some(r);
             } else {

@@ -66,9 +66,16 @@ impl Coordination {
     }
 }
 
-/// True when robots r (from `xr` to `yr`) and s (from `xs` to `ys`) may make this step
+/// True when robots r (moving `(xr, yr)`: from index xr to yr) and s (moving `(xs, ys)`) may make this step
 /// together: the end state is free and the step has no swap (or following) conflict.
-pub(crate) fn step_free(proj: &Projections, pair: usize, r: usize, xr: u32, yr: u32, xs: u32, ys: u32, rule: StepRule) -> bool {
+pub(crate) fn step_free(
+    proj: &Projections,
+    pair: usize,
+    r: usize,
+    (xr, yr): (u32, u32),
+    (xs, ys): (u32, u32),
+    rule: StepRule,
+) -> bool {
     if proj.pair_blocked(pair, r, yr, ys) {
         return false;
     }

@@ -1,0 +1,147 @@
+"""Planning end to end, the plan file, and the independent validator (including faults
+injected into good plans, which it must catch)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import paretoswarm as ps
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from paretoswarm.examples import example_path
+from paretoswarm.plan import Plan
+from paretoswarm.scenario import PlannerOptions, Robot, Scenario
+from paretoswarm.validate import validate_plan
+
+
+@pytest.fixture(scope="module")
+def doughnut():
+    sc = ps.load_scenario(example_path("doughnut.yaml"))
+    return sc, ps.plan(sc, solver="exact")
+
+
+def test_doughnut_plan_is_valid_and_proven(doughnut):
+    sc, p = doughnut
+    assert validate_plan(p, sc.world.blocked) == []
+    assert p.solver["proven_optimal"] and p.makespan >= p.lower_bound
+    assert p.makespan == max(r.arrival for r in p.robots) and p.sum_of_costs == sum(r.arrival for r in p.robots)
+    assert [r.name for r in p.robots] == ["cf1", "cf2", "cf3", "cf4"]
+    assert all(len(r.schedule) == p.makespan + 1 for r in p.robots)
+
+
+def test_plan_json_round_trip(tmp_path, doughnut):
+    _, p = doughnut
+    p.save(tmp_path / "plan.json")
+    data = json.loads((tmp_path / "plan.json").read_text())
+    assert data["format"] == "paretoswarm.plan/1" and data["robots"][0]["schedule"][0] == list(p.robots[0].start)
+    assert Plan.load(tmp_path / "plan.json") == p
+
+
+def _with_robot(p: Plan, k: int, **changes) -> Plan:
+    robots = list(p.robots)
+    robots[k] = dataclasses.replace(robots[k], **changes)
+    return dataclasses.replace(p, robots=robots)
+
+
+def test_validator_catches_injected_faults(doughnut):
+    sc, p = doughnut
+    blocked = sc.world.blocked
+    r0, r1 = p.robots[0], p.robots[1]
+    t = 5
+    # a vertex conflict: robot 1 teleported onto robot 0's cell (also off its path)
+    moved = list(r1.schedule)
+    moved[t] = r0.schedule[t]
+    assert validate_plan(_with_robot(p, 1, schedule=moved), blocked)
+    # a jump along the path (index +2)
+    jump = list(r0.schedule)
+    jump[1] = r0.path[2]
+    assert any("not on its path" in m for m in validate_plan(_with_robot(p, 0, schedule=jump), blocked))
+    # wrong arrival, wrong makespan, wrong sum
+    assert any("arrival" in m for m in validate_plan(_with_robot(p, 0, arrival=r0.arrival - 1), blocked))
+    assert validate_plan(dataclasses.replace(p, makespan=p.makespan + 1), blocked)
+    assert any("sum_of_costs" in m for m in validate_plan(dataclasses.replace(p, sum_of_costs=0), blocked))
+    # a path through an obstacle
+    wall = tuple(int(v) for v in np.argwhere(blocked)[0])
+    assert validate_plan(_with_robot(p, 0, path=[r0.path[0], wall, *r0.path[1:]]), blocked)
+
+
+def test_validator_catches_a_swap_and_a_following_conflict():
+    world = ps.World(np.zeros((4, 1, 1), dtype=bool))
+    a = ps.RobotPlan("a", (0, 0, 0), (1, 0, 0), [(0, 0, 0), (1, 0, 0)], 0, [(0, 0, 0), (1, 0, 0)], 1)
+    b = ps.RobotPlan("b", (1, 0, 0), (0, 0, 0), [(1, 0, 0), (0, 0, 0)], 0, [(1, 0, 0), (0, 0, 0)], 1)
+    swap = Plan(None, (1, 1, 1), (0, 0, 0), "cell", 1, 2, 1, [a, b])
+    assert any("swap" in m for m in validate_plan(swap, world.blocked))
+    c = ps.RobotPlan("c", (1, 0, 0), (2, 0, 0), [(1, 0, 0), (2, 0, 0)], 0, [(1, 0, 0), (2, 0, 0)], 1)
+    follow = Plan(None, (1, 1, 1), (0, 0, 0), "cell", 1, 2, 1, [a, c])
+    assert validate_plan(follow, world.blocked) == []
+    assert any("strict" in m for m in validate_plan(dataclasses.replace(follow, collision="strict"), world.blocked))
+
+
+def test_strict_plans_have_no_following_conflicts(doughnut):
+    sc, _ = doughnut
+    p = ps.plan(sc, solver="exact", strict=True)
+    assert p.collision == "strict" and validate_plan(p, sc.world.blocked) == []
+
+
+@st.composite
+def small_scenarios(draw):
+    shape = (draw(st.integers(3, 6)), draw(st.integers(3, 6)), 1)
+    blocked = np.random.default_rng(draw(st.integers(0, 2**32 - 1))).random(shape) < 0.2
+    world = ps.World(blocked)
+    labels, sizes = world.components
+    big = int(np.argmax(sizes))
+    cells = [tuple(int(v) for v in c) for c in np.argwhere(labels == big)]
+    n = draw(st.integers(2, min(4, len(cells) // 2))) if len(cells) >= 4 else 0
+    if n == 0:
+        return None
+    starts = draw(st.permutations(cells))[:n]
+    goals = draw(st.permutations(cells))[:n]
+    robots = [Robot(f"r{i}", starts[i], goals[i]) for i in range(n)]
+    return Scenario(world, robots, PlannerOptions(paths=draw(st.integers(1, 3)), time_limit=10))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(small_scenarios(), st.sampled_from(["exact", "lg2", "auto"]))
+def test_every_plan_any_solver_returns_validates(sc, solver):
+    if sc is None:
+        return
+    try:
+        p = ps.plan(sc, solver=solver)
+    except ps.NoSolutionError:
+        return
+    assert validate_plan(p, sc.world.blocked) == []
+    assert p.makespan >= p.lower_bound
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "paretoswarm.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_cli_plan_and_validate(tmp_path, fixtures):
+    out = tmp_path / "plan.json"
+    result = run("plan", str(fixtures / "tiny.yaml"), "-o", str(out), "--solver", "exact")
+    assert result.returncode == 0, result.stderr
+    assert run("validate", str(out)).returncode == 0
+    data = json.loads(out.read_text())
+    data["robots"][0]["arrival"] += 1
+    out.write_text(json.dumps(data))
+    bad = run("validate", str(out))
+    assert bad.returncode == 1 and "arrival" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_cli_plan_unsolvable_exits_3(tmp_path):
+    # a corridor: two robots must swap ends, no way around
+    (tmp_path / "c.map").write_text("1,1,1,1,1,1\n1,0,0,0,0,1\n1,1,1,1,1,1\n")
+    (tmp_path / "s.yaml").write_text(
+        "map: c.map\nrobots:\n  - {name: a, start: [1, 1, 0], goal: [4, 1, 0]}\n"
+        "  - {name: b, start: [4, 1, 0], goal: [1, 1, 0]}\n"
+    )
+    result = run("plan", str(tmp_path / "s.yaml"), "-o", str(tmp_path / "p.json"))
+    assert result.returncode == 3
+    assert "a and b cannot be coordinated" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "p.json").exists()
