@@ -281,8 +281,9 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     match best {
         Some((makespan, _, choice, coordination)) => {
             let all_exact = stats.solvers_used.iter().all(|s| s.starts_with("exact"));
-            stats.proven_optimal = all_exact && exhausted && first_error.is_none();
-            stats.lower_bound = if stats.proven_optimal { makespan } else { lower_bound.unwrap_or(0).min(makespan) };
+            let global_bound = lower_bound.unwrap_or(0);
+            stats.proven_optimal = makespan <= global_bound || (all_exact && exhausted && first_error.is_none());
+            stats.lower_bound = if stats.proven_optimal { makespan } else { global_bound.min(makespan) };
             stats.pruned = (stats.total - stats.evaluated as f64).max(0.0);
             Ok(CombinationResult { choice: choice.into_iter().map(usize::from).collect(), coordination, stats })
         }
