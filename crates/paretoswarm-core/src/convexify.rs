@@ -120,13 +120,8 @@ mod tests {
 
     #[test]
     fn sweep_equals_the_definition_on_random_spaces() {
-        let mut state = 0x2545F4914F6CDD1Du64;
-        let mut next = move |m: u64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % m) as u32
-        };
+        let mut rng = crate::testutil::XorShift(0x2545F4914F6CDD1Du64);
+        let mut next = move |m: u64| rng.below(m);
         for _ in 0..2000 {
             let (la, lb) = (1 + next(12), 1 + next(12));
             let count = next((la * lb) as u64 / 3 + 1);

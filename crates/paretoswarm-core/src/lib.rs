@@ -10,6 +10,8 @@ pub mod combinations;
 pub mod components;
 pub mod error;
 pub mod grid;
+#[cfg(test)]
+mod testutil;
 pub mod transform;
 
 pub use alternatives::{alternative_paths, candidate_paths, PathOptions};

@@ -292,13 +292,8 @@ mod tests {
 
     #[test]
     fn dense_and_projected_spaces_agree_on_random_paths() {
-        let mut state = 0x9E3779B97F4A7C15u64;
-        let mut next = move |m: u64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state % m) as u32
-        };
+        let mut rng = crate::testutil::XorShift(0x9E3779B97F4A7C15u64);
+        let mut next = move |m: u64| rng.below(m);
         for _ in 0..300 {
             let n = 2 + next(2) as usize;
             let paths: Vec<Path> = (0..n).map(|_| (0..2 + next(7)).map(|_| next(9)).collect()).collect();
