@@ -145,3 +145,26 @@ def test_cli_plan_unsolvable_exits_3(tmp_path):
     assert result.returncode == 3
     assert "a and b cannot be coordinated" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "p.json").exists()
+
+
+def run_in(cwd, *args):
+    return subprocess.run(
+        [sys.executable, "-m", "paretoswarm.cli", *args], capture_output=True, text=True, timeout=120, cwd=cwd
+    )
+
+
+def test_plan_made_from_a_relative_path_validates_from_elsewhere(tmp_path, fixtures):
+    out = tmp_path / "plan.json"
+    assert run_in(fixtures, "plan", "tiny.yaml", "-o", str(out)).returncode == 0
+    assert run_in(tmp_path, "validate", "plan.json").returncode == 0
+
+
+@pytest.mark.parametrize(
+    ("text", "words"),
+    [("{not json", "not valid JSON"), ('{"format": "other"}', "not a paretoswarm.plan/1 file"), ("[1]", "format")],
+)
+def test_validate_rejects_bad_plan_files_in_one_line(tmp_path, text, words):
+    (tmp_path / "p.json").write_text(text)
+    result = run_in(tmp_path, "validate", "p.json")
+    assert result.returncode == 2 and words in result.stderr
+    assert "Traceback" not in result.stderr and len(result.stderr.strip().splitlines()) == 1

@@ -111,25 +111,24 @@ def plan(
     )
     elapsed = time.perf_counter() - started
     robots = []
-    for r, choice, indices in zip(scenario.robots, out["choice"], out["schedules"], strict=True):
+    for r, choice, indices, arrival in zip(
+        scenario.robots, out.pop("choice"), out.pop("schedules"), out.pop("arrivals"), strict=True
+    ):
         path = found.paths[r.name][choice]
-        schedule = [path[i] for i in indices]
-        end = len(path) - 1
-        arrival = max((t + 1 for t, i in enumerate(indices) if i != end), default=0)
-        robots.append(RobotPlan(r.name, r.start, r.goal, path, choice, schedule, arrival))
-    arrivals = [r.arrival for r in robots]
+        robots.append(RobotPlan(r.name, r.start, r.goal, path, choice, [path[i] for i in indices], arrival))
+    source = scenario.world.source
     result = Plan(
-        map=scenario.world.source,
+        map=str(Path(source).resolve()) if source else None,
         cell_size=scenario.world.cell_size,
         origin=scenario.world.origin,
         collision=model,
-        makespan=max(arrivals),
-        sum_of_costs=sum(arrivals),
+        makespan=out.pop("makespan"),
+        sum_of_costs=out.pop("sum_of_costs"),
         lower_bound=max(len(r.path) - 1 for r in robots),
         robots=robots,
         solver={
             "name": solver,
-            **{k: v for k, v in out.items() if k not in ("choice", "schedules")},
+            **out,
             "paths_per_robot": found.k,
             "penalty": found.penalty,
             "heuristic": found.heuristic,

@@ -81,14 +81,9 @@ class Plan:
 
     @staticmethod
     def from_json(data: dict, source: str = "<plan>") -> Plan:
-        if not isinstance(data, dict) or data.get("format") != PLAN_FORMAT:
-            raise FormatError(
-                source,
-                None,
-                f"not a {PLAN_FORMAT} file (format field is {data.get('format')!r})"
-                if isinstance(data, dict)
-                else f"not a {PLAN_FORMAT} file",
-            )
+        found = data.get("format") if isinstance(data, dict) else None
+        if found != PLAN_FORMAT:
+            raise FormatError(source, None, f"not a {PLAN_FORMAT} file (format field is {found!r})")
         try:
             robots = [
                 RobotPlan(

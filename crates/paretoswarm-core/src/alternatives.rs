@@ -50,9 +50,6 @@ pub fn alternative_paths(
 ) -> Result<Vec<Path>> {
     options.check()?;
     check_endpoints(grid, start, goal)?;
-    if buffer.uses.len() != grid.len() {
-        *buffer = SearchBuffer::new(grid.len());
-    }
     let mut paths: Vec<Path> = Vec::with_capacity(options.k);
     let mut rounds = 0;
     while paths.len() < options.k && rounds < 2 * options.k {

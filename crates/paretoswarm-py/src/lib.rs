@@ -156,9 +156,14 @@ impl PyGrid {
             detached(py, || core::combinations::plan_combinations(&flat, &options))?.map_err(|e| to_py_err(py, e))?;
         let c = &result.coordination;
         let s = &result.stats;
+        let lens: Vec<u32> = result.choice.iter().enumerate().map(|(r, &k)| flat[r][k].len() as u32).collect();
+        let costs = core::schedule::costs(c, &lens);
         Ok(PlanOutput {
             choice: result.choice.clone(),
             schedules: (0..flat.len()).map(|r| core::schedule::robot_schedule(c, r)).collect(),
+            arrivals: costs.arrivals,
+            makespan: costs.makespan,
+            sum_of_costs: costs.sum_of_costs,
             solver: c.stats.solver.to_string(),
             solvers_used: s.solvers_used.iter().map(|x| x.to_string()).collect(),
             expanded: c.stats.expanded,
@@ -182,6 +187,10 @@ struct PlanOutput {
     choice: Vec<usize>,
     /// Per robot, its path index at each time step 0..=makespan.
     schedules: Vec<Vec<u32>>,
+    /// Per robot, the first time from which it stays at the end of its path.
+    arrivals: Vec<usize>,
+    makespan: usize,
+    sum_of_costs: usize,
     solver: String,
     solvers_used: Vec<String>,
     expanded: u64,
