@@ -1,37 +1,42 @@
 //! m candidate paths per robot (seed §3.5): choose one path per robot so that the
 //! coordination's makespan is minimal, by branch and bound over the combinations.
 //!
-//! Lower bound of a combination: the largest of (a) every chosen path's length and (b) the
-//! exact two-robot makespan of every pair of chosen paths that share a cell — computed once
-//! per pair of candidates (n(n−1)/2·m² small searches at most, only for candidates that
-//! meet). The seed's "Euclidean" bound int(√Σ|P_r|²) is not a lower bound and pruned better
-//! combinations away; (a) and (b) are. Combinations are visited best bound first (a best-
-//! first search over partial choices, robots in order), evaluated in parallel batches, and
-//! the search stops when no remaining combination's bound is below the best makespan found.
+//! Combinations are visited best bound first ([`crate::combination_bounds`]: a best-first
+//! search over partial choices, robots in order), evaluated in parallel batches, and a
+//! phase ends when no remaining combination's bound is below the best makespan found.
+//! `exact` evaluates each combination with a cutoff at the best makespan so far, so a
+//! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first
+//! (a good plan within milliseconds), then an exact phase that tries to beat or prove it.
+//! The lower bound reported is the least makespan any combination may still have: the
+//! open heap's best bound, and for evaluated combinations their exact makespan, the
+//! cutoff they were proven not to beat, or only their bound when a greedy solved them.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::time::Instant;
 
 use rayon::prelude::*;
-use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::astar::Path;
+use crate::bottleneck::Bottlenecks;
+use crate::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
 use crate::error::{invalid, Error, Result};
 use crate::projection::Projections;
 use crate::schedule::costs;
-use crate::solver::exact::solve_exact;
+use crate::solver::exact::{solve_exact_below, Bounded, Bounds};
 use crate::solver::greedy::solve_greedy;
 use crate::solver::{Coordination, SolveOptions};
 
-/// Which coordination solver evaluates a combination.
+/// Which coordination solver evaluates the combinations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SolverKind {
-    /// A* over the coordination space: minimal makespan.
+    /// A* over the coordination space: minimal makespan, proven over all combinations.
     Exact,
     /// Greedy with backtracking out of pockets: fast, monotone, not always minimal.
     Lg2,
-    /// `exact` within `auto_budget` expansions, else `lg2`, else `exact` without the budget.
+    /// An `lg2` phase, then an `exact` phase within `auto_budget` expansions per
+    /// combination (and five times that in all); `exact` without the budgets when neither
+    /// found a plan.
     #[default]
     Auto,
 }
@@ -41,8 +46,11 @@ pub enum SolverKind {
 pub struct PlanOptions {
     pub solver: SolverKind,
     pub solve: SolveOptions,
-    /// Expansions `auto` allows `exact` before it switches to `lg2`.
+    /// Expansions the exact phase of `auto` allows per combination; five times as many
+    /// over all its combinations.
     pub auto_budget: u64,
+    /// A greedy phase ends after this many evaluated combinations without a better plan.
+    pub greedy_patience: u64,
     /// Robot names, for error messages.
     pub names: Vec<String>,
 }
@@ -52,7 +60,8 @@ impl Default for PlanOptions {
         PlanOptions {
             solver: SolverKind::Auto,
             solve: SolveOptions::default(),
-            auto_budget: 200_000,
+            auto_budget: 20_000,
+            greedy_patience: 256,
             names: Vec::new(),
         }
     }
@@ -63,11 +72,11 @@ impl Default for PlanOptions {
 pub struct CombinationStats {
     /// Π_r (candidates of r).
     pub total: f64,
-    /// Combinations whose coordination was searched.
+    /// Combinations whose coordination was searched (over all phases).
     pub evaluated: u64,
     /// Combinations never searched: bound too high, or a pair that cannot be coordinated.
     pub pruned: f64,
-    /// Pairs of candidate paths whose two-robot makespan was computed.
+    /// Pairs of candidate paths whose two-robot table was computed.
     pub pair_searches: u64,
     /// Lower bound of the best combination's makespan over all combinations.
     pub lower_bound: usize,
@@ -75,6 +84,8 @@ pub struct CombinationStats {
     pub proven_optimal: bool,
     /// Solvers that produced the evaluated coordinations ("exact", "lg2", ...).
     pub solvers_used: Vec<&'static str>,
+    /// Seconds from the start to the first plan found.
+    pub first_plan_s: f64,
 }
 
 /// The chosen path of every robot, its coordination and the search statistics.
@@ -87,77 +98,8 @@ pub struct CombinationResult {
 
 /// Coordinate one combination of paths with `options.solver`.
 pub fn solve_paths(paths: &[Path], options: &PlanOptions) -> Result<Coordination> {
-    let proj = Projections::build(paths);
-    match options.solver {
-        SolverKind::Exact => solve_exact(&proj, &options.solve),
-        SolverKind::Lg2 => solve_greedy(&proj, &options.solve),
-        SolverKind::Auto => {
-            let budget = SolveOptions { max_expansions: options.auto_budget, ..options.solve };
-            match solve_exact(&proj, &budget) {
-                Err(Error::LimitReached(_)) => match solve_greedy(&proj, &options.solve) {
-                    Ok(c) => Ok(c),
-                    Err(Error::LimitReached(m)) => Err(Error::LimitReached(m)),
-                    Err(_) => solve_exact(&proj, &options.solve).map(|mut c| {
-                        c.stats.solver = "exact (after lg2 failed)";
-                        c
-                    }),
-                },
-                other => other,
-            }
-        }
-    }
-}
-
-type PairKey = (usize, usize, usize, usize); // (robot a, candidate of a, robot b, candidate of b), a < b
-
-/// Pairs of candidates (of different robots) that share at least one cell.
-fn meeting_candidates(candidates: &[Vec<Path>]) -> Vec<PairKey> {
-    let mut visits: FxHashMap<u32, Vec<(usize, usize)>> = FxHashMap::default();
-    for (r, cands) in candidates.iter().enumerate() {
-        for (c, path) in cands.iter().enumerate() {
-            let mut seen = FxHashSet::default();
-            for &cell in path {
-                if seen.insert(cell) {
-                    visits.entry(cell).or_default().push((r, c));
-                }
-            }
-        }
-    }
-    let mut keys = FxHashSet::default();
-    for list in visits.values() {
-        for (k, &(ra, ca)) in list.iter().enumerate() {
-            for &(rb, cb) in &list[k + 1..] {
-                match ra.cmp(&rb) {
-                    Ordering::Less => keys.insert((ra, ca, rb, cb)),
-                    Ordering::Greater => keys.insert((rb, cb, ra, ca)),
-                    Ordering::Equal => false,
-                };
-            }
-        }
-    }
-    let mut keys: Vec<_> = keys.into_iter().collect();
-    keys.sort_unstable();
-    keys
-}
-
-/// Exact two-robot makespans of meeting candidate pairs (`None`: they cannot be
-/// coordinated). A pair whose search exceeds the budget gets no entry (no bound).
-fn pair_bounds(candidates: &[Vec<Path>], options: &PlanOptions) -> FxHashMap<PairKey, Option<usize>> {
-    let keys = meeting_candidates(candidates);
-    let budget = SolveOptions { max_expansions: options.auto_budget, ..options.solve };
-    let results: Vec<(PairKey, Option<Option<usize>>)> = keys
-        .par_iter()
-        .map(|&(a, ca, b, cb)| {
-            let paths = [candidates[a][ca].clone(), candidates[b][cb].clone()];
-            let bound = match solve_exact(&Projections::build(&paths), &budget) {
-                Ok(c) => Some(Some(c.makespan())),
-                Err(Error::NoSolution(_)) => Some(None),
-                Err(_) => None,
-            };
-            ((a, ca, b, cb), bound)
-        })
-        .collect();
-    results.into_iter().filter_map(|(k, b)| b.map(|b| (k, b))).collect()
+    let candidates: Vec<Vec<Path>> = paths.iter().map(|p| vec![p.clone()]).collect();
+    plan_combinations(&candidates, options).map(|r| r.coordination)
 }
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -178,117 +120,255 @@ impl PartialOrd for Partial {
     }
 }
 
+/// One pass of the branch and bound with one solver.
+#[derive(Debug, Clone, Copy)]
+struct Phase {
+    greedy: bool,
+    /// Expansions allowed per combination (exact).
+    budget: u64,
+    /// End after this many evaluations without a better plan.
+    patience: Option<u64>,
+    /// End after this many expansions over all combinations (once a plan is known).
+    total_budget: Option<u64>,
+}
+
+/// Combinations evaluated together, in parallel: a constant, so that the plan does not
+/// depend on the machine's core count.
+const BATCH: usize = 16;
+
+/// What evaluating one combination established.
+enum Outcome {
+    /// A coordination, and whether its makespan is minimal for these paths.
+    Solved(Coordination, bool),
+    /// `exact` proved that no coordination beats the cutoff.
+    NoBetter,
+    /// The solver gave up or found that these paths cannot be coordinated.
+    Failed(Error),
+}
+
+struct Best {
+    makespan: usize,
+    soc: usize,
+    choice: Vec<u8>,
+    coordination: Coordination,
+}
+
+/// The search over combinations, shared by its phases.
+struct Search<'a> {
+    candidates: &'a [Vec<Path>],
+    tables: &'a PairTables,
+    bounds: ChoiceBounds<'a>,
+    options: &'a PlanOptions,
+    started: Instant,
+    best: Option<Best>,
+    stats: CombinationStats,
+    first_error: Option<Error>,
+}
+
 /// The best combination of candidate paths (one list per robot, each non-empty).
 pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Result<CombinationResult> {
     if candidates.is_empty() || candidates.iter().any(|c| c.is_empty() || c.len() > 255) {
         return invalid("every robot needs between 1 and 255 candidate paths");
     }
-    let n = candidates.len();
-    let steps = |r: usize, c: usize| candidates[r][c].len() - 1;
-    let pairs = pair_bounds(candidates, options);
-    let mut stats = CombinationStats {
-        total: candidates.iter().map(|c| c.len() as f64).product(),
-        pair_searches: pairs.len() as u64,
-        ..CombinationStats::default()
+    let started = Instant::now();
+    let tables = pair_tables(candidates, options.solve.rule);
+    let mut search = Search {
+        candidates,
+        tables: &tables,
+        bounds: ChoiceBounds::new(candidates, &tables),
+        options,
+        started,
+        best: None,
+        stats: CombinationStats {
+            total: candidates.iter().map(|c| c.len() as f64).product(),
+            pair_searches: tables.len() as u64,
+            ..CombinationStats::default()
+        },
+        first_error: None,
     };
-    // rest[k]: bound contributed by robots k.. whatever they choose.
-    let mut rest = vec![0usize; n + 1];
-    for r in (0..n).rev() {
-        rest[r] = rest[r + 1].max((0..candidates[r].len()).map(|c| steps(r, c)).min().unwrap_or(0));
+    let greedy = Phase {
+        greedy: true,
+        budget: options.solve.max_expansions,
+        patience: Some(options.greedy_patience),
+        total_budget: None,
+    };
+    let exact = Phase { greedy: false, budget: options.solve.max_expansions, patience: None, total_budget: None };
+    let floor = match options.solver {
+        SolverKind::Exact => search.run(exact),
+        SolverKind::Lg2 => search.run(greedy),
+        SolverKind::Auto => {
+            let floor = search.run(greedy);
+            let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
+            if proven || search.out_of_time() {
+                floor
+            } else {
+                let bounded =
+                    Phase { budget: options.auto_budget, total_budget: Some(5 * options.auto_budget), ..exact };
+                let floor = search.run(bounded);
+                if search.best.is_none() && !search.out_of_time() {
+                    search.run(exact)
+                } else {
+                    floor
+                }
+            }
+        }
+    };
+    search.finish(floor)
+}
+
+impl Search<'_> {
+    fn out_of_time(&self) -> bool {
+        self.options.solve.deadline.is_some_and(|d| Instant::now() >= d)
     }
-    let mut heap = BinaryHeap::from([Partial { bound: rest[0], choice: Vec::new() }]);
-    let mut best: Option<(usize, usize, Vec<u8>, Coordination)> = None;
-    let batch_size = 2 * rayon::current_num_threads().max(1);
-    let mut first_error: Option<Error> = None;
-    let mut finished = false;
-    let mut lower_bound = None;
-    while !finished {
-        let mut batch: Vec<Partial> = Vec::new();
-        while batch.len() < batch_size {
-            let Some(top) = heap.pop() else {
-                finished = true;
+
+    /// Run one phase; returns the least makespan any combination may still have.
+    fn run(&mut self, phase: Phase) -> usize {
+        let mut heap = BinaryHeap::from([Partial { bound: self.bounds.rest[0], choice: Vec::new() }]);
+        let mut floor = usize::MAX;
+        let mut since_better = 0u64;
+        let mut spent = 0u64;
+        loop {
+            let cutoff = self.best.as_ref().map(|b| b.makespan);
+            let batch = next_batch(&mut heap, &self.bounds, cutoff, BATCH);
+            if batch.is_empty() || (self.best.is_some() && self.out_of_time()) {
+                heap.extend(batch);
                 break;
+            }
+            let outcomes: Vec<(u64, Outcome)> =
+                batch.par_iter().map(|p| self.evaluate(&p.choice, phase, cutoff)).collect();
+            let mut stop = false;
+            for (p, (expanded, outcome)) in batch.into_iter().zip(outcomes) {
+                self.stats.evaluated += 1;
+                spent += expanded;
+                since_better += 1;
+                match outcome {
+                    Outcome::Solved(c, exact) => {
+                        let makespan = self.offer(p.choice, c);
+                        if makespan.1 {
+                            since_better = 0;
+                        }
+                        floor = floor.min(if exact { makespan.0 } else { p.bound });
+                    }
+                    Outcome::NoBetter => floor = floor.min(cutoff.unwrap_or(usize::MAX)),
+                    Outcome::Failed(e @ Error::LimitReached(_)) => {
+                        floor = floor.min(p.bound);
+                        if self.out_of_time() {
+                            self.first_error.get_or_insert(e);
+                            stop = true;
+                        }
+                    }
+                    Outcome::Failed(e) => {
+                        self.first_error.get_or_insert(e);
+                    }
+                }
+            }
+            let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
+            let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);
+            if stop || patience_over || budget_over {
+                break;
+            }
+        }
+        floor.min(heap.peek().map_or(usize::MAX, |t| t.bound))
+    }
+
+    /// Keep `c` when it beats the best plan; returns its makespan and whether it did.
+    fn offer(&mut self, choice: Vec<u8>, c: Coordination) -> (usize, bool) {
+        let lens: Vec<u32> =
+            choice.iter().enumerate().map(|(r, &k)| self.candidates[r][k as usize].len() as u32).collect();
+        let k = costs(&c, &lens);
+        if !self.stats.solvers_used.contains(&c.stats.solver) {
+            self.stats.solvers_used.push(c.stats.solver);
+        }
+        let better = self.best.as_ref().is_none_or(|b| (k.makespan, k.sum_of_costs) < (b.makespan, b.soc));
+        if better {
+            if self.best.is_none() {
+                self.stats.first_plan_s = self.started.elapsed().as_secs_f64();
+            }
+            self.best = Some(Best { makespan: k.makespan, soc: k.sum_of_costs, choice, coordination: c });
+        }
+        (k.makespan, better)
+    }
+
+    /// Coordinate one combination; also returns the states it expanded.
+    fn evaluate(&self, choice: &[u8], phase: Phase, cutoff: Option<usize>) -> (u64, Outcome) {
+        let paths: Vec<Path> =
+            choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
+        let proj = Projections::build(&paths);
+        let solve = SolveOptions { max_expansions: phase.budget, ..self.options.solve };
+        let result = if phase.greedy {
+            solve_greedy(&proj, &solve).map(Bounded::Found)
+        } else {
+            let tables = self.tables;
+            let bounds = Bounds {
+                pairs: proj
+                    .pairs
+                    .iter()
+                    .map(|&((a, b), _)| tables[&(a, choice[a] as usize, b, choice[b] as usize)].clone())
+                    .collect(),
+                cells: Bottlenecks::new(&paths),
             };
-            lower_bound.get_or_insert(top.bound);
-            if best.as_ref().is_some_and(|b| top.bound >= b.0) {
-                finished = true;
-                break;
+            solve_exact_below(&proj, &bounds, &solve, cutoff.map(|c| c as u32))
+        };
+        match result {
+            Ok(Bounded::Found(c)) => {
+                let exact = c.stats.solver.starts_with("exact");
+                (c.stats.expanded, Outcome::Solved(c, exact))
             }
-            if top.choice.len() == n {
-                batch.push(top);
-                continue;
-            }
-            let r = top.choice.len();
-            for c in 0..candidates[r].len() {
-                let mut bound = top.bound.max(steps(r, c)).max(rest[r + 1]);
-                let mut feasible = true;
-                for (s, &cs) in top.choice.iter().enumerate() {
-                    match pairs.get(&(s, cs as usize, r, c)) {
-                        Some(Some(t)) => bound = bound.max(*t),
-                        Some(None) => feasible = false,
-                        None => {}
-                    }
-                }
-                if feasible {
-                    let mut choice = top.choice.clone();
-                    choice.push(c as u8);
-                    heap.push(Partial { bound, choice });
-                }
-            }
+            Ok(Bounded::NotBelow { expanded }) => (expanded, Outcome::NoBetter),
+            Err(e @ Error::LimitReached(_)) => (phase.budget, Outcome::Failed(e)),
+            Err(e) => (0, Outcome::Failed(e)),
         }
-        if batch.is_empty() {
-            break;
-        }
-        if let Some(deadline) = options.solve.deadline {
-            if Instant::now() >= deadline && best.is_some() {
-                break;
+    }
+
+    fn finish(self, floor: usize) -> Result<CombinationResult> {
+        let mut stats = self.stats;
+        match self.best {
+            Some(best) => {
+                stats.proven_optimal = floor >= best.makespan;
+                stats.lower_bound = floor.min(best.makespan);
+                stats.pruned = (stats.total - stats.evaluated as f64).max(0.0);
+                let choice = best.choice.into_iter().map(usize::from).collect();
+                Ok(CombinationResult { choice, coordination: best.coordination, stats })
             }
+            None => Err(self
+                .first_error
+                .unwrap_or_else(|| explain_infeasible(self.candidates, self.tables, &self.options.names))),
         }
-        let results: Vec<Result<Coordination>> = batch
-            .par_iter()
-            .map(|p| {
-                let paths: Vec<Path> =
-                    p.choice.iter().enumerate().map(|(r, &c)| candidates[r][c as usize].clone()).collect();
-                solve_paths(&paths, options)
-            })
-            .collect();
-        for (p, result) in batch.into_iter().zip(results) {
-            stats.evaluated += 1;
-            match result {
-                Ok(c) => {
-                    let lens: Vec<u32> =
-                        p.choice.iter().enumerate().map(|(r, &k)| candidates[r][k as usize].len() as u32).collect();
-                    let k = costs(&c, &lens);
-                    if !stats.solvers_used.contains(&c.stats.solver) {
-                        stats.solvers_used.push(c.stats.solver);
-                    }
-                    let better = best.as_ref().is_none_or(|b| (k.makespan, k.sum_of_costs) < (b.0, b.1));
-                    if better {
-                        best = Some((k.makespan, k.sum_of_costs, p.choice, c));
-                    }
-                }
-                Err(e @ Error::LimitReached(_)) => {
-                    first_error.get_or_insert(e);
-                    finished = true;
-                }
-                Err(e) => {
-                    first_error.get_or_insert(e);
-                }
+    }
+}
+
+/// Up to `size` full combinations in order of their bound, each below `cutoff`, expanding
+/// partial choices on the way. Partial choices at or above the cutoff stay in the heap:
+/// they are the proof's open floor.
+fn next_batch(
+    heap: &mut BinaryHeap<Partial>,
+    bounds: &ChoiceBounds,
+    cutoff: Option<usize>,
+    size: usize,
+) -> Vec<Partial> {
+    let n = bounds.candidates.len();
+    let mut batch = Vec::new();
+    let mut scratch = BinaryHeap::new();
+    while batch.len() < size {
+        match heap.peek() {
+            Some(top) if cutoff.is_none_or(|c| top.bound < c) => {}
+            _ => break,
+        }
+        let top = heap.pop().expect("peeked");
+        if top.choice.len() == n {
+            batch.push(top);
+            continue;
+        }
+        let r = top.choice.len();
+        for c in 0..bounds.candidates[r].len() {
+            if let Some(bound) = bounds.extend(&top.choice, top.bound, c, &mut scratch) {
+                let mut choice = top.choice.clone();
+                choice.push(c as u8);
+                heap.push(Partial { bound, choice });
             }
         }
     }
-    let exhausted = heap.is_empty() || best.as_ref().is_some_and(|b| heap.peek().is_some_and(|t| t.bound >= b.0));
-    match best {
-        Some((makespan, _, choice, coordination)) => {
-            let all_exact = stats.solvers_used.iter().all(|s| s.starts_with("exact"));
-            let global_bound = lower_bound.unwrap_or(0);
-            stats.proven_optimal = makespan <= global_bound || (all_exact && exhausted && first_error.is_none());
-            stats.lower_bound = if stats.proven_optimal { makespan } else { global_bound.min(makespan) };
-            stats.pruned = (stats.total - stats.evaluated as f64).max(0.0);
-            Ok(CombinationResult { choice: choice.into_iter().map(usize::from).collect(), coordination, stats })
-        }
-        None => Err(first_error.unwrap_or_else(|| explain_infeasible(candidates, &pairs, &options.names))),
-    }
+    batch
 }
 
 fn robot_name(names: &[String], r: usize) -> String {
@@ -297,12 +377,13 @@ fn robot_name(names: &[String], r: usize) -> String {
 
 /// Why no combination can be coordinated: a pair of robots that fails on every pair of
 /// their candidates, with the facts that hold for all of those candidates.
-fn explain_infeasible(candidates: &[Vec<Path>], pairs: &FxHashMap<PairKey, Option<usize>>, names: &[String]) -> Error {
+fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[String]) -> Error {
     let n = candidates.len();
     for a in 0..n {
         for b in a + 1..n {
-            let all_fail = (0..candidates[a].len())
-                .all(|ca| (0..candidates[b].len()).all(|cb| matches!(pairs.get(&(a, ca, b, cb)), Some(None))));
+            let all_fail = (0..candidates[a].len()).all(|ca| {
+                (0..candidates[b].len()).all(|cb| tables.get(&(a, ca, b, cb)).is_some_and(|t| t.makespan().is_none()))
+            });
             if !all_fail {
                 continue;
             }

@@ -6,6 +6,8 @@
 
 pub mod alternatives;
 pub mod astar;
+pub mod bottleneck;
+pub mod combination_bounds;
 pub mod combinations;
 pub mod components;
 pub mod error;
@@ -21,6 +23,7 @@ pub use error::{Error, Result};
 pub use grid::{Cell, CellIndex, Grid};
 pub use transform::WorldTransform;
 pub mod convexify;
+pub mod pair_distance;
 pub mod projection;
 pub mod schedule;
 pub mod solver;

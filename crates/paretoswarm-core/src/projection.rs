@@ -228,6 +228,16 @@ impl Projections {
         Projections::from_pairs(robots.iter().map(|&r| self.lens[r]).collect(), pairs)
     }
 
+    /// Positions in `pairs` of the pairs with both robots in `robots` (sorted), in the
+    /// order [`Projections::subset`] keeps them.
+    pub fn pair_indices_within(&self, robots: &[usize]) -> Vec<usize> {
+        let mut inside = vec![false; self.robots()];
+        for &r in robots {
+            inside[r] = true;
+        }
+        (0..self.pairs.len()).filter(|&k| inside[self.pairs[k].0 .0] && inside[self.pairs[k].0 .1]).collect()
+    }
+
     /// The same projections with every pair space replaced by `f(space)`.
     pub fn map_pairs(&self, f: impl Fn(&PairSpace) -> PairSpace) -> Projections {
         let pairs = self.pairs.iter().map(|(k, s)| (*k, f(s))).collect();

@@ -4,7 +4,7 @@
 use std::collections::{HashMap, VecDeque};
 
 use paretoswarm_core::projection::Projections;
-use paretoswarm_core::solver::exact::solve_exact;
+use paretoswarm_core::solver::exact::{solve_exact, solve_exact_below, Bounded, Bounds};
 use paretoswarm_core::solver::greedy::solve_greedy;
 use paretoswarm_core::solver::{SolveOptions, StepRule};
 use paretoswarm_core::Error;
@@ -134,10 +134,17 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
         let proj = Projections::build(&paths);
         let options = SolveOptions { rule, ..SolveOptions::default() };
         let want = bfs_makespan(&paths, rule);
-        match (solve_exact(&proj, &options), want) {
+        match (solve_exact(&paths, &options), want) {
             (Ok(c), Some(t)) => {
                 check_coordination(&paths, &c.states, rule);
                 assert_eq!(c.makespan(), t, "exact is not optimal on {paths:?}");
+                let bounds = Bounds::new(&paths, &proj, rule);
+                let at = solve_exact_below(&proj, &bounds, &options, Some(t as u32)).unwrap();
+                assert!(matches!(at, Bounded::NotBelow { .. }), "a makespan below the optimum {t} on {paths:?}");
+                match solve_exact_below(&proj, &bounds, &options, Some(t as u32 + 1)).unwrap() {
+                    Bounded::Found(c) => assert_eq!(c.makespan(), t, "the cutoff changed the optimum on {paths:?}"),
+                    other => panic!("the cutoff lost the optimum {t}: {other:?} on {paths:?}"),
+                }
                 solved += 1;
             }
             (Err(Error::NoSolution(_)), None) => {}

@@ -123,7 +123,7 @@ impl PyGrid {
     /// paths as cell lists. Time limit in seconds.
     // Python keyword arguments, each one option: a struct would only move them around.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=200_000))]
+    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=20_000))]
     fn coordinate(
         &self,
         py: Python<'_>,
@@ -151,6 +151,7 @@ impl PyGrid {
             solve: core::solver::SolveOptions { rule, deadline, ..core::solver::SolveOptions::default() },
             auto_budget,
             names,
+            ..core::combinations::PlanOptions::default()
         };
         let result =
             detached(py, || core::combinations::plan_combinations(&flat, &options))?.map_err(|e| to_py_err(py, e))?;
@@ -176,6 +177,7 @@ impl PyGrid {
             pair_searches: s.pair_searches,
             lower_bound_all_combinations: s.lower_bound,
             proven_optimal: s.proven_optimal,
+            first_plan_s: s.first_plan_s,
         })
     }
 }
@@ -203,6 +205,8 @@ struct PlanOutput {
     pair_searches: u64,
     lower_bound_all_combinations: usize,
     proven_optimal: bool,
+    /// Seconds from the start of the combination search to its first plan.
+    first_plan_s: f64,
 }
 
 fn solver_kind(name: &str) -> Result<core::combinations::SolverKind, core::Error> {

@@ -1,38 +1,118 @@
 //! `exact`: A* over the coordination space (seed §3.3, "we can first start by reusing
-//! [A*]"), with unit step cost and heuristic max_r(remaining_r), so the coordination it
-//! returns has the minimal makespan for the given paths. Robots may also back up along
-//! their path (index −1), so it is optimal over all coordinations of the model, not only
-//! monotone ones. Ties are broken towards a lower sum of arrival times: the secondary cost
-//! counts, per step, the robots not yet at their end, with Σ_r remaining_r as its heuristic.
+//! [A*]") with unit step cost, so the coordination it returns has the minimal makespan for
+//! the given paths. Robots may also back up along their path (index −1), so it is optimal
+//! over all coordinations of the model, not only monotone ones. Ties are broken towards a
+//! lower sum of arrival times: among states of equal f the deepest is expanded first (the
+//! search dives to a goal instead of widening a plateau of equal makespan), then the one
+//! with the lowest bound of Σ arrival times; the plan is then [`compact`]ed, which pulls
+//! every robot's moves as early as the others allow. The SOC is low, not proven minimal.
+//!
+//! The heuristic is the largest exact two-robot cost-to-go over the conflicting pairs
+//! ([`PairDistance`]), never below max_r remaining_r: admissible and consistent, exact for
+//! two robots, and it cuts every state from which some pair is already deadlocked.
+//! Successors are enumerated robot by robot; a partial move that collides with a robot
+//! already moved, or whose heuristic already exceeds the cutoff, prunes all its
+//! completions, so the 3^n successors of a state are rarely all generated. States live in
+//! one flat arena with a hash table of indices into it.
 //!
 //! Robots that never meet, directly or through others, are solved as separate groups.
-//! Successors are enumerated robot by robot, each move checked against the robots already
-//! moved, so a blocked partial move prunes all its completions.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::hash::{BuildHasher, Hash};
+use std::sync::Arc;
 use std::time::Instant;
 
-use rustc_hash::FxHashMap;
+use hashbrown::HashTable;
+use rustc_hash::FxBuildHasher;
 
+use super::compact::compact;
 use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats, StepRule};
+use crate::astar::Path;
+use crate::bottleneck::{Bottlenecks, Scratch};
 use crate::error::{Error, Result};
+use crate::pair_distance::{PairDistance, UNREACHABLE};
 use crate::projection::Projections;
 
-/// Minimal-makespan coordination of all robots of `proj`.
-pub fn solve_exact(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {
+/// The cost-to-go table of every pair of a [`Projections`], in the order of its `pairs`.
+pub type PairDistances = Vec<Arc<PairDistance>>;
+
+/// The cost-to-go tables of every pair of `proj`.
+pub fn pair_distances(proj: &Projections, rule: StepRule) -> PairDistances {
+    proj.pairs.iter().map(|(_, space)| Arc::new(PairDistance::new(space, rule))).collect()
+}
+
+/// What the heuristic reads: the pair tables (aligned with the projections' pairs) and
+/// the cells three or more robots must pass.
+#[derive(Debug, Clone)]
+pub struct Bounds {
+    pub pairs: PairDistances,
+    pub cells: Bottlenecks,
+}
+
+impl Bounds {
+    /// Pair tables and bottlenecks of `paths`, whose projections are `proj`.
+    pub fn new(paths: &[Path], proj: &Projections, rule: StepRule) -> Bounds {
+        Bounds { pairs: pair_distances(proj, rule), cells: Bottlenecks::new(paths) }
+    }
+}
+
+/// Minimal-makespan coordination of `paths`.
+pub fn solve_exact(paths: &[Path], options: &SolveOptions) -> Result<Coordination> {
+    let proj = Projections::build(paths);
+    let bounds = Bounds::new(paths, &proj, options.rule);
+    match solve_exact_below(&proj, &bounds, options, None)? {
+        Bounded::Found(c) => Ok(c),
+        Bounded::NotBelow { .. } => Err(Error::NoSolution("no coordination exists for these paths".into())),
+    }
+}
+
+/// The outcome of a search with a cutoff.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Bounded {
+    /// A minimal-makespan coordination, below the cutoff.
+    Found(Coordination),
+    /// Proof that no coordination has a makespan below the cutoff, after this many
+    /// expanded states.
+    NotBelow { expanded: u64 },
+}
+
+/// Minimal-makespan coordination with the given bounds; with a `cutoff`,
+/// [`Bounded::NotBelow`] when no coordination has a makespan below it (the search then
+/// stops early).
+pub fn solve_exact_below(
+    proj: &Projections,
+    bounds: &Bounds,
+    options: &SolveOptions,
+    cutoff: Option<u32>,
+) -> Result<Bounded> {
     check_endpoints(proj)?;
+    check_pairs(proj, &bounds.pairs)?;
     let mut parts = Vec::new();
+    let mut expanded = 0;
     for group in proj.independent_groups() {
         let sub = proj.subset(&group);
         let c = if group.len() == 1 {
             Coordination { states: straight(&sub.lens), stats: SolveStats::default() }
         } else {
-            astar(&sub, options)?
+            let sub_bounds = Bounds {
+                pairs: proj.pair_indices_within(&group).into_iter().map(|k| bounds.pairs[k].clone()).collect(),
+                cells: bounds.cells.subset(&group),
+            };
+            match astar(&sub, &sub_bounds, options, cutoff)? {
+                Bounded::Found(c) => c,
+                Bounded::NotBelow { expanded: e } => return Ok(Bounded::NotBelow { expanded: expanded + e }),
+            }
         };
+        expanded += c.stats.expanded;
+        if cutoff.is_some_and(|cut| c.makespan() >= cut as usize) {
+            return Ok(Bounded::NotBelow { expanded });
+        }
         parts.push((group, c));
     }
-    Ok(merge_groups(proj.robots(), parts, "exact"))
+    let mut c = merge_groups(proj.robots(), parts, "exact");
+    compact(proj, &mut c.states, options.rule);
+    Ok(Bounded::Found(c))
 }
 
 /// Error when the start or the goal state itself is blocked.
@@ -48,6 +128,16 @@ pub(crate) fn check_endpoints(proj: &Projections) -> Result<()> {
     Ok(())
 }
 
+/// Error when some pair cannot be coordinated even on its own.
+fn check_pairs(proj: &Projections, dist: &PairDistances) -> Result<()> {
+    match proj.pairs.iter().zip(dist).find(|(_, d)| d.makespan().is_none()) {
+        Some((((a, b), _), _)) => Err(Error::NoSolution(format!(
+            "robots #{a} and #{b} cannot pass each other on these paths, whatever their timing"
+        ))),
+        None => Ok(()),
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 struct Open {
     f: u32,
@@ -57,10 +147,10 @@ struct Open {
 }
 
 impl Ord for Open {
-    /// Max-heap order: lowest makespan bound, then lowest arrival-sum bound, then deepest,
+    /// Max-heap order: lowest makespan bound, then deepest, then lowest arrival-sum bound,
     /// then first generated.
     fn cmp(&self, o: &Self) -> Ordering {
-        o.f.cmp(&self.f).then(o.f2.cmp(&self.f2)).then(self.g.cmp(&o.g)).then(o.id.cmp(&self.id))
+        o.f.cmp(&self.f).then(self.g.cmp(&o.g)).then(o.f2.cmp(&self.f2)).then(o.id.cmp(&self.id))
     }
 }
 impl PartialOrd for Open {
@@ -69,69 +159,232 @@ impl PartialOrd for Open {
     }
 }
 
-struct Node {
-    state: Box<[u32]>,
-    g: u32,
-    g2: u32,
-    parent: u32,
-    closed: bool,
+/// Every state met so far, `n` indices each, with its costs and parent, and a hash table
+/// from state to its position.
+struct Arena {
+    n: usize,
+    states: Vec<u32>,
+    g: Vec<u32>,
+    g2: Vec<u32>,
+    parent: Vec<u32>,
+    closed: Vec<bool>,
+    index: HashTable<u32>,
+    hasher: FxBuildHasher,
 }
 
-fn heuristics(state: &[u32], goal: &[u32]) -> (u32, u32) {
-    state.iter().zip(goal).fold((0, 0), |(m, s), (&x, &e)| (m.max(e - x), s + (e - x)))
+impl Arena {
+    fn new(n: usize) -> Arena {
+        Arena {
+            n,
+            states: Vec::new(),
+            g: Vec::new(),
+            g2: Vec::new(),
+            parent: Vec::new(),
+            closed: Vec::new(),
+            index: HashTable::new(),
+            hasher: FxBuildHasher,
+        }
+    }
+
+    fn state(&self, id: u32) -> &[u32] {
+        let at = id as usize * self.n;
+        &self.states[at..at + self.n]
+    }
+
+    fn hash(&self, state: &[u32]) -> u64 {
+        let mut h = self.hasher.build_hasher();
+        state.hash(&mut h);
+        std::hash::Hasher::finish(&h)
+    }
+
+    fn find(&self, state: &[u32]) -> Option<u32> {
+        let hash = self.hash(state);
+        self.index.find(hash, |&id| self.state(id) == state).copied()
+    }
+
+    fn insert(&mut self, state: &[u32], g: u32, g2: u32, parent: u32) -> u32 {
+        let id = self.g.len() as u32;
+        self.states.extend_from_slice(state);
+        self.g.push(g);
+        self.g2.push(g2);
+        self.parent.push(parent);
+        self.closed.push(false);
+        let hash = self.hash(state);
+        let n = self.n;
+        let states = &self.states;
+        let hasher = &self.hasher;
+        self.index.insert_unique(hash, id, |&k| {
+            let at = k as usize * n;
+            let mut h = hasher.build_hasher();
+            states[at..at + n].hash(&mut h);
+            std::hash::Hasher::finish(&h)
+        });
+        id
+    }
+
+    fn trace(&self, mut id: u32) -> Vec<Vec<u32>> {
+        let mut out = vec![self.state(id).to_vec()];
+        while self.parent[id as usize] != u32::MAX {
+            id = self.parent[id as usize];
+            out.push(self.state(id).to_vec());
+        }
+        out.reverse();
+        out
+    }
 }
 
-fn astar(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {
-    let goal = proj.goal();
-    let n = proj.robots();
-    let start: Box<[u32]> = vec![0; n].into();
-    let mut nodes: Vec<Node> = Vec::new();
-    let mut index: FxHashMap<Box<[u32]>, u32> = FxHashMap::default();
-    let mut open = BinaryHeap::new();
-    let (h, h2) = heuristics(&start, &goal);
-    index.insert(start.clone(), 0);
-    nodes.push(Node { state: start, g: 0, g2: 0, parent: u32::MAX, closed: false });
-    open.push(Open { f: h, f2: h2, g: 0, id: 0 });
-    let mut stats = SolveStats { solver: "exact", groups: 1, ..SolveStats::default() };
-    let mut successors = Vec::new();
-    let mut scratch = vec![0u32; n];
-    while let Some(top) = open.pop() {
-        let id = top.id as usize;
-        if nodes[id].closed || top.g != nodes[id].g {
-            continue;
-        }
-        nodes[id].closed = true;
-        stats.expanded += 1;
-        if *nodes[id].state == *goal {
-            return Ok(Coordination { states: trace(&nodes, id), stats });
-        }
-        check_limits(&stats, options)?;
-        let state = nodes[id].state.clone();
-        let (g, g2) = (nodes[id].g + 1, nodes[id].g2 + state.iter().zip(&goal).filter(|(x, e)| x != e).count() as u32);
-        successors.clear();
-        enumerate(proj, &state, options.rule, 0, &mut scratch, &mut successors);
-        for next in successors.drain(..) {
-            stats.generated += 1;
-            let (h, h2) = heuristics(&next, &goal);
-            match index.get(&next) {
-                Some(&k) => {
-                    let node = &mut nodes[k as usize];
-                    if node.closed || (node.g, node.g2) <= (g, g2) {
-                        continue;
-                    }
-                    node.g = g;
-                    node.g2 = g2;
-                    node.parent = id as u32;
-                    open.push(Open { f: g + h, f2: g2 + h2, g, id: k });
-                }
-                None => {
-                    let k = nodes.len() as u32;
-                    index.insert(next.clone(), k);
-                    nodes.push(Node { state: next, g, g2, parent: id as u32, closed: false });
-                    open.push(Open { f: g + h, f2: g2 + h2, g, id: k });
+/// Successor enumeration of one search, with its reusable buffers.
+struct Expansion<'a> {
+    proj: &'a Projections,
+    dist: &'a PairDistances,
+    cells: &'a Bottlenecks,
+    goal: Vec<u32>,
+    rule: StepRule,
+    scratch: Scratch,
+    next: Vec<u32>,
+    /// Successors found, `n` indices each, and their heuristic values.
+    found: Vec<u32>,
+    found_h: Vec<u32>,
+    /// Least heuristic value of the successors left out for exceeding the target.
+    above: u32,
+}
+
+impl Expansion<'_> {
+    /// Heuristic of a full state: the largest of remaining_r, the pair tables and the
+    /// bottleneck queues.
+    fn h(&mut self, x: &[u32]) -> u32 {
+        let own = x.iter().zip(&self.goal).map(|(&x, &e)| e - x).max().unwrap_or(0);
+        let pairs = self.proj.pairs.iter().zip(self.dist).fold(own, |h, (((a, b), _), d)| h.max(d.get(x[*a], x[*b])));
+        self.cells.bound(x, pairs, &mut self.scratch)
+    }
+
+    /// The free successors of `state` (other than itself) whose heuristic is exactly
+    /// `target`, into `found`; `above` becomes a lower bound of the heuristic of those
+    /// above the target (partial expansion, Yoshizumi et al. 2000: a state is expanded
+    /// once per f-value of its successors, and only those successors are generated).
+    fn successors(&mut self, state: &[u32], target: u32) {
+        self.found.clear();
+        self.found_h.clear();
+        self.above = UNREACHABLE;
+        self.descend(state, 0, 0, target);
+    }
+
+    fn descend(&mut self, state: &[u32], r: usize, h: u32, target: u32) {
+        if r == state.len() {
+            if self.next != state {
+                let h = self.cells.bound(&self.next, h, &mut self.scratch);
+                if h == target {
+                    self.found.extend_from_slice(&self.next);
+                    self.found_h.push(h);
+                } else if h > target {
+                    self.above = self.above.min(h);
                 }
             }
+            return;
         }
+        let x = state[r];
+        for y in [x + 1, x, x.wrapping_sub(1)] {
+            if y >= self.proj.lens[r] {
+                continue;
+            }
+            let mut hr = h.max(self.goal[r] - y);
+            self.next[r] = y;
+            let mut free = hr <= target;
+            for &(s, pair) in self.proj.partners[r].iter().take_while(|(s, _)| *s < r) {
+                if !free {
+                    break;
+                }
+                if !step_free(self.proj, pair, r, (x, y), (state[s], self.next[s]), self.rule) {
+                    hr = UNREACHABLE;
+                    break;
+                }
+                hr = hr.max(self.dist[pair].get(self.next[s], y));
+                free = hr <= target;
+            }
+            if free {
+                self.descend(state, r + 1, hr, target);
+            } else if hr != UNREACHABLE {
+                self.above = self.above.min(hr);
+            }
+        }
+    }
+}
+
+fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Option<u32>) -> Result<Bounded> {
+    let n = proj.robots();
+    let mut ex = Expansion {
+        proj,
+        dist: &bounds.pairs,
+        cells: &bounds.cells,
+        goal: proj.goal(),
+        rule: options.rule,
+        scratch: Scratch::default(),
+        next: vec![0; n],
+        found: Vec::new(),
+        found_h: Vec::new(),
+        above: UNREACHABLE,
+    };
+    let goal = ex.goal.clone();
+    let remaining_sum = |x: &[u32]| x.iter().zip(&goal).map(|(&x, &e)| e - x).sum::<u32>();
+    let cutoff = cutoff.unwrap_or(UNREACHABLE);
+    let mut arena = Arena::new(n);
+    let start = vec![0u32; n];
+    let h0 = ex.h(&start);
+    arena.insert(&start, 0, 0, u32::MAX);
+    let mut open = BinaryHeap::from([Open { f: h0, f2: remaining_sum(&start), g: 0, id: 0 }]);
+    // The f-value each state is queued with (partial expansion re-queues it higher).
+    let mut queued_f = vec![h0];
+    let mut stats = SolveStats { solver: "exact", groups: 1, ..SolveStats::default() };
+    let mut state = vec![0u32; n];
+    while let Some(top) = open.pop() {
+        let id = top.id as usize;
+        if top.f != queued_f[id] || top.g != arena.g[id] {
+            continue;
+        }
+        if top.f >= cutoff {
+            return Ok(Bounded::NotBelow { expanded: stats.expanded });
+        }
+        arena.closed[id] = true;
+        stats.expanded += 1;
+        state.copy_from_slice(arena.state(top.id));
+        if state == goal {
+            return Ok(Bounded::Found(Coordination { states: arena.trace(top.id), stats }));
+        }
+        check_limits(&stats, options)?;
+        let g = arena.g[id] + 1;
+        let g2 = arena.g2[id] + state.iter().zip(&goal).filter(|(x, e)| x != e).count() as u32;
+        ex.successors(&state, top.f - g);
+        if ex.above != UNREACHABLE {
+            queued_f[id] = g + ex.above;
+            open.push(Open { f: g + ex.above, ..top });
+        } else {
+            queued_f[id] = UNREACHABLE;
+        }
+        for (succ, &h) in ex.found.chunks_exact(n).zip(&ex.found_h) {
+            stats.generated += 1;
+            let f2 = g2 + remaining_sum(succ);
+            let k = match arena.find(succ) {
+                Some(k) => {
+                    let k_ = k as usize;
+                    if arena.closed[k_] || (arena.g[k_], arena.g2[k_]) <= (g, g2) {
+                        continue;
+                    }
+                    arena.g[k_] = g;
+                    arena.g2[k_] = g2;
+                    arena.parent[k_] = top.id;
+                    queued_f[k_] = g + h;
+                    k
+                }
+                None => {
+                    queued_f.push(g + h);
+                    arena.insert(succ, g, g2, top.id)
+                }
+            };
+            open.push(Open { f: g + h, f2, g, id: k });
+        }
+    }
+    if cutoff != UNREACHABLE {
+        return Ok(Bounded::NotBelow { expanded: stats.expanded });
     }
     Err(Error::NoSolution("no coordination exists for these paths: the robots block each other".into()))
 }
@@ -148,38 +401,4 @@ pub(crate) fn check_limits(stats: &SolveStats, options: &SolveOptions) -> Result
         }
     }
     Ok(())
-}
-
-/// All free successor states of `state` (robot by robot, moves +1, 0, −1), except `state`.
-fn enumerate(proj: &Projections, state: &[u32], rule: StepRule, r: usize, next: &mut [u32], out: &mut Vec<Box<[u32]>>) {
-    if r == state.len() {
-        if next != state {
-            out.push(next.into());
-        }
-        return;
-    }
-    let x = state[r];
-    for y in [x + 1, x, x.wrapping_sub(1)] {
-        if y >= proj.lens[r] {
-            continue;
-        }
-        next[r] = y;
-        let free = proj.partners[r]
-            .iter()
-            .take_while(|(s, _)| *s < r)
-            .all(|&(s, pair)| step_free(proj, pair, r, (x, y), (state[s], next[s]), rule));
-        if free {
-            enumerate(proj, state, rule, r + 1, next, out);
-        }
-    }
-}
-
-fn trace(nodes: &[Node], mut id: usize) -> Vec<Vec<u32>> {
-    let mut states = vec![nodes[id].state.to_vec()];
-    while nodes[id].parent != u32::MAX {
-        id = nodes[id].parent as usize;
-        states.push(nodes[id].state.to_vec());
-    }
-    states.reverse();
-    states
 }

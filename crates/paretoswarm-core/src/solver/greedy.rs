@@ -9,6 +9,7 @@
 
 use rustc_hash::FxHashSet;
 
+use super::compact::compact;
 use super::exact::{check_endpoints, check_limits};
 use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats, StepRule};
 use crate::convexify::lower_convexify;
@@ -33,7 +34,9 @@ pub fn solve_greedy(proj: &Projections, options: &SolveOptions) -> Result<Coordi
         };
         parts.push((group, c));
     }
-    Ok(merge_groups(proj.robots(), parts, "lg2"))
+    let mut c = merge_groups(proj.robots(), parts, "lg2");
+    compact(proj, &mut c.states, options.rule);
+    Ok(c)
 }
 
 fn greedy(raw: &Projections, convex: &Projections, options: &SolveOptions) -> Result<Coordination> {

@@ -6,6 +6,7 @@
 //! when no two robots exchange cells (swap conflict) and, with [`StepRule::Strict`], when no
 //! robot enters a cell another robot is leaving (following conflict).
 
+pub mod compact;
 pub mod exact;
 pub mod greedy;
 
