@@ -106,7 +106,7 @@ def small_scenarios(draw):
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_scenarios(), st.sampled_from(["exact", "lg2", "auto"]))
+@given(small_scenarios(), st.sampled_from(["exact", "lg", "lg2", "auto"]))
 def test_every_plan_any_solver_returns_validates(sc, solver):
     if sc is None:
         return

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -76,7 +77,7 @@ def candidate_paths(
     return CandidatePaths(scenario, found, k, p, h)
 
 
-SOLVERS = ("auto", "exact", "lg2")
+SOLVERS = ("auto", "exact", "lg", "lg2")
 
 
 def plan(
@@ -87,11 +88,16 @@ def plan(
     heuristic: str | None = None,
     strict: bool | None = None,
     time_limit: float | None = None,
+    progress: Callable[[str, int, int | None, float], bool] | None = None,
 ) -> Plan:
     """Plan a coordination for ``scenario``: candidate paths per robot, then the best
     combination by branch and bound, each coordinated by ``solver`` (``auto``, ``exact``,
-    ``lg2``). Options default to the scenario's. The returned plan has passed the
-    independent validator. ``time_limit`` is in seconds."""
+    ``lg``, ``lg2``). Options default to the scenario's. The returned plan has passed the
+    independent validator. ``time_limit`` is in seconds.
+
+    ``progress(phase, combinations_evaluated, best_makespan_or_None, elapsed_s)`` is called
+    about every 0.1 s during a long search; returning True stops it with the best plan so
+    far (as the time limit does)."""
     opts = scenario.planner
     solver = solver or opts.solver
     if solver not in SOLVERS:
@@ -108,6 +114,7 @@ def plan(
         solver=solver,
         strict=model == "strict",
         time_limit=opts.time_limit if time_limit is None else time_limit,
+        progress=progress,
     )
     elapsed = time.perf_counter() - started
     robots = []

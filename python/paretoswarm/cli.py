@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import json
 import sys
+from contextlib import contextmanager
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from .api import CandidatePaths, candidate_paths
@@ -44,6 +46,7 @@ class HeuristicName(StrEnum):
 class SolverName(StrEnum):
     auto = "auto"
     exact = "exact"
+    lg = "lg"
     lg2 = "lg2"
 
 
@@ -94,6 +97,22 @@ def _plan_table(p: Plan) -> Table:
     return table
 
 
+@contextmanager
+def _planning_display():
+    """A spinner with the elapsed time on stderr; yields the progress callback of
+    `paretoswarm.plan` that shows the search's phase, combinations and best makespan."""
+    columns = (SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn())
+    with Progress(*columns, console=err, transient=True) as display:
+        task = display.add_task("planning: candidate paths")
+
+        def show(phase: str, evaluated: int, best: int | None, elapsed: float) -> bool:
+            best_text = f"best makespan {best}" if best is not None else "no plan yet"
+            display.update(task, description=f"planning: {phase}, {evaluated} combinations, {best_text}")
+            return False
+
+        yield show
+
+
 @app.command()
 def plan(
     scenario: Annotated[Path | None, typer.Argument(metavar="SCENARIO", help="scenario YAML file")] = None,
@@ -117,7 +136,7 @@ def plan(
         sc = scenario_from_movingai(map_file, scen, agents)
     else:
         raise typer.BadParameter("give a SCENARIO, or --map and --scen")
-    with err.status("planning..."):
+    with _planning_display() as show:
         p = make_plan(
             sc,
             solver=solver.value if solver else None,
@@ -125,6 +144,7 @@ def plan(
             penalty=penalty,
             strict=strict or None,
             time_limit=time_limit,
+            progress=show,
         )
     out.print(_plan_table(p))
     p.save(output)

@@ -87,6 +87,9 @@ impl Bottlenecks {
     /// only cells whose robots all belong to `robots` are kept (a cell shared by robots of
     /// two groups cannot exist: sharing a cell puts them in one group).
     pub fn subset(&self, robots: &[usize]) -> Bottlenecks {
+        if self.cells.is_empty() {
+            return Bottlenecks::default();
+        }
         let position = |r: u32| robots.binary_search(&(r as usize)).ok();
         let cells = self
             .cells

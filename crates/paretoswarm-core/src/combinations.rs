@@ -13,6 +13,8 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -25,6 +27,7 @@ use crate::projection::Projections;
 use crate::schedule::costs;
 use crate::solver::exact::{solve_exact_below, Bounded, Bounds};
 use crate::solver::greedy::solve_greedy;
+use crate::solver::left_greedy::solve_left_greedy;
 use crate::solver::{Coordination, SolveOptions};
 
 /// Which coordination solver evaluates the combinations.
@@ -32,13 +35,38 @@ use crate::solver::{Coordination, SolveOptions};
 pub enum SolverKind {
     /// A* over the coordination space: minimal makespan, proven over all combinations.
     Exact,
+    /// Left greedy guided by the critical events of a monotone reference: monotone,
+    /// Pareto-optimal in two dimensions, not always of minimal makespan.
+    Lg,
     /// Greedy with backtracking out of pockets: fast, monotone, not always minimal.
     Lg2,
-    /// An `lg2` phase, then an `exact` phase within `auto_budget` expansions per
+    /// An `lg2` phase, then an `exact` phase within `auto_budget` units of work per
     /// combination (and five times that in all); `exact` without the budgets when neither
     /// found a plan.
     #[default]
     Auto,
+}
+
+/// A snapshot of a running combination search, for progress displays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// "lg2", "lg", "exact" or "exact (budget)".
+    pub phase: &'static str,
+    pub evaluated: u64,
+    /// Makespan of the best plan so far.
+    pub best: Option<usize>,
+    pub elapsed_s: f64,
+}
+
+/// Called with a [`Progress`] about every 0.1 s; returning true stops the search (it then
+/// ends as at its deadline).
+#[derive(Clone)]
+pub struct ProgressSink(pub Arc<dyn Fn(&Progress) -> bool + Send + Sync>);
+
+impl std::fmt::Debug for ProgressSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ProgressSink")
+    }
 }
 
 /// Options of [`plan_combinations`].
@@ -46,13 +74,14 @@ pub enum SolverKind {
 pub struct PlanOptions {
     pub solver: SolverKind,
     pub solve: SolveOptions,
-    /// Expansions the exact phase of `auto` allows per combination; five times as many
-    /// over all its combinations.
+    /// Work the exact phase of `auto` allows per combination (five times as much over all
+    /// its combinations), and a tenth of it the greedy steps of a greedy phase.
     pub auto_budget: u64,
     /// A greedy phase ends after this many evaluated combinations without a better plan.
     pub greedy_patience: u64,
     /// Robot names, for error messages.
     pub names: Vec<String>,
+    pub progress: Option<ProgressSink>,
 }
 
 impl Default for PlanOptions {
@@ -60,9 +89,10 @@ impl Default for PlanOptions {
         PlanOptions {
             solver: SolverKind::Auto,
             solve: SolveOptions::default(),
-            auto_budget: 20_000,
+            auto_budget: 1_000_000,
             greedy_patience: 256,
             names: Vec::new(),
+            progress: None,
         }
     }
 }
@@ -104,14 +134,25 @@ pub fn solve_paths(paths: &[Path], options: &PlanOptions) -> Result<Coordination
 
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct Partial {
+    /// Heap order, lowest first: (bound, robots left) for a best-first phase, (robots
+    /// left, bound) for a depth-first one.
+    key: (usize, usize),
     bound: usize,
     choice: Vec<u8>,
 }
 
+impl Partial {
+    fn new(bound: usize, choice: Vec<u8>, robots: usize, depth_first: bool) -> Partial {
+        let left = robots - choice.len();
+        let key = if depth_first { (left, bound) } else { (bound, left) };
+        Partial { key, bound, choice }
+    }
+}
+
 impl Ord for Partial {
-    /// Max-heap: lowest bound first, then the most robots chosen, then lexicographic choice.
+    /// Max-heap: lowest key first, then lexicographic choice.
     fn cmp(&self, o: &Self) -> Ordering {
-        o.bound.cmp(&self.bound).then(self.choice.len().cmp(&o.choice.len())).then(o.choice.cmp(&self.choice))
+        o.key.cmp(&self.key).then(o.choice.cmp(&self.choice))
     }
 }
 impl PartialOrd for Partial {
@@ -123,18 +164,25 @@ impl PartialOrd for Partial {
 /// One pass of the branch and bound with one solver.
 #[derive(Debug, Clone, Copy)]
 struct Phase {
-    greedy: bool,
-    /// Expansions allowed per combination (exact).
+    solver: PhaseSolver,
+    /// Work allowed per combination (see [`SolveOptions::max_work`]).
     budget: u64,
     /// End after this many evaluations without a better plan.
     patience: Option<u64>,
-    /// End after this many expansions over all combinations (once a plan is known).
+    /// End after this much work over all combinations (once a plan is known).
     total_budget: Option<u64>,
 }
 
 /// Combinations evaluated together, in parallel: a constant, so that the plan does not
 /// depend on the machine's core count.
 const BATCH: usize = 16;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PhaseSolver {
+    Exact,
+    Lg,
+    Lg2,
+}
 
 /// What evaluating one combination established.
 enum Outcome {
@@ -163,6 +211,9 @@ struct Search<'a> {
     best: Option<Best>,
     stats: CombinationStats,
     first_error: Option<Error>,
+    /// Set when the progress sink asked to stop; the solvers watch it.
+    cancelled: Arc<AtomicBool>,
+    last_report: Mutex<Instant>,
 }
 
 /// The best combination of candidate paths (one list per robot, each non-empty).
@@ -185,19 +236,23 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
             ..CombinationStats::default()
         },
         first_error: None,
+        cancelled: Arc::new(AtomicBool::new(false)),
+        last_report: Mutex::new(started),
     };
-    let greedy = Phase {
-        greedy: true,
-        budget: options.solve.max_expansions,
+    let greedy = |solver| Phase {
+        solver,
+        budget: options.solve.max_work.min(options.auto_budget / 10),
         patience: Some(options.greedy_patience),
         total_budget: None,
     };
-    let exact = Phase { greedy: false, budget: options.solve.max_expansions, patience: None, total_budget: None };
+    let exact =
+        Phase { solver: PhaseSolver::Exact, budget: options.solve.max_work, patience: None, total_budget: None };
     let floor = match options.solver {
         SolverKind::Exact => search.run(exact),
-        SolverKind::Lg2 => search.run(greedy),
+        SolverKind::Lg => search.run(greedy(PhaseSolver::Lg)),
+        SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
         SolverKind::Auto => {
-            let floor = search.run(greedy);
+            let floor = search.run(greedy(PhaseSolver::Lg2));
             let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
             if proven || search.out_of_time() {
                 floor
@@ -218,24 +273,49 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
 
 impl Search<'_> {
     fn out_of_time(&self) -> bool {
-        self.options.solve.deadline.is_some_and(|d| Instant::now() >= d)
+        self.cancelled.load(AtomicOrdering::Relaxed) || self.options.solve.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    fn report(&self, phase: Phase) {
+        let Some(sink) = &self.options.progress else { return };
+        let Ok(mut last) = self.last_report.lock() else { return };
+        if last.elapsed().as_secs_f64() < 0.1 {
+            return;
+        }
+        *last = Instant::now();
+        let progress = Progress {
+            phase: match phase.solver {
+                PhaseSolver::Lg => "lg",
+                PhaseSolver::Lg2 => "lg2",
+                PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
+                PhaseSolver::Exact => "exact",
+            },
+            evaluated: self.stats.evaluated,
+            best: self.best.as_ref().map(|b| b.makespan),
+            elapsed_s: self.started.elapsed().as_secs_f64(),
+        };
+        if (sink.0)(&progress) {
+            self.cancelled.store(true, AtomicOrdering::Relaxed);
+        }
     }
 
     /// Run one phase; returns the least makespan any combination may still have.
     fn run(&mut self, phase: Phase) -> usize {
-        let mut heap = BinaryHeap::from([Partial { bound: self.bounds.rest[0], choice: Vec::new() }]);
+        let n = self.candidates.len();
+        let depth_first = phase.solver != PhaseSolver::Exact;
+        let mut heap = BinaryHeap::from([Partial::new(self.bounds.rest[0], Vec::new(), n, depth_first)]);
         let mut floor = usize::MAX;
         let mut since_better = 0u64;
         let mut spent = 0u64;
         loop {
             let cutoff = self.best.as_ref().map(|b| b.makespan);
-            let batch = next_batch(&mut heap, &self.bounds, cutoff, BATCH);
+            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, self.options.solve.deadline);
+            spent += popped;
             if batch.is_empty() || (self.best.is_some() && self.out_of_time()) {
                 heap.extend(batch);
                 break;
             }
-            let outcomes: Vec<(u64, Outcome)> =
-                batch.par_iter().map(|p| self.evaluate(&p.choice, phase, cutoff)).collect();
+            let outcomes = self.evaluate_batch(&batch, phase, cutoff);
             let mut stop = false;
             for (p, (expanded, outcome)) in batch.into_iter().zip(outcomes) {
                 self.stats.evaluated += 1;
@@ -262,13 +342,36 @@ impl Search<'_> {
                     }
                 }
             }
+            self.report(phase);
             let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
             let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);
             if stop || patience_over || budget_over {
                 break;
             }
         }
-        floor.min(heap.peek().map_or(usize::MAX, |t| t.bound))
+        floor.min(heap.iter().map(|t| t.bound).min().unwrap_or(usize::MAX))
+    }
+
+    /// Evaluate `batch` in parallel. With a progress sink, the calling thread reports
+    /// while a helper thread waits for the pool.
+    fn evaluate_batch(&self, batch: &[Partial], phase: Phase, cutoff: Option<usize>) -> Vec<(u64, Outcome)> {
+        let all = || batch.par_iter().map(|p| self.evaluate(&p.choice, phase, cutoff)).collect::<Vec<_>>();
+        if self.options.progress.is_none() {
+            return all();
+        }
+        let caller = std::thread::current();
+        std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                let outcomes = all();
+                caller.unpark();
+                outcomes
+            });
+            while !worker.is_finished() {
+                std::thread::park_timeout(std::time::Duration::from_millis(100));
+                self.report(phase);
+            }
+            worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        })
     }
 
     /// Keep `c` when it beats the best plan; returns its makespan and whether it did.
@@ -289,14 +392,17 @@ impl Search<'_> {
         (k.makespan, better)
     }
 
-    /// Coordinate one combination; also returns the states it expanded.
+    /// Coordinate one combination; also returns the work it took.
     fn evaluate(&self, choice: &[u8], phase: Phase, cutoff: Option<usize>) -> (u64, Outcome) {
         let paths: Vec<Path> =
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
         let proj = Projections::build(&paths);
-        let solve = SolveOptions { max_expansions: phase.budget, ..self.options.solve };
-        let result = if phase.greedy {
+        let solve =
+            SolveOptions { max_work: phase.budget, cancel: Some(self.cancelled.clone()), ..self.options.solve.clone() };
+        let result = if phase.solver == PhaseSolver::Lg2 {
             solve_greedy(&proj, &solve).map(Bounded::Found)
+        } else if phase.solver == PhaseSolver::Lg {
+            solve_left_greedy(&proj, &solve).map(Bounded::Found)
         } else {
             let tables = self.tables;
             let bounds = Bounds {
@@ -312,15 +418,16 @@ impl Search<'_> {
         match result {
             Ok(Bounded::Found(c)) => {
                 let exact = c.stats.solver.starts_with("exact");
-                (c.stats.expanded, Outcome::Solved(c, exact))
+                (c.stats.expanded + c.stats.generated, Outcome::Solved(c, exact))
             }
-            Ok(Bounded::NotBelow { expanded }) => (expanded, Outcome::NoBetter),
+            Ok(Bounded::NotBelow { work }) => (work, Outcome::NoBetter),
             Err(e @ Error::LimitReached(_)) => (phase.budget, Outcome::Failed(e)),
             Err(e) => (0, Outcome::Failed(e)),
         }
     }
 
     fn finish(self, floor: usize) -> Result<CombinationResult> {
+        let out_of_time = self.out_of_time();
         let mut stats = self.stats;
         match self.best {
             Some(best) => {
@@ -330,6 +437,17 @@ impl Search<'_> {
                 let choice = best.choice.into_iter().map(usize::from).collect();
                 Ok(CombinationResult { choice, coordination: best.coordination, stats })
             }
+            None if out_of_time || matches!(self.first_error, Some(Error::LimitReached(_))) => {
+                let why = if self.cancelled.load(AtomicOrdering::Relaxed) {
+                    "stopped before a plan was found".to_string()
+                } else if out_of_time {
+                    "no plan found within the time limit".to_string()
+                } else {
+                    "no plan found within the work budget".to_string()
+                };
+                let last = self.first_error.map(|e| format!(" (last: {e})")).unwrap_or_default();
+                Err(Error::LimitReached(format!("{why}{last}")))
+            }
             None => Err(self
                 .first_error
                 .unwrap_or_else(|| explain_infeasible(self.candidates, self.tables, &self.options.names))),
@@ -337,24 +455,36 @@ impl Search<'_> {
     }
 }
 
-/// Up to `size` full combinations in order of their bound, each below `cutoff`, expanding
-/// partial choices on the way. Partial choices at or above the cutoff stay in the heap:
-/// they are the proof's open floor.
+/// Up to [`BATCH`] full combinations, each with a bound below `cutoff`, expanding partial
+/// choices on the way: best bound first, or (`depth_first`, for a greedy phase that wants
+/// a plan soon among hundreds of robots) the most robots chosen first. Partial choices
+/// at or above the cutoff stay in the heap: they are the proof's open floor. Also returns
+/// the partial choices popped (work), and stops early at the deadline.
 fn next_batch(
     heap: &mut BinaryHeap<Partial>,
     bounds: &ChoiceBounds,
     cutoff: Option<usize>,
-    size: usize,
-) -> Vec<Partial> {
+    depth_first: bool,
+    deadline: Option<Instant>,
+) -> (Vec<Partial>, u64) {
     let n = bounds.candidates.len();
     let mut batch = Vec::new();
     let mut scratch = BinaryHeap::new();
-    while batch.len() < size {
-        match heap.peek() {
-            Some(top) if cutoff.is_none_or(|c| top.bound < c) => {}
-            _ => break,
+    let mut popped = 0u64;
+    while batch.len() < BATCH {
+        let Some(top) = heap.pop() else { break };
+        if cutoff.is_some_and(|c| top.bound >= c) {
+            if depth_first {
+                continue; // cannot beat the best plan: dropped (a greedy phase proves nothing)
+            }
+            heap.push(top);
+            break;
         }
-        let top = heap.pop().expect("peeked");
+        popped += 1;
+        if popped % 1024 == 0 && deadline.is_some_and(|d| Instant::now() >= d) {
+            heap.push(top);
+            break;
+        }
         if top.choice.len() == n {
             batch.push(top);
             continue;
@@ -364,11 +494,11 @@ fn next_batch(
             if let Some(bound) = bounds.extend(&top.choice, top.bound, c, &mut scratch) {
                 let mut choice = top.choice.clone();
                 choice.push(c as u8);
-                heap.push(Partial { bound, choice });
+                heap.push(Partial::new(bound, choice, n, depth_first));
             }
         }
     }
-    batch
+    (batch, popped)
 }
 
 fn robot_name(names: &[String], r: usize) -> String {

@@ -10,9 +10,11 @@
 //!
 //! Memory stays pairwise and small: past the last conflict of either robot the two never
 //! meet again, so the value there is simply max(remaining_a, remaining_b); only the box
-//! from (0, 0) to the last conflict is stored, filled by a bucketed breadth-first search
-//! from its border and the goal (the step graph is undirected: a free step read backwards
-//! is a free step).
+//! from (0, 0) to the last conflict is stored, its border holding those trivial values.
+//! It is filled by Gauss–Seidel sweeps of the Bellman equation in alternating orders
+//! (sequential passes; the first already exact where the fastest way is monotone), with a
+//! breadth-first search as the fallback when the sweeps do not settle (the step graph is
+//! undirected: a free step read backwards is a free step).
 
 use crate::projection::PairSpace;
 use crate::solver::StepRule;
@@ -28,88 +30,63 @@ pub struct PairDistance {
     /// Rows 0..box_a and columns 0..box_b are stored; outside them the trivial value holds.
     box_a: u32,
     box_b: u32,
+    /// The box with a border of two states on each side: state (i, j) is at
+    /// (i + 2) * (box_b + 4) + j + 2. Inner border states inside the space hold their
+    /// trivial value; the others are blocked.
     table: Vec<u32>,
 }
-
-const MOVES: [(i64, i64); 8] = [(1, 1), (1, 0), (0, 1), (1, -1), (-1, 1), (0, -1), (-1, 0), (-1, -1)];
 
 impl PairDistance {
     /// Cost-to-go of `space` under `rule`.
     pub fn new(space: &PairSpace, rule: StepRule) -> PairDistance {
+        PairDistance::with_sweeps(space, rule, MAX_SWEEPS)
+    }
+
+    /// As [`PairDistance::new`], with at most `max_sweeps` sweeps before the breadth-first
+    /// search takes over (both are exact; the tests run each on its own).
+    fn with_sweeps(space: &PairSpace, rule: StepRule, max_sweeps: usize) -> PairDistance {
         let (len_a, len_b) = (space.len_a(), space.len_b());
         let (box_a, box_b) = conflict_box(space);
-        let mut d = PairDistance { len_a, len_b, box_a, box_b, table: vec![UNREACHABLE; (box_a * box_b) as usize] };
-        if d.table.is_empty() {
-            return d;
+        if box_a == 0 {
+            return PairDistance { len_a, len_b, box_a, box_b, table: Vec::new() };
         }
-        let blocked = dense_box(space, box_a, box_b);
-        let is_blocked = |i: u32, j: u32| i < box_a && j < box_b && blocked[(i * box_b + j) as usize];
-        let step_free = |(i, j): (u32, u32), (i2, j2): (u32, u32)| {
-            if i == i2 || j == j2 {
-                return true;
-            }
-            let (a_enters, b_enters) = (is_blocked(i2, j), is_blocked(i, j2));
-            match rule {
-                StepRule::Cell => !(a_enters && b_enters),
-                StepRule::Strict => !(a_enters || b_enters),
-            }
-        };
-        let mut buckets: Vec<Vec<u32>> = Vec::new();
-        let push = |buckets: &mut Vec<Vec<u32>>, dist: u32, at: u32| {
-            if buckets.len() <= dist as usize {
-                buckets.resize_with(dist as usize + 1, Vec::new);
-            }
-            buckets[dist as usize].push(at);
-        };
-        // Seeds: the goal when it lies in the box, and box states next to the trivial region.
-        for i in 0..box_a {
-            for j in 0..box_b {
-                if is_blocked(i, j) {
-                    continue;
-                }
-                let mut best = if (i, j) == (len_a - 1, len_b - 1) { 0 } else { UNREACHABLE };
-                if i + 1 == box_a || j + 1 == box_b {
-                    for v in neighbours(len_a, len_b, i, j) {
-                        if (v.0 >= box_a || v.1 >= box_b) && step_free((i, j), v) {
-                            best = best.min(1 + d.trivial(v.0, v.1));
-                        }
-                    }
-                }
-                if best != UNREACHABLE {
-                    d.table[(i * box_b + j) as usize] = best;
-                    push(&mut buckets, best, i * box_b + j);
-                }
+        let (rows, stride) = (box_a as usize + 4, box_b as usize + 4);
+        let at = |i: i64, j: i64| ((i + 2) as usize) * stride + (j + 2) as usize;
+        let in_space = |i: i64, j: i64| i >= 0 && j >= 0 && i < len_a as i64 && j < len_b as i64;
+        let trivial = |i: i64, j: i64| (len_a as i64 - 1 - i).max(len_b as i64 - 1 - j) as u32;
+        let mut blocked = vec![true; rows * stride];
+        let mut table = vec![UNREACHABLE; rows * stride];
+        let goal = (len_a as i64 - 1, len_b as i64 - 1);
+        for i in 0..box_a as i64 {
+            blocked[at(i, 0)..at(i, box_b as i64)].fill(false);
+            for &(lo, hi) in space.row(i as u32) {
+                blocked[at(i, lo as i64)..at(i, hi as i64)].fill(true);
             }
         }
-        let mut dist = 0;
-        while (dist as usize) < buckets.len() {
-            let frontier = std::mem::take(&mut buckets[dist as usize]);
-            for at in frontier {
-                if d.table[at as usize] != dist {
-                    continue;
-                }
-                let (i, j) = (at / box_b, at % box_b);
-                for v in neighbours(len_a, len_b, i, j) {
-                    if v.0 >= box_a || v.1 >= box_b || is_blocked(v.0, v.1) || !step_free((i, j), v) {
-                        continue;
-                    }
-                    let k = (v.0 * box_b + v.1) as usize;
-                    if d.table[k] > dist + 1 {
-                        d.table[k] = dist + 1;
-                        push(&mut buckets, dist + 1, k as u32);
-                    }
-                }
+        let ring = (-1..=box_a as i64).flat_map(|i| [(i, -1), (i, box_b as i64)]);
+        let ring = ring.chain((0..box_b as i64).flat_map(|j| [(-1, j), (box_a as i64, j)]));
+        for (i, j) in ring {
+            if in_space(i, j) {
+                blocked[at(i, j)] = false;
+                table[at(i, j)] = trivial(i, j);
             }
-            dist += 1;
         }
-        d
+        if goal.0 < box_a as i64 && goal.1 < box_b as i64 && !blocked[at(goal.0, goal.1)] {
+            table[at(goal.0, goal.1)] = 0;
+        }
+        let grid = Padded { stride: stride as isize, rule, blocked: &blocked };
+        let goal_at = (goal.0 < box_a as i64 && goal.1 < box_b as i64).then(|| at(goal.0, goal.1));
+        if !grid.sweep_to_fixed_point(&mut table, box_a as usize, box_b as usize, goal_at, max_sweeps) {
+            grid.breadth_first(&mut table);
+        }
+        PairDistance { len_a, len_b, box_a, box_b, table }
     }
 
     /// Steps from (i, j) to the goal, or [`UNREACHABLE`].
     #[inline]
     pub fn get(&self, i: u32, j: u32) -> u32 {
         if i < self.box_a && j < self.box_b {
-            self.table[(i * self.box_b + j) as usize]
+            self.table[(i as usize + 2) * (self.box_b as usize + 4) + j as usize + 2]
         } else {
             self.trivial(i, j)
         }
@@ -131,12 +108,137 @@ impl PairDistance {
     }
 }
 
-/// The states one step from (i, j) inside a `len_a` x `len_b` space.
-fn neighbours(len_a: u32, len_b: u32, i: u32, j: u32) -> impl Iterator<Item = (u32, u32)> {
-    MOVES.iter().filter_map(move |&(di, dj)| {
-        let (i2, j2) = (i as i64 + di, j as i64 + dj);
-        (i2 >= 0 && j2 >= 0 && i2 < len_a as i64 && j2 < len_b as i64).then_some((i2 as u32, j2 as u32))
-    })
+/// The padded box of [`PairDistance::new`]: blocked flags and the step rule.
+struct Padded<'a> {
+    stride: isize,
+    rule: StepRule,
+    blocked: &'a [bool],
+}
+
+/// Sweeps before [`Padded::sweep_to_fixed_point`] hands over to the breadth-first search.
+const MAX_SWEEPS: usize = 12;
+
+impl Padded<'_> {
+    /// The eight moves as (di, dj, flat offset).
+    fn moves(&self) -> [(isize, isize, isize); 8] {
+        let s = self.stride;
+        [
+            (1, 1, s + 1),
+            (1, 0, s),
+            (0, 1, 1),
+            (1, -1, s - 1),
+            (-1, 1, 1 - s),
+            (0, -1, -1),
+            (-1, 0, -s),
+            (-1, -1, -s - 1),
+        ]
+    }
+
+    /// True when the step between `cell` and its neighbour `cell + (di, dj)` is free (both
+    /// states free): no swap, or with the strict rule no following either.
+    #[inline]
+    fn step_free(&self, cell: usize, di: isize, dj: isize) -> bool {
+        if di == 0 || dj == 0 {
+            return true;
+        }
+        let a_enters = self.blocked[(cell as isize + dj) as usize];
+        let b_enters = self.blocked[(cell as isize + di * self.stride) as usize];
+        match self.rule {
+            StepRule::Cell => !(a_enters && b_enters),
+            StepRule::Strict => !(a_enters || b_enters),
+        }
+    }
+
+    /// Bellman relaxation of one state from its eight neighbours; true when it dropped.
+    #[inline]
+    fn relax(&self, table: &mut [u32], cell: usize, moves: &[(isize, isize, isize); 8]) -> bool {
+        let mut best = table[cell];
+        for &(di, dj, off) in moves {
+            let nb = (cell as isize + off) as usize;
+            let via = table[nb].saturating_add(1);
+            if via < best && !self.blocked[nb] && self.step_free(cell, di, dj) {
+                best = via;
+            }
+        }
+        let dropped = best < table[cell];
+        table[cell] = best;
+        dropped
+    }
+
+    /// Gauss–Seidel sweeps over the box in alternating orders until no value drops. The
+    /// first sweep (from the goal corner backwards) already gives the exact values where
+    /// the fastest way is monotone; later sweeps only fix states where backing up helps, so
+    /// two or three sweeps, each a sequential pass, usually reach the fixed point. False
+    /// when `max_sweeps` were not enough.
+    fn sweep_to_fixed_point(
+        &self,
+        table: &mut [u32],
+        box_a: usize,
+        box_b: usize,
+        goal: Option<usize>,
+        max_sweeps: usize,
+    ) -> bool {
+        let moves = self.moves();
+        let s = self.stride as usize;
+        let at = |i: usize, j: usize| (i + 2) * s + j + 2;
+        for sweep in 0..max_sweeps {
+            let mut dropped = false;
+            let rows_down = sweep % 2 == 0;
+            let cols_down = sweep % 4 < 2;
+            for ii in 0..box_a {
+                let i = if rows_down { box_a - 1 - ii } else { ii };
+                for jj in 0..box_b {
+                    let j = if cols_down { box_b - 1 - jj } else { jj };
+                    let cell = at(i, j);
+                    if !self.blocked[cell] && Some(cell) != goal {
+                        dropped |= self.relax(table, cell, &moves);
+                    }
+                }
+            }
+            if !dropped && sweep > 0 {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Breadth-first search from every state with a finite value (the border, the goal and
+    /// whatever the sweeps found, all upper bounds reached by real coordinations): the
+    /// sorted sources are merged into the FIFO queue, whose values never decrease.
+    fn breadth_first(&self, table: &mut [u32]) {
+        let moves = self.moves();
+        let mut queue: std::collections::VecDeque<usize> = std::collections::VecDeque::new();
+        let mut next_source = 0;
+        let mut sources: Vec<(u32, usize)> =
+            (0..table.len()).filter(|&c| !self.blocked[c] && table[c] != UNREACHABLE).map(|c| (table[c], c)).collect();
+        sources.sort_unstable();
+        loop {
+            let take_source = match (sources.get(next_source), queue.front()) {
+                (Some(&(v, _)), Some(&c)) => v <= table[c],
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            let (dist, cell) = if take_source {
+                next_source += 1;
+                sources[next_source - 1]
+            } else {
+                let c = queue.pop_front().expect("checked");
+                (table[c], c)
+            };
+            if table[cell] != dist {
+                continue;
+            }
+            for &(di, dj, off) in &moves {
+                let nb = (cell as isize + off) as usize;
+                if self.blocked[nb] || table[nb] <= dist + 1 || !self.step_free(nb, -di, -dj) {
+                    continue;
+                }
+                table[nb] = dist + 1;
+                queue.push_back(nb);
+            }
+        }
+    }
 }
 
 /// Rows and columns up to the last blocked point (0 x 0 when nothing is blocked).
@@ -150,18 +252,6 @@ fn conflict_box(space: &PairSpace) -> (u32, u32) {
         }
     }
     (box_a, box_b)
-}
-
-fn dense_box(space: &PairSpace, box_a: u32, box_b: u32) -> Vec<bool> {
-    let mut blocked = vec![false; (box_a * box_b) as usize];
-    for i in 0..box_a {
-        for &(lo, hi) in space.row(i) {
-            for j in lo..hi {
-                blocked[(i * box_b + j) as usize] = true;
-            }
-        }
-    }
-    blocked
 }
 
 #[cfg(test)]
@@ -216,13 +306,15 @@ mod tests {
             let pts = (0..count).map(|_| (next(la as u64), next(lb as u64))).collect();
             let space = PairSpace::from_points(la, lb, pts);
             let rule = if case % 2 == 0 { StepRule::Cell } else { StepRule::Strict };
-            let got = PairDistance::new(&space, rule);
             let want = by_definition(&space, rule);
-            for i in 0..la {
-                for j in 0..lb {
-                    let w = if space.blocked(i, j) { UNREACHABLE } else { want[i as usize][j as usize] };
-                    let g = if space.blocked(i, j) { UNREACHABLE } else { got.get(i, j) };
-                    assert_eq!(g, w, "({i},{j}) {rule:?} in {space:?}");
+            for sweeps in [MAX_SWEEPS, 1, 0] {
+                let got = PairDistance::with_sweeps(&space, rule, sweeps);
+                for i in 0..la {
+                    for j in 0..lb {
+                        let w = if space.blocked(i, j) { UNREACHABLE } else { want[i as usize][j as usize] };
+                        let g = if space.blocked(i, j) { UNREACHABLE } else { got.get(i, j) };
+                        assert_eq!(g, w, "({i},{j}) {rule:?}, {sweeps} sweeps, in {space:?}");
+                    }
                 }
             }
         }

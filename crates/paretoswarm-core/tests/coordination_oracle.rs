@@ -6,6 +6,7 @@ use std::collections::{HashMap, VecDeque};
 use paretoswarm_core::projection::Projections;
 use paretoswarm_core::solver::exact::{solve_exact, solve_exact_below, Bounded, Bounds};
 use paretoswarm_core::solver::greedy::solve_greedy;
+use paretoswarm_core::solver::left_greedy::solve_left_greedy;
 use paretoswarm_core::solver::{SolveOptions, StepRule};
 use paretoswarm_core::Error;
 
@@ -127,8 +128,9 @@ fn check_coordination(paths: &Paths, states: &[Vec<u32>], rule: StepRule) {
 fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
     let mut solved = 0;
+    let mut greedy_solved = 0;
     for case in 0..3000 {
-        let n = 2 + (case % 3);
+        let n = if case % 20 == 19 { 5 + (case / 20) % 2 } else { 2 + (case % 3) };
         let rule = if case % 4 == 3 { StepRule::Strict } else { StepRule::Cell };
         let paths = random_instance(&mut rng, n, 4, 6);
         let proj = Projections::build(&paths);
@@ -150,10 +152,18 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
             (Err(Error::NoSolution(_)), None) => {}
             (got, want) => panic!("exact {got:?} but BFS {want:?} on {paths:?}"),
         }
-        if let Ok(c) = solve_greedy(&proj, &options) {
-            check_coordination(&paths, &c.states, rule);
-            assert!(want.is_some_and(|t| c.makespan() >= t));
+        for (name, result) in [("lg2", solve_greedy(&proj, &options)), ("lg", solve_left_greedy(&proj, &options))] {
+            if let Ok(c) = result {
+                check_coordination(&paths, &c.states, rule);
+                assert!(want.is_some_and(|t| c.makespan() >= t), "{name} beat the optimum on {paths:?}");
+                let monotone = c.states.windows(2).all(|w| w[0].iter().zip(&w[1]).all(|(a, b)| b >= a));
+                assert!(monotone, "{name} backed a robot up on {paths:?}");
+                // Ghrist et al.: in two dimensions the guided left greedy always arrives.
+                assert!(n > 2 || !c.stats.solver.contains("stuck"), "lg got stuck on {paths:?}");
+                greedy_solved += 1;
+            }
         }
     }
     assert!(solved > 1500, "too few solvable instances: {solved}");
+    assert!(greedy_solved > 2 * 1200, "too few greedy plans: {greedy_solved}");
 }

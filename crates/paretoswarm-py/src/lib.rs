@@ -2,6 +2,7 @@
 //! the exception classes of `paretoswarm.errors`. No algorithm lives here.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::{Arc, Mutex};
 
 use paretoswarm_core as core;
 use pyo3::exceptions::PyRuntimeError;
@@ -123,7 +124,12 @@ impl PyGrid {
     /// paths as cell lists. Time limit in seconds.
     // Python keyword arguments, each one option: a struct would only move them around.
     #[allow(clippy::too_many_arguments)]
-    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=20_000))]
+    ///
+    /// `progress`, if given, is called about every 0.1 s as progress(phase, evaluated,
+    /// best_makespan_or_None, elapsed_s); a true return value stops the search (it then
+    /// returns its best plan, as at the time limit). An exception it raises stops the search
+    /// and is re-raised.
+    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=1_000_000, progress=None))]
     fn coordinate(
         &self,
         py: Python<'_>,
@@ -133,6 +139,7 @@ impl PyGrid {
         strict: bool,
         time_limit: Option<f64>,
         auto_budget: u64,
+        progress: Option<Py<PyAny>>,
     ) -> PyResult<PlanOutput> {
         let grid = &self.inner;
         let mut flat: Vec<Vec<core::Path>> = Vec::with_capacity(candidates.len());
@@ -146,15 +153,20 @@ impl PyGrid {
         }
         let deadline = time_limit.map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
         let rule = if strict { core::solver::StepRule::Strict } else { core::solver::StepRule::Cell };
+        let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
         let options = core::combinations::PlanOptions {
             solver: solver_kind(solver).map_err(|e| to_py_err(py, e))?,
             solve: core::solver::SolveOptions { rule, deadline, ..core::solver::SolveOptions::default() },
             auto_budget,
             names,
+            progress: progress.map(|callback| progress_sink(callback, raised.clone())),
             ..core::combinations::PlanOptions::default()
         };
-        let result =
-            detached(py, || core::combinations::plan_combinations(&flat, &options))?.map_err(|e| to_py_err(py, e))?;
+        let result = detached(py, || core::combinations::plan_combinations(&flat, &options))?;
+        if let Some(err) = raised.lock().ok().and_then(|mut e| e.take()) {
+            return Err(err);
+        }
+        let result = result.map_err(|e| to_py_err(py, e))?;
         let c = &result.coordination;
         let s = &result.stats;
         let lens: Vec<u32> = result.choice.iter().enumerate().map(|(r, &k)| flat[r][k].len() as u32).collect();
@@ -180,6 +192,22 @@ impl PyGrid {
             first_plan_s: s.first_plan_s,
         })
     }
+}
+
+/// A progress sink that calls the Python `callback`; an exception it raises is kept in
+/// `raised` and stops the search.
+fn progress_sink(callback: Py<PyAny>, raised: Arc<Mutex<Option<PyErr>>>) -> core::combinations::ProgressSink {
+    core::combinations::ProgressSink(Arc::new(move |p: &core::combinations::Progress| {
+        Python::attach(|py| match callback.call1(py, (p.phase, p.evaluated, p.best, p.elapsed_s)) {
+            Ok(value) => value.is_truthy(py).unwrap_or(true),
+            Err(err) => {
+                if let Ok(mut slot) = raised.lock() {
+                    slot.get_or_insert(err);
+                }
+                true
+            }
+        })
+    }))
 }
 
 /// The result of `Grid.coordinate`, as plain Python data.
@@ -213,9 +241,10 @@ fn solver_kind(name: &str) -> Result<core::combinations::SolverKind, core::Error
     use core::combinations::SolverKind;
     match name {
         "exact" => Ok(SolverKind::Exact),
+        "lg" => Ok(SolverKind::Lg),
         "lg2" => Ok(SolverKind::Lg2),
         "auto" => Ok(SolverKind::Auto),
-        other => Err(core::Error::InvalidInput(format!("unknown solver {other:?} (expected exact, lg2 or auto)"))),
+        other => Err(core::Error::InvalidInput(format!("unknown solver {other:?} (expected auto, exact, lg or lg2)"))),
     }
 }
 

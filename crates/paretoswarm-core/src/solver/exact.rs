@@ -72,9 +72,9 @@ pub fn solve_exact(paths: &[Path], options: &SolveOptions) -> Result<Coordinatio
 pub enum Bounded {
     /// A minimal-makespan coordination, below the cutoff.
     Found(Coordination),
-    /// Proof that no coordination has a makespan below the cutoff, after this many
-    /// expanded states.
-    NotBelow { expanded: u64 },
+    /// Proof that no coordination has a makespan below the cutoff, after this much work
+    /// (expanded plus generated states).
+    NotBelow { work: u64 },
 }
 
 /// Minimal-makespan coordination with the given bounds; with a `cutoff`,
@@ -89,7 +89,7 @@ pub fn solve_exact_below(
     check_endpoints(proj)?;
     check_pairs(proj, &bounds.pairs)?;
     let mut parts = Vec::new();
-    let mut expanded = 0;
+    let mut work = 0;
     for group in proj.independent_groups() {
         let sub = proj.subset(&group);
         let c = if group.len() == 1 {
@@ -101,12 +101,12 @@ pub fn solve_exact_below(
             };
             match astar(&sub, &sub_bounds, options, cutoff)? {
                 Bounded::Found(c) => c,
-                Bounded::NotBelow { expanded: e } => return Ok(Bounded::NotBelow { expanded: expanded + e }),
+                Bounded::NotBelow { work: w } => return Ok(Bounded::NotBelow { work: work + w }),
             }
         };
-        expanded += c.stats.expanded;
+        work += c.stats.expanded + c.stats.generated;
         if cutoff.is_some_and(|cut| c.makespan() >= cut as usize) {
-            return Ok(Bounded::NotBelow { expanded });
+            return Ok(Bounded::NotBelow { work });
         }
         parts.push((group, c));
     }
@@ -240,6 +240,7 @@ struct Expansion<'a> {
     cells: &'a Bottlenecks,
     goal: Vec<u32>,
     rule: StepRule,
+    monotone: bool,
     scratch: Scratch,
     next: Vec<u32>,
     /// Successors found, `n` indices each, and their heuristic values.
@@ -247,6 +248,15 @@ struct Expansion<'a> {
     found_h: Vec<u32>,
     /// Least heuristic value of the successors left out for exceeding the target.
     above: u32,
+    /// Leaf codes: robot r's move (+1, 0, −1 in that order) is digit r, `weights[r]` its
+    /// place value; enumeration starts at `cursor` and, when cut short, resumes at `stop_at`.
+    weights: Vec<u128>,
+    cursor: u128,
+    stop_at: Option<u128>,
+    /// Expanded states plus successors enumerated, and the error that stopped the search.
+    work: u64,
+    stopped: Option<Error>,
+    options: &'a SolveOptions,
 }
 
 impl Expansion<'_> {
@@ -258,19 +268,37 @@ impl Expansion<'_> {
         self.cells.bound(x, pairs, &mut self.scratch)
     }
 
-    /// The free successors of `state` (other than itself) whose heuristic is exactly
-    /// `target`, into `found`; `above` becomes a lower bound of the heuristic of those
-    /// above the target (partial expansion, Yoshizumi et al. 2000: a state is expanded
-    /// once per f-value of its successors, and only those successors are generated).
-    fn successors(&mut self, state: &[u32], target: u32) {
+    /// The next free successors of `state` (other than itself) whose heuristic is
+    /// exactly `target`, into `found`, in a fixed order starting at leaf code `cursor` and
+    /// at most [`CHUNK`] of them; `stop_at` is then the code to resume from, if any.
+    /// `above` becomes a lower bound of the heuristic of the successors met above the
+    /// target. This is partial expansion (Yoshizumi et al. 2000: a state is expanded once
+    /// per f-value of its successors, and only those successors are generated), made lazy:
+    /// with many robots that have slack, a state has thousands of successors of equal f,
+    /// and the search dives through the first ones before it needs the rest.
+    fn successors(&mut self, state: &[u32], target: u32, cursor: u128) {
         self.found.clear();
         self.found_h.clear();
         self.above = UNREACHABLE;
-        self.descend(state, 0, 0, target);
+        self.cursor = cursor;
+        self.stop_at = None;
+        self.descend(state, 0, 0, 0, target);
     }
 
-    fn descend(&mut self, state: &[u32], r: usize, h: u32, target: u32) {
+    fn descend(&mut self, state: &[u32], r: usize, code: u128, h: u32, target: u32) {
+        if self.stopped.is_some() {
+            return;
+        }
         if r == state.len() {
+            self.work += 1;
+            if let Err(e) = check_work("exact", self.work, self.options) {
+                self.stopped = Some(e);
+                return;
+            }
+            if self.found_h.len() == CHUNK {
+                self.stop_at = Some(code);
+                return;
+            }
             if self.next != state {
                 let h = self.cells.bound(&self.next, h, &mut self.scratch);
                 if h == target {
@@ -283,9 +311,15 @@ impl Expansion<'_> {
             return;
         }
         let x = state[r];
-        for y in [x + 1, x, x.wrapping_sub(1)] {
-            if y >= self.proj.lens[r] {
+        let moves = if self.monotone { &[x + 1, x][..] } else { &[x + 1, x, x.wrapping_sub(1)][..] };
+        let weight = self.weights[r];
+        for (digit, &y) in moves.iter().enumerate() {
+            let sub = code + digit as u128 * weight;
+            if sub + weight <= self.cursor || y >= self.proj.lens[r] {
                 continue;
+            }
+            if self.stop_at.is_some() {
+                return;
             }
             let mut hr = h.max(self.goal[r] - y);
             self.next[r] = y;
@@ -302,7 +336,7 @@ impl Expansion<'_> {
                 free = hr <= target;
             }
             if free {
-                self.descend(state, r + 1, hr, target);
+                self.descend(state, r + 1, sub, hr, target);
             } else if hr != UNREACHABLE {
                 self.above = self.above.min(hr);
             }
@@ -310,19 +344,44 @@ impl Expansion<'_> {
     }
 }
 
+/// Successors generated per expansion at most (see [`Expansion::successors`]).
+const CHUNK: usize = 64;
+
+/// Robots of one interacting group `exact` handles: leaf codes are base-3 numbers in a
+/// u128.
+pub const MAX_GROUP: usize = 80;
+
+fn place_values(n: usize, base: u128) -> Vec<u128> {
+    let mut w = vec![1u128; n];
+    for r in (0..n.saturating_sub(1)).rev() {
+        w[r] = w[r + 1] * base;
+    }
+    w
+}
+
 fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Option<u32>) -> Result<Bounded> {
     let n = proj.robots();
+    if n > MAX_GROUP {
+        return Err(Error::LimitReached(format!("exact handles at most {MAX_GROUP} interacting robots, not {n}")));
+    }
     let mut ex = Expansion {
         proj,
         dist: &bounds.pairs,
         cells: &bounds.cells,
         goal: proj.goal(),
         rule: options.rule,
+        monotone: options.monotone,
         scratch: Scratch::default(),
         next: vec![0; n],
         found: Vec::new(),
         found_h: Vec::new(),
         above: UNREACHABLE,
+        weights: place_values(n, if options.monotone { 2 } else { 3 }),
+        cursor: 0,
+        stop_at: None,
+        work: 0,
+        stopped: None,
+        options,
     };
     let goal = ex.goal.clone();
     let remaining_sum = |x: &[u32]| x.iter().zip(&goal).map(|(&x, &e)| e - x).sum::<u32>();
@@ -334,6 +393,10 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
     let mut open = BinaryHeap::from([Open { f: h0, f2: remaining_sum(&start), g: 0, id: 0 }]);
     // The f-value each state is queued with (partial expansion re-queues it higher).
     let mut queued_f = vec![h0];
+    // Per state: where its enumeration at the current f resumes, and the least heuristic
+    // above that f met so far.
+    let mut cursor: Vec<u128> = vec![0];
+    let mut above: Vec<u32> = vec![UNREACHABLE];
     let mut stats = SolveStats { solver: "exact", groups: 1, ..SolveStats::default() };
     let mut state = vec![0u32; n];
     while let Some(top) = open.pop() {
@@ -342,26 +405,35 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
             continue;
         }
         if top.f >= cutoff {
-            return Ok(Bounded::NotBelow { expanded: stats.expanded });
+            return Ok(Bounded::NotBelow { work: ex.work });
         }
         arena.closed[id] = true;
         stats.expanded += 1;
         state.copy_from_slice(arena.state(top.id));
         if state == goal {
+            stats.generated = ex.work - stats.expanded;
             return Ok(Bounded::Found(Coordination { states: arena.trace(top.id), stats }));
         }
-        check_limits(&stats, options)?;
+        check_work("exact", ex.work, options)?;
         let g = arena.g[id] + 1;
         let g2 = arena.g2[id] + state.iter().zip(&goal).filter(|(x, e)| x != e).count() as u32;
-        ex.successors(&state, top.f - g);
-        if ex.above != UNREACHABLE {
-            queued_f[id] = g + ex.above;
-            open.push(Open { f: g + ex.above, ..top });
+        ex.work += 1;
+        ex.successors(&state, top.f - g, cursor[id]);
+        if let Some(e) = ex.stopped.take() {
+            return Err(e);
+        }
+        above[id] = above[id].min(ex.above);
+        if let Some(resume) = ex.stop_at {
+            cursor[id] = resume;
+            open.push(top);
+        } else if above[id] != UNREACHABLE {
+            queued_f[id] = g + above[id];
+            open.push(Open { f: g + above[id], ..top });
+            (cursor[id], above[id]) = (0, UNREACHABLE);
         } else {
             queued_f[id] = UNREACHABLE;
         }
         for (succ, &h) in ex.found.chunks_exact(n).zip(&ex.found_h) {
-            stats.generated += 1;
             let f2 = g2 + remaining_sum(succ);
             let k = match arena.find(succ) {
                 Some(k) => {
@@ -377,6 +449,8 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
                 }
                 None => {
                     queued_f.push(g + h);
+                    cursor.push(0);
+                    above.push(UNREACHABLE);
                     arena.insert(succ, g, g2, top.id)
                 }
             };
@@ -384,20 +458,27 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
         }
     }
     if cutoff != UNREACHABLE {
-        return Ok(Bounded::NotBelow { expanded: stats.expanded });
+        return Ok(Bounded::NotBelow { work: ex.work });
     }
     Err(Error::NoSolution("no coordination exists for these paths: the robots block each other".into()))
 }
 
 pub(crate) fn check_limits(stats: &SolveStats, options: &SolveOptions) -> Result<()> {
-    if stats.expanded >= options.max_expansions {
-        return Err(Error::LimitReached(format!("{} stopped after {} expanded states", stats.solver, stats.expanded)));
+    check_work(stats.solver, stats.expanded + stats.generated, options)
+}
+
+/// `LimitReached` once `work` exceeds the budget or, checked every 1024 units of work, the
+/// deadline has passed or the search was cancelled.
+fn check_work(solver: &str, work: u64, options: &SolveOptions) -> Result<()> {
+    if work >= options.max_work {
+        return Err(Error::LimitReached(format!("{solver} stopped after {work} units of work (its budget)")));
     }
-    if stats.expanded % 1024 == 0 {
-        if let Some(deadline) = options.deadline {
-            if Instant::now() >= deadline {
-                return Err(Error::LimitReached(format!("{} reached the time limit", stats.solver)));
-            }
+    if work % 1024 == 0 {
+        if options.deadline.is_some_and(|d| Instant::now() >= d) {
+            return Err(Error::LimitReached(format!("{solver} reached the time limit")));
+        }
+        if options.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
+            return Err(Error::LimitReached(format!("{solver} was stopped")));
         }
     }
     Ok(())

@@ -65,7 +65,7 @@ fn greedy(raw: &Projections, convex: &Projections, options: &SolveOptions) -> Re
 /// The greedy's next state from `x`: robots in order, each advanced when that keeps the
 /// state free in every convexified projection (and the step free of conflicts). When the
 /// result is a marked pocket, the last robot chosen is left out and the choice is redone.
-fn advance(
+pub(crate) fn advance(
     raw: &Projections,
     convex: &Projections,
     x: &[u32],

@@ -7,9 +7,13 @@
 //! robot enters a cell another robot is leaving (following conflict).
 
 pub mod compact;
+pub mod critical_events;
 pub mod exact;
 pub mod greedy;
+pub mod left_greedy;
 
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
 use std::time::Instant;
 
 use crate::projection::Projections;
@@ -25,18 +29,23 @@ pub enum StepRule {
 }
 
 /// Limits and rules shared by the solvers.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct SolveOptions {
     pub rule: StepRule,
-    /// Give up (with `LimitReached`) after expanding this many states.
-    pub max_expansions: u64,
+    /// Give up (with `LimitReached`) after this much work: for `exact` expanded plus
+    /// generated states (every successor enumerated counts), for the greedy solvers steps.
+    pub max_work: u64,
     /// Give up at this instant.
     pub deadline: Option<Instant>,
+    /// `exact` only: robots never back up (the reference path of `lg`).
+    pub monotone: bool,
+    /// Give up (with `LimitReached`) once this is set, e.g. by a progress display.
+    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { rule: StepRule::Cell, max_expansions: 5_000_000, deadline: None }
+        SolveOptions { rule: StepRule::Cell, max_work: 1_000_000_000, deadline: None, monotone: false, cancel: None }
     }
 }
 
@@ -45,6 +54,7 @@ impl Default for SolveOptions {
 pub struct SolveStats {
     pub solver: &'static str,
     pub expanded: u64,
+    /// Successors enumerated (exact).
     pub generated: u64,
     /// Backtracks of the greedy solver (pockets marked).
     pub backtracks: u64,
