@@ -32,27 +32,33 @@ def coordinate(scenario, found, solver: str, time_limit: float = TIME_LIMIT) -> 
 
 
 def measure(scenario, solver: str, paths: int, time_limit: float = TIME_LIMIT) -> dict:
-    """Median over repeats (3 when a run takes under a second, else 1)."""
-    found = candidate_paths(scenario, paths=paths)
+    """One validated `paretoswarm.plan` run, then (when it took under a second) two more
+    runs of the coordination alone; times are the median."""
     try:
-        runs = [coordinate(scenario, found, solver, time_limit)]
-        if runs[0]["time_s"] < 1.0:
-            runs += [coordinate(scenario, found, solver, time_limit) for _ in range(2)]
+        t0 = time.perf_counter()
+        plan = ps.plan(scenario, solver=solver, paths=paths, time_limit=time_limit)
+        first_total = time.perf_counter() - t0
     except ps.ParetoswarmError as e:
-        return {"error": f"{type(e).__name__}: {e}"[:60]}
-    ps.plan(scenario, solver=solver, paths=paths, time_limit=time_limit)  # validated plan
-    last = runs[-1]
+        return {"error": f"{type(e).__name__}: {e}"[:70]}
+    s = plan.solver
+    times, firsts = [s["time_s"]], [s["first_plan_s"]]
+    if first_total < 1.0:
+        found = candidate_paths(scenario, paths=paths)
+        for _ in range(2):
+            out = coordinate(scenario, found, solver, time_limit)
+            times.append(out["time_s"])
+            firsts.append(out["first_plan_s"])
     return {
-        "makespan": last["makespan"],
-        "lower_bound": last["lower_bound_all_combinations"],
-        "proven": last["proven_optimal"],
-        "soc": last["sum_of_costs"],
-        "nodes": last["expanded"],
-        "evaluated": last["combinations_evaluated"],
-        "combinations": int(last["combinations_total"]),
-        "solvers": "+".join(last["solvers_used"]),
-        "first_s": round(statistics.median(r["first_plan_s"] for r in runs), 5),
-        "time_s": round(statistics.median(r["time_s"] for r in runs), 5),
+        "makespan": plan.makespan,
+        "lower_bound": s["lower_bound_all_combinations"],
+        "proven": s["proven_optimal"],
+        "soc": plan.sum_of_costs,
+        "nodes": s["expanded"],
+        "evaluated": s["combinations_evaluated"],
+        "combinations": f"{paths}^{len(scenario.robots)}",
+        "solvers": "+".join(s["solvers_used"]),
+        "first_s": round(statistics.median(firsts), 5),
+        "time_s": round(statistics.median(times), 5),
     }
 
 
@@ -104,12 +110,12 @@ def crossing_row() -> dict:
         "soc": out["sum_of_costs"],
         "nodes": out["expanded"],
         "evaluated": 1,
-        "combinations": 1,
+        "combinations": "1",
         "solvers": "+".join(out["solvers_used"]),
         "first_s": round(statistics.median(times), 5),
         "time_s": round(statistics.median(times), 5),
     }
-    return row(f"crossing {len(a)}/{len(b)} cells, {crossings} crossings", 2, 1, "exact", result)
+    return row(f"crossing: {len(a)} and {len(b)} cells with {crossings} crossings", 2, 1, "exact", result)
 
 
 def target_rows() -> list[dict]:

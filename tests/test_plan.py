@@ -15,8 +15,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from paretoswarm.examples import example_path
 from paretoswarm.plan import Plan
-from paretoswarm.scenario import PlannerOptions, Robot, Scenario
 from paretoswarm.validate import validate_plan
+from strategies import small_scenarios
 
 
 @pytest.fixture(scope="module")
@@ -86,23 +86,6 @@ def test_strict_plans_have_no_following_conflicts(doughnut):
     sc, _ = doughnut
     p = ps.plan(sc, solver="exact", strict=True)
     assert p.collision == "strict" and validate_plan(p, sc.world.blocked) == []
-
-
-@st.composite
-def small_scenarios(draw):
-    shape = (draw(st.integers(3, 6)), draw(st.integers(3, 6)), 1)
-    blocked = np.random.default_rng(draw(st.integers(0, 2**32 - 1))).random(shape) < 0.2
-    world = ps.World(blocked)
-    labels, sizes = world.components
-    big = int(np.argmax(sizes))
-    cells = [tuple(int(v) for v in c) for c in np.argwhere(labels == big)]
-    n = draw(st.integers(2, min(4, len(cells) // 2))) if len(cells) >= 4 else 0
-    if n == 0:
-        return None
-    starts = draw(st.permutations(cells))[:n]
-    goals = draw(st.permutations(cells))[:n]
-    robots = [Robot(f"r{i}", starts[i], goals[i]) for i in range(n)]
-    return Scenario(world, robots, PlannerOptions(paths=draw(st.integers(1, 3)), time_limit=10))
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

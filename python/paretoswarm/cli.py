@@ -85,10 +85,12 @@ def paths(
 
 def _plan_table(p: Plan) -> Table:
     s = p.solver
-    proof = "proven minimal over all combinations" if s.get("proven_optimal") else "not proven minimal"
+    bound = s.get("lower_bound_all_combinations", p.lower_bound)
+    proof = "proven minimal" if s.get("proven_optimal") else f"not proven minimal (bound {bound})"
+    used = "+".join(s.get("solvers_used", [])) or s.get("solver")
     table = Table(
-        title=f"makespan {p.makespan} (lower bound {p.lower_bound}), sum of costs {p.sum_of_costs}, "
-        f"{s.get('solver')} in {s.get('time_s', 0):.3f} s, {proof}"
+        title=f"makespan {p.makespan}, {proof} over {s.get('combinations_total', 1):.0f} combinations; "
+        f"sum of costs {p.sum_of_costs}; {used} in {s.get('time_s', 0):.3f} s"
     )
     for column in ("robot", "path", "path length", "arrival", "waits", "backs"):
         table.add_column(column, justify="right")

@@ -33,7 +33,9 @@ use crate::solver::{Coordination, SolveOptions};
 /// Which coordination solver evaluates the combinations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SolverKind {
-    /// A* over the coordination space: minimal makespan, proven over all combinations.
+    /// A* over the coordination space: minimal makespan, proven over all combinations
+    /// (an `lg2` phase first gives the cutoff and a plan should the time run out; the plan
+    /// it finds is kept when `exact` proves nothing beats it).
     Exact,
     /// Left greedy guided by the critical events of a monotone reference: monotone,
     /// Pareto-optimal in two dimensions, not always of minimal makespan.
@@ -248,7 +250,16 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     let exact =
         Phase { solver: PhaseSolver::Exact, budget: options.solve.max_work, patience: None, total_budget: None };
     let floor = match options.solver {
-        SolverKind::Exact => search.run(exact),
+        SolverKind::Exact => {
+            // A greedy plan first: its makespan is the cutoff, so the exact phase only
+            // searches for better plans, and the time limit still leaves a plan.
+            let floor = search.run(greedy(PhaseSolver::Lg2));
+            if search.best.as_ref().is_some_and(|b| floor >= b.makespan) || search.out_of_time() {
+                floor
+            } else {
+                search.run(exact)
+            }
+        }
         SolverKind::Lg => search.run(greedy(PhaseSolver::Lg)),
         SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
         SolverKind::Auto => {

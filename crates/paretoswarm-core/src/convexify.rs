@@ -121,12 +121,9 @@ mod tests {
     #[test]
     fn sweep_equals_the_definition_on_random_spaces() {
         let mut rng = crate::testutil::XorShift(0x2545F4914F6CDD1Du64);
-        let mut next = move |m: u64| rng.below(m);
         for _ in 0..2000 {
-            let (la, lb) = (1 + next(12), 1 + next(12));
-            let count = next((la * lb) as u64 / 3 + 1);
-            let pts = (0..count).map(|_| (next(la as u64), next(lb as u64))).collect();
-            let space = PairSpace::from_points(la, lb, pts);
+            let space = rng.pair_space(12, 3);
+            let (la, lb) = (space.len_a(), space.len_b());
             let conv = lower_convexify(&space);
             let want = convexify_by_definition(&space);
             for i in 0..la {

@@ -299,12 +299,9 @@ mod tests {
     #[test]
     fn boxed_search_equals_full_bfs_on_random_spaces() {
         let mut rng = crate::testutil::XorShift(0x51_7C_C1_B7_27_22_0A_95);
-        let mut next = move |m: u64| rng.below(m);
         for case in 0..3000 {
-            let (la, lb) = (1 + next(14), 1 + next(14));
-            let count = next((la * lb) as u64 / 4 + 1);
-            let pts = (0..count).map(|_| (next(la as u64), next(lb as u64))).collect();
-            let space = PairSpace::from_points(la, lb, pts);
+            let space = rng.pair_space(14, 4);
+            let (la, lb) = (space.len_a(), space.len_b());
             let rule = if case % 2 == 0 { StepRule::Cell } else { StepRule::Strict };
             let want = by_definition(&space, rule);
             for sweeps in [MAX_SWEEPS, 1, 0] {

@@ -1,0 +1,113 @@
+"""The coordination solvers side by side, the seed's instances, progress and stopping."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import paretoswarm as ps
+import pytest
+from conftest import shared_file
+from hypothesis import HealthCheck, given, settings
+from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots
+from paretoswarm.validate import validate_plan
+from strategies import small_scenarios
+
+# The issue's drone instances on the seed's maps: drone k goes from S[k] to G[k].
+S = [(14, 1, 0), (1, 1, 0), (1, 25, 6), (14, 25, 6), (1, 1, 6), (14, 1, 6)]
+G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0)]
+
+
+def thesis(map_name: str, n: int, paths: int = 4) -> Scenario:
+    world = ps.load_map(shared_file("thesis-maps", f"{map_name}.map"))
+    robots = [Robot(f"d{k}", S[k], G[k]) for k in range(n)]
+    check_robots(world, robots)
+    return Scenario(world, robots, PlannerOptions(paths=paths, time_limit=30))
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(small_scenarios(density=0.15, max_paths=1))
+def test_no_solver_beats_exact_and_all_plans_validate(sc):
+    if sc is None:
+        return
+    try:
+        best = ps.plan(sc, solver="exact")
+    except ps.NoSolutionError:
+        for solver in ("lg", "lg2"):
+            with pytest.raises(ps.NoSolutionError):
+                ps.plan(sc, solver=solver)
+        return
+    assert best.solver["proven_optimal"]
+    for solver in ("lg", "lg2", "auto"):
+        try:
+            p = ps.plan(sc, solver=solver)
+        except ps.NoSolutionError:
+            assert solver != "auto", "auto must find what exact finds"
+            continue
+        assert validate_plan(p, sc.world.blocked) == []
+        assert p.makespan >= best.makespan, f"{solver} beat exact"
+        if solver == "auto":
+            assert p.makespan == best.makespan
+
+
+def test_thesis_random20_six_drones_reach_the_lower_bound():
+    p = ps.plan(thesis("random20", 6))
+    assert p.makespan == 43 and p.solver["proven_optimal"]  # the reference needed 9.5 s
+    assert p.solver["first_plan_s"] < 5
+
+
+def test_thesis_oval20_four_drones_beat_the_reference_and_are_proven():
+    sc = thesis("oval20", 4)
+    p = ps.plan(sc, solver="exact")
+    assert p.makespan <= 48 and p.solver["proven_optimal"]  # the reference's pruning gave 50
+    assert validate_plan(p, sc.world.blocked) == []
+
+
+def test_thesis_oval20_swapping_drones_are_explained():
+    # Drones 0 and 2 swap start and goal: on shortest paths they meet head on.
+    with pytest.raises(ps.NoSolutionError, match="d0 and d2 cannot be coordinated"):
+        ps.plan(thesis("oval20", 3, paths=1))
+
+
+def test_a_progress_callback_that_stops_ends_the_search():
+    calls = []
+
+    def stop(phase, evaluated, best, elapsed):
+        calls.append((phase, evaluated, best, elapsed))
+        return True
+
+    sc = thesis("oval20", 6)
+    try:
+        p = ps.plan(sc, solver="exact", progress=stop)
+        assert validate_plan(p, sc.world.blocked) == []
+    except ps.LimitReachedError as e:
+        assert "stopped before a plan was found" in str(e)
+    assert calls and calls[0][0] in ("lg2", "exact")
+
+
+def test_an_exception_in_the_progress_callback_propagates():
+    def boom(*_):
+        raise KeyError("stop here")
+
+    with pytest.raises(KeyError, match="stop here"):
+        ps.plan(thesis("oval20", 6), solver="exact", progress=boom)
+
+
+def test_a_tiny_time_limit_gives_the_best_plan_or_a_clear_error():
+    sc = thesis("oval20", 6)
+    try:
+        p = ps.plan(sc, solver="exact", time_limit=0.05)
+        assert validate_plan(p, sc.world.blocked) == []
+    except ps.LimitReachedError as e:
+        assert "time limit" in str(e)
+
+
+@pytest.mark.parametrize("solver", ["lg", "lg2", "exact", "auto"])
+def test_cli_plans_with_every_solver(tmp_path, fixtures, solver):
+    out = tmp_path / "plan.json"
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "plan", str(fixtures / "tiny.yaml"), "-o", str(out)]
+    result = subprocess.run([*cmd, "--solver", solver], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    plan = ps.Plan.load(out)
+    assert plan.solver["name"] == solver
+    assert validate_plan(plan, ps.load_map(plan.map).blocked) == []
