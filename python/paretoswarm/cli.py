@@ -21,10 +21,13 @@ from .api import CandidatePaths, candidate_paths
 from .api import plan as make_plan
 from .errors import FormatError, ParetoswarmError
 from .examples import example_path
+from .export import EXPORTERS
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
+from .safety import Envelope, cell_model_is_safe, pair_clearances
 from .scenario import load_scenario, scenario_from_movingai, scenario_json_schema
+from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
 
 app = typer.Typer(
@@ -169,6 +172,66 @@ def validate(plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="pla
         )
         raise typer.Exit(1)
     out.print(f"{plan_file}: valid ({len(p.robots)} robots, makespan {p.makespan})")
+
+
+@app.command()
+def check(
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
+    radius_xy: Annotated[float, typer.Option(help="envelope radius in x and y, metres")] = 0.15,
+    radius_z: Annotated[float, typer.Option(help="envelope half-height in z, metres (downwash)")] = 0.30,
+    v_max: Annotated[float, typer.Option(help="speed limit, m/s")] = 1.0,
+    a_max: Annotated[float, typer.Option(help="acceleration limit, m/s^2")] = 2.0,
+    show: Annotated[int, typer.Option(help="pairs to list, closest first")] = 10,
+) -> None:
+    """Continuous-time safety of a plan flown with synchronized steps: the closest approach
+    of every pair against the collision ellipsoid; exit code 1 on any intrusion."""
+    p = Plan.load(plan_file)
+    traj = time_parametrize(p, Limits(v_max, a_max))
+    envelope = Envelope(radius_xy, radius_z)
+    pairs = pair_clearances(traj, envelope)
+    table = Table(title=f"{plan_file}: {len(p.robots)} robots, step {traj.step:.3f} s, {traj.duration:.2f} s in all")
+    for column in ("robot", "robot", "clearance", "distance (m)", "at (s)"):
+        table.add_column(column, justify="right")
+    for c in pairs[:show]:
+        table.add_row(c.a, c.b, f"{c.clearance:.3f}", f"{c.distance:.3f}", f"{c.time:.2f}")
+    out.print(table)
+    model_safe = cell_model_is_safe(p.cell_size, envelope, strict=p.collision == "strict")
+    out.print(
+        f"cells of {' x '.join(f'{c:.3g}' for c in p.cell_size)} m are "
+        f"{'' if model_safe else 'not '}safe for every {p.collision}-model plan with this envelope",
+        soft_wrap=True,
+    )
+    bad = [c for c in pairs if c.intrudes]
+    if bad:
+        c = bad[0]
+        err.print(
+            f"paretoswarm: {plan_file}: {c.a} and {c.b} come within {c.distance:.3f} m at t = {c.time:.2f} s "
+            f"(clearance {c.clearance:.2f} of the envelope {radius_xy} m x {radius_z} m)"
+            + (f"; {len(bad) - 1} more pairs intrude" if len(bad) > 1 else ""),
+            markup=False,
+            soft_wrap=True,
+        )
+        raise typer.Exit(1)
+    out.print(f"{plan_file}: no pair comes inside the envelope", soft_wrap=True)
+
+
+class ExportFormat(StrEnum):
+    lacam = "lacam"
+    libmrp = "libmrp"
+
+
+@app.command()
+def export(
+    format: Annotated[ExportFormat, typer.Argument(metavar="FORMAT", help="lacam or libmrp")],
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
+    out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
+) -> None:
+    """Write a plan for other tools: lacam (solution.txt, read by mapf-visualizer) or
+    libmrp (schedule.yaml, libMultiRobotPlanning's output)."""
+    p = Plan.load(plan_file)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for path in EXPORTERS[format.value](p, out_dir):
+        out.print(f"wrote {path}", soft_wrap=True)
 
 
 @app.command()

@@ -1,0 +1,201 @@
+"""Time parametrization and continuous-time safety (issue #4, first slice)."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+
+import numpy as np
+import paretoswarm as ps
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from paretoswarm.examples import example_path
+from paretoswarm.plan import Plan, RobotPlan
+from paretoswarm.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
+from paretoswarm.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
+from strategies import small_scenarios
+
+
+@pytest.fixture(scope="module")
+def doughnut_plan():
+    return ps.plan(ps.load_scenario(example_path("doughnut.yaml")))
+
+
+def two_robot_plan(a_cells, b_cells, cell_size=(0.2, 0.2, 0.2), collision="cell") -> Plan:
+    robots = [
+        RobotPlan(name, cells[0], cells[-1], list(dict.fromkeys(cells)), 0, cells, len(cells) - 1)
+        for name, cells in (("a", a_cells), ("b", b_cells))
+    ]
+    makespan = len(a_cells) - 1
+    return Plan(None, cell_size, (0.0, 0.0, 0.0), collision, makespan, 2 * makespan, makespan, robots)
+
+
+def test_profile_peaks_are_the_documented_constants():
+    tau = np.linspace(0, 1, 200_001)
+    s = profile(tau)
+    v = np.gradient(s, tau)
+    a = np.gradient(v, tau)
+    assert s[0] == 0 and s[-1] == pytest.approx(1)
+    assert v.max() == pytest.approx(PEAK_SPEED, rel=1e-6)
+    assert np.abs(a).max() == pytest.approx(PEAK_ACCELERATION, rel=1e-4)
+    assert np.all(np.diff(s) >= -1e-12)  # increasing (up to rounding near tau = 1)
+
+
+def test_trajectories_meet_the_waypoints_and_the_limits(doughnut_plan):
+    limits = Limits(v_max=0.8, a_max=1.5)
+    traj = time_parametrize(doughnut_plan, limits)
+    at_steps = traj.positions(traj.times)
+    assert np.allclose(at_steps, traj.waypoints)
+    t = np.linspace(0, traj.duration, 40_001)
+    p = traj.positions(t)
+    dt = t[1] - t[0]
+    v = np.linalg.norm(np.diff(p, axis=1), axis=2) / dt
+    acc = np.abs(np.diff(p, n=2, axis=1)).max(axis=2) / dt**2
+    assert v.max() <= limits.v_max * 1.001
+    assert acc.max() <= limits.a_max * 1.01
+    # one axis moves at a time, so the tightest limit is met exactly by the largest cells
+    assert v.max() >= 0.9 * limits.v_max or acc.max() >= 0.9 * limits.a_max
+
+
+def test_pieces_are_degree_7_and_reproduce_the_trajectory(doughnut_plan):
+    traj = time_parametrize(doughnut_plan)
+    for name in traj.names:
+        start = 0.0
+        end_value = None
+        for duration, coeffs in traj.pieces(name):
+            assert coeffs.shape == (3, 8)
+            ts = np.linspace(0, duration, 17)
+            got = np.stack([np.polynomial.polynomial.polyval(ts, c) for c in coeffs], axis=1)
+            want = traj.positions(start + ts)[traj.index(name)]
+            assert np.allclose(got, want, atol=1e-9)
+            if end_value is not None:
+                assert np.allclose(got[0], end_value, atol=1e-12)  # continuous at boundaries
+            end_value = got[-1]
+            start += duration
+        assert start == pytest.approx(traj.duration)
+
+
+def test_a_step_below_the_limits_is_a_one_line_error(doughnut_plan):
+    with pytest.raises(ps.InvalidInputError, match="too short"):
+        time_parametrize(doughnut_plan, step=0.01)
+    with pytest.raises(ps.InvalidInputError, match="positive"):
+        Limits(v_max=0)
+
+
+def test_a_right_angle_follow_is_a_near_miss_on_small_cells():
+    # a enters (1, 0) as b leaves it upwards: at mid-step they are half a cell apart on two axes
+    plan = two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)])
+    traj = time_parametrize(plan)
+    envelope = Envelope(radius_xy=0.15, radius_z=0.01)
+    (c,) = intrusions(traj, envelope)
+    assert c.clearance == pytest.approx(np.hypot(0.1, 0.1) / 0.15)
+    assert c.time == pytest.approx(traj.step / 2)
+    assert not cell_model_is_safe(plan.cell_size, envelope)
+    assert cell_model_is_safe(plan.cell_size, envelope, strict=True)
+    wide = dataclasses.replace(plan, cell_size=(0.25, 0.25, 0.25))
+    assert intrusions(time_parametrize(wide), envelope) == []
+    assert cell_model_is_safe(wide.cell_size, envelope)
+
+
+def test_downwash_flags_a_drone_right_above_another():
+    plan = two_robot_plan([(0, 0, 0), (0, 0, 0)], [(0, 0, 1), (0, 0, 1)], cell_size=(0.2, 0.2, 0.167))
+    (c,) = intrusions(time_parametrize(plan))
+    assert c.distance == pytest.approx(0.167)
+
+
+def sampled_clearance(traj, envelope, a, b):
+    t = np.linspace(0, traj.duration, max(2, int(traj.duration / traj.step) * 400 + 1))
+    p = traj.positions(t)
+    d = (p[a] - p[b]) / envelope.radii
+    return float(np.sqrt((d**2).sum(axis=1)).min())
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    small_scenarios(density=0.1, max_paths=2),
+    st.tuples(*(st.floats(0.08, 0.4) for _ in range(3))),
+)
+def test_closed_form_clearance_is_the_sampled_minimum(sc, cell_size):
+    if sc is None:
+        return
+    try:
+        plan = ps.plan(sc, solver="lg2")
+    except ps.NoSolutionError:
+        return
+    plan = dataclasses.replace(plan, cell_size=cell_size)
+    traj = time_parametrize(plan)
+    envelope = Envelope(0.15, 0.30)
+    found = {(c.a, c.b): c.clearance for c in pair_clearances(traj, envelope)}
+    n = len(traj.names)
+    for a in range(n):
+        for b in range(a + 1, n):
+            sampled = sampled_clearance(traj, envelope, a, b)
+            exact = found.get((traj.names[a], traj.names[b]))
+            if exact is None:
+                assert sampled >= 2.0 - 1e-9, "a close pair was missed"
+            else:
+                assert exact <= sampled + 1e-9
+                assert sampled <= exact + 1e-3 * (1 + exact)
+    if cell_model_is_safe(cell_size, envelope):
+        assert intrusions(traj, envelope) == [], "the documented safe cell size was not safe"
+
+
+def test_cli_check_passes_a_safe_plan_and_fails_a_near_miss(tmp_path, doughnut_plan):
+    good = tmp_path / "good.json"
+    doughnut_plan.save(good)
+    run = [sys.executable, "-m", "paretoswarm.cli", "check"]
+    ok = subprocess.run([*run, str(good)], capture_output=True, text=True, timeout=60)
+    assert ok.returncode == 0, ok.stderr
+    assert "no pair comes inside the envelope" in ok.stdout
+    bad = tmp_path / "bad.json"
+    two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)]).save(bad)
+    fail = subprocess.run([*run, str(bad), "--radius-z", "0.05"], capture_output=True, text=True, timeout=60)
+    assert fail.returncode == 1
+    assert "a and b come within 0.141 m" in fail.stderr and "Traceback" not in fail.stderr
+
+
+def plan_2d(fixtures):
+    sc = ps.scenario_from_movingai(fixtures / "tiny-movingai.map", fixtures / "tiny.scen", 2)
+    return ps.plan(sc, solver="exact")
+
+
+def test_lacam_export_reads_back_as_the_schedules(tmp_path, fixtures):
+    from paretoswarm.export import write_lacam
+
+    plan = plan_2d(fixtures)
+    (path,) = write_lacam(plan, tmp_path)
+    lines = path.read_text().splitlines()
+    header = dict(line.split("=", 1) for line in lines[: lines.index("solution=")])
+    assert int(header["agents"]) == len(plan.robots)
+    assert int(header["makespan"]) == plan.makespan and int(header["soc"]) == plan.sum_of_costs
+    steps = lines[lines.index("solution=") + 1 :]
+    assert len(steps) == plan.makespan + 1
+    for t, line in enumerate(steps):
+        stamp, cells = line.split(":", 1)
+        assert int(stamp) == t
+        xy = [tuple(map(int, c.strip("()").split(","))) for c in cells.rstrip(",").split("),(")]
+        assert xy == [r.schedule[t][:2] for r in plan.robots]
+
+
+def test_libmrp_export_reads_back_as_the_schedules(tmp_path, fixtures, doughnut_plan):
+    import yaml
+    from paretoswarm.export import write_libmrp
+
+    for plan, dims in ((plan_2d(fixtures), 2), (doughnut_plan, 3)):
+        (path,) = write_libmrp(plan, tmp_path)
+        data = yaml.safe_load(path.read_text())
+        assert data["statistics"] == {"cost": plan.sum_of_costs, "makespan": plan.makespan}
+        for r in plan.robots:
+            states = data["schedule"][r.name]
+            assert [s["t"] for s in states] == list(range(r.arrival + 1))
+            keys = ("x", "y", "z")[:dims]
+            assert [tuple(s[k] for k in keys) for s in states] == [c[: len(keys)] for c in r.schedule[: r.arrival + 1]]
+
+
+def test_lacam_refuses_a_3d_plan_in_one_line(tmp_path, doughnut_plan):
+    doughnut_plan.save(tmp_path / "p.json")
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "lacam", str(tmp_path / "p.json"), "--out", str(tmp_path)]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "lacam format is 2D" in result.stderr and "Traceback" not in result.stderr
