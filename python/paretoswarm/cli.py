@@ -22,6 +22,7 @@ from .api import plan as make_plan
 from .errors import FormatError, ParetoswarmError
 from .examples import example_path
 from .export import EXPORTERS
+from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
@@ -216,22 +217,33 @@ def check(
 
 
 class ExportFormat(StrEnum):
+    crazyswarm2 = "crazyswarm2"
     lacam = "lacam"
     libmrp = "libmrp"
 
 
 @app.command()
 def export(
-    format: Annotated[ExportFormat, typer.Argument(metavar="FORMAT", help="lacam or libmrp")],
+    format: Annotated[ExportFormat, typer.Argument(metavar="FORMAT", help="crazyswarm2, lacam or libmrp")],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
 ) -> None:
-    """Write a plan for other tools: lacam (solution.txt, read by mapf-visualizer) or
-    libmrp (schedule.yaml, libMultiRobotPlanning's output)."""
+    """Write a plan for other tools: crazyswarm2 (trajectory CSVs, crazyflies.yaml,
+    fly.py), lacam (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
+    libMultiRobotPlanning's output)."""
     p = Plan.load(plan_file)
     out_dir.mkdir(parents=True, exist_ok=True)
     for path in EXPORTERS[format.value](p, out_dir):
         out.print(f"wrote {path}", soft_wrap=True)
+    if format is ExportFormat.crazyswarm2:
+        long = too_long(p)
+        if long:
+            err.print(
+                f"paretoswarm: warning: {', '.join(long)} need more than {FIRMWARE_PIECES} trajectory pieces, "
+                "more than a Crazyflie's trajectory memory holds: fly the plan in parts",
+                markup=False,
+                soft_wrap=True,
+            )
 
 
 @app.command()

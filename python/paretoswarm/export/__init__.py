@@ -4,8 +4,9 @@ CLI's format names to them."""
 
 from __future__ import annotations
 
+from .crazyswarm2 import write_crazyswarm2
 from .mapf import write_lacam, write_libmrp
 
-EXPORTERS = {"lacam": write_lacam, "libmrp": write_libmrp}
+EXPORTERS = {"crazyswarm2": write_crazyswarm2, "lacam": write_lacam, "libmrp": write_libmrp}
 
-__all__ = ["EXPORTERS", "write_lacam", "write_libmrp"]
+__all__ = ["EXPORTERS", "write_crazyswarm2", "write_lacam", "write_libmrp"]
