@@ -244,3 +244,69 @@ def test_crazyswarm2_warns_when_a_trajectory_outgrows_the_firmware(tmp_path):
     cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "crazyswarm2", str(tmp_path / "p.json")]
     result = subprocess.run([*cmd, "--out", str(tmp_path / "cs")], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and "warning: a need more than 31" in result.stderr
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.tuples(st.integers(1, 7), st.integers(1, 7), st.integers(1, 4)))
+def test_merged_boxes_cover_exactly_the_blocked_cells(seed, shape):
+    from paretoswarm.export.gazebo import merge_boxes
+
+    blocked = np.random.default_rng(seed).random(shape) < 0.5
+    covered = np.zeros(shape, dtype=int)
+    for lo, hi in merge_boxes(blocked):
+        covered[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1, lo[2] : hi[2] + 1] += 1
+    assert np.array_equal(covered, blocked.astype(int))  # every blocked cell once, nothing else
+
+
+def boxes_of(sdf_path):
+    from xml.etree import ElementTree as ET
+
+    world = ET.parse(sdf_path).getroot().find("world")
+    link = world.find("model[@name='obstacles']/link")
+    boxes = []
+    for collision in link.findall("collision"):
+        pose = np.array(collision.find("pose").text.split(), dtype=float)[:3]
+        size = np.array(collision.find("geometry/box/size").text.split(), dtype=float)
+        boxes.append((pose, size))
+    assert len(link.findall("visual")) == len(boxes)
+    spawns = {
+        i.find("name").text: np.array(i.find("pose").text.split(), dtype=float)[:3] for i in world.findall("include")
+    }
+    return boxes, spawns
+
+
+def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan):
+    from paretoswarm.export import write_gazebo
+    from paretoswarm.export.gazebo import obstacle_cells
+
+    (path,) = write_gazebo(doughnut_plan, tmp_path)
+    boxes, spawns = boxes_of(path)
+    blocked = ps.load_map(doughnut_plan.map).blocked
+    cell, origin = np.array(doughnut_plan.cell_size), np.array(doughnut_plan.origin)
+    rebuilt = np.zeros(blocked.shape, dtype=int)
+    for centre, size in boxes:
+        lo = np.rint((centre - size / 2 - origin) / cell + 0.5).astype(int)
+        hi = np.rint((centre + size / 2 - origin) / cell - 0.5).astype(int)
+        rebuilt[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1, lo[2] : hi[2] + 1] += 1
+    assert np.array_equal(rebuilt, obstacle_cells(blocked).astype(int))
+    assert not rebuilt[0].any() and not rebuilt[:, 0].any()  # the ring is left out
+    assert len(boxes) <= 8  # a wall with a hole is a handful of boxes, not one per cell
+    for r in doughnut_plan.robots:
+        assert spawns[r.name] == pytest.approx(origin + np.array(r.start) * cell)
+
+
+def test_gazebo_needs_the_plan_map(tmp_path):
+    plan = two_robot_plan([(0, 0, 0), (1, 0, 0)], [(3, 3, 0), (3, 3, 0)])
+    plan.save(tmp_path / "p.json")
+    cmd = [
+        sys.executable,
+        "-m",
+        "paretoswarm.cli",
+        "export",
+        "gazebo",
+        str(tmp_path / "p.json"),
+        "--out",
+        str(tmp_path),
+    ]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 2 and "names no map" in result.stderr and "Traceback" not in result.stderr

@@ -218,18 +218,19 @@ def check(
 
 class ExportFormat(StrEnum):
     crazyswarm2 = "crazyswarm2"
+    gazebo = "gazebo"
     lacam = "lacam"
     libmrp = "libmrp"
 
 
 @app.command()
 def export(
-    format: Annotated[ExportFormat, typer.Argument(metavar="FORMAT", help="crazyswarm2, lacam or libmrp")],
+    format: Annotated[ExportFormat, typer.Argument(metavar="FORMAT", help="crazyswarm2, gazebo, lacam or libmrp")],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
 ) -> None:
     """Write a plan for other tools: crazyswarm2 (trajectory CSVs, crazyflies.yaml,
-    fly.py), lacam (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
+    fly.py), gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
     libMultiRobotPlanning's output)."""
     p = Plan.load(plan_file)
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -5,8 +5,14 @@ CLI's format names to them."""
 from __future__ import annotations
 
 from .crazyswarm2 import write_crazyswarm2
+from .gazebo import write_gazebo
 from .mapf import write_lacam, write_libmrp
 
-EXPORTERS = {"crazyswarm2": write_crazyswarm2, "lacam": write_lacam, "libmrp": write_libmrp}
+EXPORTERS = {
+    "crazyswarm2": write_crazyswarm2,
+    "gazebo": write_gazebo,
+    "lacam": write_lacam,
+    "libmrp": write_libmrp,
+}
 
-__all__ = ["EXPORTERS", "write_crazyswarm2", "write_lacam", "write_libmrp"]
+__all__ = ["EXPORTERS", "write_crazyswarm2", "write_gazebo", "write_lacam", "write_libmrp"]
