@@ -310,3 +310,61 @@ def test_gazebo_needs_the_plan_map(tmp_path):
     ]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "names no map" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_protocol_counts_only_fresh_reports_within_the_euclidean_tolerance():
+    from paretoswarm.protocol import WaypointProtocol
+
+    waypoints = np.array([[[0, 0, 1], [1, 0, 1]], [[0, 2, 1], [1, 2, 1]]], dtype=float)
+    protocol = WaypointProtocol(waypoints, tolerance=0.15)
+    sent = protocol.send(1.0)
+    sent[:] = 99.0  # the caller's copy: the protocol's setpoints do not alias it
+    assert protocol.setpoints()[0, 0] == 0.0
+    assert not protocol.report(0, [0, 0, 1], stamp=0.5)  # measured before the send: stale
+    assert not protocol.report(1, [0, 2, 1], stamp=1.0)  # at the send instant: still stale
+    assert not protocol.report(0, [0.3, 0, 1], stamp=1.1)  # 0.3 m off (0.09 squared < 0.15)
+    assert not protocol.report(0, [0.12, 0, 1], stamp=1.2)  # within: robot 0 has reached
+    assert protocol.k == 0
+    assert protocol.report(1, [0, 2.1, 1], stamp=1.3)  # the last one in: advance
+    assert protocol.k == 1 and protocol.advances == [1.3]
+    protocol.send(1.3)
+    assert not protocol.report(0, [1, 0, 1], stamp=1.3)
+    assert protocol.report(0, [1, 0, 1], stamp=1.4) is False and not protocol.done
+    protocol.report(1, [1, 2, 1], stamp=1.5)
+    assert protocol.done
+
+
+def test_simulated_protocol_never_advances_early(doughnut_plan):
+    from paretoswarm.sim import simulate
+
+    exact = simulate(doughnut_plan, noise=0.0)
+    assert exact.completed and exact.advances == doughnut_plan.makespan and exact.intrusions == []
+    noisy = simulate(doughnut_plan, noise=0.1, seed=3)
+    assert noisy.completed and noisy.advances == doughnut_plan.makespan
+    assert noisy.min_separation > 0.2  # 0.375 m cells, 10 cm noise: still apart
+
+
+def test_simulated_trajectory_following_ends_on_time(doughnut_plan):
+    from paretoswarm.sim import simulate
+
+    traj = time_parametrize(doughnut_plan)
+    result = simulate(doughnut_plan, mode="trajectory", noise=0.0)
+    assert result.completed and result.completion_time == pytest.approx(traj.duration, abs=0.05)
+    # without noise the drones track the plan closely: the same closest approach, give or take
+    p = traj.positions(np.linspace(0, traj.duration, 20_001))
+    planned = min(np.linalg.norm(p[a] - p[b], axis=1).min() for a in range(4) for b in range(a + 1, 4))
+    assert abs(result.min_separation - planned) < 0.1
+
+
+def test_simulation_reports_a_near_miss():
+    from paretoswarm.sim import simulate
+
+    plan = two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)])
+    result = simulate(plan, mode="trajectory", noise=0.0, envelope=Envelope(0.15, 0.01))
+    assert [(a, b) for a, b, _, _ in result.intrusions] == [("a", "b")]
+
+
+def test_cli_simulate_plans_a_scenario_first(fixtures):
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "simulate", str(fixtures / "tiny.yaml"), "--noise", "0"]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert "completed in" in result.stdout and "Traceback" not in result.stderr

@@ -28,6 +28,7 @@ from .formats.thesis_map import has_ring
 from .plan import Plan
 from .safety import Envelope, cell_model_is_safe, pair_clearances
 from .scenario import load_scenario, scenario_from_movingai, scenario_json_schema
+from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
 
@@ -214,6 +215,44 @@ def check(
         )
         raise typer.Exit(1)
     out.print(f"{plan_file}: no pair comes inside the envelope", soft_wrap=True)
+
+
+class SimMode(StrEnum):
+    protocol = "protocol"
+    trajectory = "trajectory"
+
+
+@app.command()
+def simulate(
+    source: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON, or a scenario YAML to plan first")],
+    noise: Annotated[float, typer.Option(help="position noise sigma, metres (Loco: 0.10)")] = 0.10,
+    seed: Annotated[int, typer.Option(help="random seed of the noise")] = 1,
+    mode: Annotated[SimMode, typer.Option(help="seed's waypoint protocol, or trajectory following")] = SimMode.protocol,
+    tolerance: Annotated[float, typer.Option(help="protocol: metres from a waypoint that count as reached")] = 0.15,
+    radius_xy: Annotated[float, typer.Option(help="envelope radius in x and y, metres")] = 0.15,
+    radius_z: Annotated[float, typer.Option(help="envelope half-height in z, metres (downwash)")] = 0.30,
+) -> None:
+    """Fly a plan in simulation (double integrators with limits, noisy positions) and report
+    completion time, minimal separation and every intrusion; exit code 1 on an intrusion
+    or when the fleet does not finish."""
+    if source.suffix.lower() in (".yaml", ".yml"):
+        p = make_plan(load_scenario(source))
+    else:
+        p = Plan.load(source)
+    result = run_simulation(
+        p, mode=mode.value, noise=noise, seed=seed, tolerance=tolerance, envelope=Envelope(radius_xy, radius_z)
+    )
+    state = f"completed in {result.completion_time:.2f} s" if result.completed else "did not complete"
+    out.print(
+        f"{source}: {mode.value}, noise {noise} m: {state} ({result.advances} waypoint advances); "
+        f"closest {result.min_separation:.3f} m ({' and '.join(result.min_separation_pair)}), "
+        f"envelope clearance {result.min_clearance:.2f}",
+        soft_wrap=True,
+    )
+    for a, b, t, c in result.intrusions:
+        err.print(f"paretoswarm: intrusion: {a} and {b} at t = {t:.2f} s (clearance {c:.2f})", markup=False)
+    if result.intrusions or not result.completed:
+        raise typer.Exit(1)
 
 
 class ExportFormat(StrEnum):

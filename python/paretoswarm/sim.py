@@ -1,0 +1,121 @@
+"""Execution simulator (issue #4): robots with simple dynamics fly a timed plan, with
+position noise, and the run reports completion time, separation and intrusions.
+
+Each robot is a double integrator whose acceleration and speed are clipped to its limits,
+driven by a critically damped PD controller towards its setpoint, from its *measured*
+position: the true position plus Gaussian noise (σ = 0.10 m by default, as with the Loco
+positioning system), one fresh measurement per control tick. Two ways to fly:
+
+- ``protocol`` (the seed's): setpoints are the waypoints of `WaypointProtocol`, and the
+  fleet advances when every robot's fresh measurement is within the tolerance;
+- ``trajectory``: the setpoint follows the synchronized trajectory in time (with its
+  velocity fed forward), as the Crazyflie's high-level commander does.
+
+Separation and intrusions are measured on the true positions at every tick.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .plan import Plan
+from .protocol import WaypointProtocol
+from .safety import Envelope
+from .trajectory import Limits, time_parametrize
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    completed: bool
+    completion_time: float
+    #: least distance (m) between any two robots, and the pair and time
+    min_separation: float
+    min_separation_pair: tuple[str, str]
+    #: least scaled envelope clearance (below 1 intrudes)
+    min_clearance: float
+    #: (robot, robot, time, clearance) of every tick inside the envelope, first per pair
+    intrusions: list[tuple[str, str, float, float]]
+    advances: int
+    mode: str
+
+
+def simulate(
+    plan: Plan,
+    mode: str = "protocol",
+    noise: float = 0.10,
+    seed: int = 1,
+    tolerance: float = 0.15,
+    limits: Limits | None = None,
+    envelope: Envelope | None = None,
+    dt: float = 0.01,
+    gain: float = 8.0,
+) -> SimulationResult:
+    """Fly ``plan`` in simulation; see the module text. ``gain`` is the PD controller's
+    stiffness (1/s²); the damping is critical."""
+    if mode not in ("protocol", "trajectory"):
+        raise InvalidInputError(f"unknown simulation mode {mode!r} (expected protocol or trajectory)")
+    if noise < 0 or dt <= 0:
+        raise InvalidInputError(f"noise must be >= 0 and dt > 0, got {noise} and {dt}")
+    limits = limits or Limits()
+    envelope = envelope or Envelope()
+    traj = time_parametrize(plan, limits)
+    rng = np.random.default_rng(seed)
+    names = traj.names
+    n = len(names)
+    p = traj.waypoints[:, 0, :].copy()
+    v = np.zeros_like(p)
+    protocol = WaypointProtocol(traj.waypoints, tolerance)
+    target = protocol.send(0.0)
+    damping = 2 * np.sqrt(gain)
+    horizon = 3 * traj.duration + 30.0
+    tri = np.triu_indices(n, 1)
+    best_sep, best_pair, best_clear = np.inf, ("", ""), np.inf
+    intrusions: dict[tuple[int, int], tuple[float, float]] = {}
+    t, completed = 0.0, False
+    while t <= horizon:
+        measured = p + rng.normal(0.0, noise, p.shape) if noise > 0 else p.copy()
+        if mode == "protocol":
+            for r in range(n):
+                if protocol.report(r, measured[r], t):
+                    target = protocol.send(t)
+            completed = protocol.done
+            feed = np.zeros_like(v)
+        else:
+            target = traj.positions(min(t, traj.duration))[:, 0, :]
+            ahead = traj.positions(min(t + dt, traj.duration))[:, 0, :]
+            feed = (ahead - target) / dt
+            completed = t >= traj.duration and bool(
+                np.all(np.linalg.norm(measured - traj.waypoints[:, -1, :], axis=1) <= tolerance)
+            )
+        if completed:
+            break
+        a = gain * (target - measured) + damping * (feed - v)
+        a *= np.minimum(1.0, limits.a_max / np.maximum(np.linalg.norm(a, axis=1), 1e-12))[:, None]
+        v = v + a * dt
+        v *= np.minimum(1.0, limits.v_max / np.maximum(np.linalg.norm(v, axis=1), 1e-12))[:, None]
+        p = p + v * dt
+        t += dt
+        if n > 1:
+            d = p[:, None, :] - p[None, :, :]
+            dist = np.linalg.norm(d, axis=2)[tri]
+            clear = np.linalg.norm(d / envelope.radii, axis=2)[tri]
+            k = int(np.argmin(dist))
+            if dist[k] < best_sep:
+                best_sep, best_pair = float(dist[k]), (names[tri[0][k]], names[tri[1][k]])
+            best_clear = min(best_clear, float(clear.min()))
+            for k in np.flatnonzero(clear < 1.0):
+                pair = (int(tri[0][k]), int(tri[1][k]))
+                intrusions.setdefault(pair, (t, float(clear[k])))
+    return SimulationResult(
+        completed=completed,
+        completion_time=t,
+        min_separation=float(best_sep),
+        min_separation_pair=best_pair,
+        min_clearance=float(best_clear),
+        intrusions=[(names[a], names[b], tt, c) for (a, b), (tt, c) in sorted(intrusions.items(), key=lambda x: x[1])],
+        advances=len(protocol.advances),
+        mode=mode,
+    )
