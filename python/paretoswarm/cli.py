@@ -269,7 +269,8 @@ def export(
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
 ) -> None:
     """Write a plan for other tools: crazyswarm2 (trajectory CSVs, crazyflies.yaml,
-    fly.py), gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
+    fly.py), gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot),
+    lacam (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
     libMultiRobotPlanning's output)."""
     p = Plan.load(plan_file)
     out_dir.mkdir(parents=True, exist_ok=True)
