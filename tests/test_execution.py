@@ -15,6 +15,7 @@ from paretoswarm.examples import example_path
 from paretoswarm.plan import Plan, RobotPlan
 from paretoswarm.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
 from paretoswarm.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
+from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
 
 
@@ -368,3 +369,41 @@ def test_cli_simulate_plans_a_scenario_first(fixtures):
     cmd = [sys.executable, "-m", "paretoswarm.cli", "simulate", str(fixtures / "tiny.yaml"), "--noise", "0"]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert "completed in" in result.stdout and "Traceback" not in result.stderr
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    small_scenarios(density=0.1, max_paths=2),
+    st.tuples(st.floats(0.1, 0.4), st.floats(0.1, 0.4)),
+    st.sampled_from(["exact", "lg", "lg2", "auto"]),
+)
+def test_envelope_model_plans_pass_the_safety_check_by_construction(sc, cell_xy, solver):
+    from paretoswarm.scenario import CollisionOptions
+
+    if sc is None:
+        return
+    world = sc.world.with_transform(cell_size=[cell_xy[0], cell_xy[1], 0.2])
+    sc = dataclasses.replace(sc, world=world, collision=CollisionOptions(model="envelope"))
+    try:
+        plan = ps.plan(sc, solver=solver)
+    except ps.NoSolutionError:
+        return
+    assert plan.collision == "envelope" and plan.envelope == (0.15, 0.30)
+    assert intrusions(time_parametrize(plan), Envelope(*plan.envelope)) == []
+    assert validate_plan(plan, sc.world.blocked) == []
+
+
+def test_envelope_plans_round_trip_and_check_uses_their_radii(tmp_path, doughnut_plan):
+    from paretoswarm.scenario import CollisionOptions
+
+    sc = ps.load_scenario(example_path("doughnut.yaml"))
+    sc = dataclasses.replace(sc, collision=CollisionOptions(model="envelope", radius_xy=0.2, radius_z=0.45))
+    plan = ps.plan(sc)
+    plan.save(tmp_path / "p.json")
+    again = Plan.load(tmp_path / "p.json")
+    assert again.envelope == (0.2, 0.45) and again.collision == "envelope"
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "check", str(tmp_path / "p.json")]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0 and "no pair comes inside the envelope" in result.stdout
+    assert intrusions(time_parametrize(again), Envelope(0.2, 0.45)) == []
+    assert "envelope" not in doughnut_plan.to_json()  # cell-model plans do not carry it

@@ -10,7 +10,9 @@ from pathlib import Path
 
 from . import errors
 from .plan import Plan, RobotPlan
+from .safety import Envelope, intrusions
 from .scenario import Scenario
+from .trajectory import time_parametrize
 from .validate import validate_plan
 from .world import Cell
 
@@ -102,9 +104,9 @@ def plan(
     solver = solver or opts.solver
     if solver not in SOLVERS:
         raise errors.InvalidInputError(f"unknown solver {solver!r} (expected one of {', '.join(SOLVERS)})")
-    model = "strict" if strict else scenario.collision.model
-    if model == "envelope":
-        raise errors.InvalidInputError("collision model 'envelope' is not available yet; use cell or strict")
+    collision = scenario.collision
+    model = "strict" if strict else collision.model
+    radii = (collision.radius_xy, collision.radius_z) if model == "envelope" else None
     found = candidate_paths(scenario, paths=paths, penalty=penalty, heuristic=heuristic)
     names = scenario.names
     started = time.perf_counter()
@@ -115,6 +117,7 @@ def plan(
         strict=model == "strict",
         time_limit=opts.time_limit if time_limit is None else time_limit,
         progress=progress,
+        envelope=None if radii is None else (scenario.world.cell_size, (radii[0], radii[0], radii[1])),
     )
     elapsed = time.perf_counter() - started
     robots = []
@@ -141,8 +144,14 @@ def plan(
             "heuristic": found.heuristic,
             "time_s": round(elapsed, 6),
         },
+        envelope=radii,
     )
     problems = validate_plan(result, scenario.world.blocked)
+    if radii is not None:
+        problems += [
+            f"{c.a} and {c.b} come inside the envelope at t = {c.time:.2f} s"
+            for c in intrusions(time_parametrize(result), Envelope(*radii))
+        ]
     if problems:
         raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")
     return result

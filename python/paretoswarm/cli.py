@@ -176,11 +176,17 @@ def validate(plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="pla
     out.print(f"{plan_file}: valid ({len(p.robots)} robots, makespan {p.makespan})")
 
 
+def _envelope(p: Plan, radius_xy: float | None, radius_z: float | None) -> Envelope:
+    """The envelope of the options, else the plan's, else a Crazyflie's."""
+    default = Envelope(*p.envelope) if p.envelope else Envelope()
+    return Envelope(radius_xy or default.radius_xy, radius_z or default.radius_z)
+
+
 @app.command()
 def check(
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
-    radius_xy: Annotated[float, typer.Option(help="envelope radius in x and y, metres")] = 0.15,
-    radius_z: Annotated[float, typer.Option(help="envelope half-height in z, metres (downwash)")] = 0.30,
+    radius_xy: Annotated[float | None, typer.Option(help="envelope radius in x and y, m [plan's, else 0.15]")] = None,
+    radius_z: Annotated[float | None, typer.Option(help="envelope half-height in z, m [plan's, else 0.30]")] = None,
     v_max: Annotated[float, typer.Option(help="speed limit, m/s")] = 1.0,
     a_max: Annotated[float, typer.Option(help="acceleration limit, m/s^2")] = 2.0,
     show: Annotated[int, typer.Option(help="pairs to list, closest first")] = 10,
@@ -189,7 +195,7 @@ def check(
     of every pair against the collision ellipsoid; exit code 1 on any intrusion."""
     p = Plan.load(plan_file)
     traj = time_parametrize(p, Limits(v_max, a_max))
-    envelope = Envelope(radius_xy, radius_z)
+    envelope = _envelope(p, radius_xy, radius_z)
     pairs = pair_clearances(traj, envelope)
     table = Table(title=f"{plan_file}: {len(p.robots)} robots, step {traj.step:.3f} s, {traj.duration:.2f} s in all")
     for column in ("robot", "robot", "clearance", "distance (m)", "at (s)"):
@@ -208,7 +214,7 @@ def check(
         c = bad[0]
         err.print(
             f"paretoswarm: {plan_file}: {c.a} and {c.b} come within {c.distance:.3f} m at t = {c.time:.2f} s "
-            f"(clearance {c.clearance:.2f} of the envelope {radius_xy} m x {radius_z} m)"
+            f"(clearance {c.clearance:.2f} of the envelope {envelope.radius_xy} m x {envelope.radius_z} m)"
             + (f"; {len(bad) - 1} more pairs intrude" if len(bad) > 1 else ""),
             markup=False,
             soft_wrap=True,
@@ -229,8 +235,8 @@ def simulate(
     seed: Annotated[int, typer.Option(help="random seed of the noise")] = 1,
     mode: Annotated[SimMode, typer.Option(help="seed's waypoint protocol, or trajectory following")] = SimMode.protocol,
     tolerance: Annotated[float, typer.Option(help="protocol: metres from a waypoint that count as reached")] = 0.15,
-    radius_xy: Annotated[float, typer.Option(help="envelope radius in x and y, metres")] = 0.15,
-    radius_z: Annotated[float, typer.Option(help="envelope half-height in z, metres (downwash)")] = 0.30,
+    radius_xy: Annotated[float | None, typer.Option(help="envelope radius in x and y, m [plan's, else 0.15]")] = None,
+    radius_z: Annotated[float | None, typer.Option(help="envelope half-height in z, m [plan's, else 0.30]")] = None,
 ) -> None:
     """Fly a plan in simulation (double integrators with limits, noisy positions) and report
     completion time, minimal separation and every intrusion; exit code 1 on an intrusion
@@ -240,7 +246,7 @@ def simulate(
     else:
         p = Plan.load(source)
     result = run_simulation(
-        p, mode=mode.value, noise=noise, seed=seed, tolerance=tolerance, envelope=Envelope(radius_xy, radius_z)
+        p, mode=mode.value, noise=noise, seed=seed, tolerance=tolerance, envelope=_envelope(p, radius_xy, radius_z)
     )
     state = f"completed in {result.completion_time:.2f} s" if result.completed else "did not complete"
     out.print(

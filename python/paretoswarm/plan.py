@@ -55,6 +55,8 @@ class Plan:
     robots: list[RobotPlan]
     solver: dict = field(default_factory=dict)
     objective: str = "makespan"
+    #: (radius_xy, radius_z) in metres when ``collision`` is ``envelope``
+    envelope: tuple[float, float] | None = None
 
     def robot(self, name: str) -> RobotPlan:
         for r in self.robots:
@@ -64,6 +66,8 @@ class Plan:
 
     def to_json(self) -> dict:
         data = {"format": PLAN_FORMAT, **asdict(self)}
+        if self.envelope is None:
+            del data["envelope"]
         data["robots"] = [
             {
                 **asdict(r),
@@ -108,6 +112,7 @@ class Plan:
                 robots,
                 dict(data.get("solver", {})),
                 data.get("objective", "makespan"),
+                tuple(map(float, data["envelope"])) if data.get("envelope") is not None else None,
             )
         except (KeyError, TypeError, ValueError) as e:
             raise FormatError(source, None, f"malformed plan: missing or bad field {e}") from None

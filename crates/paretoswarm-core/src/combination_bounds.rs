@@ -19,8 +19,10 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::astar::Path;
 use crate::bottleneck::schedule_bound;
+use crate::envelope::Envelope;
 use crate::pair_distance::PairDistance;
 use crate::projection::Projections;
+use crate::solver::exact::pair_distances;
 use crate::solver::StepRule;
 
 /// (robot a, candidate of a, robot b, candidate of b), a < b.
@@ -29,8 +31,9 @@ pub type PairKey = (usize, usize, usize, usize);
 /// The two-robot table of every pair of candidates that meet.
 pub type PairTables = FxHashMap<PairKey, Arc<PairDistance>>;
 
-/// Pairs of candidates (of different robots) that share at least one cell.
-fn meeting_candidates(candidates: &[Vec<Path>]) -> Vec<PairKey> {
+/// Pairs of candidates (of different robots) that share at least one cell (with an
+/// envelope: that have cells inside it).
+fn meeting_candidates(candidates: &[Vec<Path>], envelope: Option<&Envelope>) -> Vec<PairKey> {
     let mut visits: FxHashMap<u32, Vec<(usize, usize)>> = FxHashMap::default();
     for (r, cands) in candidates.iter().enumerate() {
         for (c, path) in cands.iter().enumerate() {
@@ -43,14 +46,35 @@ fn meeting_candidates(candidates: &[Vec<Path>]) -> Vec<PairKey> {
         }
     }
     let mut keys = FxHashSet::default();
-    for list in visits.values() {
-        for (k, &(ra, ca)) in list.iter().enumerate() {
-            for &(rb, cb) in &list[k + 1..] {
-                match ra.cmp(&rb) {
-                    Ordering::Less => keys.insert((ra, ca, rb, cb)),
-                    Ordering::Greater => keys.insert((rb, cb, ra, ca)),
-                    Ordering::Equal => false,
-                };
+    let mut add = |(ra, ca): (usize, usize), (rb, cb): (usize, usize)| {
+        match ra.cmp(&rb) {
+            Ordering::Less => keys.insert((ra, ca, rb, cb)),
+            Ordering::Greater => keys.insert((rb, cb, ra, ca)),
+            Ordering::Equal => false,
+        };
+    };
+    match envelope {
+        None => {
+            for list in visits.values() {
+                for (k, &x) in list.iter().enumerate() {
+                    for &y in &list[k + 1..] {
+                        add(x, y);
+                    }
+                }
+            }
+        }
+        Some(e) => {
+            let offsets = e.offsets();
+            for (&cell, list) in &visits {
+                let c = e.coords(cell);
+                for o in &offsets {
+                    let Some(near) = e.index([c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else { continue };
+                    for &x in list {
+                        for &y in visits.get(&near).into_iter().flatten() {
+                            add(x, y);
+                        }
+                    }
+                }
             }
         }
     }
@@ -62,16 +86,16 @@ fn meeting_candidates(candidates: &[Vec<Path>]) -> Vec<PairKey> {
 /// The two-robot cost-to-go table of every meeting candidate pair, computed in parallel.
 /// Its value at the start is the pair's exact makespan (`None`: they cannot be
 /// coordinated), a lower bound of every combination that contains the pair.
-pub fn pair_tables(candidates: &[Vec<Path>], rule: StepRule) -> PairTables {
-    meeting_candidates(candidates)
+pub fn pair_tables(candidates: &[Vec<Path>], rule: StepRule, envelope: Option<&Envelope>) -> PairTables {
+    meeting_candidates(candidates, envelope)
         .into_par_iter()
         .map(|(a, ca, b, cb)| {
-            let proj = Projections::build(&[candidates[a][ca].clone(), candidates[b][cb].clone()]);
-            let table = match proj.pairs.first() {
-                Some((_, space)) => PairDistance::new(space, rule),
-                None => PairDistance::new(&Default::default(), rule),
+            let proj = Projections::build_for(&[candidates[a][ca].clone(), candidates[b][cb].clone()], envelope);
+            let table = match pair_distances(&proj, rule).pop() {
+                Some(table) => table,
+                None => Arc::new(PairDistance::new(&Default::default(), rule)),
             };
-            ((a, ca, b, cb), Arc::new(table))
+            ((a, ca, b, cb), table)
         })
         .collect()
 }

@@ -22,6 +22,7 @@ use rayon::prelude::*;
 use crate::astar::Path;
 use crate::bottleneck::Bottlenecks;
 use crate::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
+use crate::envelope::Envelope;
 use crate::error::{invalid, Error, Result};
 use crate::projection::Projections;
 use crate::schedule::costs;
@@ -84,6 +85,8 @@ pub struct PlanOptions {
     /// Robot names, for error messages.
     pub names: Vec<String>,
     pub progress: Option<ProgressSink>,
+    /// The envelope collision model; `None` for the cell models of `solve.rule`.
+    pub envelope: Option<Envelope>,
 }
 
 impl Default for PlanOptions {
@@ -95,6 +98,7 @@ impl Default for PlanOptions {
             greedy_patience: 256,
             names: Vec::new(),
             progress: None,
+            envelope: None,
         }
     }
 }
@@ -224,7 +228,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         return invalid("every robot needs between 1 and 255 candidate paths");
     }
     let started = Instant::now();
-    let tables = pair_tables(candidates, options.solve.rule);
+    let tables = pair_tables(candidates, options.solve.rule, options.envelope.as_ref());
     let mut search = Search {
         candidates,
         tables: &tables,
@@ -407,7 +411,7 @@ impl Search<'_> {
     fn evaluate(&self, choice: &[u8], phase: Phase, cutoff: Option<usize>) -> (u64, Outcome) {
         let paths: Vec<Path> =
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
-        let proj = Projections::build(&paths);
+        let proj = Projections::build_for(&paths, self.options.envelope.as_ref());
         let solve =
             SolveOptions { max_work: phase.budget, cancel: Some(self.cancelled.clone()), ..self.options.solve.clone() };
         let result = if phase.solver == PhaseSolver::Lg2 {

@@ -10,6 +10,7 @@ pub mod bottleneck;
 pub mod combination_bounds;
 pub mod combinations;
 pub mod components;
+pub mod envelope;
 pub mod error;
 pub mod grid;
 #[cfg(test)]

@@ -16,6 +16,7 @@
 //! breadth-first search as the fallback when the sweeps do not settle (the step graph is
 //! undirected: a free step read backwards is a free step).
 
+use crate::envelope::Envelope;
 use crate::projection::PairSpace;
 use crate::solver::StepRule;
 
@@ -39,12 +40,18 @@ pub struct PairDistance {
 impl PairDistance {
     /// Cost-to-go of `space` under `rule`.
     pub fn new(space: &PairSpace, rule: StepRule) -> PairDistance {
-        PairDistance::with_sweeps(space, rule, MAX_SWEEPS)
+        PairDistance::with_sweeps(space, rule, None, MAX_SWEEPS)
+    }
+
+    /// Cost-to-go of `space` under the envelope model: `moves` are the two robots' path
+    /// coordinates and the envelope that decides whether simultaneous moves conflict.
+    pub fn with_envelope(space: &PairSpace, moves: PairMoves<'_>) -> PairDistance {
+        PairDistance::with_sweeps(space, StepRule::Cell, Some(moves), MAX_SWEEPS)
     }
 
     /// As [`PairDistance::new`], with at most `max_sweeps` sweeps before the breadth-first
     /// search takes over (both are exact; the tests run each on its own).
-    fn with_sweeps(space: &PairSpace, rule: StepRule, max_sweeps: usize) -> PairDistance {
+    fn with_sweeps(space: &PairSpace, rule: StepRule, moves: Option<PairMoves<'_>>, max_sweeps: usize) -> PairDistance {
         let (len_a, len_b) = (space.len_a(), space.len_b());
         let (box_a, box_b) = conflict_box(space);
         if box_a == 0 {
@@ -74,7 +81,7 @@ impl PairDistance {
         if goal.0 < box_a as i64 && goal.1 < box_b as i64 && !blocked[at(goal.0, goal.1)] {
             table[at(goal.0, goal.1)] = 0;
         }
-        let grid = Padded { stride: stride as isize, rule, blocked: &blocked };
+        let grid = Padded { stride: stride as isize, rule, blocked: &blocked, moves };
         let goal_at = (goal.0 < box_a as i64 && goal.1 < box_b as i64).then(|| at(goal.0, goal.1));
         if !grid.sweep_to_fixed_point(&mut table, box_a as usize, box_b as usize, goal_at, max_sweeps) {
             grid.breadth_first(&mut table);
@@ -108,11 +115,20 @@ impl PairDistance {
     }
 }
 
+/// The two robots' path coordinates and the envelope, for [`PairDistance::with_envelope`].
+#[derive(Debug, Clone, Copy)]
+pub struct PairMoves<'a> {
+    pub a: &'a [[i32; 3]],
+    pub b: &'a [[i32; 3]],
+    pub envelope: &'a Envelope,
+}
+
 /// The padded box of [`PairDistance::new`]: blocked flags and the step rule.
 struct Padded<'a> {
     stride: isize,
     rule: StepRule,
     blocked: &'a [bool],
+    moves: Option<PairMoves<'a>>,
 }
 
 /// Sweeps before [`Padded::sweep_to_fixed_point`] hands over to the breadth-first search.
@@ -140,6 +156,12 @@ impl Padded<'_> {
     fn step_free(&self, cell: usize, di: isize, dj: isize) -> bool {
         if di == 0 || dj == 0 {
             return true;
+        }
+        if let Some(m) = &self.moves {
+            // cell = (i, j) in the padded layout; the step goes from (i + di, j + dj) to it.
+            let (row, col) = (cell as isize / self.stride - 2, cell as isize % self.stride - 2);
+            let (i, j, i2, j2) = (row as usize, col as usize, (row + di) as usize, (col + dj) as usize);
+            return !m.envelope.moves_conflict(m.a[i2], m.a[i], m.b[j2], m.b[j]);
         }
         let a_enters = self.blocked[(cell as isize + dj) as usize];
         let b_enters = self.blocked[(cell as isize + di * self.stride) as usize];
@@ -305,7 +327,7 @@ mod tests {
             let rule = if case % 2 == 0 { StepRule::Cell } else { StepRule::Strict };
             let want = by_definition(&space, rule);
             for sweeps in [MAX_SWEEPS, 1, 0] {
-                let got = PairDistance::with_sweeps(&space, rule, sweeps);
+                let got = PairDistance::with_sweeps(&space, rule, None, sweeps);
                 for i in 0..la {
                     for j in 0..lb {
                         let w = if space.blocked(i, j) { UNREACHABLE } else { want[i as usize][j as usize] };

@@ -7,9 +7,12 @@
 //! disjoint blocked intervals of j (robot b's index) — and only pairs that conflict at all
 //! are stored: memory is O(n·path + conflict intervals), never a dense n-dimensional array.
 
+use std::sync::Arc;
+
 use rustc_hash::FxHashMap;
 
 use crate::astar::Path;
+use crate::envelope::Envelope;
 
 /// Blocked set of one pair (a, b), a < b: row i lists the blocked j as disjoint intervals.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -100,8 +103,25 @@ pub(crate) fn merge_runs(values: impl IntoIterator<Item = u32>) -> Vec<(u32, u32
 /// Two robots `(a, b)`, a < b.
 pub type RobotPair = (usize, usize);
 
+/// What the envelope model adds to the projections: every robot's path cells as
+/// coordinates, and the envelope that decides whether simultaneous moves conflict.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    pub envelope: Envelope,
+    pub coords: Vec<Vec<[i32; 3]>>,
+}
+
+impl Geometry {
+    /// True when robot r moving `xr -> yr` and robot s moving `xs -> ys` (path indices)
+    /// come inside the envelope during the step.
+    pub fn moves_conflict(&self, r: usize, (xr, yr): (u32, u32), s: usize, (xs, ys): (u32, u32)) -> bool {
+        let (cr, cs) = (&self.coords[r], &self.coords[s]);
+        self.envelope.moves_conflict(cr[xr as usize], cr[yr as usize], cs[xs as usize], cs[ys as usize])
+    }
+}
+
 /// All projections of an instance: one [`PairSpace`] per conflicting pair.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Projections {
     /// Number of states along each robot's axis (path cells).
     pub lens: Vec<u32>,
@@ -109,6 +129,8 @@ pub struct Projections {
     pub pairs: Vec<((usize, usize), PairSpace)>,
     /// For each robot, `(other robot, index into pairs)`, sorted by other robot.
     pub partners: Vec<Vec<(usize, usize)>>,
+    /// The envelope model's geometry; `None` for the cell models.
+    pub geometry: Option<Arc<Geometry>>,
 }
 
 impl Projections {
@@ -133,6 +155,50 @@ impl Projections {
                 }
             }
         }
+        Projections::from_conflicts(paths, conflicts)
+    }
+
+    /// Projections of `paths` under the envelope model when one is given, else the cell
+    /// models' ([`Projections::build`]).
+    pub fn build_for(paths: &[Path], envelope: Option<&Envelope>) -> Projections {
+        match envelope {
+            Some(e) => Projections::build_envelope(paths, e),
+            None => Projections::build(paths),
+        }
+    }
+
+    /// Envelope-model projections of `paths`: (i, j) is blocked in pair (a, b) when the
+    /// cells `paths[a][i]` and `paths[b][j]` are inside the envelope.
+    pub fn build_envelope(paths: &[Path], envelope: &Envelope) -> Projections {
+        let mut visits: FxHashMap<u32, Vec<(u32, u32)>> = FxHashMap::default();
+        for (r, path) in paths.iter().enumerate() {
+            for (i, &cell) in path.iter().enumerate() {
+                visits.entry(cell).or_default().push((r as u32, i as u32));
+            }
+        }
+        let offsets = envelope.offsets();
+        let mut conflicts: Vec<(u32, u32, u32, u32)> = Vec::new();
+        for (a, path) in paths.iter().enumerate() {
+            for (i, &cell) in path.iter().enumerate() {
+                let c = envelope.coords(cell);
+                for o in &offsets {
+                    let Some(near) = envelope.index([c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else { continue };
+                    for &(b, j) in visits.get(&near).into_iter().flatten() {
+                        if (a as u32) < b {
+                            conflicts.push((a as u32, b, i as u32, j));
+                        }
+                    }
+                }
+            }
+        }
+        let coords = paths.iter().map(|p| p.iter().map(|&c| envelope.coords(c)).collect()).collect();
+        let mut proj = Projections::from_conflicts(paths, conflicts);
+        proj.geometry = Some(Arc::new(Geometry { envelope: envelope.clone(), coords }));
+        proj
+    }
+
+    /// Projections from (a, b, i, j) conflicts with a < b, in any order.
+    fn from_conflicts(paths: &[Path], mut conflicts: Vec<(u32, u32, u32, u32)>) -> Projections {
         conflicts.sort_unstable();
         let lens: Vec<u32> = paths.iter().map(|p| p.len() as u32).collect();
         let mut grouped: Vec<(RobotPair, Vec<(u32, u32)>)> = Vec::new();
@@ -158,7 +224,7 @@ impl Projections {
         for p in &mut partners {
             p.sort_unstable();
         }
-        Projections { lens, pairs, partners }
+        Projections { lens, pairs, partners, geometry: None }
     }
 
     /// Number of robots.
@@ -225,7 +291,12 @@ impl Projections {
             .filter(|((a, b), _)| position[*a] != usize::MAX && position[*b] != usize::MAX)
             .map(|((a, b), s)| ((position[*a], position[*b]), s.clone()))
             .collect();
-        Projections::from_pairs(robots.iter().map(|&r| self.lens[r]).collect(), pairs)
+        let mut sub = Projections::from_pairs(robots.iter().map(|&r| self.lens[r]).collect(), pairs);
+        sub.geometry = self.geometry.as_ref().map(|g| {
+            let coords = robots.iter().map(|&r| g.coords[r].clone()).collect();
+            Arc::new(Geometry { envelope: g.envelope.clone(), coords })
+        });
+        sub
     }
 
     /// Positions in `pairs` of the pairs with both robots in `robots` (sorted), in the
@@ -241,7 +312,7 @@ impl Projections {
     /// The same projections with every pair space replaced by `f(space)`.
     pub fn map_pairs(&self, f: impl Fn(&PairSpace) -> PairSpace) -> Projections {
         let pairs = self.pairs.iter().map(|(k, s)| (*k, f(s))).collect();
-        Projections { lens: self.lens.clone(), pairs, partners: self.partners.clone() }
+        Projections { lens: self.lens.clone(), pairs, partners: self.partners.clone(), geometry: self.geometry.clone() }
     }
 
     /// The last state: every robot at the end of its path.

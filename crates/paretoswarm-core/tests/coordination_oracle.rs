@@ -3,8 +3,10 @@
 
 use std::collections::{HashMap, VecDeque};
 
+use paretoswarm_core::bottleneck::Bottlenecks;
+use paretoswarm_core::envelope::Envelope;
 use paretoswarm_core::projection::Projections;
-use paretoswarm_core::solver::exact::{solve_exact, solve_exact_below, Bounded, Bounds};
+use paretoswarm_core::solver::exact::{pair_distances, solve_exact, solve_exact_below, Bounded, Bounds};
 use paretoswarm_core::solver::greedy::solve_greedy;
 use paretoswarm_core::solver::left_greedy::solve_left_greedy;
 use paretoswarm_core::solver::{SolveOptions, StepRule};
@@ -77,12 +79,40 @@ fn step_ok(paths: &Paths, x: &[u32], y: &[u32], rule: StepRule) -> bool {
     true
 }
 
+/// The envelope model by its definition: cells of a w x w plane at `cell` metres, a
+/// conflict when two robots' centres, moving in straight lines with the same timing, come
+/// closer than the ellipse of radii `radii` at any moment of the step.
+fn step_ok_envelope(paths: &Paths, x: &[u32], y: &[u32], w: u32, cell: [f64; 2], radii: [f64; 2]) -> bool {
+    let at = |c: u32| [(c % w) as f64 * cell[0] / radii[0], (c / w) as f64 * cell[1] / radii[1]];
+    let n = paths.len();
+    for a in 0..n {
+        for b in a + 1..n {
+            let (a0, a1) = (at(paths[a][x[a] as usize]), at(paths[a][y[a] as usize]));
+            let (b0, b1) = (at(paths[b][x[b] as usize]), at(paths[b][y[b] as usize]));
+            let p = [a0[0] - b0[0], a0[1] - b0[1]];
+            let q = [(a1[0] - b1[0]) - p[0], (a1[1] - b1[1]) - p[1]];
+            let qq = q[0] * q[0] + q[1] * q[1];
+            let s = if qq == 0.0 { 0.0 } else { (-(p[0] * q[0] + p[1] * q[1]) / qq).clamp(0.0, 1.0) };
+            let closest = (p[0] + s * q[0]).powi(2) + (p[1] + s * q[1]).powi(2);
+            let end = (p[0] + q[0]).powi(2) + (p[1] + q[1]).powi(2);
+            if closest.min(end) < 1.0 - 1e-9 {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 /// Minimal makespan by BFS over all joint states, moves in {-1, 0, +1}^n.
 fn bfs_makespan(paths: &Paths, rule: StepRule) -> Option<usize> {
+    bfs_makespan_with(paths, &|x, y| step_ok(paths, x, y, rule))
+}
+
+fn bfs_makespan_with(paths: &Paths, step_ok: &dyn Fn(&[u32], &[u32]) -> bool) -> Option<usize> {
     let n = paths.len();
     let start = vec![0u32; n];
     let goal: Vec<u32> = paths.iter().map(|p| p.len() as u32 - 1).collect();
-    if !step_ok(paths, &start, &start, rule) || !step_ok(paths, &goal, &goal, rule) {
+    if !step_ok(&start, &start) || !step_ok(&goal, &goal) {
         return None;
     }
     let mut dist = HashMap::from([(start.clone(), 0usize)]);
@@ -105,7 +135,7 @@ fn bfs_makespan(paths: &Paths, rule: StepRule) -> Option<usize> {
                 }
                 y[r] = v as u32;
             }
-            if ok && !dist.contains_key(&y) && step_ok(paths, &x, &y, rule) {
+            if ok && !dist.contains_key(&y) && step_ok(&x, &y) {
                 dist.insert(y.clone(), d + 1);
                 queue.push_back(y);
             }
@@ -166,4 +196,39 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
     }
     assert!(solved > 1500, "too few solvable instances: {solved}");
     assert!(greedy_solved > 2 * 1200, "too few greedy plans: {greedy_solved}");
+}
+
+#[test]
+fn exact_is_optimal_under_the_envelope_model() {
+    let mut rng = Rng(0x0DDB_1A5E_5BAD_5EED);
+    let mut solved = 0;
+    for case in 0..1500 {
+        let n = 2 + (case % 2);
+        let paths = random_instance(&mut rng, n, 4, 6);
+        let cell = [0.1 + rng.below(20) as f64 * 0.01, 0.1 + rng.below(20) as f64 * 0.01];
+        let radii = [0.1 + rng.below(20) as f64 * 0.01, 0.1 + rng.below(20) as f64 * 0.01];
+        let envelope = Envelope::new([4, 4, 1], [cell[0], cell[1], 1.0], [radii[0], radii[1], 0.5]).unwrap();
+        let proj = Projections::build_envelope(&paths, &envelope);
+        let want = bfs_makespan_with(&paths, &|x, y| step_ok_envelope(&paths, x, y, 4, cell, radii));
+        let options = SolveOptions::default();
+        let bounds = Bounds { pairs: pair_distances(&proj, StepRule::Cell), cells: Bottlenecks::new(&paths) };
+        let got = solve_exact_below(&proj, &bounds, &options, None);
+        match (got, want) {
+            (Ok(Bounded::Found(c)), Some(t)) => {
+                assert_eq!(c.makespan(), t, "exact is not optimal on {paths:?} {cell:?} {radii:?}");
+                for w in c.states.windows(2) {
+                    assert!(step_ok_envelope(&paths, &w[0], &w[1], 4, cell, radii), "conflict in {w:?}");
+                }
+                solved += 1;
+            }
+            (Err(Error::NoSolution(_)), None) => {}
+            (got, want) => panic!("exact {got:?} but BFS {want:?} on {paths:?} {cell:?} {radii:?}"),
+        }
+        for c in [solve_greedy(&proj, &options), solve_left_greedy(&proj, &options)].into_iter().flatten() {
+            for w in c.states.windows(2) {
+                assert!(step_ok_envelope(&paths, &w[0], &w[1], 4, cell, radii), "greedy conflict in {w:?}");
+            }
+        }
+    }
+    assert!(solved > 300, "too few solvable instances: {solved}");
 }

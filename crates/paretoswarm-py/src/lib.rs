@@ -129,7 +129,10 @@ impl PyGrid {
     /// best_makespan_or_None, elapsed_s); a true return value stops the search (it then
     /// returns its best plan, as at the time limit). An exception it raises stops the search
     /// and is re-raised.
-    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=1_000_000, progress=None))]
+    ///
+    /// `envelope`, if given as (cell_size xyz, radii xyz) in metres, selects the envelope
+    /// collision model (and `strict` is ignored).
+    #[pyo3(signature = (candidates, names, solver="auto", strict=false, time_limit=None, auto_budget=1_000_000, progress=None, envelope=None))]
     fn coordinate(
         &self,
         py: Python<'_>,
@@ -140,6 +143,7 @@ impl PyGrid {
         time_limit: Option<f64>,
         auto_budget: u64,
         progress: Option<Py<PyAny>>,
+        envelope: Option<([f64; 3], [f64; 3])>,
     ) -> PyResult<PlanOutput> {
         let grid = &self.inner;
         let mut flat: Vec<Vec<core::Path>> = Vec::with_capacity(candidates.len());
@@ -153,6 +157,10 @@ impl PyGrid {
         }
         let deadline = time_limit.map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
         let rule = if strict { core::solver::StepRule::Strict } else { core::solver::StepRule::Cell };
+        let envelope = envelope
+            .map(|(cell, radii)| core::envelope::Envelope::new(grid.dims(), cell, radii))
+            .transpose()
+            .map_err(|e| to_py_err(py, e))?;
         let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
         let options = core::combinations::PlanOptions {
             solver: solver_kind(solver).map_err(|e| to_py_err(py, e))?,
@@ -160,6 +168,7 @@ impl PyGrid {
             auto_budget,
             names,
             progress: progress.map(|callback| progress_sink(callback, raised.clone())),
+            envelope,
             ..core::combinations::PlanOptions::default()
         };
         let result = detached(py, || core::combinations::plan_combinations(&flat, &options))?;

@@ -31,7 +31,7 @@ use super::{merge_groups, step_free, straight, Coordination, SolveOptions, Solve
 use crate::astar::Path;
 use crate::bottleneck::{Bottlenecks, Scratch};
 use crate::error::{Error, Result};
-use crate::pair_distance::{PairDistance, UNREACHABLE};
+use crate::pair_distance::{PairDistance, PairMoves, UNREACHABLE};
 use crate::projection::Projections;
 
 /// The cost-to-go table of every pair of a [`Projections`], in the order of its `pairs`.
@@ -39,7 +39,18 @@ pub type PairDistances = Vec<Arc<PairDistance>>;
 
 /// The cost-to-go tables of every pair of `proj`.
 pub fn pair_distances(proj: &Projections, rule: StepRule) -> PairDistances {
-    proj.pairs.iter().map(|(_, space)| Arc::new(PairDistance::new(space, rule))).collect()
+    proj.pairs
+        .iter()
+        .map(|((a, b), space)| {
+            Arc::new(match &proj.geometry {
+                Some(g) => PairDistance::with_envelope(
+                    space,
+                    PairMoves { a: &g.coords[*a], b: &g.coords[*b], envelope: &g.envelope },
+                ),
+                None => PairDistance::new(space, rule),
+            })
+        })
+        .collect()
 }
 
 /// What the heuristic reads: the pair tables (aligned with the projections' pairs) and
@@ -117,12 +128,13 @@ pub fn solve_exact_below(
 
 /// Error when the start or the goal state itself is blocked.
 pub(crate) fn check_endpoints(proj: &Projections) -> Result<()> {
+    let together = if proj.geometry.is_some() { "inside each other's envelope" } else { "in the same cell" };
     for ((a, b), s) in &proj.pairs {
         if s.blocked(0, 0) {
-            return Err(Error::NoSolution(format!("robots #{a} and #{b} start in the same cell")));
+            return Err(Error::NoSolution(format!("robots #{a} and #{b} start {together}")));
         }
         if s.blocked(s.len_a() - 1, s.len_b() - 1) {
-            return Err(Error::NoSolution(format!("robots #{a} and #{b} end in the same cell")));
+            return Err(Error::NoSolution(format!("robots #{a} and #{b} end {together}")));
         }
     }
     Ok(())

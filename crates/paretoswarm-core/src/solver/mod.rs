@@ -78,7 +78,8 @@ impl Coordination {
 }
 
 /// True when robots r (moving `(xr, yr)`: from index xr to yr) and s (moving `(xs, ys)`) may make this step
-/// together: the end state is free and the step has no swap (or following) conflict.
+/// together: the end state is free and the step has no swap (or following) conflict — or,
+/// with the envelope model, the two do not come inside the envelope while both move.
 pub(crate) fn step_free(
     proj: &Projections,
     pair: usize,
@@ -92,6 +93,11 @@ pub(crate) fn step_free(
     }
     if xr == yr || xs == ys {
         return true;
+    }
+    if let Some(geometry) = &proj.geometry {
+        let ((a, b), _) = proj.pairs[pair];
+        let s = if a == r { b } else { a };
+        return !geometry.moves_conflict(r, (xr, yr), s, (xs, ys));
     }
     let r_enters_s_cell = proj.pair_blocked(pair, r, yr, xs);
     let s_enters_r_cell = proj.pair_blocked(pair, r, xr, ys);
