@@ -407,3 +407,26 @@ def test_envelope_plans_round_trip_and_check_uses_their_radii(tmp_path, doughnut
     assert result.returncode == 0 and "no pair comes inside the envelope" in result.stdout
     assert intrusions(time_parametrize(again), Envelope(0.2, 0.45)) == []
     assert "envelope" not in doughnut_plan.to_json()  # cell-model plans do not carry it
+
+
+def test_cflib_export_builds_the_trajectory_memory_with_cflib(tmp_path, doughnut_plan):
+    import py_compile
+
+    pytest.importorskip("cflib", reason="cflib (the crazyflie extra) is not installed")
+    from paretoswarm.export import write_cflib
+    from paretoswarm.export.cflib_script import poly4d_pieces
+
+    written = write_cflib(doughnut_plan, tmp_path)
+    py_compile.compile(str(tmp_path / "fly_cflib.py"), doraise=True)
+    traj = time_parametrize(doughnut_plan)
+    for name in traj.names:
+        memory = poly4d_pieces(traj, name)
+        data = b"".join(bytes(p.pack()) for p in memory)
+        assert len(data) == 132 * len(memory)  # 4 x 8 float32 coefficients and a duration each
+        start = 0.0
+        for piece in memory:
+            ts = np.linspace(0, piece.duration, 5)
+            got = np.stack([np.polynomial.polynomial.polyval(ts, p.values) for p in (piece.x, piece.y, piece.z)], 1)
+            assert np.abs(got - traj.positions(start + ts)[traj.index(name)]).max() <= 0.01
+            start += piece.duration
+    assert len(written) == len(traj.names) + 1

@@ -262,6 +262,7 @@ def simulate(
 
 
 class ExportFormat(StrEnum):
+    cflib = "cflib"
     crazyswarm2 = "crazyswarm2"
     gazebo = "gazebo"
     lacam = "lacam"
@@ -270,19 +271,22 @@ class ExportFormat(StrEnum):
 
 @app.command()
 def export(
-    format: Annotated[ExportFormat, typer.Argument(metavar="FORMAT", help="crazyswarm2, gazebo, lacam or libmrp")],
+    format: Annotated[
+        ExportFormat, typer.Argument(metavar="FORMAT", help="cflib, crazyswarm2, gazebo, lacam or libmrp")
+    ],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
 ) -> None:
-    """Write a plan for other tools: crazyswarm2 (trajectory CSVs, crazyflies.yaml,
-    fly.py), gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot),
-    lacam (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
+    """Write a plan for other tools: cflib (trajectory CSVs and fly_cflib.py for cflib's
+    high-level commander), crazyswarm2 (trajectory CSVs, crazyflies.yaml, fly.py),
+    gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam
+    (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
     libMultiRobotPlanning's output)."""
     p = Plan.load(plan_file)
     out_dir.mkdir(parents=True, exist_ok=True)
     for path in EXPORTERS[format.value](p, out_dir):
         out.print(f"wrote {path}", soft_wrap=True)
-    if format is ExportFormat.crazyswarm2:
+    if format in (ExportFormat.crazyswarm2, ExportFormat.cflib):
         long = too_long(p)
         if long:
             err.print(

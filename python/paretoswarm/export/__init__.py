@@ -4,15 +4,17 @@ CLI's format names to them."""
 
 from __future__ import annotations
 
+from .cflib_script import write_cflib
 from .crazyswarm2 import write_crazyswarm2
 from .gazebo import write_gazebo
 from .mapf import write_lacam, write_libmrp
 
 EXPORTERS = {
+    "cflib": write_cflib,
     "crazyswarm2": write_crazyswarm2,
     "gazebo": write_gazebo,
     "lacam": write_lacam,
     "libmrp": write_libmrp,
 }
 
-__all__ = ["EXPORTERS", "write_crazyswarm2", "write_gazebo", "write_lacam", "write_libmrp"]
+__all__ = ["EXPORTERS", "write_cflib", "write_crazyswarm2", "write_gazebo", "write_lacam", "write_libmrp"]
