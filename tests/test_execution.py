@@ -430,3 +430,105 @@ def test_cflib_export_builds_the_trajectory_memory_with_cflib(tmp_path, doughnut
             assert np.abs(got - traj.positions(start + ts)[traj.index(name)]).max() <= 0.01
             start += piece.duration
     assert len(written) == len(traj.names) + 1
+
+
+class FakeTransport:
+    """Records the goals the executor publishes; the test drives the clock."""
+
+    def __init__(self) -> None:
+        self.clock = 0.0
+        self.goals: dict[str, list] = {}
+
+    def now(self) -> float:
+        return self.clock
+
+    def publish_goal(self, robot, position) -> None:
+        self.goals.setdefault(robot, []).append(tuple(float(v) for v in position))
+
+
+def test_ros2_executor_advances_only_on_fresh_reports_within_tolerance(doughnut_plan):
+    from paretoswarm.ros2 import WaypointExecutor
+
+    transport = FakeTransport()
+    executor = WaypointExecutor(doughnut_plan, transport, tolerance=0.15)
+    traj = time_parametrize(doughnut_plan)
+    executor.start()
+    assert {n: g[-1] for n, g in transport.goals.items()} == {
+        n: tuple(traj.waypoints[k, 0]) for k, n in enumerate(traj.names)
+    }
+    advances = 0
+    for k in range(1, traj.waypoints.shape[1]):
+        stale = transport.clock - 0.5  # measured before the current waypoint was sent
+        transport.clock += 1.0
+        for r, name in enumerate(traj.names):
+            executor.on_pose(name, traj.waypoints[r, k - 1], stale)
+        assert executor.waypoint == k - 1, "a stale report advanced the fleet"
+        for r, name in enumerate(traj.names[:-1]):
+            executor.on_pose(name, traj.waypoints[r, k - 1] + [0.1, 0.0, 0.0], transport.clock + 0.1)
+        assert executor.waypoint == k - 1, "advanced before the last robot reported"
+        executor.on_pose("stranger", (0, 0, 0), transport.clock + 0.1)  # ignored
+        last = len(traj.names) - 1
+        executor.on_pose(traj.names[last], traj.waypoints[last, k - 1] + [0.0, 0.2, 0.0], transport.clock + 0.2)
+        assert executor.waypoint == k - 1, "0.2 m off counted as within 0.15 m"
+        transport.clock += 0.3  # the executor sends the next waypoint at this time
+        executor.on_pose(traj.names[last], traj.waypoints[last, k - 1], transport.clock)
+        assert executor.waypoint == k
+        advances += 1
+        assert transport.goals[traj.names[0]][-1] == tuple(traj.waypoints[0, k])
+    for r, name in enumerate(traj.names):
+        executor.on_pose(name, traj.waypoints[r, -1], transport.clock + 1.0)
+    assert executor.done and advances == doughnut_plan.makespan
+
+
+def test_ros2_command_without_rclpy_is_a_one_line_error(tmp_path, doughnut_plan):
+    doughnut_plan.save(tmp_path / "p.json")
+    result = subprocess.run(
+        [sys.executable, "-m", "paretoswarm.cli", "ros2", str(tmp_path / "p.json")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    try:
+        import rclpy  # noqa: F401
+    except ImportError:
+        assert result.returncode == 2 and "rclpy is not available" in result.stderr
+        assert "Traceback" not in result.stderr
+
+
+def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
+    pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
+    from paretoswarm.export import write_rosbag
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    (bag,) = write_rosbag(doughnut_plan, tmp_path, rate=10.0)
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    traj = time_parametrize(doughnut_plan)
+    seen = {}
+    with Reader(bag) as reader:
+        topics = {c.topic for c in reader.connections}
+        assert topics == {f"/{n}/{kind}" for n in traj.names for kind in ("pose", "goal")}
+        for connection, timestamp, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, connection.msgtype)
+            name, kind = connection.topic.strip("/").split("/")
+            t = timestamp * 1e-9
+            assert msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 == pytest.approx(t, abs=1e-6)
+            p = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
+            assert p == pytest.approx(traj.positions(t)[traj.index(name), 0], abs=1e-6)
+            seen[kind] = seen.get(kind, 0) + 1
+    assert seen["goal"] == len(traj.names) * traj.waypoints.shape[1]
+    assert seen["pose"] >= len(traj.names) * int(traj.duration * 10)
+
+
+def test_gazebo_rejects_a_plan_that_does_not_fit_its_map(tmp_path, doughnut_plan):
+    from paretoswarm.export import write_gazebo
+
+    robot = dataclasses.replace(doughnut_plan.robots[0], start=(99, 0, 0))
+    wrong = dataclasses.replace(doughnut_plan, robots=[robot, *doughnut_plan.robots[1:]])
+    with pytest.raises(ps.InvalidInputError, match="outside the map"):
+        write_gazebo(wrong, tmp_path)
+
+
+def test_an_unknown_robot_name_is_a_clear_error(doughnut_plan):
+    with pytest.raises(ps.InvalidInputError, match="no robot named 'nobody'"):
+        time_parametrize(doughnut_plan).pieces("nobody")

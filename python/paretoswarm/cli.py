@@ -26,6 +26,7 @@ from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
+from .ros2 import run_node as run_ros2_node
 from .safety import Envelope, cell_model_is_safe, pair_clearances
 from .scenario import load_scenario, scenario_from_movingai, scenario_json_schema
 from .sim import simulate as run_simulation
@@ -261,18 +262,31 @@ def simulate(
         raise typer.Exit(1)
 
 
+@app.command()
+def ros2(
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
+    tolerance: Annotated[float, typer.Option(help="metres from a waypoint that count as reached")] = 0.15,
+    frame: Annotated[str, typer.Option(help="frame_id of the published goals")] = "world",
+) -> None:
+    """Run the seed's protocol as a ROS 2 node: PoseStamped goals on /<name>/goal, poses
+    from /<name>/pose, the fleet advancing when everyone has reached its waypoint. Needs a
+    sourced ROS 2 installation (rclpy)."""
+    run_ros2_node(Plan.load(plan_file), tolerance=tolerance, frame=frame)
+
+
 class ExportFormat(StrEnum):
     cflib = "cflib"
     crazyswarm2 = "crazyswarm2"
     gazebo = "gazebo"
     lacam = "lacam"
     libmrp = "libmrp"
+    rosbag = "rosbag"
 
 
 @app.command()
 def export(
     format: Annotated[
-        ExportFormat, typer.Argument(metavar="FORMAT", help="cflib, crazyswarm2, gazebo, lacam or libmrp")
+        ExportFormat, typer.Argument(metavar="FORMAT", help="cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag")
     ],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
@@ -280,8 +294,8 @@ def export(
     """Write a plan for other tools: cflib (trajectory CSVs and fly_cflib.py for cflib's
     high-level commander), crazyswarm2 (trajectory CSVs, crazyflies.yaml, fly.py),
     gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam
-    (solution.txt, read by mapf-visualizer) or libmrp (schedule.yaml,
-    libMultiRobotPlanning's output)."""
+    (solution.txt, read by mapf-visualizer), libmrp (schedule.yaml,
+    libMultiRobotPlanning's output) or rosbag (rosbag2 of poses and waypoints)."""
     p = Plan.load(plan_file)
     out_dir.mkdir(parents=True, exist_ok=True)
     for path in EXPORTERS[format.value](p, out_dir):

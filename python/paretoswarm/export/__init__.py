@@ -8,6 +8,7 @@ from .cflib_script import write_cflib
 from .crazyswarm2 import write_crazyswarm2
 from .gazebo import write_gazebo
 from .mapf import write_lacam, write_libmrp
+from .rosbag import write_rosbag
 
 EXPORTERS = {
     "cflib": write_cflib,
@@ -15,6 +16,15 @@ EXPORTERS = {
     "gazebo": write_gazebo,
     "lacam": write_lacam,
     "libmrp": write_libmrp,
+    "rosbag": write_rosbag,
 }
 
-__all__ = ["EXPORTERS", "write_cflib", "write_crazyswarm2", "write_gazebo", "write_lacam", "write_libmrp"]
+__all__ = [
+    "EXPORTERS",
+    "write_cflib",
+    "write_crazyswarm2",
+    "write_gazebo",
+    "write_lacam",
+    "write_libmrp",
+    "write_rosbag",
+]

@@ -1,0 +1,58 @@
+"""A rosbag2 of a plan's trajectories (issue #4), for replay in RViz or Foxglove: every
+robot's pose (geometry_msgs/msg/PoseStamped on ``/<name>/pose``) at ``rate`` Hz over the
+synchronized trajectory, and its waypoints (on ``/<name>/goal``) at the step times.
+Written with the ``rosbags`` library (the optional extra ``paretoswarm[ros]``), no ROS
+installation needed.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..plan import Plan
+from ..trajectory import Limits, time_parametrize
+
+TYPESTORE = "ROS2_HUMBLE"
+
+
+def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: float = 20.0, frame: str = "world"):
+    """``out/rosbag/`` (a rosbag2 directory, sqlite3 storage)."""
+    try:
+        from rosbags.rosbag2 import Writer
+        from rosbags.typesys import Stores, get_typestore
+    except ImportError:
+        raise InvalidInputError("rosbags is not installed: pip install 'paretoswarm[ros]'") from None
+    store = get_typestore(getattr(Stores, TYPESTORE))
+    types = store.types
+    pose_type = types["geometry_msgs/msg/PoseStamped"]
+
+    def message(t: float, position) -> bytes:
+        sec = int(t)
+        header = types["std_msgs/msg/Header"](
+            stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9))), frame_id=frame
+        )
+        pose = types["geometry_msgs/msg/Pose"](
+            position=types["geometry_msgs/msg/Point"](x=float(position[0]), y=float(position[1]), z=float(position[2])),
+            orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+        )
+        return store.serialize_cdr(pose_type(header=header, pose=pose), pose_type.__msgtype__)
+
+    traj = time_parametrize(plan, limits)
+    bag = out / "rosbag"
+    if bag.exists():
+        shutil.rmtree(bag)
+    times = np.arange(0.0, traj.duration + 1e-9, 1.0 / rate)
+    positions = traj.positions(times)
+    with Writer(bag, version=9) as writer:
+        for r, name in enumerate(traj.names):
+            poses = writer.add_connection(f"/{name}/pose", pose_type.__msgtype__, typestore=store)
+            goals = writer.add_connection(f"/{name}/goal", pose_type.__msgtype__, typestore=store)
+            for t, p in zip(times, positions[r], strict=True):
+                writer.write(poses, int(round(t * 1e9)), message(t, p))
+            for t, p in zip(traj.times, traj.waypoints[r], strict=True):
+                writer.write(goals, int(round(t * 1e9)), message(t, p))
+    return [bag]
