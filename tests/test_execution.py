@@ -532,3 +532,38 @@ def test_gazebo_rejects_a_plan_that_does_not_fit_its_map(tmp_path, doughnut_plan
 def test_an_unknown_robot_name_is_a_clear_error(doughnut_plan):
     with pytest.raises(ps.InvalidInputError, match="no robot named 'nobody'"):
         time_parametrize(doughnut_plan).pieces("nobody")
+
+
+def gif_frames(path):
+    from PIL import Image
+
+    im = Image.open(path)
+    frames = []
+    for k in range(im.n_frames):
+        im.seek(k)
+        frames.append(np.asarray(im.convert("RGB"), dtype=float))
+    return frames
+
+
+def test_render_writes_a_moving_non_blank_gif(tmp_path, doughnut_plan):
+    from paretoswarm.viz import render_plan
+
+    blocked = ps.load_map(doughnut_plan.map).blocked
+    report = render_plan(doughnut_plan, blocked, tmp_path / "plan.gif", frames_per_step=2, size=(320, 240))
+    frames = gif_frames(report.path)
+    assert len(frames) == report.frames == 2 * doughnut_plan.makespan + 1
+    assert frames[0].shape == (240, 320, 3)
+    assert all(f.std() > 5 for f in frames)  # not blank
+    assert np.abs(frames[0] - frames[-1]).mean() > 0.5  # the robots moved
+
+
+def test_render_draws_2d_maps_from_above_and_caps_frames(tmp_path, fixtures, monkeypatch):
+    from paretoswarm.viz import render, render_plan
+
+    plan = plan_2d(fixtures)
+    monkeypatch.setattr(render, "MAX_FRAMES", 3)
+    report = render_plan(plan, ps.load_map(plan.map).blocked, tmp_path / "flat.gif", size=(200, 160))
+    assert report.frames == 3 and any("capped" in n for n in report.notes)
+    assert len(gif_frames(report.path)) == 3
+    with pytest.raises(ps.InvalidInputError, match="only .gif"):
+        render_plan(plan, ps.load_map(plan.map).blocked, tmp_path / "flat.png")

@@ -32,6 +32,7 @@ from .scenario import load_scenario, scenario_from_movingai, scenario_json_schem
 from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
+from .viz import render_plan
 
 app = typer.Typer(
     name="paretoswarm",
@@ -224,6 +225,30 @@ def check(
     out.print(f"{plan_file}: no pair comes inside the envelope", soft_wrap=True)
 
 
+@app.command()
+def render(
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="animation to write (.gif)")] = Path("plan.gif"),
+    frames_per_step: Annotated[int, typer.Option(help="frames per plan step")] = 4,
+    fps: Annotated[int, typer.Option(help="frames per second")] = 8,
+) -> None:
+    """Animate a plan: obstacles (3D cubes, or a top view for 2D maps), robots with trails
+    and the time; GIF."""
+    p = Plan.load(plan_file)
+    if p.map is None:
+        raise FormatError(plan_file, None, "the plan names no map to draw")
+    blocked = load_map(p.map).blocked
+    columns = (SpinnerColumn(), TextColumn("rendering {task.completed}/{task.total} frames"), TimeElapsedColumn())
+    with Progress(*columns, console=err, transient=True) as display:
+        task = display.add_task("render", total=None)
+        report = render_plan(
+            p, blocked, output, frames_per_step, fps, progress=lambda k, n: display.update(task, completed=k, total=n)
+        )
+    for note in report.notes:
+        out.print(f"note: {note}", soft_wrap=True)
+    out.print(f"wrote {report.path} ({report.frames} frames, {report.size[0]}x{report.size[1]})", soft_wrap=True)
+
+
 class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
@@ -369,7 +394,8 @@ def schema() -> None:
 def demo() -> None:
     """Run the built-in example: the seed's doughnut, four drones through one hole.
 
-    Prints the candidate paths and the plan, and writes ./paretoswarm-demo/plan.json."""
+    Prints the candidate paths and the plan, and writes ./paretoswarm-demo/plan.json and
+    an animation, ./paretoswarm-demo/plan.gif."""
     scenario_file = example_path("doughnut.yaml")
     sc = load_scenario(scenario_file)
     out.print(f"scenario {scenario_file} on map {sc.world.source} ({' x '.join(map(str, sc.world.dims))} cells)")
@@ -380,6 +406,8 @@ def demo() -> None:
     folder.mkdir(exist_ok=True)
     p.save(folder / "plan.json")
     out.print(f"wrote {folder / 'plan.json'} (validated)")
+    report = render_plan(p, sc.world.blocked, folder / "plan.gif")
+    out.print(f"wrote {report.path} ({report.frames} frames)")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..formats import load_map
-from ..formats.thesis_map import has_ring
+from ..formats.thesis_map import without_ring
 from ..plan import Plan
 
 Box = tuple[tuple[int, int, int], tuple[int, int, int]]  # first and last cell, inclusive
@@ -52,11 +52,7 @@ def merge_boxes(blocked: np.ndarray) -> list[Box]:
 
 def obstacle_cells(blocked: np.ndarray) -> np.ndarray:
     """The blocked cells to build: without the ring of walls when the map has one."""
-    cells = np.asarray(blocked, dtype=bool).copy()
-    if has_ring(cells):
-        cells[0, :, :] = cells[-1, :, :] = False
-        cells[:, 0, :] = cells[:, -1, :] = False
-    return cells
+    return without_ring(blocked)
 
 
 def _fmt(values) -> str:

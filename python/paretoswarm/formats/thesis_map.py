@@ -104,6 +104,16 @@ def has_ring(blocked: np.ndarray) -> bool:
     return bool(b[0, :, :].all() and b[-1, :, :].all() and b[:, 0, :].all() and b[:, -1, :].all())
 
 
+def without_ring(blocked: np.ndarray) -> np.ndarray:
+    """``blocked`` with its ring of walls cleared when it has one (the obstacles inside the
+    room, as the seed's genMap.py builds them), else a copy."""
+    cells = np.asarray(blocked, dtype=bool).copy()
+    if has_ring(cells):
+        cells[0, :, :] = cells[-1, :, :] = False
+        cells[:, 0, :] = cells[:, -1, :] = False
+    return cells
+
+
 def add_ring(blocked: np.ndarray) -> np.ndarray:
     """``blocked`` padded by one obstacle cell on each x/y side (cells shift by +1 in x and y)."""
     return np.pad(np.asarray(blocked, dtype=bool), ((1, 1), (1, 1), (0, 0)), constant_values=True)

@@ -1,0 +1,128 @@
+"""Animations of a plan (issue #5): ``paretoswarm render PLAN.json -o plan.gif``.
+
+The obstacles are drawn once — a top view for one-plane maps, semi-transparent cubes for
+3D maps (the room's ring of walls left out, downsampled when there are too many) — and every frame moves the robots
+(distinct colours, with trails) along the synchronized trajectory, a few frames per plan
+step, with the time in the title. Frames are rendered with matplotlib's Agg backend and
+written by pillow (GIF); long plans are capped in frames, and what was capped is said.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..formats.thesis_map import without_ring
+from ..plan import Plan
+from ..trajectory import time_parametrize
+
+MAX_VOXELS = 4000  # obstacle cubes drawn at most; more are downsampled
+MAX_FRAMES = 400
+
+
+@dataclass(frozen=True)
+class RenderReport:
+    path: Path
+    frames: int
+    size: tuple[int, int]
+    notes: list[str]
+
+
+def _figure():
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _obstacles_3d(ax, blocked: np.ndarray, cell, origin, notes: list[str]) -> None:
+    cells = np.argwhere(without_ring(blocked))
+    factor = 1
+    while len(cells) > MAX_VOXELS:
+        factor += 1
+        coarse = blocked[::factor, ::factor, ::factor]
+        cells = np.argwhere(coarse) * factor
+    if factor > 1:
+        notes.append(f"obstacles downsampled {factor}x per axis ({len(cells)} cubes drawn)")
+    centres = origin + cells * cell
+    ax.scatter(*centres.T, marker="s", s=70 * factor, c="#34495e", alpha=0.55, depthshade=True, linewidths=0)
+
+
+def render_plan(
+    plan: Plan,
+    blocked: np.ndarray,
+    out: str | Path,
+    frames_per_step: int = 4,
+    fps: int = 8,
+    size: tuple[int, int] = (640, 480),
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderReport:
+    """Write an animated GIF of ``plan`` over its map ``blocked`` to ``out``."""
+    out = Path(out)
+    if out.suffix.lower() != ".gif":
+        raise InvalidInputError(f"{out}: only .gif animations are written (got {out.suffix or 'no extension'})")
+    if frames_per_step < 1 or fps < 1:
+        raise InvalidInputError("frames per step and fps must be at least 1")
+    notes: list[str] = []
+    traj = time_parametrize(plan)
+    steps = traj.waypoints.shape[1] - 1
+    count = steps * frames_per_step + 1
+    if count > MAX_FRAMES:
+        count = MAX_FRAMES
+        notes.append(f"{steps} steps at {frames_per_step} frames each capped to {MAX_FRAMES} frames")
+    times = np.linspace(0.0, traj.duration, count)
+    positions = traj.positions(times)  # (robots, frames, 3)
+    plt = _figure()
+    from PIL import Image
+
+    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    flat = blocked.shape[2] == 1 and np.ptp(positions[..., 2]) < 1e-9
+    dpi = 100
+    fig = plt.figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+    colours = plt.get_cmap("tab10" if len(plan.robots) <= 10 else "turbo")(np.linspace(0, 1, max(len(plan.robots), 2)))
+    if flat:
+        ax = fig.add_subplot()
+        lo = origin - cell / 2
+        hi = origin + (np.array(blocked.shape) - 0.5) * cell
+        ax.imshow(blocked[:, :, 0].T, origin="lower", cmap="Greys", extent=(lo[0], hi[0], lo[1], hi[1]), alpha=0.8)
+        ax.set_aspect("equal")
+        dots = ax.scatter(positions[:, 0, 0], positions[:, 0, 1], c=colours[: len(plan.robots)], s=60, zorder=3)
+        trails = [ax.plot([], [], color=colours[r], lw=1.5, alpha=0.7)[0] for r in range(len(plan.robots))]
+    else:
+        ax = fig.add_subplot(projection="3d")
+        _obstacles_3d(ax, blocked, cell, origin, notes)
+        dots = ax.scatter(*positions[:, 0, :].T, c=colours[: len(plan.robots)], s=50, depthshade=False)
+        trails = [ax.plot([], [], [], color=colours[r], lw=1.5, alpha=0.8)[0] for r in range(len(plan.robots))]
+        extent = origin + (np.array(blocked.shape) - 1) * cell
+        ax.set(xlim=(origin[0], extent[0]), ylim=(origin[1], extent[1]), zlim=(origin[2], extent[2]))
+        ax.set_box_aspect(np.maximum(extent - origin, 1e-6))
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    images = []
+    for f in range(count):
+        p = positions[:, f, :]
+        if flat:
+            dots.set_offsets(p[:, :2])
+            for r, line in enumerate(trails):
+                line.set_data(positions[r, : f + 1, 0], positions[r, : f + 1, 1])
+        else:
+            dots._offsets3d = (p[:, 0], p[:, 1], p[:, 2])
+            for r, line in enumerate(trails):
+                line.set_data(positions[r, : f + 1, 0], positions[r, : f + 1, 1])
+                line.set_3d_properties(positions[r, : f + 1, 2])
+        ax.set_title(f"t = {times[f]:.1f} s  (step {times[f] / traj.step:.1f} of {steps})")
+        fig.canvas.draw()
+        frame = Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
+        images.append(frame.quantize(colors=64, method=Image.Quantize.MEDIANCUT))
+        if progress:
+            progress(f + 1, count)
+    plt.close(fig)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=False)
+    return RenderReport(out, count, images[0].size, notes)
