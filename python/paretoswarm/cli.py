@@ -32,7 +32,7 @@ from .scenario import load_scenario, scenario_from_movingai, scenario_json_schem
 from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
-from .viz import render_plan
+from .viz import coordspace_figure, render_plan
 
 app = typer.Typer(
     name="paretoswarm",
@@ -247,6 +247,24 @@ def render(
     for note in report.notes:
         out.print(f"note: {note}", soft_wrap=True)
     out.print(f"wrote {report.path} ({report.frames} frames, {report.size[0]}x{report.size[1]})", soft_wrap=True)
+
+
+@app.command()
+def coordspace(
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
+    pair: Annotated[tuple[str, str], typer.Option(help="two robots, by name or index")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="figure to write (.png, .svg, .pdf)")] = Path(
+        "coordspace.png"
+    ),
+) -> None:
+    """The coordination space of two robots as in the seed's Figures 6-7: collisions
+    (blue), convexification (green), critical events (red), the monotone reference and the
+    plan's coordination."""
+    p = Plan.load(plan_file)
+    if p.map is None:
+        raise FormatError(plan_file, None, "the plan names no map")
+    written = coordspace_figure(p, load_map(p.map).grid, pair[0], pair[1], output)
+    out.print(f"wrote {written}", soft_wrap=True)
 
 
 class SimMode(StrEnum):

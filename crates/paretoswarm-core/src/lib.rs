@@ -25,6 +25,7 @@ pub use grid::{Cell, CellIndex, Grid};
 pub use transform::WorldTransform;
 pub mod convexify;
 pub mod pair_distance;
+pub mod pair_figure;
 pub mod projection;
 pub mod schedule;
 pub mod solver;

@@ -119,6 +119,42 @@ impl PyGrid {
             .collect()
     }
 
+    /// The seed's Figure 6-7 layers for robots on paths `a` and `b` (cell lists):
+    /// obstacles, convexification additions, the monotone reference, critical events.
+    #[pyo3(signature = (a, b, strict=false, envelope=None))]
+    fn pair_figure(
+        &self,
+        py: Python<'_>,
+        a: Vec<Xyz>,
+        b: Vec<Xyz>,
+        strict: bool,
+        envelope: Option<([f64; 3], [f64; 3])>,
+    ) -> PyResult<PairFigureOutput> {
+        let grid = &self.inner;
+        let flat = |path: &[Xyz]| -> Result<Vec<u32>, core::Error> {
+            path.iter().map(|&(x, y, z)| grid.checked_index([x, y, z])).collect()
+        };
+        let (pa, pb) = (flat(&a).map_err(|e| to_py_err(py, e))?, flat(&b).map_err(|e| to_py_err(py, e))?);
+        if pa.is_empty() || pb.is_empty() {
+            return Err(to_py_err(py, core::Error::InvalidInput("both paths need at least one cell".into())));
+        }
+        let envelope = envelope
+            .map(|(cell, radii)| core::envelope::Envelope::new(grid.dims(), cell, radii))
+            .transpose()
+            .map_err(|e| to_py_err(py, e))?;
+        let rule = if strict { core::solver::StepRule::Strict } else { core::solver::StepRule::Cell };
+        let fig = detached(py, || core::pair_figure::pair_figure(&pa, &pb, rule, envelope.as_ref()))?
+            .map_err(|e| to_py_err(py, e))?;
+        Ok(PairFigureOutput {
+            len_a: fig.len_a,
+            len_b: fig.len_b,
+            obstacles: fig.obstacles,
+            convexified: fig.convexified,
+            reference: fig.reference,
+            critical: fig.critical,
+        })
+    }
+
     /// Choose one candidate path per robot and coordinate them (branch and bound over the
     /// combinations; see the core's `combinations` module). `candidates[r]` lists robot r's
     /// paths as cell lists. Time limit in seconds.
@@ -201,6 +237,17 @@ impl PyGrid {
             first_plan_s: s.first_plan_s,
         })
     }
+}
+
+/// The layers of one pair's coordination space (see the core's `pair_figure`).
+#[derive(IntoPyObject)]
+struct PairFigureOutput {
+    len_a: u32,
+    len_b: u32,
+    obstacles: Vec<(u32, u32)>,
+    convexified: Vec<(u32, u32)>,
+    reference: Vec<(u32, u32)>,
+    critical: Vec<(u32, u32)>,
 }
 
 /// A progress sink that calls the Python `callback`; an exception it raises is kept in

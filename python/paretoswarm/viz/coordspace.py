@@ -1,0 +1,84 @@
+"""The coordination space of a pair of robots, drawn as the seed's Figures 6–7 (issue #5):
+``paretoswarm coordspace PLAN.json --pair A B -o fig.png``.
+
+Axis i is robot A's position along its path, axis j robot B's. Blue: the states where
+they collide; green: what lower convexification adds (deadlocks for forward-only
+robots); red: the critical events of the monotone reference (thin black line); orange: the
+plan's coordination of the pair, read from its schedules.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..plan import Plan
+from .render import _figure
+
+LAYERS = (("obstacles", "#2c6fbb", "collision"), ("convexified", "#3aa655", "convexification"))
+LAYERS += (("critical", "#d1495b", "critical events"),)
+
+
+def robot_index(plan: Plan, key: str) -> int:
+    """A robot by name, or by index in the plan."""
+    names = [r.name for r in plan.robots]
+    if key in names:
+        return names.index(key)
+    if key.isdigit() and int(key) < len(names):
+        return int(key)
+    raise InvalidInputError(f"no robot {key!r} in the plan (robots: {', '.join(names)})")
+
+
+def pair_coordination(plan: Plan, a: int, b: int) -> np.ndarray:
+    """The plan's (i, j) path indices of robots a and b at every time step."""
+    out = []
+    for r in (a, b):
+        robot = plan.robots[r]
+        index = {tuple(c): k for k, c in enumerate(robot.path)}
+        out.append([index[tuple(c)] for c in robot.schedule])
+    return np.array(out).T
+
+
+def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path, size=(6.0, 6.0)) -> Path:
+    """Write the pair's figure (PNG) to ``out``; ``grid`` is the map's core grid."""
+    a, b = robot_index(plan, a_key), robot_index(plan, b_key)
+    if a == b:
+        raise InvalidInputError("--pair needs two different robots")
+    ra, rb = plan.robots[a], plan.robots[b]
+    envelope = None
+    if plan.collision == "envelope" and plan.envelope:
+        rxy, rz = plan.envelope
+        envelope = (tuple(plan.cell_size), (rxy, rxy, rz))
+    fig_data = grid.pair_figure(ra.path, rb.path, strict=plan.collision == "strict", envelope=envelope)
+    plt = _figure()
+    fig, ax = plt.subplots(figsize=size, dpi=100)
+    for key, colour, label in LAYERS:
+        points = np.array(fig_data[key]).reshape(-1, 2)
+        if len(points):
+            ax.scatter(points[:, 0], points[:, 1], marker="s", s=_square(fig_data), c=colour, label=label, lw=0)
+    reference = np.array(fig_data["reference"]).reshape(-1, 2)
+    if len(reference):
+        ax.plot(reference[:, 0], reference[:, 1], color="black", lw=1, label="monotone reference")
+    coordination = pair_coordination(plan, a, b)
+    ax.plot(coordination[:, 0], coordination[:, 1], color="#f28e2b", lw=2.5, alpha=0.85, label="plan")
+    ax.set(
+        xlim=(-0.5, fig_data["len_a"] - 0.5),
+        ylim=(-0.5, fig_data["len_b"] - 0.5),
+        xlabel=f"{ra.name}: index along its path",
+        ylabel=f"{rb.name}: index along its path",
+        title=f"coordination space of {ra.name} and {rb.name}",
+        aspect="equal",
+    )
+    ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, bbox_inches="tight")
+    plt.close(fig)
+    return out
+
+
+def _square(fig_data) -> float:
+    """Marker area that fills one state at the figure's scale (about)."""
+    return max(4.0, (360.0 / max(fig_data["len_a"], fig_data["len_b"])) ** 2)
