@@ -32,7 +32,7 @@ from .scenario import load_scenario, scenario_from_movingai, scenario_json_schem
 from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
-from .viz import coordspace_figure, render_plan
+from .viz import coordspace_figure, render_plan, write_viewer
 
 app = typer.Typer(
     name="paretoswarm",
@@ -267,6 +267,30 @@ def coordspace(
     out.print(f"wrote {written}", soft_wrap=True)
 
 
+@app.command()
+def view(
+    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="HTML file to write")] = Path("viewer.html"),
+    serve: Annotated[bool, typer.Option("--serve", help="also serve it on localhost until Ctrl-C")] = False,
+    port: Annotated[int, typer.Option(help="with --serve: the port (0 picks a free one)")] = 0,
+) -> None:
+    """An interactive, self-contained HTML viewer (works offline): the 3D scene, play and
+    pause, speed, a timeline slider, robots to hide or isolate, a table of arrivals."""
+    p = Plan.load(plan_file)
+    if p.map is None:
+        raise FormatError(plan_file, None, "the plan names no map")
+    written = write_viewer(p, load_map(p.map).blocked, output)
+    out.print(f"wrote {written}", soft_wrap=True)
+    if serve:
+        import functools
+        import http.server
+
+        handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(written.parent.resolve()))
+        with http.server.ThreadingHTTPServer(("127.0.0.1", port), handler) as server:
+            out.print(f"serving http://127.0.0.1:{server.server_address[1]}/{written.name} (Ctrl-C stops)")
+            server.serve_forever()
+
+
 class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
@@ -412,8 +436,8 @@ def schema() -> None:
 def demo() -> None:
     """Run the built-in example: the seed's doughnut, four drones through one hole.
 
-    Prints the candidate paths and the plan, and writes ./paretoswarm-demo/plan.json and
-    an animation, ./paretoswarm-demo/plan.gif."""
+    Prints the candidate paths and the plan, and writes ./paretoswarm-demo/plan.json, an
+    animation (plan.gif) and an offline viewer (viewer.html)."""
     scenario_file = example_path("doughnut.yaml")
     sc = load_scenario(scenario_file)
     out.print(f"scenario {scenario_file} on map {sc.world.source} ({' x '.join(map(str, sc.world.dims))} cells)")
@@ -426,6 +450,7 @@ def demo() -> None:
     out.print(f"wrote {folder / 'plan.json'} (validated)")
     report = render_plan(p, sc.world.blocked, folder / "plan.gif")
     out.print(f"wrote {report.path} ({report.frames} frames)")
+    out.print(f"wrote {write_viewer(p, sc.world.blocked, folder / 'viewer.html')} (open it in a browser)")
 
 
 def main(argv: list[str] | None = None) -> None:
