@@ -565,5 +565,5 @@ def test_render_draws_2d_maps_from_above_and_caps_frames(tmp_path, fixtures, mon
     report = render_plan(plan, ps.load_map(plan.map).blocked, tmp_path / "flat.gif", size=(200, 160))
     assert report.frames == 3 and any("capped" in n for n in report.notes)
     assert len(gif_frames(report.path)) == 3
-    with pytest.raises(ps.InvalidInputError, match="only .gif"):
+    with pytest.raises(ps.InvalidInputError, match="animations are .gif or .mp4"):
         render_plan(plan, ps.load_map(plan.map).blocked, tmp_path / "flat.png")

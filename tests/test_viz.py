@@ -51,3 +51,17 @@ def test_coordspace_names_an_unknown_robot_in_one_line(tmp_path, doughnut):
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert result.returncode == 2 and "no robot 'zz' in the plan" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+def test_render_writes_an_mp4_with_the_bundled_ffmpeg(tmp_path, doughnut):
+    import imageio_ffmpeg
+    from paretoswarm.viz import render_plan
+
+    plan, _ = doughnut
+    report = render_plan(plan, ps.load_map(plan.map).blocked, tmp_path / "plan.mp4", frames_per_step=1, size=(320, 240))
+    reader = imageio_ffmpeg.read_frames(str(report.path))
+    meta = reader.__next__()
+    frames = [np.frombuffer(f, dtype=np.uint8) for f in reader]
+    assert tuple(meta["size"]) == (320, 240)
+    assert len(frames) == report.frames == plan.makespan + 1
+    assert all(f.std() > 5 for f in frames)

@@ -228,12 +228,14 @@ def check(
 @app.command()
 def render(
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="animation to write (.gif)")] = Path("plan.gif"),
+    output: Annotated[Path, typer.Option("-o", "--output", help="animation to write (.gif or .mp4)")] = Path(
+        "plan.gif"
+    ),
     frames_per_step: Annotated[int, typer.Option(help="frames per plan step")] = 4,
     fps: Annotated[int, typer.Option(help="frames per second")] = 8,
 ) -> None:
     """Animate a plan: obstacles (3D cubes, or a top view for 2D maps), robots with trails
-    and the time; GIF."""
+    and the time; GIF, or MP4 with the ffmpeg bundled by imageio-ffmpeg."""
     p = Plan.load(plan_file)
     if p.map is None:
         raise FormatError(plan_file, None, "the plan names no map to draw")

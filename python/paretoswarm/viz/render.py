@@ -4,7 +4,8 @@ The obstacles are drawn once — a top view for one-plane maps, semi-transparent
 3D maps (the room's ring of walls left out, downsampled when there are too many) — and every frame moves the robots
 (distinct colours, with trails) along the synchronized trajectory, a few frames per plan
 step, with the time in the title. Frames are rendered with matplotlib's Agg backend and
-written by pillow (GIF); long plans are capped in frames, and what was capped is said.
+written by pillow (GIF) or by the ffmpeg that imageio-ffmpeg ships (MP4, H.264); long
+plans are capped in frames, and what was capped is said.
 """
 
 from __future__ import annotations
@@ -65,8 +66,9 @@ def render_plan(
 ) -> RenderReport:
     """Write an animated GIF of ``plan`` over its map ``blocked`` to ``out``."""
     out = Path(out)
-    if out.suffix.lower() != ".gif":
-        raise InvalidInputError(f"{out}: only .gif animations are written (got {out.suffix or 'no extension'})")
+    kind = out.suffix.lower()
+    if kind not in (".gif", ".mp4"):
+        raise InvalidInputError(f"{out}: animations are .gif or .mp4 (got {out.suffix or 'no extension'})")
     if frames_per_step < 1 or fps < 1:
         raise InvalidInputError("frames per step and fps must be at least 1")
     notes: list[str] = []
@@ -119,10 +121,27 @@ def render_plan(
         ax.set_title(f"t = {times[f]:.1f} s  (step {times[f] / traj.step:.1f} of {steps})")
         fig.canvas.draw()
         frame = Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
-        images.append(frame.quantize(colors=64, method=Image.Quantize.MEDIANCUT))
+        images.append(frame.quantize(colors=64, method=Image.Quantize.MEDIANCUT) if kind == ".gif" else frame)
         if progress:
             progress(f + 1, count)
     plt.close(fig)
     out.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0, optimize=False)
+    if kind == ".gif":
+        images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    else:
+        _write_mp4(out, images, fps)
     return RenderReport(out, count, images[0].size, notes)
+
+
+def _write_mp4(out: Path, images, fps: int) -> None:
+    """H.264 through the ffmpeg binary that imageio-ffmpeg ships (no system ffmpeg)."""
+    import imageio_ffmpeg
+
+    width, height = images[0].size
+    writer = imageio_ffmpeg.write_frames(
+        str(out), (width, height), fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=16
+    )
+    writer.send(None)
+    for image in images:
+        writer.send(np.ascontiguousarray(np.asarray(image.convert("RGB"))))
+    writer.close()
