@@ -65,3 +65,38 @@ def test_render_writes_an_mp4_with_the_bundled_ffmpeg(tmp_path, doughnut):
     assert tuple(meta["size"]) == (320, 240)
     assert len(frames) == report.frames == plan.makespan + 1
     assert all(f.std() > 5 for f in frames)
+
+
+def test_paths_plot_draws_every_alternative(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "paths.png"
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "paths", str(example_path("doughnut.yaml")), "--plot", str(out)]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    image = np.asarray(Image.open(out).convert("RGB"), dtype=float)
+    assert image.shape[1] > 2 * image.shape[0]  # four panels side by side
+    assert image.std() > 10
+
+
+@pytest.mark.parametrize(
+    ("map_name", "scen", "agents"),
+    [
+        ("warehouse-10-20-10-2-1.map", "warehouse-10-20-10-2-1-random-1.scen", 50),
+        ("3d/Simple.3dmap", "3d/Simple.3dmap.3dscen", 4),
+    ],
+)
+def test_pictures_of_large_shared_maps(tmp_path, map_name, scen, agents):
+    from conftest import shared_file
+    from paretoswarm.viz import render_plan, write_viewer
+
+    sc = ps.scenario_from_movingai(shared_file("movingai", map_name), shared_file("movingai", scen), agents)
+    plan = ps.plan(sc, solver="lg2", paths=4, time_limit=60)
+    report = render_plan(plan, sc.world.blocked, tmp_path / "big.gif", frames_per_step=1, size=(320, 240))
+    assert report.frames <= 400 and (tmp_path / "big.gif").stat().st_size > 1000
+    from paretoswarm.viz import render
+
+    if sc.world.dims[2] > 1 and sc.world.blocked.sum() > render.MAX_VOXELS:
+        assert any("downsampled" in n for n in report.notes)
+    html = write_viewer(plan, sc.world.blocked, tmp_path / "big.html")
+    assert html.stat().st_size < 40_000_000

@@ -32,7 +32,7 @@ from .scenario import load_scenario, scenario_from_movingai, scenario_json_schem
 from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
-from .viz import coordspace_figure, render_plan, write_viewer
+from .viz import coordspace_figure, plot_candidate_paths, render_plan, write_viewer
 
 app = typer.Typer(
     name="paretoswarm",
@@ -80,6 +80,7 @@ def paths(
     penalty: Annotated[float | None, typer.Option(help="reuse penalty p of f = g + h + b(n)·p [2]")] = None,
     heuristic: Annotated[HeuristicName | None, typer.Option(help="A* heuristic [l1]")] = None,
     output: Annotated[Path | None, typer.Option("-o", "--output", help="write the paths as JSON")] = None,
+    plot: Annotated[Path | None, typer.Option(help="draw them (the seed's Figure 4) into this image")] = None,
 ) -> None:
     """Candidate paths for every robot: A* plus alternatives under the reuse penalty."""
     sc = load_scenario(scenario)
@@ -88,6 +89,11 @@ def paths(
     if output is not None:
         found.save(output)
         out.print(f"wrote {output}")
+    if plot is not None:
+        written, notes = plot_candidate_paths(found, plot)
+        for note in notes:
+            out.print(f"note: {note}", soft_wrap=True)
+        out.print(f"wrote {written}", soft_wrap=True)
 
 
 def _plan_table(p: Plan) -> Table:

@@ -5,7 +5,8 @@ backend, so nothing here needs a display."""
 from __future__ import annotations
 
 from .coordspace import coordspace_figure
+from .paths_plot import plot_candidate_paths
 from .render import RenderReport, render_plan
 from .viewer import write_viewer
 
-__all__ = ["RenderReport", "coordspace_figure", "render_plan", "write_viewer"]
+__all__ = ["RenderReport", "coordspace_figure", "plot_candidate_paths", "render_plan", "write_viewer"]
