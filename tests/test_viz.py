@@ -100,3 +100,25 @@ def test_pictures_of_large_shared_maps(tmp_path, map_name, scen, agents):
         assert any("downsampled" in n for n in report.notes)
     html = write_viewer(plan, sc.world.blocked, tmp_path / "big.html")
     assert html.stat().st_size < 40_000_000
+
+
+def test_coordspace_3d_of_three_robots(tmp_path, doughnut):
+    from PIL import Image
+
+    plan, path = doughnut
+    world = ps.load_map(plan.map)
+    lens, blocked = world.grid.dense_space([r.path for r in plan.robots[:3]])
+    assert lens == [len(r.path) for r in plan.robots[:3]]
+    for state in blocked[:50]:  # every listed state has two robots in one cell
+        cells = [plan.robots[r].path[i] for r, i in enumerate(state)]
+        assert len(set(cells)) < 3
+    out = tmp_path / "fig9.png"
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "coordspace", str(path), "--robots", "cf1", "cf2", "cf3"]
+    result = subprocess.run([*cmd, "-o", str(out)], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    image = np.asarray(Image.open(out).convert("RGB"), dtype=float)
+    assert image.std() > 10
+    assert (image[..., 2] > image[..., 0] + 30).sum() > 200, "the collision states are drawn"
+    both = [*cmd[:5], "--pair", "cf1", "cf2", "--robots", "cf1", "cf2", "cf3"]
+    bad = subprocess.run(both, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert bad.returncode == 2 and "--pair A B or --robots A B C" in bad.stderr

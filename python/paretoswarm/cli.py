@@ -32,7 +32,7 @@ from .scenario import load_scenario, scenario_from_movingai, scenario_json_schem
 from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
-from .viz import coordspace_figure, plot_candidate_paths, render_plan, write_viewer
+from .viz import coordspace_figure, coordspace_figure_3d, plot_candidate_paths, render_plan, write_viewer
 
 app = typer.Typer(
     name="paretoswarm",
@@ -260,18 +260,29 @@ def render(
 @app.command()
 def coordspace(
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
-    pair: Annotated[tuple[str, str], typer.Option(help="two robots, by name or index")],
+    pair: Annotated[tuple[str, str] | None, typer.Option(help="two robots, by name or index")] = None,
+    robots: Annotated[
+        tuple[str, str, str] | None, typer.Option(help="three robots for the 3D view (seed's Figure 9)")
+    ] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="figure to write (.png, .svg, .pdf)")] = Path(
         "coordspace.png"
     ),
 ) -> None:
     """The coordination space of two robots as in the seed's Figures 6-7: collisions
     (blue), convexification (green), critical events (red), the monotone reference and the
-    plan's coordination."""
+    plan's coordination; or, with --robots, of three robots in 3D (Figure 9)."""
     p = Plan.load(plan_file)
     if p.map is None:
         raise FormatError(plan_file, None, "the plan names no map")
-    written = coordspace_figure(p, load_map(p.map).grid, pair[0], pair[1], output)
+    if (pair is None) == (robots is None):
+        raise typer.BadParameter("give --pair A B or --robots A B C")
+    grid = load_map(p.map).grid
+    if pair is not None:
+        written, notes = coordspace_figure(p, grid, pair[0], pair[1], output), []
+    else:
+        written, notes = coordspace_figure_3d(p, grid, list(robots), output)
+    for note in notes:
+        out.print(f"note: {note}", soft_wrap=True)
     out.print(f"wrote {written}", soft_wrap=True)
 
 

@@ -155,6 +155,35 @@ impl PyGrid {
         })
     }
 
+    /// The blocked states of the dense coordination space of two or three robots on the
+    /// given paths (cell lists), as index tuples — the seed's Figure 9 (n <= 3 only: the
+    /// planner itself never builds a dense space).
+    fn dense_space(&self, py: Python<'_>, paths: Vec<Vec<Xyz>>) -> PyResult<(Vec<u32>, Vec<Vec<u32>>)> {
+        let grid = &self.inner;
+        let mut flat = Vec::new();
+        for path in &paths {
+            let cells: Result<Vec<u32>, _> = path.iter().map(|&(x, y, z)| grid.checked_index([x, y, z])).collect();
+            flat.push(cells.map_err(|e| to_py_err(py, e))?);
+        }
+        if !(2..=3).contains(&flat.len()) || flat.iter().any(|p| p.is_empty()) {
+            return Err(to_py_err(py, core::Error::InvalidInput("a dense space takes 2 or 3 non-empty paths".into())));
+        }
+        let proj = core::projection::Projections::build(&flat);
+        let dense = proj.dense().unwrap_or_default();
+        let lens = proj.lens.clone();
+        let mut blocked = Vec::new();
+        for (k, _) in dense.iter().enumerate().filter(|(_, &b)| b) {
+            let mut rest = k;
+            let mut x = vec![0u32; lens.len()];
+            for r in (0..lens.len()).rev() {
+                x[r] = (rest % lens[r] as usize) as u32;
+                rest /= lens[r] as usize;
+            }
+            blocked.push(x);
+        }
+        Ok((lens, blocked))
+    }
+
     /// Choose one candidate path per robot and coordinate them (branch and bound over the
     /// combinations; see the core's `combinations` module). `candidates[r]` lists robot r's
     /// paths as cell lists. Time limit in seconds.

@@ -4,9 +4,16 @@ backend, so nothing here needs a display."""
 
 from __future__ import annotations
 
-from .coordspace import coordspace_figure
+from .coordspace import coordspace_figure, coordspace_figure_3d
 from .paths_plot import plot_candidate_paths
 from .render import RenderReport, render_plan
 from .viewer import write_viewer
 
-__all__ = ["RenderReport", "coordspace_figure", "plot_candidate_paths", "render_plan", "write_viewer"]
+__all__ = [
+    "RenderReport",
+    "coordspace_figure",
+    "coordspace_figure_3d",
+    "plot_candidate_paths",
+    "render_plan",
+    "write_viewer",
+]

@@ -1,5 +1,6 @@
 """The coordination space of a pair of robots, drawn as the seed's Figures 6–7 (issue #5):
-``paretoswarm coordspace PLAN.json --pair A B -o fig.png``.
+``paretoswarm coordspace PLAN.json --pair A B -o fig.png``; of three robots in 3D (Figure
+9) with ``--robots A B C``.
 
 Axis i is robot A's position along its path, axis j robot B's. Blue: the states where
 they collide; green: what lower convexification adds (deadlocks for forward-only
@@ -31,10 +32,10 @@ def robot_index(plan: Plan, key: str) -> int:
     raise InvalidInputError(f"no robot {key!r} in the plan (robots: {', '.join(names)})")
 
 
-def pair_coordination(plan: Plan, a: int, b: int) -> np.ndarray:
-    """The plan's (i, j) path indices of robots a and b at every time step."""
+def coordination(plan: Plan, robots: list[int]) -> np.ndarray:
+    """The plan's path indices of ``robots`` at every time step: shape (steps, robots)."""
     out = []
-    for r in (a, b):
+    for r in robots:
         robot = plan.robots[r]
         index = {tuple(c): k for k, c in enumerate(robot.path)}
         out.append([index[tuple(c)] for c in robot.schedule])
@@ -61,8 +62,8 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
     reference = np.array(fig_data["reference"]).reshape(-1, 2)
     if len(reference):
         ax.plot(reference[:, 0], reference[:, 1], color="black", lw=1, label="monotone reference")
-    coordination = pair_coordination(plan, a, b)
-    ax.plot(coordination[:, 0], coordination[:, 1], color="#f28e2b", lw=2.5, alpha=0.85, label="plan")
+    path = coordination(plan, [a, b])
+    ax.plot(path[:, 0], path[:, 1], color="#f28e2b", lw=2.5, alpha=0.85, label="plan")
     ax.set(
         xlim=(-0.5, fig_data["len_a"] - 0.5),
         ylim=(-0.5, fig_data["len_b"] - 0.5),
@@ -82,3 +83,42 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
 def _square(fig_data) -> float:
     """Marker area that fills one state at the figure's scale (about)."""
     return max(4.0, (360.0 / max(fig_data["len_a"], fig_data["len_b"])) ** 2)
+
+
+MAX_POINTS_3D = 20_000
+
+
+def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, size=(7.0, 6.0)) -> tuple[Path, list[str]]:
+    """The seed's Figure 9: the dense coordination space of three robots (their collisions
+    as points; each is a cylinder of a pair's projection) and the plan's path through it."""
+    idx = [robot_index(plan, k) for k in keys]
+    if len(idx) != 3 or len(set(idx)) != 3:
+        raise InvalidInputError("--robots needs three different robots")
+    robots = [plan.robots[i] for i in idx]
+    lens, blocked = grid.dense_space([r.path for r in robots])
+    points = np.array(blocked, dtype=float).reshape(-1, 3)
+    notes = []
+    if len(points) > MAX_POINTS_3D:
+        keep = np.random.default_rng(0).choice(len(points), MAX_POINTS_3D, replace=False)
+        notes.append(f"{len(points)} blocked states, {MAX_POINTS_3D} drawn at random")
+        points = points[np.sort(keep)]
+    plt = _figure()
+    fig = plt.figure(figsize=size, dpi=100)
+    ax = fig.add_subplot(projection="3d")
+    ax.scatter(*points.T, marker="s", s=14, c="#2c6fbb", alpha=0.5, lw=0, depthshade=False, label="collision")
+    ax.plot(*coordination(plan, idx).T, color="#f28e2b", lw=2.5, label="plan")
+    ax.set(
+        xlim=(0, lens[0] - 1),
+        ylim=(0, lens[1] - 1),
+        zlim=(0, lens[2] - 1),
+        xlabel=robots[0].name,
+        ylabel=robots[1].name,
+        zlabel=robots[2].name,
+        title="coordination space of " + ", ".join(r.name for r in robots),
+    )
+    ax.legend(loc="upper left", fontsize=8)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, bbox_inches="tight")
+    plt.close(fig)
+    return out, notes
