@@ -122,3 +122,51 @@ def test_coordspace_3d_of_three_robots(tmp_path, doughnut):
     both = [*cmd[:5], "--pair", "cf1", "cf2", "--robots", "cf1", "cf2", "cf3"]
     bad = subprocess.run(both, capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert bad.returncode == 2 and "--pair A B or --robots A B C" in bad.stderr
+
+
+def test_pictures_of_a_hundred_agents_on_a_movingai_map(tmp_path):
+    """The fixed-path planner cannot coordinate 100 agents there yet (see the benchmarks), so
+    the pictures get a plan of their shortest paths, collisions and all: drawing does not
+    depend on validity, only on size."""
+    from conftest import shared_file
+    from paretoswarm.plan import Plan, RobotPlan
+    from paretoswarm.viz import render_plan, write_viewer
+
+    sc = ps.scenario_from_movingai(
+        shared_file("movingai", "random-32-32-20.map"), shared_file("movingai", "random-32-32-20-random-1.scen"), 100
+    )
+    found = ps.candidate_paths(sc, paths=1)
+    horizon = max(len(found.paths[r.name][0]) for r in sc.robots)
+    robots = []
+    for r in sc.robots:
+        path = found.paths[r.name][0]
+        schedule = path + [path[-1]] * (horizon - len(path))
+        robots.append(RobotPlan(r.name, r.start, r.goal, path, 0, schedule, len(path) - 1))
+    plan = Plan(sc.world.source, sc.world.cell_size, sc.world.origin, "cell", horizon - 1, 0, horizon - 1, robots)
+    report = render_plan(plan, sc.world.blocked, tmp_path / "many.gif", frames_per_step=1, size=(320, 320))
+    assert report.frames == horizon
+    html = write_viewer(plan, sc.world.blocked, tmp_path / "many.html")
+    assert html.read_text().count('"name":"a99"') >= 1
+
+
+def test_view_serve_answers_on_localhost(tmp_path, doughnut):
+    import re
+    import urllib.request
+
+    _, path = doughnut
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "view", str(path), "-o", str(tmp_path / "v.html"), "--serve"]
+    server = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        for _ in range(20):
+            line = server.stdout.readline()
+            match = re.search(r"(http://127\.0\.0\.1:\d+/\S+)", line)
+            if match:
+                url = match.group(1)
+                break
+        assert url, "the server did not say where it listens"
+        with urllib.request.urlopen(url, timeout=10) as response:
+            assert response.status == 200 and b"window.paretoswarm" in response.read()
+    finally:
+        server.terminate()
+        server.wait(timeout=10)
