@@ -23,6 +23,7 @@ from .errors import FormatError, ParetoswarmError
 from .examples import example_path
 from .export import EXPORTERS
 from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
+from .force import simulate_force
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
@@ -310,6 +311,11 @@ def view(
             server.serve_forever()
 
 
+class SimMethod(StrEnum):
+    plan = "plan"
+    force = "force"
+
+
 class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
@@ -324,10 +330,17 @@ def simulate(
     tolerance: Annotated[float, typer.Option(help="protocol: metres from a waypoint that count as reached")] = 0.15,
     radius_xy: Annotated[float | None, typer.Option(help="envelope radius in x and y, m [plan's, else 0.15]")] = None,
     radius_z: Annotated[float | None, typer.Option(help="envelope half-height in z, m [plan's, else 0.30]")] = None,
+    method: Annotated[SimMethod, typer.Option(help="fly a plan, or the decentralized force method")] = SimMethod.plan,
 ) -> None:
     """Fly a plan in simulation (double integrators with limits, noisy positions) and report
     completion time, minimal separation and every intrusion; exit code 1 on an intrusion
-    or when the fleet does not finish."""
+    or when the fleet does not finish. With --method force (a scenario only), the robots
+    fly the seed's decentralized force method instead of a plan."""
+    if method is SimMethod.force:
+        if source.suffix.lower() not in (".yaml", ".yml"):
+            raise typer.BadParameter("--method force flies a scenario YAML, not a plan")
+        _simulate_force(source, noise, seed, radius_xy, radius_z)
+        return
     if source.suffix.lower() in (".yaml", ".yml"):
         p = make_plan(load_scenario(source))
     else:
@@ -345,6 +358,24 @@ def simulate(
     for a, b, t, c in result.intrusions:
         err.print(f"paretoswarm: intrusion: {a} and {b} at t = {t:.2f} s (clearance {c:.2f})", markup=False)
     if result.intrusions or not result.completed:
+        raise typer.Exit(1)
+
+
+def _simulate_force(source: Path, noise: float, seed: int, radius_xy, radius_z) -> None:
+    sc = load_scenario(source)
+    envelope = Envelope(radius_xy or sc.collision.radius_xy, radius_z or sc.collision.radius_z)
+    result = simulate_force(sc, noise=noise, seed=seed, envelope=envelope)
+    state = f"all at their goals in {result.completion_time:.2f} s" if result.success else "did not finish"
+    out.print(
+        f"{source}: force method, noise {noise} m: {state}; closest {result.min_separation:.3f} m, "
+        f"envelope clearance {result.min_clearance:.2f}, {sum(result.distance.values()):.1f} m flown",
+        soft_wrap=True,
+    )
+    for a, b, t, c in result.intrusions:
+        err.print(f"paretoswarm: intrusion: {a} and {b} at t = {t:.2f} s (clearance {c:.2f})", markup=False)
+    for r, t in result.obstacle_contacts:
+        err.print(f"paretoswarm: obstacle contact: {r} at t = {t:.2f} s", markup=False)
+    if result.intrusions or result.obstacle_contacts or not result.success:
         raise typer.Exit(1)
 
 

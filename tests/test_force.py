@@ -1,0 +1,80 @@
+"""The decentralized force method (issue #6): head-on, crossing and corridor cases with
+asserted outcomes, including the documented failure."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import paretoswarm as ps
+import pytest
+from paretoswarm.examples import example_path
+from paretoswarm.force import ForceParams, simulate_force
+from paretoswarm.scenario import PlannerOptions, Robot, Scenario
+
+
+def room(nx, ny, walls=()):
+    blocked = np.zeros((nx, ny, 1), dtype=bool)
+    for cell in walls:
+        blocked[cell] = True
+    return ps.World(blocked, cell_size=(0.2, 0.2, 0.2))
+
+
+def fly(world, pairs, **kw):
+    robots = [Robot(f"r{i}", s, g) for i, (s, g) in enumerate(pairs)]
+    return simulate_force(Scenario(world, robots, PlannerOptions(paths=1)), **kw)
+
+
+def test_head_on_robots_pass_side_by_side_without_contact():
+    r = fly(room(14, 7), [((1, 3, 0), (12, 3, 0)), ((12, 3, 0), (1, 3, 0))])
+    assert r.success and r.intrusions == [] and r.obstacle_contacts == []
+    assert r.min_clearance >= 1.0
+    # they left their common line to pass: each flew more than the 2.2 m of its path
+    assert all(d > 2.2 for d in r.distance.values())
+    assert np.abs(r.trajectories[:, :, 1] - r.trajectories[0, 0, 1]).max() > 0.1
+
+
+def test_crossing_robots_both_arrive():
+    r = fly(room(14, 7), [((1, 3, 0), (12, 3, 0)), ((6, 0, 0), (6, 6, 0))])
+    assert r.success and r.intrusions == [] and r.obstacle_contacts == []
+
+
+def test_a_one_cell_corridor_defeats_the_method():
+    # The documented failure: head on in a corridor one cell wide there is no room to
+    # pass; the robots squeeze past each other through the walls.
+    walls = [(x, y, 0) for x in range(3, 11) for y in (2, 4)]
+    r = fly(room(14, 7, walls), [((1, 3, 0), (12, 3, 0)), ((12, 3, 0), (1, 3, 0))])
+    assert r.obstacle_contacts, "the corridor case is expected to fail"
+
+
+def test_without_robot_repulsion_head_on_robots_collide():
+    r = fly(room(14, 7), [((1, 3, 0), (12, 3, 0)), ((12, 3, 0), (1, 3, 0))], params=ForceParams(robot_gain=0.0))
+    assert r.intrusions and r.min_separation < 0.15  # they fly through each other
+
+
+def test_the_method_stops_at_the_goals_and_measures_in_metres():
+    world = room(8, 3)
+    r = fly(world, [((1, 1, 0), (6, 1, 0))])
+    assert r.success
+    end = r.trajectories[0, -1]
+    assert np.linalg.norm(end - (np.array(world.origin) + np.array([6, 1, 0]) * 0.2)) <= 0.05
+    assert r.distance["r0"] == pytest.approx(1.0, abs=0.1)  # 5 cells of 0.2 m
+    assert r.completion_time < 10
+
+
+def test_bad_parameters_are_one_line_errors():
+    with pytest.raises(ps.InvalidInputError, match="sensing_radius must be positive"):
+        ForceParams(sensing_radius=0)
+
+
+def test_cli_simulates_the_force_method_and_refuses_a_plan(tmp_path):
+    scenario = str(example_path("doughnut.yaml"))
+    run = [sys.executable, "-m", "paretoswarm.cli", "simulate"]
+    result = subprocess.run([*run, scenario, "--method", "force", "--noise", "0"], capture_output=True, text=True)
+    assert "force method" in result.stdout and "Traceback" not in result.stderr
+    assert result.returncode in (0, 1)
+    plan = ps.plan(ps.load_scenario(scenario))
+    plan.save(tmp_path / "p.json")
+    bad = subprocess.run([*run, str(tmp_path / "p.json"), "--method", "force"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "flies a scenario YAML" in bad.stderr
