@@ -13,12 +13,18 @@ from rich.table import Table
 sys.path.insert(0, str(Path(__file__).parent))
 
 import bench_astar  # noqa: E402
+import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_force  # noqa: E402
 from machine import machine  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
-BENCHMARKS = {"astar": bench_astar.run, "coordination": bench_coordination.run, "force": bench_force.run}
+BENCHMARKS = {
+    "astar": bench_astar.run,
+    "coordination": bench_coordination.run,
+    "force": bench_force.run,
+    "compare": bench_compare.run,
+}
 
 
 def report(name: str, rows: list[dict], console: Console, host: str) -> None:

@@ -78,3 +78,47 @@ def test_cli_simulates_the_force_method_and_refuses_a_plan(tmp_path):
     plan.save(tmp_path / "p.json")
     bad = subprocess.run([*run, str(tmp_path / "p.json"), "--method", "force"], capture_output=True, text=True)
     assert bad.returncode == 2 and "flies a scenario YAML" in bad.stderr
+
+
+def test_random_rooms_are_reproducible_and_valid():
+    from paretoswarm.compare import random_room
+
+    a, b = random_room(3), random_room(3)
+    assert [(r.start, r.goal) for r in a.robots] == [(r.start, r.goal) for r in b.robots]
+    assert np.array_equal(a.world.blocked, b.world.blocked)
+    assert a.world.dims[2] > 1 and len(a.robots) == 5
+
+
+def test_compare_measures_both_methods_the_same_way(tmp_path):
+    from paretoswarm.compare import compare, plot_summary, summary
+
+    world = room(14, 7)
+    robots = [Robot("a", (1, 3, 0), (12, 3, 0)), Robot("b", (12, 3, 0), (1, 3, 0))]
+    rows = summary(compare({"head-on": Scenario(world, robots, PlannerOptions(paths=2))}, seeds=2, noise=0.0))
+    assert [r["method"] for r in rows] == ["plan", "force"]
+    for r in rows:
+        assert r["runs"] == 2 and 0 <= r["success"] <= 1 and r["distance_m"] > 0
+    plan_row = rows[0]
+    assert plan_row["success"] == 1 and plan_row["runs_with_collision"] == 0
+    out = plot_summary(rows, tmp_path / "cmp.png")
+    assert out.stat().st_size > 1000
+
+
+def test_cli_compare_writes_a_table_a_plot_and_csv(tmp_path):
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "compare", str(example_path("doughnut.yaml")), "--seeds", "1"]
+    result = subprocess.run(
+        [*cmd, "-o", str(tmp_path / "c.png"), "--csv", str(tmp_path / "c.csv")], capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "c.png").exists() and "doughnut" in (tmp_path / "c.csv").read_text()
+
+
+def test_a_force_simulation_renders_with_the_animation_code(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "force.gif"
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "simulate", str(example_path("doughnut.yaml")), "--method", "force"]
+    result = subprocess.run([*cmd, "--noise", "0", "--render", str(out)], capture_output=True, text=True, timeout=300)
+    assert "wrote" in result.stdout and "Traceback" not in result.stderr
+    image = Image.open(out)
+    assert image.n_frames > 10 and image.size == (640, 480)

@@ -19,11 +19,12 @@ from rich.table import Table
 
 from .api import CandidatePaths, candidate_paths
 from .api import plan as make_plan
+from .compare import compare, plot_summary, random_room, summary, write_csv
 from .errors import FormatError, ParetoswarmError
 from .examples import example_path
 from .export import EXPORTERS
 from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
-from .force import simulate_force
+from .force import ForceParams, simulate_force
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
@@ -34,6 +35,7 @@ from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
 from .viz import coordspace_figure, coordspace_figure_3d, plot_candidate_paths, render_plan, write_viewer
+from .viz.render import MAX_FRAMES, render_positions
 
 app = typer.Typer(
     name="paretoswarm",
@@ -331,6 +333,7 @@ def simulate(
     radius_xy: Annotated[float | None, typer.Option(help="envelope radius in x and y, m [plan's, else 0.15]")] = None,
     radius_z: Annotated[float | None, typer.Option(help="envelope half-height in z, m [plan's, else 0.30]")] = None,
     method: Annotated[SimMethod, typer.Option(help="fly a plan, or the decentralized force method")] = SimMethod.plan,
+    render_to: Annotated[Path | None, typer.Option("--render", help="force method: animate it (.gif/.mp4)")] = None,
 ) -> None:
     """Fly a plan in simulation (double integrators with limits, noisy positions) and report
     completion time, minimal separation and every intrusion; exit code 1 on an intrusion
@@ -339,7 +342,7 @@ def simulate(
     if method is SimMethod.force:
         if source.suffix.lower() not in (".yaml", ".yml"):
             raise typer.BadParameter("--method force flies a scenario YAML, not a plan")
-        _simulate_force(source, noise, seed, radius_xy, radius_z)
+        _simulate_force(source, noise, seed, radius_xy, radius_z, render_to)
         return
     if source.suffix.lower() in (".yaml", ".yml"):
         p = make_plan(load_scenario(source))
@@ -361,10 +364,17 @@ def simulate(
         raise typer.Exit(1)
 
 
-def _simulate_force(source: Path, noise: float, seed: int, radius_xy, radius_z) -> None:
+def _simulate_force(source: Path, noise: float, seed: int, radius_xy, radius_z, render_to: Path | None) -> None:
     sc = load_scenario(source)
     envelope = Envelope(radius_xy or sc.collision.radius_xy, radius_z or sc.collision.radius_z)
     result = simulate_force(sc, noise=noise, seed=seed, envelope=envelope)
+    if render_to is not None:
+        every = max(1, result.trajectories.shape[1] // MAX_FRAMES + 1)
+        frames = result.trajectories[:, ::every, :]
+        dt = ForceParams().dt * every
+        labels = [f"force method, t = {k * dt:.1f} s" for k in range(frames.shape[1])]
+        report = render_positions(frames, labels, sc.world.blocked, sc.world.cell_size, sc.world.origin, render_to)
+        out.print(f"wrote {report.path} ({report.frames} frames)", soft_wrap=True)
     state = f"all at their goals in {result.completion_time:.2f} s" if result.success else "did not finish"
     out.print(
         f"{source}: force method, noise {noise} m: {state}; closest {result.min_separation:.3f} m, "
@@ -377,6 +387,33 @@ def _simulate_force(source: Path, noise: float, seed: int, radius_xy, radius_z) 
         err.print(f"paretoswarm: obstacle contact: {r} at t = {t:.2f} s", markup=False)
     if result.intrusions or result.obstacle_contacts or not result.success:
         raise typer.Exit(1)
+
+
+@app.command(name="compare")
+def compare_methods(
+    scenarios: Annotated[list[Path] | None, typer.Argument(metavar="SCENARIO...", help="scenario YAML files")] = None,
+    random_rooms: Annotated[int, typer.Option(help="also this many random 3D rooms (5 drones each)")] = 0,
+    seeds: Annotated[int, typer.Option(help="noise seeds per scenario and method")] = 20,
+    noise: Annotated[float, typer.Option(help="position noise sigma, metres")] = 0.10,
+    output: Annotated[Path, typer.Option("-o", "--output", help="plot to write")] = Path("compare.png"),
+    csv_file: Annotated[Path | None, typer.Option("--csv", help="also write the table as CSV")] = None,
+) -> None:
+    """The planner against the force method: success rate, collisions, completion time,
+    distance and planning time over the scenarios and seeds; a table and a plot."""
+    cases = {path.stem: load_scenario(path) for path in scenarios or []}
+    cases.update({f"room {k}": random_room(k) for k in range(random_rooms)})
+    if not cases:
+        raise typer.BadParameter("give scenarios or --random-rooms")
+    rows = summary(compare(cases, seeds=seeds, noise=noise))
+    table = Table(title=f"plan vs force, {seeds} seeds, noise {noise} m")
+    for key in rows[0]:
+        table.add_column(key, justify="right")
+    for row in rows:
+        table.add_row(*("—" if v is None else str(v) for v in row.values()))
+    out.print(table)
+    out.print(f"wrote {plot_summary(rows, output)}", soft_wrap=True)
+    if csv_file is not None:
+        out.print(f"wrote {write_csv(rows, csv_file)}", soft_wrap=True)
 
 
 @app.command()

@@ -40,6 +40,10 @@ class SimulationResult:
     intrusions: list[tuple[str, str, float, float]]
     advances: int
     mode: str
+    #: (robot, first time) inside an obstacle cell (only when the map was given)
+    obstacle_contacts: list[tuple[str, float]] = ()
+    #: metres flown per robot
+    distance: dict | None = None
 
 
 def simulate(
@@ -52,9 +56,11 @@ def simulate(
     envelope: Envelope | None = None,
     dt: float = 0.01,
     gain: float = 8.0,
+    blocked: np.ndarray | None = None,
 ) -> SimulationResult:
     """Fly ``plan`` in simulation; see the module text. ``gain`` is the PD controller's
-    stiffness (1/s²); the damping is critical."""
+    stiffness (1/s²); the damping is critical. With the map's ``blocked`` cells, robots
+    whose true position enters an obstacle cell are reported too."""
     if mode not in ("protocol", "trajectory"):
         raise InvalidInputError(f"unknown simulation mode {mode!r} (expected protocol or trajectory)")
     if noise < 0 or dt <= 0:
@@ -75,6 +81,9 @@ def simulate(
     best_sep, best_pair, best_clear = np.inf, ("", ""), np.inf
     intrusions: dict[tuple[int, int], tuple[float, float]] = {}
     t, completed = 0.0, False
+    contacts: dict[int, float] = {}
+    flown = np.zeros(n)
+    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
     while t <= horizon:
         measured = p + rng.normal(0.0, noise, p.shape) if noise > 0 else p.copy()
         if mode == "protocol":
@@ -97,7 +106,14 @@ def simulate(
         v = v + a * dt
         v *= np.minimum(1.0, limits.v_max / np.maximum(np.linalg.norm(v, axis=1), 1e-12))[:, None]
         p = p + v * dt
+        flown += np.linalg.norm(v, axis=1) * dt
         t += dt
+        if blocked is not None:
+            idx = np.rint((p - origin) / cell).astype(int)
+            shape = np.array(blocked.shape)
+            hit = ~np.all((idx >= 0) & (idx < shape), axis=1) | blocked[tuple(np.clip(idx, 0, shape - 1).T)]
+            for r in np.flatnonzero(hit):
+                contacts.setdefault(int(r), t)
         if n > 1:
             d = p[:, None, :] - p[None, :, :]
             dist = np.linalg.norm(d, axis=2)[tri]
@@ -118,4 +134,6 @@ def simulate(
         intrusions=[(names[a], names[b], tt, c) for (a, b), (tt, c) in sorted(intrusions.items(), key=lambda x: x[1])],
         advances=len(protocol.advances),
         mode=mode,
+        obstacle_contacts=[(names[r], tt) for r, tt in sorted(contacts.items(), key=lambda x: x[1])],
+        distance={names[r]: float(flown[r]) for r in range(n)},
     )

@@ -64,13 +64,8 @@ def render_plan(
     size: tuple[int, int] = (640, 480),
     progress: Callable[[int, int], None] | None = None,
 ) -> RenderReport:
-    """Write an animated GIF of ``plan`` over its map ``blocked`` to ``out``."""
-    out = Path(out)
-    kind = out.suffix.lower()
-    if kind not in (".gif", ".mp4"):
-        raise InvalidInputError(f"{out}: animations are .gif or .mp4 (got {out.suffix or 'no extension'})")
-    if frames_per_step < 1 or fps < 1:
-        raise InvalidInputError("frames per step and fps must be at least 1")
+    """Write an animation (GIF or MP4) of ``plan`` over its map ``blocked`` to ``out``."""
+    out = _checked_output(out, frames_per_step, fps)
     notes: list[str] = []
     traj = time_parametrize(plan)
     steps = traj.waypoints.shape[1] - 1
@@ -79,28 +74,61 @@ def render_plan(
         count = MAX_FRAMES
         notes.append(f"{steps} steps at {frames_per_step} frames each capped to {MAX_FRAMES} frames")
     times = np.linspace(0.0, traj.duration, count)
-    positions = traj.positions(times)  # (robots, frames, 3)
+    labels = [f"t = {t:.1f} s  (step {t / traj.step:.1f} of {steps})" for t in times]
+    return render_positions(
+        traj.positions(times), labels, blocked, plan.cell_size, plan.origin, out, fps, size, progress, notes
+    )
+
+
+def _checked_output(out, frames_per_step: int, fps: int) -> Path:
+    out = Path(out)
+    if out.suffix.lower() not in (".gif", ".mp4"):
+        raise InvalidInputError(f"{out}: animations are .gif or .mp4 (got {out.suffix or 'no extension'})")
+    if frames_per_step < 1 or fps < 1:
+        raise InvalidInputError("frames per step and fps must be at least 1")
+    return out
+
+
+def render_positions(
+    positions: np.ndarray,
+    labels: list[str],
+    blocked: np.ndarray,
+    cell_size,
+    origin,
+    out: str | Path,
+    fps: int = 8,
+    size: tuple[int, int] = (640, 480),
+    progress: Callable[[int, int], None] | None = None,
+    notes: list[str] | None = None,
+) -> RenderReport:
+    """Animate robots at ``positions`` (robots, frames, 3; metres), one title per frame
+    from ``labels`` — a plan's trajectory or any simulation's."""
+    out = Path(out)
+    kind = out.suffix.lower()
+    notes = list(notes or [])
+    count = positions.shape[1]
+    robots_n = positions.shape[0]
     plt = _figure()
     from PIL import Image
 
-    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    cell, origin = np.asarray(cell_size, dtype=float), np.asarray(origin, dtype=float)
     flat = blocked.shape[2] == 1 and np.ptp(positions[..., 2]) < 1e-9
     dpi = 100
     fig = plt.figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
-    colours = plt.get_cmap("tab10" if len(plan.robots) <= 10 else "turbo")(np.linspace(0, 1, max(len(plan.robots), 2)))
+    colours = plt.get_cmap("tab10" if robots_n <= 10 else "turbo")(np.linspace(0, 1, max(robots_n, 2)))
     if flat:
         ax = fig.add_subplot()
         lo = origin - cell / 2
         hi = origin + (np.array(blocked.shape) - 0.5) * cell
         ax.imshow(blocked[:, :, 0].T, origin="lower", cmap="Greys", extent=(lo[0], hi[0], lo[1], hi[1]), alpha=0.8)
         ax.set_aspect("equal")
-        dots = ax.scatter(positions[:, 0, 0], positions[:, 0, 1], c=colours[: len(plan.robots)], s=60, zorder=3)
-        trails = [ax.plot([], [], color=colours[r], lw=1.5, alpha=0.7)[0] for r in range(len(plan.robots))]
+        dots = ax.scatter(positions[:, 0, 0], positions[:, 0, 1], c=colours[:robots_n], s=60, zorder=3)
+        trails = [ax.plot([], [], color=colours[r], lw=1.5, alpha=0.7)[0] for r in range(robots_n)]
     else:
         ax = fig.add_subplot(projection="3d")
         _obstacles_3d(ax, blocked, cell, origin, notes)
-        dots = ax.scatter(*positions[:, 0, :].T, c=colours[: len(plan.robots)], s=50, depthshade=False)
-        trails = [ax.plot([], [], [], color=colours[r], lw=1.5, alpha=0.8)[0] for r in range(len(plan.robots))]
+        dots = ax.scatter(*positions[:, 0, :].T, c=colours[:robots_n], s=50, depthshade=False)
+        trails = [ax.plot([], [], [], color=colours[r], lw=1.5, alpha=0.8)[0] for r in range(robots_n)]
         extent = origin + (np.array(blocked.shape) - 1) * cell
         ax.set(xlim=(origin[0], extent[0]), ylim=(origin[1], extent[1]), zlim=(origin[2], extent[2]))
         ax.set_box_aspect(np.maximum(extent - origin, 1e-6))
@@ -118,7 +146,7 @@ def render_plan(
             for r, line in enumerate(trails):
                 line.set_data(positions[r, : f + 1, 0], positions[r, : f + 1, 1])
                 line.set_3d_properties(positions[r, : f + 1, 2])
-        ax.set_title(f"t = {times[f]:.1f} s  (step {times[f] / traj.step:.1f} of {steps})")
+        ax.set_title(labels[f])
         fig.canvas.draw()
         frame = Image.fromarray(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
         images.append(frame.quantize(colors=64, method=Image.Quantize.MEDIANCUT) if kind == ".gif" else frame)
