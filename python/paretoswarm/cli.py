@@ -335,10 +335,11 @@ def simulate(
     method: Annotated[SimMethod, typer.Option(help="fly a plan, or the decentralized force method")] = SimMethod.plan,
     render_to: Annotated[Path | None, typer.Option("--render", help="force method: animate it (.gif/.mp4)")] = None,
 ) -> None:
-    """Fly a plan in simulation (double integrators with limits, noisy positions) and report
-    completion time, minimal separation and every intrusion; exit code 1 on an intrusion
-    or when the fleet does not finish. With --method force (a scenario only), the robots
-    fly the seed's decentralized force method instead of a plan."""
+    """Fly a plan (or, with --method force, the decentralized force method) in simulation.
+
+    Double integrators with limits, noisy positions; reports completion time, minimal
+    separation and every intrusion. Exit code 1 on an intrusion or when the fleet does not
+    finish. --method force takes a scenario only."""
     if method is SimMethod.force:
         if source.suffix.lower() not in (".yaml", ".yml"):
             raise typer.BadParameter("--method force flies a scenario YAML, not a plan")
@@ -422,9 +423,10 @@ def ros2(
     tolerance: Annotated[float, typer.Option(help="metres from a waypoint that count as reached")] = 0.15,
     frame: Annotated[str, typer.Option(help="frame_id of the published goals")] = "world",
 ) -> None:
-    """Run the seed's protocol as a ROS 2 node: PoseStamped goals on /<name>/goal, poses
-    from /<name>/pose, the fleet advancing when everyone has reached its waypoint. Needs a
-    sourced ROS 2 installation (rclpy)."""
+    """Run the seed's waypoint protocol as a ROS 2 node (needs a sourced ROS 2).
+
+    PoseStamped goals on /<name>/goal, poses from /<name>/pose; the fleet advances when
+    everyone has reached its waypoint."""
     run_ros2_node(Plan.load(plan_file), tolerance=tolerance, frame=frame)
 
 
