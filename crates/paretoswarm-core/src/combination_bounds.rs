@@ -105,7 +105,7 @@ pub fn pair_tables(candidates: &[Vec<Path>], rule: StepRule, envelope: Option<&E
 pub struct ChoiceBounds<'a> {
     pub candidates: &'a [Vec<Path>],
     tables: &'a PairTables,
-    /// rest[k]: bound contributed by robots k.. whatever they choose.
+    /// `rest[k]`: bound contributed by robots k.. whatever they choose.
     pub rest: Vec<usize>,
     /// Per cell that candidates of three or more robots pass: (robot, candidate, last index).
     visits: FxHashMap<u32, Vec<(usize, usize, u32)>>,

@@ -132,12 +132,6 @@ pub struct CombinationResult {
     pub stats: CombinationStats,
 }
 
-/// Coordinate one combination of paths with `options.solver`.
-pub fn solve_paths(paths: &[Path], options: &PlanOptions) -> Result<Coordination> {
-    let candidates: Vec<Vec<Path>> = paths.iter().map(|p| vec![p.clone()]).collect();
-    plan_combinations(&candidates, options).map(|r| r.coordination)
-}
-
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct Partial {
     /// Heap order, lowest first: (bound, robots left) for a best-first phase, (robots

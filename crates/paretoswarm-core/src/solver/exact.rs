@@ -1,5 +1,5 @@
 //! `exact`: A* over the coordination space (seed §3.3, "we can first start by reusing
-//! [A*]") with unit step cost, so the coordination it returns has the minimal makespan for
+//! \[A*\]") with unit step cost, so the coordination it returns has the minimal makespan for
 //! the given paths. Robots may also back up along their path (index −1), so it is optimal
 //! over all coordinations of the model, not only monotone ones. Ties are broken towards a
 //! lower sum of arrival times: among states of equal f the deepest is expanded first (the
