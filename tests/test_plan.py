@@ -89,7 +89,7 @@ def test_strict_plans_have_no_following_conflicts(doughnut):
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_scenarios(), st.sampled_from(["exact", "lg", "lg2", "auto"]))
+@given(small_scenarios(), st.sampled_from(["exact", "lg", "lg2", "pp", "auto"]))
 def test_every_plan_any_solver_returns_validates(sc, solver):
     if sc is None:
         return

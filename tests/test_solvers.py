@@ -33,12 +33,12 @@ def test_no_solver_beats_exact_and_all_plans_validate(sc):
     try:
         best = ps.plan(sc, solver="exact")
     except ps.NoSolutionError:
-        for solver in ("lg", "lg2"):
+        for solver in ("lg", "lg2", "pp"):
             with pytest.raises(ps.NoSolutionError):
                 ps.plan(sc, solver=solver)
         return
     assert best.solver["proven_optimal"]
-    for solver in ("lg", "lg2", "auto"):
+    for solver in ("lg", "lg2", "pp", "auto"):
         try:
             p = ps.plan(sc, solver=solver)
         except ps.NoSolutionError:
@@ -102,7 +102,7 @@ def test_a_tiny_time_limit_gives_the_best_plan_or_a_clear_error():
         assert "time limit" in str(e)
 
 
-@pytest.mark.parametrize("solver", ["lg", "lg2", "exact", "auto"])
+@pytest.mark.parametrize("solver", ["lg", "lg2", "pp", "exact", "auto"])
 def test_cli_plans_with_every_solver(tmp_path, fixtures, solver):
     out = tmp_path / "plan.json"
     cmd = [sys.executable, "-m", "paretoswarm.cli", "plan", str(fixtures / "tiny.yaml"), "-o", str(out)]

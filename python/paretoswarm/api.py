@@ -79,7 +79,7 @@ def candidate_paths(
     return CandidatePaths(scenario, found, k, p, h)
 
 
-SOLVERS = ("auto", "exact", "lg", "lg2")
+SOLVERS = ("auto", "exact", "lg", "lg2", "pp")
 
 
 def plan(
@@ -94,7 +94,7 @@ def plan(
 ) -> Plan:
     """Plan a coordination for ``scenario``: candidate paths per robot, then the best
     combination by branch and bound, each coordinated by ``solver`` (``auto``, ``exact``,
-    ``lg``, ``lg2``). Options default to the scenario's. The returned plan has passed the
+    ``lg``, ``lg2``, ``pp``). Options default to the scenario's. The returned plan has passed the
     independent validator. ``time_limit`` is in seconds.
 
     ``progress(phase, combinations_evaluated, best_makespan_or_None, elapsed_s)`` is called

@@ -58,6 +58,7 @@ class SolverName(StrEnum):
     exact = "exact"
     lg = "lg"
     lg2 = "lg2"
+    pp = "pp"
 
 
 class MapFormat(StrEnum):

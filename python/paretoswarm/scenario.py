@@ -39,7 +39,7 @@ class PlannerOptions(BaseModel):
     paths: int = Field(4, ge=1, le=64, description="candidate paths per robot (m in seed §3.5)")
     penalty: float = Field(2.0, ge=0, description="extra cost per earlier path through a cell (p in seed §3.2)")
     heuristic: Literal["l1", "l2"] = Field("l1", description="A* heuristic: l1 (Manhattan) or l2 (Euclidean)")
-    solver: Literal["auto", "exact", "lg", "lg2"] = Field("auto", description="coordination solver")
+    solver: Literal["auto", "exact", "lg", "lg2", "pp"] = Field("auto", description="coordination solver")
     time_limit: float = Field(60.0, gt=0, description="seconds before the planner gives up")
 
 

@@ -29,6 +29,7 @@ use crate::schedule::costs;
 use crate::solver::exact::{solve_exact_below, Bounded, Bounds};
 use crate::solver::greedy::solve_greedy;
 use crate::solver::left_greedy::solve_left_greedy;
+use crate::solver::prioritized::solve_prioritized;
 use crate::solver::{Coordination, SolveOptions};
 
 /// Which coordination solver evaluates the combinations.
@@ -43,7 +44,9 @@ pub enum SolverKind {
     Lg,
     /// Greedy with backtracking out of pockets: fast, monotone, not always minimal.
     Lg2,
-    /// An `lg2` phase, then an `exact` phase within `auto_budget` units of work per
+    /// Prioritized velocity tuning: one robot at a time, for hundreds of robots.
+    Pp,
+    /// An `lg2` phase (with `pp` where `lg2` fails), then an `exact` phase within `auto_budget` units of work per
     /// combination (and five times that in all); `exact` without the budgets when neither
     /// found a plan.
     #[default]
@@ -182,6 +185,9 @@ enum PhaseSolver {
     Exact,
     Lg,
     Lg2,
+    Pp,
+    /// `lg2`, and `pp` where it fails.
+    Greedy,
 }
 
 /// What evaluating one combination established.
@@ -251,7 +257,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         SolverKind::Exact => {
             // A greedy plan first: its makespan is the cutoff, so the exact phase only
             // searches for better plans, and the time limit still leaves a plan.
-            let floor = search.run(greedy(PhaseSolver::Lg2));
+            let floor = search.run(greedy(PhaseSolver::Greedy));
             if search.best.as_ref().is_some_and(|b| floor >= b.makespan) || search.out_of_time() {
                 floor
             } else {
@@ -260,8 +266,9 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         }
         SolverKind::Lg => search.run(greedy(PhaseSolver::Lg)),
         SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
+        SolverKind::Pp => search.run(greedy(PhaseSolver::Pp)),
         SolverKind::Auto => {
-            let floor = search.run(greedy(PhaseSolver::Lg2));
+            let floor = search.run(greedy(PhaseSolver::Greedy));
             let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
             if proven || search.out_of_time() {
                 floor
@@ -296,6 +303,8 @@ impl Search<'_> {
             phase: match phase.solver {
                 PhaseSolver::Lg => "lg",
                 PhaseSolver::Lg2 => "lg2",
+                PhaseSolver::Pp => "pp",
+                PhaseSolver::Greedy => "lg2/pp",
                 PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
                 PhaseSolver::Exact => "exact",
             },
@@ -408,10 +417,17 @@ impl Search<'_> {
         let proj = Projections::build_for(&paths, self.options.envelope.as_ref());
         let solve =
             SolveOptions { max_work: phase.budget, cancel: Some(self.cancelled.clone()), ..self.options.solve.clone() };
+        // One robot at a time, pp's work grows with the fleet, not exponentially: it gets
+        // the whole budget (the time limit still holds).
+        let unbudgeted = SolveOptions { max_work: self.options.solve.max_work, ..solve.clone() };
         let result = if phase.solver == PhaseSolver::Lg2 {
             solve_greedy(&proj, &solve).map(Bounded::Found)
         } else if phase.solver == PhaseSolver::Lg {
             solve_left_greedy(&proj, &solve).map(Bounded::Found)
+        } else if phase.solver == PhaseSolver::Pp {
+            solve_prioritized(&proj, &unbudgeted).map(Bounded::Found)
+        } else if phase.solver == PhaseSolver::Greedy {
+            solve_greedy(&proj, &solve).or_else(|_| solve_prioritized(&proj, &unbudgeted)).map(Bounded::Found)
         } else {
             let tables = self.tables;
             let bounds = Bounds {

@@ -9,6 +9,7 @@ use paretoswarm_core::projection::Projections;
 use paretoswarm_core::solver::exact::{pair_distances, solve_exact, solve_exact_below, Bounded, Bounds};
 use paretoswarm_core::solver::greedy::solve_greedy;
 use paretoswarm_core::solver::left_greedy::solve_left_greedy;
+use paretoswarm_core::solver::prioritized::solve_prioritized;
 use paretoswarm_core::solver::{SolveOptions, StepRule};
 use paretoswarm_core::Error;
 
@@ -159,6 +160,7 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
     let mut rng = Rng(0x1234_5678_9abc_def1);
     let mut solved = 0;
     let mut greedy_solved = 0;
+    let mut pp_solved = 0;
     for case in 0..3000 {
         let n = if case % 20 == 19 { 5 + (case / 20) % 2 } else { 2 + (case % 3) };
         let rule = if case % 4 == 3 { StepRule::Strict } else { StepRule::Cell };
@@ -182,6 +184,12 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
             (Err(Error::NoSolution(_)), None) => {}
             (got, want) => panic!("exact {got:?} but BFS {want:?} on {paths:?}"),
         }
+        let pp = solve_prioritized(&proj, &options);
+        if let Ok(c) = &pp {
+            check_coordination(&paths, &c.states, rule);
+            assert!(want.is_some_and(|t| c.makespan() >= t), "pp beat the optimum on {paths:?}");
+            pp_solved += 1;
+        }
         for (name, result) in [("lg2", solve_greedy(&proj, &options)), ("lg", solve_left_greedy(&proj, &options))] {
             if let Ok(c) = result {
                 check_coordination(&paths, &c.states, rule);
@@ -196,6 +204,7 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
     }
     assert!(solved > 1500, "too few solvable instances: {solved}");
     assert!(greedy_solved > 2 * 1200, "too few greedy plans: {greedy_solved}");
+    assert!(pp_solved > 1000, "too few prioritized plans: {pp_solved}");
 }
 
 #[test]
@@ -224,7 +233,9 @@ fn exact_is_optimal_under_the_envelope_model() {
             (Err(Error::NoSolution(_)), None) => {}
             (got, want) => panic!("exact {got:?} but BFS {want:?} on {paths:?} {cell:?} {radii:?}"),
         }
-        for c in [solve_greedy(&proj, &options), solve_left_greedy(&proj, &options)].into_iter().flatten() {
+        let all =
+            [solve_greedy(&proj, &options), solve_left_greedy(&proj, &options), solve_prioritized(&proj, &options)];
+        for c in all.into_iter().flatten() {
             for w in c.states.windows(2) {
                 assert!(step_ok_envelope(&paths, &w[0], &w[1], 4, cell, radii), "greedy conflict in {w:?}");
             }

@@ -328,8 +328,11 @@ fn solver_kind(name: &str) -> Result<core::combinations::SolverKind, core::Error
         "exact" => Ok(SolverKind::Exact),
         "lg" => Ok(SolverKind::Lg),
         "lg2" => Ok(SolverKind::Lg2),
+        "pp" => Ok(SolverKind::Pp),
         "auto" => Ok(SolverKind::Auto),
-        other => Err(core::Error::InvalidInput(format!("unknown solver {other:?} (expected auto, exact, lg or lg2)"))),
+        other => {
+            Err(core::Error::InvalidInput(format!("unknown solver {other:?} (expected auto, exact, lg, lg2 or pp)")))
+        }
     }
 }
 

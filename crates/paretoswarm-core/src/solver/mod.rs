@@ -11,6 +11,7 @@ pub mod critical_events;
 pub mod exact;
 pub mod greedy;
 pub mod left_greedy;
+pub mod prioritized;
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
