@@ -82,7 +82,7 @@ def test_a_progress_callback_that_stops_ends_the_search():
         assert validate_plan(p, sc.world.blocked) == []
     except ps.LimitReachedError as e:
         assert "stopped before a plan was found" in str(e)
-    assert calls and calls[0][0] in ("lg2", "exact")
+    assert calls and calls[0][0] in ("lg2/pp", "exact")
 
 
 def test_an_exception_in_the_progress_callback_propagates():
