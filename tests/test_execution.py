@@ -278,7 +278,7 @@ def boxes_of(sdf_path):
 
 def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan):
     from paretoswarm.export import write_gazebo
-    from paretoswarm.export.gazebo import obstacle_cells
+    from paretoswarm.formats.thesis_map import without_ring
 
     (path,) = write_gazebo(doughnut_plan, tmp_path)
     boxes, spawns = boxes_of(path)
@@ -289,7 +289,7 @@ def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan)
         lo = np.rint((centre - size / 2 - origin) / cell + 0.5).astype(int)
         hi = np.rint((centre + size / 2 - origin) / cell - 0.5).astype(int)
         rebuilt[lo[0] : hi[0] + 1, lo[1] : hi[1] + 1, lo[2] : hi[2] + 1] += 1
-    assert np.array_equal(rebuilt, obstacle_cells(blocked).astype(int))
+    assert np.array_equal(rebuilt, without_ring(blocked).astype(int))
     assert not rebuilt[0].any() and not rebuilt[:, 0].any()  # the ring is left out
     assert len(boxes) <= 8  # a wall with a hole is a handful of boxes, not one per cell
     for r in doughnut_plan.robots:

@@ -25,6 +25,15 @@ def write(tmp_path, name, text):
     return path
 
 
+def assert_format_error(reader, path, line, words):
+    """``reader(path)`` fails with one FormatError naming the file, the line and ``words``."""
+    with pytest.raises(FormatError) as info:
+        reader(path)
+    assert info.value.line == line
+    assert words in str(info.value)
+    assert str(path) in str(info.value)
+
+
 # --- seed .map -----------------------------------------------------------------------------
 
 
@@ -78,12 +87,7 @@ RING = "1,1,1\n1,0,1\n1,1,1\n"
     ],
 )
 def test_malformed_thesis_maps_name_file_and_line(tmp_path, text, line, words):
-    path = write(tmp_path, "bad.map", text)
-    with pytest.raises(FormatError) as info:
-        read_thesis_map(path)
-    assert info.value.line == line
-    assert words in str(info.value)
-    assert str(path) in str(info.value)
+    assert_format_error(read_thesis_map, write(tmp_path, "bad.map", text), line, words)
 
 
 def test_thesis_reader_accepts_crlf_and_extra_blank_lines(tmp_path):
@@ -117,11 +121,7 @@ def test_movingai_terrain_letters(fixtures):
     ],
 )
 def test_malformed_movingai_maps(tmp_path, text, line, words):
-    path = write(tmp_path, "bad.map", text)
-    with pytest.raises(FormatError) as info:
-        read_movingai_map(path)
-    assert info.value.line == line
-    assert words in str(info.value)
+    assert_format_error(read_movingai_map, write(tmp_path, "bad.map", text), line, words)
 
 
 def test_movingai_round_trip(tmp_path, fixtures):
@@ -184,9 +184,7 @@ def test_3dmap_and_3dscen(fixtures):
     ],
 )
 def test_malformed_3dmap(tmp_path, text, line, words):
-    with pytest.raises(FormatError) as info:
-        read_3dmap(write(tmp_path, "bad.3dmap", text))
-    assert info.value.line == line and words in str(info.value)
+    assert_format_error(read_3dmap, write(tmp_path, "bad.3dmap", text), line, words)
 
 
 def test_malformed_3dscen(tmp_path, fixtures):

@@ -35,7 +35,7 @@ from .sim import simulate as run_simulation
 from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
 from .viz import coordspace_figure, coordspace_figure_3d, plot_candidate_paths, render_plan, write_viewer
-from .viz.render import MAX_FRAMES, render_positions
+from .viz.render import MAX_FRAMES, check_animation, render_positions
 
 app = typer.Typer(
     name="paretoswarm",
@@ -250,6 +250,7 @@ def render(
     if p.map is None:
         raise FormatError(plan_file, None, "the plan names no map to draw")
     blocked = load_map(p.map).blocked
+    check_animation(output, frames_per_step, fps)  # before the display, so an error is one line
     columns = (SpinnerColumn(), TextColumn("rendering {task.completed}/{task.total} frames"), TimeElapsedColumn())
     with Progress(*columns, console=err, transient=True) as display:
         task = display.add_task("render", total=None)

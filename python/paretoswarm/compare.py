@@ -133,9 +133,9 @@ def write_csv(rows: list[dict], path: str | Path) -> Path:
 
 def plot_summary(rows: list[dict], path: str | Path) -> Path:
     """Bars per scenario of success rate, runs with a collision and completion time."""
-    from .viz.render import _figure
+    from .viz.backend import pyplot
 
-    plt = _figure()
+    plt = pyplot()
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
     fig, axes = plt.subplots(1, 3, figsize=(4 + 1.2 * len(scenarios) * 3, 4), dpi=100)
     x = np.arange(len(scenarios))

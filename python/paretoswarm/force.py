@@ -26,6 +26,7 @@ import numpy as np
 
 from .api import candidate_paths
 from .errors import InvalidInputError
+from .safety import Envelope, inside_obstacles
 from .scenario import Scenario
 from .trajectory import Limits
 
@@ -97,8 +98,6 @@ def simulate_force(
     envelope=None,
 ) -> ForceResult:
     """Fly ``scenario`` with the force method on its shortest A* paths."""
-    from .safety import Envelope
-
     params = params or ForceParams()
     limits = limits or Limits()
     envelope = envelope or Envelope()
@@ -173,10 +172,7 @@ def simulate_force(
                 best_clear = min(best_clear, float(clear.min()))
             for k in np.flatnonzero(clear < 1.0):
                 intrusions.setdefault((int(i[k]), int(j[k])), (t, float(clear[k])))
-        idx = np.rint((p - origin) / cell).astype(int)
-        inside = np.all((idx >= 0) & (idx < shape), axis=1)
-        hit = ~inside | blocked[tuple(np.clip(idx, 0, shape - 1).T)]
-        for r in np.flatnonzero(hit):
+        for r in np.flatnonzero(inside_obstacles(p, blocked, cell, origin)):
             contacts.setdefault(int(r), t)
     return ForceResult(
         success=bool(done.all()),

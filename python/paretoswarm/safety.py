@@ -96,6 +96,15 @@ def intrusions(traj: Trajectories, envelope: Envelope | None = None) -> list[Cle
     return [c for c in pair_clearances(traj, envelope) if c.intrudes]
 
 
+def inside_obstacles(points: np.ndarray, blocked: np.ndarray, cell_size, origin) -> np.ndarray:
+    """For points (metres, shape (n, 3)): True where the nearest cell is blocked or off the
+    map — a robot touching a wall (the simulators' contact test)."""
+    idx = np.rint((np.asarray(points) - np.asarray(origin)) / np.asarray(cell_size)).astype(int)
+    shape = np.array(blocked.shape)
+    off_map = ~np.all((idx >= 0) & (idx < shape), axis=1)
+    return off_map | blocked[tuple(np.clip(idx, 0, shape - 1).T)]
+
+
 def cell_model_is_safe(cell_size, envelope: Envelope | None = None, strict: bool = False) -> bool:
     """True when every plan of the cell model (or the strict model) on cells of this size
     keeps every pair outside the envelope, with the shared step profile.

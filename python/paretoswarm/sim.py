@@ -23,7 +23,7 @@ import numpy as np
 from .errors import InvalidInputError
 from .plan import Plan
 from .protocol import WaypointProtocol
-from .safety import Envelope
+from .safety import Envelope, inside_obstacles
 from .trajectory import Limits, time_parametrize
 
 
@@ -63,8 +63,10 @@ def simulate(
     whose true position enters an obstacle cell are reported too."""
     if mode not in ("protocol", "trajectory"):
         raise InvalidInputError(f"unknown simulation mode {mode!r} (expected protocol or trajectory)")
-    if noise < 0 or dt <= 0:
-        raise InvalidInputError(f"noise must be >= 0 and dt > 0, got {noise} and {dt}")
+    if noise < 0:
+        raise InvalidInputError(f"the position noise must be at least 0 m, got {noise}")
+    if dt <= 0:
+        raise InvalidInputError(f"the time step must be positive, got {dt}")
     limits = limits or Limits()
     envelope = envelope or Envelope()
     traj = time_parametrize(plan, limits)
@@ -109,10 +111,7 @@ def simulate(
         flown += np.linalg.norm(v, axis=1) * dt
         t += dt
         if blocked is not None:
-            idx = np.rint((p - origin) / cell).astype(int)
-            shape = np.array(blocked.shape)
-            hit = ~np.all((idx >= 0) & (idx < shape), axis=1) | blocked[tuple(np.clip(idx, 0, shape - 1).T)]
-            for r in np.flatnonzero(hit):
+            for r in np.flatnonzero(inside_obstacles(p, blocked, cell, origin)):
                 contacts.setdefault(int(r), t)
         if n > 1:
             d = p[:, None, :] - p[None, :, :]

@@ -50,11 +50,6 @@ def merge_boxes(blocked: np.ndarray) -> list[Box]:
     return boxes
 
 
-def obstacle_cells(blocked: np.ndarray) -> np.ndarray:
-    """The blocked cells to build: without the ring of walls when the map has one."""
-    return without_ring(blocked)
-
-
 def _fmt(values) -> str:
     return " ".join(f"{float(v):.6g}" for v in values)
 
@@ -78,7 +73,7 @@ def world_sdf(plan: Plan, blocked: np.ndarray, name: str = "paretoswarm") -> ET.
     obstacles = ET.SubElement(world, "model", name="obstacles")
     ET.SubElement(obstacles, "static").text = "true"
     link = ET.SubElement(obstacles, "link", name="link")
-    for k, (lo, hi) in enumerate(merge_boxes(obstacle_cells(blocked))):
+    for k, (lo, hi) in enumerate(merge_boxes(without_ring(blocked))):
         lo_, hi_ = np.array(lo), np.array(hi)
         centre = origin + (lo_ + hi_) / 2 * cell
         size = (hi_ - lo_ + 1) * cell

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..plan import Plan
-from .render import _figure
+from .backend import pyplot
 
 LAYERS = (("obstacles", "#2c6fbb", "collision"), ("convexified", "#3aa655", "convexification"))
 LAYERS += (("critical", "#d1495b", "critical events"),)
@@ -53,7 +53,7 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
         rxy, rz = plan.envelope
         envelope = (tuple(plan.cell_size), (rxy, rxy, rz))
     fig_data = grid.pair_figure(ra.path, rb.path, strict=plan.collision == "strict", envelope=envelope)
-    plt = _figure()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=size, dpi=100)
     for key, colour, label in LAYERS:
         points = np.array(fig_data[key]).reshape(-1, 2)
@@ -102,7 +102,7 @@ def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, siz
         keep = np.random.default_rng(0).choice(len(points), MAX_POINTS_3D, replace=False)
         notes.append(f"{len(points)} blocked states, {MAX_POINTS_3D} drawn at random")
         points = points[np.sort(keep)]
-    plt = _figure()
+    plt = pyplot()
     fig = plt.figure(figsize=size, dpi=100)
     ax = fig.add_subplot(projection="3d")
     ax.scatter(*points.T, marker="s", s=14, c="#2c6fbb", alpha=0.5, lw=0, depthshade=False, label="collision")

@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 
 from ..formats.thesis_map import without_ring
-from .render import _figure
+from .backend import pyplot
 
 MAX_PANELS = 4
 
 
 def plot_candidate_paths(found, out: str | Path) -> tuple[Path, list[str]]:
     """Write the figure of ``found`` (`paretoswarm.CandidatePaths`); returns it and notes."""
-    plt = _figure()
+    plt = pyplot()
     world = found.scenario.world
     cell, origin = np.asarray(world.cell_size), np.asarray(world.origin)
     robots = found.scenario.robots[:MAX_PANELS]

@@ -20,6 +20,7 @@ from ..errors import InvalidInputError
 from ..formats.thesis_map import without_ring
 from ..plan import Plan
 from ..trajectory import time_parametrize
+from .backend import pyplot
 
 MAX_VOXELS = 4000  # obstacle cubes drawn at most; more are downsampled
 MAX_FRAMES = 400
@@ -31,15 +32,6 @@ class RenderReport:
     frames: int
     size: tuple[int, int]
     notes: list[str]
-
-
-def _figure():
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _obstacles_3d(ax, blocked: np.ndarray, cell, origin, notes: list[str]) -> None:
@@ -65,7 +57,7 @@ def render_plan(
     progress: Callable[[int, int], None] | None = None,
 ) -> RenderReport:
     """Write an animation (GIF or MP4) of ``plan`` over its map ``blocked`` to ``out``."""
-    out = _checked_output(out, frames_per_step, fps)
+    out = check_animation(out, frames_per_step, fps)
     notes: list[str] = []
     traj = time_parametrize(plan)
     steps = traj.waypoints.shape[1] - 1
@@ -80,7 +72,8 @@ def render_plan(
     )
 
 
-def _checked_output(out, frames_per_step: int, fps: int) -> Path:
+def check_animation(out, frames_per_step: int = 1, fps: int = 1) -> Path:
+    """``out`` as a path, or a one-line error for a wrong extension or rate."""
     out = Path(out)
     if out.suffix.lower() not in (".gif", ".mp4"):
         raise InvalidInputError(f"{out}: animations are .gif or .mp4 (got {out.suffix or 'no extension'})")
@@ -108,7 +101,7 @@ def render_positions(
     notes = list(notes or [])
     count = positions.shape[1]
     robots_n = positions.shape[0]
-    plt = _figure()
+    plt = pyplot()
     from PIL import Image
 
     cell, origin = np.asarray(cell_size, dtype=float), np.asarray(origin, dtype=float)
