@@ -44,8 +44,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-out = Console(highlight=False)
-err = Console(stderr=True, highlight=False)
+out = Console(highlight=False, soft_wrap=True)  # one message, one line, whatever the path lengths
+err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 class HeuristicName(StrEnum):
