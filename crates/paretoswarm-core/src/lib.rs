@@ -1,37 +1,37 @@
 //! paretoswarm-core: the pure computational core of paretoswarm.
 //!
-//! No I/O, no Python, no global state: every function takes plain data and returns
-//! a [`Result`]. See the seed thesis "Pareto Optimal Pathfinding" (Roger, 2020) for the
+//! No I/O, no Python, no global state: every function takes plain data and returns a
+//! [`Result`]. See the seed thesis "Pareto Optimal Pathfinding" (Roger, 2020) for the
 //! method; each module links the section it implements.
 //!
-//! The data flow: a [`Grid`] and robots' starts and goals → candidate paths
-//! ([`astar`], [`alternatives`]) → pairwise coordination spaces ([`projection`],
-//! [`convexify`], [`pair_distance`], [`bottleneck`], [`envelope`]) → solvers ([`solver`])
-//! → the best combination of candidates ([`combination_bounds`], [`combinations`]) →
-//! per-robot schedules and costs ([`schedule`]).
+//! The data flow: an [`Instance`] (a [`Grid`], robots' starts and goals, a
+//! [`CollisionModel`]) goes into a planner, a [`Solution`] (a cell per robot per step, with
+//! costs) comes out.
+//! - [`world`]: the grid, its components, cells to metres.
+//! - [`search`]: single-robot A* and candidate paths under the reuse penalty (seed §3.1–3.2).
+//! - [`collision`]: the collision model every planner asks.
+//! - [`coordination`]: the seed's method — fixed candidate paths, timing searched in the
+//!   coordination space (projections, convexification, pair tables, solvers, branch and bound
+//!   over combinations; seed §3.3–3.5).
+//! - [`planner`]: the list of planner names.
 
-pub mod alternatives;
-pub mod astar;
-pub mod bottleneck;
-pub mod combination_bounds;
-pub mod combinations;
-pub mod components;
-pub mod convexify;
-pub mod envelope;
+pub mod collision;
+pub mod coordination;
 pub mod error;
-pub mod grid;
-pub mod pair_distance;
-pub mod pair_figure;
-pub mod projection;
-pub mod schedule;
-pub mod solver;
+pub mod instance;
+pub mod planner;
+pub mod search;
+pub mod solution;
 #[cfg(test)]
 mod testutil;
-pub mod transform;
+pub mod world;
 
-pub use alternatives::{alternative_paths, candidate_paths, PathOptions};
-pub use astar::{shortest_path, Heuristic, Path, SearchBuffer};
-pub use components::{connected_components, Components};
+pub use collision::CollisionModel;
 pub use error::{Error, Result};
-pub use grid::{Cell, CellIndex, Grid};
-pub use transform::WorldTransform;
+pub use instance::Instance;
+pub use search::alternatives::{alternative_paths, candidate_paths, PathOptions};
+pub use search::astar::{shortest_path, Heuristic, Path, SearchBuffer};
+pub use solution::{Costs, LowerBounds, Solution};
+pub use world::components::{connected_components, Components};
+pub use world::grid::{Cell, CellIndex, Grid};
+pub use world::transform::WorldTransform;

@@ -16,10 +16,10 @@ impl XorShift {
 impl XorShift {
     /// A random pair space of up to `max_len` x `max_len` states with about one blocked
     /// point in `sparsity`.
-    pub(crate) fn pair_space(&mut self, max_len: u64, sparsity: u32) -> crate::projection::PairSpace {
+    pub(crate) fn pair_space(&mut self, max_len: u64, sparsity: u32) -> crate::coordination::projection::PairSpace {
         let (la, lb) = (1 + self.below(max_len), 1 + self.below(max_len));
         let count = self.below((la * lb / sparsity) as u64 + 1);
         let pts = (0..count).map(|_| (self.below(la as u64), self.below(lb as u64))).collect();
-        crate::projection::PairSpace::from_points(la, lb, pts)
+        crate::coordination::projection::PairSpace::from_points(la, lb, pts)
     }
 }

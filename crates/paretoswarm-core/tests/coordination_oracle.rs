@@ -3,14 +3,14 @@
 
 use std::collections::{HashMap, VecDeque};
 
-use paretoswarm_core::bottleneck::Bottlenecks;
-use paretoswarm_core::envelope::Envelope;
-use paretoswarm_core::projection::Projections;
-use paretoswarm_core::solver::exact::{pair_distances, solve_exact, solve_exact_below, Bounded, Bounds};
-use paretoswarm_core::solver::greedy::solve_greedy;
-use paretoswarm_core::solver::left_greedy::solve_left_greedy;
-use paretoswarm_core::solver::prioritized::solve_prioritized;
-use paretoswarm_core::solver::{SolveOptions, StepRule};
+use paretoswarm_core::collision::envelope::Envelope;
+use paretoswarm_core::coordination::bottleneck::Bottlenecks;
+use paretoswarm_core::coordination::projection::Projections;
+use paretoswarm_core::coordination::solvers::exact::{pair_distances, solve_exact, solve_exact_below, Bounded, Bounds};
+use paretoswarm_core::coordination::solvers::left_greedy::solve_left_greedy;
+use paretoswarm_core::coordination::solvers::pocket_greedy::solve_greedy;
+use paretoswarm_core::coordination::solvers::prioritized::solve_prioritized;
+use paretoswarm_core::coordination::solvers::{SolveOptions, StepRule};
 use paretoswarm_core::Error;
 
 type Paths = Vec<Vec<u32>>;

@@ -139,11 +139,15 @@ impl PyGrid {
             return Err(to_py_err(py, core::Error::InvalidInput("both paths need at least one cell".into())));
         }
         let envelope = envelope
-            .map(|(cell, radii)| core::envelope::Envelope::new(grid.dims(), cell, radii))
+            .map(|(cell, radii)| core::collision::envelope::Envelope::new(grid.dims(), cell, radii))
             .transpose()
             .map_err(|e| to_py_err(py, e))?;
-        let rule = if strict { core::solver::StepRule::Strict } else { core::solver::StepRule::Cell };
-        let fig = detached(py, || core::pair_figure::pair_figure(&pa, &pb, rule, envelope.as_ref()))?
+        let rule = if strict {
+            core::coordination::solvers::StepRule::Strict
+        } else {
+            core::coordination::solvers::StepRule::Cell
+        };
+        let fig = detached(py, || core::coordination::pair_figure::pair_figure(&pa, &pb, rule, envelope.as_ref()))?
             .map_err(|e| to_py_err(py, e))?;
         Ok(PairFigureOutput {
             len_a: fig.len_a,
@@ -168,7 +172,7 @@ impl PyGrid {
         if !(2..=3).contains(&flat.len()) || flat.iter().any(|p| p.is_empty()) {
             return Err(to_py_err(py, core::Error::InvalidInput("a dense space takes 2 or 3 non-empty paths".into())));
         }
-        let proj = core::projection::Projections::build(&flat);
+        let proj = core::coordination::projection::Projections::build(&flat);
         let dense = proj.dense().unwrap_or_default();
         let lens = proj.lens.clone();
         let mut blocked = Vec::new();
@@ -221,22 +225,30 @@ impl PyGrid {
             flat.push(paths);
         }
         let deadline = time_limit.map(|s| std::time::Instant::now() + std::time::Duration::from_secs_f64(s.max(0.0)));
-        let rule = if strict { core::solver::StepRule::Strict } else { core::solver::StepRule::Cell };
+        let rule = if strict {
+            core::coordination::solvers::StepRule::Strict
+        } else {
+            core::coordination::solvers::StepRule::Cell
+        };
         let envelope = envelope
-            .map(|(cell, radii)| core::envelope::Envelope::new(grid.dims(), cell, radii))
+            .map(|(cell, radii)| core::collision::envelope::Envelope::new(grid.dims(), cell, radii))
             .transpose()
             .map_err(|e| to_py_err(py, e))?;
         let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
-        let options = core::combinations::PlanOptions {
+        let options = core::coordination::combinations::PlanOptions {
             solver: solver_kind(solver).map_err(|e| to_py_err(py, e))?,
-            solve: core::solver::SolveOptions { rule, deadline, ..core::solver::SolveOptions::default() },
+            solve: core::coordination::solvers::SolveOptions {
+                rule,
+                deadline,
+                ..core::coordination::solvers::SolveOptions::default()
+            },
             auto_budget,
             names,
             progress: progress.map(|callback| progress_sink(callback, raised.clone())),
             envelope,
-            ..core::combinations::PlanOptions::default()
+            ..core::coordination::combinations::PlanOptions::default()
         };
-        let result = detached(py, || core::combinations::plan_combinations(&flat, &options))?;
+        let result = detached(py, || core::coordination::combinations::plan_combinations(&flat, &options))?;
         if let Some(err) = raised.lock().ok().and_then(|mut e| e.take()) {
             return Err(err);
         }
@@ -244,10 +256,10 @@ impl PyGrid {
         let c = &result.coordination;
         let s = &result.stats;
         let lens: Vec<u32> = result.choice.iter().enumerate().map(|(r, &k)| flat[r][k].len() as u32).collect();
-        let costs = core::schedule::costs(c, &lens);
+        let costs = core::coordination::schedule::costs(c, &lens);
         Ok(PlanOutput {
             choice: result.choice.clone(),
-            schedules: (0..flat.len()).map(|r| core::schedule::robot_schedule(c, r)).collect(),
+            schedules: (0..flat.len()).map(|r| core::coordination::schedule::robot_schedule(c, r)).collect(),
             arrivals: costs.arrivals,
             makespan: costs.makespan,
             sum_of_costs: costs.sum_of_costs,
@@ -281,8 +293,11 @@ struct PairFigureOutput {
 
 /// A progress sink that calls the Python `callback`; an exception it raises is kept in
 /// `raised` and stops the search.
-fn progress_sink(callback: Py<PyAny>, raised: Arc<Mutex<Option<PyErr>>>) -> core::combinations::ProgressSink {
-    core::combinations::ProgressSink(Arc::new(move |p: &core::combinations::Progress| {
+fn progress_sink(
+    callback: Py<PyAny>,
+    raised: Arc<Mutex<Option<PyErr>>>,
+) -> core::coordination::combinations::ProgressSink {
+    core::coordination::combinations::ProgressSink(Arc::new(move |p: &core::coordination::combinations::Progress| {
         Python::attach(|py| match callback.call1(py, (p.phase, p.evaluated, p.best, p.elapsed_s)) {
             Ok(value) => value.is_truthy(py).unwrap_or(true),
             Err(err) => {
@@ -322,8 +337,8 @@ struct PlanOutput {
     first_plan_s: f64,
 }
 
-fn solver_kind(name: &str) -> Result<core::combinations::SolverKind, core::Error> {
-    use core::combinations::SolverKind;
+fn solver_kind(name: &str) -> Result<core::coordination::combinations::SolverKind, core::Error> {
+    use core::coordination::combinations::SolverKind;
     match name {
         "exact" => Ok(SolverKind::Exact),
         "lg" => Ok(SolverKind::Lg),

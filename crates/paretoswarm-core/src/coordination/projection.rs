@@ -11,8 +11,8 @@ use std::sync::Arc;
 
 use rustc_hash::FxHashMap;
 
-use crate::astar::Path;
-use crate::envelope::Envelope;
+use crate::collision::envelope::Envelope;
+use crate::search::astar::Path;
 
 /// Blocked set of one pair (a, b), a < b: row i lists the blocked j as disjoint intervals.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]

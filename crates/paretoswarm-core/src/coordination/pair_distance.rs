@@ -1,6 +1,6 @@
 //! Exact two-robot cost-to-go of a projection: for every state (i, j) of a pair's
 //! coordination space, the fewest steps that bring both robots to the ends of their paths
-//! (moves −1, 0, +1 each, vertex and swap conflicts as in [`crate::solver`]).
+//! (moves −1, 0, +1 each, vertex and swap conflicts as in [`crate::coordination::solvers`]).
 //!
 //! It is the tightest pairwise lower bound of the n-robot makespan-to-go: any joint
 //! coordination, seen through one pair, is a two-robot coordination of that pair. So
@@ -16,9 +16,9 @@
 //! breadth-first search as the fallback when the sweeps do not settle (the step graph is
 //! undirected: a free step read backwards is a free step).
 
-use crate::envelope::Envelope;
-use crate::projection::PairSpace;
-use crate::solver::StepRule;
+use crate::collision::envelope::Envelope;
+use crate::coordination::projection::PairSpace;
+use crate::coordination::solvers::StepRule;
 
 /// Unreachable: no two-robot coordination leads from this state to the goal.
 pub const UNREACHABLE: u32 = u32::MAX;
@@ -279,7 +279,7 @@ fn conflict_box(space: &PairSpace) -> (u32, u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::projection::Projections;
+    use crate::coordination::projection::Projections;
 
     /// Plain BFS from the goal over the whole space, by the definition of a free step.
     fn by_definition(space: &PairSpace, rule: StepRule) -> Vec<Vec<u32>> {

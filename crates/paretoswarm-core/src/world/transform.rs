@@ -6,7 +6,7 @@
 //! boundary ring included, sit on the two walls of the room.
 
 use crate::error::{invalid, Result};
-use crate::grid::Cell;
+use crate::world::grid::Cell;
 
 /// Cell size per axis and the centre of cell (0, 0, 0), both in metres.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,9 +8,9 @@
 
 use rayon::prelude::*;
 
-use crate::astar::{check_endpoints, search, unreachable_goal, Heuristic, Path, SearchBuffer};
 use crate::error::{invalid, Result};
-use crate::grid::{CellIndex, Grid};
+use crate::search::astar::{check_endpoints, search, unreachable_goal, Heuristic, Path, SearchBuffer};
+use crate::world::grid::{CellIndex, Grid};
 
 /// How candidate paths are searched.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -9,15 +9,15 @@
 pub mod compact;
 pub mod critical_events;
 pub mod exact;
-pub mod greedy;
 pub mod left_greedy;
+pub mod pocket_greedy;
 pub mod prioritized;
 
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use crate::projection::Projections;
+use crate::coordination::projection::Projections;
 
 /// Which simultaneous moves of two robots collide.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -2,14 +2,14 @@
 //! obstacles, the points lower convexification adds, the monotone reference coordination
 //! and the critical events it induces (seed §3.3). Pure data for the plotting code.
 
-use crate::astar::Path;
-use crate::convexify::lower_convexify;
-use crate::envelope::Envelope;
+use crate::collision::envelope::Envelope;
+use crate::coordination::convexify::lower_convexify;
+use crate::coordination::projection::{PairSpace, Projections};
+use crate::coordination::solvers::critical_events::add_critical_events;
+use crate::coordination::solvers::exact::{pair_distances, solve_exact_below, Bounded, Bounds};
+use crate::coordination::solvers::{SolveOptions, StepRule};
 use crate::error::{Error, Result};
-use crate::projection::{PairSpace, Projections};
-use crate::solver::critical_events::add_critical_events;
-use crate::solver::exact::{pair_distances, solve_exact_below, Bounded, Bounds};
-use crate::solver::{SolveOptions, StepRule};
+use crate::search::astar::Path;
 
 /// The layers of one pair's coordination space, as (i, j) points: i indexes robot a's
 /// path, j robot b's.

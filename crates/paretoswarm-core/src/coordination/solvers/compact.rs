@@ -6,7 +6,7 @@
 //! greedy's plan may even get a shorter makespan.
 
 use super::{step_free, StepRule};
-use crate::projection::Projections;
+use crate::coordination::projection::Projections;
 
 /// Compact `states` (a valid coordination of `proj`) in place, then drop trailing repeats
 /// of the final state.

@@ -1,7 +1,7 @@
 //! Connected components of the free cells (6-connected), used to tell "unreachable goal"
 //! apart from "no path found" before any search runs.
 
-use crate::grid::{CellIndex, Grid};
+use crate::world::grid::{CellIndex, Grid};
 
 /// Label of a blocked cell.
 pub const NO_COMPONENT: u32 = u32::MAX;

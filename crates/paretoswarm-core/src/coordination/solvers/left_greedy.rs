@@ -15,13 +15,13 @@ use rustc_hash::FxHashSet;
 use super::compact::compact;
 use super::critical_events::add_critical_events;
 use super::exact::{check_endpoints, check_limits, pair_distances, solve_exact_below, Bounded, Bounds};
-use super::greedy::{advance, solve_greedy};
+use super::pocket_greedy::{advance, solve_greedy};
 use super::{Coordination, SolveOptions, SolveStats};
-use crate::bottleneck::Bottlenecks;
-use crate::convexify::lower_convexify;
+use crate::coordination::bottleneck::Bottlenecks;
+use crate::coordination::convexify::lower_convexify;
+use crate::coordination::projection::Projections;
+use crate::coordination::schedule::costs;
 use crate::error::{Error, Result};
-use crate::projection::Projections;
-use crate::schedule::costs;
 
 /// The left-greedy coordination guided by a monotone reference.
 pub fn solve_left_greedy(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {

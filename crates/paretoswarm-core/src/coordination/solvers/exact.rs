@@ -28,11 +28,11 @@ use rustc_hash::FxBuildHasher;
 
 use super::compact::compact;
 use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats, StepRule};
-use crate::astar::Path;
-use crate::bottleneck::{Bottlenecks, Scratch};
+use crate::coordination::bottleneck::{Bottlenecks, Scratch};
+use crate::coordination::pair_distance::{PairDistance, PairMoves, UNREACHABLE};
+use crate::coordination::projection::Projections;
 use crate::error::{Error, Result};
-use crate::pair_distance::{PairDistance, PairMoves, UNREACHABLE};
-use crate::projection::Projections;
+use crate::search::astar::Path;
 
 /// The cost-to-go table of every pair of a [`Projections`], in the order of its `pairs`.
 pub type PairDistances = Vec<Arc<PairDistance>>;

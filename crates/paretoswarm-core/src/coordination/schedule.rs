@@ -1,17 +1,7 @@
 //! From a coordination (joint index states over time) to per-robot schedules and costs.
 
-use crate::solver::Coordination;
-
-/// Per-robot costs of a coordination, in time steps.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Costs {
-    /// First time from which every robot stays at its goal.
-    pub makespan: usize,
-    /// Σ_r arrival_r.
-    pub sum_of_costs: usize,
-    /// First time from which robot r stays at the end of its path.
-    pub arrivals: Vec<usize>,
-}
+use crate::coordination::solvers::Coordination;
+pub use crate::solution::Costs;
 
 /// Makespan, sum of arrival times and arrivals of `c` for paths of lengths `lens` (cells).
 pub fn costs(c: &Coordination, lens: &[u32]) -> Costs {
@@ -32,7 +22,7 @@ pub fn robot_schedule(c: &Coordination, r: usize) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solver::SolveStats;
+    use crate::coordination::solvers::SolveStats;
 
     #[test]
     fn arrival_is_the_last_arrival_not_the_first() {

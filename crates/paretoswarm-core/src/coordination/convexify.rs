@@ -10,7 +10,7 @@
 //! point has a free forward neighbour, so a monotone path to the goal exists from it, and
 //! no diagonal step can squeeze between two obstacles (the swap of two robots).
 
-use crate::projection::PairSpace;
+use crate::coordination::projection::PairSpace;
 
 /// The lower-convexified copy of `space`.
 pub fn lower_convexify(space: &PairSpace) -> PairSpace {
@@ -73,7 +73,7 @@ fn extend_down(mut lo: u32, up: &[(u32, u32)]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::projection::Projections;
+    use crate::coordination::projection::Projections;
 
     /// The fixed point straight from the definition, cell by cell, until nothing changes.
     fn convexify_by_definition(space: &PairSpace) -> Vec<Vec<bool>> {

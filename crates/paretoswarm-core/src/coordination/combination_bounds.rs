@@ -1,12 +1,12 @@
 //! Lower bounds of combinations of candidate paths (seed §3.5), for the branch and bound
-//! of [`crate::combinations`].
+//! of [`crate::coordination::combinations`].
 //!
 //! The bound of a (partial) choice of one path per robot is the largest of (a) every chosen
 //! path's length, (b) the exact two-robot makespan of every pair of chosen paths that
 //! share a cell — the value at the start of the pair's [`PairDistance`] table, computed
 //! once per pair of candidates that meet (n(n−1)/2·m² small searches at most) and reused as
 //! the A* heuristic of every combination containing the pair — and (c) the queue at every
-//! cell that three or more chosen paths pass ([`crate::bottleneck`]). The seed's
+//! cell that three or more chosen paths pass ([`crate::coordination::bottleneck`]). The seed's
 //! "Euclidean" bound int(√Σ|P_r|²) is not a lower bound and pruned better combinations
 //! away; (a), (b) and (c) are.
 
@@ -17,13 +17,13 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
 
-use crate::astar::Path;
-use crate::bottleneck::schedule_bound;
-use crate::envelope::Envelope;
-use crate::pair_distance::PairDistance;
-use crate::projection::Projections;
-use crate::solver::exact::pair_distances;
-use crate::solver::StepRule;
+use crate::collision::envelope::Envelope;
+use crate::coordination::bottleneck::schedule_bound;
+use crate::coordination::pair_distance::PairDistance;
+use crate::coordination::projection::Projections;
+use crate::coordination::solvers::exact::pair_distances;
+use crate::coordination::solvers::StepRule;
+use crate::search::astar::Path;
 
 /// (robot a, candidate of a, robot b, candidate of b), a < b.
 pub type PairKey = (usize, usize, usize, usize);

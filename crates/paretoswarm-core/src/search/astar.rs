@@ -8,7 +8,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use crate::error::{invalid, Error, Result};
-use crate::grid::{CellIndex, Grid};
+use crate::world::grid::{CellIndex, Grid};
 
 /// A path as the flat indices of its cells, start first, goal last.
 pub type Path = Vec<CellIndex>;
@@ -69,7 +69,7 @@ pub struct SearchBuffer {
     generation: u32,
     heap: BinaryHeap<OpenNode>,
     /// Number of earlier alternative paths through each cell (the seed's b(n)); all zero
-    /// between calls of [`crate::alternatives::alternative_paths`].
+    /// between calls of [`crate::search::alternatives::alternative_paths`].
     pub(crate) uses: Vec<u16>,
     /// Cells expanded by the last search.
     pub expanded: u64,

@@ -9,7 +9,7 @@
 //! (j < jlo(i): b passed j first) is extended left to column 0, so a cannot reach row i
 //! before b has passed j. The walls never touch the reference, which stays free.
 
-use crate::projection::PairSpace;
+use crate::coordination::projection::PairSpace;
 
 /// `space` with the critical events of `reference`, the reference path's (i, j) states in
 /// order: monotone, from (0, 0) to the far corner, each step changing i and j by at most 1.

@@ -16,7 +16,7 @@ use std::collections::BinaryHeap;
 
 use rustc_hash::FxHashMap;
 
-use crate::astar::Path;
+use crate::search::astar::Path;
 
 /// Reusable buffers of [`schedule_bound`].
 #[derive(Debug, Default)]

@@ -10,7 +10,7 @@
 //! that segment closest to another cell centre is one of its ends.
 
 use crate::error::{invalid, Result};
-use crate::grid::CellIndex;
+use crate::world::grid::CellIndex;
 
 /// The envelope and the grid it is measured on.
 #[derive(Debug, Clone, PartialEq)]

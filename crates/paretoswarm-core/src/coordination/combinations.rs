@@ -1,7 +1,7 @@
 //! m candidate paths per robot (seed §3.5): choose one path per robot so that the
 //! coordination's makespan is minimal, by branch and bound over the combinations.
 //!
-//! Combinations are visited best bound first ([`crate::combination_bounds`]: a best-first
+//! Combinations are visited best bound first ([`crate::coordination::combination_bounds`]: a best-first
 //! search over partial choices, robots in order), evaluated in parallel batches, and a
 //! phase ends when no remaining combination's bound is below the best makespan found.
 //! `exact` evaluates each combination with a cutoff at the best makespan so far, so a
@@ -19,18 +19,18 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::astar::Path;
-use crate::bottleneck::Bottlenecks;
-use crate::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
-use crate::envelope::Envelope;
+use crate::collision::envelope::Envelope;
+use crate::coordination::bottleneck::Bottlenecks;
+use crate::coordination::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
+use crate::coordination::projection::Projections;
+use crate::coordination::schedule::costs;
+use crate::coordination::solvers::exact::{solve_exact_below, Bounded, Bounds};
+use crate::coordination::solvers::left_greedy::solve_left_greedy;
+use crate::coordination::solvers::pocket_greedy::solve_greedy;
+use crate::coordination::solvers::prioritized::solve_prioritized;
+use crate::coordination::solvers::{Coordination, SolveOptions};
 use crate::error::{invalid, Error, Result};
-use crate::projection::Projections;
-use crate::schedule::costs;
-use crate::solver::exact::{solve_exact_below, Bounded, Bounds};
-use crate::solver::greedy::solve_greedy;
-use crate::solver::left_greedy::solve_left_greedy;
-use crate::solver::prioritized::solve_prioritized;
-use crate::solver::{Coordination, SolveOptions};
+use crate::search::astar::Path;
 
 /// Which coordination solver evaluates the combinations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -12,9 +12,9 @@ use rustc_hash::FxHashSet;
 use super::compact::compact;
 use super::exact::{check_endpoints, check_limits};
 use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats, StepRule};
-use crate::convexify::lower_convexify;
+use crate::coordination::convexify::lower_convexify;
+use crate::coordination::projection::Projections;
 use crate::error::{Error, Result};
-use crate::projection::Projections;
 
 /// A monotone coordination by greedy advance with backtracking out of pockets.
 pub fn solve_greedy(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {

@@ -10,8 +10,8 @@
 use super::compact::compact;
 use super::exact::{check_endpoints, check_limits};
 use super::{step_free, Coordination, SolveOptions, SolveStats};
+use crate::coordination::projection::Projections;
 use crate::error::{Error, Result};
-use crate::projection::Projections;
 
 /// Timings for every robot of `proj`, by priority.
 pub fn solve_prioritized(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {
