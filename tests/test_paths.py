@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import bfs_distances
 from paretoswarm import NoSolutionError, World, candidate_paths, load_map, load_scenario
+from paretoswarm import _core
 from paretoswarm.formats import read_3dscen, read_movingai_scen
 
 
@@ -20,7 +21,7 @@ def assert_path_is_valid(world: World, path, start, goal):
 
 
 def shortest(world: World, queries, threads=None, heuristic="l1"):
-    results = world.grid.paths(queries, k=1, penalty=0.0, heuristic=heuristic, threads=threads)
+    results = _core.candidate_paths(world.grid, queries, k=1, penalty=0.0, heuristic=heuristic, threads=threads)
     return [r if isinstance(r, tuple) else r[0] for r in results]
 
 
@@ -81,7 +82,9 @@ def test_single_and_multi_thread_agree():
     world = load_map(shared_file("movingai", "random-32-32-20.map"))
     rows = read_movingai_scen(shared_file("movingai", "random-32-32-20-random-1.scen"), world)
     pairs = [(r.start, r.goal) for r in rows[:100]]
-    assert world.grid.paths(pairs, k=3, threads=1) == world.grid.paths(pairs, k=3, threads=None)
+    assert _core.candidate_paths(world.grid, pairs, k=3, threads=1) == _core.candidate_paths(
+        world.grid, pairs, k=3, threads=None
+    )
 
 
 def test_alternatives_are_distinct_valid_and_first_is_shortest(fixtures):
@@ -98,14 +101,14 @@ def test_alternatives_are_distinct_valid_and_first_is_shortest(fixtures):
 
 def test_penalty_spreads_paths_apart():
     world = World(np.zeros((8, 8, 1), dtype=bool))
-    (paths,) = world.grid.paths([((0, 0, 0), (7, 7, 0))], k=3, penalty=2.0)
+    (paths,) = _core.candidate_paths(world.grid, [((0, 0, 0), (7, 7, 0))], k=3, penalty=2.0)
     shared = set(paths[0][1:-1]) & set(paths[1][1:-1])
     assert len(paths) == 3 and len(shared) < len(paths[0]) - 2
 
 
 def test_unreachable_goal_names_the_robot(tmp_path):
     world = World(np.array([[[False], [True], [False]]]).reshape(1, 3, 1))
-    (result,) = world.grid.paths([((0, 0, 0), (0, 2, 0))])
+    (result,) = _core.candidate_paths(world.grid, [((0, 0, 0), (0, 2, 0))])
     assert result[0] == "NoSolutionError"
     from paretoswarm.scenario import Robot, Scenario
 

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import paretoswarm as ps
 import pytest
+from paretoswarm import _core
 from paretoswarm.examples import example_path
 
 
@@ -24,7 +25,7 @@ def test_seed_figure_5_layers_come_from_the_core():
     world = ps.World(np.zeros((4, 3, 1), dtype=bool))
     p1 = [(0, 0, 0), (0, 1, 0), (1, 1, 0), (2, 1, 0), (3, 1, 0)]
     p2 = [(3, 0, 0), (2, 0, 0), (2, 1, 0), (1, 1, 0), (1, 2, 0), (0, 2, 0)]
-    fig = world.grid.pair_figure(p1, p2)
+    fig = _core.pair_figure(world.grid, p1, p2)
     assert fig["obstacles"] == [(2, 3), (3, 2)]
     assert fig["convexified"] == [(2, 2)]
     assert fig["reference"][0] == (0, 0) and fig["reference"][-1] == (4, 5)
@@ -107,7 +108,7 @@ def test_coordspace_3d_of_three_robots(tmp_path, doughnut):
 
     plan, path = doughnut
     world = ps.load_map(plan.map)
-    lens, blocked = world.grid.dense_space([r.path for r in plan.robots[:3]])
+    lens, blocked = _core.dense_space(world.grid, [r.path for r in plan.robots[:3]])
     assert lens == [len(r.path) for r in plan.robots[:3]]
     for state in blocked[:50]:  # every listed state has two robots in one cell
         cells = [plan.robots[r].path[i] for r, i in enumerate(state)]

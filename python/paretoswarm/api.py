@@ -8,7 +8,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from . import errors
+from . import _core, errors
 from .plan import Plan, RobotPlan
 from .safety import Envelope, intrusions
 from .scenario import Scenario
@@ -69,7 +69,7 @@ def candidate_paths(
     p = opts.penalty if penalty is None else penalty
     h = opts.heuristic if heuristic is None else heuristic
     queries = [(r.start, r.goal) for r in scenario.robots]
-    results = scenario.world.grid.paths(queries, k=k, penalty=p, heuristic=h, threads=threads)
+    results = _core.candidate_paths(scenario.world.grid, queries, k=k, penalty=p, heuristic=h, threads=threads)
     found: dict[str, list[list[Cell]]] = {}
     for robot, result in zip(scenario.robots, results, strict=True):
         if isinstance(result, tuple):
@@ -79,7 +79,8 @@ def candidate_paths(
     return CandidatePaths(scenario, found, k, p, h)
 
 
-SOLVERS = ("auto", "exact", "lg", "lg2", "pp")
+#: Every planner name, the default first (the core keeps the one list).
+SOLVERS = tuple(name for name, _family, _summary in _core.planners())
 
 
 def plan(
@@ -110,14 +111,15 @@ def plan(
     found = candidate_paths(scenario, paths=paths, penalty=penalty, heuristic=heuristic)
     names = scenario.names
     started = time.perf_counter()
-    out = scenario.world.grid.coordinate(
+    out = _core.coordinate(
+        scenario.world.grid,
         [found.paths[n] for n in names],
         names,
         solver=solver,
-        strict=model == "strict",
+        collision=model,
+        envelope=None if radii is None else (scenario.world.cell_size, (radii[0], radii[0], radii[1])),
         time_limit=opts.time_limit if time_limit is None else time_limit,
         progress=progress,
-        envelope=None if radii is None else (scenario.world.cell_size, (radii[0], radii[0], radii[1])),
     )
     elapsed = time.perf_counter() - started
     robots = []

@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from . import _core
 from .api import CandidatePaths, candidate_paths
 from .api import plan as make_plan
 from .compare import compare, plot_summary, random_room, summary, write_csv
@@ -53,12 +54,8 @@ class HeuristicName(StrEnum):
     l2 = "l2"
 
 
-class SolverName(StrEnum):
-    auto = "auto"
-    exact = "exact"
-    lg = "lg"
-    lg2 = "lg2"
-    pp = "pp"
+#: The planner names the core lists, as a choice of the command line.
+SolverName = StrEnum("SolverName", {name: name for name, _family, _summary in _core.planners()})
 
 
 class MapFormat(StrEnum):

@@ -15,9 +15,13 @@ from typing import Annotated, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from ._core import planners
 from .errors import FormatError, InvalidInputError, NoSolutionError
 from .formats import load_map, read_3dscen, read_movingai_scen
 from .world import THESIS_Z_RANGE, Cell, World
+
+#: Planner names, the default first: the core keeps the one list.
+PLANNER_NAMES = tuple(name for name, _family, _summary in planners())
 
 Coordinate = Annotated[list[float], Field(min_length=2, max_length=3)]
 
@@ -39,7 +43,7 @@ class PlannerOptions(BaseModel):
     paths: int = Field(4, ge=1, le=64, description="candidate paths per robot (m in seed §3.5)")
     penalty: float = Field(2.0, ge=0, description="extra cost per earlier path through a cell (p in seed §3.2)")
     heuristic: Literal["l1", "l2"] = Field("l1", description="A* heuristic: l1 (Manhattan) or l2 (Euclidean)")
-    solver: Literal["auto", "exact", "lg", "lg2", "pp"] = Field("auto", description="coordination solver")
+    solver: Literal[PLANNER_NAMES] = Field("auto", description="planner: " + ", ".join(PLANNER_NAMES))
     time_limit: float = Field(60.0, gt=0, description="seconds before the planner gives up")
 
 

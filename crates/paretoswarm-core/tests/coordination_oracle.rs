@@ -10,7 +10,24 @@ use paretoswarm_core::coordination::solvers::exact::{pair_distances, solve_exact
 use paretoswarm_core::coordination::solvers::left_greedy::solve_left_greedy;
 use paretoswarm_core::coordination::solvers::pocket_greedy::solve_greedy;
 use paretoswarm_core::coordination::solvers::prioritized::solve_prioritized;
-use paretoswarm_core::coordination::solvers::{SolveOptions, StepRule};
+use paretoswarm_core::coordination::solvers::SolveOptions;
+use paretoswarm_core::CollisionModel;
+
+/// The oracle's own reading of the two cell rules (the planner's is `CollisionModel`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StepRule {
+    Cell,
+    Strict,
+}
+
+impl StepRule {
+    fn model(self) -> CollisionModel {
+        match self {
+            StepRule::Cell => CollisionModel::Cell,
+            StepRule::Strict => CollisionModel::Strict,
+        }
+    }
+}
 use paretoswarm_core::Error;
 
 type Paths = Vec<Vec<u32>>;
@@ -165,14 +182,14 @@ fn exact_is_optimal_and_greedy_is_valid_on_random_instances() {
         let n = if case % 20 == 19 { 5 + (case / 20) % 2 } else { 2 + (case % 3) };
         let rule = if case % 4 == 3 { StepRule::Strict } else { StepRule::Cell };
         let paths = random_instance(&mut rng, n, 4, 6);
-        let proj = Projections::build(&paths);
-        let options = SolveOptions { rule, ..SolveOptions::default() };
+        let proj = Projections::build(&paths, &rule.model());
+        let options = SolveOptions::default();
         let want = bfs_makespan(&paths, rule);
-        match (solve_exact(&paths, &options), want) {
+        match (solve_exact(&paths, &rule.model(), &options), want) {
             (Ok(c), Some(t)) => {
                 check_coordination(&paths, &c.states, rule);
                 assert_eq!(c.makespan(), t, "exact is not optimal on {paths:?}");
-                let bounds = Bounds::new(&paths, &proj, rule);
+                let bounds = Bounds::new(&paths, &proj);
                 let at = solve_exact_below(&proj, &bounds, &options, Some(t as u32)).unwrap();
                 assert!(matches!(at, Bounded::NotBelow { .. }), "a makespan below the optimum {t} on {paths:?}");
                 match solve_exact_below(&proj, &bounds, &options, Some(t as u32 + 1)).unwrap() {
@@ -217,10 +234,10 @@ fn exact_is_optimal_under_the_envelope_model() {
         let cell = [0.1 + rng.below(20) as f64 * 0.01, 0.1 + rng.below(20) as f64 * 0.01];
         let radii = [0.1 + rng.below(20) as f64 * 0.01, 0.1 + rng.below(20) as f64 * 0.01];
         let envelope = Envelope::new([4, 4, 1], [cell[0], cell[1], 1.0], [radii[0], radii[1], 0.5]).unwrap();
-        let proj = Projections::build_envelope(&paths, &envelope);
+        let proj = Projections::build(&paths, &CollisionModel::Envelope(envelope));
         let want = bfs_makespan_with(&paths, &|x, y| step_ok_envelope(&paths, x, y, 4, cell, radii));
         let options = SolveOptions::default();
-        let bounds = Bounds { pairs: pair_distances(&proj, StepRule::Cell), cells: Bottlenecks::new(&paths) };
+        let bounds = Bounds { pairs: pair_distances(&proj), cells: Bottlenecks::new(&paths) };
         let got = solve_exact_below(&proj, &bounds, &options, None);
         match (got, want) {
             (Ok(Bounded::Found(c)), Some(t)) => {

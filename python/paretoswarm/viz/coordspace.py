@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _core
 from ..errors import InvalidInputError
 from ..plan import Plan
 from .backend import pyplot
@@ -52,7 +53,7 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
     if plan.collision == "envelope" and plan.envelope:
         rxy, rz = plan.envelope
         envelope = (tuple(plan.cell_size), (rxy, rxy, rz))
-    fig_data = grid.pair_figure(ra.path, rb.path, strict=plan.collision == "strict", envelope=envelope)
+    fig_data = _core.pair_figure(grid, ra.path, rb.path, collision=plan.collision, envelope=envelope)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=size, dpi=100)
     for key, colour, label in LAYERS:
@@ -95,7 +96,7 @@ def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, siz
     if len(idx) != 3 or len(set(idx)) != 3:
         raise InvalidInputError("--robots needs three different robots")
     robots = [plan.robots[i] for i in idx]
-    lens, blocked = grid.dense_space([r.path for r in robots])
+    lens, blocked = _core.dense_space(grid, [r.path for r in robots])
     points = np.array(blocked, dtype=float).reshape(-1, 3)
     notes = []
     if len(points) > MAX_POINTS_3D:

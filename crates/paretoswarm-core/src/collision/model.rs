@@ -111,6 +111,15 @@ impl CollisionModel {
             .collect()
     }
 
+    /// Every cell in which a resting robot conflicts with one at `c`, `c` first: the cell
+    /// itself for the cell models, the ellipsoid's cells on the envelope's own grid.
+    pub fn conflicting_cells(&self, c: CellIndex) -> Vec<CellIndex> {
+        match self {
+            CollisionModel::Cell | CollisionModel::Strict => vec![c],
+            CollisionModel::Envelope(e) => self.cells_near(e.dims, c),
+        }
+    }
+
     /// True when the model is one cell wide: a robot blocks only its own cell.
     pub fn is_single_cell(&self) -> bool {
         self.reach().len() == 1

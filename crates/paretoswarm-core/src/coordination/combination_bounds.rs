@@ -17,12 +17,11 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
 
-use crate::collision::envelope::Envelope;
+use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
 use crate::coordination::pair_distance::PairDistance;
 use crate::coordination::projection::Projections;
 use crate::coordination::solvers::exact::pair_distances;
-use crate::coordination::solvers::StepRule;
 use crate::search::astar::Path;
 
 /// (robot a, candidate of a, robot b, candidate of b), a < b.
@@ -31,9 +30,9 @@ pub type PairKey = (usize, usize, usize, usize);
 /// The two-robot table of every pair of candidates that meet.
 pub type PairTables = FxHashMap<PairKey, Arc<PairDistance>>;
 
-/// Pairs of candidates (of different robots) that share at least one cell (with an
-/// envelope: that have cells inside it).
-fn meeting_candidates(candidates: &[Vec<Path>], envelope: Option<&Envelope>) -> Vec<PairKey> {
+/// Pairs of candidates (of different robots) that have cells in conflict under the
+/// collision model (for the cell models: that share a cell).
+fn meeting_candidates(candidates: &[Vec<Path>], collision: &CollisionModel) -> Vec<PairKey> {
     let mut visits: FxHashMap<u32, Vec<(usize, usize)>> = FxHashMap::default();
     for (r, cands) in candidates.iter().enumerate() {
         for (c, path) in cands.iter().enumerate() {
@@ -53,27 +52,16 @@ fn meeting_candidates(candidates: &[Vec<Path>], envelope: Option<&Envelope>) -> 
             Ordering::Equal => false,
         };
     };
-    match envelope {
-        None => {
-            for list in visits.values() {
-                for (k, &x) in list.iter().enumerate() {
-                    for &y in &list[k + 1..] {
-                        add(x, y);
-                    }
-                }
+    for (&cell, list) in &visits {
+        for near in collision.conflicting_cells(cell) {
+            if !collision.cells_conflict(cell, near) {
+                continue;
             }
-        }
-        Some(e) => {
-            let offsets = e.offsets();
-            for (&cell, list) in &visits {
-                let c = e.coords(cell);
-                for o in &offsets {
-                    let Some(near) = e.index([c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else { continue };
-                    for &x in list {
-                        for &y in visits.get(&near).into_iter().flatten() {
-                            add(x, y);
-                        }
-                    }
+            for (k, &x) in list.iter().enumerate() {
+                if near == cell {
+                    list[k + 1..].iter().for_each(|&y| add(x, y));
+                } else {
+                    visits.get(&near).into_iter().flatten().for_each(|&y| add(x, y));
                 }
             }
         }
@@ -86,14 +74,14 @@ fn meeting_candidates(candidates: &[Vec<Path>], envelope: Option<&Envelope>) -> 
 /// The two-robot cost-to-go table of every meeting candidate pair, computed in parallel.
 /// Its value at the start is the pair's exact makespan (`None`: they cannot be
 /// coordinated), a lower bound of every combination that contains the pair.
-pub fn pair_tables(candidates: &[Vec<Path>], rule: StepRule, envelope: Option<&Envelope>) -> PairTables {
-    meeting_candidates(candidates, envelope)
+pub fn pair_tables(candidates: &[Vec<Path>], collision: &CollisionModel) -> PairTables {
+    meeting_candidates(candidates, collision)
         .into_par_iter()
         .map(|(a, ca, b, cb)| {
-            let proj = Projections::build_for(&[candidates[a][ca].clone(), candidates[b][cb].clone()], envelope);
-            let table = match pair_distances(&proj, rule).pop() {
+            let proj = Projections::build(&[candidates[a][ca].clone(), candidates[b][cb].clone()], collision);
+            let table = match pair_distances(&proj).pop() {
                 Some(table) => table,
-                None => Arc::new(PairDistance::new(&Default::default(), rule)),
+                None => Arc::new(PairDistance::new(&Default::default(), None)),
             };
             ((a, ca, b, cb), table)
         })

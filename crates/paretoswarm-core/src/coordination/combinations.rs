@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::collision::envelope::Envelope;
+use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::Bottlenecks;
 use crate::coordination::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
 use crate::coordination::projection::Projections;
@@ -88,8 +88,8 @@ pub struct PlanOptions {
     /// Robot names, for error messages.
     pub names: Vec<String>,
     pub progress: Option<ProgressSink>,
-    /// The envelope collision model; `None` for the cell models of `solve.rule`.
-    pub envelope: Option<Envelope>,
+    /// When two robots collide.
+    pub collision: CollisionModel,
 }
 
 impl Default for PlanOptions {
@@ -101,7 +101,7 @@ impl Default for PlanOptions {
             greedy_patience: 256,
             names: Vec::new(),
             progress: None,
-            envelope: None,
+            collision: CollisionModel::Cell,
         }
     }
 }
@@ -228,7 +228,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         return invalid("every robot needs between 1 and 255 candidate paths");
     }
     let started = Instant::now();
-    let tables = pair_tables(candidates, options.solve.rule, options.envelope.as_ref());
+    let tables = pair_tables(candidates, &options.collision);
     let mut search = Search {
         candidates,
         tables: &tables,
@@ -414,7 +414,7 @@ impl Search<'_> {
     fn evaluate(&self, choice: &[u8], phase: Phase, cutoff: Option<usize>) -> (u64, Outcome) {
         let paths: Vec<Path> =
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
-        let proj = Projections::build_for(&paths, self.options.envelope.as_ref());
+        let proj = Projections::build(&paths, &self.options.collision);
         let solve =
             SolveOptions { max_work: phase.budget, cancel: Some(self.cancelled.clone()), ..self.options.solve.clone() };
         // One robot at a time, pp's work grows with the fleet, not exponentially: it gets

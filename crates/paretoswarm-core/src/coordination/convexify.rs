@@ -73,6 +73,7 @@ fn extend_down(mut lo: u32, up: &[(u32, u32)]) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::collision::CollisionModel;
     use crate::coordination::projection::Projections;
 
     /// The fixed point straight from the definition, cell by cell, until nothing changes.
@@ -103,7 +104,7 @@ mod tests {
         let cell = |x: u32, y: u32| x + 4 * y;
         let p1 = vec![cell(0, 0), cell(0, 1), cell(1, 1), cell(2, 1), cell(3, 1)];
         let p2 = vec![cell(3, 0), cell(2, 0), cell(2, 1), cell(1, 1), cell(1, 2), cell(0, 2)];
-        let proj = Projections::build(&[p1, p2]);
+        let proj = Projections::build(&[p1, p2], &CollisionModel::Cell);
         let raw = &proj.pairs[0].1;
         assert_eq!(raw.points().collect::<Vec<_>>(), vec![(2, 3), (3, 2)]);
         let conv = lower_convexify(raw);

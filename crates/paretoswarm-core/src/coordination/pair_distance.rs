@@ -16,9 +16,9 @@
 //! breadth-first search as the fallback when the sweeps do not settle (the step graph is
 //! undirected: a free step read backwards is a free step).
 
-use crate::collision::envelope::Envelope;
+use crate::collision::CollisionModel;
 use crate::coordination::projection::PairSpace;
-use crate::coordination::solvers::StepRule;
+use crate::search::astar::Path;
 
 /// Unreachable: no two-robot coordination leads from this state to the goal.
 pub const UNREACHABLE: u32 = u32::MAX;
@@ -38,20 +38,16 @@ pub struct PairDistance {
 }
 
 impl PairDistance {
-    /// Cost-to-go of `space` under `rule`.
-    pub fn new(space: &PairSpace, rule: StepRule) -> PairDistance {
-        PairDistance::with_sweeps(space, rule, None, MAX_SWEEPS)
-    }
-
-    /// Cost-to-go of `space` under the envelope model: `moves` are the two robots' path
-    /// coordinates and the envelope that decides whether simultaneous moves conflict.
-    pub fn with_envelope(space: &PairSpace, moves: PairMoves<'_>) -> PairDistance {
-        PairDistance::with_sweeps(space, StepRule::Cell, Some(moves), MAX_SWEEPS)
+    /// Cost-to-go of `space`; `moves` (the two robots' paths and the collision model)
+    /// decides whether simultaneous moves conflict, and without it (an abstract space) a
+    /// step conflicts when each robot enters the other's blocked state, a swap.
+    pub fn new(space: &PairSpace, moves: Option<PairMoves<'_>>) -> PairDistance {
+        PairDistance::with_sweeps(space, moves, MAX_SWEEPS)
     }
 
     /// As [`PairDistance::new`], with at most `max_sweeps` sweeps before the breadth-first
     /// search takes over (both are exact; the tests run each on its own).
-    fn with_sweeps(space: &PairSpace, rule: StepRule, moves: Option<PairMoves<'_>>, max_sweeps: usize) -> PairDistance {
+    fn with_sweeps(space: &PairSpace, moves: Option<PairMoves<'_>>, max_sweeps: usize) -> PairDistance {
         let (len_a, len_b) = (space.len_a(), space.len_b());
         let (box_a, box_b) = conflict_box(space);
         if box_a == 0 {
@@ -81,7 +77,7 @@ impl PairDistance {
         if goal.0 < box_a as i64 && goal.1 < box_b as i64 && !blocked[at(goal.0, goal.1)] {
             table[at(goal.0, goal.1)] = 0;
         }
-        let grid = Padded { stride: stride as isize, rule, blocked: &blocked, moves };
+        let grid = Padded { stride: stride as isize, blocked: &blocked, moves };
         let goal_at = (goal.0 < box_a as i64 && goal.1 < box_b as i64).then(|| at(goal.0, goal.1));
         if !grid.sweep_to_fixed_point(&mut table, box_a as usize, box_b as usize, goal_at, max_sweeps) {
             grid.breadth_first(&mut table);
@@ -115,18 +111,17 @@ impl PairDistance {
     }
 }
 
-/// The two robots' path coordinates and the envelope, for [`PairDistance::with_envelope`].
+/// The two robots' paths and the collision model, for [`PairDistance::new`].
 #[derive(Debug, Clone, Copy)]
 pub struct PairMoves<'a> {
-    pub a: &'a [[i32; 3]],
-    pub b: &'a [[i32; 3]],
-    pub envelope: &'a Envelope,
+    pub a: &'a Path,
+    pub b: &'a Path,
+    pub collision: &'a CollisionModel,
 }
 
-/// The padded box of [`PairDistance::new`]: blocked flags and the step rule.
+/// The padded box of [`PairDistance::new`]: blocked flags and the moves' collision test.
 struct Padded<'a> {
     stride: isize,
-    rule: StepRule,
     blocked: &'a [bool],
     moves: Option<PairMoves<'a>>,
 }
@@ -151,7 +146,7 @@ impl Padded<'_> {
     }
 
     /// True when the step between `cell` and its neighbour `cell + (di, dj)` is free (both
-    /// states free): no swap, or with the strict rule no following either.
+    /// states free) and the collision model finds no conflict in the moves.
     #[inline]
     fn step_free(&self, cell: usize, di: isize, dj: isize) -> bool {
         if di == 0 || dj == 0 {
@@ -161,14 +156,11 @@ impl Padded<'_> {
             // cell = (i, j) in the padded layout; the step goes from (i + di, j + dj) to it.
             let (row, col) = (cell as isize / self.stride - 2, cell as isize % self.stride - 2);
             let (i, j, i2, j2) = (row as usize, col as usize, (row + di) as usize, (col + dj) as usize);
-            return !m.envelope.moves_conflict(m.a[i2], m.a[i], m.b[j2], m.b[j]);
+            return !m.collision.moves_conflict((m.a[i2], m.a[i]), (m.b[j2], m.b[j]));
         }
         let a_enters = self.blocked[(cell as isize + dj) as usize];
         let b_enters = self.blocked[(cell as isize + di * self.stride) as usize];
-        match self.rule {
-            StepRule::Cell => !(a_enters && b_enters),
-            StepRule::Strict => !(a_enters || b_enters),
-        }
+        !(a_enters && b_enters)
     }
 
     /// Bellman relaxation of one state from its eight neighbours; true when it dropped.
@@ -281,8 +273,9 @@ mod tests {
     use super::*;
     use crate::coordination::projection::Projections;
 
-    /// Plain BFS from the goal over the whole space, by the definition of a free step.
-    fn by_definition(space: &PairSpace, rule: StepRule) -> Vec<Vec<u32>> {
+    /// Plain BFS from the goal over the whole abstract space, by the definition of a free
+    /// step (no swap: each robot entering the other's blocked state).
+    fn by_definition(space: &PairSpace) -> Vec<Vec<u32>> {
         let (la, lb) = (space.len_a(), space.len_b());
         let mut d = vec![vec![UNREACHABLE; lb as usize]; la as usize];
         if space.blocked(la - 1, lb - 1) {
@@ -301,13 +294,7 @@ mod tests {
                     if space.blocked(i2, j2) || d[i2 as usize][j2 as usize] != UNREACHABLE {
                         continue;
                     }
-                    let swap = di != 0 && dj != 0 && {
-                        let (x, y) = (space.blocked(i2, j), space.blocked(i, j2));
-                        match rule {
-                            StepRule::Cell => x && y,
-                            StepRule::Strict => x || y,
-                        }
-                    };
+                    let swap = di != 0 && dj != 0 && space.blocked(i2, j) && space.blocked(i, j2);
                     if !swap {
                         d[i2 as usize][j2 as usize] = d[i as usize][j as usize] + 1;
                         queue.push_back((i2, j2));
@@ -321,18 +308,17 @@ mod tests {
     #[test]
     fn boxed_search_equals_full_bfs_on_random_spaces() {
         let mut rng = crate::testutil::XorShift(0x51_7C_C1_B7_27_22_0A_95);
-        for case in 0..3000 {
+        for _ in 0..3000 {
             let space = rng.pair_space(14, 4);
             let (la, lb) = (space.len_a(), space.len_b());
-            let rule = if case % 2 == 0 { StepRule::Cell } else { StepRule::Strict };
-            let want = by_definition(&space, rule);
+            let want = by_definition(&space);
             for sweeps in [MAX_SWEEPS, 1, 0] {
-                let got = PairDistance::with_sweeps(&space, rule, None, sweeps);
+                let got = PairDistance::with_sweeps(&space, None, sweeps);
                 for i in 0..la {
                     for j in 0..lb {
                         let w = if space.blocked(i, j) { UNREACHABLE } else { want[i as usize][j as usize] };
                         let g = if space.blocked(i, j) { UNREACHABLE } else { got.get(i, j) };
-                        assert_eq!(g, w, "({i},{j}) {rule:?}, {sweeps} sweeps, in {space:?}");
+                        assert_eq!(g, w, "({i},{j}), {sweeps} sweeps, in {space:?}");
                     }
                 }
             }
@@ -346,10 +332,15 @@ mod tests {
         // waiting at all), not by the strict rule.
         let a = vec![0, 1, 2, 3, 4];
         let b = vec![3, 2, 5, 2, 1, 0];
-        let proj = Projections::build(&[a, b]);
-        assert_eq!(PairDistance::new(&proj.pairs[0].1, StepRule::Cell).makespan(), Some(5));
-        assert_eq!(PairDistance::new(&proj.pairs[0].1, StepRule::Strict).makespan(), Some(7));
-        let swap = Projections::build(&[vec![0, 1], vec![1, 0]]);
-        assert_eq!(PairDistance::new(&swap.pairs[0].1, StepRule::Cell).makespan(), None);
+        let paths = [a, b];
+        let table = |collision: &CollisionModel| {
+            let proj = Projections::build(&paths, collision);
+            let moves = PairMoves { a: &paths[0], b: &paths[1], collision };
+            PairDistance::new(&proj.pairs[0].1, Some(moves)).makespan()
+        };
+        assert_eq!(table(&CollisionModel::Cell), Some(5));
+        assert_eq!(table(&CollisionModel::Strict), Some(7));
+        let swap = Projections::build(&[vec![0, 1], vec![1, 0]], &CollisionModel::Cell);
+        assert_eq!(PairDistance::new(&swap.pairs[0].1, None).makespan(), None);
     }
 }

@@ -2,12 +2,12 @@
 //! obstacles, the points lower convexification adds, the monotone reference coordination
 //! and the critical events it induces (seed §3.3). Pure data for the plotting code.
 
-use crate::collision::envelope::Envelope;
+use crate::collision::CollisionModel;
 use crate::coordination::convexify::lower_convexify;
 use crate::coordination::projection::{PairSpace, Projections};
 use crate::coordination::solvers::critical_events::add_critical_events;
 use crate::coordination::solvers::exact::{pair_distances, solve_exact_below, Bounded, Bounds};
-use crate::coordination::solvers::{SolveOptions, StepRule};
+use crate::coordination::solvers::SolveOptions;
 use crate::error::{Error, Result};
 use crate::search::astar::Path;
 
@@ -28,17 +28,17 @@ pub struct PairFigure {
 }
 
 /// The figure of robots with paths `a` and `b`.
-pub fn pair_figure(a: &Path, b: &Path, rule: StepRule, envelope: Option<&Envelope>) -> Result<PairFigure> {
+pub fn pair_figure(a: &Path, b: &Path, collision: &CollisionModel) -> Result<PairFigure> {
     let paths = [a.clone(), b.clone()];
-    let proj = Projections::build_for(&paths, envelope);
+    let proj = Projections::build(&paths, collision);
     let space = proj
         .pairs
         .first()
         .map(|(_, s)| s.clone())
         .unwrap_or_else(|| PairSpace::from_rows(b.len() as u32, (0..a.len()).map(|_| Vec::new())));
     let convex = lower_convexify(&space);
-    let options = SolveOptions { rule, monotone: true, max_work: 2_000_000, ..SolveOptions::default() };
-    let bounds = Bounds { pairs: pair_distances(&proj, rule), cells: Default::default() };
+    let options = SolveOptions { monotone: true, max_work: 2_000_000, ..SolveOptions::default() };
+    let bounds = Bounds { pairs: pair_distances(&proj), cells: Default::default() };
     let reference: Vec<(u32, u32)> = match solve_exact_below(&proj, &bounds, &options, None) {
         Ok(Bounded::Found(c)) => c.states.iter().map(|x| (x[0], x[1])).collect(),
         Ok(Bounded::NotBelow { .. }) | Err(Error::NoSolution(_)) => Vec::new(),
@@ -69,7 +69,7 @@ mod tests {
         let cell = |x: u32, y: u32| x + 4 * y;
         let p1 = vec![cell(0, 0), cell(0, 1), cell(1, 1), cell(2, 1), cell(3, 1)];
         let p2 = vec![cell(3, 0), cell(2, 0), cell(2, 1), cell(1, 1), cell(1, 2), cell(0, 2)];
-        let fig = pair_figure(&p1, &p2, StepRule::Cell, None).unwrap();
+        let fig = pair_figure(&p1, &p2, &CollisionModel::Cell).unwrap();
         assert_eq!(fig.obstacles, vec![(2, 3), (3, 2)]);
         assert_eq!(fig.convexified, vec![(2, 2)]);
         assert_eq!(fig.reference.first(), Some(&(0, 0)));

@@ -11,7 +11,7 @@ use std::sync::Arc;
 
 use rustc_hash::FxHashMap;
 
-use crate::collision::envelope::Envelope;
+use crate::collision::CollisionModel;
 use crate::search::astar::Path;
 
 /// Blocked set of one pair (a, b), a < b: row i lists the blocked j as disjoint intervals.
@@ -103,20 +103,20 @@ pub(crate) fn merge_runs(values: impl IntoIterator<Item = u32>) -> Vec<(u32, u32
 /// Two robots `(a, b)`, a < b.
 pub type RobotPair = (usize, usize);
 
-/// What the envelope model adds to the projections: every robot's path cells as
-/// coordinates, and the envelope that decides whether simultaneous moves conflict.
+/// The paths behind the projections and the collision model that decides whether two
+/// simultaneous moves conflict.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Geometry {
-    pub envelope: Envelope,
-    pub coords: Vec<Vec<[i32; 3]>>,
+    pub collision: CollisionModel,
+    pub paths: Vec<Path>,
 }
 
 impl Geometry {
     /// True when robot r moving `xr -> yr` and robot s moving `xs -> ys` (path indices)
-    /// come inside the envelope during the step.
+    /// conflict during the step.
     pub fn moves_conflict(&self, r: usize, (xr, yr): (u32, u32), s: usize, (xs, ys): (u32, u32)) -> bool {
-        let (cr, cs) = (&self.coords[r], &self.coords[s]);
-        self.envelope.moves_conflict(cr[xr as usize], cr[yr as usize], cs[xs as usize], cs[ys as usize])
+        let (pr, ps) = (&self.paths[r], &self.paths[s]);
+        self.collision.moves_conflict((pr[xr as usize], pr[yr as usize]), (ps[xs as usize], ps[ys as usize]))
     }
 }
 
@@ -129,71 +129,36 @@ pub struct Projections {
     pub pairs: Vec<((usize, usize), PairSpace)>,
     /// For each robot, `(other robot, index into pairs)`, sorted by other robot.
     pub partners: Vec<Vec<(usize, usize)>>,
-    /// The envelope model's geometry; `None` for the cell models.
+    /// The paths and collision model; `None` for abstract spaces made from pair spaces
+    /// alone, whose moves follow the cell model read in index space.
     pub geometry: Option<Arc<Geometry>>,
 }
 
 impl Projections {
-    /// Vertex-conflict projections of `paths`: (i, j) is blocked in pair (a, b) when
-    /// `paths[a][i] == paths[b][j]`. Built from a cell -> visits map in O(n·path + conflicts).
-    pub fn build(paths: &[Path]) -> Projections {
+    /// Projections of `paths` under `collision`: (i, j) is blocked in pair (a, b) when robots
+    /// resting at `paths[a][i]` and `paths[b][j]` conflict. Built from a cell -> visits map
+    /// and the model's reach in O(n·path·reach + conflicts).
+    pub fn build(paths: &[Path], collision: &CollisionModel) -> Projections {
         let mut visits: FxHashMap<u32, Vec<(u32, u32)>> = FxHashMap::default();
         for (r, path) in paths.iter().enumerate() {
             for (i, &cell) in path.iter().enumerate() {
                 visits.entry(cell).or_default().push((r as u32, i as u32));
             }
         }
-        let mut conflicts: Vec<(u32, u32, u32, u32)> = Vec::new();
-        for list in visits.values().filter(|l| l.len() > 1) {
-            for (x, &(ra, ia)) in list.iter().enumerate() {
-                for &(rb, ib) in &list[x + 1..] {
-                    if ra < rb {
-                        conflicts.push((ra, rb, ia, ib));
-                    } else if rb < ra {
-                        conflicts.push((rb, ra, ib, ia));
-                    }
-                }
-            }
-        }
-        Projections::from_conflicts(paths, conflicts)
-    }
-
-    /// Projections of `paths` under the envelope model when one is given, else the cell
-    /// models' ([`Projections::build`]).
-    pub fn build_for(paths: &[Path], envelope: Option<&Envelope>) -> Projections {
-        match envelope {
-            Some(e) => Projections::build_envelope(paths, e),
-            None => Projections::build(paths),
-        }
-    }
-
-    /// Envelope-model projections of `paths`: (i, j) is blocked in pair (a, b) when the
-    /// cells `paths[a][i]` and `paths[b][j]` are inside the envelope.
-    pub fn build_envelope(paths: &[Path], envelope: &Envelope) -> Projections {
-        let mut visits: FxHashMap<u32, Vec<(u32, u32)>> = FxHashMap::default();
-        for (r, path) in paths.iter().enumerate() {
-            for (i, &cell) in path.iter().enumerate() {
-                visits.entry(cell).or_default().push((r as u32, i as u32));
-            }
-        }
-        let offsets = envelope.offsets();
         let mut conflicts: Vec<(u32, u32, u32, u32)> = Vec::new();
         for (a, path) in paths.iter().enumerate() {
             for (i, &cell) in path.iter().enumerate() {
-                let c = envelope.coords(cell);
-                for o in &offsets {
-                    let Some(near) = envelope.index([c[0] + o[0], c[1] + o[1], c[2] + o[2]]) else { continue };
-                    for &(b, j) in visits.get(&near).into_iter().flatten() {
-                        if (a as u32) < b {
+                for c in collision.conflicting_cells(cell) {
+                    for &(b, j) in visits.get(&c).into_iter().flatten() {
+                        if (a as u32) < b && collision.cells_conflict(cell, c) {
                             conflicts.push((a as u32, b, i as u32, j));
                         }
                     }
                 }
             }
         }
-        let coords = paths.iter().map(|p| p.iter().map(|&c| envelope.coords(c)).collect()).collect();
         let mut proj = Projections::from_conflicts(paths, conflicts);
-        proj.geometry = Some(Arc::new(Geometry { envelope: envelope.clone(), coords }));
+        proj.geometry = Some(Arc::new(Geometry { collision: collision.clone(), paths: paths.to_vec() }));
         proj
     }
 
@@ -293,8 +258,8 @@ impl Projections {
             .collect();
         let mut sub = Projections::from_pairs(robots.iter().map(|&r| self.lens[r]).collect(), pairs);
         sub.geometry = self.geometry.as_ref().map(|g| {
-            let coords = robots.iter().map(|&r| g.coords[r].clone()).collect();
-            Arc::new(Geometry { envelope: g.envelope.clone(), coords })
+            let paths = robots.iter().map(|&r| g.paths[r].clone()).collect();
+            Arc::new(Geometry { collision: g.collision.clone(), paths })
         });
         sub
     }
@@ -378,7 +343,7 @@ mod tests {
         for _ in 0..300 {
             let n = 2 + next(2) as usize;
             let paths: Vec<Path> = (0..n).map(|_| (0..2 + next(7)).map(|_| next(9)).collect()).collect();
-            let proj = Projections::build(&paths);
+            let proj = Projections::build(&paths, &CollisionModel::Cell);
             assert_eq!(proj.dense().unwrap(), dense_from_definition(&paths), "{paths:?}");
         }
     }
@@ -386,7 +351,7 @@ mod tests {
     #[test]
     fn groups_split_non_interacting_robots() {
         let paths: Vec<Path> = vec![vec![0, 1, 2], vec![5, 6], vec![2, 3], vec![7, 6]];
-        let proj = Projections::build(&paths);
+        let proj = Projections::build(&paths, &CollisionModel::Cell);
         assert_eq!(proj.independent_groups(), vec![vec![0, 2], vec![1, 3]]);
         assert!(proj.is_blocked(&[2, 0, 0, 0]));
         assert!(!proj.is_blocked(&[1, 0, 0, 0]));

@@ -27,7 +27,8 @@ use hashbrown::HashTable;
 use rustc_hash::FxBuildHasher;
 
 use super::compact::compact;
-use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats, StepRule};
+use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats};
+use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::{Bottlenecks, Scratch};
 use crate::coordination::pair_distance::{PairDistance, PairMoves, UNREACHABLE};
 use crate::coordination::projection::Projections;
@@ -38,17 +39,13 @@ use crate::search::astar::Path;
 pub type PairDistances = Vec<Arc<PairDistance>>;
 
 /// The cost-to-go tables of every pair of `proj`.
-pub fn pair_distances(proj: &Projections, rule: StepRule) -> PairDistances {
+pub fn pair_distances(proj: &Projections) -> PairDistances {
     proj.pairs
         .iter()
         .map(|((a, b), space)| {
-            Arc::new(match &proj.geometry {
-                Some(g) => PairDistance::with_envelope(
-                    space,
-                    PairMoves { a: &g.coords[*a], b: &g.coords[*b], envelope: &g.envelope },
-                ),
-                None => PairDistance::new(space, rule),
-            })
+            let moves =
+                proj.geometry.as_ref().map(|g| PairMoves { a: &g.paths[*a], b: &g.paths[*b], collision: &g.collision });
+            Arc::new(PairDistance::new(space, moves))
         })
         .collect()
 }
@@ -63,15 +60,15 @@ pub struct Bounds {
 
 impl Bounds {
     /// Pair tables and bottlenecks of `paths`, whose projections are `proj`.
-    pub fn new(paths: &[Path], proj: &Projections, rule: StepRule) -> Bounds {
-        Bounds { pairs: pair_distances(proj, rule), cells: Bottlenecks::new(paths) }
+    pub fn new(paths: &[Path], proj: &Projections) -> Bounds {
+        Bounds { pairs: pair_distances(proj), cells: Bottlenecks::new(paths) }
     }
 }
 
-/// Minimal-makespan coordination of `paths`.
-pub fn solve_exact(paths: &[Path], options: &SolveOptions) -> Result<Coordination> {
-    let proj = Projections::build(paths);
-    let bounds = Bounds::new(paths, &proj, options.rule);
+/// Minimal-makespan coordination of `paths` under `collision`.
+pub fn solve_exact(paths: &[Path], collision: &CollisionModel, options: &SolveOptions) -> Result<Coordination> {
+    let proj = Projections::build(paths, collision);
+    let bounds = Bounds::new(paths, &proj);
     match solve_exact_below(&proj, &bounds, options, None)? {
         Bounded::Found(c) => Ok(c),
         Bounded::NotBelow { .. } => Err(Error::NoSolution("no coordination exists for these paths".into())),
@@ -122,7 +119,7 @@ pub fn solve_exact_below(
         parts.push((group, c));
     }
     let mut c = merge_groups(proj.robots(), parts, "exact");
-    compact(proj, &mut c.states, options.rule);
+    compact(proj, &mut c.states);
     Ok(Bounded::Found(c))
 }
 
@@ -251,7 +248,6 @@ struct Expansion<'a> {
     dist: &'a PairDistances,
     cells: &'a Bottlenecks,
     goal: Vec<u32>,
-    rule: StepRule,
     monotone: bool,
     scratch: Scratch,
     next: Vec<u32>,
@@ -340,7 +336,7 @@ impl Expansion<'_> {
                 if !free {
                     break;
                 }
-                if !step_free(self.proj, pair, r, (x, y), (state[s], self.next[s]), self.rule) {
+                if !step_free(self.proj, pair, r, (x, y), (state[s], self.next[s])) {
                     hr = UNREACHABLE;
                     break;
                 }
@@ -381,7 +377,6 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
         dist: &bounds.pairs,
         cells: &bounds.cells,
         goal: proj.goal(),
-        rule: options.rule,
         monotone: options.monotone,
         scratch: Scratch::default(),
         next: vec![0; n],

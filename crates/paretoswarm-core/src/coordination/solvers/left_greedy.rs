@@ -41,7 +41,7 @@ pub fn solve_left_greedy(proj: &Projections, options: &SolveOptions) -> Result<C
     while states.last() != Some(&goal) {
         stats.expanded += 1;
         check_limits(&stats, options)?;
-        match advance(proj, &guided, states.last().expect("not empty"), options.rule, &no_pockets) {
+        match advance(proj, &guided, states.last().expect("not empty"), &no_pockets) {
             Some(next) => states.push(next),
             None => {
                 stuck = true;
@@ -55,7 +55,7 @@ pub fn solve_left_greedy(proj: &Projections, options: &SolveOptions) -> Result<C
             stats: SolveStats { solver: "lg (stuck: reference)", ..stats },
         });
     }
-    compact(proj, &mut states, options.rule);
+    compact(proj, &mut states);
     let greedy = Coordination { states, stats };
     let key = |c: &Coordination| {
         let k = costs(c, &proj.lens);
@@ -76,7 +76,7 @@ pub const REFERENCE_BUDGET: u64 = 100_000;
 /// A monotone coordination: minimal-makespan by `exact` with forward moves only, or `lg2`'s
 /// when that search exceeds [`REFERENCE_BUDGET`].
 fn monotone_reference(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {
-    let bounds = Bounds { pairs: pair_distances(proj, options.rule), cells: Bottlenecks::default() };
+    let bounds = Bounds { pairs: pair_distances(proj), cells: Bottlenecks::default() };
     let monotone = SolveOptions { monotone: true, max_work: options.max_work.min(REFERENCE_BUDGET), ..options.clone() };
     match solve_exact_below(proj, &bounds, &monotone, None) {
         Ok(Bounded::Found(c)) => Ok(c),

@@ -2,9 +2,8 @@
 //! returns a coordination, the joint index state at every time step (seed §3.3–3.4).
 //!
 //! The model: robot r's index x_r ∈ [0, len_r − 1] moves by −1, 0 or +1 per step, all robots
-//! at once. A state is free when no two robots share a cell (vertex conflict); a step is free
-//! when no two robots exchange cells (swap conflict) and, with [`StepRule::Strict`], when no
-//! robot enters a cell another robot is leaving (following conflict).
+//! at once. A state is free when no two robots conflict at rest, a step when their moves do
+//! not conflict either — both as the [`crate::collision::CollisionModel`] decides.
 
 pub mod compact;
 pub mod critical_events;
@@ -19,20 +18,9 @@ use std::time::Instant;
 
 use crate::coordination::projection::Projections;
 
-/// Which simultaneous moves of two robots collide.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum StepRule {
-    /// Swapping cells collides.
-    #[default]
-    Cell,
-    /// Also: entering a cell that another robot leaves in the same step.
-    Strict,
-}
-
-/// Limits and rules shared by the solvers.
+/// Limits shared by the solvers (the collision model comes with the projections).
 #[derive(Debug, Clone)]
 pub struct SolveOptions {
-    pub rule: StepRule,
     /// Give up (with `LimitReached`) after this much work: for `exact` expanded plus
     /// generated states (every successor enumerated counts), for the greedy solvers steps.
     pub max_work: u64,
@@ -46,7 +34,7 @@ pub struct SolveOptions {
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { rule: StepRule::Cell, max_work: 1_000_000_000, deadline: None, monotone: false, cancel: None }
+        SolveOptions { max_work: 1_000_000_000, deadline: None, monotone: false, cancel: None }
     }
 }
 
@@ -78,17 +66,10 @@ impl Coordination {
     }
 }
 
-/// True when robots r (moving `(xr, yr)`: from index xr to yr) and s (moving `(xs, ys)`) may make this step
-/// together: the end state is free and the step has no swap (or following) conflict — or,
-/// with the envelope model, the two do not come inside the envelope while both move.
-pub(crate) fn step_free(
-    proj: &Projections,
-    pair: usize,
-    r: usize,
-    (xr, yr): (u32, u32),
-    (xs, ys): (u32, u32),
-    rule: StepRule,
-) -> bool {
+/// True when robots r (moving `(xr, yr)`: from index xr to yr) and s (moving `(xs, ys)`) may
+/// make this step together: the end state is free and the collision model finds no conflict
+/// in the two moves (abstract spaces without paths: no swap, read in index space).
+pub(crate) fn step_free(proj: &Projections, pair: usize, r: usize, (xr, yr): (u32, u32), (xs, ys): (u32, u32)) -> bool {
     if proj.pair_blocked(pair, r, yr, ys) {
         return false;
     }
@@ -100,12 +81,7 @@ pub(crate) fn step_free(
         let s = if a == r { b } else { a };
         return !geometry.moves_conflict(r, (xr, yr), s, (xs, ys));
     }
-    let r_enters_s_cell = proj.pair_blocked(pair, r, yr, xs);
-    let s_enters_r_cell = proj.pair_blocked(pair, r, xr, ys);
-    match rule {
-        StepRule::Cell => !(r_enters_s_cell && s_enters_r_cell),
-        StepRule::Strict => !(r_enters_s_cell || s_enters_r_cell),
-    }
+    !(proj.pair_blocked(pair, r, yr, xs) && proj.pair_blocked(pair, r, xr, ys))
 }
 
 /// Merge coordinations of disjoint robot groups into one of `n` robots: each group's states

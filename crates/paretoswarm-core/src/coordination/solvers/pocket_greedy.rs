@@ -11,7 +11,7 @@ use rustc_hash::FxHashSet;
 
 use super::compact::compact;
 use super::exact::{check_endpoints, check_limits};
-use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats, StepRule};
+use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats};
 use crate::coordination::convexify::lower_convexify;
 use crate::coordination::projection::Projections;
 use crate::error::{Error, Result};
@@ -35,7 +35,7 @@ pub fn solve_greedy(proj: &Projections, options: &SolveOptions) -> Result<Coordi
         parts.push((group, c));
     }
     let mut c = merge_groups(proj.robots(), parts, "lg2");
-    compact(proj, &mut c.states, options.rule);
+    compact(proj, &mut c.states);
     Ok(c)
 }
 
@@ -50,7 +50,7 @@ fn greedy(raw: &Projections, convex: &Projections, options: &SolveOptions) -> Re
         }
         stats.expanded += 1;
         check_limits(&stats, options)?;
-        match advance(raw, convex, x, options.rule, &pockets) {
+        match advance(raw, convex, x, &pockets) {
             Some(y) => path.push(y),
             None => {
                 let pocket = path.pop().expect("path is not empty");
@@ -69,7 +69,6 @@ pub(crate) fn advance(
     raw: &Projections,
     convex: &Projections,
     x: &[u32],
-    rule: StepRule,
     pockets: &FxHashSet<Vec<u32>>,
 ) -> Option<Vec<u32>> {
     let n = x.len();
@@ -83,7 +82,7 @@ pub(crate) fn advance(
             }
             y[r] = x[r] + 1;
             let free = convex.partners[r].iter().all(|&(s, pair)| !convex.pair_blocked(pair, r, y[r], y[s]))
-                && raw.partners[r].iter().all(|&(s, pair)| step_free(raw, pair, r, (x[r], y[r]), (x[s], y[s]), rule));
+                && raw.partners[r].iter().all(|&(s, pair)| step_free(raw, pair, r, (x[r], y[r]), (x[s], y[s])));
             if free {
                 last = Some(r);
             } else {

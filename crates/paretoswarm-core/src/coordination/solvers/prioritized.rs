@@ -28,7 +28,7 @@ pub fn solve_prioritized(proj: &Projections, options: &SolveOptions) -> Result<C
     let steps = schedules.iter().map(Vec::len).max().unwrap_or(1);
     let states = (0..steps).map(|t| schedules.iter().map(|s| s[t.min(s.len() - 1)]).collect()).collect();
     let mut c = Coordination { states, stats };
-    compact(proj, &mut c.states, options.rule);
+    compact(proj, &mut c.states);
     Ok(c)
 }
 
@@ -109,9 +109,7 @@ fn time_one(
     }
     let horizon = settle + fixed.iter().map(|f| f.2.len()).max().unwrap_or(0) + 4 * len as usize + 16;
     let free = |t: usize, x: u32, y: u32| {
-        fixed
-            .iter()
-            .all(|&(_, pair, sched)| step_free(proj, pair, r, (x, y), (at(sched, t), at(sched, t + 1)), options.rule))
+        fixed.iter().all(|&(_, pair, sched)| step_free(proj, pair, r, (x, y), (at(sched, t), at(sched, t + 1))))
     };
     if !fixed.iter().all(|&(_, pair, sched)| !proj.pair_blocked(pair, r, 0, at(sched, 0))) {
         return Err(no_timing(r, "it starts where a robot timed before it is"));
