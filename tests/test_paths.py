@@ -8,8 +8,7 @@ from conftest import shared_file
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import bfs_distances
-from paretoswarm import NoSolutionError, World, candidate_paths, load_map, load_scenario
-from paretoswarm import _core
+from paretoswarm import NoSolutionError, World, _core, candidate_paths, load_map, load_scenario
 from paretoswarm.formats import read_3dscen, read_movingai_scen
 
 
