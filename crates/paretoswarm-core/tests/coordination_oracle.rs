@@ -5,8 +5,9 @@ use std::collections::{HashMap, VecDeque};
 
 use paretoswarm_core::collision::envelope::Envelope;
 use paretoswarm_core::coordination::bottleneck::Bottlenecks;
+use paretoswarm_core::coordination::pair_distance::pair_distances;
 use paretoswarm_core::coordination::projection::Projections;
-use paretoswarm_core::coordination::solvers::exact::{pair_distances, solve_exact, solve_exact_below, Bounded, Bounds};
+use paretoswarm_core::coordination::solvers::exact::{solve_exact, solve_exact_below, Bounded, Bounds};
 use paretoswarm_core::coordination::solvers::left_greedy::solve_left_greedy;
 use paretoswarm_core::coordination::solvers::pocket_greedy::solve_greedy;
 use paretoswarm_core::coordination::solvers::prioritized::solve_prioritized;

@@ -13,15 +13,17 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::sync::Arc;
+use std::time::Instant;
 
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
+use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::pair_distance::PairDistance;
 use crate::coordination::projection::Projections;
-use crate::coordination::solvers::exact::pair_distances;
+use crate::error::{Error, Result};
 use crate::search::astar::Path;
 
 /// (robot a, candidate of a, robot b, candidate of b), a < b.
@@ -74,16 +76,24 @@ fn meeting_candidates(candidates: &[Vec<Path>], collision: &CollisionModel) -> V
 /// The two-robot cost-to-go table of every meeting candidate pair, computed in parallel.
 /// Its value at the start is the pair's exact makespan (`None`: they cannot be
 /// coordinated), a lower bound of every combination that contains the pair.
-pub fn pair_tables(candidates: &[Vec<Path>], collision: &CollisionModel) -> PairTables {
+/// `LimitReached` when `deadline` passes first.
+pub fn pair_tables(
+    candidates: &[Vec<Path>],
+    collision: &CollisionModel,
+    deadline: Option<Instant>,
+) -> Result<PairTables> {
     meeting_candidates(candidates, collision)
         .into_par_iter()
         .map(|(a, ca, b, cb)| {
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return Err(Error::LimitReached("the time limit passed while the pair tables were computed".into()));
+            }
             let proj = Projections::build(&[candidates[a][ca].clone(), candidates[b][cb].clone()], collision);
             let table = match pair_distances(&proj).pop() {
                 Some(table) => table,
                 None => Arc::new(PairDistance::new(&Default::default(), None)),
             };
-            ((a, ca, b, cb), table)
+            Ok(((a, ca, b, cb), table))
         })
         .collect()
 }

@@ -228,7 +228,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         return invalid("every robot needs between 1 and 255 candidate paths");
     }
     let started = Instant::now();
-    let tables = pair_tables(candidates, &options.collision);
+    let tables = pair_tables(candidates, &options.collision, options.solve.deadline)?;
     let mut search = Search {
         candidates,
         tables: &tables,

@@ -17,8 +17,25 @@
 //! undirected: a free step read backwards is a free step).
 
 use crate::collision::CollisionModel;
-use crate::coordination::projection::PairSpace;
+use std::sync::Arc;
+
+use crate::coordination::projection::{PairSpace, Projections};
 use crate::search::astar::Path;
+
+/// The cost-to-go table of every pair of a [`Projections`], in the order of its `pairs`.
+pub type PairDistances = Vec<Arc<PairDistance>>;
+
+/// The cost-to-go tables of every pair of `proj`.
+pub fn pair_distances(proj: &Projections) -> PairDistances {
+    proj.pairs
+        .iter()
+        .map(|((a, b), space)| {
+            let moves =
+                proj.geometry.as_ref().map(|g| PairMoves { a: &g.paths[*a], b: &g.paths[*b], collision: &g.collision });
+            Arc::new(PairDistance::new(space, moves))
+        })
+        .collect()
+}
 
 /// Unreachable: no two-robot coordination leads from this state to the goal.
 pub const UNREACHABLE: u32 = u32::MAX;

@@ -4,9 +4,10 @@
 
 use crate::collision::CollisionModel;
 use crate::coordination::convexify::lower_convexify;
+use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::projection::{PairSpace, Projections};
 use crate::coordination::solvers::critical_events::add_critical_events;
-use crate::coordination::solvers::exact::{pair_distances, solve_exact_below, Bounded, Bounds};
+use crate::coordination::solvers::exact::{solve_exact_below, Bounded, Bounds};
 use crate::coordination::solvers::SolveOptions;
 use crate::error::{Error, Result};
 use crate::search::astar::Path;

@@ -20,35 +20,19 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::hash::{BuildHasher, Hash};
-use std::sync::Arc;
-use std::time::Instant;
 
 use hashbrown::HashTable;
 use rustc_hash::FxBuildHasher;
 
 use super::compact::compact;
+use super::limits::{check_endpoints, check_work};
 use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats};
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::{Bottlenecks, Scratch};
-use crate::coordination::pair_distance::{PairDistance, PairMoves, UNREACHABLE};
+use crate::coordination::pair_distance::{pair_distances, PairDistances, UNREACHABLE};
 use crate::coordination::projection::Projections;
 use crate::error::{Error, Result};
 use crate::search::astar::Path;
-
-/// The cost-to-go table of every pair of a [`Projections`], in the order of its `pairs`.
-pub type PairDistances = Vec<Arc<PairDistance>>;
-
-/// The cost-to-go tables of every pair of `proj`.
-pub fn pair_distances(proj: &Projections) -> PairDistances {
-    proj.pairs
-        .iter()
-        .map(|((a, b), space)| {
-            let moves =
-                proj.geometry.as_ref().map(|g| PairMoves { a: &g.paths[*a], b: &g.paths[*b], collision: &g.collision });
-            Arc::new(PairDistance::new(space, moves))
-        })
-        .collect()
-}
 
 /// What the heuristic reads: the pair tables (aligned with the projections' pairs) and
 /// the cells three or more robots must pass.
@@ -121,20 +105,6 @@ pub fn solve_exact_below(
     let mut c = merge_groups(proj.robots(), parts, "exact");
     compact(proj, &mut c.states);
     Ok(Bounded::Found(c))
-}
-
-/// Error when the start or the goal state itself is blocked.
-pub(crate) fn check_endpoints(proj: &Projections) -> Result<()> {
-    let together = if proj.geometry.is_some() { "inside each other's envelope" } else { "in the same cell" };
-    for ((a, b), s) in &proj.pairs {
-        if s.blocked(0, 0) {
-            return Err(Error::NoSolution(format!("robots #{a} and #{b} start {together}")));
-        }
-        if s.blocked(s.len_a() - 1, s.len_b() - 1) {
-            return Err(Error::NoSolution(format!("robots #{a} and #{b} end {together}")));
-        }
-    }
-    Ok(())
 }
 
 /// Error when some pair cannot be coordinated even on its own.
@@ -263,6 +233,8 @@ struct Expansion<'a> {
     stop_at: Option<u128>,
     /// Expanded states plus successors enumerated, and the error that stopped the search.
     work: u64,
+    /// Calls of `descend`, leaves or not (for the clock).
+    visits: u64,
     stopped: Option<Error>,
     options: &'a SolveOptions,
 }
@@ -296,6 +268,15 @@ impl Expansion<'_> {
     fn descend(&mut self, state: &[u32], r: usize, code: u128, h: u32, target: u32) {
         if self.stopped.is_some() {
             return;
+        }
+        // Partial assignments pruned before a leaf count no work, yet with many robots they
+        // can be most of the enumeration: the clock is read every 4096 of them too.
+        self.visits += 1;
+        if self.visits % 4096 == 0 {
+            if let Err(e) = check_work("exact", self.work, self.options) {
+                self.stopped = Some(e);
+                return;
+            }
         }
         if r == state.len() {
             self.work += 1;
@@ -387,6 +368,7 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
         cursor: 0,
         stop_at: None,
         work: 0,
+        visits: 0,
         stopped: None,
         options,
     };
@@ -468,25 +450,4 @@ fn astar(proj: &Projections, bounds: &Bounds, options: &SolveOptions, cutoff: Op
         return Ok(Bounded::NotBelow { work: ex.work });
     }
     Err(Error::NoSolution("no coordination exists for these paths: the robots block each other".into()))
-}
-
-pub(crate) fn check_limits(stats: &SolveStats, options: &SolveOptions) -> Result<()> {
-    check_work(stats.solver, stats.expanded + stats.generated, options)
-}
-
-/// `LimitReached` once `work` exceeds the budget or, checked every 1024 units of work, the
-/// deadline has passed or the search was cancelled.
-fn check_work(solver: &str, work: u64, options: &SolveOptions) -> Result<()> {
-    if work >= options.max_work {
-        return Err(Error::LimitReached(format!("{solver} stopped after {work} units of work (its budget)")));
-    }
-    if work % 1024 == 0 {
-        if options.deadline.is_some_and(|d| Instant::now() >= d) {
-            return Err(Error::LimitReached(format!("{solver} reached the time limit")));
-        }
-        if options.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
-            return Err(Error::LimitReached(format!("{solver} was stopped")));
-        }
-    }
-    Ok(())
 }

@@ -14,11 +14,13 @@ use rustc_hash::FxHashSet;
 
 use super::compact::compact;
 use super::critical_events::add_critical_events;
-use super::exact::{check_endpoints, check_limits, pair_distances, solve_exact_below, Bounded, Bounds};
+use super::exact::{solve_exact_below, Bounded, Bounds};
+use super::limits::{check_endpoints, check_limits};
 use super::pocket_greedy::{advance, solve_greedy};
 use super::{Coordination, SolveOptions, SolveStats};
 use crate::coordination::bottleneck::Bottlenecks;
 use crate::coordination::convexify::lower_convexify;
+use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::projection::Projections;
 use crate::coordination::schedule::costs;
 use crate::error::{Error, Result};

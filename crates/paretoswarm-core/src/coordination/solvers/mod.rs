@@ -9,6 +9,7 @@ pub mod compact;
 pub mod critical_events;
 pub mod exact;
 pub mod left_greedy;
+mod limits;
 pub mod pocket_greedy;
 pub mod prioritized;
 

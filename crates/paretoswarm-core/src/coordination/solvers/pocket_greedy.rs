@@ -10,7 +10,7 @@
 use rustc_hash::FxHashSet;
 
 use super::compact::compact;
-use super::exact::{check_endpoints, check_limits};
+use super::limits::{check_endpoints, check_limits};
 use super::{merge_groups, step_free, straight, Coordination, SolveOptions, SolveStats};
 use crate::coordination::convexify::lower_convexify;
 use crate::coordination::projection::Projections;

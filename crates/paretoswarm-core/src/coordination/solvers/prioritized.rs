@@ -8,7 +8,7 @@
 //! it fail, and `auto` then moves on.
 
 use super::compact::compact;
-use super::exact::{check_endpoints, check_limits};
+use super::limits::{check_endpoints, check_limits};
 use super::{step_free, Coordination, SolveOptions, SolveStats};
 use crate::coordination::projection::Projections;
 use crate::error::{Error, Result};
