@@ -190,9 +190,9 @@ def test_malformed_3dmap(tmp_path, text, line, words):
 def test_malformed_3dscen(tmp_path, fixtures):
     world = read_3dmap(fixtures / "tiny.3dmap")
     with pytest.raises(FormatError, match="8 values"):
-        read_3dscen(write(tmp_path, "a.3dscen", "version 1\nm\n0 0 0 1 1\n"), world)
+        read_3dscen(write(tmp_path, "a.3dscen", "version 1\ntiny.3dmap\n0 0 0 1 1\n"), world)
     with pytest.raises(FormatError, match="outside"):
-        read_3dscen(write(tmp_path, "b.3dscen", "version 1\nm\n0 0 0 5 1 1 1 1\n"), world)
+        read_3dscen(write(tmp_path, "b.3dscen", "version 1\ntiny.3dmap\n0 0 0 5 1 1 1 1\n"), world)
     with pytest.raises(FormatError, match="file name"):
         read_3dscen(write(tmp_path, "c.3dscen", "version 1\n"), world)
 

@@ -1,7 +1,8 @@
 """The exception classes of paretoswarm. The Rust core's errors arrive as these too.
 
 The CLI turns every `ParetoswarmError` into one line on stderr and an exit code:
-2 for bad input, 3 for a problem without a solution.
+2 for bad input (or an output location that cannot be written), 3 for a problem without a
+solution.
 """
 
 from __future__ import annotations
@@ -38,3 +39,7 @@ class NoSolutionError(ParetoswarmError):
 
 class LimitReachedError(NoSolutionError):
     """A search hit its time or node limit before it found or ruled out a solution."""
+
+
+class OutputError(ParetoswarmError):
+    """An output file or folder cannot be written (missing folder, no permission, full disk)."""

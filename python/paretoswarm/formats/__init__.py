@@ -6,9 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import FormatError
+from ..limits import MAX_MAP_BYTES
 from ..world import World
 from .movingai import read_movingai_map, read_movingai_scen, write_movingai_map
 from .thesis_map import read_thesis_map, write_thesis_map
+from ._text import read_bytes
 from .voxel3d import read_3dmap, read_3dscen, write_3dmap
 
 __all__ = [
@@ -34,14 +36,11 @@ def detect_map_format(path: str | Path) -> str:
     path = Path(path)
     if path.suffix.lower() == ".3dmap":
         return "3dmap"
-    try:
-        with path.open(encoding="utf-8", errors="replace") as f:
-            for line in f:
-                if line.strip():
-                    return "movingai" if line.split()[0].lower() == "type" else "thesis"
-    except OSError as e:
-        raise FormatError(path, None, f"cannot read the file ({e.strerror})") from None
-    raise FormatError(path, None, "the file is empty")
+    head = read_bytes(path, MAX_MAP_BYTES, "map", head=4096)  # refuses /dev/zero, folders, huge files
+    first = next((line for line in head.decode("utf-8", "replace").splitlines() if line.strip()), None)
+    if first is None:
+        raise FormatError(path, None, "the file is empty")
+    return "movingai" if first.split()[0].lower() == "type" else "thesis"
 
 
 def load_map(path: str | Path) -> World:

@@ -1,32 +1,68 @@
-"""Shared helpers of the text readers: reading a file with clear errors."""
+"""Shared helpers of the text readers: reading a file with clear errors and a size bound."""
 
 from __future__ import annotations
 
+import math
+import os
+import stat
 from pathlib import Path
 
 from ..errors import FormatError
+from ..limits import MAX_MAP_BYTES
 
 
-def read_lines(path: str | Path) -> list[str]:
-    """The file's lines without line endings (``\\r\\n`` or ``\\n``)."""
+def read_bytes(path: str | Path, limit: int, what: str = "file", head: int | None = None) -> bytes:
+    """The whole content (or, with ``head``, the first ``head`` bytes) of a regular file of
+    at most ``limit`` bytes. Anything else (a folder, ``/dev/zero``, a pipe, a bigger file)
+    is refused before it is read."""
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        with open(path, "rb") as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise FormatError(path, None, f"cannot read the {what}: not a regular file")
+            if info.st_size > limit:
+                raise FormatError(path, None, f"the {what} is {_mb(info.st_size)}, more than the limit of {_mb(limit)}")
+            if head is not None:
+                return f.read(head)
+            data = f.read(limit + 1)  # the file may grow while it is read
+    except IsADirectoryError:
+        raise FormatError(path, None, f"cannot read the {what}: it is a folder") from None
+    except OSError as e:
+        raise FormatError(path, None, f"cannot read the {what} ({e.strerror or e})") from None
+    if len(data) > limit:
+        raise FormatError(path, None, f"the {what} is more than the limit of {_mb(limit)}")
+    return data
+
+
+def read_text(path: str | Path, limit: int, what: str = "file") -> str:
+    """`read_bytes` decoded as UTF-8, with a clear error for any other encoding."""
+    data = read_bytes(path, limit, what)
+    try:
+        return data.decode("utf-8")
     except UnicodeDecodeError as e:
         raise FormatError(path, None, f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
-    except OSError as e:
-        raise FormatError(path, None, f"cannot read the file ({e.strerror})") from None
-    return text.splitlines()
+
+
+def read_lines(path: str | Path, limit: int = MAX_MAP_BYTES, what: str = "file") -> list[str]:
+    """The file's lines without line endings (``\\r\\n`` or ``\\n``)."""
+    return read_text(path, limit, what).splitlines()
+
+
+def _mb(n: int) -> str:
+    return f"{n / (1 << 20):.1f} MB" if n >= 1 << 20 else f"{n} bytes"
 
 
 def parse_int(path, line_no: int, token: str, what: str) -> int:
-    try:
-        return int(token)
-    except ValueError:
-        raise FormatError(path, line_no, f"{what} must be an integer, got {token!r}") from None
+    if not token.lstrip("+-").isdigit() or len(token) > 19:
+        raise FormatError(path, line_no, f"{what} must be an integer, got {token[:40]!r}")
+    return int(token)
 
 
 def parse_float(path, line_no: int, token: str, what: str) -> float:
     try:
-        return float(token)
+        value = float(token)
     except ValueError:
-        raise FormatError(path, line_no, f"{what} must be a number, got {token!r}") from None
+        raise FormatError(path, line_no, f"{what} must be a number, got {token[:40]!r}") from None
+    if not math.isfinite(value):
+        raise FormatError(path, line_no, f"{what} must be a finite number, got {token[:40]!r}")
+    return value

@@ -2,11 +2,15 @@
 
 ``.map``: a header ``type <name>`` / ``height H`` / ``width W`` / ``map``, then H rows of W
 characters; ``.`` ``G`` ``S`` are passable, ``@`` ``O`` ``T`` ``W`` are not, and any other
-character is an error. Row y is the y-th line after ``map``, x the column; z = 0.
+character is an error. Row y is the y-th line after ``map``, x the column; z = 0. Only
+square-grid maps (``type octile``, read 4-connected) are accepted: ``type hex`` and other
+geometries are refused, since their cells have other neighbours.
 
 ``.scen``: ``version 1`` then one tab-separated row per query: bucket, map, map width, map
 height, start x, start y, goal x, goal y, optimal length (8-connected, with diagonal cost
-√2: not comparable with our 4-connected lengths).
+√2: not comparable with our 4-connected lengths). Every row names its map; a row naming
+another map file than the one given is refused (the benchmark pairs a .scen with one map, and
+a map of the same size but other obstacles would silently give another problem).
 """
 
 from __future__ import annotations
@@ -17,16 +21,20 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
+from ..output import atomic_write
 from ..world import World
+from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
 from ._text import parse_float, parse_int, read_lines
 
 PASSABLE = frozenset(".GS")
 IMPASSABLE = frozenset("@OTW")
+#: Map types on a square grid (MovingAI uses "octile" for all of them).
+SQUARE_TYPES = frozenset(["octile"])
 
 
 def read_movingai_map(path: str | Path) -> World:
     """Read a MovingAI 2D ``.map``; cells are 1 m with the centre of (0, 0) at the origin."""
-    lines = read_lines(path)
+    lines = read_lines(path, what="map")
     height, width, first_row = _parse_header(lines, path)
     rows = lines[first_row : first_row + height]
     if len(rows) < height:
@@ -58,6 +66,10 @@ def _parse_header(lines: list[str], path) -> tuple[int, int, int]:
         if not parts or parts[0].lower() != key:
             got = lines[index].strip()[:40]
             raise FormatError(path, index + 1, f"expected a '{key}' header line, got {got!r}")
+        if key == "type" and len(parts) == 2 and parts[1].lower() not in SQUARE_TYPES:
+            raise FormatError(
+                path, 1, f"map type {parts[1][:20]!r} is not a square grid; paretoswarm reads 'type octile' maps"
+            )
         if key != "map":
             if len(parts) != 2:
                 raise FormatError(path, index + 1, f"'{key}' needs exactly one value")
@@ -66,6 +78,10 @@ def _parse_header(lines: list[str], path) -> tuple[int, int, int]:
     width = parse_int(path, 3, values["width"], "width")
     if height <= 0 or width <= 0:
         raise FormatError(path, 2 if height <= 0 else 3, f"height and width must be positive, got {height}x{width}")
+    if height * width > MAX_MAP_CELLS:
+        raise FormatError(path, 2, f"a {width}x{height} map has more than the limit of {MAX_MAP_CELLS:,} cells")
+    if height > len(lines) - 4:
+        raise FormatError(path, len(lines), f"expected {height} map rows, the file ends after {max(0, len(lines) - 4)}")
     return height, width, 4
 
 
@@ -76,7 +92,7 @@ def write_movingai_map(world: World, path: str | Path) -> None:
     nx, ny, _ = world.dims
     rows = ["".join("@" if world.blocked[x, y, 0] else "." for x in range(nx)) for y in range(ny)]
     text = f"type octile\nheight {ny}\nwidth {nx}\nmap\n" + "\n".join(rows) + "\n"
-    Path(path).write_text(text, encoding="utf-8")
+    atomic_write(path, text)
 
 
 @dataclass(frozen=True)
@@ -93,7 +109,7 @@ class ScenRow:
 
 def read_movingai_scen(path: str | Path, world: World | None = None) -> list[ScenRow]:
     """Read a MovingAI 2D ``.scen``; with ``world``, check the map size and the cells."""
-    lines = read_lines(path)
+    lines = read_lines(path, MAX_SCENARIO_BYTES, "scenario")
     if not lines or lines[0].split()[:1] != ["version"]:
         raise FormatError(path, 1, "expected a 'version 1' first line")
     rows = []
@@ -114,8 +130,17 @@ def read_movingai_scen(path: str | Path, world: World | None = None) -> list[Sce
         optimal = parse_float(path, line_no, parts[8], "optimal length")
         if world is not None:
             _check_against_world(path, line_no, world, width, height, (sx, sy), (gx, gy))
+            _check_map_name(path, line_no, name, world)
         rows.append(ScenRow(line_no, bucket, name, (sx, sy, 0), (gx, gy, 0), optimal))
     return rows
+
+
+def _check_map_name(path, line_no, name: str, world: World) -> None:
+    """Refuse a query written for another map file (compared by file name)."""
+    if world.source is not None and Path(name).name != Path(world.source).name:
+        raise FormatError(
+            path, line_no, f"the scenario is for map {Path(name).name!r}, not {Path(world.source).name!r}"
+        )
 
 
 def _check_against_world(path, line_no, world: World, width, height, start, goal) -> None:

@@ -15,12 +15,14 @@ import numpy as np
 
 from ..errors import FormatError
 from ..world import World
+from ..limits import MAX_MAP_CELLS
+from ..output import atomic_write
 from ._text import read_lines
 
 
 def read_thesis_map(path: str | Path) -> World:
     """Read a seed ``.map`` file; the world is placed in the seed's 3 m x 6 m room."""
-    blocked = parse_thesis_map(read_lines(path), path)
+    blocked = parse_thesis_map(read_lines(path, what="map"), path)
     return World(blocked, source=str(path), format="thesis").with_room()
 
 
@@ -50,8 +52,12 @@ def parse_thesis_map(lines: list[str], path: str | Path = "<text>") -> np.ndarra
 def _split_planes(lines: list[str], path) -> list[list[tuple[int, list[int]]]]:
     planes: list[list[tuple[int, list[int]]]] = []
     current: list[tuple[int, list[int]]] = []
+    cells = 0
     for line_no, raw in enumerate(lines, start=1):
         text = raw.strip()
+        cells += text.count(",") + 1 if text else 0
+        if cells > MAX_MAP_CELLS:
+            raise FormatError(path, line_no, f"the map has more than the limit of {MAX_MAP_CELLS:,} cells")
         if not text:
             if current:
                 planes.append(current)
@@ -133,4 +139,4 @@ def write_thesis_map(world: World, path: str | Path) -> None:
     """Write ``world`` as a seed ``.map``. A world without the ring gets one added (its cells
     then shift by +1 in x and y); one that has it is written as it is."""
     blocked = world.blocked if has_ring(world.blocked) else add_ring(world.blocked)
-    Path(path).write_text(format_thesis_map(blocked), encoding="utf-8")
+    atomic_write(path, format_thesis_map(blocked))

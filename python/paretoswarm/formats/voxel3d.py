@@ -3,7 +3,8 @@ Space", SoCS 2018).
 
 ``.3dmap``: ``voxel X Y Z`` then one blocked voxel ``x y z`` per line.
 ``.3dscen``: ``version 1``, the map's file name, then one query per line:
-``sx sy sz gx gy gz cost ratio`` (cost is 26-connected: not comparable with ours).
+``sx sy sz gx gy gz cost ratio`` (cost is 26-connected: not comparable with ours). A
+``.3dscen`` naming another map file than the one given is refused, as for ``.scen``.
 """
 
 from __future__ import annotations
@@ -15,12 +16,14 @@ import numpy as np
 
 from ..errors import FormatError
 from ..world import World
+from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
+from ..output import atomic_write
 from ._text import parse_float, parse_int, read_lines
 
 
 def read_3dmap(path: str | Path) -> World:
     """Read a ``.3dmap``; voxels are 1 m with the centre of (0, 0, 0) at the origin."""
-    lines = read_lines(path)
+    lines = read_lines(path, what="map")
     if not lines:
         raise FormatError(path, None, "the file is empty: expected a 'voxel X Y Z' header")
     header = lines[0].split()
@@ -29,6 +32,8 @@ def read_3dmap(path: str | Path) -> World:
     dims = tuple(parse_int(path, 1, v, w) for v, w in zip(header[1:], ("X", "Y", "Z"), strict=True))
     if min(dims) <= 0:
         raise FormatError(path, 1, f"voxel dimensions must be positive, got {dims}")
+    if dims[0] * dims[1] * dims[2] > MAX_MAP_CELLS:
+        raise FormatError(path, 1, f"a {dims[0]}x{dims[1]}x{dims[2]} map has more than the limit of {MAX_MAP_CELLS:,} cells")
     blocked = np.zeros(dims, dtype=bool)
     for line_no, raw in enumerate(lines[1:], start=2):
         parts = raw.split()
@@ -48,7 +53,7 @@ def write_3dmap(world: World, path: str | Path) -> None:
     nx, ny, nz = world.dims
     cells = np.argwhere(world.blocked)
     body = "".join(f"{x} {y} {z}\n" for x, y, z in cells)
-    Path(path).write_text(f"voxel {nx} {ny} {nz}\n" + body, encoding="utf-8")
+    atomic_write(path, f"voxel {nx} {ny} {nz}\n" + body)
 
 
 @dataclass(frozen=True)
@@ -63,12 +68,14 @@ class Scen3dRow:
 
 def read_3dscen(path: str | Path, world: World | None = None) -> tuple[str, list[Scen3dRow]]:
     """Read a ``.3dscen``: (map file name, queries); with ``world``, check cells are in bounds."""
-    lines = read_lines(path)
+    lines = read_lines(path, MAX_SCENARIO_BYTES, "scenario")
     if not lines or lines[0].split()[:1] != ["version"]:
         raise FormatError(path, 1, "expected a 'version 1' first line")
     if len(lines) < 2 or not lines[1].strip():
         raise FormatError(path, 2, "expected the map's file name on line 2")
     map_name = lines[1].strip()
+    if world is not None and world.source is not None and Path(map_name).name != Path(world.source).name:
+        raise FormatError(path, 2, f"the scenario is for map {Path(map_name).name!r}, not {Path(world.source).name!r}")
     rows = []
     for line_no, raw in enumerate(lines[2:], start=3):
         parts = raw.split()
