@@ -4,6 +4,7 @@ injected into good plans, which it must catch)."""
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import subprocess
 import sys
@@ -38,8 +39,10 @@ def test_plan_json_round_trip(tmp_path, doughnut):
     _, p = doughnut
     p.save(tmp_path / "plan.json")
     data = json.loads((tmp_path / "plan.json").read_text())
-    assert data["format"] == "paretoswarm.plan/1" and data["robots"][0]["schedule"][0] == list(p.robots[0].start)
-    assert Plan.load(tmp_path / "plan.json") == p
+    assert data["format"] == "paretoswarm.plan/2" and data["robots"][0]["schedule"][0] == list(p.robots[0].start)
+    loaded = Plan.load(tmp_path / "plan.json")
+    assert loaded.map_sha256 == hashlib.sha256(open(p.map, "rb").read()).hexdigest()
+    assert loaded == dataclasses.replace(p, map_sha256=loaded.map_sha256)
 
 
 def _with_robot(p: Plan, k: int, **changes) -> Plan:
@@ -60,7 +63,7 @@ def test_validator_catches_injected_faults(doughnut):
     # a jump along the path (index +2)
     jump = list(r0.schedule)
     jump[1] = r0.path[2]
-    assert any("not on its path" in m for m in validate_plan(_with_robot(p, 0, schedule=jump), blocked))
+    assert any("not a wait or a step" in m for m in validate_plan(_with_robot(p, 0, schedule=jump), blocked))
     # wrong arrival, wrong makespan, wrong sum
     assert any("arrival" in m for m in validate_plan(_with_robot(p, 0, arrival=r0.arrival - 1), blocked))
     assert validate_plan(dataclasses.replace(p, makespan=p.makespan + 1), blocked)
@@ -144,7 +147,7 @@ def test_plan_made_from_a_relative_path_validates_from_elsewhere(tmp_path, fixtu
 
 @pytest.mark.parametrize(
     ("text", "words"),
-    [("{not json", "not valid JSON"), ('{"format": "other"}', "not a paretoswarm.plan/1 file"), ("[1]", "format")],
+    [("{not json", "not valid JSON"), ('{"format": "other"}', "not a paretoswarm plan"), ("[1]", "format")],
 )
 def test_validate_rejects_bad_plan_files_in_one_line(tmp_path, text, words):
     (tmp_path / "p.json").write_text(text)

@@ -1,20 +1,44 @@
-"""The plan: what the planner returns and every export reads (format ``paretoswarm.plan/1``).
+"""The plan: what the planner returns and every export reads (format ``paretoswarm.plan/2``;
+``paretoswarm.plan/1`` files are still read).
 
-A plan holds, per robot, the chosen path (grid cells of the map file) and its schedule:
-one cell per time step t = 0..makespan. Times are in steps; cells in grid indices.
+The truth of a plan is its ``schedule``: per robot one grid cell (of the map file) per time
+step t = 0..makespan. Fixed-path plans also carry the chosen candidate ``path`` and its
+``path_index``; plans of planners that search the whole grid have neither. Times are in
+steps, cells in grid indices.
+
+On disk the map is named relative to the plan's folder (so a plan and its map move
+together) with the SHA-256 of the map file, which ``validate`` checks; reading a plan
+resolves the map against the plan's folder, never the current directory.
+
+Version 2 adds to version 1: optional ``path``/``path_index``, ``lower_bound_sum`` and
+``lower_bound_makespan`` (sum and maximum of single-robot shortest distances), ``map_sha256``,
+``planner`` (what was asked and what ran) and ``interrupted`` (the search was stopped by
+the user and this is the best plan found until then).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
+import math
+import os
+import stat
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from .errors import FormatError
+from .limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, MAX_STEPS
 
-PLAN_FORMAT = "paretoswarm.plan/1"
+PLAN_FORMAT = "paretoswarm.plan/2"
+READABLE_FORMATS = ("paretoswarm.plan/1", PLAN_FORMAT)
+COLLISION_MODELS = ("cell", "strict", "envelope")
+OBJECTIVES = ("makespan", "sum_of_costs")
 
 Cell = tuple[int, int, int]
+
+
+class InvalidPlanError(FormatError):
+    """A plan file that parses but does not describe a plan (bad or missing field)."""
 
 
 @dataclass(frozen=True)
@@ -22,8 +46,10 @@ class RobotPlan:
     name: str
     start: Cell
     goal: Cell
-    path: list[Cell]
-    path_index: int
+    #: the chosen candidate path of a fixed-path plan, else None
+    path: list[Cell] | None
+    #: its index among the robot's candidate paths, else None
+    path_index: int | None
     schedule: list[Cell]
     arrival: int
 
@@ -34,16 +60,26 @@ class RobotPlan:
         return sum(1 for a, b in zip(before, self.schedule[1 : self.arrival + 1], strict=True) if a == b)
 
     @property
-    def backs(self) -> int:
-        """Steps in which the robot backs up along its path."""
+    def backs(self) -> int | None:
+        """Steps in which the robot backs up along its path (None without a path)."""
+        if self.path is None:
+            return None
         index = {c: i for i, c in enumerate(self.path)}
         return sum(1 for a, b in zip(self.schedule, self.schedule[1:], strict=False) if index[b] < index[a])
+
+    @property
+    def length(self) -> int:
+        """Steps of its path, or (without one) moves of its schedule."""
+        if self.path is not None:
+            return len(self.path) - 1
+        return sum(1 for a, b in zip(self.schedule, self.schedule[1:], strict=False) if a != b)
 
 
 @dataclass(frozen=True)
 class Plan:
-    """A coordinated plan. ``lower_bound`` is max over robots of their chosen path's
-    length; ``solver`` holds the statistics of the search."""
+    """A coordinated plan. ``lower_bound`` is the seed's: the max over robots of their chosen
+    path's length; ``lower_bound_sum`` / ``lower_bound_makespan`` are the sum and the max of
+    the robots' shortest distances. ``solver`` holds the statistics of the search."""
 
     map: str | None
     cell_size: tuple[float, float, float]
@@ -57,6 +93,14 @@ class Plan:
     objective: str = "makespan"
     #: (radius_xy, radius_z) in metres when ``collision`` is ``envelope``
     envelope: tuple[float, float] | None = None
+    lower_bound_sum: int | None = None
+    lower_bound_makespan: int | None = None
+    #: SHA-256 (hex) of the map file the plan was made on
+    map_sha256: str | None = None
+    #: what was asked (``asked``) and what ran (``ran``), e.g. solver names
+    planner: dict = field(default_factory=dict)
+    #: True when the user stopped the search: this is the best plan found until then
+    interrupted: bool = False
 
     def robot(self, name: str) -> RobotPlan:
         for r in self.robots:
@@ -64,65 +108,284 @@ class Plan:
                 return r
         raise KeyError(name)
 
-    def to_json(self) -> dict:
+    def to_json(self, folder: str | Path | None = None) -> dict:
+        """The JSON document; with ``folder`` (where it will be written) the map is named
+        relative to it and its digest is added."""
         data = {"format": PLAN_FORMAT, **asdict(self)}
-        if self.envelope is None:
-            del data["envelope"]
-        data["robots"] = [
-            {
-                **asdict(r),
-                "start": list(r.start),
-                "goal": list(r.goal),
-                "path": [list(c) for c in r.path],
-                "schedule": [list(c) for c in r.schedule],
-            }
-            for r in self.robots
-        ]
+        for key in ("envelope", "lower_bound_sum", "lower_bound_makespan", "map_sha256"):
+            if data[key] is None:
+                del data[key]
+        if folder is not None and self.map is not None:
+            data["map"] = _relative(self.map, folder)
+            if self.map_sha256 is None and Path(self.map).is_file():
+                data["map_sha256"] = map_digest(self.map)
+        data["robots"] = [_robot_json(r) for r in self.robots]
         return data
 
-    def save(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.to_json(), indent=1) + "\n", encoding="utf-8")
+    def dumps(self, folder: str | Path | None = None) -> str:
+        """The plan as JSON text: one robot per line, so big plans stay compact."""
+        data = self.to_json(folder)
+        robots = data.pop("robots")
+        head = json.dumps(data, indent=1, allow_nan=False)
+        lines = ",\n".join("  " + json.dumps(r, separators=(",", ":"), allow_nan=False) for r in robots)
+        return head[:-2] + ',\n "robots": [\n' + lines + "\n ]\n}\n"
+
+    def save(self, path: str | Path) -> Path:
+        """Write the plan atomically (the old file survives any failure)."""
+        from .output import atomic_write
+
+        path = Path(path)
+        return atomic_write(path, self.dumps(path.parent))
 
     @staticmethod
-    def from_json(data: dict, source: str = "<plan>") -> Plan:
+    def from_json(data, source: str = "<plan>", folder: str | Path | None = None) -> Plan:
+        """The plan of a parsed JSON document; a relative map is resolved against ``folder``
+        (the plan file's folder). Raises `FormatError` naming the first bad field."""
         found = data.get("format") if isinstance(data, dict) else None
-        if found != PLAN_FORMAT:
-            raise FormatError(source, None, f"not a {PLAN_FORMAT} file (format field is {found!r})")
-        try:
-            robots = [
-                RobotPlan(
-                    r["name"],
-                    tuple(r["start"]),
-                    tuple(r["goal"]),
-                    [tuple(c) for c in r["path"]],
-                    int(r["path_index"]),
-                    [tuple(c) for c in r["schedule"]],
-                    int(r["arrival"]),
-                )
-                for r in data["robots"]
-            ]
-            return Plan(
-                data.get("map"),
-                tuple(data["cell_size"]),
-                tuple(data["origin"]),
-                data.get("collision", "cell"),
-                int(data["makespan"]),
-                int(data["sum_of_costs"]),
-                int(data["lower_bound"]),
-                robots,
-                dict(data.get("solver", {})),
-                data.get("objective", "makespan"),
-                tuple(map(float, data["envelope"])) if data.get("envelope") is not None else None,
+        if found not in READABLE_FORMATS:
+            raise FormatError(
+                source, None, f"not a paretoswarm plan: format field is {str(found)[:40]!r}, expected {PLAN_FORMAT}"
             )
-        except (KeyError, TypeError, ValueError) as e:
-            raise FormatError(source, None, f"malformed plan: missing or bad field {e}") from None
+        return _Reader(source).plan(data, folder)
+
+    @staticmethod
+    def loads(text: str | bytes, source: str = "<plan>", folder: str | Path | None = None) -> Plan:
+        return Plan.from_json(parse_json(text, source), source, folder)
 
     @staticmethod
     def load(path: str | Path) -> Plan:
+        """Read a plan file (at most `MAX_PLAN_BYTES`, UTF-8 JSON)."""
+        path = Path(path)
+        return Plan.loads(read_plan_bytes(path), str(path), path.parent)
+
+
+def read_plan_bytes(path: Path) -> bytes:
+    """The plan file's bytes, refusing non-regular and oversized files before reading."""
+    try:
+        with open(path, "rb") as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise FormatError(path, None, "cannot read the plan: not a regular file")
+            if info.st_size > MAX_PLAN_BYTES:
+                raise FormatError(path, None, f"the plan is larger than the limit of {MAX_PLAN_BYTES >> 20} MB")
+            data = f.read(MAX_PLAN_BYTES + 1)
+    except IsADirectoryError:
+        raise FormatError(path, None, "cannot read the plan: it is a folder") from None
+    except OSError as e:
+        raise FormatError(path, None, f"cannot read the plan ({e.strerror or e})") from None
+    if len(data) > MAX_PLAN_BYTES:
+        raise FormatError(path, None, f"the plan is larger than the limit of {MAX_PLAN_BYTES >> 20} MB")
+    return data
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def parse_json(text: str | bytes, source: str = "<plan>"):
+    """Strict JSON: UTF-8 only, no NaN/Infinity, nesting at most `MAX_JSON_DEPTH`."""
+    if isinstance(text, bytes):
         try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except OSError as e:
-            raise FormatError(path, None, f"cannot read the plan ({e.strerror})") from None
-        except json.JSONDecodeError as e:
-            raise FormatError(path, e.lineno, f"not valid JSON: {e.msg}") from None
-        return Plan.from_json(data, str(path))
+            text = text.decode("utf-8")
+        except UnicodeDecodeError as e:
+            raise FormatError(source, None, f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+    depth = _max_depth(text)
+    if depth > MAX_JSON_DEPTH:
+        raise FormatError(source, None, f"JSON nested {depth} levels deep, more than the limit of {MAX_JSON_DEPTH}")
+    try:
+        return json.loads(text, parse_constant=_no_constant)
+    except json.JSONDecodeError as e:
+        raise FormatError(source, e.lineno, f"not valid JSON: {e.msg}") from None
+    except ValueError as e:  # NaN, Infinity, or an integer too long to convert
+        raise FormatError(source, None, f"not valid JSON: {e}") from None
+    except RecursionError:
+        raise FormatError(source, None, "JSON nested too deeply") from None
+
+
+def _max_depth(text: str) -> int:
+    """Deepest bracket nesting outside strings (a linear scan: no recursion, no parse)."""
+    if text.count("[") + text.count("{") <= MAX_JSON_DEPTH:
+        return 0
+    depth = deepest = 0
+    in_string = escaped = False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > deepest:
+                deepest = depth
+                if deepest > MAX_JSON_DEPTH:
+                    return deepest
+        elif ch in "]}":
+            depth -= 1
+    return deepest
+
+
+def map_digest(path: str | Path) -> str:
+    """SHA-256 (hex) of a map file, read in blocks."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+            raise FormatError(path, None, "cannot read the map: not a regular file")
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _relative(map_path: str, folder: str | Path) -> str:
+    """``map_path`` relative to ``folder`` when they share a folder below the file system's
+    root (a project folder moved as a whole keeps working), else absolute."""
+    target, base = Path(map_path).resolve(), Path(folder).resolve()
+    try:
+        common = Path(os.path.commonpath([target, base]))
+    except ValueError:  # different drives (Windows)
+        return str(target)
+    if common == Path(common.anchor):
+        return str(target)
+    return Path(os.path.relpath(target, base)).as_posix()
+
+
+def _robot_json(r: RobotPlan) -> dict:
+    data = {"name": r.name, "start": list(r.start), "goal": list(r.goal)}
+    if r.path is not None:
+        data["path"] = [list(c) for c in r.path]
+        data["path_index"] = r.path_index
+    data["schedule"] = [list(c) for c in r.schedule]
+    data["arrival"] = r.arrival
+    return data
+
+
+class _Reader:
+    """Field-by-field reading of a plan document with one clear message per bad field."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, problem: str):
+        raise InvalidPlanError(self.source, None, problem)
+
+    def get(self, data: dict, key: str, where: str = ""):
+        if key not in data:
+            self.fail(f"{where}missing field {key!r}")
+        return data[key]
+
+    def integer(self, value, what: str, low: int = 0) -> int:
+        if type(value) is not int:
+            self.fail(f"{what} must be an integer, got {_shown(value)}")
+        if value < low:
+            self.fail(f"{what} must be at least {low}, got {value}")
+        return value
+
+    def number(self, value, what: str, positive: bool = False) -> float:
+        if type(value) not in (int, float) or not math.isfinite(value):
+            self.fail(f"{what} must be a finite number, got {_shown(value)}")
+        if positive and value <= 0:
+            self.fail(f"{what} must be positive, got {value}")
+        return float(value)
+
+    def numbers(self, value, n: int, what: str, positive: bool = False) -> tuple:
+        if not isinstance(value, list) or len(value) != n:
+            self.fail(f"{what} must be a list of {n} numbers, got {_shown(value)}")
+        return tuple(self.number(v, f"{what}[{k}]", positive) for k, v in enumerate(value))
+
+    def cell(self, value, what: str) -> Cell:
+        if not isinstance(value, list) or len(value) != 3 or any(type(v) is not int for v in value):
+            self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
+        return tuple(value)  # type: ignore[return-value]
+
+    def cells(self, value, what: str) -> list[Cell]:
+        if not isinstance(value, list) or not value:
+            self.fail(f"{what} must be a non-empty list of cells, got {_shown(value)}")
+        if len(value) > MAX_STEPS:
+            self.fail(f"{what} has {len(value)} cells, more than the limit of {MAX_STEPS}")
+        return [self.cell(c, f"{what}[{k}]") for k, c in enumerate(value)]
+
+    def choice(self, value, allowed: tuple, what: str) -> str:
+        if value not in allowed:
+            self.fail(f"unknown {what} {_shown(value)} (expected one of {', '.join(allowed)})")
+        return value
+
+    def robot(self, r, k: int) -> RobotPlan:
+        if not isinstance(r, dict):
+            self.fail(f"robots[{k}] must be an object, got {_shown(r)}")
+        name = self.get(r, "name", f"robots[{k}]: ")
+        if not isinstance(name, str) or not name:
+            self.fail(f"robots[{k}].name must be a non-empty string, got {_shown(name)}")
+        who = f"robot {name[:60]!r}"
+        path = r.get("path")
+        index = r.get("path_index")
+        if (path is None) != (index is None):
+            self.fail(f"{who}: path and path_index come together")
+        return RobotPlan(
+            name,
+            self.cell(self.get(r, "start", f"{who}: "), f"{who}: start"),
+            self.cell(self.get(r, "goal", f"{who}: "), f"{who}: goal"),
+            None if path is None else self.cells(path, f"{who}: path"),
+            None if index is None else self.integer(index, f"{who}: path_index"),
+            self.cells(self.get(r, "schedule", f"{who}: "), f"{who}: schedule"),
+            self.integer(self.get(r, "arrival", f"{who}: "), f"{who}: arrival"),
+        )
+
+    def plan(self, data: dict, folder) -> Plan:
+        robots_data = self.get(data, "robots")
+        if not isinstance(robots_data, list):
+            self.fail(f"robots must be a list, got {_shown(robots_data)}")
+        if len(robots_data) > MAX_ROBOTS:
+            self.fail(f"the plan has {len(robots_data)} robots, more than the limit of {MAX_ROBOTS}")
+        total = sum(len(r.get("schedule") or ()) for r in robots_data if isinstance(r, dict))
+        if total > MAX_PLAN_CELLS:
+            self.fail(f"the schedules hold {total:,} cells, more than the limit of {MAX_PLAN_CELLS:,}")
+        robots = [self.robot(r, k) for k, r in enumerate(robots_data)]
+        names = [r.name for r in robots]
+        if len(set(names)) != len(names):
+            twice = next(n for n in names if names.count(n) > 1)
+            self.fail(f"the robot name {twice[:60]!r} is used twice")
+        collision = self.choice(data.get("collision", "cell"), COLLISION_MODELS, "collision model")
+        envelope = data.get("envelope")
+        if collision == "envelope" and envelope is None:
+            self.fail("an envelope plan needs its envelope [radius_xy, radius_z]")
+        map_name = data.get("map")
+        if map_name is not None and not isinstance(map_name, str):
+            self.fail(f"map must be a file name, got {_shown(map_name)}")
+        if map_name is not None and folder is not None and not Path(map_name).is_absolute():
+            map_name = str((Path(folder) / map_name).resolve())
+        digest = data.get("map_sha256")
+        if digest is not None and (not isinstance(digest, str) or len(digest) != 64):
+            self.fail(f"map_sha256 must be 64 hex digits, got {_shown(digest)}")
+        solver, planner = data.get("solver", {}), data.get("planner", {})
+        if not isinstance(solver, dict) or not isinstance(planner, dict):
+            self.fail("solver and planner must be objects")
+        optional = {k: data.get(k) for k in ("lower_bound_sum", "lower_bound_makespan")}
+        interrupted = data.get("interrupted", False)
+        if not isinstance(interrupted, bool):
+            self.fail(f"interrupted must be true or false, got {_shown(interrupted)}")
+        return Plan(
+            map_name,
+            self.numbers(self.get(data, "cell_size"), 3, "cell_size", positive=True),
+            self.numbers(self.get(data, "origin"), 3, "origin"),
+            collision,
+            self.integer(self.get(data, "makespan"), "makespan"),
+            self.integer(self.get(data, "sum_of_costs"), "sum_of_costs"),
+            self.integer(self.get(data, "lower_bound"), "lower_bound"),
+            robots,
+            solver,
+            self.choice(data.get("objective", "makespan"), OBJECTIVES, "objective"),
+            None if envelope is None else self.numbers(envelope, 2, "envelope", positive=True),
+            *(None if v is None else self.integer(v, k) for k, v in optional.items()),
+            digest,
+            planner,
+            interrupted,
+        )
+
+
+def _shown(value) -> str:
+    text = json.dumps(value) if not isinstance(value, float) else repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."

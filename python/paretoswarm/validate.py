@@ -1,100 +1,415 @@
 """The independent plan validator. It reads only the plan and the world's occupancy and
-shares no code with the planner (no import of the core or the solvers): a plan passes
-only if it is right by this module's own reading of the model.
+shares no code with the planners (no import of the core, the solvers or the collision
+code of the pictures and the simulator): a plan passes only if it is right by this
+module's own reading of the model.
 
-Checks: every path is a chain of free, in-bounds, 6-adjacent cells from start to goal;
-every schedule step stays on the robot's path with an index change of at most 1; no two
-robots share a cell (vertex), exchange cells (swap) or, with ``strict``, enter a cell
-another robot is leaving (following); reported arrivals, makespan, sum of costs and
-lower bound are right.
+What it checks (each problem is one line naming the robot, the time and the cells):
+
+- the header: known collision model and objective, finite positive cell sizes and envelope
+  radii, distinct robot names, the map's SHA-256 when the plan records one;
+- every schedule: makespan + 1 steps, starting at the robot's start and ending at its goal,
+  every cell in bounds and free, every step a wait or a move to one of the 4 (2D) / 6 (3D)
+  face neighbours; robots may revisit cells (plans that step aside do);
+- a fixed-path plan's path: a chain of free neighbouring cells from start to goal, with its
+  path_index among the candidates, and the schedule moving along it one index at a time;
+- arrivals (a robot's arrival is 1 + the last step it is not at its goal), makespan (the
+  last arrival), sum of costs (the sum of arrivals), the lower bounds (they must not exceed
+  the plan's own costs; computed exactly by breadth-first search on small instances);
+- conflicts under the plan's collision model: ``cell`` forbids two robots in one cell
+  (vertex) and two robots exchanging cells (swap); ``strict`` also forbids entering a cell
+  another robot occupied at the step before (following); ``envelope`` forbids two robots
+  closer than the axis-aligned ellipsoid (radius_xy, radius_xy, radius_z) at any moment,
+  the robots of a step moving with one shared profile, so that their displacement is
+  linear within the step (see `paretoswarm.trajectory`).
+
+Everything is vectorized with numpy over robots x steps; the envelope check finds the
+candidate pairs of each step with a spatial hash of the moves' midpoints (buckets as large
+as the envelope plus one move, so only neighbouring buckets can hold a conflict), not by
+looking at all pairs.
 """
 
 from __future__ import annotations
 
+import math
+from collections import deque
+
 import numpy as np
 
+COLLISIONS = ("cell", "strict", "envelope")
+OBJECTIVES = ("makespan", "sum_of_costs")
+#: Shortest distances are computed exactly (one breadth-first search per robot) when
+#: robots x free cells is at most this; above, the bounds are only checked against costs.
+EXACT_BOUND_WORK = 4_000_000
+#: Robot-steps per chunk of the envelope check (bounds its memory).
+ENVELOPE_CHUNK = 200_000
 
-def validate_plan(plan, blocked: np.ndarray) -> list[str]:
+
+def validate_plan(plan, blocked, map_sha256: str | None = None) -> list[str]:
     """Problems found in ``plan`` (a `Plan`) on the occupancy ``blocked[x, y, z]``; empty
-    when the plan is valid."""
-    problems: list[str] = []
+    when the plan is valid. ``map_sha256`` is the digest of the map file the plan is
+    checked against, compared with the plan's own when both are known."""
     blocked = np.asarray(blocked, dtype=bool)
-    horizon = plan.makespan + 1
-    for r in plan.robots:
-        problems += _check_robot(r, blocked, horizon)
+    if blocked.ndim == 2:
+        blocked = blocked[:, :, None]
+    problems = _check_header(plan, map_sha256)
     if problems:
         return problems
-    problems += _check_conflicts(plan.robots, horizon, strict=plan.collision == "strict")
-    arrivals = [r.arrival for r in plan.robots]
-    if plan.robots and plan.makespan != max(arrivals):
-        problems.append(f"makespan {plan.makespan} is not the last arrival {max(arrivals)}")
-    if plan.sum_of_costs != sum(arrivals):
-        problems.append(f"sum_of_costs {plan.sum_of_costs} is not the sum of arrivals {sum(arrivals)}")
-    bound = max((len(r.path) - 1 for r in plan.robots), default=0)
-    if plan.lower_bound != bound:
-        problems.append(f"lower_bound {plan.lower_bound} is not the longest chosen path {bound}")
+    horizon = plan.makespan + 1
+    problems = [p for r in plan.robots for p in _check_shape(r, horizon)]
+    if problems or not plan.robots:
+        return problems + ([] if plan.robots or plan.makespan == 0 else ["a plan without robots has makespan 0"])
+    cells = np.array([r.schedule for r in plan.robots], dtype=np.int64)  # (robots, steps, 3)
+    problems = _check_schedules(plan, cells, blocked)
+    if problems:
+        return problems
+    problems += _check_paths(plan, blocked)
+    problems += _check_costs(plan, cells)
+    ids = _cell_ids(cells, blocked.shape)
+    problems += _vertex_conflicts(plan, ids)
+    problems += _swap_conflicts(plan, ids)
+    if plan.collision == "strict":
+        problems += _following_conflicts(plan, ids)
+    if plan.collision == "envelope" and not problems:
+        problems += _envelope_conflicts(plan, cells)
+    problems += _check_bounds(plan, blocked)
     return problems
 
 
-def _free(blocked, cell) -> bool:
-    if len(cell) != 3 or not all(0 <= c < d for c, d in zip(cell, blocked.shape, strict=True)):
+def _finite_positive(values) -> bool:
+    try:
+        return all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in values)
+    except TypeError:
         return False
-    return not blocked[tuple(cell)]
 
 
-def _check_robot(r, blocked, horizon) -> list[str]:
+def _check_header(plan, map_sha256) -> list[str]:
     out = []
+    if plan.collision not in COLLISIONS:
+        out.append(f"unknown collision model {plan.collision!r} (expected one of {', '.join(COLLISIONS)})")
+    if plan.objective not in OBJECTIVES:
+        out.append(f"unknown objective {plan.objective!r} (expected one of {', '.join(OBJECTIVES)})")
+    if len(plan.cell_size) != 3 or not _finite_positive(plan.cell_size):
+        out.append(f"cell_size {tuple(plan.cell_size)} must be three finite positive numbers")
+    if plan.collision == "envelope" and (plan.envelope is None or not _finite_positive(plan.envelope)):
+        out.append(f"an envelope plan needs two finite positive radii, got {plan.envelope}")
+    names = [r.name for r in plan.robots]
+    if len(set(names)) != len(names):
+        twice = next(n for n in names if names.count(n) > 1)
+        out.append(f"the robot name {twice!r} is used twice")
+    for key in ("makespan", "sum_of_costs", "lower_bound"):
+        value = getattr(plan, key)
+        if type(value) is not int or value < 0:
+            out.append(f"{key} {value!r} must be a non-negative integer")
+    recorded = getattr(plan, "map_sha256", None)
+    if recorded is not None and map_sha256 is not None and recorded != map_sha256:
+        out.append(f"the map is not the plan's: its SHA-256 is {map_sha256[:12]}..., the plan's {recorded[:12]}...")
+    return out
+
+
+def _is_cell(c) -> bool:
+    return isinstance(c, tuple | list) and len(c) == 3 and all(type(v) is int for v in c)
+
+
+def _check_shape(r, horizon) -> list[str]:
     who = f"robot {r.name!r}"
-    if not r.path or tuple(r.path[0]) != tuple(r.start) or tuple(r.path[-1]) != tuple(r.goal):
-        return [f"{who}: its path does not run from its start to its goal"]
-    for k, cell in enumerate(r.path):
-        if not _free(blocked, cell):
-            out.append(f"{who}: path cell {k} {tuple(cell)} is out of bounds or blocked")
-        if k and sum(abs(a - b) for a, b in zip(cell, r.path[k - 1], strict=False)) != 1:
-            out.append(f"{who}: path cells {k - 1} and {k} are not neighbours")
-    if len(set(map(tuple, r.path))) != len(r.path):
-        out.append(f"{who}: its path visits a cell twice")
+    if not _is_cell(r.start) or not _is_cell(r.goal):
+        return [f"{who}: start and goal must be cells of 3 integers"]
+    if not isinstance(r.schedule, list | tuple) or not all(_is_cell(c) for c in r.schedule):
+        return [f"{who}: its schedule must be a list of cells of 3 integers"]
     if len(r.schedule) != horizon:
-        out.append(f"{who}: schedule has {len(r.schedule)} steps, expected makespan + 1 = {horizon}")
+        return [f"{who}: schedule has {len(r.schedule)} steps, expected makespan + 1 = {horizon}"]
+    if type(r.arrival) is not int:
+        return [f"{who}: arrival {r.arrival!r} must be an integer"]
+    return []
+
+
+def _check_schedules(plan, cells, blocked) -> list[str]:
+    """Bounds, obstacles, start, goal and the step rule, all robots at once."""
+    out = []
+    names = [r.name for r in plan.robots]
+    dims = np.array(blocked.shape)
+    outside = ((cells < 0) | (cells >= dims)).any(axis=2)
+    for i, t in _first_per_robot(outside):
+        out.append(f"robot {names[i]!r}: at t={t} cell {tuple(cells[i, t])} is outside the map {tuple(dims)}")
     if out:
         return out
-    position = {tuple(c): k for k, c in enumerate(r.path)}
-    index = 0
-    for t, cell in enumerate(r.schedule):
-        k = position.get(tuple(cell))
-        if k is None or abs(k - index) > 1 or (t == 0 and k != 0):
-            out.append(f"{who}: at t={t} cell {tuple(cell)} is not on its path next to index {index}")
-            return out
-        index = k
-    if index != len(r.path) - 1:
-        out.append(f"{who}: does not end at its goal")
-    last_away = max((t for t, c in enumerate(r.schedule) if tuple(c) != tuple(r.goal)), default=-1)
-    if r.arrival != last_away + 1:
-        out.append(f"{who}: reported arrival {r.arrival}, but it stays at its goal from t={last_away + 1}")
+    hit = blocked[cells[..., 0], cells[..., 1], cells[..., 2]]
+    for i, t in _first_per_robot(hit):
+        out.append(f"robot {names[i]!r}: at t={t} cell {tuple(cells[i, t])} is inside an obstacle")
+    starts = np.array([r.start for r in plan.robots])
+    goals = np.array([r.goal for r in plan.robots])
+    for i in np.flatnonzero((cells[:, 0] != starts).any(axis=1)):
+        out.append(f"robot {names[i]!r}: its schedule starts at {tuple(cells[i, 0])}, not at its start {plan.robots[i].start}")
+    for i in np.flatnonzero((cells[:, -1] != goals).any(axis=1)):
+        out.append(f"robot {names[i]!r}: does not end at its goal {plan.robots[i].goal} but at {tuple(cells[i, -1])}")
+    if cells.shape[1] > 1:
+        jump = np.abs(np.diff(cells, axis=1)).sum(axis=2) > 1
+        for i, t in _first_per_robot(jump):
+            out.append(
+                f"robot {names[i]!r}: at t={t}->{t + 1} it moves from {tuple(cells[i, t])} to {tuple(cells[i, t + 1])}, "
+                "not a wait or a step to a neighbouring cell"
+            )
     return out
 
 
-def _check_conflicts(robots, horizon, strict: bool) -> list[str]:
+def _first_per_robot(mask: np.ndarray):
+    """(robot, first step) of every robot with a True in its row of ``mask``."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    return [(int(i), int(np.argmax(mask[i]))) for i in rows]
+
+
+def _check_paths(plan, blocked) -> list[str]:
+    """The fixed-path part of a plan: path chain, path_index range, schedule along the path."""
     out = []
-    for t in range(horizon):
-        occupied: dict[tuple, str] = {}
-        for r in robots:
-            cell = tuple(r.schedule[t])
-            if cell in occupied:
-                out.append(f"t={t}: {occupied[cell]!r} and {r.name!r} are both in {cell}")
-            occupied[cell] = r.name
-        if t == 0:
+    candidates = plan.solver.get("paths_per_robot") if isinstance(plan.solver, dict) else None
+    for r in plan.robots:
+        if r.path is None:
             continue
-        before = {tuple(r.schedule[t - 1]): r for r in robots}
-        for r in robots:
-            src, dst = tuple(r.schedule[t - 1]), tuple(r.schedule[t])
-            other = before.get(dst)
-            if src == dst or other is None or other is r:
-                continue
-            other_dst = tuple(other.schedule[t])
-            if other_dst == src:
-                if r.name < other.name:
-                    out.append(f"t={t - 1}->{t}: {r.name!r} and {other.name!r} swap cells {src} and {dst}")
-            elif strict and other_dst != dst:
-                out.append(f"t={t - 1}->{t}: {r.name!r} enters {dst} while {other.name!r} leaves it (strict)")
+        who = f"robot {r.name!r}"
+        path = [tuple(c) for c in r.path]
+        if type(r.path_index) is not int or r.path_index < 0:
+            out.append(f"{who}: path_index {r.path_index!r} must be a non-negative integer")
+        elif type(candidates) is int and r.path_index >= candidates:
+            out.append(f"{who}: path_index {r.path_index} is beyond the {candidates} candidate paths")
+        if not path or path[0] != tuple(r.start) or path[-1] != tuple(r.goal):
+            out.append(f"{who}: its path does not run from its start to its goal")
+            continue
+        bad = [k for k, c in enumerate(path) if not _free(blocked, c)]
+        if bad:
+            out.append(f"{who}: path cell {bad[0]} {path[bad[0]]} is out of bounds or blocked")
+            continue
+        steps = [k for k in range(1, len(path)) if sum(abs(a - b) for a, b in zip(path[k], path[k - 1])) != 1]
+        if steps:
+            out.append(f"{who}: path cells {steps[0] - 1} and {steps[0]} are not neighbours")
+            continue
+        if len(set(path)) != len(path):
+            out.append(f"{who}: its path visits a cell twice")
+            continue
+        position = {c: k for k, c in enumerate(path)}
+        index = 0
+        for t, cell in enumerate(r.schedule):
+            k = position.get(tuple(cell))
+            if k is None or abs(k - index) > 1:
+                out.append(f"{who}: at t={t} cell {tuple(cell)} is not on its path next to index {index}")
+                break
+            index = k
     return out
+
+
+def _free(blocked, cell) -> bool:
+    return all(0 <= c < d for c, d in zip(cell, blocked.shape)) and not blocked[tuple(cell)]
+
+
+def _arrivals(plan, cells) -> np.ndarray:
+    goals = np.array([r.goal for r in plan.robots])
+    away = (cells != goals[:, None, :]).any(axis=2)  # (robots, steps)
+    last = away.shape[1] - 1 - np.argmax(away[:, ::-1], axis=1)
+    return np.where(away.any(axis=1), last + 1, 0)
+
+
+def _check_costs(plan, cells) -> list[str]:
+    out = []
+    arrivals = _arrivals(plan, cells)
+    for r, a in zip(plan.robots, arrivals):
+        if r.arrival != a:
+            out.append(f"robot {r.name!r}: reported arrival {r.arrival}, but it stays at its goal from t={a}")
+    if plan.makespan != int(arrivals.max()):
+        out.append(f"makespan {plan.makespan} is not the last arrival {int(arrivals.max())}")
+    if plan.sum_of_costs != int(arrivals.sum()):
+        out.append(f"sum_of_costs {plan.sum_of_costs} is not the sum of arrivals {int(arrivals.sum())}")
+    return out
+
+
+def _cell_ids(cells, shape) -> np.ndarray:
+    nx, ny, _ = shape
+    return cells[..., 0] + nx * (cells[..., 1] + ny * cells[..., 2])
+
+
+def _vertex_conflicts(plan, ids) -> list[str]:
+    n, steps = ids.shape
+    order = np.argsort(ids, axis=0, kind="stable")
+    ranked = np.take_along_axis(ids, order, axis=0)
+    same = ranked[1:] == ranked[:-1]  # (n-1, steps)
+    out = []
+    for k, t in zip(*np.nonzero(same)):
+        a, b = plan.robots[order[k, t]], plan.robots[order[k + 1, t]]
+        out.append(f"t={t}: {a.name!r} and {b.name!r} are both in {tuple(a.schedule[t])}")
+    return sorted(out, key=_time_of)[:100]
+
+
+def _time_of(message: str) -> int:
+    return int(message.split(":")[0][2:].split("->")[0])
+
+
+def _swap_conflicts(plan, ids) -> list[str]:
+    if ids.shape[1] < 2:
+        return []
+    src, dst = ids[:, :-1], ids[:, 1:]
+    robot, t = np.nonzero(src != dst)
+    if robot.size == 0:
+        return []
+    a, b = src[robot, t], dst[robot, t]
+    low, high = np.minimum(a, b), np.maximum(a, b)
+    order = np.lexsort((high, low, t))
+    same = (t[order][1:] == t[order][:-1]) & (low[order][1:] == low[order][:-1]) & (high[order][1:] == high[order][:-1])
+    out = []
+    for k in np.flatnonzero(same)[:100]:
+        i, j = robot[order[k]], robot[order[k + 1]]
+        step = int(t[order[k]])
+        ri, rj = plan.robots[i], plan.robots[j]
+        out.append(
+            f"t={step}->{step + 1}: {ri.name!r} and {rj.name!r} swap cells "
+            f"{tuple(ri.schedule[step])} and {tuple(ri.schedule[step + 1])}"
+        )
+    return out
+
+
+def _following_conflicts(plan, ids) -> list[str]:
+    """``strict``: a robot enters a cell that another robot occupied at the step before."""
+    if ids.shape[1] < 2:
+        return []
+    n, steps = ids.shape
+    span = int(ids.max()) + 1
+    t_grid = np.arange(steps - 1)[None, :]
+    before = (t_grid * span + ids[:, :-1]).ravel()  # key of (step, cell) occupied at step t
+    order = np.argsort(before)
+    sorted_before = before[order]
+    robot, t = np.nonzero(ids[:, :-1] != ids[:, 1:])
+    entered = t * span + ids[robot, t + 1]
+    pos = np.searchsorted(sorted_before, entered)
+    pos = np.minimum(pos, sorted_before.size - 1)
+    hit = sorted_before[pos] == entered
+    out = []
+    for k in np.flatnonzero(hit)[:100]:
+        i = int(robot[k])
+        j = int(order[pos[k]] // (steps - 1))
+        step = int(t[k])
+        ri, rj = plan.robots[i], plan.robots[j]
+        out.append(
+            f"t={step}->{step + 1}: {ri.name!r} enters {tuple(ri.schedule[step + 1])} "
+            f"while {rj.name!r} leaves it (strict)"
+        )
+    return out
+
+
+# The 13 neighbouring bucket offsets with (dx, dy, dz) > (0, 0, 0): with the bucket itself
+# they visit every unordered pair of neighbouring buckets once.
+_HALF = [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1) if (dx, dy, dz) > (0, 0, 0)]
+
+
+def _envelope_conflicts(plan, cells) -> list[str]:
+    """Pairs whose scaled distance (metres / radii) drops below 1 in some step."""
+    rxy, rz = plan.envelope
+    scale = np.asarray(plan.cell_size, dtype=float) / np.array([rxy, rxy, rz])
+    q = cells.astype(float) * scale  # (robots, steps, 3): the ellipsoid is the unit ball here
+    if q.shape[1] == 1:
+        q = np.concatenate([q, q], axis=1)
+    n, steps = q.shape[0], q.shape[1] - 1
+    reach = 1.0 + float(np.linalg.norm(np.diff(q, axis=1), axis=2).max(initial=0.0))
+    chunk = max(1, ENVELOPE_CHUNK // n)
+    out: list[str] = []
+    for first in range(0, steps, chunk):
+        last = min(steps, first + chunk)
+        out += _envelope_chunk(plan, q[:, first : last + 1], first, reach)
+        if len(out) >= 100:
+            break
+    return out[:100]
+
+
+def _envelope_chunk(plan, q, first: int, reach: float) -> list[str]:
+    n, steps = q.shape[0], q.shape[1] - 1
+    p0 = q[:, :-1].reshape(-1, 3)  # item = robot * steps + t
+    p1 = q[:, 1:].reshape(-1, 3)
+    mid = (p0 + p1) / 2
+    # Two moves can come within 1 only if their midpoints are within 1 + half of each
+    # move's length <= reach: with buckets of side reach, only neighbouring buckets.
+    bucket = np.floor(mid / reach).astype(np.int64)
+    bucket -= bucket.min(axis=0) - 1  # >= 1, so a neighbour is >= 0
+    size = bucket.max(axis=0) + 2
+    t = np.tile(np.arange(steps), n)
+    key = ((t * size[0] + bucket[:, 0]) * size[1] + bucket[:, 1]) * size[2] + bucket[:, 2]
+    order = np.argsort(key, kind="stable")
+    ranked = key[order]
+    found_a, found_b = [], []
+    for offset in [(0, 0, 0), *_HALF]:
+        code = (offset[0] * size[1] + offset[1]) * size[2] + offset[2]
+        lo = np.searchsorted(ranked, ranked + code, "left")
+        hi = np.searchsorted(ranked, ranked + code, "right")
+        if code == 0:
+            lo = np.arange(ranked.size) + 1  # later members of the same bucket only
+        count = np.maximum(hi - lo, 0)
+        total = int(count.sum())
+        if total == 0:
+            continue
+        a = np.repeat(np.arange(ranked.size), count)
+        start = np.repeat(lo - np.cumsum(count) + count, count)
+        b = start + np.arange(total)
+        found_a.append(order[a])
+        found_b.append(order[b])
+    if not found_a:
+        return []
+    a, b = np.concatenate(found_a), np.concatenate(found_b)
+    d0 = p0[a] - p0[b]
+    dd = (p1[a] - p1[b]) - d0
+    denom = (dd * dd).sum(axis=1)
+    s = np.clip(-(d0 * dd).sum(axis=1) / np.where(denom > 0, denom, 1.0), 0.0, 1.0)
+    closest = d0 + s[:, None] * dd
+    clearance = (closest * closest).sum(axis=1)
+    bad = np.flatnonzero(clearance < 1.0 - 1e-9)
+    bad = bad[np.argsort(a[bad] % steps, kind="stable")]
+    out = []
+    for k in bad[:100]:
+        i, j, step = int(a[k] // steps), int(b[k] // steps), int(a[k] % steps) + first
+        ri, rj = plan.robots[i], plan.robots[j]
+        out.append(
+            f"t={step}->{step + 1}: {ri.name!r} and {rj.name!r} come inside the envelope "
+            f"(clearance {clearance[k]:.3f} < 1)"
+        )
+    return out
+
+
+def _check_bounds(plan, blocked) -> list[str]:
+    out = []
+    if plan.robots and all(r.path is not None for r in plan.robots):
+        seed_bound = max(len(r.path) - 1 for r in plan.robots)
+        if plan.lower_bound != seed_bound:
+            out.append(f"lower_bound {plan.lower_bound} is not the longest chosen path {seed_bound}")
+    elif plan.lower_bound > plan.makespan:
+        out.append(f"lower_bound {plan.lower_bound} exceeds the makespan {plan.makespan}")
+    total = getattr(plan, "lower_bound_sum", None)
+    longest = getattr(plan, "lower_bound_makespan", None)
+    if total is None and longest is None:
+        return out
+    if total is not None and total > plan.sum_of_costs:
+        out.append(f"lower_bound_sum {total} exceeds the sum of costs {plan.sum_of_costs}")
+    if longest is not None and longest > plan.makespan:
+        out.append(f"lower_bound_makespan {longest} exceeds the makespan {plan.makespan}")
+    if len(plan.robots) * int((~blocked).sum()) > EXACT_BOUND_WORK:
+        return out
+    distances = [_distance(blocked, tuple(r.start), tuple(r.goal)) for r in plan.robots]
+    if total is not None and total != sum(distances):
+        out.append(f"lower_bound_sum {total} is not the sum of shortest distances {sum(distances)}")
+    if longest is not None and longest != max(distances):
+        out.append(f"lower_bound_makespan {longest} is not the longest shortest distance {max(distances)}")
+    return out
+
+
+def _distance(blocked, start, goal) -> int:
+    """Breadth-first search on the 4/6-connected free cells (the validator's own)."""
+    if start == goal:
+        return 0
+    seen = {start}
+    frontier = deque([(start, 0)])
+    shape = blocked.shape
+    while frontier:
+        (x, y, z), d = frontier.popleft()
+        for n in ((x + 1, y, z), (x - 1, y, z), (x, y + 1, z), (x, y - 1, z), (x, y, z + 1), (x, y, z - 1)):
+            if n in seen or not (0 <= n[0] < shape[0] and 0 <= n[1] < shape[1] and 0 <= n[2] < shape[2]):
+                continue
+            if blocked[n]:
+                continue
+            if n == goal:
+                return d + 1
+            seen.add(n)
+            frontier.append((n, d + 1))
+    return -1
