@@ -139,15 +139,17 @@ def _check_schedules(plan, cells, blocked) -> list[str]:
     starts = np.array([r.start for r in plan.robots])
     goals = np.array([r.goal for r in plan.robots])
     for i in np.flatnonzero((cells[:, 0] != starts).any(axis=1)):
-        out.append(f"robot {names[i]!r}: its schedule starts at {tuple(cells[i, 0])}, not at its start {plan.robots[i].start}")
+        out.append(
+            f"robot {names[i]!r}: its schedule starts at {tuple(cells[i, 0])}, not at its start {plan.robots[i].start}"
+        )
     for i in np.flatnonzero((cells[:, -1] != goals).any(axis=1)):
         out.append(f"robot {names[i]!r}: does not end at its goal {plan.robots[i].goal} but at {tuple(cells[i, -1])}")
     if cells.shape[1] > 1:
         jump = np.abs(np.diff(cells, axis=1)).sum(axis=2) > 1
         for i, t in _first_per_robot(jump):
             out.append(
-                f"robot {names[i]!r}: at t={t}->{t + 1} it moves from {tuple(cells[i, t])} to {tuple(cells[i, t + 1])}, "
-                "not a wait or a step to a neighbouring cell"
+                f"robot {names[i]!r}: at t={t}->{t + 1} it moves from {tuple(cells[i, t])} "
+                f"to {tuple(cells[i, t + 1])}, not a wait or a step to a neighbouring cell"
             )
     return out
 
@@ -178,7 +180,7 @@ def _check_paths(plan, blocked) -> list[str]:
         if bad:
             out.append(f"{who}: path cell {bad[0]} {path[bad[0]]} is out of bounds or blocked")
             continue
-        steps = [k for k in range(1, len(path)) if sum(abs(a - b) for a, b in zip(path[k], path[k - 1])) != 1]
+        steps = [k for k in range(1, len(path)) if sum(abs(a - b) for a, b in zip(path[k], path[k - 1], strict=False)) != 1]
         if steps:
             out.append(f"{who}: path cells {steps[0] - 1} and {steps[0]} are not neighbours")
             continue
@@ -197,7 +199,7 @@ def _check_paths(plan, blocked) -> list[str]:
 
 
 def _free(blocked, cell) -> bool:
-    return all(0 <= c < d for c, d in zip(cell, blocked.shape)) and not blocked[tuple(cell)]
+    return all(0 <= c < d for c, d in zip(cell, blocked.shape, strict=False)) and not blocked[tuple(cell)]
 
 
 def _arrivals(plan, cells) -> np.ndarray:
@@ -210,7 +212,7 @@ def _arrivals(plan, cells) -> np.ndarray:
 def _check_costs(plan, cells) -> list[str]:
     out = []
     arrivals = _arrivals(plan, cells)
-    for r, a in zip(plan.robots, arrivals):
+    for r, a in zip(plan.robots, arrivals, strict=False):
         if r.arrival != a:
             out.append(f"robot {r.name!r}: reported arrival {r.arrival}, but it stays at its goal from t={a}")
     if plan.makespan != int(arrivals.max()):
@@ -231,14 +233,12 @@ def _vertex_conflicts(plan, ids) -> list[str]:
     ranked = np.take_along_axis(ids, order, axis=0)
     same = ranked[1:] == ranked[:-1]  # (n-1, steps)
     out = []
-    for k, t in zip(*np.nonzero(same)):
+    conflict_k, conflict_t = np.nonzero(same)
+    first = np.argsort(conflict_t, kind="stable")[:100]
+    for k, t in zip(conflict_k[first], conflict_t[first], strict=True):
         a, b = plan.robots[order[k, t]], plan.robots[order[k + 1, t]]
         out.append(f"t={t}: {a.name!r} and {b.name!r} are both in {tuple(a.schedule[t])}")
-    return sorted(out, key=_time_of)[:100]
-
-
-def _time_of(message: str) -> int:
-    return int(message.split(":")[0][2:].split("->")[0])
+    return out
 
 
 def _swap_conflicts(plan, ids) -> list[str]:

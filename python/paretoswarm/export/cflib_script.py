@@ -14,6 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InvalidInputError
+from ..output import atomic_write, file_names
 from ..plan import Plan
 from ..trajectory import Limits, Trajectories, time_parametrize
 from .crazyswarm2 import write_crazyswarm2
@@ -37,8 +38,8 @@ def write_cflib(plan: Plan, out: Path, limits: Limits | None = None) -> list[Pat
     traj = time_parametrize(plan, limits)
     written = [p for p in write_crazyswarm2(plan, out, limits) if p.parent.name == "trajectories"]
     uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(traj.names)}
-    script = out / "fly_cflib.py"
-    script.write_text(FLY_CFLIB.format(uris=uris, duration=traj.duration), encoding="utf-8")
+    files = file_names(traj.names, ".csv")  # the names write_crazyswarm2 gave the files
+    script = atomic_write(out / "fly_cflib.py", FLY_CFLIB.format(uris=uris, duration=traj.duration, files=files))
     return [*written, script]
 
 
@@ -58,11 +59,12 @@ from cflib.crazyflie.swarm import CachedCfFactory, Swarm
 URIS = {uris!r}
 DURATION = {duration!r}  # seconds
 HERE = Path(__file__).parent
+FILES = {files!r}  # robot name -> its trajectory file in trajectories/
 NAME_OF = {{uri: name for name, uri in URIS.items()}}
 
 
 def pieces(name):
-    rows = np.loadtxt(HERE / "trajectories" / f"{{name}}.csv", delimiter=",", skiprows=1, ndmin=2)
+    rows = np.loadtxt(HERE / "trajectories" / FILES[name], delimiter=",", skiprows=1, ndmin=2)
     return [Poly4D(float(r[0]), *(Poly4D.Poly(list(map(float, r[1 + 8 * k : 9 + 8 * k]))) for k in range(4)))
             for r in rows]
 

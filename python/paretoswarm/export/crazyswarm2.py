@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..output import atomic_path, atomic_write, file_names, inside
 from ..plan import Plan
 from ..trajectory import Limits, Trajectories, time_parametrize
 
@@ -38,16 +39,16 @@ def write_crazyswarm2(plan: Plan, out: Path, limits: Limits | None = None) -> li
     """``trajectories/<robot>.csv``, ``crazyflies.yaml`` and ``fly.py`` under ``out``."""
     traj = time_parametrize(plan, limits)
     folder = out / "trajectories"
-    folder.mkdir(parents=True, exist_ok=True)
+    folder.mkdir(exist_ok=True)
+    files = file_names(traj.names, ".csv")  # a robot name is never a path as it is
     written = []
     for name in traj.names:
-        path = folder / f"{name}.csv"
-        np.savetxt(path, trajectory_rows(traj, name), delimiter=",", header=CSV_HEADER, comments="", fmt="%.10g")
+        path = inside(folder, files[name])
+        with atomic_path(path) as tmp:
+            np.savetxt(tmp, trajectory_rows(traj, name), delimiter=",", header=CSV_HEADER, comments="", fmt="%.10g")
         written.append(path)
-    config = out / "crazyflies.yaml"
-    config.write_text(yaml.safe_dump(crazyflies_config(traj), sort_keys=False), encoding="utf-8")
-    script = out / "fly.py"
-    script.write_text(FLY_PY.format(duration=traj.duration), encoding="utf-8")
+    config = atomic_write(out / "crazyflies.yaml", yaml.safe_dump(crazyflies_config(traj), sort_keys=False))
+    script = atomic_write(out / "fly.py", FLY_PY.format(duration=traj.duration, files=files))
     return [*written, config, script]
 
 
@@ -100,6 +101,7 @@ from crazyflie_py.uav_trajectory import Trajectory
 
 DURATION = {duration!r}  # seconds, the plan's makespan in time
 HERE = Path(__file__).parent
+FILES = {files!r}  # robot name -> its trajectory file in trajectories/
 
 
 def main():
@@ -109,7 +111,7 @@ def main():
     starts = {{}}
     for name, cf in allcfs.crazyfliesByName.items():
         traj = Trajectory()
-        traj.loadcsv(HERE / "trajectories" / f"{{name}}.csv")
+        traj.loadcsv(HERE / "trajectories" / FILES[name])
         cf.uploadTrajectory(0, 0, traj)
         starts[name] = traj.eval(0.0).pos
     for name, cf in allcfs.crazyfliesByName.items():

@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..formats import load_map
 from ..formats.thesis_map import without_ring
+from ..output import atomic_path
 from ..plan import Plan
 
 Box = tuple[tuple[int, int, int], tuple[int, int, int]]  # first and last cell, inclusive
@@ -100,5 +101,6 @@ def write_gazebo(plan: Plan, out: Path) -> list[Path]:
     tree = ET.ElementTree(world_sdf(plan, blocked))
     ET.indent(tree)
     path = out / "world.sdf"
-    tree.write(path, encoding="unicode", xml_declaration=True)
+    with atomic_path(path) as tmp:
+        tree.write(tmp, encoding="unicode", xml_declaration=True)
     return [path]

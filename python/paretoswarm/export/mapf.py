@@ -16,6 +16,7 @@ from pathlib import Path
 import yaml
 
 from ..errors import InvalidInputError
+from ..output import atomic_write
 from ..plan import Plan
 
 
@@ -44,8 +45,7 @@ def write_lacam(plan: Plan, out: Path) -> list[Path]:
     ]
     for t in range(plan.makespan + 1):
         lines.append(f"{t}:" + "".join(f"({s[t][0]},{s[t][1]})," for s in cells))
-    path = out / "solution.txt"
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    path = atomic_write(out / "solution.txt", "\n".join(lines) + "\n")
     return [path]
 
 
@@ -63,6 +63,5 @@ def write_libmrp(plan: Plan, out: Path) -> list[Path]:
             states.append(state)
         schedule[r.name] = states
     data = {"statistics": {"cost": plan.sum_of_costs, "makespan": plan.makespan}, "schedule": schedule}
-    path = out / "schedule.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    path = atomic_write(out / "schedule.yaml", yaml.safe_dump(data, sort_keys=False))
     return [path]

@@ -7,12 +7,12 @@ installation needed.
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..output import atomic_dir
 from ..plan import Plan
 from ..trajectory import Limits, time_parametrize
 
@@ -43,11 +43,9 @@ def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: floa
 
     traj = time_parametrize(plan, limits)
     bag = out / "rosbag"
-    if bag.exists():
-        shutil.rmtree(bag)
     times = np.arange(0.0, traj.duration + 1e-9, 1.0 / rate)
     positions = traj.positions(times)
-    with Writer(bag, version=9) as writer:
+    with atomic_dir(bag) as work, Writer(work, version=9) as writer:
         for r, name in enumerate(traj.names):
             poses = writer.add_connection(f"/{name}/pose", pose_type.__msgtype__, typestore=store)
             goals = writer.add_connection(f"/{name}/goal", pose_type.__msgtype__, typestore=store)

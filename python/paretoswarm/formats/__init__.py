@@ -8,9 +8,9 @@ from pathlib import Path
 from ..errors import FormatError
 from ..limits import MAX_MAP_BYTES
 from ..world import World
+from ._text import read_bytes
 from .movingai import read_movingai_map, read_movingai_scen, write_movingai_map
 from .thesis_map import read_thesis_map, write_thesis_map
-from ._text import read_bytes
 from .voxel3d import read_3dmap, read_3dscen, write_3dmap
 
 __all__ = [

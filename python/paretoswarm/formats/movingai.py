@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
+from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
 from ..output import atomic_write
 from ..world import World
-from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
 from ._text import parse_float, parse_int, read_lines
 
 PASSABLE = frozenset(".GS")

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
-from ..world import World
 from ..limits import MAX_MAP_CELLS
 from ..output import atomic_write
+from ..world import World
 from ._text import read_lines
 
 

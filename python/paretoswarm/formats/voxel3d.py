@@ -15,9 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
-from ..world import World
 from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
 from ..output import atomic_write
+from ..world import World
 from ._text import parse_float, parse_int, read_lines
 
 
@@ -33,7 +33,9 @@ def read_3dmap(path: str | Path) -> World:
     if min(dims) <= 0:
         raise FormatError(path, 1, f"voxel dimensions must be positive, got {dims}")
     if dims[0] * dims[1] * dims[2] > MAX_MAP_CELLS:
-        raise FormatError(path, 1, f"a {dims[0]}x{dims[1]}x{dims[2]} map has more than the limit of {MAX_MAP_CELLS:,} cells")
+        raise FormatError(
+            path, 1, f"a {dims[0]}x{dims[1]}x{dims[2]} map has more than the limit of {MAX_MAP_CELLS:,} cells"
+        )
     blocked = np.zeros(dims, dtype=bool)
     for line_no, raw in enumerate(lines[1:], start=2):
         parts = raw.split()
