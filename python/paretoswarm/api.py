@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import errors
+from .output import atomic_write
 from .plan import Plan, RobotPlan
 from .safety import Envelope, intrusions
 from .scenario import Scenario
@@ -51,8 +52,9 @@ class CandidatePaths:
             ],
         }
 
-    def save(self, path: str | Path) -> None:
-        Path(path).write_text(json.dumps(self.to_json(), indent=1) + "\n", encoding="utf-8")
+    def save(self, path: str | Path) -> Path:
+        """Write the paths atomically (the old file survives any failure)."""
+        return atomic_write(path, json.dumps(self.to_json(), indent=1, allow_nan=False) + "\n")
 
 
 def candidate_paths(

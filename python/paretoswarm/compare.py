@@ -25,6 +25,7 @@ from . import errors
 from .api import candidate_paths
 from .api import plan as make_plan
 from .force import simulate_force
+from .output import atomic_path
 from .safety import Envelope
 from .scenario import PlannerOptions, Robot, Scenario, check_robots
 from .sim import simulate
@@ -124,7 +125,7 @@ def summary(runs: list[Run]) -> list[dict]:
 
 def write_csv(rows: list[dict], path: str | Path) -> Path:
     path = Path(path)
-    with path.open("w", newline="") as f:
+    with atomic_path(path) as tmp, tmp.open("w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
@@ -154,6 +155,7 @@ def plot_summary(rows: list[dict], path: str | Path) -> Path:
         ax.set_title(title)
     axes[0].legend()
     path = Path(path)
-    fig.savefig(path, bbox_inches="tight")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, bbox_inches="tight")
     plt.close(fig)
     return path

@@ -180,7 +180,7 @@ def _check_paths(plan, blocked) -> list[str]:
         if bad:
             out.append(f"{who}: path cell {bad[0]} {path[bad[0]]} is out of bounds or blocked")
             continue
-        steps = [k for k in range(1, len(path)) if sum(abs(a - b) for a, b in zip(path[k], path[k - 1], strict=False)) != 1]
+        steps = [k for k in range(1, len(path)) if _l1(path[k], path[k - 1]) != 1]
         if steps:
             out.append(f"{who}: path cells {steps[0] - 1} and {steps[0]} are not neighbours")
             continue
@@ -196,6 +196,10 @@ def _check_paths(plan, blocked) -> list[str]:
                 break
             index = k
     return out
+
+
+def _l1(a, b) -> int:
+    return sum(abs(u - v) for u, v in zip(a, b, strict=True))
 
 
 def _free(blocked, cell) -> bool:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..output import atomic_path
 from ..plan import Plan
 from .backend import pyplot
 
@@ -74,8 +75,8 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
     )
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:  # the folder must exist: one rule for every output
+        fig.savefig(tmp, bbox_inches="tight")
     plt.close(fig)
     return out
 
@@ -118,7 +119,7 @@ def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, siz
     )
     ax.legend(loc="upper left", fontsize=8)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:  # the folder must exist: one rule for every output
+        fig.savefig(tmp, bbox_inches="tight")
     plt.close(fig)
     return out, notes

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..formats.thesis_map import without_ring
+from ..output import atomic_path
 from .backend import pyplot
 
 MAX_PANELS = 4
@@ -44,7 +45,7 @@ def plot_candidate_paths(found, out: str | Path) -> tuple[Path, list[str]]:
         if flat:
             ax.set_aspect("equal")
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:  # the folder must exist: one rule for every output
+        fig.savefig(tmp, bbox_inches="tight")
     plt.close(fig)
     return out, notes

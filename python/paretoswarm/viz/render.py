@@ -18,6 +18,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..formats.thesis_map import without_ring
+from ..output import atomic_path
 from ..plan import Plan
 from ..trajectory import time_parametrize
 from .backend import pyplot
@@ -146,11 +147,11 @@ def render_positions(
         if progress:
             progress(f + 1, count)
     plt.close(fig)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    if kind == ".gif":
-        images[0].save(out, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
-    else:
-        _write_mp4(out, images, fps)
+    with atomic_path(out) as tmp:  # the folder must exist: one rule for every output
+        if kind == ".gif":
+            images[0].save(tmp, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+        else:
+            _write_mp4(tmp, images, fps)
     return RenderReport(out, count, images[0].size, notes)
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..formats.thesis_map import without_ring
+from ..output import atomic_write
 from ..plan import Plan
 
 MAX_OBSTACLES = 6000
@@ -162,6 +163,5 @@ def write_viewer(plan: Plan, blocked: np.ndarray, out: str | Path) -> Path:
         positions=json.dumps(np.round(pos, 4).tolist()),
         names=json.dumps([r.name for r in plan.robots]),
     )
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(page, encoding="utf-8")
+    atomic_write(out, page)  # the folder must exist: one rule for every output
     return out
