@@ -17,9 +17,14 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from .errors import FormatError, InvalidInputError, NoSolutionError
 from .formats import load_map, read_3dscen, read_movingai_scen
+from .formats._text import read_text
+from .limits import MAX_ROBOTS, MAX_SCENARIO_BYTES, MAX_TIME_LIMIT
 from .world import THESIS_Z_RANGE, Cell, World
 
-Coordinate = Annotated[list[float], Field(min_length=2, max_length=3)]
+#: A number in a scenario: an int or a float written as a number (not "1", not true),
+#: finite (not .nan, not .inf).
+Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Coordinate = Annotated[list[Number], Field(min_length=2, max_length=3)]
 
 
 class RobotSpec(BaseModel):
@@ -27,7 +32,7 @@ class RobotSpec(BaseModel):
     two values mean z = 0)."""
 
     model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1)
+    name: str = Field(min_length=1, max_length=200)
     start: Coordinate
     goal: Coordinate
 
@@ -37,10 +42,14 @@ class PlannerOptions(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     paths: int = Field(4, ge=1, le=64, description="candidate paths per robot (m in seed §3.5)")
-    penalty: float = Field(2.0, ge=0, description="extra cost per earlier path through a cell (p in seed §3.2)")
+    penalty: float = Field(
+        2.0, ge=0, allow_inf_nan=False, description="extra cost per earlier path through a cell (p in seed §3.2)"
+    )
     heuristic: Literal["l1", "l2"] = Field("l1", description="A* heuristic: l1 (Manhattan) or l2 (Euclidean)")
     solver: Literal["auto", "exact", "lg", "lg2", "pp"] = Field("auto", description="coordination solver")
-    time_limit: float = Field(60.0, gt=0, description="seconds before the planner gives up")
+    time_limit: float = Field(
+        60.0, gt=0, le=MAX_TIME_LIMIT, allow_inf_nan=False, description="seconds before the planner gives up"
+    )
 
 
 class CollisionOptions(BaseModel):
@@ -49,8 +58,8 @@ class CollisionOptions(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
     model: Literal["cell", "strict", "envelope"] = "cell"
-    radius_xy: float = Field(0.15, gt=0, description="envelope radius in x and y, metres (Crazyflie)")
-    radius_z: float = Field(0.30, gt=0, description="envelope half-height in z, metres (downwash)")
+    radius_xy: float = Field(0.15, gt=0, allow_inf_nan=False, description="envelope radius in x and y, m (Crazyflie)")
+    radius_z: float = Field(0.30, gt=0, allow_inf_nan=False, description="envelope half-height in z, m (downwash)")
 
 
 class ScenarioSpec(BaseModel):
@@ -59,19 +68,19 @@ class ScenarioSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
     map: str = Field(description="map file, relative to the scenario file or absolute")
     units: Literal["cells", "m"] = Field("cells", description="units of robot starts and goals")
-    cell_size: float | Annotated[list[float], Field(min_length=3, max_length=3)] | None = Field(
+    cell_size: Number | Annotated[list[Number], Field(min_length=3, max_length=3)] | None = Field(
         None, description="metres between cell centres, one number or [x, y, z]; default by map format"
     )
-    origin: Annotated[list[float], Field(min_length=3, max_length=3)] | None = Field(
+    origin: Annotated[list[Number], Field(min_length=3, max_length=3)] | None = Field(
         None, description="world position (m) of the centre of cell (0, 0, 0)"
     )
-    room: Annotated[list[float], Field(min_length=2, max_length=2)] | None = Field(
+    room: Annotated[list[Number], Field(min_length=2, max_length=2)] | None = Field(
         None, description="place the map the seed's way: x/y extent in metres, centred on the origin"
     )
-    z_range: Annotated[list[float], Field(min_length=2, max_length=2)] = Field(
+    z_range: Annotated[list[Number], Field(min_length=2, max_length=2)] = Field(
         list(THESIS_Z_RANGE), description="with room: metres spanned by the z-planes"
     )
-    robots: list[RobotSpec] = Field(min_length=1)
+    robots: list[RobotSpec] = Field(min_length=1, max_length=MAX_ROBOTS)
     planner: PlannerOptions = PlannerOptions()
     collision: CollisionOptions = CollisionOptions()
 
@@ -115,15 +124,12 @@ def scenario_json_schema() -> dict:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and check a YAML scenario file."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise FormatError(path, None, f"cannot read the scenario ({e.strerror})") from None
-    except UnicodeDecodeError:
-        raise FormatError(path, None, "the scenario is not UTF-8 text") from None
+    text = read_text(path, MAX_SCENARIO_BYTES, "scenario")
     try:
         data = yaml.safe_load(text)
         root = yaml.compose(text)
+    except RecursionError:
+        raise FormatError(path, None, "not valid YAML: nested too deeply") from None
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
@@ -186,6 +192,10 @@ def place_world(world: World, spec: ScenarioSpec) -> World:
 
 
 def _to_cell(world: World, coord, units: str, name: str, what: str, source, line) -> Cell:
+    if len(coord) == 2 and world.dims[2] > 1:
+        raise _robot_error(
+            source, line, name, f"{what} {coord} has 2 coordinates, but the map has {world.dims[2]} planes: give z too"
+        )
     values = list(coord) + [0.0] * (3 - len(coord))
     if units == "m":
         cell = tuple(int(v) for v in world.to_cell([values])[0])
@@ -238,8 +248,8 @@ def scenario_from_movingai(
     """The first ``agents`` rows of a MovingAI ``.scen`` (2D) or ``.3dscen`` on ``map_path``;
     robots are named ``a0``, ``a1``, ..."""
     world = load_map(map_path)
-    if agents < 1:
-        raise InvalidInputError(f"--agents must be at least 1, got {agents}")
+    if not 1 <= agents <= MAX_ROBOTS:
+        raise InvalidInputError(f"--agents must be between 1 and {MAX_ROBOTS}, got {agents}")
     if Path(scen_path).suffix.lower() == ".3dscen":
         _, rows = read_3dscen(scen_path, world)
     else:
