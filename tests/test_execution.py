@@ -243,6 +243,7 @@ def test_crazyswarm2_warns_when_a_trajectory_outgrows_the_firmware(tmp_path):
     assert too_long(plan) == ["a"]
     plan.save(tmp_path / "p.json")
     cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "crazyswarm2", str(tmp_path / "p.json")]
+    (tmp_path / "cs").mkdir()  # export writes only into a folder that exists
     result = subprocess.run([*cmd, "--out", str(tmp_path / "cs")], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0 and "warning: a need more than 31" in result.stderr
 

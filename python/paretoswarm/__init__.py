@@ -13,11 +13,15 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
+# The submodule ``paretoswarm.plan`` (light: no numpy) is imported first, so that binding
+# the name ``plan`` to the planning function below is not undone later, when the import
+# system sets the submodule as an attribute of the package.
+from . import plan as _plan_module  # noqa: F401
+
 _WHERE = {
     "__version__": "._core",
     "CandidatePaths": ".api",
     "candidate_paths": ".api",
-    "plan": ".api",
     "FormatError": ".errors",
     "InvalidInputError": ".errors",
     "LimitReachedError": ".errors",
@@ -56,6 +60,13 @@ __all__ = [
 ]
 
 
+def plan(scenario, *args, **kwargs):
+    """Plan a coordination for ``scenario``: see `paretoswarm.api.plan`."""
+    from .api import plan as run
+
+    return run(scenario, *args, **kwargs)
+
+
 def __getattr__(name: str):
     module = _WHERE.get(name)
     if module is None:
@@ -71,7 +82,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:
     from ._core import __version__
-    from .api import CandidatePaths, candidate_paths, plan
+    from .api import CandidatePaths, candidate_paths
     from .errors import (
         FormatError,
         InvalidInputError,
