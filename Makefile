@@ -8,7 +8,7 @@ ifeq ($(UV),)
 UV := .tools/bin/uv
 endif
 
-.PHONY: demo test test-rust test-python bench lint format sync clean
+.PHONY: demo test test-rust test-python bench fuzz lint format sync clean
 
 demo: sync
 	$(UV) run --locked paretoswarm demo
@@ -23,6 +23,24 @@ test-python: sync
 
 bench: sync
 	$(UV) run --locked python bench/run.py
+
+# Coverage-guided fuzzing (atheris) of every reader, FUZZ_RUNS inputs each (or FUZZ_SECONDS
+# each, whichever ends first); 2 GB and 10 s per input at most. New inputs collect in
+# .fuzz/<reader>; the seed corpus in the repository is tests/fuzz/corpus/<reader>.
+FUZZ_READERS := thesis_map movingai_map movingai_scen voxel_map voxel_scen any_map scenario plan
+FUZZ_RUNS ?= 1000000
+FUZZ_SECONDS ?= 0
+
+fuzz: sync
+	@for reader in $(FUZZ_READERS); do \
+		mkdir -p .fuzz/$$reader; \
+		$(UV) run --locked python tests/fuzz/fuzz_readers.py $$reader -runs=$(FUZZ_RUNS) \
+			-max_total_time=$(FUZZ_SECONDS) -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+			-artifact_prefix=.fuzz/$$reader- .fuzz/$$reader tests/fuzz/corpus/$$reader > .fuzz/$$reader.log 2>&1 \
+			|| { tail -n 40 .fuzz/$$reader.log; echo "fuzz $$reader FAILED (log: .fuzz/$$reader.log)"; exit 1; }; \
+		echo "fuzz $$reader: $$(grep -E '^stat::number_of_executed_units' .fuzz/$$reader.log | grep -oE '[0-9]+$$') inputs," \
+			"$$(grep -E '^stat::peak_rss_mb' .fuzz/$$reader.log | grep -oE '[0-9]+$$') MB peak, no failure"; \
+	done
 
 lint: sync
 	cargo fmt --all --check
@@ -44,4 +62,4 @@ sync: $(UV)
 
 clean:
 	cargo clean
-	rm -rf .venv .tools python/paretoswarm/*.so
+	rm -rf .venv .tools .fuzz python/paretoswarm/*.so
