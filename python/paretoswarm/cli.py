@@ -36,6 +36,8 @@ app = typer.Typer(
     # Plain help (click's formatter): rich's help renderer imports markdown-it and takes
     # half a second before anything is printed.
     rich_markup_mode=None,
+    # Click wraps help at 80 columns by default, even on a wide terminal.
+    context_settings={"max_content_width": 120},
 )
 
 #: Rows of a robot table printed on the terminal; the plan file has them all.

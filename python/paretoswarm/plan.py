@@ -150,7 +150,12 @@ class Plan:
 
     @staticmethod
     def loads(text: str | bytes, source: str = "<plan>", folder: str | Path | None = None) -> Plan:
-        return Plan.from_json(parse_json(text, source), source, folder)
+        constants: list[str] = []
+        data = parse_json(text, source, constants)
+        plan = Plan.from_json(data, source, folder)
+        if constants:  # NaN or Infinity in a field no check above looked at (e.g. solver)
+            raise InvalidPlanError(source, None, f"the plan holds {constants[0]}, which is not a number JSON allows")
+        return plan
 
     @staticmethod
     def load(path: str | Path) -> Plan:
@@ -178,12 +183,17 @@ def read_plan_bytes(path: Path) -> bytes:
     return data
 
 
-def _no_constant(name: str):
-    raise ValueError(f"{name} is not a number JSON allows")
+def parse_json(text: str | bytes, source: str = "<plan>", constants: list[str] | None = None):
+    """Strict JSON: UTF-8 only, nesting at most `MAX_JSON_DEPTH`. NaN and Infinity (not
+    JSON, but Python writes them) are refused, or, with ``constants``, read as floats and
+    listed there, so that the reader can name the field that holds one."""
 
+    def constant(name: str) -> float:
+        if constants is None:
+            raise ValueError(f"{name} is not a number JSON allows")
+        constants.append(name)
+        return float(name)
 
-def parse_json(text: str | bytes, source: str = "<plan>"):
-    """Strict JSON: UTF-8 only, no NaN/Infinity, nesting at most `MAX_JSON_DEPTH`."""
     if isinstance(text, bytes):
         try:
             text = text.decode("utf-8")
@@ -193,7 +203,7 @@ def parse_json(text: str | bytes, source: str = "<plan>"):
     if depth > MAX_JSON_DEPTH:
         raise FormatError(source, None, f"JSON nested {depth} levels deep, more than the limit of {MAX_JSON_DEPTH}")
     try:
-        return json.loads(text, parse_constant=_no_constant)
+        return json.loads(text, parse_constant=constant)
     except json.JSONDecodeError as e:
         raise FormatError(source, e.lineno, f"not valid JSON: {e.msg}") from None
     except ValueError as e:  # NaN, Infinity, or an integer too long to convert
@@ -317,8 +327,10 @@ class _Reader:
         if not isinstance(r, dict):
             self.fail(f"robots[{k}] must be an object, got {_shown(r)}")
         name = self.get(r, "name", f"robots[{k}]: ")
-        if not isinstance(name, str) or not name:
-            self.fail(f"robots[{k}].name must be a non-empty string, got {_shown(name)}")
+        if not isinstance(name, str) or not name or len(name) > 200:
+            self.fail(f"robots[{k}].name must be a string of 1 to 200 characters, got {_shown(name)}")
+        if not name.isprintable() or name != name.encode("utf-8", "replace").decode("utf-8"):
+            self.fail(f"robots[{k}].name {_shown(name)} holds control characters or unpaired surrogates")
         who = f"robot {name[:60]!r}"
         path = r.get("path")
         index = r.get("path_index")
