@@ -8,7 +8,7 @@ ifeq ($(UV),)
 UV := .tools/bin/uv
 endif
 
-.PHONY: demo test test-rust test-python bench fuzz lint format sync clean
+.PHONY: demo test test-rust test-python bench fuzz develop lint format sync clean
 
 demo: sync
 	$(UV) run --locked paretoswarm demo
@@ -52,6 +52,10 @@ format: sync
 	cargo fmt --all
 	$(UV) run --locked ruff format python tests bench
 	$(UV) run --locked ruff check --fix python tests bench
+
+# Rebuild the extension in place (release); maturin's --uv needs uv on PATH.
+develop: sync
+	PATH="$(abspath $(dir $(UV))):$$PATH" $(UV) run --locked maturin develop --uv -r
 
 sync: $(UV)
 	$(UV) sync --locked
