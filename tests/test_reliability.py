@@ -787,3 +787,46 @@ def test_a_real_sigint_stops_a_long_search_promptly(tmp_path):
         assert Plan.load(tmp_path / "p.json").interrupted and "interrupted" in out
     else:
         assert "interrupted before any plan was found" in err
+
+
+# --- the viewer: one-plane maps from the top, large fleets kept apart -----------------------
+
+
+def test_a_one_plane_map_is_viewed_from_the_top_and_fits(tmp_path):
+    import numpy as np
+    from paretoswarm.viz.viewer import plan_figure
+
+    plan = Plan.loads(json.dumps(base_plan()), folder=tmp_path)
+    blocked = np.ones((6, 5, 1), dtype=bool)
+    blocked[1:5, 1:4] = False
+    fig, pos = plan_figure(plan, blocked)
+    assert {t.type for t in fig.data} == {"heatmap", "scatter"}  # 2D, no perspective scene
+    x0, x1 = fig.layout.xaxis.range
+    y0, y1 = fig.layout.yaxis.range
+    assert fig.layout.yaxis.scaleanchor == "x"  # equal axes
+    assert x0 < 0 < 5 < x1 and y0 < 0 < 4 < y1  # every cell of the map, robots included
+    assert ((pos[..., 0] > x0) & (pos[..., 0] < x1) & (pos[..., 1] > y0) & (pos[..., 1] < y1)).all()
+
+
+def test_a_multi_plane_map_keeps_the_3d_scene():
+    import numpy as np
+    from paretoswarm.viz.viewer import plan_figure
+
+    plan = Plan.loads(json.dumps(base_plan()))
+    fig, _ = plan_figure(plan, np.zeros((6, 5, 2), dtype=bool))
+    assert "scatter3d" in {t.type for t in fig.data}
+
+
+@pytest.mark.parametrize("n", [4, 10, 11, 50, 300])
+def test_the_palette_keeps_a_large_fleet_apart(n):
+    from paretoswarm.viz.viewer import palette
+
+    colours = palette(n)
+    assert len(colours) == n and len(set(colours)) == n
+
+    def rgb(c):
+        return [int(c[k : k + 2], 16) for k in (1, 3, 5)]
+
+    # neighbours in the fleet's order (often neighbours on the map too) differ clearly
+    for a, b in zip(colours, colours[1:], strict=False):
+        assert sum(abs(u - v) for u, v in zip(rgb(a), rgb(b), strict=True)) > 60, (a, b)
