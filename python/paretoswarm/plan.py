@@ -352,7 +352,9 @@ class _Reader:
             self.fail(f"robots must be a list, got {_shown(robots_data)}")
         if len(robots_data) > MAX_ROBOTS:
             self.fail(f"the plan has {len(robots_data)} robots, more than the limit of {MAX_ROBOTS}")
-        total = sum(len(r.get("schedule") or ()) for r in robots_data if isinstance(r, dict))
+        total = sum(
+            len(r["schedule"]) for r in robots_data if isinstance(r, dict) and isinstance(r.get("schedule"), list)
+        )
         if total > MAX_PLAN_CELLS:
             self.fail(f"the schedules hold {total:,} cells, more than the limit of {MAX_PLAN_CELLS:,}")
         robots = [self.robot(r, k) for k, r in enumerate(robots_data)]
