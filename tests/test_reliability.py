@@ -452,6 +452,15 @@ def test_a_file_beyond_the_size_limit_is_refused_before_reading(tmp_path, capsys
     assert code == 2 and "limit" in err and one_line(err), err
 
 
+def test_a_plan_of_blank_space_is_refused_without_reading_it_whole(tmp_path, capsys):
+    path = tmp_path / "blank.json"
+    with path.open("wb") as f:
+        f.write(b" " * (2 << 20))
+        f.truncate(300 << 20)  # 300 MB: 2 MB of spaces, then (sparse) zero bytes
+    code, _, err = run_cli(capsys, "validate", path)
+    assert code == 2 and "first MB is blank" in err and one_line(err), err
+
+
 # --- atomic writes -------------------------------------------------------------------------
 
 

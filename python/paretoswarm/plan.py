@@ -173,7 +173,10 @@ def read_plan_bytes(path: Path) -> bytes:
                 raise FormatError(path, None, "cannot read the plan: not a regular file")
             if info.st_size > MAX_PLAN_BYTES:
                 raise FormatError(path, None, f"the plan is larger than the limit of {MAX_PLAN_BYTES >> 20} MB")
-            data = f.read(MAX_PLAN_BYTES + 1)
+            head = f.read(1 << 20)
+            if len(head) == 1 << 20 and not head.strip():
+                raise FormatError(path, None, "not a plan: its first MB is blank (a plan is a JSON object)")
+            data = head + f.read(MAX_PLAN_BYTES + 1 - len(head))
     except IsADirectoryError:
         raise FormatError(path, None, "cannot read the plan: it is a folder") from None
     except OSError as e:

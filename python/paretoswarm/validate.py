@@ -55,10 +55,14 @@ def validate_plan(plan, blocked, map_sha256: str | None = None) -> list[str]:
     if problems:
         return problems
     horizon = plan.makespan + 1
-    problems = [p for r in plan.robots for p in _check_shape(r, horizon)]
-    if problems or not plan.robots:
-        return problems + ([] if plan.robots or plan.makespan == 0 else ["a plan without robots has makespan 0"])
-    cells = np.array([r.schedule for r in plan.robots], dtype=np.int64)  # (robots, steps, 3)
+    if not plan.robots:
+        return [] if plan.makespan == 0 else ["a plan without robots has makespan 0"]
+    cells = _schedules(plan.robots, horizon)  # (robots, steps, 3), or None when malformed
+    if cells is None:
+        return [p for r in plan.robots for p in _check_shape(r, horizon)] or ["malformed schedules"]
+    problems = [p for r in plan.robots for p in _check_ends(r)]
+    if problems:
+        return problems
     problems = _check_schedules(plan, cells, blocked)
     if problems:
         return problems
@@ -110,14 +114,45 @@ def _is_cell(c) -> bool:
     return isinstance(c, tuple | list) and len(c) == 3 and all(type(v) is int for v in c)
 
 
+def _integer_cells(value) -> np.ndarray | None:
+    """``value`` as an (n, 3) integer array, or None when it is not a list of integer cells."""
+    try:
+        array = np.asarray(value)
+    except ValueError:  # ragged
+        return None
+    if array.ndim != 2 or array.shape[1] != 3 or array.dtype.kind not in "iu":
+        return None
+    return array.astype(np.int64, copy=False)
+
+
+def _schedules(robots, horizon) -> np.ndarray | None:
+    """All schedules as one (robots, steps, 3) array in one conversion, when they are all
+    well-formed integer cells of ``horizon`` steps."""
+    if any(not isinstance(r.schedule, list | tuple) or len(r.schedule) != horizon for r in robots):
+        return None
+    try:
+        cells = np.asarray([r.schedule for r in robots])
+    except ValueError:  # ragged
+        return None
+    if cells.ndim != 3 or cells.shape[2] != 3 or cells.dtype.kind not in "iu":
+        return None
+    return cells.astype(np.int64, copy=False)
+
+
 def _check_shape(r, horizon) -> list[str]:
+    """Why a robot's schedule is malformed (only called when one is)."""
     who = f"robot {r.name!r}"
-    if not _is_cell(r.start) or not _is_cell(r.goal):
-        return [f"{who}: start and goal must be cells of 3 integers"]
-    if not isinstance(r.schedule, list | tuple) or not all(_is_cell(c) for c in r.schedule):
+    if not isinstance(r.schedule, list | tuple) or _integer_cells(r.schedule) is None:
         return [f"{who}: its schedule must be a list of cells of 3 integers"]
     if len(r.schedule) != horizon:
         return [f"{who}: schedule has {len(r.schedule)} steps, expected makespan + 1 = {horizon}"]
+    return []
+
+
+def _check_ends(r) -> list[str]:
+    who = f"robot {r.name!r}"
+    if not _is_cell(r.start) or not _is_cell(r.goal):
+        return [f"{who}: start and goal must be cells of 3 integers"]
     if type(r.arrival) is not int:
         return [f"{who}: arrival {r.arrival!r} must be an integer"]
     return []
