@@ -608,6 +608,12 @@ def test_bad_coordinates_are_one_line_with_the_line(tmp_path, capsys, start, wor
     assert code == 2 and words in err and "s.yaml:3" in err and one_line(err), err
 
 
+def test_deeply_nested_yaml_is_one_line(tmp_path, capsys):
+    (tmp_path / "s.yaml").write_text("map: " + "[" * 50_000 + "]" * 50_000 + "\n")
+    code, _, err = run_cli(capsys, "plan", tmp_path / "s.yaml", "-o", tmp_path / "p.json")
+    assert code == 2 and "nested too deeply" in err and one_line(err), err
+
+
 def test_a_scen_naming_another_map_is_refused(tmp_path, capsys):
     (tmp_path / "m.map").write_text((FIXTURES / "tiny-movingai.map").read_text())
     code, _, err = run_cli(
