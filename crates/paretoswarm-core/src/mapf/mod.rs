@@ -1,0 +1,274 @@
+//! The MAPF planner: paths and timing planned together on the full grid graph (moves to
+//! the 4- or 6-neighbours and waits), for fleets of thousands.
+//!
+//! - [`lacam`]: LaCAM*, the complete and eventually optimal search over configurations.
+//! - [`pibt`]: PIBT, its configuration generator, for any collision model.
+//! - [`reach`]: where two robots' steps can conflict, derived from the collision model.
+//! - distances to goals: [`crate::search::dist_table`].
+//!
+//! [`solve`] runs LaCAM* to its first plan, then lets it improve the plan until the
+//! deadline or until its open list is empty.
+
+pub(crate) mod lacam;
+pub(crate) mod pibt;
+pub(crate) mod reach;
+pub(crate) mod rng;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crate::error::{invalid, Error, Result};
+use crate::instance::Instance;
+use crate::search::dist_table::{DistTables, UNREACHABLE};
+use crate::solution::{LowerBounds, Solution};
+use crate::world::grid::CellIndex;
+
+/// What the improvement phase minimises (both costs are always reported).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Objective {
+    /// The time at which the last robot arrives (the seed's objective).
+    Makespan,
+    /// The sum over robots of their arrival times.
+    #[default]
+    SumOfCosts,
+}
+
+impl Objective {
+    /// "makespan" or "soc" / "sum_of_costs".
+    pub fn named(name: &str) -> Result<Objective> {
+        match name {
+            "makespan" => Ok(Objective::Makespan),
+            "soc" | "sum_of_costs" => Ok(Objective::SumOfCosts),
+            _ => invalid(format!("unknown objective {name:?} (expected makespan or soc)")),
+        }
+    }
+
+    /// The cost this objective measures.
+    pub fn of(self, solution: &Solution) -> usize {
+        match self {
+            Objective::Makespan => solution.costs.makespan,
+            Objective::SumOfCosts => solution.costs.sum_of_costs,
+        }
+    }
+}
+
+/// A progress report, about every 0.1 s.
+#[derive(Debug, Clone)]
+pub struct MapfProgress {
+    /// "search" before the first plan, "improve" after.
+    pub phase: &'static str,
+    pub elapsed_s: f64,
+    pub nodes: u64,
+    pub iterations: u64,
+    /// Costs of the best plan so far.
+    pub makespan: Option<usize>,
+    pub sum_of_costs: Option<usize>,
+}
+
+/// Called with each progress report on the calling thread; returning true stops the
+/// search as the deadline would.
+pub type ProgressFn = Arc<dyn Fn(&MapfProgress) -> bool + Send + Sync>;
+
+/// Options of [`solve`].
+#[derive(Clone)]
+pub struct MapfOptions {
+    /// Stop at this instant with the best plan so far. Without one the search runs until
+    /// LaCAM* has exhausted its open list (proving optimality) — only for small instances.
+    pub deadline: Option<Instant>,
+    /// Set to stop as at the deadline.
+    pub cancel: Option<Arc<AtomicBool>>,
+    pub seed: u64,
+    pub objective: Objective,
+    /// Per robot a preferred path, start to goal (e.g. the seed's candidate paths under the
+    /// reuse penalty): a robot on its path prefers the path's next cell.
+    pub guidance: Option<Vec<Vec<CellIndex>>>,
+    pub progress: Option<ProgressFn>,
+    /// Improve the first plan by large-neighbourhood search.
+    pub refine: bool,
+    /// Bytes the configuration search may hold; beyond, it stops with what it has.
+    pub memory_limit: usize,
+}
+
+impl Default for MapfOptions {
+    fn default() -> Self {
+        MapfOptions {
+            deadline: None,
+            cancel: None,
+            seed: 0,
+            objective: Objective::default(),
+            guidance: None,
+            progress: None,
+            refine: true,
+            memory_limit: 1 << 30,
+        }
+    }
+}
+
+/// How the search went.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MapfStats {
+    /// Seconds from the start of [`solve`] to the first plan.
+    pub first_solution_s: f64,
+    pub elapsed_s: f64,
+    pub iterations: u64,
+    pub nodes: u64,
+    /// Large-neighbourhood replans tried and accepted.
+    pub refinements_tried: u64,
+    pub refinements_accepted: u64,
+    /// LaCAM* emptied its open list: the search space is exhausted.
+    pub exhausted: bool,
+    /// The makespan is proven minimal (LaCAM* exhausted under the makespan objective, or
+    /// the makespan equals its lower bound).
+    pub makespan_optimal: bool,
+    /// The sum of costs equals its lower bound.
+    pub sum_of_costs_optimal: bool,
+    /// Bytes of the distance tables and of the configuration search at the end.
+    pub table_bytes: usize,
+    pub search_bytes: usize,
+}
+
+/// The plan, its lower bounds and how it was found.
+#[derive(Debug, Clone)]
+pub struct MapfResult {
+    pub solution: Solution,
+    pub lower_bounds: LowerBounds,
+    pub stats: MapfStats,
+}
+
+/// Watches the deadline, the cancel flag and the progress callback.
+struct Clock<'o> {
+    start: Instant,
+    options: &'o MapfOptions,
+    next_report: Instant,
+    stopped: bool,
+}
+
+impl<'o> Clock<'o> {
+    fn new(options: &'o MapfOptions) -> Clock<'o> {
+        let start = Instant::now();
+        Clock { start, options, next_report: start + Duration::from_millis(100), stopped: false }
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// True when the search must stop; reports progress when it is time to.
+    fn expired(&mut self, report: impl FnOnce(f64) -> MapfProgress) -> bool {
+        if self.stopped {
+            return true;
+        }
+        let now = Instant::now();
+        let late = self.options.deadline.is_some_and(|d| now >= d);
+        let cancelled = self.options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
+        if late || cancelled {
+            self.stopped = true;
+        } else if now >= self.next_report {
+            self.next_report = now + Duration::from_millis(100);
+            if let Some(progress) = &self.options.progress {
+                if progress(&report(self.elapsed())) {
+                    self.stopped = true;
+                }
+            }
+        }
+        self.stopped
+    }
+}
+
+/// Plans every robot of `instance` from its start to its goal.
+///
+/// Errors: [`Error::NoSolution`] when no plan exists (a goal out of reach, or LaCAM*'s
+/// search space exhausted), [`Error::LimitReached`] when the deadline, the cancel flag,
+/// the progress callback or the memory limit stopped the search before a first plan.
+pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
+    let mut clock = Clock::new(options);
+    let n = instance.robots();
+    if let Some(g) = &options.guidance {
+        if g.len() != n {
+            return invalid(format!("{} guidance paths for {n} robots", g.len()));
+        }
+    }
+    let grid = &instance.grid;
+    let mut dist = DistTables::new(grid, &instance.goals);
+    let mut lower_bounds = LowerBounds::default();
+    for r in 0..n {
+        let d = dist.get(grid, r, instance.starts[r]);
+        if d == UNREACHABLE {
+            return Err(Error::NoSolution(format!(
+                "robot {r} cannot reach its goal {:?} from {:?}",
+                grid.cell(instance.goals[r]),
+                grid.cell(instance.starts[r])
+            )));
+        }
+        lower_bounds.sum_of_costs += d as usize;
+        lower_bounds.makespan = lower_bounds.makespan.max(d as usize);
+        if r % 64 == 0 && clock.expired(|t| progress("tables", t, 0, 0, None)) {
+            return Err(Error::LimitReached("the time limit was reached while computing distances".into()));
+        }
+    }
+    let reach = reach::ConflictReach::new(&instance.collision, grid);
+    let guidance = options.guidance.as_ref().map(|g| pibt::Guidance::new(g));
+    let generator = pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), n, options.seed);
+    let mut search = lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
+    let mut stats = MapfStats::default();
+    let mut best: Option<Solution> = None;
+    loop {
+        let step = search.step(&mut dist);
+        if search.improved {
+            search.improved = false;
+            let (cells, _) = search.best().expect("an improved search has a plan");
+            let candidate = Solution::from_cells(cells);
+            if best.is_none() {
+                stats.first_solution_s = clock.elapsed();
+            }
+            if best.as_ref().is_none_or(|b| options.objective.of(&candidate) < options.objective.of(b)) {
+                best = Some(candidate);
+            }
+        }
+        match step {
+            lacam::Step::Continue => {}
+            lacam::Step::Exhausted => {
+                stats.exhausted = true;
+                break;
+            }
+            lacam::Step::OutOfMemory => break,
+        }
+        let (nodes, iterations) = (search.nodes() as u64, search.iterations);
+        let costs = best.as_ref().map(|b| (b.costs.makespan, b.costs.sum_of_costs));
+        let phase = if best.is_some() { "improve" } else { "search" };
+        if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
+            break;
+        }
+    }
+    stats.iterations = search.iterations;
+    stats.nodes = search.nodes() as u64;
+    stats.search_bytes = search.bytes();
+    drop(search);
+    let Some(solution) = best else {
+        return Err(if stats.exhausted {
+            Error::NoSolution("no plan exists: the configuration search is exhausted".into())
+        } else if clock.stopped {
+            Error::LimitReached("stopped before a first plan was found".into())
+        } else {
+            Error::LimitReached(format!("the configuration search reached its memory limit of {} bytes", options.memory_limit))
+        });
+    };
+    stats.makespan_optimal = solution.costs.makespan == lower_bounds.makespan
+        || (stats.exhausted && options.objective == Objective::Makespan);
+    stats.sum_of_costs_optimal = solution.costs.sum_of_costs == lower_bounds.sum_of_costs;
+    stats.elapsed_s = clock.elapsed();
+    stats.table_bytes = dist.bytes();
+    Ok(MapfResult { solution, lower_bounds, stats })
+}
+
+fn progress(phase: &'static str, elapsed_s: f64, nodes: u64, iterations: u64, costs: Option<(usize, usize)>) -> MapfProgress {
+    MapfProgress {
+        phase,
+        elapsed_s,
+        nodes,
+        iterations,
+        makespan: costs.map(|c| c.0),
+        sum_of_costs: costs.map(|c| c.1),
+    }
+}

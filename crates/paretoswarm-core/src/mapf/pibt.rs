@@ -1,0 +1,291 @@
+//! PIBT, the configuration generator of LaCAM (Okumura et al., "Priority inheritance with
+//! backtracking for iterative multi-agent path finding", AIJ 2022): robots choose their next
+//! cell in priority order, each preferring cells closer to its goal; a robot that wants a
+//! cell in conflict with a robot that has not chosen yet lends it its priority, and takes
+//! another cell if that robot finds no way out.
+//!
+//! Generalised to a robot that blocks several cells (the envelope model): a robot's step
+//! is checked against every robot that has chosen, found through a table of next cells at
+//! the model's conflict offsets ([`ConflictReach`]), and it lends its priority to every
+//! robot whose resting would conflict with the step. With several such robots, one of
+//! them may fail after others have moved; while such a robot is on the recursion stack,
+//! the robots below it also avoid the resting cells of the stack, so that any robot of the
+//! stack can fall back to waiting. Every configuration is then checked once more as a
+//! whole; LaCAM stays complete whatever this generator returns, as long as no invalid
+//! configuration passes (see lacam.rs).
+
+use rustc_hash::FxHashMap;
+
+use crate::collision::CollisionModel;
+use crate::mapf::reach::ConflictReach;
+use crate::mapf::rng::Rng;
+use crate::search::dist_table::{DistTables, UNREACHABLE};
+use crate::world::grid::{CellIndex, Grid};
+
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// Per robot, where each cell of its guidance path lies on it.
+pub(crate) struct Guidance {
+    paths: Vec<Vec<CellIndex>>,
+    position: Vec<FxHashMap<CellIndex, u32>>,
+}
+
+impl Guidance {
+    pub(crate) fn new(paths: &[Vec<CellIndex>]) -> Guidance {
+        let position = paths
+            .iter()
+            .map(|p| {
+                let mut m = FxHashMap::default();
+                for (k, &c) in p.iter().enumerate() {
+                    m.entry(c).or_insert(k as u32);
+                }
+                m
+            })
+            .collect();
+        Guidance { paths: paths.to_vec(), position }
+    }
+
+    /// Robot r's preferred next cell from `at`, when `at` lies on its path before its end.
+    fn next(&self, r: usize, at: CellIndex) -> Option<CellIndex> {
+        let k = *self.position.get(r)?.get(&at)? as usize;
+        self.paths[r].get(k + 1).copied()
+    }
+}
+
+/// Scratch state of the generator, sized once for a grid and a fleet.
+pub(crate) struct Pibt<'a> {
+    grid: &'a Grid,
+    model: &'a CollisionModel,
+    reach: &'a ConflictReach,
+    guidance: Option<&'a Guidance>,
+    occ_now: Vec<u32>,
+    occ_next: Vec<u32>,
+    from: Vec<CellIndex>,
+    next: Vec<CellIndex>,
+    on_stack: Vec<bool>,
+    /// Robots on the stack lending their priority to more than one robot.
+    forks: u32,
+    /// A forced (constrained) step conflicts with a robot that had to wait.
+    broken: bool,
+    rng: Rng,
+}
+
+impl<'a> Pibt<'a> {
+    pub(crate) fn new(
+        grid: &'a Grid,
+        model: &'a CollisionModel,
+        reach: &'a ConflictReach,
+        guidance: Option<&'a Guidance>,
+        robots: usize,
+        seed: u64,
+    ) -> Pibt<'a> {
+        Pibt {
+            grid,
+            model,
+            reach,
+            guidance,
+            occ_now: vec![NONE; grid.len()],
+            occ_next: vec![NONE; grid.len()],
+            from: vec![0; robots],
+            next: vec![NONE; robots],
+            on_stack: vec![false; robots],
+            forks: 0,
+            broken: false,
+            rng: Rng::new(seed),
+        }
+    }
+
+    /// The next configuration after `from`: robots of `forced` take the given cells, the
+    /// others are placed by PIBT in `order`. None when no valid one was found this way.
+    pub(crate) fn generate(
+        &mut self,
+        dist: &mut DistTables,
+        from: &[CellIndex],
+        order: &[u32],
+        forced: &[(u32, CellIndex)],
+    ) -> Option<Vec<CellIndex>> {
+        self.from.copy_from_slice(from);
+        for (r, &c) in from.iter().enumerate() {
+            self.occ_now[c as usize] = r as u32;
+        }
+        self.broken = false;
+        let mut ok = true;
+        for &(r, v) in forced {
+            let r = r as usize;
+            if self.next[r] != NONE || !self.step_ok(r, from[r], v) {
+                ok = false;
+                break;
+            }
+            self.reserve(r, v);
+        }
+        if ok {
+            for &r in order {
+                if self.next[r as usize] == NONE && !self.pibt(dist, r as usize) {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        ok = ok && !self.broken && self.all_steps_valid();
+        let result = ok.then(|| self.next.clone());
+        self.clear();
+        result
+    }
+
+    fn clear(&mut self) {
+        for r in 0..self.from.len() {
+            self.occ_now[self.from[r] as usize] = NONE;
+            if self.next[r] != NONE {
+                self.occ_next[self.next[r] as usize] = NONE;
+            }
+            self.next[r] = NONE;
+        }
+    }
+
+    fn reserve(&mut self, r: usize, v: CellIndex) {
+        self.next[r] = v;
+        self.occ_next[v as usize] = r as u32;
+    }
+
+    fn unreserve(&mut self, r: usize) {
+        let v = self.next[r];
+        if self.occ_next[v as usize] == r as u32 {
+            self.occ_next[v as usize] = NONE;
+        }
+        self.next[r] = NONE;
+    }
+
+    /// True when robot r stepping u -> v conflicts with no robot that has chosen (and,
+    /// below a fork, with no robot of the stack resting).
+    fn step_ok(&self, r: usize, u: CellIndex, v: CellIndex) -> bool {
+        if self.occ_next[v as usize] != NONE && self.occ_next[v as usize] != r as u32 {
+            return false;
+        }
+        self.reach.around(v, |w| {
+            let j = self.occ_next[w as usize];
+            if j != NONE && j as usize != r {
+                let j = j as usize;
+                if self.model.steps_conflict((u, v), (self.from[j], self.next[j])) {
+                    return false;
+                }
+            }
+            if self.forks > 0 {
+                let k = self.occ_now[w as usize];
+                if k != NONE && k as usize != r && self.on_stack[k as usize] && self.model.steps_conflict((u, v), (w, w)) {
+                    return false;
+                }
+            }
+            true
+        })
+    }
+
+    /// True when robot r resting at u conflicts with no robot that has chosen, the stack's
+    /// robots aside (each of them withdraws when a robot it lent its priority to waits).
+    fn rest_ok(&self, r: usize, u: CellIndex) -> bool {
+        self.reach.around(u, |w| {
+            let j = self.occ_next[w as usize];
+            j == NONE
+                || j as usize == r
+                || self.on_stack[j as usize]
+                || !self.model.steps_conflict((u, u), (self.from[j as usize], self.next[j as usize]))
+        })
+    }
+
+    /// Robots that have not chosen and whose resting at their cell conflicts with r's step.
+    fn blocked_by(&self, r: usize, u: CellIndex, v: CellIndex) -> Vec<usize> {
+        let mut out = Vec::new();
+        self.reach.around(v, |w| {
+            let k = self.occ_now[w as usize];
+            if k != NONE && k as usize != r && self.next[k as usize] == NONE && self.model.steps_conflict((u, v), (w, w)) {
+                out.push(k as usize);
+            }
+            true
+        });
+        out
+    }
+
+    fn candidates(&mut self, dist: &mut DistTables, r: usize) -> ([CellIndex; 7], usize) {
+        let u = self.from[r];
+        let mut cells = [0; 7];
+        let n = self.grid.free_neighbours(u, (&mut cells[..6]).try_into().unwrap());
+        cells[n] = u;
+        let n = n + 1;
+        let preferred = self.guidance.and_then(|g| g.next(r, u));
+        let mut keys = [0f32; 7];
+        for k in 0..n {
+            let d = dist.get(self.grid, r, cells[k]);
+            keys[k] = if d == UNREACHABLE { f32::MAX } else { d as f32 + self.rng.unit() };
+            if Some(cells[k]) == preferred && d != UNREACHABLE {
+                keys[k] = -1.0;
+            }
+        }
+        // Insertion sort of at most seven cells by key.
+        for i in 1..n {
+            let mut j = i;
+            while j > 0 && keys[j - 1] > keys[j] {
+                keys.swap(j - 1, j);
+                cells.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        (cells, n)
+    }
+
+    fn pibt(&mut self, dist: &mut DistTables, r: usize) -> bool {
+        let u = self.from[r];
+        let (cells, n) = self.candidates(dist, r);
+        for &v in &cells[..n] {
+            if !self.step_ok(r, u, v) {
+                continue;
+            }
+            self.reserve(r, v);
+            let blocked = self.blocked_by(r, u, v);
+            if blocked.is_empty() {
+                return true;
+            }
+            let fork = blocked.len() > 1;
+            self.forks += fork as u32;
+            self.on_stack[r] = true;
+            let mut ok = true;
+            for k in blocked {
+                let settled = if self.next[k] == NONE {
+                    self.pibt(dist, k)
+                } else {
+                    // Chosen meanwhile, below an earlier one of these robots.
+                    true
+                };
+                if !settled || self.model.steps_conflict((u, v), (self.from[k], self.next[k])) {
+                    ok = false;
+                    break;
+                }
+            }
+            self.on_stack[r] = false;
+            self.forks -= fork as u32;
+            if ok {
+                return true;
+            }
+            self.unreserve(r);
+        }
+        // No way out: wait. Robots that chose before respected this robot's resting
+        // (they lent it their priority first), except a forced step.
+        if !self.rest_ok(r, u) {
+            self.broken = true;
+        }
+        self.reserve(r, u);
+        false
+    }
+
+    /// Every robot's step against every other's, through the table of next cells.
+    fn all_steps_valid(&self) -> bool {
+        (0..self.from.len()).all(|r| {
+            let (u, v) = (self.from[r], self.next[r]);
+            if self.occ_next[v as usize] != r as u32 {
+                return false;
+            }
+            self.reach.around(v, |w| {
+                let j = self.occ_next[w as usize];
+                j == NONE || j as usize == r || !self.model.steps_conflict((u, v), (self.from[j as usize], self.next[j as usize]))
+            })
+        })
+    }
+}

@@ -1,0 +1,121 @@
+//! Where a robot's step can conflict with another's, derived from the collision model.
+//!
+//! The planner never looks at which model it runs: it asks the model once, here, at which
+//! cell offsets another robot's next cell can be for the two steps to conflict, and then
+//! asks the model itself about the robots found there. The offsets are found by trying
+//! every pair of unit moves (waits included) at every offset of a box: the resting reach
+//! of the model widened by two cells per axis, because during one step each robot moves by
+//! at most one cell, so their displacement changes by at most two (see collision/model.rs).
+
+use crate::collision::CollisionModel;
+use crate::world::grid::{CellIndex, Grid};
+
+/// Offsets from a robot's next cell at which another robot's next (or resting) cell may
+/// be in conflict with it.
+#[derive(Debug, Clone)]
+pub(crate) struct ConflictReach {
+    dims: [u32; 3],
+    offsets: Vec<[i32; 3]>,
+}
+
+impl ConflictReach {
+    pub(crate) fn new(model: &CollisionModel, grid: &Grid) -> ConflictReach {
+        let dims = grid.dims();
+        let mut widest = [0i32; 3];
+        for o in model.reach() {
+            for k in 0..3 {
+                widest[k] = widest[k].max(o[k].abs());
+            }
+        }
+        let half: Vec<i32> = (0..3).map(|k| (widest[k] + 2).min(dims[k] as i32 - 1)).collect();
+        let centre = dims.map(|d| (d / 2) as i32);
+        let mut moves = vec![[0, 0, 0]];
+        for k in 0..3 {
+            if dims[k] > 1 {
+                let mut m = [0; 3];
+                m[k] = 1;
+                moves.push(m);
+                m[k] = -1;
+                moves.push(m);
+            }
+        }
+        let at = |p: [i32; 3]| -> Option<CellIndex> {
+            let inside = (0..3).all(|k| p[k] >= 0 && p[k] < dims[k] as i32);
+            inside.then(|| p[0] as u32 + dims[0] * (p[1] as u32 + dims[1] * p[2] as u32))
+        };
+        let sub = |a: [i32; 3], b: [i32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+        let add = |a: [i32; 3], b: [i32; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
+        let mut offsets = Vec::new();
+        for dz in -half[2]..=half[2] {
+            for dy in -half[1]..=half[1] {
+                for dx in -half[0]..=half[0] {
+                    let w = [dx, dy, dz];
+                    let conflicts = moves.iter().any(|&mi| {
+                        moves.iter().any(|&mj| {
+                            let vj = add(centre, w);
+                            let cells = (at(sub(centre, mi)), at(centre), at(sub(vj, mj)), at(vj));
+                            match cells {
+                                (Some(ui), Some(vi), Some(uj), Some(vj)) => {
+                                    model.steps_conflict((ui, vi), (uj, vj)) || model.steps_conflict((uj, vj), (ui, vi))
+                                }
+                                // Cannot be tried on so small a grid: kept, to be safe.
+                                _ => true,
+                            }
+                        })
+                    });
+                    if conflicts {
+                        offsets.push(w);
+                    }
+                }
+            }
+        }
+        offsets.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
+        ConflictReach { dims, offsets }
+    }
+
+    /// Calls `f` with every in-grid cell at a conflict offset from `v` (`v` first).
+    #[inline]
+    pub(crate) fn around(&self, v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
+        let [nx, ny, nz] = self.dims;
+        let p = [(v % nx) as i32, ((v / nx) % ny) as i32, (v / (nx * ny)) as i32];
+        for o in &self.offsets {
+            let q = [p[0] + o[0], p[1] + o[1], p[2] + o[2]];
+            if q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= nx as i32 || q[1] >= ny as i32 || q[2] >= nz as i32 {
+                continue;
+            }
+            if !f(q[0] as u32 + nx * (q[1] as u32 + ny * q[2] as u32)) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Number of offsets.
+    #[cfg(test)]
+    pub(crate) fn len(&self) -> usize {
+        self.offsets.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::envelope::Envelope;
+
+    #[test]
+    fn the_cell_models_reach_the_cell_and_its_neighbours() {
+        let grid = Grid::empty([9, 9, 1]).unwrap();
+        assert_eq!(ConflictReach::new(&CollisionModel::Cell, &grid).len(), 5);
+        assert_eq!(ConflictReach::new(&CollisionModel::Strict, &grid).len(), 5);
+    }
+
+    #[test]
+    fn the_envelope_reaches_further_than_its_resting_cells() {
+        let grid = Grid::empty([9, 9, 9]).unwrap();
+        let e = Envelope::new([9, 9, 9], [0.2; 3], [0.15, 0.15, 0.3]).unwrap();
+        let reach = ConflictReach::new(&CollisionModel::Envelope(e), &grid);
+        assert!(reach.offsets.contains(&[1, 1, 0]), "a right-angle follow comes close at mid-step");
+        assert!(reach.offsets.contains(&[0, 0, 2]), "two robots closing in vertically");
+        assert!(!reach.offsets.contains(&[3, 0, 0]));
+    }
+}

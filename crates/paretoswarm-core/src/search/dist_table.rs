@@ -1,0 +1,244 @@
+//! Distances to one goal, computed lazily: a breadth-first search from the goal that is
+//! resumed only as far as a query needs (as LaCAM3's distance table does, Okumura AAMAS-24).
+//!
+//! Memory is the point. A 3D map of 1.46 M cells with 1,000 robots would need 5.8 GB as one
+//! u32 table per robot; here each robot stores only the bricks (8 x 8 x 8 cells, 8 x 8 on a
+//! plane) its search has reached, as u16. The rare distance of 65,535 or more goes to a
+//! side table. A query costs O(1) once its cell is reached; the search behind it costs each
+//! cell once over the table's life.
+
+use std::collections::VecDeque;
+
+use rustc_hash::FxHashMap;
+
+use crate::world::grid::{CellIndex, Grid};
+
+/// The distance of a cell the goal cannot reach.
+pub const UNREACHABLE: u32 = u32::MAX;
+
+/// Stored for a cell not reached yet.
+const UNSET: u16 = u16::MAX;
+/// Stored for a distance that lives in the side table.
+const WIDE: u16 = u16::MAX - 1;
+/// No brick allocated.
+const NO_BRICK: u32 = u32::MAX;
+
+/// How the grid is cut into bricks; shared by every table of one grid.
+#[derive(Debug, Clone)]
+pub struct Bricks {
+    dims: [u32; 3],
+    side: [u32; 3],
+    count: [u32; 3],
+}
+
+impl Bricks {
+    /// Bricks of 8 cells a side (one cell deep on a single plane).
+    pub fn new(dims: [u32; 3]) -> Bricks {
+        let side = [8, 8, if dims[2] > 1 { 8 } else { 1 }];
+        let count = [0, 1, 2].map(|k| dims[k].div_ceil(side[k]));
+        Bricks { dims, side, count }
+    }
+
+    fn cells_per_brick(&self) -> usize {
+        (self.side[0] * self.side[1] * self.side[2]) as usize
+    }
+
+    fn bricks(&self) -> usize {
+        (self.count[0] * self.count[1] * self.count[2]) as usize
+    }
+
+    /// (brick, offset inside the brick) of a flat cell index.
+    fn locate(&self, c: CellIndex) -> (usize, usize) {
+        let [nx, ny, _] = self.dims;
+        let (x, y, z) = (c % nx, (c / nx) % ny, c / (nx * ny));
+        let [sx, sy, sz] = self.side;
+        let brick = (x / sx) + self.count[0] * ((y / sy) + self.count[1] * (z / sz));
+        let offset = (x % sx) + sx * ((y % sy) + sy * (z % sz));
+        (brick as usize, offset as usize)
+    }
+}
+
+/// Lazily computed distances from every cell to one goal.
+#[derive(Debug, Clone)]
+pub struct DistTable {
+    goal: CellIndex,
+    directory: Vec<u32>,
+    storage: Vec<u16>,
+    wide: FxHashMap<CellIndex, u32>,
+    queue: VecDeque<CellIndex>,
+}
+
+impl DistTable {
+    /// A table for `goal`, nothing searched yet but the goal itself.
+    pub fn new(bricks: &Bricks, goal: CellIndex) -> DistTable {
+        let mut table = DistTable {
+            goal,
+            directory: vec![NO_BRICK; bricks.bricks()],
+            storage: Vec::new(),
+            wide: FxHashMap::default(),
+            queue: VecDeque::new(),
+        };
+        table.set(bricks, goal, 0);
+        table.queue.push_back(goal);
+        table
+    }
+
+    /// The goal this table measures to.
+    pub fn goal(&self) -> CellIndex {
+        self.goal
+    }
+
+    fn stored(&self, bricks: &Bricks, c: CellIndex) -> u32 {
+        let (b, o) = bricks.locate(c);
+        let start = self.directory[b];
+        if start == NO_BRICK {
+            return UNREACHABLE;
+        }
+        match self.storage[start as usize + o] {
+            UNSET => UNREACHABLE,
+            WIDE => self.wide[&c],
+            d => d as u32,
+        }
+    }
+
+    fn set(&mut self, bricks: &Bricks, c: CellIndex, d: u32) {
+        let (b, o) = bricks.locate(c);
+        if self.directory[b] == NO_BRICK {
+            self.directory[b] = self.storage.len() as u32;
+            self.storage.resize(self.storage.len() + bricks.cells_per_brick(), UNSET);
+        }
+        let slot = self.directory[b] as usize + o;
+        if d >= WIDE as u32 {
+            self.storage[slot] = WIDE;
+            self.wide.insert(c, d);
+        } else {
+            self.storage[slot] = d as u16;
+        }
+    }
+
+    /// Shortest number of steps from `c` to the goal, or [`UNREACHABLE`]; resumes the
+    /// search until `c` is reached or the goal's component is exhausted.
+    pub fn get(&mut self, grid: &Grid, bricks: &Bricks, c: CellIndex) -> u32 {
+        let known = self.stored(bricks, c);
+        if known != UNREACHABLE || grid.is_blocked(c) {
+            return known;
+        }
+        let mut out = [0; 6];
+        while let Some(u) = self.queue.pop_front() {
+            let du = self.stored(bricks, u);
+            let n = grid.free_neighbours(u, &mut out);
+            for &v in &out[..n] {
+                if self.stored(bricks, v) == UNREACHABLE {
+                    self.set(bricks, v, du + 1);
+                    self.queue.push_back(v);
+                }
+            }
+            if self.stored(bricks, c) != UNREACHABLE {
+                break;
+            }
+        }
+        self.stored(bricks, c)
+    }
+
+    /// Bytes held by this table.
+    pub fn bytes(&self) -> usize {
+        self.directory.len() * 4 + self.storage.capacity() * 2 + self.queue.capacity() * 4 + self.wide.len() * 16
+    }
+}
+
+/// One lazy table per robot, over one grid.
+#[derive(Debug, Clone)]
+pub struct DistTables {
+    bricks: Bricks,
+    tables: Vec<DistTable>,
+}
+
+impl DistTables {
+    /// A table for each goal of `goals`.
+    pub fn new(grid: &Grid, goals: &[CellIndex]) -> DistTables {
+        let bricks = Bricks::new(grid.dims());
+        let tables = goals.iter().map(|&g| DistTable::new(&bricks, g)).collect();
+        DistTables { bricks, tables }
+    }
+
+    /// Steps from `c` to robot r's goal, or [`UNREACHABLE`].
+    pub fn get(&mut self, grid: &Grid, r: usize, c: CellIndex) -> u32 {
+        self.tables[r].get(grid, &self.bricks, c)
+    }
+
+    /// Number of robots.
+    pub fn len(&self) -> usize {
+        self.tables.len()
+    }
+
+    /// True without robots.
+    pub fn is_empty(&self) -> bool {
+        self.tables.is_empty()
+    }
+
+    /// Bytes held by all tables.
+    pub fn bytes(&self) -> usize {
+        self.tables.iter().map(DistTable::bytes).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testutil::XorShift;
+
+    /// Plain breadth-first distances from `goal` over the whole grid, the reference.
+    fn full_bfs(grid: &Grid, goal: CellIndex) -> Vec<u32> {
+        let mut d = vec![UNREACHABLE; grid.len()];
+        let mut q = VecDeque::from([goal]);
+        d[goal as usize] = 0;
+        let mut out = [0; 6];
+        while let Some(u) = q.pop_front() {
+            let n = grid.free_neighbours(u, &mut out);
+            for &v in &out[..n] {
+                if d[v as usize] == UNREACHABLE {
+                    d[v as usize] = d[u as usize] + 1;
+                    q.push_back(v);
+                }
+            }
+        }
+        d
+    }
+
+    #[test]
+    fn lazy_distances_equal_a_full_search_in_any_query_order() {
+        let mut rng = XorShift(7);
+        for dims in [[9, 7, 1], [5, 6, 4], [20, 3, 1]] {
+            let cells = (dims[0] * dims[1] * dims[2]) as usize;
+            let blocked: Vec<bool> = (0..cells).map(|_| rng.below(4) == 0).collect();
+            let grid = Grid::new(dims, blocked).unwrap();
+            let bricks = Bricks::new(dims);
+            for goal in (0..cells as u32).filter(|&c| !grid.is_blocked(c)).take(6) {
+                let reference = full_bfs(&grid, goal);
+                let mut table = DistTable::new(&bricks, goal);
+                for _ in 0..3 * cells {
+                    let c = rng.below(cells as u64);
+                    let expected = if grid.is_blocked(c) { UNREACHABLE } else { reference[c as usize] };
+                    assert_eq!(table.get(&grid, &bricks, c), expected, "goal {goal} cell {c}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_short_query_on_a_big_grid_touches_few_bricks() {
+        let grid = Grid::empty([105, 132, 105]).unwrap();
+        let mut tables = DistTables::new(&grid, &[grid.index([50, 50, 50])]);
+        assert_eq!(tables.get(&grid, 0, grid.index([55, 52, 47])), 10);
+        assert!(tables.bytes() < 200_000, "{} bytes for a distance of 10", tables.bytes());
+    }
+
+    #[test]
+    fn far_distances_go_to_the_side_table() {
+        let bricks = Bricks::new([4, 4, 1]);
+        let mut t = DistTable::new(&bricks, 0);
+        t.set(&bricks, 5, 70_000);
+        assert_eq!(t.stored(&bricks, 5), 70_000);
+        assert_eq!(t.stored(&bricks, 6), UNREACHABLE);
+    }
+}

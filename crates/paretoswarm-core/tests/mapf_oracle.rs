@@ -1,0 +1,286 @@
+//! The MAPF planner against a brute force: on thousands of small random instances a
+//! breadth-first search over joint states decides whether a plan exists and its minimal
+//! makespan; the planner must agree (a plan exactly when one exists, "no solution" only
+//! when there is none, the optimum where it claims one). Every plan is checked by a checker
+//! written here from the definitions of the collision models, sharing no code with the
+//! planner.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use paretoswarm_core::collision::envelope::Envelope;
+use paretoswarm_core::mapf::{solve, MapfOptions, Objective};
+use paretoswarm_core::{CollisionModel, Error, Grid, Instance};
+
+struct XorShift(u64);
+impl XorShift {
+    fn below(&mut self, m: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % m
+    }
+}
+
+/// The collision rules, written from their definitions.
+#[derive(Clone, Copy)]
+enum Rule {
+    Cell,
+    Strict,
+    /// Cell size and radii in metres.
+    Envelope([f64; 3], [f64; 3]),
+}
+
+fn xyz(dims: [u32; 3], c: u32) -> [f64; 3] {
+    [(c % dims[0]) as f64, ((c / dims[0]) % dims[1]) as f64, (c / (dims[0] * dims[1])) as f64]
+}
+
+/// True when robot a stepping a0 -> a1 and robot b stepping b0 -> b1 collide.
+fn collide(rule: Rule, dims: [u32; 3], (a0, a1): (u32, u32), (b0, b1): (u32, u32)) -> bool {
+    match rule {
+        Rule::Cell => a1 == b1 || (a0 == b1 && a1 == b0),
+        Rule::Strict => a1 == b1 || (a1 == b0 && b0 != b1) || (b1 == a0 && a0 != a1),
+        Rule::Envelope(cell, radii) => {
+            let (p0, p1, q0, q1) = (xyz(dims, a0), xyz(dims, a1), xyz(dims, b0), xyz(dims, b1));
+            (0..=200).any(|k| {
+                let s = k as f64 / 200.0;
+                let d: f64 = (0..3)
+                    .map(|i| {
+                        let delta = (p0[i] + s * (p1[i] - p0[i]) - q0[i] - s * (q1[i] - q0[i])) * cell[i] / radii[i];
+                        delta * delta
+                    })
+                    .sum();
+                d < 1.0 - 1e-9
+            })
+        }
+    }
+}
+
+fn adjacent(dims: [u32; 3], a: u32, b: u32) -> bool {
+    let (p, q) = (xyz(dims, a), xyz(dims, b));
+    (0..3).map(|i| (p[i] - q[i]).abs()).sum::<f64>() == 1.0
+}
+
+/// Checks a plan: starts, goals, every step a wait or a move to a free neighbour, no
+/// collision. Returns the makespan.
+fn check(grid: &Grid, rule: Rule, starts: &[u32], goals: &[u32], cells: &[Vec<u32>]) -> usize {
+    let dims = grid.dims();
+    let steps = cells[0].len();
+    for (r, path) in cells.iter().enumerate() {
+        assert_eq!(path.len(), steps, "robot {r}: every robot has a cell at every step");
+        assert_eq!(path[0], starts[r], "robot {r} starts at its start");
+        assert_eq!(*path.last().unwrap(), goals[r], "robot {r} ends at its goal");
+        for t in 1..steps {
+            assert!(!grid.is_blocked(path[t]), "robot {r} in an obstacle at {t}");
+            assert!(path[t] == path[t - 1] || adjacent(dims, path[t], path[t - 1]), "robot {r} jumps at {t}");
+        }
+    }
+    for t in 1..steps {
+        for a in 0..cells.len() {
+            for b in a + 1..cells.len() {
+                let (sa, sb) = ((cells[a][t - 1], cells[a][t]), (cells[b][t - 1], cells[b][t]));
+                assert!(!collide(rule, dims, sa, sb), "robots {a} and {b} collide in step {t}: {sa:?} {sb:?}");
+            }
+        }
+    }
+    steps - 1
+}
+
+/// Minimal makespan by breadth-first search over joint states, None when no plan exists.
+fn brute_force(grid: &Grid, rule: Rule, starts: &[u32], goals: &[u32]) -> Option<usize> {
+    let dims = grid.dims();
+    let moves = |c: u32| -> Vec<u32> {
+        let mut out = vec![c];
+        out.extend((0..grid.len() as u32).filter(|&d| !grid.is_blocked(d) && adjacent(dims, c, d)));
+        out
+    };
+    let mut seen: HashMap<Vec<u32>, usize> = HashMap::from([(starts.to_vec(), 0)]);
+    let mut queue = VecDeque::from([starts.to_vec()]);
+    while let Some(state) = queue.pop_front() {
+        let depth = seen[&state];
+        if state == goals {
+            return Some(depth);
+        }
+        // Successors robot by robot, pruned as soon as a collision appears.
+        let mut partial: Vec<Vec<u32>> = vec![vec![]];
+        for r in 0..state.len() {
+            let mut grown = Vec::new();
+            for p in &partial {
+                for v in moves(state[r]) {
+                    if (0..r).all(|k| !collide(rule, dims, (state[k], p[k]), (state[r], v))) {
+                        let mut q = p.clone();
+                        q.push(v);
+                        grown.push(q);
+                    }
+                }
+            }
+            partial = grown;
+        }
+        for next in partial {
+            if !seen.contains_key(&next) {
+                seen.insert(next.clone(), depth + 1);
+                queue.push_back(next);
+            }
+        }
+    }
+    None
+}
+
+fn model(rule: Rule, dims: [u32; 3]) -> CollisionModel {
+    match rule {
+        Rule::Cell => CollisionModel::Cell,
+        Rule::Strict => CollisionModel::Strict,
+        Rule::Envelope(cell, radii) => CollisionModel::Envelope(Envelope::new(dims, cell, radii).unwrap()),
+    }
+}
+
+/// A random instance whose starts and goals are distinct free cells in no conflict.
+fn random_instance(rng: &mut XorShift, dims: [u32; 3], robots: usize, rule: Rule) -> Option<(Grid, Vec<u32>, Vec<u32>)> {
+    let cells = (dims[0] * dims[1] * dims[2]) as usize;
+    let blocked: Vec<bool> = (0..cells).map(|_| rng.below(100) < 20).collect();
+    let grid = Grid::new(dims, blocked).unwrap();
+    let free: Vec<u32> = (0..cells as u32).filter(|&c| !grid.is_blocked(c)).collect();
+    let pick = |rng: &mut XorShift| -> Option<Vec<u32>> {
+        let mut chosen: Vec<u32> = Vec::new();
+        for _ in 0..50 {
+            if chosen.len() == robots {
+                break;
+            }
+            let c = free[rng.below(free.len() as u64) as usize];
+            if chosen.iter().all(|&d| !collide(rule, dims, (d, d), (c, c))) {
+                chosen.push(c);
+            }
+        }
+        (chosen.len() == robots).then_some(chosen)
+    };
+    if free.len() < robots {
+        return None;
+    }
+    let starts = pick(rng)?;
+    let goals = pick(rng)?;
+    Some((grid, starts, goals))
+}
+
+/// Runs the planner to exhaustion and compares it with the brute force.
+fn agree(grid: Grid, rule: Rule, starts: Vec<u32>, goals: Vec<u32>, objective: Objective, seed: u64) -> (bool, bool) {
+    let truth = brute_force(&grid, rule, &starts, &goals);
+    let dims = grid.dims();
+    let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), model(rule, dims)).unwrap();
+    let options = MapfOptions { seed, objective, refine: false, ..MapfOptions::default() };
+    match solve(&instance, &options) {
+        Ok(result) => {
+            let optimum = truth.unwrap_or_else(|| panic!("a plan for an unsolvable instance {starts:?} -> {goals:?}"));
+            let makespan = check(&grid, rule, &starts, &goals, &result.solution.cells);
+            assert_eq!(makespan, result.solution.costs.makespan);
+            assert!(makespan >= optimum);
+            assert!(result.lower_bounds.makespan <= optimum);
+            assert!(result.stats.exhausted, "no deadline: the search runs until its open list is empty");
+            if result.stats.makespan_optimal {
+                assert_eq!(makespan, optimum, "claimed optimal on {starts:?} -> {goals:?}");
+            }
+            (true, result.stats.makespan_optimal)
+        }
+        Err(Error::NoSolution(_)) => {
+            assert!(truth.is_none(), "no plan reported, but the brute force found one of {truth:?}: {starts:?} -> {goals:?}");
+            (false, false)
+        }
+        Err(e) => panic!("unexpected error {e}"),
+    }
+}
+
+fn sweep(rule: Rule, shapes: &[([u32; 3], usize)], per_shape: usize, seed: u64) -> (usize, usize, usize) {
+    let mut rng = XorShift(seed);
+    let (mut solved, mut unsolvable, mut proven) = (0, 0, 0);
+    for &(dims, max_robots) in shapes {
+        for k in 0..per_shape {
+            let robots = 2 + (k % (max_robots - 1));
+            let Some((grid, starts, goals)) = random_instance(&mut rng, dims, robots, rule) else { continue };
+            let objective = if k % 3 == 0 { Objective::SumOfCosts } else { Objective::Makespan };
+            let (found, optimal) = agree(grid, rule, starts, goals, objective, k as u64);
+            solved += found as usize;
+            unsolvable += !found as usize;
+            proven += optimal as usize;
+        }
+    }
+    eprintln!("{solved} solved, {unsolvable} unsolvable, {proven} proven optimal");
+    (solved, unsolvable, proven)
+}
+
+const PLANES: &[([u32; 3], usize)] =
+    &[([2, 2, 1], 3), ([3, 2, 1], 4), ([3, 3, 1], 4), ([4, 3, 1], 4), ([4, 4, 1], 3), ([5, 5, 1], 3), ([5, 2, 1], 3)];
+
+#[test]
+fn the_cell_model_agrees_with_the_brute_force() {
+    let (solved, unsolvable, proven) = sweep(Rule::Cell, PLANES, 220, 11);
+    assert!(solved > 500 && unsolvable > 50 && proven > 300, "{solved} solved, {unsolvable} unsolvable, {proven} proven");
+}
+
+#[test]
+fn the_strict_model_agrees_with_the_brute_force() {
+    let (solved, unsolvable, proven) = sweep(Rule::Strict, PLANES, 160, 23);
+    assert!(solved > 300 && unsolvable > 50 && proven > 150, "{solved} solved, {unsolvable} unsolvable, {proven} proven");
+}
+
+#[test]
+fn the_envelope_model_agrees_with_the_brute_force() {
+    // Crazyflie radii on 0.2 m cells: a robot blocks the cells above and below it, and
+    // right-angle follows conflict at mid-step.
+    let drone = Rule::Envelope([0.2; 3], [0.15, 0.15, 0.3]);
+    let shapes = [([2, 2, 3], 3), ([3, 2, 2], 3), ([3, 3, 2], 3), ([4, 3, 1], 3)];
+    let (solved, unsolvable, _) = sweep(drone, &shapes, 120, 37);
+    assert!(solved > 150 && unsolvable > 10, "{solved} solved, {unsolvable} unsolvable");
+    let wide = Rule::Envelope([0.2; 3], [0.25, 0.25, 0.3]);
+    let (solved, _, _) = sweep(wide, &[([4, 4, 1], 3), ([3, 3, 2], 3)], 80, 41);
+    assert!(solved > 40, "{solved} solved with a diagonal reach");
+}
+
+/// A 64 x 64 grid with every fourth row mostly blocked and 300 robots.
+fn large_instance(robots: usize) -> (Grid, Vec<u32>, Vec<u32>) {
+    let dims = [64, 64, 1];
+    let mut rng = XorShift(5);
+    let blocked: Vec<bool> = (0..64 * 64).map(|c| (c / 64) % 4 == 3 && (c % 64) % 9 != 0).collect();
+    let grid = Grid::new(dims, blocked).unwrap();
+    let free: Vec<u32> = (0..64 * 64).filter(|&c| !grid.is_blocked(c)).collect();
+    let draw = |rng: &mut XorShift| {
+        let mut pool = free.clone();
+        (0..robots).map(|_| pool.swap_remove(rng.below(pool.len() as u64) as usize)).collect::<Vec<u32>>()
+    };
+    let starts = draw(&mut rng);
+    let goals = draw(&mut rng);
+    (grid, starts, goals)
+}
+
+#[test]
+fn the_same_seed_gives_the_same_plan() {
+    let (grid, starts, goals) = large_instance(120);
+    let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), CollisionModel::Cell).unwrap();
+    let run = |seed| {
+        let deadline = Some(Instant::now() + Duration::from_secs(30));
+        let options = MapfOptions { seed, deadline, refine: false, memory_limit: 1 << 26, ..MapfOptions::default() };
+        solve(&instance, &options).map(|r| r.solution)
+    };
+    let (a, b) = (run(3).unwrap(), run(3).unwrap());
+    assert_eq!(a, b);
+    check(&grid, Rule::Cell, &starts, &goals, &a.cells);
+}
+
+#[test]
+fn a_deadline_or_a_cancel_stops_the_search() {
+    let (grid, starts, goals) = large_instance(900);
+    let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), CollisionModel::Strict).unwrap();
+    let options = MapfOptions { deadline: Some(Instant::now() + Duration::from_millis(300)), ..MapfOptions::default() };
+    match solve(&instance, &options) {
+        Ok(result) => {
+            check(&grid, Rule::Strict, &starts, &goals, &result.solution.cells);
+        }
+        Err(e) => assert!(matches!(e, Error::LimitReached(_)), "{e}"),
+    }
+    let cancel = Arc::new(AtomicBool::new(true));
+    let options = MapfOptions { cancel: Some(cancel), ..MapfOptions::default() };
+    match solve(&instance, &options) {
+        Err(Error::LimitReached(_)) => {}
+        other => panic!("a cancelled search returns LimitReached, got {:?}", other.map(|r| r.stats)),
+    }
+}
