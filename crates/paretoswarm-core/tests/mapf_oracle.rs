@@ -137,7 +137,12 @@ fn model(rule: Rule, dims: [u32; 3]) -> CollisionModel {
 }
 
 /// A random instance whose starts and goals are distinct free cells in no conflict.
-fn random_instance(rng: &mut XorShift, dims: [u32; 3], robots: usize, rule: Rule) -> Option<(Grid, Vec<u32>, Vec<u32>)> {
+fn random_instance(
+    rng: &mut XorShift,
+    dims: [u32; 3],
+    robots: usize,
+    rule: Rule,
+) -> Option<(Grid, Vec<u32>, Vec<u32>)> {
     let cells = (dims[0] * dims[1] * dims[2]) as usize;
     let blocked: Vec<bool> = (0..cells).map(|_| rng.below(100) < 20).collect();
     let grid = Grid::new(dims, blocked).unwrap();
@@ -183,7 +188,10 @@ fn agree(grid: Grid, rule: Rule, starts: Vec<u32>, goals: Vec<u32>, objective: O
             (true, result.stats.makespan_optimal)
         }
         Err(Error::NoSolution(_)) => {
-            assert!(truth.is_none(), "no plan reported, but the brute force found one of {truth:?}: {starts:?} -> {goals:?}");
+            assert!(
+                truth.is_none(),
+                "no plan reported, but the brute force found one of {truth:?}: {starts:?} -> {goals:?}"
+            );
             (false, false)
         }
         Err(e) => panic!("unexpected error {e}"),
@@ -214,13 +222,19 @@ const PLANES: &[([u32; 3], usize)] =
 #[test]
 fn the_cell_model_agrees_with_the_brute_force() {
     let (solved, unsolvable, proven) = sweep(Rule::Cell, PLANES, 220, 11);
-    assert!(solved > 500 && unsolvable > 50 && proven > 300, "{solved} solved, {unsolvable} unsolvable, {proven} proven");
+    assert!(
+        solved > 500 && unsolvable > 50 && proven > 300,
+        "{solved} solved, {unsolvable} unsolvable, {proven} proven"
+    );
 }
 
 #[test]
 fn the_strict_model_agrees_with_the_brute_force() {
     let (solved, unsolvable, proven) = sweep(Rule::Strict, PLANES, 160, 23);
-    assert!(solved > 300 && unsolvable > 50 && proven > 150, "{solved} solved, {unsolvable} unsolvable, {proven} proven");
+    assert!(
+        solved > 300 && unsolvable > 50 && proven > 150,
+        "{solved} solved, {unsolvable} unsolvable, {proven} proven"
+    );
 }
 
 #[test]

@@ -4,6 +4,8 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{Arc, Mutex};
 
+mod mapf;
+
 use paretoswarm_core as core;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
@@ -398,6 +400,7 @@ impl PyTransform {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGrid>()?;
     m.add_class::<PyTransform>()?;
+    m.add_function(wrap_pyfunction!(mapf::solve_mapf, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

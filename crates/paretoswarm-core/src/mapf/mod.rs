@@ -192,8 +192,12 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     let grid = &instance.grid;
     let mut dist = DistTables::new(grid, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
-    for r in 0..n {
-        let d = dist.get(grid, r, instance.starts[r]);
+    // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
+    if clock.expired(|t| progress("tables", t, 0, 0, None)) {
+        return Err(Error::LimitReached("stopped before the distance tables were computed".into()));
+    }
+    let to_start = dist.get_all(grid, &instance.starts);
+    for (r, &d) in to_start.iter().enumerate() {
         if d == UNREACHABLE {
             return Err(Error::NoSolution(format!(
                 "robot {r} cannot reach its goal {:?} from {:?}",
@@ -203,14 +207,12 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         }
         lower_bounds.sum_of_costs += d as usize;
         lower_bounds.makespan = lower_bounds.makespan.max(d as usize);
-        if r % 64 == 0 && clock.expired(|t| progress("tables", t, 0, 0, None)) {
-            return Err(Error::LimitReached("the time limit was reached while computing distances".into()));
-        }
     }
     let reach = reach::ConflictReach::new(&instance.collision, grid);
     let guidance = options.guidance.as_ref().map(|g| pibt::Guidance::new(g));
     let generator = pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), n, options.seed);
-    let mut search = lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
+    let mut search =
+        lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
     let mut best: Option<Solution> = None;
     loop {
@@ -251,7 +253,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         } else if clock.stopped {
             Error::LimitReached("stopped before a first plan was found".into())
         } else {
-            Error::LimitReached(format!("the configuration search reached its memory limit of {} bytes", options.memory_limit))
+            Error::LimitReached(format!(
+                "the configuration search reached its memory limit of {} bytes",
+                options.memory_limit
+            ))
         });
     };
     stats.makespan_optimal = solution.costs.makespan == lower_bounds.makespan
@@ -262,13 +267,12 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     Ok(MapfResult { solution, lower_bounds, stats })
 }
 
-fn progress(phase: &'static str, elapsed_s: f64, nodes: u64, iterations: u64, costs: Option<(usize, usize)>) -> MapfProgress {
-    MapfProgress {
-        phase,
-        elapsed_s,
-        nodes,
-        iterations,
-        makespan: costs.map(|c| c.0),
-        sum_of_costs: costs.map(|c| c.1),
-    }
+fn progress(
+    phase: &'static str,
+    elapsed_s: f64,
+    nodes: u64,
+    iterations: u64,
+    costs: Option<(usize, usize)>,
+) -> MapfProgress {
+    MapfProgress { phase, elapsed_s, nodes, iterations, makespan: costs.map(|c| c.0), sum_of_costs: costs.map(|c| c.1) }
 }

@@ -171,7 +171,11 @@ impl<'a> Pibt<'a> {
             }
             if self.forks > 0 {
                 let k = self.occ_now[w as usize];
-                if k != NONE && k as usize != r && self.on_stack[k as usize] && self.model.steps_conflict((u, v), (w, w)) {
+                if k != NONE
+                    && k as usize != r
+                    && self.on_stack[k as usize]
+                    && self.model.steps_conflict((u, v), (w, w))
+                {
                     return false;
                 }
             }
@@ -196,7 +200,11 @@ impl<'a> Pibt<'a> {
         let mut out = Vec::new();
         self.reach.around(v, |w| {
             let k = self.occ_now[w as usize];
-            if k != NONE && k as usize != r && self.next[k as usize] == NONE && self.model.steps_conflict((u, v), (w, w)) {
+            if k != NONE
+                && k as usize != r
+                && self.next[k as usize] == NONE
+                && self.model.steps_conflict((u, v), (w, w))
+            {
                 out.push(k as usize);
             }
             true
@@ -284,7 +292,9 @@ impl<'a> Pibt<'a> {
             }
             self.reach.around(v, |w| {
                 let j = self.occ_next[w as usize];
-                j == NONE || j as usize == r || !self.model.steps_conflict((u, v), (self.from[j as usize], self.next[j as usize]))
+                j == NONE
+                    || j as usize == r
+                    || !self.model.steps_conflict((u, v), (self.from[j as usize], self.next[j as usize]))
             })
         })
     }

@@ -29,14 +29,24 @@ pub struct Bricks {
     dims: [u32; 3],
     side: [u32; 3],
     count: [u32; 3],
+    /// One brick: the whole grid, when every robot's full table fits the budget.
+    whole: bool,
 }
 
+/// Bytes that full tables of every robot may take before bricks are used instead.
+const DENSE_BUDGET: u64 = 512 << 20;
+
 impl Bricks {
-    /// Bricks of 8 cells a side (one cell deep on a single plane).
-    pub fn new(dims: [u32; 3]) -> Bricks {
+    /// Bricks of 8 cells a side (one cell deep on a single plane), or one brick for the
+    /// whole grid when `robots` full u16 tables take at most [`DENSE_BUDGET`] bytes.
+    pub fn new(dims: [u32; 3], robots: usize) -> Bricks {
+        let cells = dims.iter().map(|&d| d as u64).product::<u64>();
+        if cells * 2 * robots as u64 <= DENSE_BUDGET {
+            return Bricks { dims, side: dims, count: [1, 1, 1], whole: true };
+        }
         let side = [8, 8, if dims[2] > 1 { 8 } else { 1 }];
         let count = [0, 1, 2].map(|k| dims[k].div_ceil(side[k]));
-        Bricks { dims, side, count }
+        Bricks { dims, side, count, whole: false }
     }
 
     fn cells_per_brick(&self) -> usize {
@@ -48,7 +58,11 @@ impl Bricks {
     }
 
     /// (brick, offset inside the brick) of a flat cell index.
+    #[inline]
     fn locate(&self, c: CellIndex) -> (usize, usize) {
+        if self.whole {
+            return (0, c as usize);
+        }
         let [nx, ny, _] = self.dims;
         let (x, y, z) = (c % nx, (c / nx) % ny, c / (nx * ny));
         let [sx, sy, sz] = self.side;
@@ -156,7 +170,7 @@ pub struct DistTables {
 impl DistTables {
     /// A table for each goal of `goals`.
     pub fn new(grid: &Grid, goals: &[CellIndex]) -> DistTables {
-        let bricks = Bricks::new(grid.dims());
+        let bricks = Bricks::new(grid.dims(), goals.len());
         let tables = goals.iter().map(|&g| DistTable::new(&bricks, g)).collect();
         DistTables { bricks, tables }
     }
@@ -164,6 +178,14 @@ impl DistTables {
     /// Steps from `c` to robot r's goal, or [`UNREACHABLE`].
     pub fn get(&mut self, grid: &Grid, r: usize, c: CellIndex) -> u32 {
         self.tables[r].get(grid, &self.bricks, c)
+    }
+
+    /// Steps from each robot's `cells[r]` to its goal, the searches run in parallel (each
+    /// table is its own, so the result does not depend on the threads).
+    pub fn get_all(&mut self, grid: &Grid, cells: &[CellIndex]) -> Vec<u32> {
+        use rayon::prelude::*;
+        let bricks = &self.bricks;
+        self.tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, bricks, c)).collect()
     }
 
     /// Number of robots.
@@ -212,14 +234,15 @@ mod tests {
             let cells = (dims[0] * dims[1] * dims[2]) as usize;
             let blocked: Vec<bool> = (0..cells).map(|_| rng.below(4) == 0).collect();
             let grid = Grid::new(dims, blocked).unwrap();
-            let bricks = Bricks::new(dims);
-            for goal in (0..cells as u32).filter(|&c| !grid.is_blocked(c)).take(6) {
-                let reference = full_bfs(&grid, goal);
-                let mut table = DistTable::new(&bricks, goal);
-                for _ in 0..3 * cells {
-                    let c = rng.below(cells as u64);
-                    let expected = if grid.is_blocked(c) { UNREACHABLE } else { reference[c as usize] };
-                    assert_eq!(table.get(&grid, &bricks, c), expected, "goal {goal} cell {c}");
+            for bricks in [Bricks::new(dims, 1), Bricks::new(dims, usize::MAX)] {
+                for goal in (0..cells as u32).filter(|&c| !grid.is_blocked(c)).take(6) {
+                    let reference = full_bfs(&grid, goal);
+                    let mut table = DistTable::new(&bricks, goal);
+                    for _ in 0..3 * cells {
+                        let c = rng.below(cells as u64);
+                        let expected = if grid.is_blocked(c) { UNREACHABLE } else { reference[c as usize] };
+                        assert_eq!(table.get(&grid, &bricks, c), expected, "goal {goal} cell {c}");
+                    }
                 }
             }
         }
@@ -228,14 +251,15 @@ mod tests {
     #[test]
     fn a_short_query_on_a_big_grid_touches_few_bricks() {
         let grid = Grid::empty([105, 132, 105]).unwrap();
-        let mut tables = DistTables::new(&grid, &[grid.index([50, 50, 50])]);
+        let mut tables = DistTables { bricks: Bricks::new(grid.dims(), 1000), tables: Vec::new() };
+        tables.tables.push(DistTable::new(&tables.bricks, grid.index([50, 50, 50])));
         assert_eq!(tables.get(&grid, 0, grid.index([55, 52, 47])), 10);
         assert!(tables.bytes() < 200_000, "{} bytes for a distance of 10", tables.bytes());
     }
 
     #[test]
     fn far_distances_go_to_the_side_table() {
-        let bricks = Bricks::new([4, 4, 1]);
+        let bricks = Bricks::new([4, 4, 1], usize::MAX);
         let mut t = DistTable::new(&bricks, 0);
         t.set(&bricks, 5, 70_000);
         assert_eq!(t.stored(&bricks, 5), 70_000);
