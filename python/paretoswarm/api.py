@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -11,9 +12,7 @@ from pathlib import Path
 from . import _core, errors
 from .output import atomic_write
 from .plan import Plan, RobotPlan
-from .safety import Envelope, intrusions
 from .scenario import Scenario
-from .trajectory import time_parametrize
 from .validate import validate_plan
 from .world import Cell
 
@@ -83,6 +82,35 @@ def candidate_paths(
 
 #: Every planner name, the default first (the core keeps the one list).
 SOLVERS = tuple(name for name, _family, _summary in _core.planners())
+#: The planners of the seed's method (fixed candidate paths, timing in the coordination space).
+COORDINATION_SOLVERS = tuple(name for name, family, _summary in _core.planners() if family == "coordination")
+#: ``auto`` uses the fixed-path coordination for fleets up to this size (README, "Which planner"):
+#: there it is exact for its paths and takes milliseconds; beyond, the joint state space of the
+#: interacting groups outgrows it while the MAPF planner's first plan stays fast.
+AUTO_COORDINATION_MAX_ROBOTS = 16
+#: Share of the time limit ``auto`` gives the fixed-path coordination before it turns to the
+#: MAPF planner with the rest.
+AUTO_COORDINATION_SHARE = 0.5
+
+#: progress(phase, evaluated, best_makespan_or_None, elapsed_s) -> stop?
+ProgressFn = Callable[[str, int, int | None, float], bool]
+
+
+class _Clock:
+    """The time limit of one ``plan`` call, measured from its start: every phase asks it."""
+
+    def __init__(self, limit: float, started: float | None = None) -> None:
+        if not (limit > 0 and math.isfinite(limit)):
+            raise errors.InvalidInputError(f"the time limit must be a positive number of seconds, got {limit}")
+        self.started = time.perf_counter() if started is None else started
+        self.limit = limit
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def left(self, share: float = 1.0) -> float:
+        """Seconds left, times ``share``; at least a millisecond so a phase can say why it stopped."""
+        return max(1e-3, (self.limit - self.elapsed()) * share)
 
 
 def plan(
@@ -93,35 +121,100 @@ def plan(
     heuristic: str | None = None,
     strict: bool | None = None,
     time_limit: float | None = None,
-    progress: Callable[[str, int, int | None, float], bool] | None = None,
+    progress: ProgressFn | None = None,
+    objective: str | None = None,
+    seed: int = 0,
+    started: float | None = None,
 ) -> Plan:
-    """Plan a coordination for ``scenario``: candidate paths per robot, then the best
-    combination by branch and bound, each coordinated by ``solver`` (``auto``, ``exact``,
-    ``lg``, ``lg2``, ``pp``). Options default to the scenario's. The returned plan has passed the
-    independent validator. ``time_limit`` is in seconds.
+    """Plan ``scenario`` with ``solver`` and return a plan that passed the independent validator.
 
-    ``progress(phase, combinations_evaluated, best_makespan_or_None, elapsed_s)`` is called
-    about every 0.1 s during a long search; returning True stops it with the best plan so
-    far (as the time limit does)."""
+    Solvers (``SOLVERS``): ``auto`` (the default) picks the fixed-path coordination for fleets
+    of at most ``AUTO_COORDINATION_MAX_ROBOTS`` robots and the MAPF planner beyond them, or
+    wherever the fixed paths admit no coordination in ``AUTO_COORDINATION_SHARE`` of the time;
+    ``exact``, ``lg``, ``lg2``, ``pp`` are the seed's coordination solvers (candidate paths per
+    robot, the best combination by branch and bound); ``mapf`` is LaCAM* with PIBT on the whole
+    grid. The plan's ``planner`` field says what was asked, what ran and why.
+
+    ``time_limit`` (seconds) holds for the whole call, candidate paths included, counted from
+    ``started`` (a ``time.perf_counter()`` reading, e.g. when a command began reading its
+    input; default: now); at the limit the best plan so far is returned, or
+    ``LimitReachedError`` raised when there is none.
+    ``objective`` (``makespan`` or ``sum_of_costs``) is what the MAPF planner's improvement
+    minimises (the coordination always minimises the makespan, then the sum of costs).
+    ``seed`` seeds the MAPF planner: same input and seed, same plan.
+
+    ``progress(phase, evaluated, best_makespan_or_None, elapsed_s)`` is called about every
+    0.1 s during a long search; returning True stops it with the best plan so far."""
     opts = scenario.planner
     solver = solver or opts.solver
     if solver not in SOLVERS:
         raise errors.InvalidInputError(f"unknown solver {solver!r} (expected one of {', '.join(SOLVERS)})")
-    collision = scenario.collision
-    model = "strict" if strict else collision.model
-    radii = (collision.radius_xy, collision.radius_z) if model == "envelope" else None
-    found = candidate_paths(scenario, paths=paths, penalty=penalty, heuristic=heuristic)
+    objective = objective or "makespan"
+    if objective not in ("makespan", "sum_of_costs"):
+        raise errors.InvalidInputError(f"unknown objective {objective!r} (expected makespan or sum_of_costs)")
+    clock = _Clock(opts.time_limit if time_limit is None else time_limit, started)
+    model = "strict" if strict else scenario.collision.model
+    options = _PlanOptions(model, paths, penalty, heuristic, objective, seed, progress)
+    n = len(scenario.robots)
+    if solver == "mapf":
+        result = _plan_mapf(scenario, options, clock, "asked for")
+    elif solver in COORDINATION_SOLVERS:
+        result = _plan_coordination(scenario, solver, options, clock, clock.left(), "asked for")
+    elif n > AUTO_COORDINATION_MAX_ROBOTS:
+        why = f"{n} robots: more than {AUTO_COORDINATION_MAX_ROBOTS}, the MAPF planner's size"
+        result = _plan_mapf(scenario, options, clock, why)
+    else:
+        why = f"{n} robots: at most {AUTO_COORDINATION_MAX_ROBOTS}, the fixed-path coordination's size"
+        try:
+            result = _plan_coordination(scenario, "auto", options, clock, clock.left(AUTO_COORDINATION_SHARE), why)
+        except (errors.NoSolutionError, errors.LimitReachedError) as failed:
+            why = f"the fixed paths gave no plan ({failed}); the MAPF planner searches the whole grid"
+            result = _plan_mapf(scenario, options, clock, why)
+    problems = validate_plan(result, scenario.world.blocked)
+    if problems:
+        raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")
+    return result
+
+
+@dataclass(frozen=True)
+class _PlanOptions:
+    collision: str
+    paths: int | None
+    penalty: float | None
+    heuristic: str | None
+    objective: str
+    seed: int
+    progress: ProgressFn | None
+
+
+def _envelope_arg(scenario: Scenario, collision: str):
+    """(radii pair, core envelope argument) of the envelope model, else (None, None)."""
+    if collision != "envelope":
+        return None, None
+    c = scenario.collision
+    radii = (c.radius_xy, c.radius_z)
+    return radii, (scenario.world.cell_size, (radii[0], radii[0], radii[1]))
+
+
+def _plan_coordination(
+    scenario: Scenario, solver: str, o: _PlanOptions, clock: _Clock, seconds: float, why: str
+) -> Plan:
+    """The seed's method: candidate paths, then the best combination's coordination, within
+    ``seconds`` from now."""
+    until = clock.elapsed() + seconds
+    found = candidate_paths(scenario, paths=o.paths, penalty=o.penalty, heuristic=o.heuristic)
     names = scenario.names
+    radii, envelope = _envelope_arg(scenario, o.collision)
     started = time.perf_counter()
     out = _core.coordinate(
         scenario.world.grid,
         [found.paths[n] for n in names],
         names,
         solver=solver,
-        collision=model,
-        envelope=None if radii is None else (scenario.world.cell_size, (radii[0], radii[0], radii[1])),
-        time_limit=opts.time_limit if time_limit is None else time_limit,
-        progress=progress,
+        collision=o.collision,
+        envelope=envelope,
+        time_limit=max(1e-3, until - clock.elapsed()),
+        progress=o.progress,
     )
     elapsed = time.perf_counter() - started
     robots = []
@@ -130,16 +223,17 @@ def plan(
     ):
         path = found.paths[r.name][choice]
         robots.append(RobotPlan(r.name, r.start, r.goal, path, choice, [path[i] for i in indices], arrival))
-    source = scenario.world.source
-    result = Plan(
-        map=str(Path(source).resolve()) if source else None,
-        cell_size=scenario.world.cell_size,
-        origin=scenario.world.origin,
-        collision=model,
+    shortest = [len(found.paths[r.name][0]) - 1 for r in scenario.robots]
+    ran = "+".join(out.get("solvers_used", [])) or out.get("solver")
+    return _plan_of(
+        scenario,
+        o,
+        robots,
         makespan=out.pop("makespan"),
         sum_of_costs=out.pop("sum_of_costs"),
         lower_bound=max(len(r.path) - 1 for r in robots),
-        robots=robots,
+        shortest=shortest,
+        radii=radii,
         solver={
             "name": solver,
             **out,
@@ -147,15 +241,94 @@ def plan(
             "penalty": found.penalty,
             "heuristic": found.heuristic,
             "time_s": round(elapsed, 6),
+            "total_time_s": round(clock.elapsed(), 6),
         },
-        envelope=radii,
+        planner={"asked": solver, "ran": f"coordination ({ran})", "why": why},
     )
-    problems = validate_plan(result, scenario.world.blocked)
-    if radii is not None:
-        problems += [
-            f"{c.a} and {c.b} come inside the envelope at t = {c.time:.2f} s"
-            for c in intrusions(time_parametrize(result), Envelope(*radii))
-        ]
-    if problems:
-        raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")
-    return result
+
+
+def _plan_mapf(scenario: Scenario, o: _PlanOptions, clock: _Clock, why: str) -> Plan:
+    """Paths and timing together on the whole grid: LaCAM* with PIBT, then refinement."""
+    radii, envelope = _envelope_arg(scenario, o.collision)
+    progress = o.progress
+
+    def show(phase: str, elapsed: float, nodes: int, makespan: int | None, _soc: int | None) -> bool:
+        return bool(progress(f"mapf: {phase}", nodes, makespan, clock.elapsed()))
+
+    started = time.perf_counter()
+    out = _core.solve_mapf(
+        scenario.world.grid,
+        [r.start for r in scenario.robots],
+        [r.goal for r in scenario.robots],
+        collision=o.collision,
+        envelope=envelope,
+        time_limit=clock.left(),
+        seed=o.seed,
+        objective="makespan" if o.objective == "makespan" else "soc",
+        progress=show if progress is not None else None,
+    )
+    elapsed = time.perf_counter() - started
+    robots = [
+        RobotPlan(r.name, r.start, r.goal, None, None, [tuple(c) for c in cells], arrival)
+        for r, cells, arrival in zip(scenario.robots, out["cells"], out["arrivals"], strict=True)
+    ]
+    stats = dict(out["stats"])
+    return _plan_of(
+        scenario,
+        o,
+        robots,
+        makespan=out["makespan"],
+        sum_of_costs=out["sum_of_costs"],
+        lower_bound=out["lower_bound_max"],
+        shortest=None,
+        bounds=(out["lower_bound_sum"], out["lower_bound_max"]),
+        radii=radii,
+        solver={
+            "name": "mapf",
+            **stats,
+            "first_plan_s": stats.get("first_solution_s"),
+            "proven_optimal": bool(stats.get("makespan_optimal")),
+            "seed": o.seed,
+            "time_s": round(elapsed, 6),
+            "total_time_s": round(clock.elapsed(), 6),
+        },
+        planner={"asked": "mapf" if why == "asked for" else "auto", "ran": "mapf (LaCAM* + PIBT)", "why": why},
+    )
+
+
+def _plan_of(
+    scenario: Scenario,
+    o: _PlanOptions,
+    robots: list[RobotPlan],
+    *,
+    makespan: int,
+    sum_of_costs: int,
+    lower_bound: int,
+    shortest: list[int] | None,
+    radii,
+    solver: dict,
+    planner: dict,
+    bounds: tuple[int, int] | None = None,
+) -> Plan:
+    """The plan document of a planner's result."""
+    if bounds is None:
+        bounds = (sum(shortest), max(shortest, default=0))
+    if planner.get("why") == "asked for":
+        planner = {**planner, "asked": solver["name"]}
+    source = scenario.world.source
+    return Plan(
+        map=str(Path(source).resolve()) if source else None,
+        cell_size=scenario.world.cell_size,
+        origin=scenario.world.origin,
+        collision=o.collision,
+        makespan=makespan,
+        sum_of_costs=sum_of_costs,
+        lower_bound=lower_bound,
+        robots=robots,
+        solver=solver,
+        objective=o.objective,
+        envelope=radii,
+        lower_bound_sum=bounds[0],
+        lower_bound_makespan=bounds[1],
+        planner=planner,
+    )

@@ -155,6 +155,17 @@ class HeuristicName(StrEnum):
 SolverName = StrEnum("SolverName", {name: name for name, _family, _summary in _core.planners()})
 
 
+class CollisionName(StrEnum):
+    cell = "cell"
+    strict = "strict"
+    envelope = "envelope"
+
+
+class ObjectiveName(StrEnum):
+    makespan = "makespan"
+    sum_of_costs = "sum_of_costs"
+
+
 class MapFormat(StrEnum):
     thesis = "thesis"
     movingai = "movingai"
@@ -313,7 +324,8 @@ def plan(
     scenario: Annotated[Path | None, typer.Argument(metavar="SCENARIO", help="Scenario YAML file.")] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="Plan JSON to write.")] = Path("plan.json"),
     solver: Annotated[
-        SolverName | None, typer.Option(help="Coordination solver.", show_default="scenario's, else auto")
+        SolverName | None,
+        typer.Option(help="Planner: auto, a fixed-path solver, or mapf.", show_default="scenario's, else auto"),
     ] = None,
     paths_per_robot: Annotated[
         int | None,
@@ -336,17 +348,37 @@ def plan(
     agents: Annotated[
         int | None, typer.Option(min=1, help="With --scen: plan for its first N rows (required with --scen).")
     ] = None,
+    collision: Annotated[
+        CollisionName | None,
+        typer.Option(help="Collision model (envelope: the scenario's radii).", show_default="scenario's, else cell"),
+    ] = None,
+    cell_size: Annotated[
+        float | None,
+        typer.Option(callback=_finite(0, above=True), help="Metres between cell centres, all axes.", show_default="map's"),
+    ] = None,
+    objective: Annotated[
+        ObjectiveName, typer.Option(help="What the MAPF planner's improvement minimises (both are reported).")
+    ] = ObjectiveName.makespan,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the MAPF planner: same input and seed, same plan.")] = 0,
 ) -> None:
-    """Plan a coordination: candidate paths, best combination, validated plan JSON.
+    """Plan paths and timing: a validated plan JSON.
 
-    Exit code 3 (with the reason) when no coordination exists or the time limit is reached
-    before a plan is found. Ctrl-C stops the search and saves the best plan so far, marked
+    --solver auto (the default) uses the seed's fixed-path coordination for up to 16 robots
+    and the MAPF planner (LaCAM* with PIBT) beyond, or where the fixed paths admit no
+    coordination in half the time limit; the plan says which ran and why. The time limit
+    holds for the whole command.
+
+    Exit code 3 (with the reason) when no plan exists or the time limit is reached before a
+    plan is found. Ctrl-C stops the search and saves the best plan so far, marked
     interrupted (exit code 130); a second Ctrl-C quits at once.
     """
+    import time
+
     from .output import check_output_file
 
+    started = time.perf_counter()  # the time limit counts from here: reading the input is part of it
     check_output_file(output)  # before planning: a bad location must not cost the search
-    sc = _plan_input(scenario, map_file, scen, agents)
+    sc = _with_overrides(_plan_input(scenario, map_file, scen, agents), collision, cell_size)
     from .api import plan as make_plan
     from .errors import NoSolutionError
 
@@ -361,6 +393,9 @@ def plan(
                 strict=strict or None,
                 time_limit=time_limit,
                 progress=show,
+                objective=objective.value,
+                seed=seed,
+                started=started,
             )
         except NoSolutionError as e:
             if stop.requested:
@@ -393,6 +428,16 @@ def _plan_input(scenario: Path | None, map_file: Path | None, scen: Path | None,
     if agents is None:
         raise typer.BadParameter("with --scen, say how many of its rows to plan for: --agents N")
     return scenario_from_movingai(map_file, scen, agents)
+
+
+def _with_overrides(sc, collision: CollisionName | None, cell_size: float | None):
+    """The scenario with the command line's collision model and cell size."""
+    if collision is not None:
+        sc = dataclasses.replace(sc, collision=sc.collision.model_copy(update={"model": collision.value}))
+    if cell_size is not None:
+        world = dataclasses.replace(sc.world, cell_size=(cell_size,) * 3)
+        sc = dataclasses.replace(sc, world=world)
+    return sc
 
 
 def _load_plan(plan_file: Path, need_map: str | None = None):

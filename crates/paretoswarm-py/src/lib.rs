@@ -6,6 +6,7 @@ mod conversion;
 mod coordination;
 mod error;
 mod grid;
+mod mapf;
 mod search;
 mod transform;
 
@@ -15,6 +16,7 @@ use pyo3::prelude::*;
 // Kept at the crate root for the binding files that name them there.
 #[allow(unused_imports)]
 pub(crate) use error::{detached, to_py_err};
+pub(crate) use grid::PyGrid;
 
 /// Every planner as (name, family, summary), the default first: the one list the scenario
 /// schema and the command line read.
@@ -42,6 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(coordination::coordinate, m)?)?;
     m.add_function(wrap_pyfunction!(coordination::pair_figure, m)?)?;
     m.add_function(wrap_pyfunction!(coordination::dense_space, m)?)?;
+    m.add_function(wrap_pyfunction!(mapf::solve_mapf, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
