@@ -354,7 +354,9 @@ def plan(
     ] = None,
     cell_size: Annotated[
         float | None,
-        typer.Option(callback=_finite(0, above=True), help="Metres between cell centres, all axes.", show_default="map's"),
+        typer.Option(
+            callback=_finite(0, above=True), help="Metres between cell centres, all axes.", show_default="map's"
+        ),
     ] = None,
     objective: Annotated[
         ObjectiveName, typer.Option(help="What the MAPF planner's improvement minimises (both are reported).")
