@@ -38,8 +38,9 @@ import numpy as np
 COLLISIONS = ("cell", "strict", "envelope")
 OBJECTIVES = ("makespan", "sum_of_costs")
 #: Shortest distances are computed exactly (one breadth-first search per robot) when
-#: robots x free cells is at most this; above, the bounds are only checked against costs.
-EXACT_BOUND_WORK = 4_000_000
+#: robots x free cells is at most this (about 0.5 s of Python); above, the bounds are only
+#: checked against the costs, so that validating a large fleet's plan stays a small part of planning.
+EXACT_BOUND_WORK = 400_000
 #: Robot-steps per chunk of the envelope check (bounds its memory).
 ENVELOPE_CHUNK = 200_000
 
