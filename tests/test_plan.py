@@ -130,6 +130,7 @@ def test_cli_plan_unsolvable_exits_3(tmp_path):
     result = run("plan", str(tmp_path / "s.yaml"), "-o", str(tmp_path / "p.json"))
     assert result.returncode == 3
     assert "a and b cannot be coordinated" in result.stderr and "Traceback" not in result.stderr
+    assert "the configuration search is exhausted" in result.stderr, "auto also tried the whole grid"
     assert not (tmp_path / "p.json").exists()
 
 

@@ -702,7 +702,7 @@ def test_help_is_reflowed_and_shows_defaults():
     env = {**os.environ, "COLUMNS": "200"}
     cmd = [sys.executable, "-m", "paretoswarm.cli", "plan", "--help"]
     text = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env).stdout
-    assert "Exit code 3 (with the reason) when no coordination exists or the time limit is reached before" in text
+    assert "Exit code 3 (with the reason) when no plan exists or the time limit is reached before a" in text
     assert "[default: (scenario's, else 4); 1<=x<=64]" in text and "[default: plan.json]" in text
 
 
@@ -790,8 +790,12 @@ def _crowded_scenario(folder: Path, robots: int = 25, seed: int = 1) -> Path:
 
 def test_a_real_sigint_stops_a_long_search_promptly(tmp_path):
     scenario = _crowded_scenario(tmp_path)
+    # exact: the fixed-path proof over 25 robots runs long (auto would hand them to the MAPF
+    # planner, done in a blink)
     cmd = [sys.executable, "-m", "paretoswarm.cli", "plan", str(scenario), "-o", str(tmp_path / "p.json")]
-    proc = subprocess.Popen([*cmd, "--time-limit", "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [*cmd, "--solver", "exact", "--time-limit", "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     time.sleep(4.0)
     proc.send_signal(signal.SIGINT)
     started = time.monotonic()

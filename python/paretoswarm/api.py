@@ -169,7 +169,10 @@ def plan(
             result = _plan_coordination(scenario, "auto", options, clock, clock.left(AUTO_COORDINATION_SHARE), why)
         except (errors.NoSolutionError, errors.LimitReachedError) as failed:
             why = f"the fixed paths gave no plan ({failed}); the MAPF planner searches the whole grid"
-            result = _plan_mapf(scenario, options, clock, why)
+            try:
+                result = _plan_mapf(scenario, options, clock, why)
+            except errors.NoSolutionError as none:
+                raise errors.NoSolutionError(f"{failed}; and over the whole grid: {none}") from None
     problems = validate_plan(result, scenario.world.blocked)
     if problems:
         raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")

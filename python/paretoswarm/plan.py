@@ -23,7 +23,7 @@ import json
 import math
 import os
 import stat
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from .errors import FormatError
@@ -111,7 +111,12 @@ class Plan:
     def to_json(self, folder: str | Path | None = None) -> dict:
         """The JSON document; with ``folder`` (where it will be written) the map is named
         relative to it and its digest is added."""
-        data = {"format": PLAN_FORMAT, **asdict(self)}
+        # Field by field, not dataclasses.asdict: that deep-copies every cell of every robot.
+        data = {"format": PLAN_FORMAT}
+        for f in fields(self):
+            if f.name != "robots":
+                value = getattr(self, f.name)
+                data[f.name] = dict(value) if isinstance(value, dict) else value
         for key in ("envelope", "lower_bound_sum", "lower_bound_makespan", "map_sha256"):
             if data[key] is None:
                 del data[key]
@@ -202,43 +207,38 @@ def parse_json(text: str | bytes, source: str = "<plan>", constants: list[str] |
             text = text.decode("utf-8")
         except UnicodeDecodeError as e:
             raise FormatError(source, None, f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
-    depth = _max_depth(text)
-    if depth > MAX_JSON_DEPTH:
-        raise FormatError(source, None, f"JSON nested {depth} levels deep, more than the limit of {MAX_JSON_DEPTH}")
     try:
-        return json.loads(text, parse_constant=constant)
+        data = json.loads(text, parse_constant=constant)
     except json.JSONDecodeError as e:
         raise FormatError(source, e.lineno, f"not valid JSON: {e.msg}") from None
     except ValueError as e:  # NaN, Infinity, or an integer too long to convert
         raise FormatError(source, None, f"not valid JSON: {e}") from None
     except RecursionError:
-        raise FormatError(source, None, "JSON nested too deeply") from None
+        raise FormatError(source, None, f"JSON nested more than {MAX_JSON_DEPTH} levels deep") from None
+    depth = _max_depth(data)
+    if depth > MAX_JSON_DEPTH:
+        raise FormatError(source, None, f"JSON nested {depth} levels deep, more than the limit of {MAX_JSON_DEPTH}")
+    return data
 
 
-def _max_depth(text: str) -> int:
-    """Deepest bracket nesting outside strings (a linear scan: no recursion, no parse)."""
-    if text.count("[") + text.count("{") <= MAX_JSON_DEPTH:
-        return 0
-    depth = deepest = 0
-    in_string = escaped = False
-    for ch in text:
-        if in_string:
-            if escaped:
-                escaped = False
-            elif ch == "\\":
-                escaped = True
-            elif ch == '"':
-                in_string = False
-        elif ch == '"':
-            in_string = True
-        elif ch in "[{":
-            depth += 1
-            if depth > deepest:
-                deepest = depth
-                if deepest > MAX_JSON_DEPTH:
-                    return deepest
-        elif ch in "]}":
-            depth -= 1
+def _max_depth(data) -> int:
+    """Deepest nesting of the parsed document (iterative: no recursion). A plan's ``robots``
+    are left to the field-by-field reader, which takes nothing but names, cells and
+    integers from them, so half a million cells cost no walk here."""
+    deepest = 0
+    stack = [(data, 1, True)]
+    while stack:
+        value, depth, top = stack.pop()
+        if isinstance(value, dict):
+            items = [v for k, v in value.items() if not (top and k == "robots")]
+        elif isinstance(value, list):
+            items = value
+        else:
+            continue
+        deepest = max(deepest, depth)
+        if deepest > MAX_JSON_DEPTH:
+            return deepest
+        stack.extend((item, depth + 1, False) for item in items if isinstance(item, (list, dict)))
     return deepest
 
 
@@ -310,9 +310,12 @@ class _Reader:
         return tuple(self.number(v, f"{what}[{k}]", positive) for k, v in enumerate(value))
 
     def cell(self, value, what: str) -> Cell:
-        if not isinstance(value, list) or len(value) != 3 or any(type(v) is not int for v in value):
-            self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
-        return tuple(value)  # type: ignore[return-value]
+        # Unpacked, not a generator over the values: plans hold hundreds of thousands of cells.
+        if type(value) is list and len(value) == 3:
+            x, y, z = value
+            if type(x) is int and type(y) is int and type(z) is int:
+                return (x, y, z)
+        self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
 
     def cells(self, value, what: str) -> list[Cell]:
         if not isinstance(value, list) or not value:
