@@ -7,7 +7,7 @@ import statistics
 import time
 
 from instances import MOVINGAI, movingai
-from paretoswarm.force import simulate_force
+from paretoswarm.baselines.force import simulate_force
 
 SIMULATED_S = 20.0
 

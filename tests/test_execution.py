@@ -12,9 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from paretoswarm.examples import example_path
+from paretoswarm.execution.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
+from paretoswarm.execution.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
 from paretoswarm.plan import Plan, RobotPlan
-from paretoswarm.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
-from paretoswarm.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
 from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
 
@@ -314,7 +314,7 @@ def test_gazebo_needs_the_plan_map(tmp_path):
 
 
 def test_protocol_counts_only_fresh_reports_within_the_euclidean_tolerance():
-    from paretoswarm.protocol import WaypointProtocol
+    from paretoswarm.execution.protocol import WaypointProtocol
 
     waypoints = np.array([[[0, 0, 1], [1, 0, 1]], [[0, 2, 1], [1, 2, 1]]], dtype=float)
     protocol = WaypointProtocol(waypoints, tolerance=0.15)
@@ -336,7 +336,7 @@ def test_protocol_counts_only_fresh_reports_within_the_euclidean_tolerance():
 
 
 def test_simulated_protocol_never_advances_early(doughnut_plan):
-    from paretoswarm.sim import simulate
+    from paretoswarm.execution.sim import simulate
 
     exact = simulate(doughnut_plan, noise=0.0)
     assert exact.completed and exact.advances == doughnut_plan.makespan and exact.intrusions == []
@@ -346,7 +346,7 @@ def test_simulated_protocol_never_advances_early(doughnut_plan):
 
 
 def test_simulated_trajectory_following_ends_on_time(doughnut_plan):
-    from paretoswarm.sim import simulate
+    from paretoswarm.execution.sim import simulate
 
     traj = time_parametrize(doughnut_plan)
     result = simulate(doughnut_plan, mode="trajectory", noise=0.0)
@@ -358,7 +358,7 @@ def test_simulated_trajectory_following_ends_on_time(doughnut_plan):
 
 
 def test_simulation_reports_a_near_miss():
-    from paretoswarm.sim import simulate
+    from paretoswarm.execution.sim import simulate
 
     plan = two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)])
     result = simulate(plan, mode="trajectory", noise=0.0, envelope=Envelope(0.15, 0.01))
@@ -447,7 +447,7 @@ class FakeTransport:
 
 
 def test_ros2_executor_advances_only_on_fresh_reports_within_tolerance(doughnut_plan):
-    from paretoswarm.ros2 import WaypointExecutor
+    from paretoswarm.execution.ros2 import WaypointExecutor
 
     transport = FakeTransport()
     executor = WaypointExecutor(doughnut_plan, transport, tolerance=0.15)

@@ -9,8 +9,8 @@ import sys
 import numpy as np
 import paretoswarm as ps
 import pytest
+from paretoswarm.baselines.force import ForceParams, simulate_force
 from paretoswarm.examples import example_path
-from paretoswarm.force import ForceParams, simulate_force
 from paretoswarm.scenario import PlannerOptions, Robot, Scenario
 
 

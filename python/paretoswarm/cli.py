@@ -19,20 +19,20 @@ from rich.table import Table
 
 from .api import CandidatePaths, candidate_paths
 from .api import plan as make_plan
+from .baselines.force import ForceParams, simulate_force
 from .compare import compare, plot_summary, random_room, summary, write_csv
 from .errors import FormatError, ParetoswarmError
 from .examples import example_path
+from .execution.ros2 import run_node as run_ros2_node
+from .execution.safety import Envelope, cell_model_is_safe, pair_clearances
+from .execution.sim import simulate as run_simulation
+from .execution.trajectory import Limits, time_parametrize
 from .export import EXPORTERS
 from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
-from .force import ForceParams, simulate_force
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
-from .ros2 import run_node as run_ros2_node
-from .safety import Envelope, cell_model_is_safe, pair_clearances
 from .scenario import load_scenario, scenario_from_movingai, scenario_json_schema
-from .sim import simulate as run_simulation
-from .trajectory import Limits, time_parametrize
 from .validate import validate_plan
 from .viz import coordspace_figure, coordspace_figure_3d, plot_candidate_paths, render_plan, write_viewer
 from .viz.render import MAX_FRAMES, check_animation, render_positions

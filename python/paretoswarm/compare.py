@@ -24,10 +24,10 @@ import numpy as np
 from . import errors
 from .api import candidate_paths
 from .api import plan as make_plan
-from .force import simulate_force
-from .safety import Envelope
+from .baselines.force import simulate_force
+from .execution.safety import Envelope
+from .execution.sim import simulate
 from .scenario import PlannerOptions, Robot, Scenario, check_robots
-from .sim import simulate
 from .world import World
 
 

@@ -14,8 +14,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InvalidInputError
+from ..execution.trajectory import Limits, Trajectories, time_parametrize
 from ..plan import Plan
-from ..trajectory import Limits, Trajectories, time_parametrize
 from .crazyswarm2 import write_crazyswarm2
 
 

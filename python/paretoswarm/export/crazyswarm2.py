@@ -3,7 +3,7 @@ uav_trajectories format, a ``crazyflies.yaml`` and a ``fly.py`` for crazyflie_py
 
 A CSV row is one piece: its duration, then 8 coefficients (lowest degree first, in the
 piece's own time) for each of x, y, z and yaw — the degree-7 pieces of
-`paretoswarm.trajectory`, yaw kept at 0. Every robot's trajectory starts at its start cell
+`paretoswarm.execution.trajectory`, yaw kept at 0. Every robot's trajectory starts at its start cell
 at t = 0, so ``fly.py`` takes off to the start height, goes to the start, uploads the
 trajectory and starts all of them with one broadcast (``allcfs.startTrajectory``), the
 synchronized start the plan needs.
@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from ..execution.trajectory import Limits, Trajectories, time_parametrize
 from ..plan import Plan
-from ..trajectory import Limits, Trajectories, time_parametrize
 
 CSV_HEADER = ",".join(["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)])
 FIRMWARE_PIECES = 31

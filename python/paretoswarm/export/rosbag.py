@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..execution.trajectory import Limits, time_parametrize
 from ..plan import Plan
-from ..trajectory import Limits, time_parametrize
 
 TYPESTORE = "ROS2_HUMBLE"
 

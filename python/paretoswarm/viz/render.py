@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidInputError
+from ..execution.trajectory import time_parametrize
 from ..formats.thesis_map import without_ring
 from ..plan import Plan
-from ..trajectory import time_parametrize
 from .backend import pyplot
 
 MAX_VOXELS = 4000  # obstacle cubes drawn at most; more are downsampled

@@ -2,7 +2,7 @@
 robot's current waypoint (geometry_msgs/PoseStamped on ``/<name>/goal``), listens to its
 pose (``/<name>/pose``, as Crazyswarm2 publishes it) and moves the fleet on to the next
 waypoint when every robot has reported, after the waypoint was sent, a position within
-the tolerance (`paretoswarm.protocol`).
+the tolerance (`paretoswarm.execution.protocol`).
 
 The logic lives in `WaypointExecutor`, which talks to a small transport interface; the
 rclpy transport is imported only when the node runs (rclpy comes with a ROS 2
@@ -17,8 +17,8 @@ from typing import Protocol
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .plan import Plan
+from ..errors import InvalidInputError
+from ..plan import Plan
 from .protocol import WaypointProtocol
 from .trajectory import time_parametrize
 

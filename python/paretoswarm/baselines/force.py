@@ -24,11 +24,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .api import candidate_paths
-from .errors import InvalidInputError
-from .safety import Envelope, inside_obstacles
-from .scenario import Scenario
-from .trajectory import Limits
+from ..api import candidate_paths
+from ..errors import InvalidInputError
+from ..execution.safety import Envelope, inside_obstacles
+from ..execution.trajectory import Limits
+from ..scenario import Scenario
 
 
 @dataclass(frozen=True)

@@ -24,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .plan import Plan
+from ..errors import InvalidInputError
+from ..plan import Plan
 
 # Peak of s'(τ) at τ = 1/2, and of |s''(τ)| at τ = (5 ± √5)/10.
 PEAK_SPEED = 35 / 16

@@ -25,7 +25,7 @@ from itertools import product
 
 import numpy as np
 
-from .errors import InvalidInputError
+from ..errors import InvalidInputError
 from .trajectory import PROFILE, Trajectories
 
 

@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .plan import Plan
+from ..errors import InvalidInputError
+from ..plan import Plan
 from .protocol import WaypointProtocol
 from .safety import Envelope, inside_obstacles
 from .trajectory import Limits, time_parametrize

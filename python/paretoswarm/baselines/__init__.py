@@ -1,0 +1,1 @@
+"""Methods the planner is compared against: the seed's decentralized force method (force)."""
