@@ -433,6 +433,7 @@ def ros2(
 
 
 class ExportFormat(StrEnum):
+    adg = "adg"
     cflib = "cflib"
     crazyswarm2 = "crazyswarm2"
     gazebo = "gazebo"
@@ -444,12 +445,13 @@ class ExportFormat(StrEnum):
 @app.command()
 def export(
     format: Annotated[
-        ExportFormat, typer.Argument(metavar="FORMAT", help="cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag")
+        ExportFormat, typer.Argument(metavar="FORMAT", help="adg, cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag")
     ],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
 ) -> None:
-    """Write a plan for other tools: cflib (trajectory CSVs and fly_cflib.py for cflib's
+    """Write a plan for other tools: adg (adg.json, the action dependency graph for
+    delay-robust execution), cflib (trajectory CSVs and fly_cflib.py for cflib's
     high-level commander), crazyswarm2 (trajectory CSVs, crazyflies.yaml, fly.py),
     gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam
     (solution.txt, read by mapf-visualizer), libmrp (schedule.yaml,

@@ -4,6 +4,7 @@ CLI's format names to them."""
 
 from __future__ import annotations
 
+from .adg import write_adg
 from .cflib_script import write_cflib
 from .crazyswarm2 import write_crazyswarm2
 from .gazebo import write_gazebo
@@ -11,6 +12,7 @@ from .mapf import write_lacam, write_libmrp
 from .rosbag import write_rosbag
 
 EXPORTERS = {
+    "adg": write_adg,
     "cflib": write_cflib,
     "crazyswarm2": write_crazyswarm2,
     "gazebo": write_gazebo,
@@ -21,6 +23,7 @@ EXPORTERS = {
 
 __all__ = [
     "EXPORTERS",
+    "write_adg",
     "write_cflib",
     "write_crazyswarm2",
     "write_gazebo",
