@@ -184,15 +184,23 @@ def test_libmrp_export_reads_back_as_the_schedules(tmp_path, fixtures, doughnut_
     import yaml
     from paretoswarm.export import write_libmrp
 
-    for plan, dims in ((plan_2d(fixtures), 2), (doughnut_plan, 3)):
-        (path,) = write_libmrp(plan, tmp_path)
+    for plan, width in ((plan_2d(fixtures), None), (doughnut_plan, 10)):
+        path, instance = write_libmrp(plan, tmp_path)
         data = yaml.safe_load(path.read_text())
         assert data["statistics"] == {"cost": plan.sum_of_costs, "makespan": plan.makespan}
         for r in plan.robots:
             states = data["schedule"][r.name]
             assert [s["t"] for s in states] == list(range(r.arrival + 1))
-            keys = ("x", "y", "z")[:dims]
-            assert [tuple(s[k] for k in keys) for s in states] == [c[: len(keys)] for c in r.schedule[: r.arrival + 1]]
+            # a 3D plan's z-planes lie side by side, x' = x + z * (nx + 1)
+            want = [(c[0] + (c[2] * width if width else 0), c[1]) for c in r.schedule[: r.arrival + 1]]
+            assert [(s["x"], s["y"]) for s in states] == want
+        setup = yaml.safe_load(instance.read_text())
+        assert [a["name"] for a in setup["agents"]] == [r.name for r in plan.robots]
+        obstacles = {tuple(o) for o in setup["map"]["obstacles"]}
+        for t in range(plan.makespan + 1):  # libMRP's own reading: no two robots on one 2D cell, none on a wall
+            cells = [(s[min(t, len(s) - 1)]["x"], s[min(t, len(s) - 1)]["y"]) for s in data["schedule"].values()]
+            assert len(set(cells)) == len(cells) and not set(cells) & obstacles
+            assert all(0 <= x < setup["map"]["dimensions"][0] and 0 <= y < setup["map"]["dimensions"][1] for x, y in cells)
 
 
 def test_lacam_refuses_a_3d_plan_in_one_line(tmp_path, doughnut_plan):
@@ -518,6 +526,20 @@ def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
             seen[kind] = seen.get(kind, 0) + 1
     assert seen["goal"] == len(traj.names) * traj.waypoints.shape[1]
     assert seen["pose"] >= len(traj.names) * int(traj.duration * 10)
+
+
+def test_rosbag_metadata_is_what_ros2_humble_reads(tmp_path, doughnut_plan):
+    # Humble's metadata reader knows versions up to 8, and there offered_qos_profiles is a
+    # YAML string (version 9 made it a list, which Humble cannot read)
+    pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
+    import yaml
+    from paretoswarm.export import write_rosbag
+
+    (bag,) = write_rosbag(doughnut_plan, tmp_path, rate=2.0)
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 8
+    for topic in info["topics_with_message_count"]:
+        assert isinstance(topic["topic_metadata"]["offered_qos_profiles"], str)
 
 
 def test_gazebo_rejects_a_plan_that_does_not_fit_its_map(tmp_path, doughnut_plan):

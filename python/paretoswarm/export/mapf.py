@@ -6,17 +6,24 @@
   robots change z cannot be written.
 - ``libmrp``: libMultiRobotPlanning's output YAML: ``statistics`` (cost = sum of costs,
   makespan) and ``schedule``: per robot (by name) its states ``{x, y, t}`` from t = 0 to its
-  arrival, one per time step; ``z`` is added for 3D plans (not in their 2D schema).
+  arrival, one per time step; beside it ``instance.yaml``, the input its ``visualize.py``
+  opens with the schedule (``map``: ``dimensions`` [x, y] and ``obstacles``; ``agents``
+  with ``name``, ``start``, ``goal``). Its tools are 2D and read x and y only, so a 3D
+  plan is laid out flat: z-plane k is drawn beside the others, x' = x + k·(nx + 1) (a
+  column of free cells between planes). Distinct 3D cells stay distinct, so robots passing
+  above one another do not show as collisions; a change of plane shows as a jump.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from ..errors import InvalidInputError
 from ..plan import Plan
+from .atomic import write_text_atomic
 
 
 def _flat_z(plan: Plan) -> bool:
@@ -50,19 +57,45 @@ def write_lacam(plan: Plan, out: Path) -> list[Path]:
 
 
 def write_libmrp(plan: Plan, out: Path) -> list[Path]:
-    """``out/schedule.yaml`` in libMultiRobotPlanning's output format."""
+    """``out/schedule.yaml`` in libMultiRobotPlanning's output format and ``out/instance.yaml``,
+    its input (the map's obstacles in the robots' plane)."""
+    blocked = _blocked(plan)
     flat = _flat_z(plan)
+    width = blocked.shape[0] + 1
+
+    def x_of(c) -> int:
+        return int(c[0]) if flat else int(c[0]) + int(c[2]) * width
+
     schedule = {}
     for r in plan.robots:
-        states = []
-        for t, c in enumerate(r.schedule[: r.arrival + 1]):
-            state = {"x": int(c[0]), "y": int(c[1])}
-            if not flat:
-                state["z"] = int(c[2])
-            state["t"] = t
-            states.append(state)
-        schedule[r.name] = states
+        schedule[r.name] = [{"x": x_of(c), "y": int(c[1]), "t": t} for t, c in enumerate(r.schedule[: r.arrival + 1])]
     data = {"statistics": {"cost": plan.sum_of_costs, "makespan": plan.makespan}, "schedule": schedule}
     path = out / "schedule.yaml"
-    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    return [path]
+    write_text_atomic(path, yaml.safe_dump(data, sort_keys=False))
+    instance = out / "instance.yaml"
+    write_text_atomic(instance, yaml.safe_dump(libmrp_instance(plan, blocked, flat, x_of), sort_keys=False))
+    return [path, instance]
+
+
+def _blocked(plan: Plan) -> np.ndarray:
+    """The plan's map, or (without one) a free box around its schedules."""
+    if plan.map:
+        from ..formats import load_map
+
+        return load_map(plan.map).blocked
+    cells = np.array([c for r in plan.robots for c in r.schedule])
+    return np.zeros(cells.max(axis=0) + 1, dtype=bool)
+
+
+def libmrp_instance(plan: Plan, blocked: np.ndarray, flat: bool, x_of) -> dict:
+    """libMultiRobotPlanning's input YAML: the map (every z-plane laid out flat unless the
+    plan is 2D, see the module text) and the robots' starts and goals."""
+    nx, ny, nz = blocked.shape
+    planes = [plan.robots[0].schedule[0][2]] if flat and plan.robots else range(nz)
+    obstacles = [[x_of((x, y, z)), int(y)] for z in planes for x, y in np.argwhere(blocked[:, :, z])]
+    width = nx if flat else nz * (nx + 1) - 1
+    agents = [
+        {"name": r.name, "start": [x_of(r.start), int(r.start[1])], "goal": [x_of(r.goal), int(r.goal[1])]}
+        for r in plan.robots
+    ]
+    return {"map": {"dimensions": [int(width), int(ny)], "obstacles": obstacles}, "agents": agents}

@@ -1,7 +1,7 @@
 """A rosbag2 of a plan's trajectories (issue #4), for replay in RViz or Foxglove: every
 robot's pose (geometry_msgs/msg/PoseStamped on ``/<name>/pose``) at ``rate`` Hz over the
 synchronized trajectory, and its waypoints (on ``/<name>/goal``) at the step times.
-Written with the ``rosbags`` library (the optional extra ``paretoswarm[ros]``), no ROS
+Written with the ``rosbags`` library (metadata version 8) (the optional extra ``paretoswarm[ros]``), no ROS
 installation needed.
 """
 
@@ -17,6 +17,9 @@ from ..execution.trajectory import Limits, time_parametrize
 from ..plan import Plan
 
 TYPESTORE = "ROS2_HUMBLE"
+#: metadata version 8: read by ROS 2 Humble and Jazzy (Humble cannot read version 9, whose
+#: ``offered_qos_profiles`` is a list where Humble expects a string)
+BAG_VERSION = 8
 
 
 def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: float = 20.0, frame: str = "world"):
@@ -47,7 +50,7 @@ def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: floa
         shutil.rmtree(bag)
     times = np.arange(0.0, traj.duration + 1e-9, 1.0 / rate)
     positions = traj.positions(times)
-    with Writer(bag, version=9) as writer:
+    with Writer(bag, version=BAG_VERSION) as writer:
         for r, name in enumerate(traj.names):
             poses = writer.add_connection(f"/{name}/pose", pose_type.__msgtype__, typestore=store)
             goals = writer.add_connection(f"/{name}/goal", pose_type.__msgtype__, typestore=store)
