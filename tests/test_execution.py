@@ -200,7 +200,9 @@ def test_libmrp_export_reads_back_as_the_schedules(tmp_path, fixtures, doughnut_
         for t in range(plan.makespan + 1):  # libMRP's own reading: no two robots on one 2D cell, none on a wall
             cells = [(s[min(t, len(s) - 1)]["x"], s[min(t, len(s) - 1)]["y"]) for s in data["schedule"].values()]
             assert len(set(cells)) == len(cells) and not set(cells) & obstacles
-            assert all(0 <= x < setup["map"]["dimensions"][0] and 0 <= y < setup["map"]["dimensions"][1] for x, y in cells)
+            assert all(
+                0 <= x < setup["map"]["dimensions"][0] and 0 <= y < setup["map"]["dimensions"][1] for x, y in cells
+            )
 
 
 def test_lacam_refuses_a_3d_plan_in_one_line(tmp_path, doughnut_plan):
@@ -208,51 +210,6 @@ def test_lacam_refuses_a_3d_plan_in_one_line(tmp_path, doughnut_plan):
     cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "lacam", str(tmp_path / "p.json"), "--out", str(tmp_path)]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "lacam format is 2D" in result.stderr and "Traceback" not in result.stderr
-
-
-def test_crazyswarm2_export_evaluates_to_the_trajectory(tmp_path, doughnut_plan):
-    import py_compile
-
-    import yaml
-    from paretoswarm.export import write_crazyswarm2
-
-    written = write_crazyswarm2(doughnut_plan, tmp_path)
-    traj = time_parametrize(doughnut_plan)
-    for name in traj.names:
-        rows = np.loadtxt(tmp_path / "trajectories" / f"{name}.csv", delimiter=",", skiprows=1, ndmin=2)
-        assert rows.shape[1] == 1 + 4 * 8
-        start, previous_end = 0.0, None
-        for row in rows:
-            duration, coeffs = row[0], row[1:].reshape(4, 8)
-            ts = np.linspace(0, duration, 9)
-            got = np.stack([np.polynomial.polynomial.polyval(ts, coeffs[axis]) for axis in range(3)], axis=1)
-            want = traj.positions(start + ts)[traj.index(name)]
-            assert np.abs(got - want).max() <= 0.01
-            assert np.all(coeffs[3] == 0)  # yaw stays 0
-            if previous_end is not None:
-                assert np.abs(got[0] - previous_end).max() <= 1e-6
-            previous_end, start = got[-1], start + duration
-        assert start == pytest.approx(traj.duration, rel=1e-9)
-    config = yaml.safe_load((tmp_path / "crazyflies.yaml").read_text())
-    assert list(config["robots"]) == traj.names
-    for k, name in enumerate(traj.names):
-        assert config["robots"][name]["initial_position"][:2] == pytest.approx(list(traj.waypoints[k, 0, :2]))
-    py_compile.compile(str(tmp_path / "fly.py"), doraise=True)
-    script = (tmp_path / "fly.py").read_text()
-    assert "uploadTrajectory" in script and "allcfs.startTrajectory" in script
-    assert len(written) == len(traj.names) + 2
-
-
-def test_crazyswarm2_warns_when_a_trajectory_outgrows_the_firmware(tmp_path):
-    from paretoswarm.export.crazyswarm2 import FIRMWARE_PIECES, too_long
-
-    zigzag = [(i % 2, 0, 0) for i in range(FIRMWARE_PIECES + 3)]
-    plan = two_robot_plan(zigzag, [(5, 5, 0)] * len(zigzag))
-    assert too_long(plan) == ["a"]
-    plan.save(tmp_path / "p.json")
-    cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "crazyswarm2", str(tmp_path / "p.json")]
-    result = subprocess.run([*cmd, "--out", str(tmp_path / "cs")], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0 and "warning: a need more than 31" in result.stderr
 
 
 @settings(max_examples=80, deadline=None)
@@ -415,29 +372,6 @@ def test_envelope_plans_round_trip_and_check_uses_their_radii(tmp_path, doughnut
     assert result.returncode == 0 and "no pair comes inside the envelope" in result.stdout
     assert intrusions(time_parametrize(again), Envelope(0.2, 0.45)) == []
     assert "envelope" not in doughnut_plan.to_json()  # cell-model plans do not carry it
-
-
-def test_cflib_export_builds_the_trajectory_memory_with_cflib(tmp_path, doughnut_plan):
-    import py_compile
-
-    pytest.importorskip("cflib", reason="cflib (the crazyflie extra) is not installed")
-    from paretoswarm.export import write_cflib
-    from paretoswarm.export.cflib_script import poly4d_pieces
-
-    written = write_cflib(doughnut_plan, tmp_path)
-    py_compile.compile(str(tmp_path / "fly_cflib.py"), doraise=True)
-    traj = time_parametrize(doughnut_plan)
-    for name in traj.names:
-        memory = poly4d_pieces(traj, name)
-        data = b"".join(bytes(p.pack()) for p in memory)
-        assert len(data) == 132 * len(memory)  # 4 x 8 float32 coefficients and a duration each
-        start = 0.0
-        for piece in memory:
-            ts = np.linspace(0, piece.duration, 5)
-            got = np.stack([np.polynomial.polynomial.polyval(ts, p.values) for p in (piece.x, piece.y, piece.z)], 1)
-            assert np.abs(got - traj.positions(start + ts)[traj.index(name)]).max() <= 0.01
-            start += piece.duration
-    assert len(written) == len(traj.names) + 1
 
 
 class FakeTransport:

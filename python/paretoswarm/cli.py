@@ -28,7 +28,7 @@ from .execution.safety import Envelope, cell_model_is_safe, pair_clearances
 from .execution.sim import simulate as run_simulation
 from .execution.trajectory import Limits, time_parametrize
 from .export import EXPORTERS
-from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
+from .export.pieces import FIRMWARE_PIECES
 from .formats import detect_map_format, load_map, save_map
 from .formats.thesis_map import has_ring
 from .plan import Plan
@@ -449,6 +449,7 @@ def export(
     ],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     out_dir: Annotated[Path, typer.Option("--out", help="directory to write into")] = Path("."),
+    height: Annotated[float | None, typer.Option(help="cflib/crazyswarm2: metres a 2D plan is flown at [1.0]")] = None,
 ) -> None:
     """Write a plan for other tools: adg (adg.json, the action dependency graph for
     delay-robust execution), cflib (trajectory CSVs and fly_cflib.py for cflib's
@@ -458,17 +459,20 @@ def export(
     libMultiRobotPlanning's output) or rosbag (rosbag2 of poses and waypoints)."""
     p = Plan.load(plan_file)
     out_dir.mkdir(parents=True, exist_ok=True)
-    for path in EXPORTERS[format.value](p, out_dir):
+    drones = format in (ExportFormat.crazyswarm2, ExportFormat.cflib)
+    written = EXPORTERS[format.value](p, out_dir, height=height) if drones else EXPORTERS[format.value](p, out_dir)
+    for path in written:
         out.print(f"wrote {path}", soft_wrap=True)
-    if format in (ExportFormat.crazyswarm2, ExportFormat.cflib):
-        long = too_long(p)
-        if long:
-            err.print(
-                f"paretoswarm: warning: {', '.join(long)} need more than {FIRMWARE_PIECES} trajectory pieces, "
-                "more than a Crazyflie's trajectory memory holds: fly the plan in parts",
-                markup=False,
-                soft_wrap=True,
-            )
+    if drones:
+        flight = json.loads((out_dir / "flight.json").read_text(encoding="utf-8"))
+        if flight["lift"]:
+            out.print(f"2D plan: flown at {p.origin[2] + flight['lift']:.2f} m (--height)", soft_wrap=True)
+        segments = len(flight["segments"])
+        out.print(
+            f"{segments} upload{'s' if segments > 1 else ''} of at most {FIRMWARE_PIECES} trajectory pieces per drone"
+            + (" (flown one after the other, the fleet hovering between)" if segments > 1 else ""),
+            soft_wrap=True,
+        )
 
 
 @app.command()

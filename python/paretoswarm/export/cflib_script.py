@@ -1,12 +1,13 @@
-"""A cflib script for a plan (issue #4): fly the fleet with the Crazyflie's high-level
-commander, without ROS.
+"""A cflib script for a plan: fly the fleet with the Crazyflie's high-level commander,
+without ROS.
 
-``out/trajectories/<robot>.csv`` are the Crazyswarm2 CSVs (same pieces); ``out/fly_cflib.py``
-reads them, writes each drone's trajectory memory as cflib ``Poly4D`` pieces
-(``write_data_sync``), defines trajectory 0 (``define_trajectory``), takes every drone to
-its start, starts all trajectories at once and lands. cflib is the optional extra
-``paretoswarm[crazyflie]``; `poly4d_pieces` builds the memory content with cflib's own
-classes (the tests use it).
+``out/trajectories/<robot>_<segment>.csv`` and ``flight.json`` are the Crazyswarm2 export's
+(`crazyswarm2`); ``out/fly_cflib.py`` takes the drones off one at a time, then per segment
+writes each drone's trajectory memory as cflib ``Poly4D`` pieces (``write_data_sync``; at
+most 31, what the 4 KB memory holds), defines trajectory 0 and starts them all — or, with
+``--adg``, flies the dependency graph with ``go_to`` — and lands them one at a time. cflib
+is the optional extra ``paretoswarm[crazyflie]``; `poly4d_pieces` builds the memory content
+with cflib's own classes (the tests use it).
 """
 
 from __future__ import annotations
@@ -14,38 +15,49 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import InvalidInputError
-from ..execution.trajectory import Limits, Trajectories, time_parametrize
+from ..execution.safety import Envelope
+from ..execution.trajectory import Limits
 from ..plan import Plan
+from .atomic import write_text_atomic
 from .crazyswarm2 import write_crazyswarm2
+from .flight import ADG_RUNNER, make_flight
 
 
-def poly4d_pieces(traj: Trajectories, name: str) -> list:
-    """Robot ``name``'s trajectory as cflib ``Poly4D`` pieces (yaw 0)."""
+def poly4d_pieces(pieces) -> list:
+    """(duration, coefficients (3, 8)) pieces as cflib ``Poly4D`` pieces (yaw 0)."""
     try:
         from cflib.crazyflie.mem.trajectory_memory import Poly4D
     except ImportError:
         raise InvalidInputError("cflib is not installed: pip install 'paretoswarm[crazyflie]'") from None
-    pieces = []
-    for duration, coeffs in traj.pieces(name):
+    out = []
+    for duration, coeffs in pieces:
         x, y, z = (Poly4D.Poly([float(v) for v in c]) for c in coeffs)
-        pieces.append(Poly4D(float(duration), x, y, z, Poly4D.Poly([0.0] * 8)))
-    return pieces
+        out.append(Poly4D(float(duration), x, y, z, Poly4D.Poly([0.0] * 8)))
+    return out
 
 
-def write_cflib(plan: Plan, out: Path, limits: Limits | None = None) -> list[Path]:
-    """``trajectories/<robot>.csv`` and ``fly_cflib.py`` under ``out``."""
-    traj = time_parametrize(plan, limits)
-    written = [p for p in write_crazyswarm2(plan, out, limits) if p.parent.name == "trajectories"]
-    uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(traj.names)}
+def write_cflib(
+    plan: Plan, out: Path, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
+) -> list[Path]:
+    """Trajectory CSVs, ``flight.json`` and ``fly_cflib.py`` under ``out``."""
+    flight = make_flight(plan, limits, height, envelope)
+    written = [p for p in write_crazyswarm2(plan, out, flight=flight) if p.name not in ("fly.py", "crazyflies.yaml")]
+    uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(flight.traj.names)}
     script = out / "fly_cflib.py"
-    script.write_text(FLY_CFLIB.format(uris=uris, duration=traj.duration), encoding="utf-8")
+    write_text_atomic(script, FLY_CFLIB.replace("URIS = {}", f"URIS = {uris!r}").replace("# ADG_RUNNER", ADG_RUNNER))
     return [*written, script]
 
 
 FLY_CFLIB = '''#!/usr/bin/env python3
 """Fly a paretoswarm plan with cflib's high-level commander (written by
-`paretoswarm export cflib`). Set each drone's radio URI below."""
+`paretoswarm export cflib`). Set each drone's radio URI below.
 
+    python fly_cflib.py          the synchronized trajectories, segment by segment
+    python fly_cflib.py --adg    the action dependency graph with go_to
+"""
+
+import json
+import sys
 import time
 from pathlib import Path
 
@@ -55,55 +67,61 @@ from cflib.crazyflie.mem import MemoryElement
 from cflib.crazyflie.mem.trajectory_memory import Poly4D
 from cflib.crazyflie.swarm import CachedCfFactory, Swarm
 
-URIS = {uris!r}
-DURATION = {duration!r}  # seconds
+URIS = {}
 HERE = Path(__file__).parent
-NAME_OF = {{uri: name for name, uri in URIS.items()}}
+FLIGHT = json.loads((HERE / "flight.json").read_text())
+NAME_OF = {uri: name for name, uri in URIS.items()}
+SPEED = 0.5  # m/s for take-off, landing and the legs between
+MEMORY_PIECES = 31  # 4096 bytes of trajectory memory, 132 bytes a piece
 
 
-def pieces(name):
-    rows = np.loadtxt(HERE / "trajectories" / f"{{name}}.csv", delimiter=",", skiprows=1, ndmin=2)
-    return [Poly4D(float(r[0]), *(Poly4D.Poly(list(map(float, r[1 + 8 * k : 9 + 8 * k]))) for k in range(4)))
+def leg_time(a, b):
+    return max(1.0, float(np.linalg.norm(np.subtract(b, a))) / SPEED)
+
+
+def pieces(name, k):
+    rows = np.loadtxt(HERE / "trajectories" / f"{name}_{k}.csv", delimiter=",", skiprows=1, ndmin=2)
+    return [Poly4D(float(r[0]), *(Poly4D.Poly(list(map(float, r[1 + 8 * i : 9 + 8 * i]))) for i in range(4)))
             for r in rows]
 
-
-def upload(scf):
-    trajectory = pieces(NAME_OF[scf.cf.link_uri])
-    memory = scf.cf.mem.get_mems(MemoryElement.TYPE_TRAJ)[0]
-    memory.trajectory = trajectory
-    if not memory.write_data_sync():
-        raise RuntimeError(f"{{scf.cf.link_uri}}: the trajectory did not fit or failed to upload")
-    scf.cf.high_level_commander.define_trajectory(0, 0, len(trajectory))
-
-
-def go_to_start(scf):
-    first = pieces(NAME_OF[scf.cf.link_uri])[0]
-    x, y, z = first.x.values[0], first.y.values[0], first.z.values[0]
-    commander = scf.cf.high_level_commander
-    commander.takeoff(z, 3.0)
-    time.sleep(3.5)
-    commander.go_to(x, y, z, 0.0, 3.0)
-    time.sleep(3.5)
-
-
-def start(scf):
-    scf.cf.high_level_commander.start_trajectory(0, 1.0, relative_position=False)
-
-
-def land(scf):
-    scf.cf.high_level_commander.land(0.04, 3.0)
-    time.sleep(3.5)
-    scf.cf.high_level_commander.stop()
-
+# ADG_RUNNER
 
 def main():
     cflib.crtp.init_drivers()
     with Swarm(URIS.values(), factory=CachedCfFactory(rw_cache="./cache")) as swarm:
-        swarm.parallel_safe(upload)
-        swarm.parallel_safe(go_to_start)
-        swarm.parallel_safe(start)  # as close to simultaneous as cflib's threads allow
-        time.sleep(DURATION + 1.0)
-        swarm.parallel_safe(land)
+        cfs = {NAME_OF[uri]: scf.cf for uri, scf in swarm._cfs.items()}
+        for name in FLIGHT["names"]:  # one at a time: up, then along free cells to the start
+            path, hlc = FLIGHT["up"][name], cfs[name].high_level_commander
+            hlc.takeoff(path[1][2], leg_time(path[0], path[1]))
+            time.sleep(leg_time(path[0], path[1]) + 0.5)
+            for a, b in zip(path[1:], path[2:]):
+                hlc.go_to(*b, 0.0, leg_time(a, b))
+                time.sleep(leg_time(a, b) + 0.5)
+        if "--adg" in sys.argv:
+            run_adg(FLIGHT, lambda n, p, d: cfs[n].high_level_commander.go_to(*p, 0.0, d), time.time, time.sleep)
+        else:
+            for k, segment in enumerate(FLIGHT["segments"]):
+                def upload(scf, k=k):
+                    trajectory = pieces(NAME_OF[scf.cf.link_uri], k)
+                    if len(trajectory) > MEMORY_PIECES:
+                        raise RuntimeError(f"{scf.cf.link_uri}: {len(trajectory)} pieces do not fit the memory")
+                    memory = scf.cf.mem.get_mems(MemoryElement.TYPE_TRAJ)[0]
+                    memory.trajectory = trajectory
+                    if not memory.write_data_sync():
+                        raise RuntimeError(f"{scf.cf.link_uri}: the trajectory upload failed")
+                    scf.cf.high_level_commander.define_trajectory(0, 0, len(trajectory))
+
+                swarm.parallel_safe(upload)  # the fleet hovers at a plan state meanwhile
+                swarm.parallel_safe(lambda scf: scf.cf.high_level_commander.start_trajectory(0, 1.0, False))
+                time.sleep(segment["duration"] + 1.0)
+        for name in FLIGHT["names"]:  # one at a time: along free cells to the spot, then down
+            path, hlc = FLIGHT["down"][name], cfs[name].high_level_commander
+            for a, b in zip(path[:-2], path[1:-1]):
+                hlc.go_to(*b, 0.0, leg_time(a, b))
+                time.sleep(leg_time(a, b) + 0.5)
+            hlc.land(0.04, leg_time(path[-2], path[-1]))
+            time.sleep(leg_time(path[-2], path[-1]) + 0.5)
+            hlc.stop()
 
 
 if __name__ == "__main__":

@@ -1,71 +1,55 @@
-"""Crazyswarm2 files for a plan (issue #4): per-robot trajectory CSVs in the
-uav_trajectories format, a ``crazyflies.yaml`` and a ``fly.py`` for crazyflie_py.
+"""Crazyswarm2 files for a plan: per-drone trajectory CSVs (uav_trajectories format, one
+file per upload segment), ``flight.json`` (`flight`), a ``crazyflies.yaml`` whose initial
+positions are the drones' distinct take-off spots, and ``fly.py`` for crazyflie_py.
 
-A CSV row is one piece: its duration, then 8 coefficients (lowest degree first, in the
-piece's own time) for each of x, y, z and yaw — the degree-7 pieces of
-`paretoswarm.execution.trajectory`, yaw kept at 0. Every robot's trajectory starts at its start cell
-at t = 0, so ``fly.py`` takes off to the start height, goes to the start, uploads the
-trajectory and starts all of them with one broadcast (``allcfs.startTrajectory``), the
-synchronized start the plan needs.
-
-The Crazyflie keeps trajectories in 4 KB of memory, about 31 pieces of this kind; the
-exporter says so when a robot needs more (fly it in parts, or with fewer waits).
+``fly.py`` takes the drones off one at a time along their checked legs, then flies the
+synchronized trajectories — each segment uploaded (at most 31 pieces, what the firmware's
+4 KB trajectory memory holds) and started with one broadcast while the fleet hovers — or,
+with ``--adg``, the action dependency graph with ``goTo``; then lands them one at a time.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import yaml
 
-from ..execution.trajectory import Limits, Trajectories, time_parametrize
+from ..execution.safety import Envelope
+from ..execution.trajectory import Limits
 from ..plan import Plan
+from .atomic import write_text_atomic
+from .flight import ADG_RUNNER, Flight, make_flight, write_flight
+from .pieces import FIRMWARE_PIECES
 
-CSV_HEADER = ",".join(["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)])
-FIRMWARE_PIECES = 31
-
-
-def trajectory_rows(traj: Trajectories, name: str) -> np.ndarray:
-    """One row per piece: duration, then 32 coefficients (x, y, z, yaw)."""
-    rows = []
-    for duration, coeffs in traj.pieces(name):
-        rows.append(np.concatenate([[duration], coeffs.reshape(-1), np.zeros(8)]))
-    return np.array(rows)
+__all__ = ["FIRMWARE_PIECES", "crazyflies_config", "write_crazyswarm2"]
 
 
-def write_crazyswarm2(plan: Plan, out: Path, limits: Limits | None = None) -> list[Path]:
-    """``trajectories/<robot>.csv``, ``crazyflies.yaml`` and ``fly.py`` under ``out``."""
-    traj = time_parametrize(plan, limits)
-    folder = out / "trajectories"
-    folder.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name in traj.names:
-        path = folder / f"{name}.csv"
-        np.savetxt(path, trajectory_rows(traj, name), delimiter=",", header=CSV_HEADER, comments="", fmt="%.10g")
-        written.append(path)
+def write_crazyswarm2(
+    plan: Plan,
+    out: Path,
+    limits: Limits | None = None,
+    height: float | None = None,
+    envelope: Envelope | None = None,
+    flight: Flight | None = None,
+) -> list[Path]:
+    """Trajectory CSVs, ``flight.json``, ``crazyflies.yaml`` and ``fly.py`` under ``out``."""
+    flight = flight or make_flight(plan, limits, height, envelope)
+    written = write_flight(flight, out)
     config = out / "crazyflies.yaml"
-    config.write_text(yaml.safe_dump(crazyflies_config(traj), sort_keys=False), encoding="utf-8")
+    write_text_atomic(config, yaml.safe_dump(crazyflies_config(flight), sort_keys=False))
     script = out / "fly.py"
-    script.write_text(FLY_PY.format(duration=traj.duration), encoding="utf-8")
+    write_text_atomic(script, FLY_PY.replace("# ADG_RUNNER", ADG_RUNNER))
     return [*written, config, script]
 
 
-def too_long(plan: Plan, limits: Limits | None = None) -> list[str]:
-    """Robots whose trajectory has more pieces than the firmware's memory holds."""
-    traj = time_parametrize(plan, limits)
-    return [name for name in traj.names if len(traj.pieces(name)) > FIRMWARE_PIECES]
-
-
-def crazyflies_config(traj: Trajectories) -> dict:
-    """A Crazyswarm2 ``crazyflies.yaml``: each robot on the floor below its start."""
+def crazyflies_config(flight: Flight) -> dict:
+    """A Crazyswarm2 ``crazyflies.yaml``: each drone on its own take-off spot."""
     robots = {}
-    for k, name in enumerate(traj.names):
-        x, y, _ = (float(v) for v in traj.waypoints[k, 0])
+    for k, name in enumerate(flight.traj.names):
         robots[name] = {
             "enabled": True,
             "uri": f"radio://0/80/2M/E7E7E7E7{k + 1:02X}",
-            "initial_position": [round(x, 4), round(y, 4), 0.0],
+            "initial_position": [round(float(v), 4) for v in flight.ground.spots[k]],
             "type": "cf21",
         }
     return {
@@ -88,40 +72,60 @@ def crazyflies_config(traj: Trajectories) -> dict:
 FLY_PY = '''#!/usr/bin/env python3
 """Fly a paretoswarm plan with Crazyswarm2 (written by `paretoswarm export crazyswarm2`).
 
-Each drone takes off to the height of its start, goes to its start, and all start their
-uploaded trajectories together with one broadcast; then they land where they are.
+    python fly.py          the synchronized trajectories, uploaded segment by segment
+    python fly.py --adg    the action dependency graph: each drone goTo's its next cells as
+                           soon as the drones it depends on have passed
+
+Take-off and landing are one drone at a time along the legs in flight.json (checked when
+exported); every drone starts on its own spot (crazyflies.yaml).
 """
 
+import json
+import sys
 from pathlib import Path
 
 import numpy as np
 from crazyflie_py import Crazyswarm
 from crazyflie_py.uav_trajectory import Trajectory
 
-DURATION = {duration!r}  # seconds, the plan's makespan in time
 HERE = Path(__file__).parent
+FLIGHT = json.loads((HERE / "flight.json").read_text())
+SPEED = 0.5  # m/s for take-off, landing and the legs between
 
+
+def leg_time(a, b):
+    return max(1.0, float(np.linalg.norm(np.subtract(b, a))) / SPEED)
+
+# ADG_RUNNER
 
 def main():
     swarm = Crazyswarm()
-    time_helper = swarm.timeHelper
-    allcfs = swarm.allcfs
-    starts = {{}}
-    for name, cf in allcfs.crazyfliesByName.items():
-        traj = Trajectory()
-        traj.loadcsv(HERE / "trajectories" / f"{{name}}.csv")
-        cf.uploadTrajectory(0, 0, traj)
-        starts[name] = traj.eval(0.0).pos
-    for name, cf in allcfs.crazyfliesByName.items():
-        cf.takeoff(targetHeight=float(starts[name][2]), duration=3.0)
-    time_helper.sleep(3.5)
-    for name, cf in allcfs.crazyfliesByName.items():
-        cf.goTo(np.array(starts[name]), 0.0, 3.0)
-    time_helper.sleep(3.5)
-    allcfs.startTrajectory(0, timescale=1.0)
-    time_helper.sleep(DURATION + 1.0)
-    allcfs.land(targetHeight=0.04, duration=3.0)
-    time_helper.sleep(3.5)
+    th = swarm.timeHelper
+    cfs = swarm.allcfs.crazyfliesByName
+    for name in FLIGHT["names"]:  # one at a time: up, then along free cells to the start
+        path = FLIGHT["up"][name]
+        cfs[name].takeoff(targetHeight=path[1][2], duration=leg_time(path[0], path[1]))
+        th.sleep(leg_time(path[0], path[1]) + 0.5)
+        for a, b in zip(path[1:], path[2:]):
+            cfs[name].goTo(np.array(b), 0.0, leg_time(a, b))
+            th.sleep(leg_time(a, b) + 0.5)
+    if "--adg" in sys.argv:
+        run_adg(FLIGHT, lambda n, p, d: cfs[n].goTo(np.array(p), 0.0, d), th.time, th.sleep)
+    else:
+        for k, segment in enumerate(FLIGHT["segments"]):
+            for name in FLIGHT["names"]:
+                traj = Trajectory()
+                traj.loadcsv(HERE / "trajectories" / f"{name}_{k}.csv")
+                cfs[name].uploadTrajectory(0, 0, traj)
+            swarm.allcfs.startTrajectory(0, timescale=1.0)
+            th.sleep(segment["duration"] + 1.0)  # then the fleet hovers at a plan state
+    for name in FLIGHT["names"]:  # one at a time: along free cells to the spot, then down
+        path = FLIGHT["down"][name]
+        for a, b in zip(path[:-2], path[1:-1]):
+            cfs[name].goTo(np.array(b), 0.0, leg_time(a, b))
+            th.sleep(leg_time(a, b) + 0.5)
+        cfs[name].land(targetHeight=0.04, duration=leg_time(path[-2], path[-1]))
+        th.sleep(leg_time(path[-2], path[-1]) + 0.5)
 
 
 if __name__ == "__main__":

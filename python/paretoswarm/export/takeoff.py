@@ -160,7 +160,10 @@ def check_ground(ground: Ground, starts: np.ndarray, goals: np.ndarray, envelope
     n = len(names)
     if len({tuple(np.round(s, 9)) for s in ground.spots}) < n:
         raise InvalidInputError("two drones were given the same take-off spot")
-    for phase, paths, before, after in (("take-off", ground.up, ground.spots, starts), ("landing", ground.down, goals, ground.landing)):
+    for phase, paths, before, after in (
+        ("take-off", ground.up, ground.spots, starts),
+        ("landing", ground.down, goals, ground.landing),
+    ):
         for r in range(n):
             rest = [after[o] if o < r else before[o] for o in range(n) if o != r]
             for a, b in zip(paths[r][:-1], paths[r][1:], strict=True):

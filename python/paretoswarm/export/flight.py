@@ -1,0 +1,177 @@
+"""What the Crazyflie scripts fly, in one file (``flight.json``) beside the trajectory CSVs.
+
+A flight is: take-off one drone at a time from distinct spots (`takeoff`), then either the
+synchronized trajectories, uploaded segment by segment (`pieces`), or the action dependency
+graph (``--adg``: each drone ``goTo``s its next straight run of cells as soon as the moves it
+depends on are done, `paretoswarm.execution.adg`), then landing one at a time.
+
+A 2D plan (every cell in plane 0, at or below the floor) is flown at ``height`` metres.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidInputError
+from ..execution.adg import build_adg, check_acyclic
+from ..execution.safety import Envelope
+from ..execution.trajectory import Limits, Trajectories, time_parametrize
+from ..plan import Plan
+from .atomic import write_text_atomic
+from .pieces import FIRMWARE_PIECES, Segment, flight_segments
+from .takeoff import FLOOR, Ground, plan_ground
+
+#: metres: where 2D plans fly unless told otherwise (above a person's reach of a table,
+#: below most lab ceilings' motion-capture volume)
+DEFAULT_HEIGHT = 1.0
+
+CSV_HEADER = ",".join(["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)])
+
+
+@dataclass(frozen=True)
+class Flight:
+    traj: Trajectories  #: the synchronized trajectories, lifted for 2D plans
+    segments: list[Segment]
+    ground: Ground
+    lift: float  #: metres added to z (2D plans)
+    adg: dict  #: the dependency graph (format paretoswarm.adg/1), cells' positions included
+
+
+def is_2d(plan: Plan) -> bool:
+    """Every cell in plane 0 and that plane at or below the floor: a ground robot's plan."""
+    flat = all(c[2] == 0 for r in plan.robots for c in r.schedule)
+    return flat and plan.origin[2] <= FLOOR
+
+
+def make_flight(
+    plan: Plan, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
+) -> Flight:
+    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m)."""
+    if height is not None and not height > 0:
+        raise InvalidInputError(f"the flight height must be positive, got {height} m")
+    envelope = envelope or (Envelope(*plan.envelope) if plan.envelope else Envelope())
+    lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
+    traj = time_parametrize(plan, limits)
+    traj = Trajectories(traj.names, traj.step, traj.waypoints + np.array([0.0, 0.0, lift]), traj.limits)
+    blocked = _blocked(plan)
+    ground = plan_ground(plan, blocked, envelope, lift)
+    segments = flight_segments(traj, envelope)
+    adg = build_adg(plan)
+    check_acyclic(adg)
+    data = adg.to_json()
+    origin = np.asarray(plan.origin, dtype=float) + np.array([0.0, 0.0, lift])
+    for r, robot in enumerate(data["robots"]):
+        robot["positions"] = (origin + adg.cells[r] * np.asarray(plan.cell_size)).round(6).tolist()
+    return Flight(traj, segments, ground, lift, data)
+
+
+def _blocked(plan: Plan) -> np.ndarray:
+    if plan.map:
+        from ..formats import load_map
+
+        blocked = load_map(plan.map).blocked
+        if blocked.ndim == 3:
+            return blocked
+    cells = np.array([c for r in plan.robots for c in r.schedule])
+    return np.zeros(cells.max(axis=0) + 1, dtype=bool)
+
+
+def write_flight(flight: Flight, out: Path) -> list[Path]:
+    """``trajectories/<robot>_<segment>.csv`` (Crazyswarm2's uav_trajectories format: a
+    row per piece, the duration then 8 coefficients of x, y, z and yaw, lowest degree
+    first) and ``flight.json``."""
+    folder = out / "trajectories"
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for k, seg in enumerate(flight.segments):
+        for name, pieces in zip(flight.traj.names, seg.pieces, strict=True):
+            if len(pieces) > FIRMWARE_PIECES:  # flight_segments guarantees it; never write more
+                raise InvalidInputError(f"{name}: {len(pieces)} pieces in segment {k}, over {FIRMWARE_PIECES}")
+            rows = [np.concatenate([[d], c.reshape(-1), np.zeros(8)]) for d, c in pieces]
+            path = folder / f"{name}_{k}.csv"
+            lines = [CSV_HEADER] + [",".join(f"{v:.10g}" for v in row) for row in rows]
+            write_text_atomic(path, "\n".join(lines) + "\n")
+            written.append(path)
+    g = flight.ground
+    data = {
+        "names": flight.traj.names,
+        "lift": flight.lift,
+        "limits": {"v_max": flight.traj.limits.v_max, "a_max": flight.traj.limits.a_max},
+        "spots": {n: g.spots[r].round(6).tolist() for r, n in enumerate(flight.traj.names)},
+        "up": {n: g.up[r].round(6).tolist() for r, n in enumerate(flight.traj.names)},
+        "down": {n: g.down[r].round(6).tolist() for r, n in enumerate(flight.traj.names)},
+        "segments": [
+            {"first_step": s.first, "last_step": s.last, "duration": s.duration(flight.traj.step)}
+            for s in flight.segments
+        ],
+        "adg": flight.adg,
+    }
+    path = out / "flight.json"
+    write_text_atomic(path, json.dumps(data) + "\n")
+    return [*written, path]
+
+
+# The ADG runner the scripts carry (they run without paretoswarm installed): drones fly
+# straight runs of released moves with the commander's degree-7 goTo, and a move counts as
+# done when the goTo's polynomial passes its end cell (the commander's own clock).
+ADG_RUNNER = '''
+PEAK_SPEED, PEAK_ACCELERATION = 35 / 16, 84 / (5 * 5 ** 0.5)
+
+
+def go_to_duration(distance, v_max, a_max):
+    return max(PEAK_SPEED * distance / v_max, (PEAK_ACCELERATION * distance / a_max) ** 0.5)
+
+
+def passing_fraction(fraction):
+    """tau in [0, 1] at which the degree-7 rest-to-rest profile has covered ``fraction``."""
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        mid = (lo + hi) / 2
+        if 35 * mid**4 - 84 * mid**5 + 70 * mid**6 - 20 * mid**7 < fraction:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def run_adg(flight, go_to, now, sleep, tick=0.02):
+    """Fly the dependency graph: ``go_to(name, position, duration)`` commands a drone."""
+    adg, limits = flight["adg"], flight["limits"]
+    robots = adg["robots"]
+    waits = {}
+    for before, after in adg["dependencies"]:
+        waits.setdefault(after, []).append(before)
+    done, at, passes = set(), [0] * len(robots), [[] for _ in robots]
+
+    def released(r, k):
+        return all(m in done for m in waits.get(robots[r]["first_move"] + k, ()))
+
+    while any(at[r] < len(rb["cells"]) - 1 for r, rb in enumerate(robots)):
+        t = now()
+        for r, rb in enumerate(robots):
+            while passes[r] and passes[r][0] <= t:
+                passes[r].pop(0)
+                done.add(rb["first_move"] + at[r])
+                at[r] += 1
+        for r, rb in enumerate(robots):
+            k, cells = at[r], rb["cells"]
+            if passes[r] or k >= len(cells) - 1 or not released(r, k):
+                continue
+            def move(j):
+                return [b - a for a, b in zip(cells[j], cells[j + 1])]
+
+            end = k + 1
+            while end < len(cells) - 1 and released(r, end) and move(end) == move(k):
+                end += 1
+            a, b = rb["positions"][k], rb["positions"][end]
+            distance = sum((q - p) ** 2 for p, q in zip(a, b)) ** 0.5
+            duration = go_to_duration(distance, limits["v_max"], limits["a_max"])
+            go_to(rb["name"], b, duration)
+            n = end - k
+            passes[r] = [t + duration * passing_fraction(j / n) for j in range(1, n + 1)]
+        sleep(tick)
+'''
