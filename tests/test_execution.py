@@ -236,9 +236,20 @@ def boxes_of(sdf_path):
         boxes.append((pose, size))
     assert len(link.findall("visual")) == len(boxes)
     spawns = {
-        i.find("name").text: np.array(i.find("pose").text.split(), dtype=float)[:3] for i in world.findall("include")
+        m.get("name"): np.array(m.find("pose").text.split(), dtype=float)[:3]
+        for m in world.findall("model")
+        if m.get("name") not in ("ground_plane", "obstacles")
     }
     return boxes, spawns
+
+
+def assert_sibling_names_unique(element) -> None:
+    """libsdformat's rule (``gz sdf -k``): named children of one element have distinct
+    names, plugins exempt."""
+    names = [c.get("name") for c in element if c.get("name") is not None and c.tag != "plugin"]
+    assert len(names) == len(set(names)), f"<{element.tag}> has children sharing a name"
+    for child in element:
+        assert_sibling_names_unique(child)
 
 
 def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan):
@@ -257,8 +268,25 @@ def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan)
     assert np.array_equal(rebuilt, without_ring(blocked).astype(int))
     assert not rebuilt[0].any() and not rebuilt[:, 0].any()  # the ring is left out
     assert len(boxes) <= 8  # a wall with a hole is a handful of boxes, not one per cell
-    for r in doughnut_plan.robots:
-        assert spawns[r.name] == pytest.approx(origin + np.array(r.start) * cell)
+    from xml.etree import ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    assert_sibling_names_unique(root)
+    assert root.find(".//include") is None and "model://" not in path.read_text()  # nothing to resolve
+    spots = np.array([spawns[r.name] for r in doughnut_plan.robots])
+    assert np.all(spots[:, 2] == 0)  # on the floor, each on its own spot
+    assert len({tuple(s) for s in spots}) == len(spots)
+
+
+def test_gazebo_stands_a_2d_maps_walls_on_the_ground(tmp_path, fixtures):
+    from paretoswarm.export import write_gazebo
+
+    plan = plan_2d(fixtures)
+    (path,) = write_gazebo(plan, tmp_path)
+    boxes, _ = boxes_of(path)
+    assert boxes
+    for centre, size in boxes:
+        assert centre[2] - size[2] / 2 == pytest.approx(0.0)
 
 
 def test_gazebo_needs_the_plan_map(tmp_path):
