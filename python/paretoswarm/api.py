@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import errors
+from .execution.margin import check_walls
 from .execution.safety import Envelope, intrusions
 from .execution.trajectory import time_parametrize
 from .plan import Plan, RobotPlan
@@ -106,7 +107,8 @@ def plan(
         raise errors.InvalidInputError(f"unknown solver {solver!r} (expected one of {', '.join(SOLVERS)})")
     collision = scenario.collision
     model = "strict" if strict else collision.model
-    radii = (collision.radius_xy, collision.radius_z) if model == "envelope" else None
+    margin = collision.grown_margin
+    radii = (collision.radius_xy + margin, collision.radius_z + margin) if model == "envelope" else None
     found = candidate_paths(scenario, paths=paths, penalty=penalty, heuristic=heuristic)
     names = scenario.names
     started = time.perf_counter()
@@ -143,9 +145,12 @@ def plan(
             "penalty": found.penalty,
             "heuristic": found.heuristic,
             "time_s": round(elapsed, 6),
+            "margin": margin,
         },
         envelope=radii,
     )
+    if margin > 0:
+        check_walls(result, scenario.world.blocked, margin)
     problems = validate_plan(result, scenario.world.blocked)
     if radii is not None:
         problems += [

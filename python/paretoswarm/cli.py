@@ -23,6 +23,7 @@ from .baselines.force import ForceParams, simulate_force
 from .compare import compare, plot_summary, random_room, summary, write_csv
 from .errors import FormatError, ParetoswarmError
 from .examples import example_path
+from .execution.localization import SYSTEMS
 from .execution.ros2 import run_node as run_ros2_node
 from .execution.safety import Envelope, cell_model_is_safe, pair_clearances
 from .execution.sim import simulate as run_simulation
@@ -189,8 +190,10 @@ def validate(plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="pla
 
 
 def _envelope(p: Plan, radius_xy: float | None, radius_z: float | None) -> Envelope:
-    """The envelope of the options, else the plan's, else a Crazyflie's."""
-    default = Envelope(*p.envelope) if p.envelope else Envelope()
+    """The envelope of the options, else the plan's (without the margin it was planned with:
+    the margin is the room for tracking error, not part of the drone), else a Crazyflie's."""
+    m = float(p.solver.get("margin", 0.0))
+    default = Envelope(p.envelope[0] - m, p.envelope[1] - m) if p.envelope else Envelope()
     return Envelope(radius_xy or default.radius_xy, radius_z or default.radius_z)
 
 
@@ -323,14 +326,27 @@ class SimMethod(StrEnum):
 class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
+    adg = "adg"
+
+
+class LocalizationSystem(StrEnum):
+    mocap = "mocap"
+    lighthouse = "lighthouse"
+    loco = "loco"
 
 
 @app.command()
 def simulate(
     source: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON, or a scenario YAML to plan first")],
-    noise: Annotated[float, typer.Option(help="position noise sigma, metres (Loco: 0.10)")] = 0.10,
+    noise: Annotated[float | None, typer.Option(help="position noise sigma, m [by --localization, else 0.10]")] = None,
+    localization: Annotated[
+        LocalizationSystem | None,
+        typer.Option(help="noise of mocap (0.005 m), lighthouse (0.02 m) or loco (0.10 m)"),
+    ] = None,
     seed: Annotated[int, typer.Option(help="random seed of the noise")] = 1,
-    mode: Annotated[SimMode, typer.Option(help="seed's waypoint protocol, or trajectory following")] = SimMode.protocol,
+    mode: Annotated[
+        SimMode, typer.Option(help="seed's waypoint protocol, trajectory following, or the dependency graph")
+    ] = SimMode.protocol,
     tolerance: Annotated[float, typer.Option(help="protocol: metres from a waypoint that count as reached")] = 0.15,
     radius_xy: Annotated[float | None, typer.Option(help="envelope radius in x and y, m [plan's, else 0.15]")] = None,
     radius_z: Annotated[float | None, typer.Option(help="envelope half-height in z, m [plan's, else 0.30]")] = None,
@@ -342,6 +358,8 @@ def simulate(
     Double integrators with limits, noisy positions; reports completion time, minimal
     separation and every intrusion. Exit code 1 on an intrusion or when the fleet does not
     finish. --method force takes a scenario only."""
+    if noise is None:
+        noise = SYSTEMS[localization.value].noise if localization else 0.10
     if method is SimMethod.force:
         if source.suffix.lower() not in (".yaml", ".yml"):
             raise typer.BadParameter("--method force flies a scenario YAML, not a plan")

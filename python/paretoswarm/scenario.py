@@ -51,6 +51,23 @@ class CollisionOptions(BaseModel):
     model: Literal["cell", "strict", "envelope"] = "cell"
     radius_xy: float = Field(0.15, gt=0, description="envelope radius in x and y, metres (Crazyflie)")
     radius_z: float = Field(0.30, gt=0, description="envelope half-height in z, metres (downwash)")
+    localization: Literal["mocap", "lighthouse", "loco"] | None = Field(
+        None, description="the fleet's localization system; sets the default margin (execution/localization.py)"
+    )
+    margin: float | None = Field(
+        None,
+        ge=0,
+        description="metres the envelope grows by for tracking error [mocap 0.015, lighthouse 0.06, loco 0.30]",
+    )
+
+    @property
+    def grown_margin(self) -> float:
+        """The margin in metres: the given one, else the localization system's, else 0."""
+        from .execution.localization import SYSTEMS
+
+        if self.margin is not None:
+            return self.margin
+        return SYSTEMS[self.localization].margin if self.localization else 0.0
 
 
 class ScenarioSpec(BaseModel):

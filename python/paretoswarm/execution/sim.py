@@ -9,7 +9,13 @@ positioning system), one fresh measurement per control tick. Two ways to fly:
 - ``protocol`` (the seed's): setpoints are the waypoints of `WaypointProtocol`, and the
   fleet advances when every robot's fresh measurement is within the tolerance;
 - ``trajectory``: the setpoint follows the synchronized trajectory in time (with its
-  velocity fed forward), as the Crazyflie's high-level commander does.
+  velocity fed forward), as the Crazyflie's high-level commander does;
+- ``adg``: the action dependency graph (`adg_executor`): each robot's setpoint flies its
+  next straight run of released moves with a time-optimal ruckig profile, replanned online
+  when more of the run is released; a move is done when the setpoint has passed its end
+  cell and the measured position is within the tolerance of it along the run.
+
+Noise σ by localization system: `localization` (mocap 0.005 m, Lighthouse 0.02 m, Loco 0.10 m).
 
 Separation and intrusions are measured on the true positions at every tick.
 """
@@ -61,8 +67,8 @@ def simulate(
     """Fly ``plan`` in simulation; see the module text. ``gain`` is the PD controller's
     stiffness (1/s²); the damping is critical. With the map's ``blocked`` cells, robots
     whose true position enters an obstacle cell are reported too."""
-    if mode not in ("protocol", "trajectory"):
-        raise InvalidInputError(f"unknown simulation mode {mode!r} (expected protocol or trajectory)")
+    if mode not in ("protocol", "trajectory", "adg"):
+        raise InvalidInputError(f"unknown simulation mode {mode!r} (expected protocol, trajectory or adg)")
     if noise < 0:
         raise InvalidInputError(f"the position noise must be at least 0 m, got {noise}")
     if dt <= 0:
@@ -86,6 +92,9 @@ def simulate(
     contacts: dict[int, float] = {}
     flown = np.zeros(n)
     cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    online = _OnlineADG(plan, limits, tolerance) if mode == "adg" else None
+    if online is not None:
+        horizon = 3 * online.nominal + 30.0
     while t <= horizon:
         measured = p + rng.normal(0.0, noise, p.shape) if noise > 0 else p.copy()
         if mode == "protocol":
@@ -94,6 +103,11 @@ def simulate(
                     target = protocol.send(t)
             completed = protocol.done
             feed = np.zeros_like(v)
+        elif mode == "adg":
+            target, feed = online.tick(t, measured)
+            completed = online.executor.done and bool(
+                np.all(np.linalg.norm(measured - online.goals, axis=1) <= tolerance)
+            )
         else:
             target = traj.positions(min(t, traj.duration))[:, 0, :]
             ahead = traj.positions(min(t + dt, traj.duration))[:, 0, :]
@@ -136,3 +150,82 @@ def simulate(
         obstacle_contacts=[(names[r], tt) for r, tt in sorted(contacts.items(), key=lambda x: x[1])],
         distance={names[r]: float(flown[r]) for r in range(n)},
     )
+
+
+class _OnlineADG:
+    """Setpoints of every robot under the dependency graph; see the module text."""
+
+    def __init__(self, plan: Plan, limits: Limits, tolerance: float) -> None:
+        from .adg import build_adg
+        from .adg_executor import ADGExecutor
+        from .delays import _nominal_adg_time
+        from .timeoptimal import DEFAULT_JERK
+
+        self.adg = build_adg(plan)
+        self.executor = ADGExecutor(self.adg)
+        self.limits, self.j_max, self.tolerance = limits, DEFAULT_JERK, tolerance
+        n = len(self.adg.names)
+        self.legs: list = [None] * n
+        self.goals = np.array([self.executor.position(r, int(self.executor.count[r])) for r in range(n)])
+        self.rest = np.array([self.executor.position(r) for r in range(n)])
+        self.nominal = _nominal_adg_time(self.adg, limits, DEFAULT_JERK)
+
+    def _run_end(self, r: int, first: int, direction) -> int:
+        ex, cells = self.executor, self.adg.cells[r]
+        end = first
+        while end < ex.count[r] and np.array_equal(cells[end + 1] - cells[end], direction) and ex.released(r, end):
+            end += 1
+        return end
+
+    def tick(self, t: float, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from .delays import _ruckig
+
+        ex = self.executor
+        target, feed = self.rest.copy(), np.zeros_like(self.rest)
+        for r in range(len(self.legs)):
+            leg = self.legs[r]
+            if leg is not None:  # moves passed: setpoint beyond the cell, measurement near it
+                first, a, u, t0, traj, step = leg
+                s = traj.at_time(min(t - t0, traj.duration))[0][0]
+                progress = float((measured[r] - a) @ u)
+                while ex.at[r] < leg_last(leg, ex, r) and s >= step * (ex.at[r] + 1 - first) - 1e-9:
+                    if progress < step * (ex.at[r] + 1 - first) - self.tolerance:
+                        break
+                    ex.complete(r)
+                end = leg_last(leg, ex, r)
+                if ex.at[r] >= end:
+                    self.rest[r] = a + u * step * (end - first)
+                    self.legs[r] = None
+        for r in range(len(self.legs)):
+            leg = self.legs[r]
+            k = int(ex.at[r])
+            if leg is None:
+                if k < ex.count[r] and ex.released(r, k):
+                    cells = self.adg.cells[r]
+                    direction = cells[k + 1] - cells[k]
+                    end = self._run_end(r, k, direction)
+                    a = ex.position(r, k)
+                    b = ex.position(r, end)
+                    step = float(np.linalg.norm(ex.position(r, k + 1) - a))
+                    traj = _ruckig((0.0, 0.0, 0.0), float(np.linalg.norm(b - a)), self.limits, self.j_max, 1.0)
+                    self.legs[r] = (k, a, (b - a) / np.linalg.norm(b - a), t, traj, step)
+            else:
+                first, a, u, t0, traj, step = leg
+                last = leg_last(leg, ex, r)
+                end = self._run_end(r, last, self.adg.cells[r][first + 1] - self.adg.cells[r][first])
+                if end > last:
+                    p, v, acc = traj.at_time(min(t - t0, traj.duration))
+                    new = _ruckig((p[0], v[0], acc[0]), step * (end - first), self.limits, self.j_max, 1.0)
+                    self.legs[r] = (first, a, u, t, new, step)
+            leg = self.legs[r]
+            if leg is not None:
+                first, a, u, t0, traj, step = leg
+                p, v, _ = traj.at_time(min(max(t - t0, 0.0), traj.duration))
+                target[r], feed[r] = a + u * p[0], u * (v[0] if t - t0 < traj.duration else 0.0)
+        return target, feed
+
+
+def leg_last(leg, ex, r) -> int:
+    """The last visit of a leg (first visit plus its length in moves)."""
+    first, _, _, _, traj, step = leg
+    return int(round(traj.at_time(traj.duration)[0][0] / step)) + first
