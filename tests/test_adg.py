@@ -179,3 +179,33 @@ def test_export_adg_writes_the_documented_json(tmp_path):
     assert data["format"] == "paretoswarm.adg/1"
     assert sum(len(r["cells"]) - 1 for r in data["robots"]) == data["moves"]
     assert all(0 <= a < data["moves"] and 0 <= b < data["moves"] for a, b in data["dependencies"])
+
+
+def test_ros2_adg_executor_sends_goals_only_when_the_dependencies_are_passed():
+    from paretoswarm.execution.ros2 import ADGNodeExecutor
+
+    class Fake:
+        def __init__(self):
+            self.goals: dict[str, list] = {}
+
+        def now(self) -> float:
+            return 0.0
+
+        def publish_goal(self, robot, position) -> None:
+            self.goals.setdefault(robot, []).append(tuple(float(v) for v in position))
+
+    # b follows a down a corridor: b may enter (1, 0, 0) only once a has passed (2, 0, 0)
+    plan = plan_of({"a": [(1, 0, 0), (2, 0, 0), (3, 0, 0)], "b": [(0, 0, 0), (1, 0, 0), (2, 0, 0)]})
+    fake = Fake()
+    node = ADGNodeExecutor(plan, fake, tolerance=0.1)
+    node.start()
+    assert fake.goals["a"][-1] == (3.0, 0.0, 0.0)  # a's straight run is one goal
+    assert fake.goals["b"][-1] == (0.0, 0.0, 0.0)  # b holds
+    node.on_pose("a", (1.5, 0.0, 0.0), 1.0)  # halfway: nothing passed yet
+    assert fake.goals["b"][-1] == (0.0, 0.0, 0.0)
+    node.on_pose("a", (2.05, 0.02, 0.0), 2.0)
+    assert fake.goals["b"][-1] == (1.0, 0.0, 0.0)  # released into the cell a left
+    node.on_pose("a", (3.0, 0.0, 0.0), 3.0)
+    assert fake.goals["b"][-1] == (2.0, 0.0, 0.0)  # extended: the rest of its run
+    node.on_pose("b", (2.0, 0.0, 0.0), 4.0)
+    assert node.done

@@ -442,12 +442,15 @@ def ros2(
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     tolerance: Annotated[float, typer.Option(help="metres from a waypoint that count as reached")] = 0.15,
     frame: Annotated[str, typer.Option(help="frame_id of the published goals")] = "world",
+    adg: Annotated[bool, typer.Option("--adg", help="run the action dependency graph instead")] = False,
 ) -> None:
-    """Run the seed's waypoint protocol as a ROS 2 node (needs a sourced ROS 2).
+    """Run the seed's waypoint protocol (or, with --adg, the dependency graph) as a ROS 2
+    node (needs a sourced ROS 2).
 
     PoseStamped goals on /<name>/goal, poses from /<name>/pose; the fleet advances when
-    everyone has reached its waypoint."""
-    run_ros2_node(Plan.load(plan_file), tolerance=tolerance, frame=frame)
+    everyone has reached its waypoint (--adg: each robot as soon as those it depends on
+    have passed)."""
+    run_ros2_node(Plan.load(plan_file), tolerance=tolerance, frame=frame, mode="adg" if adg else "protocol")
 
 
 class ExportFormat(StrEnum):

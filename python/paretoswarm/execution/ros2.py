@@ -4,7 +4,12 @@ pose (``/<name>/pose``, as Crazyswarm2 publishes it) and moves the fleet on to t
 waypoint when every robot has reported, after the waypoint was sent, a position within
 the tolerance (`paretoswarm.execution.protocol`).
 
-The logic lives in `WaypointExecutor`, which talks to a small transport interface; the
+With ``mode="adg"`` the node runs the action dependency graph instead (`ADGNodeExecutor`):
+each robot's goal is the end of its longest straight run of released moves, and a move is
+done when the robot's pose has passed its end cell (within the tolerance); robots wait only
+for the robots they depend on.
+
+The logic lives in `WaypointExecutor` and `ADGNodeExecutor`, which talk to a small transport interface; the
 rclpy transport is imported only when the node runs (rclpy comes with a ROS 2
 installation, not from PyPI), and the tests drive the executor with a fake one. Report
 stamps are the poses' header stamps, compared with the node's clock: run with synchronized
@@ -19,6 +24,8 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..plan import Plan
+from .adg import build_adg
+from .adg_executor import ADGExecutor
 from .protocol import WaypointProtocol
 from .trajectory import time_parametrize
 
@@ -66,7 +73,75 @@ class WaypointExecutor:
             self.publish()
 
 
-def run_node(plan: Plan, tolerance: float = 0.15, frame: str = "world", rate_hz: float = 10.0) -> None:
+class ADGNodeExecutor:
+    """Runs the dependency graph of ``plan`` over ``transport`` (same interface as
+    `WaypointExecutor`)."""
+
+    def __init__(self, plan: Plan, transport: Transport, tolerance: float = 0.15) -> None:
+        self.executor = ADGExecutor(build_adg(plan))
+        self.names = list(self.executor.adg.names)
+        self.transport = transport
+        self.tolerance = float(tolerance)
+        self.leg_end = [int(k) for k in self.executor.at]  # visit each robot is sent to
+
+    @property
+    def done(self) -> bool:
+        return self.executor.done
+
+    def publish(self) -> None:
+        for r, name in enumerate(self.names):
+            self.transport.publish_goal(name, self.executor.position(r, self.leg_end[r]))
+
+    def start(self) -> None:
+        self._release()
+        self.publish()
+
+    def _release(self) -> None:
+        """Send every robot that may move further the end of its straight run."""
+        ex = self.executor
+        for r in range(len(self.names)):
+            k = int(ex.at[r])
+            if self.leg_end[r] > k:  # moving: extend the run while it stays straight
+                cells = ex.adg.cells[r]
+                direction = cells[k + 1] - cells[k]
+                end = self.leg_end[r]
+                while (
+                    end < ex.count[r] and np.array_equal(cells[end + 1] - cells[end], direction) and ex.released(r, end)
+                ):
+                    end += 1
+                if end != self.leg_end[r]:
+                    self.leg_end[r] = end
+                    self.transport.publish_goal(self.names[r], ex.position(r, end))
+            else:
+                end = ex.next_leg(r)
+                if end is not None:
+                    self.leg_end[r] = end
+                    self.transport.publish_goal(self.names[r], ex.position(r, end))
+
+    def on_pose(self, name: str, position, stamp: float) -> None:
+        """A pose of robot ``name``: completes the moves whose end cell it has passed."""
+        del stamp  # progress is judged on the pose itself; goals carry no step to be stale for
+        if name not in self.names:
+            return
+        r, ex = self.names.index(name), self.executor
+        p = np.asarray(position, dtype=float)
+        moved = False
+        while ex.at[r] < self.leg_end[r]:
+            a, b = ex.position(r), ex.position(r, int(ex.at[r]) + 1)
+            u = (b - a) / np.linalg.norm(b - a)
+            along = float((p - b) @ u)
+            across = float(np.linalg.norm((p - b) - along * u))
+            if along < -self.tolerance or across > self.tolerance:
+                break
+            ex.complete(r)
+            moved = True
+        if moved:
+            self._release()
+
+
+def run_node(
+    plan: Plan, tolerance: float = 0.15, frame: str = "world", rate_hz: float = 10.0, mode: str = "protocol"
+) -> None:
     """Run the executor as a ROS 2 node until the plan is done or the node is stopped."""
     try:
         import rclpy
@@ -95,7 +170,7 @@ def run_node(plan: Plan, tolerance: float = 0.15, frame: str = "world", rate_hz:
             msg.pose.orientation.w = 1.0
             self.publishers[robot].publish(msg)
 
-    executor = WaypointExecutor(plan, RosTransport(), tolerance)
+    executor = (ADGNodeExecutor if mode == "adg" else WaypointExecutor)(plan, RosTransport(), tolerance)
 
     def listener(name):
         def callback(msg) -> None:
