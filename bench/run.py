@@ -15,6 +15,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
+import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
 from machine import machine  # noqa: E402
 
@@ -24,6 +25,7 @@ BENCHMARKS = {
     "coordination": bench_coordination.run,
     "force": bench_force.run,
     "compare": bench_compare.run,
+    "flight": bench_flight.run,
 }
 
 
@@ -50,7 +52,9 @@ def main(selected: list[str]) -> None:
     console = Console(width=160)
     host = machine()
     for name in selected or list(BENCHMARKS):
-        report(name, BENCHMARKS[name](), console, host)
+        result = BENCHMARKS[name]()
+        for table, rows in result.items() if isinstance(result, dict) else [(name, result)]:
+            report(table, rows, console, host)
 
 
 if __name__ == "__main__":
