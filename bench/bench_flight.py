@@ -27,7 +27,7 @@ import numpy as np
 import paretoswarm as ps
 from instances import SHARED, THESIS_DRONES, THESIS_MAPS, movingai, nearest_free, thesis
 from paretoswarm.examples import example_path
-from paretoswarm.execution.adg import build_adg
+from paretoswarm.execution.adg import build_adg, check_acyclic
 from paretoswarm.execution.delays import run_delayed
 from paretoswarm.execution.localization import SYSTEMS
 from paretoswarm.execution.safety import Envelope
@@ -118,6 +118,12 @@ def delays(plans: dict[str, Plan], total: int) -> list[dict]:
         runs = max(1, round(scale * weights[name]))
         adg = build_adg(plan)
         for mode in MODES:
+            if mode == "adg":
+                try:
+                    check_acyclic(adg)
+                except ps.InvalidInputError as e:
+                    rows.append({"plan": name, "mode": mode, "runs": 0, "planned_s": f"refused: {e}"})
+                    continue
             rng = np.random.default_rng(7)
             results = [run_delayed(plan, mode, rng, adg=adg if mode == "adg" else None) for _ in range(runs)]
             executed = np.array([r.executed for r in results])
@@ -149,7 +155,15 @@ def noise(runs: int = 100) -> list[dict]:
         try:
             plan = ps.plan(scenario)
         except ps.ParetoswarmError as e:
-            rows.append({"system": system, "mode": "-", "runs": 0, "outcome": f"refused: {e}"})
+            rows.append(
+                {
+                    "system": system,
+                    "mode": "-",
+                    "runs": 0,
+                    "noise_m": SYSTEMS[system].noise,
+                    "margin_m": f"refused: {e}",
+                }
+            )
             continue
         margin = plan.solver["margin"]
         envelope = Envelope(plan.envelope[0] - margin, plan.envelope[1] - margin)

@@ -38,7 +38,9 @@ class Flight:
     segments: list[Segment]
     ground: Ground
     lift: float  #: metres added to z (2D plans)
-    adg: dict  #: the dependency graph (format paretoswarm.adg/1), cells' positions included
+    #: the dependency graph (format paretoswarm.adg/1, cells' positions included), or why
+    #: the plan has none (a rotation: robots that each wait for the next)
+    adg: dict | str
 
 
 def is_2d(plan: Plan) -> bool:
@@ -61,7 +63,10 @@ def make_flight(
     ground = plan_ground(plan, blocked, envelope, lift)
     segments = flight_segments(traj, envelope)
     adg = build_adg(plan)
-    check_acyclic(adg)
+    try:
+        check_acyclic(adg)
+    except InvalidInputError as e:  # the synchronized flight is still fine; --adg refuses
+        return Flight(traj, segments, ground, lift, str(e))
     data = adg.to_json()
     origin = np.asarray(plan.origin, dtype=float) + np.array([0.0, 0.0, lift])
     for r, robot in enumerate(data["robots"]):
@@ -141,6 +146,8 @@ def passing_fraction(fraction):
 def run_adg(flight, go_to, now, sleep, tick=0.02):
     """Fly the dependency graph: ``go_to(name, position, duration)`` commands a drone."""
     adg, limits = flight["adg"], flight["limits"]
+    if isinstance(adg, str):
+        raise SystemExit(f"this plan cannot be flown with --adg: {adg}")
     robots = adg["robots"]
     waits = {}
     for before, after in adg["dependencies"]:
