@@ -209,3 +209,37 @@ def test_ros2_adg_executor_sends_goals_only_when_the_dependencies_are_passed():
     assert fake.goals["b"][-1] == (2.0, 0.0, 0.0)  # extended: the rest of its run
     node.on_pose("b", (2.0, 0.0, 0.0), 4.0)
     assert node.done
+
+
+def test_time_optimal_legs_respect_the_limits_and_the_dependency_order():
+    from paretoswarm.execution.delays import _run_adg
+    from paretoswarm.execution.trajectory import Limits
+
+    plan = ps.plan(ps.load_scenario(example_path("doughnut.yaml")))
+    adg = build_adg(plan)
+    limits = Limits()
+    rng = np.random.default_rng(5)
+    motions, held, deadlock = _run_adg(adg, rng, Delays(0.5, 1.5, 0.3, 1.0), limits, 10.0, Envelope())
+    assert held == 0 and not deadlock
+    dt = 0.002
+    t = np.arange(0.0, max(m.end_time for m in motions) + dt, dt)
+    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    arrive, leave = {}, {}
+    for r, m in enumerate(motions):
+        p = m.sample(t)
+        v = np.linalg.norm(np.diff(p, axis=0), axis=1) / dt
+        a = np.linalg.norm(np.diff(p, n=2, axis=0), axis=1) / dt**2
+        # speed factors up to 1.5 scale the limits (v * f, a * f^2)
+        assert v.max() <= 1.5 * limits.v_max * 1.01 and a.max() <= 1.5**2 * limits.a_max * 1.05
+        centres = origin + adg.cells[r] * cell
+        for k, c in enumerate(centres):
+            # passed at speed: within one sample's travel (at most 1.5 m/s * 2 ms) of the centre
+            near = np.flatnonzero(np.linalg.norm(p - c, axis=1) < 0.0032)
+            assert near.size, f"{adg.names[r]} never reaches its cell {k}"
+            arrive[(r, k)] = t[near[0]]
+            leave[(r, k)] = t[near[near >= np.searchsorted(t, arrive[(r, k)])][-1]] if k < len(centres) - 1 else np.inf
+    for before, after in adg.edges:
+        rb, ra = adg.robot_of(before), adg.robot_of(after)
+        kb, ka = before - adg.move_offset[rb], after - adg.move_offset[ra]
+        # the later robot leaves its cell only once the earlier one has reached the end of its move
+        assert leave[(ra, ka)] >= arrive[(rb, kb + 1)] - 2 * dt
