@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 import paretoswarm as ps
@@ -249,17 +250,20 @@ def adg_build() -> list[dict]:
     return rows
 
 
-def run() -> dict[str, list[dict]]:
+def run():
+    """The tables, one at a time (each is written as soon as it is measured)."""
     total = int(os.environ.get("FLIGHT_RUNS", "10000"))
+    yield "flight_build", adg_build()
+    yield "flight_doughnut", doughnut()
     plans = seed_plans()
     small = dict(plans)
     big = movingai_plan(30)
     if big:
         small[big[0]] = big[1]
-    out = {"flight_build": adg_build(), "flight_doughnut": doughnut(), "flight_uploads": uploads(small)}
-    hundred = movingai_plan(100, 80, 60, maps=("empty-32-32",))
+    yield "flight_uploads", uploads(small)
+    yield "flight_noise", noise()
+    given = os.environ.get("FLIGHT_BIG_PLAN")  # a plan file of ~100 robots, e.g. from the MAPF planner
+    hundred = (f"{Path(given).stem}", Plan.load(given)) if given else movingai_plan(100, 80, 60, maps=("empty-32-32",))
     if hundred:
         plans[hundred[0]] = hundred[1]
-    out["flight_noise"] = noise()
-    out["flight_delays"] = delays(plans, total)
-    return out
+    yield "flight_delays", delays(plans, total)

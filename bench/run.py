@@ -4,6 +4,7 @@ under bench/results/, each naming the machine it was measured on."""
 from __future__ import annotations
 
 import csv
+import inspect
 import sys
 from pathlib import Path
 
@@ -53,7 +54,8 @@ def main(selected: list[str]) -> None:
     host = machine()
     for name in selected or list(BENCHMARKS):
         result = BENCHMARKS[name]()
-        for table, rows in result.items() if isinstance(result, dict) else [(name, result)]:
+        tables = result if inspect.isgenerator(result) else [(name, result)]
+        for table, rows in tables:  # a generator reports each table as soon as it is measured
             report(table, rows, console, host)
 
 

@@ -176,6 +176,8 @@ class _Leg:
         """When the leg reaches ``distance`` metres from its first visit."""
         if distance >= self.traj.at_time(self.traj.duration)[0][0] - 1e-12:
             return self.t0 + self.traj.duration
+        if distance <= self.traj.at_time(0.0)[0][0] + 1e-12:  # replanned just past it
+            return self.t0
         at = self.traj.get_first_time_at_position(0, distance)
         return self.t0 + (at if at is not None else self.traj.duration)
 
@@ -214,8 +216,10 @@ def _run_adg(adg: ADG, rng, delays, limits, j_max, envelope):
         leg = legs[r]
         version[r] += 1
         step = float(np.abs((adg.cells[r][leg.first + 1] - adg.cells[r][leg.first]) * cell).sum())
-        for j in range(int(ex.at[r]) + 1, leg.last + 1):
-            heapq.heappush(events, (max(now, leg.passing_time(step * (j - leg.first))), r, j, version[r]))
+        when = now
+        for j in range(int(ex.at[r]) + 1, leg.last + 1):  # in order, whatever the rounding
+            when = max(when, leg.passing_time(step * (j - leg.first)))
+            heapq.heappush(events, (when, r, j, version[r]))
 
     def start(r: int, now: float) -> None:
         k = int(ex.at[r])
