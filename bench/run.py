@@ -4,6 +4,7 @@ under bench/results/, each naming the machine it was measured on."""
 from __future__ import annotations
 
 import csv
+import inspect
 import sys
 from pathlib import Path
 
@@ -15,6 +16,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
+import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
 import bench_reliability  # noqa: E402
 from machine import machine  # noqa: E402
@@ -26,6 +28,7 @@ BENCHMARKS = {
     "force": bench_force.run,
     "compare": bench_compare.run,
     "reliability": bench_reliability.run,
+    "flight": bench_flight.run,
 }
 
 
@@ -52,7 +55,10 @@ def main(selected: list[str]) -> None:
     console = Console(width=160)
     host = machine()
     for name in selected or list(BENCHMARKS):
-        report(name, BENCHMARKS[name](), console, host)
+        result = BENCHMARKS[name]()
+        tables = result if inspect.isgenerator(result) else [(name, result)]
+        for table, rows in tables:  # a generator reports each table as soon as it is measured
+            report(table, rows, console, host)
 
 
 if __name__ == "__main__":

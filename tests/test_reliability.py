@@ -411,9 +411,11 @@ def test_the_crazyswarm2_script_finds_the_sanitized_files(tmp_path, capsys):
     plan_file = write_plan(tmp_path, data)
     assert run_cli(capsys, "export", "crazyswarm2", plan_file, "--out", tmp_path)[0] == 0
     script = (tmp_path / "fly.py").read_text()
-    files = eval(script.split("FILES = ", 1)[1].split("  #", 1)[0])  # the literal dict the script uses
+    assert "FLIGHT['files'][name]" in script  # the script finds its files through flight.json
+    files = json.loads((tmp_path / "flight.json").read_text())["files"]
     assert set(files) == {"../../evil_escape", "b", "c"}
-    assert all((tmp_path / "trajectories" / f).is_file() for f in files.values())
+    assert all((tmp_path / "trajectories" / f"{f}_0.csv").is_file() for f in files.values())
+    assert not (tmp_path.parent / "evil_escape_0.csv").exists()
 
 
 # --- bounded reads -------------------------------------------------------------------------

@@ -77,10 +77,7 @@ def test_mapf_plans_validate_under_every_collision_model(collision):
         sc = solvable_random_scenario(10, 12, 0.15, 10 * seed, planes=3, collision=collision, cell=0.2)
         try:
             p = ps.plan(sc, solver="mapf", time_limit=5, seed=seed)
-        except NoSolutionError:
-            continue
-        except ps.InvalidInputError as e:  # starts or goals inside each other's envelope
-            assert collision == "envelope" and "conflict" in str(e)
+        except NoSolutionError:  # unreachable goals, or starts inside each other's envelope
             continue
         assert p.collision == collision
         assert validate_plan(p, sc.world.blocked) == [], (collision, seed)

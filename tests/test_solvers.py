@@ -66,7 +66,10 @@ def test_thesis_oval20_four_drones_beat_the_reference_and_are_proven():
 def test_thesis_oval20_swapping_drones_are_explained():
     # Drones 0 and 2 swap start and goal: on shortest paths they meet head on.
     with pytest.raises(ps.NoSolutionError, match="d0 and d2 cannot be coordinated"):
-        ps.plan(thesis("oval20", 3, paths=1))
+        ps.plan(thesis("oval20", 3, paths=1), solver="exact")
+    # auto then plans on the whole grid, where one of them steps aside
+    plan = ps.plan(thesis("oval20", 3, paths=1))
+    assert plan.planner["ran"].startswith("mapf") and "d0 and d2 cannot be coordinated" in plan.planner["why"]
 
 
 def test_a_progress_callback_that_stops_ends_the_search():

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from . import _core, errors
+from .execution.margin import check_walls
 from .output import atomic_write
 from .plan import Plan, RobotPlan
 from .scenario import Scenario
@@ -173,6 +174,9 @@ def plan(
                 result = _plan_mapf(scenario, options, clock, why)
             except errors.NoSolutionError as none:
                 raise errors.NoSolutionError(f"{failed}; and over the whole grid: {none}") from None
+    margin = scenario.collision.grown_margin
+    if margin > 0:
+        check_walls(result, scenario.world.blocked, margin)
     problems = validate_plan(result, scenario.world.blocked)
     if problems:
         raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")
@@ -195,7 +199,8 @@ def _envelope_arg(scenario: Scenario, collision: str):
     if collision != "envelope":
         return None, None
     c = scenario.collision
-    radii = (c.radius_xy, c.radius_z)
+    margin = c.grown_margin  # the envelope grown by the expected tracking error
+    radii = (c.radius_xy + margin, c.radius_z + margin)
     return radii, (scenario.world.cell_size, (radii[0], radii[0], radii[1]))
 
 
@@ -245,6 +250,7 @@ def _plan_coordination(
             "heuristic": found.heuristic,
             "time_s": round(elapsed, 6),
             "total_time_s": round(clock.elapsed(), 6),
+            "margin": scenario.collision.grown_margin,
         },
         planner={"asked": solver, "ran": f"coordination ({ran})", "why": why},
     )

@@ -493,10 +493,12 @@ def _invalid(plan_file: Path, problems: list[str]):
 
 
 def _envelope(p: Plan, radius_xy: float | None, radius_z: float | None):
-    """The envelope of the options, else the plan's, else a Crazyflie's."""
-    from .safety import Envelope
+    """The envelope of the options, else the plan's (without the margin it was planned with:
+    the margin is the room for tracking error, not part of the drone), else a Crazyflie's."""
+    from .execution.safety import Envelope
 
-    default = Envelope(*p.envelope) if p.envelope else Envelope()
+    m = float(p.solver.get("margin", 0.0))
+    default = Envelope(p.envelope[0] - m, p.envelope[1] - m) if p.envelope else Envelope()
     return Envelope(radius_xy or default.radius_xy, radius_z or default.radius_z)
 
 
@@ -521,8 +523,8 @@ def check(
     of every pair against the collision ellipsoid; exit code 1 on any intrusion."""
     from rich.table import Table
 
-    from .safety import cell_model_is_safe, pair_clearances
-    from .trajectory import Limits, time_parametrize
+    from .execution.safety import cell_model_is_safe, pair_clearances
+    from .execution.trajectory import Limits, time_parametrize
 
     p, _ = _load_plan(plan_file)
     traj = time_parametrize(p, Limits(v_max, a_max))
@@ -661,17 +663,31 @@ class SimMethod(StrEnum):
 class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
+    adg = "adg"
+
+
+class LocalizationSystem(StrEnum):
+    mocap = "mocap"
+    lighthouse = "lighthouse"
+    loco = "loco"
 
 
 @app.command()
 def simulate(
     source: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON, or a scenario YAML to plan first.")],
     noise: Annotated[
-        float, typer.Option(callback=_finite(0), help="Position noise sigma, metres (Loco: 0.10).")
-    ] = 0.10,
+        float | None,
+        typer.Option(
+            callback=_finite(0), help="Position noise sigma, metres.", show_default="by --localization, else 0.10"
+        ),
+    ] = None,
+    localization: Annotated[
+        LocalizationSystem | None,
+        typer.Option(help="Noise of mocap (0.005 m), lighthouse (0.02 m) or loco (0.10 m)."),
+    ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Random seed of the noise.")] = 1,
     mode: Annotated[
-        SimMode, typer.Option(help="Seed's waypoint protocol, or trajectory following.")
+        SimMode, typer.Option(help="Seed's waypoint protocol, trajectory following, or the dependency graph.")
     ] = SimMode.protocol,
     tolerance: Annotated[
         float,
@@ -695,12 +711,16 @@ def simulate(
         from .output import check_output_file
 
         check_output_file(render_to, (".gif", ".mp4"))
+    if noise is None:
+        from .execution.localization import SYSTEMS
+
+        noise = SYSTEMS[localization.value].noise if localization else 0.10
     if method is SimMethod.force:
         if source.suffix.lower() not in (".yaml", ".yml"):
             raise typer.BadParameter("--method force flies a scenario YAML, not a plan")
         _simulate_force(source, noise, seed, radius_xy, radius_z, render_to)
         return
-    from .sim import simulate as run_simulation
+    from .execution.sim import simulate as run_simulation
 
     if source.suffix.lower() in (".yaml", ".yml"):
         from .api import plan as make_plan
@@ -725,8 +745,8 @@ def simulate(
 
 
 def _simulate_force(source: Path, noise: float, seed: int, radius_xy, radius_z, render_to: Path | None) -> None:
-    from .force import ForceParams, simulate_force
-    from .safety import Envelope
+    from .baselines.force import ForceParams, simulate_force
+    from .execution.safety import Envelope
     from .scenario import load_scenario
     from .viz.render import MAX_FRAMES, render_positions
 
@@ -796,18 +816,22 @@ def ros2(
         float, typer.Option(callback=_finite(0, above=True), help="Metres from a waypoint that count as reached.")
     ] = 0.15,
     frame: Annotated[str, typer.Option(help="frame_id of the published goals.")] = "world",
+    adg: Annotated[bool, typer.Option("--adg", help="Run the action dependency graph instead.")] = False,
 ) -> None:
-    """Run the seed's waypoint protocol as a ROS 2 node (needs a sourced ROS 2).
+    """Run the seed's waypoint protocol (or, with --adg, the dependency graph) as a ROS 2
+    node (needs a sourced ROS 2).
 
     PoseStamped goals on /<name>/goal, poses from /<name>/pose; the fleet advances when
-    everyone has reached its waypoint."""
-    from .ros2 import run_node as run_ros2_node
+    everyone has reached its waypoint (--adg: each robot as soon as those it depends on
+    have passed)."""
+    from .execution.ros2 import run_node as run_ros2_node
 
     p, _ = _load_plan(plan_file)
-    run_ros2_node(p, tolerance=tolerance, frame=frame)
+    run_ros2_node(p, tolerance=tolerance, frame=frame, mode="adg" if adg else "protocol")
 
 
 class ExportFormat(StrEnum):
+    adg = "adg"
     cflib = "cflib"
     crazyswarm2 = "crazyswarm2"
     gazebo = "gazebo"
@@ -819,12 +843,18 @@ class ExportFormat(StrEnum):
 @app.command()
 def export(
     format: Annotated[
-        ExportFormat, typer.Argument(metavar="FORMAT", help="cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag.")
+        ExportFormat,
+        typer.Argument(metavar="FORMAT", help="adg, cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag."),
     ],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON.")],
     out_dir: Annotated[Path, typer.Option("--out", help="Folder to write into (it must exist).")] = Path("."),
+    height: Annotated[
+        float | None,
+        typer.Option(callback=_finite(0, above=True), help="cflib/crazyswarm2: metres a 2D plan is flown at."),
+    ] = None,
 ) -> None:
-    """Write a plan for other tools: cflib (trajectory CSVs and fly_cflib.py for cflib's
+    """Write a plan for other tools: adg (adg.json, the action dependency graph for
+    delay-robust execution), cflib (trajectory CSVs and fly_cflib.py for cflib's
     high-level commander), crazyswarm2 (trajectory CSVs, crazyflies.yaml, fly.py),
     gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam
     (solution.txt, read by mapf-visualizer), libmrp (schedule.yaml,
@@ -832,23 +862,28 @@ def export(
 
     Files are named after robots only through a sanitizer: a name that is not a plain file
     name gets a safe one, and nothing is ever written outside the folder."""
+    import json
+
     from .output import check_output_dir
 
     check_output_dir(out_dir)
     p, _ = _load_plan(plan_file)
     from .export import EXPORTERS
+    from .export.pieces import FIRMWARE_PIECES
 
-    for path in EXPORTERS[format.value](p, out_dir):
+    drones = format in (ExportFormat.crazyswarm2, ExportFormat.cflib)
+    written = EXPORTERS[format.value](p, out_dir, height=height) if drones else EXPORTERS[format.value](p, out_dir)
+    for path in written:
         say(f"wrote {path}")
-    if format in (ExportFormat.crazyswarm2, ExportFormat.cflib):
-        from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
-
-        long = too_long(p)
-        if long:
-            warn(
-                f"{', '.join(long)} need more than {FIRMWARE_PIECES} trajectory pieces, "
-                "more than a Crazyflie's trajectory memory holds: fly the plan in parts"
-            )
+    if drones:
+        flight = json.loads((out_dir / "flight.json").read_text(encoding="utf-8"))
+        if flight["lift"]:
+            say(f"2D plan: flown at {p.origin[2] + flight['lift']:.2f} m (--height)")
+        segments = len(flight["segments"])
+        say(
+            f"{segments} upload{'s' if segments > 1 else ''} of at most {FIRMWARE_PIECES} trajectory pieces per drone"
+            + (" (flown one after the other, the fleet hovering between)" if segments > 1 else "")
+        )
 
 
 @app.command()

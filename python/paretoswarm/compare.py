@@ -24,11 +24,11 @@ import numpy as np
 from . import errors
 from .api import candidate_paths
 from .api import plan as make_plan
-from .force import simulate_force
+from .baselines.force import simulate_force
+from .execution.safety import Envelope
+from .execution.sim import simulate
 from .output import atomic_path
-from .safety import Envelope
 from .scenario import PlannerOptions, Robot, Scenario, check_robots
-from .sim import simulate
 from .world import World
 
 

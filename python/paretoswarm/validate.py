@@ -20,7 +20,7 @@ What it checks (each problem is one line naming the robot, the time and the cell
   another robot occupied at the step before (following); ``envelope`` forbids two robots
   closer than the axis-aligned ellipsoid (radius_xy, radius_xy, radius_z) at any moment,
   the robots of a step moving with one shared profile, so that their displacement is
-  linear within the step (see `paretoswarm.trajectory`).
+  linear within the step (see `paretoswarm.execution.trajectory`).
 
 Everything is vectorized with numpy over robots x steps; the envelope check finds the
 candidate pairs of each step with a spatial hash of the moves' midpoints (buckets as large

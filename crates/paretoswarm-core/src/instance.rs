@@ -2,7 +2,7 @@
 //! model. Plain data; [`Instance::new`] checks it once so planners need not.
 
 use crate::collision::CollisionModel;
-use crate::error::{invalid, Result};
+use crate::error::{invalid, Error, Result};
 use crate::world::grid::{CellIndex, Grid};
 
 /// A multi-robot pathfinding instance. Robot r starts at `starts[r]` and must reach
@@ -16,8 +16,9 @@ pub struct Instance {
 }
 
 impl Instance {
-    /// A checked instance: starts and goals inside the grid, free, and pairwise free of
-    /// conflict under `collision` (robots that start or end in conflict have no plan).
+    /// A checked instance: starts and goals inside the grid and free (else `InvalidInput`),
+    /// and pairwise free of conflict under `collision` (else `NoSolution`: robots that start
+    /// or end in conflict have no plan).
     pub fn new(
         grid: Grid,
         starts: Vec<CellIndex>,
@@ -46,11 +47,13 @@ impl Instance {
                 }
             }
             if let Some((a, b)) = first_conflict(cells, &collision, grid.dims()) {
-                return invalid(format!(
-                    "robots {a} and {b} conflict at their {what}s {:?} and {:?}",
+                // A valid question without an answer: no plan can start (or end) there.
+                return Err(Error::NoSolution(format!(
+                    "robots {a} and {b} conflict at their {what}s {:?} and {:?} under the {} model",
                     grid.cell(cells[a]),
-                    grid.cell(cells[b])
-                ));
+                    grid.cell(cells[b]),
+                    collision.name()
+                )));
             }
         }
         Ok(Instance { grid, starts, goals, collision })
