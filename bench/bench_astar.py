@@ -1,4 +1,4 @@
-"""A* queries per second over every row of the shared MovingAI scenarios, one thread and
+"""A* queries per second over every row of the MovingAI scenarios the repository carries, one thread and
 all threads (issue: foundation). Queries are shortest paths (k = 1)."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from pathlib import Path
 from paretoswarm import load_map
 from paretoswarm.formats import read_3dscen, read_movingai_scen
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "movingai"
+SHARED = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
 MAPS_2D = ["empty-32-32", "maze-32-32-2", "random-32-32-20", "room-32-32-4", "warehouse-10-20-10-2-1"]
 REPEATS = 5
 

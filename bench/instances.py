@@ -13,9 +13,10 @@ from pathlib import Path
 from paretoswarm import load_map
 from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots, scenario_from_movingai
 
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
-THESIS_MAPS = SHARED / "thesis-maps"
-MOVINGAI = SHARED / "movingai"
+# The repository's own copy of the benchmark data (tests/data/README.md: source, licence).
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
+THESIS_MAPS = DATA / "thesis-maps"
+MOVINGAI = DATA / "movingai"
 
 # (start, goal) per drone; the first six are the S[k] -> G[k].
 THESIS_DRONES = [

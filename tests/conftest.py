@@ -1,4 +1,5 @@
-"""Shared fixtures: our own small files, and the read-only shared data (skipped when absent)."""
+"""Shared fixtures: our own small files under fixtures/, and the benchmark maps and
+scenarios the repository carries under data/ (source and licence in data/README.md)."""
 
 from __future__ import annotations
 
@@ -7,14 +8,15 @@ from pathlib import Path
 import pytest
 
 FIXTURES = Path(__file__).parent / "fixtures"
-SHARED = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+DATA = Path(__file__).parent / "data"
 
 
-def shared_file(*parts: str) -> Path:
-    """A file under ../shared/data, or skip the test with the reason printed."""
-    path = SHARED.joinpath(*parts)
+def data_file(*parts: str) -> Path:
+    """A file under tests/data. It is part of the repository, so a missing one is an
+    error (a broken checkout), not a reason to skip."""
+    path = DATA.joinpath(*parts)
     if not path.exists():
-        pytest.skip(f"shared data not available: {path} is missing")
+        raise FileNotFoundError(f"test data missing from the checkout: {path}")
     return path
 
 

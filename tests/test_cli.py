@@ -8,7 +8,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import shared_file
+from conftest import data_file
 from paretoswarm import load_map
 
 
@@ -61,7 +61,7 @@ def test_info_reports_components(fixtures):
 
 
 def test_convert_thesis_to_movingai_and_back(tmp_path):
-    source = shared_file("thesis-maps", "bump.map")
+    source = data_file("thesis-maps", "bump.map")
     ai, back = tmp_path / "bump-ai.map", tmp_path / "bump-back.map"
     assert run("convert", str(source), str(ai)).returncode == 0
     assert load_map(ai).format == "movingai"

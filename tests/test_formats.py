@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import shared_file
+from conftest import data_file
 from paretoswarm import FormatError, load_map
 from paretoswarm.formats import (
     detect_map_format,
@@ -55,8 +55,8 @@ def test_thesis_room_transform(fixtures):
 
 
 @pytest.mark.parametrize("name", THESIS_MAPS)
-def test_every_shared_thesis_map_reads_and_round_trips(tmp_path, name):
-    path = shared_file("thesis-maps", f"{name}.map")
+def test_every_thesis_map_reads_and_round_trips(tmp_path, name):
+    path = data_file("thesis-maps", f"{name}.map")
     world = read_thesis_map(path)
     assert world.free_count > 0
     save_map(world, tmp_path / "copy.map", "thesis")
@@ -65,7 +65,7 @@ def test_every_shared_thesis_map_reads_and_round_trips(tmp_path, name):
 
 
 def test_oval20_dimensions():
-    world = read_thesis_map(shared_file("thesis-maps", "oval20.map"))
+    world = read_thesis_map(data_file("thesis-maps", "oval20.map"))
     assert world.dims == (16, 27, 7)
 
 
@@ -156,9 +156,9 @@ def test_malformed_scen(tmp_path, fixtures, text, words):
 @pytest.mark.parametrize(
     "name", ["empty-32-32", "maze-32-32-2", "random-32-32-20", "room-32-32-4", "warehouse-10-20-10-2-1"]
 )
-def test_shared_movingai_maps_and_scens(name):
-    world = load_map(shared_file("movingai", f"{name}.map"))
-    rows = read_movingai_scen(shared_file("movingai", f"{name}-random-1.scen"), world)
+def test_movingai_maps_and_scens(name):
+    world = load_map(data_file("movingai", f"{name}.map"))
+    rows = read_movingai_scen(data_file("movingai", f"{name}-random-1.scen"), world)
     assert rows and all(world.is_free(r.start) and world.is_free(r.goal) for r in rows)
 
 
@@ -197,10 +197,10 @@ def test_malformed_3dscen(tmp_path, fixtures):
         read_3dscen(write(tmp_path, "c.3dscen", "version 1\n"), world)
 
 
-def test_shared_3dmap():
-    world = read_3dmap(shared_file("movingai", "3d", "Simple.3dmap"))
+def test_voxel_3dmap():
+    world = read_3dmap(data_file("movingai", "3d", "Simple.3dmap"))
     assert world.dims == (105, 132, 105)
-    _, rows = read_3dscen(shared_file("movingai", "3d", "Simple.3dmap.3dscen"), world)
+    _, rows = read_3dscen(data_file("movingai", "3d", "Simple.3dmap.3dscen"), world)
     assert len(rows) > 1000
 
 

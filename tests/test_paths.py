@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import shared_file
+from conftest import data_file
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from oracles import bfs_distances
@@ -56,8 +56,8 @@ def test_astar_length_equals_bfs_on_random_grids(case, heuristic):
     "name", ["empty-32-32", "maze-32-32-2", "random-32-32-20", "room-32-32-4", "warehouse-10-20-10-2-1"]
 )
 def test_astar_matches_bfs_on_every_scen_row(name):
-    world = load_map(shared_file("movingai", f"{name}.map"))
-    rows = read_movingai_scen(shared_file("movingai", f"{name}-random-1.scen"), world)
+    world = load_map(data_file("movingai", f"{name}.map"))
+    rows = read_movingai_scen(data_file("movingai", f"{name}-random-1.scen"), world)
     pairs = [(r.start, r.goal) for r in rows]
     dist = bfs_distances(world.blocked, [s for s, _ in pairs])
     for i, ((s, g), path) in enumerate(zip(pairs, shortest(world, pairs), strict=True)):
@@ -67,8 +67,8 @@ def test_astar_matches_bfs_on_every_scen_row(name):
 
 
 def test_astar_matches_bfs_on_3d_voxel_rows():
-    world = load_map(shared_file("movingai", "3d", "Simple.3dmap"))
-    _, rows = read_3dscen(shared_file("movingai", "3d", "Simple.3dmap.3dscen"), world)
+    world = load_map(data_file("movingai", "3d", "Simple.3dmap"))
+    _, rows = read_3dscen(data_file("movingai", "3d", "Simple.3dmap.3dscen"), world)
     sample = rows[:: len(rows) // 3][:3]
     pairs = [(r.start, r.goal) for r in sample]
     dist = bfs_distances(world.blocked, [s for s, _ in pairs], chunk=1)
@@ -78,8 +78,8 @@ def test_astar_matches_bfs_on_3d_voxel_rows():
 
 
 def test_single_and_multi_thread_agree():
-    world = load_map(shared_file("movingai", "random-32-32-20.map"))
-    rows = read_movingai_scen(shared_file("movingai", "random-32-32-20-random-1.scen"), world)
+    world = load_map(data_file("movingai", "random-32-32-20.map"))
+    rows = read_movingai_scen(data_file("movingai", "random-32-32-20-random-1.scen"), world)
     pairs = [(r.start, r.goal) for r in rows[:100]]
     assert world.grid.paths(pairs, k=3, threads=1) == world.grid.paths(pairs, k=3, threads=None)
 

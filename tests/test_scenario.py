@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import pytest
-from conftest import shared_file
+from conftest import data_file
 from paretoswarm import FormatError, InvalidInputError, NoSolutionError, load_scenario, scenario_from_movingai
 from paretoswarm.scenario import scenario_json_schema
 
@@ -25,10 +25,10 @@ def test_smallest_scenario_gets_documented_defaults(fixtures):
 
 
 def test_issue_example_on_oval20(tmp_path):
-    shared_file("thesis-maps", "oval20.map")
+    data_file("thesis-maps", "oval20.map")
     path = tmp_path / "s.yaml"
     path.write_text(
-        f"map: {shared_file('thesis-maps', 'oval20.map')}\n"
+        f"map: {data_file('thesis-maps', 'oval20.map')}\n"
         "robots:\n"
         "  - {name: cf1, start: [14, 1, 0], goal: [1, 25, 6]}\n"
         "  - {name: cf2, start: [1, 1, 0], goal: [14, 25, 6]}\n"
@@ -132,8 +132,8 @@ def test_schema_lists_the_fields():
 
 def test_movingai_scenario_takes_the_first_rows():
     sc = scenario_from_movingai(
-        shared_file("movingai", "random-32-32-20.map"),
-        shared_file("movingai", "random-32-32-20-random-1.scen"),
+        data_file("movingai", "random-32-32-20.map"),
+        data_file("movingai", "random-32-32-20-random-1.scen"),
         10,
     )
     assert len(sc.robots) == 10 and sc.robots[0].name == "a0"
@@ -142,7 +142,7 @@ def test_movingai_scenario_takes_the_first_rows():
 
 def test_3dscen_scenario():
     sc = scenario_from_movingai(
-        shared_file("movingai", "3d", "Simple.3dmap"), shared_file("movingai", "3d", "Simple.3dmap.3dscen"), 3
+        data_file("movingai", "3d", "Simple.3dmap"), data_file("movingai", "3d", "Simple.3dmap.3dscen"), 3
     )
     assert sc.robots[0].start == (56, 76, 52)
 

@@ -7,7 +7,7 @@ import sys
 
 import paretoswarm as ps
 import pytest
-from conftest import shared_file
+from conftest import data_file
 from hypothesis import HealthCheck, given, settings
 from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots
 from paretoswarm.validate import validate_plan
@@ -19,7 +19,7 @@ G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0)]
 
 
 def thesis(map_name: str, n: int, paths: int = 4) -> Scenario:
-    world = ps.load_map(shared_file("thesis-maps", f"{map_name}.map"))
+    world = ps.load_map(data_file("thesis-maps", f"{map_name}.map"))
     robots = [Robot(f"d{k}", S[k], G[k]) for k in range(n)]
     check_robots(world, robots)
     return Scenario(world, robots, PlannerOptions(paths=paths, time_limit=30))

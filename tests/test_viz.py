@@ -86,11 +86,11 @@ def test_paths_plot_draws_every_alternative(tmp_path):
         ("3d/Simple.3dmap", "3d/Simple.3dmap.3dscen", 4),
     ],
 )
-def test_pictures_of_large_shared_maps(tmp_path, map_name, scen, agents):
-    from conftest import shared_file
+def test_pictures_of_large_maps(tmp_path, map_name, scen, agents):
+    from conftest import data_file
     from paretoswarm.viz import render_plan, write_viewer
 
-    sc = ps.scenario_from_movingai(shared_file("movingai", map_name), shared_file("movingai", scen), agents)
+    sc = ps.scenario_from_movingai(data_file("movingai", map_name), data_file("movingai", scen), agents)
     plan = ps.plan(sc, solver="lg2", paths=4, time_limit=60)
     report = render_plan(plan, sc.world.blocked, tmp_path / "big.gif", frames_per_step=1, size=(320, 240))
     assert report.frames <= 400 and (tmp_path / "big.gif").stat().st_size > 1000
@@ -128,12 +128,12 @@ def test_pictures_of_a_hundred_agents_on_a_movingai_map(tmp_path):
     """The fixed-path planner cannot coordinate 100 agents there yet (see the benchmarks), so
     the pictures get a plan of their shortest paths, collisions and all: drawing does not
     depend on validity, only on size."""
-    from conftest import shared_file
+    from conftest import data_file
     from paretoswarm.plan import Plan, RobotPlan
     from paretoswarm.viz import render_plan, write_viewer
 
     sc = ps.scenario_from_movingai(
-        shared_file("movingai", "random-32-32-20.map"), shared_file("movingai", "random-32-32-20-random-1.scen"), 100
+        data_file("movingai", "random-32-32-20.map"), data_file("movingai", "random-32-32-20-random-1.scen"), 100
     )
     found = ps.candidate_paths(sc, paths=1)
     horizon = max(len(found.paths[r.name][0]) for r in sc.robots)
