@@ -16,7 +16,7 @@ import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_force  # noqa: E402
-from machine import machine  # noqa: E402
+from paretoswarm.sweep.machine import machine  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
 BENCHMARKS = {

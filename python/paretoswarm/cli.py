@@ -420,6 +420,48 @@ def compare_methods(
 
 
 @app.command()
+def sweep(
+    spec: Annotated[Path, typer.Argument(metavar="SPEC", help="sweep spec YAML")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="results folder (resumed if it has runs)")] = Path(
+        "results"
+    ),
+    scheduler: Annotated[
+        str | None, typer.Option(help="address of a running Dask scheduler, e.g. tcp://HOST:8786")
+    ] = None,
+    workers: Annotated[int | None, typer.Option(help="local cluster: worker processes [one per core]")] = None,
+    serial: Annotated[bool, typer.Option("--serial", help="one run after another in this process, no Dask")] = False,
+) -> None:
+    """Run an experiment: every run of SPEC (instances x agents x solvers x seeds) in its
+    own process with a hard time and memory limit, in parallel on Dask; each finished run
+    is appended to OUTPUT/runs/ (Parquet), a rerun does only the missing ones."""
+    from .sweep.progress import sweep_display
+    from .sweep.runner import sweep as run_sweep
+
+    with sweep_display(err) as (on_start, on_done):
+        outcome = run_sweep(spec, output, scheduler, workers, serial, on_start, on_done)
+    counts = ", ".join(f"{n} {status}" for status, n in sorted(outcome.statuses.items())) or "nothing to do"
+    out.print(
+        f"{spec}: {outcome.total} runs, {outcome.skipped} already done, {len(outcome.rows)} run in "
+        f"{outcome.wall_s:.1f} s ({counts}); wrote {output / 'table.parquet'}",
+        soft_wrap=True,
+    )
+
+
+@app.command(name="sweep-report")
+def sweep_report(
+    results: Annotated[Path, typer.Argument(metavar="RESULTS", help="results folder of a sweep")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="folder for the plots and report.md")] = Path("report"),
+) -> None:
+    """Plots of a sweep's results (success rate, runtime on a log scale, and sum of costs
+    over its lower bound, each against the agent count per map and solver) and a Markdown
+    table."""
+    from .sweep.report import write_report
+
+    for path in write_report(results, output):
+        out.print(f"wrote {path}", soft_wrap=True)
+
+
+@app.command()
 def ros2(
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")],
     tolerance: Annotated[float, typer.Option(help="metres from a waypoint that count as reached")] = 0.15,

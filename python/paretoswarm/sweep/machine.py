@@ -1,4 +1,4 @@
-"""Describe the machine a benchmark ran on (printed with every table, stored in every CSV)."""
+"""The machine a sweep or benchmark ran on (printed with every table, stored with the results)."""
 
 from __future__ import annotations
 
