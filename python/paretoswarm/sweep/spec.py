@@ -154,7 +154,8 @@ def _instances(spec: SweepSpec, base: Path) -> list[dict]:
                 if not scens:
                     raise InvalidInputError(f"no scenario file matches {pattern!r} next to {m}")
                 for s in scens:
-                    found.append({"instance": f"{stem}/{s.name}", "source": "movingai", "map": str(m), "scen": str(s)})
+                    label = s.stem.removeprefix(stem).strip("-.") or s.stem
+                    found.append({"instance": f"{stem} {label}", "source": "movingai", "map": str(m), "scen": str(s)})
         elif isinstance(entry, ScenarioInstances):
             files = _glob(entry.scenario, base)
             if not files:
