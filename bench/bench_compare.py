@@ -4,17 +4,17 @@ maps (4 drones, where both methods apply) and five random 3D rooms, 20 noise see
 
 from __future__ import annotations
 
-from instances import THESIS_MAPS, thesis
-from paretoswarm.compare import compare, random_room, summary
+from pathlib import Path
+
+from paretoswarm.compare import compare, room_instance, scenario_instance, summary
+
+SCENARIOS = Path(__file__).parent / "scenarios"
 
 SEEDS = 20
 
 
 def run() -> list[dict]:
-    cases = {}
-    if THESIS_MAPS.exists():
-        cases |= {f"{m} 4 drones": thesis(m, 4, 4) for m in ("random20", "oval20")}
-    else:
-        print(f"thesis maps skipped: {THESIS_MAPS} is missing")
-    cases |= {f"room {k}": random_room(k) for k in range(5)}
+    # The seed's drones 0-3 on its maps, as bench/instances.py places them (written out as YAML).
+    cases = {f"{m} 4 drones": scenario_instance(SCENARIOS / f"{m}-4-drones.yaml") for m in ("random20", "oval20")}
+    cases |= {f"room {k}": room_instance(k) for k in range(5)}
     return summary(compare(cases, seeds=SEEDS, noise=0.10))

@@ -90,11 +90,15 @@ def test_random_rooms_are_reproducible_and_valid():
 
 
 def test_compare_measures_both_methods_the_same_way(tmp_path):
-    from paretoswarm.compare import compare, plot_summary, summary
+    from paretoswarm.compare import compare, plot_summary, scenario_instance, summary
+    from paretoswarm.formats import save_map
 
-    world = room(14, 7)
-    robots = [Robot("a", (1, 3, 0), (12, 3, 0)), Robot("b", (12, 3, 0), (1, 3, 0))]
-    rows = summary(compare({"head-on": Scenario(world, robots, PlannerOptions(paths=2))}, seeds=2, noise=0.0))
+    save_map(room(14, 7), tmp_path / "room.map", "movingai")
+    (tmp_path / "head-on.yaml").write_text(
+        "map: room.map\ncell_size: 0.2\nplanner: {paths: 2}\n"
+        "robots:\n  - {name: a, start: [1, 3], goal: [12, 3]}\n  - {name: b, start: [12, 3], goal: [1, 3]}\n"
+    )
+    rows = summary(compare({"head-on": scenario_instance(tmp_path / "head-on.yaml")}, seeds=2, noise=0.0))
     assert [r["method"] for r in rows] == ["plan", "force"]
     for r in rows:
         assert r["runs"] == 2 and 0 <= r["success"] <= 1 and r["distance_m"] > 0

@@ -19,7 +19,7 @@ from rich.table import Table
 
 from .api import CandidatePaths, candidate_paths
 from .api import plan as make_plan
-from .compare import compare, plot_summary, random_room, summary, write_csv
+from .compare import compare, plot_summary, room_instance, scenario_instance, summary, write_csv
 from .errors import FormatError, ParetoswarmError
 from .examples import example_path
 from .export import EXPORTERS
@@ -403,8 +403,8 @@ def compare_methods(
 ) -> None:
     """The planner against the force method: success rate, collisions, completion time,
     distance and planning time over the scenarios and seeds; a table and a plot."""
-    cases = {path.stem: load_scenario(path) for path in scenarios or []}
-    cases.update({f"room {k}": random_room(k) for k in range(random_rooms)})
+    cases = {path.stem: scenario_instance(path) for path in scenarios or []}
+    cases.update({f"room {k}": room_instance(k) for k in range(random_rooms)})
     if not cases:
         raise typer.BadParameter("give scenarios or --random-rooms")
     rows = summary(compare(cases, seeds=seeds, noise=noise))

@@ -13,21 +13,14 @@ model (the envelope the metric counts) and flown with the seed's waypoint protoc
 from __future__ import annotations
 
 import csv
-import dataclasses
 import statistics
-import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from . import errors
-from .api import candidate_paths
-from .api import plan as make_plan
-from .force import simulate_force
-from .safety import Envelope
-from .scenario import PlannerOptions, Robot, Scenario, check_robots
-from .sim import simulate
+from .scenario import PlannerOptions, Robot, Scenario, check_robots, load_scenario
 from .world import World
 
 
@@ -66,36 +59,44 @@ def random_room(seed: int, robots: int = 5, dims=(10, 10, 4), density: float = 0
     raise errors.InvalidInputError(f"could not draw a random room with seed {seed}")
 
 
-def compare(scenarios: dict[str, Scenario], seeds: int = 20, noise: float = 0.1) -> list[Run]:
-    """Fly every scenario with both methods, ``seeds`` noise seeds each."""
+def scenario_instance(path: str | Path) -> dict:
+    """A scenario file as a comparison instance (checked here, so bad input fails at once)."""
+    load_scenario(path)
+    return {"source": "scenario", "scenario": str(Path(path).resolve())}
+
+
+def room_instance(seed: int) -> dict:
+    """`random_room` ``seed`` as a comparison instance."""
+    return {"source": "random_room", "room": seed}
+
+
+def compare(
+    instances: dict[str, dict], seeds: int = 20, noise: float = 0.1, time_limit: float = 60.0, workers=None
+) -> list[Run]:
+    """Fly every instance (`scenario_instance`, `room_instance`) with both methods, ``seeds``
+    noise seeds each. Every flight is one run of the sweep engine (``compare`` kind: its own
+    process, in parallel on a local Dask cluster); the plan is the same for every seed."""
+    from .sweep.runner import execute
+    from .sweep.spec import run_id
+
     runs = []
-    envelope = Envelope()
-    for name, sc in scenarios.items():
-        envelope = Envelope(sc.collision.radius_xy, sc.collision.radius_z)
-        t0 = time.perf_counter()
-        try:
-            # Planned with the envelope model, the one that keeps the metric's envelope.
-            safe = sc.collision.model_copy(update={"model": "envelope"})
-            plan = make_plan(dataclasses.replace(sc, collision=safe))
-            plan_time = time.perf_counter() - t0
-        except errors.ParetoswarmError:
-            plan, plan_time = None, time.perf_counter() - t0
-        t0 = time.perf_counter()
-        candidate_paths(sc, paths=1)
-        force_time = time.perf_counter() - t0
+    for name, inst in instances.items():
         for seed in range(seeds):
-            if plan is None:
-                runs.append(Run(name, "plan", seed, False, 0, float("nan"), 0.0, plan_time))
-            else:
-                r = simulate(plan, noise=noise, seed=seed, envelope=envelope, blocked=sc.world.blocked)
-                bad = len(r.intrusions) + len(r.obstacle_contacts)
-                distance = sum(r.distance.values())
-                runs.append(Run(name, "plan", seed, r.completed, bad, r.completion_time, distance, plan_time))
-            f = simulate_force(sc, noise=noise, seed=seed, envelope=envelope)
-            bad = len(f.intrusions) + len(f.obstacle_contacts)
-            distance = sum(f.distance.values())
-            runs.append(Run(name, "force", seed, f.success, bad, f.completion_time, distance, force_time))
-    return runs
+            for method in ("plan", "force"):
+                run = {"kind": "compare", "instance": name, **inst, "solver": None, "options": "{}", "seed": seed,
+                       "method": method, "time_limit": time_limit, "memory_limit_mb": 4096, "threads": 1,
+                       "noise": noise, "agents": None, "mode": None}  # fmt: skip
+                runs.append(run | {"run_id": run_id(run)})
+    rows = execute(runs, workers=workers).rows
+    failed = [r for r in rows if r["status"] not in ("ok", "no_solution")]
+    if failed:
+        raise errors.ParetoswarmError(f"{failed[0]['instance']}: {failed[0]['status']}: {failed[0].get('message')}")
+    order = {r["run_id"]: k for k, r in enumerate(runs)}
+    return [
+        Run(r["instance"], r["method"], r["seed"], bool(r.get("sim_success")), int(r.get("sim_collisions") or 0),
+            r.get("sim_completion_s", float("nan")), r.get("sim_distance_m") or 0.0, r["planning_s"])
+        for r in sorted(rows, key=lambda r: order[r["run_id"]])
+    ]  # fmt: skip
 
 
 def summary(runs: list[Run]) -> list[dict]:
