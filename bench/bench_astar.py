@@ -10,18 +10,18 @@ from pathlib import Path
 from paretoswarm import load_map
 from paretoswarm.formats import read_3dscen, read_movingai_scen
 
-SHARED = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
 MAPS_2D = ["empty-32-32", "maze-32-32-2", "random-32-32-20", "room-32-32-4", "warehouse-10-20-10-2-1"]
 REPEATS = 5
 
 
 def datasets():
     for name in MAPS_2D:
-        world = load_map(SHARED / f"{name}.map")
-        rows = read_movingai_scen(SHARED / f"{name}-random-1.scen", world)
+        world = load_map(DATA / f"{name}.map")
+        rows = read_movingai_scen(DATA / f"{name}-random-1.scen", world)
         yield name, world, [(r.start, r.goal) for r in rows]
-    world = load_map(SHARED / "3d" / "Simple.3dmap")
-    _, rows = read_3dscen(SHARED / "3d" / "Simple.3dmap.3dscen", world)
+    world = load_map(DATA / "3d" / "Simple.3dmap")
+    _, rows = read_3dscen(DATA / "3d" / "Simple.3dmap.3dscen", world)
     yield "Simple.3dmap", world, [(r.start, r.goal) for r in rows]
 
 
@@ -35,8 +35,8 @@ def median_seconds(world, queries, threads, repeats):
 
 
 def run() -> list[dict]:
-    if not SHARED.exists():
-        print(f"skipped A* benchmark: {SHARED} is missing")
+    if not DATA.exists():
+        print(f"skipped A* benchmark: {DATA} is missing")
         return []
     rows = []
     for name, world, queries in datasets():

@@ -1,80 +1,77 @@
 """Coordination benchmarks (issue #3): the thesis's drone instances for n = 2..6 and
-m = 1..4, the issue's targets, and the first N rows of MovingAI scenarios. Every plan is
-checked by the independent validator (`paretoswarm.plan` does that before returning).
+m = 1..4, the issue's targets, and the first N rows of MovingAI scenarios, run as sweeps
+(bench/specs/coordination*.yaml, movingai.yaml); every plan is checked by the independent
+validator (`paretoswarm.plan` does that before returning).
 
-Times are medians over repeated runs of the coordination alone (candidate paths are
-searched once per instance, outside the timing): `time_s` to the end of the search,
-`first_s` to the first plan found.
+Times are of the coordination alone (the plan's ``solver.time_s``; candidate paths
+excluded): `time_s` to the end of the search, `first_s` to the first plan found; medians
+over the spec's repetitions (seeds, which do not change these instances). The crossing row
+is not a sweep: its two paths are given, not searched, so it times the core directly.
 """
 
 from __future__ import annotations
 
 import statistics
 import time
+from collections import defaultdict
 
 import numpy as np
 import paretoswarm as ps
-from instances import MOVINGAI, THESIS_MAPS, movingai, thesis
-from paretoswarm.api import candidate_paths
 
 # The original code's results on the issue's instances (m = 4, measured by the issue).
 REFERENCE = {("oval20", 4): (50, 5.3), ("oval20", 6): (54, 11.1), ("random20", 6): (43, 9.5)}
-TIME_LIMIT = 20.0
-
-
-def coordinate(scenario, found, solver: str, time_limit: float = TIME_LIMIT) -> dict:
-    names = scenario.names
-    cands = [found.paths[n] for n in names]
-    t0 = time.perf_counter()
-    out = scenario.world.grid.coordinate(cands, names, solver=solver, time_limit=time_limit)
-    out["time_s"] = time.perf_counter() - t0
-    return out
-
-
-def measure(scenario, solver: str, paths: int, time_limit: float = TIME_LIMIT) -> dict:
-    """One validated `paretoswarm.plan` run, then (when it took under a second) two more
-    runs of the coordination alone; times are the median."""
-    try:
-        t0 = time.perf_counter()
-        plan = ps.plan(scenario, solver=solver, paths=paths, time_limit=time_limit)
-        first_total = time.perf_counter() - t0
-    except ps.ParetoswarmError as e:
-        return {"error": f"{type(e).__name__}: {e}"[:70]}
-    s = plan.solver
-    times, firsts = [s["time_s"]], [s["first_plan_s"]]
-    if first_total < 1.0:
-        found = candidate_paths(scenario, paths=paths)
-        for _ in range(2):
-            out = coordinate(scenario, found, solver, time_limit)
-            times.append(out["time_s"])
-            firsts.append(out["first_plan_s"])
-    return {
-        "makespan": plan.makespan,
-        "lower_bound": s["lower_bound_all_combinations"],
-        "proven": s["proven_optimal"],
-        "soc": plan.sum_of_costs,
-        "nodes": s["expanded"],
-        "evaluated": s["combinations_evaluated"],
-        "combinations": f"{paths}^{len(scenario.robots)}",
-        "solvers": "+".join(s["solvers_used"]),
-        "first_s": round(statistics.median(firsts), 5),
-        "time_s": round(statistics.median(times), 5),
-    }
+SPECS = ("coordination-targets", "coordination-16", "coordination", "movingai")
+KEYS = ["makespan", "lower_bound", "proven", "soc", "nodes", "evaluated", "combinations", "solvers"]
+KEYS += ["first_s", "time_s", "error"]
 
 
 def row(name: str, n: int, m: int, solver: str, result: dict) -> dict:
     base = {"instance": name, "n": n, "m": m, "solver": solver}
-    keys = ["makespan", "lower_bound", "proven", "soc", "nodes", "evaluated", "combinations", "solvers"]
-    keys += ["first_s", "time_s", "error"]
-    return base | {k: result.get(k, "") for k in keys}
+    return base | {k: result.get(k, "") for k in KEYS}
 
 
-def thesis_rows() -> list[dict]:
+def from_runs(group: list[dict]) -> dict:
+    """One table row from the repetitions of one (instance, m, solver) of a sweep."""
+    ok = [r for r in group if r["status"] == "ok"]
+    if not ok:
+        first = group[0]
+        return {"error": (first.get("message") or first["status"])[:70]}
+    r = ok[0]
+    m = (r.get("solver_paths_per_robot") or 0) or ""
+    return {
+        "makespan": r["makespan"],
+        "lower_bound": r["solver_lower_bound_all_combinations"],
+        "proven": r["solver_proven_optimal"],
+        "soc": r["sum_of_costs"],
+        "nodes": r["solver_expanded"],
+        "evaluated": r["solver_combinations_evaluated"],
+        "combinations": f"{m}^{r['robots']}",
+        "solvers": r["solver_solvers_used"],
+        "first_s": round(statistics.median(x["solver_first_plan_s"] for x in ok), 5),
+        "time_s": round(statistics.median(x["solver_time_s"] for x in ok), 5),
+    }
+
+
+def sweep_rows(table: list[dict], spec: str) -> list[dict]:
+    import json
+
+    groups = defaultdict(list)
+    for r in table:
+        m = json.loads(r["options"]).get("paths")
+        if r["source"] == "scenario":  # NAME-N-drones
+            name, n = r["instance"].split("-")[0], int(r["instance"].split("-")[1])
+        else:
+            name, n = r["instance"].split(" ")[0], r["agents"]
+        groups[(name, n, m, r["solver"])].append(r)
     rows = []
-    for map_name in ("random20", "oval20"):
-        for n in range(2, 7):
-            for m in range(1, 5):
-                rows.append(row(map_name, n, m, "auto", measure(thesis(map_name, n, m), "auto", m)))
+    for (name, n, m, solver), group in sorted(groups.items()):
+        label = name
+        if spec == "coordination-targets" or (spec == "coordination" and (name, n) in REFERENCE and m == 4):
+            ref = REFERENCE.get((name, n))
+            label = f"{name} (ref {ref[0]} in {ref[1]} s)" if ref else name
+        if solver == "exact" and group[0]["time_limit"] != 20:
+            solver = f"exact, {group[0]['time_limit']:g} s"
+        rows.append(row(label, n, m, solver, from_runs(group)))
     return rows
 
 
@@ -118,36 +115,9 @@ def crossing_row() -> dict:
     return row(f"crossing: {len(a)} and {len(b)} cells with {crossings} crossings", 2, 1, "exact", result)
 
 
-def target_rows() -> list[dict]:
-    rows = []
-    for (map_name, n), (ref_makespan, ref_s) in REFERENCE.items():
-        result = measure(thesis(map_name, n, 4), "auto", 4)
-        rows.append(row(f"{map_name} (ref {ref_makespan} in {ref_s} s)", n, 4, "auto", result))
-    rows.append(row("oval20", 8, 4, "auto", measure(thesis("oval20", 8, 4), "auto", 4)))
-    rows.append(row("oval20", 8, 4, "exact", measure(thesis("oval20", 8, 4), "exact", 4, time_limit=30.0)))
-    rows.append(crossing_row())
-    rows.append(row("random20", 16, 3, "auto", measure(thesis("random20", 16, 3), "auto", 3)))
-    return rows
-
-
-def movingai_rows() -> list[dict]:
-    rows = []
-    for map_name in ("random-32-32-20", "warehouse-10-20-10-2-1"):
-        for agents in (10, 20, 50, 100):
-            scenario = movingai(map_name, agents, paths=4)
-            rows.append(row(map_name, agents, 4, "auto", measure(scenario, "auto", 4)))
-    return rows
-
-
-def run() -> list[dict]:
-    rows = []
-    if THESIS_MAPS.exists():
-        rows += target_rows() + thesis_rows()
-    else:
-        print(f"skipped thesis instances: {THESIS_MAPS} is missing")
-        rows.append(crossing_row())
-    if MOVINGAI.exists():
-        rows += movingai_rows()
-    else:
-        print(f"skipped MovingAI instances: {MOVINGAI} is missing")
+def run(tables: dict[str, list[dict]]) -> list[dict]:
+    """The table from the sweeps' results (``tables[spec]``: that spec's runs)."""
+    rows = sweep_rows(tables["coordination-targets"], "coordination-targets")
+    rows += sweep_rows(tables["coordination-16"], "coordination-16") + [crossing_row()]
+    rows += sweep_rows(tables["coordination"], "coordination") + sweep_rows(tables["movingai"], "movingai")
     return rows

@@ -1,9 +1,18 @@
-"""Run every benchmark: `make bench`. Prints a table per benchmark and writes CSV files
-under bench/results/, each naming the machine it was measured on."""
+"""Run every benchmark: `make bench`. The sweep specs under bench/specs/ run with
+`paretoswarm sweep` (each into bench/results/sweeps/NAME/, from scratch); the A* and force
+benchmarks stay scripts (they time the core's batch A* and the force method's step loop in
+one process, which a run of the product in its own process would not measure). Prints a
+table per benchmark, writes CSV files under bench/results/ naming the machine, and rewrites
+the README's generated tables (between ``<!-- bench:NAME -->`` markers).
+
+``python bench/run.py NAME...`` runs some of them: astar, coordination, force, compare, scale.
+"""
 
 from __future__ import annotations
 
 import csv
+import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -16,14 +25,47 @@ import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_force  # noqa: E402
+import readme_tables  # noqa: E402
 from paretoswarm.sweep.machine import machine  # noqa: E402
+from paretoswarm.sweep.table import read_table  # noqa: E402
 
-RESULTS = Path(__file__).parent / "results"
+BENCH = Path(__file__).parent
+RESULTS = BENCH / "results"
+SPECS = BENCH / "specs"
+
+
+def sweep(name: str, workers: int | None = None) -> list[dict]:
+    """Run bench/specs/NAME.yaml from scratch with the CLI; its rows. ``workers=1`` for
+    timing benchmarks: runs that use every core must not run side by side."""
+    results = RESULTS / "sweeps" / name
+    shutil.rmtree(results, ignore_errors=True)
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "sweep", str(SPECS / f"{name}.yaml"), "-o", str(results)]
+    subprocess.run(cmd + (["--workers", str(workers)] if workers else []), check=True)
+    return read_table(results).to_pylist()
+
+
+def coordination() -> list[dict]:
+    return bench_coordination.run({name: sweep(name, workers=1) for name in bench_coordination.SPECS})
+
+
+def scale() -> list[dict]:
+    from paretoswarm.sweep.report import summarize, write_report
+
+    rows = sweep("scale")
+    write_report(RESULTS / "sweeps" / "scale", RESULTS / "sweeps" / "scale-report")
+    return [
+        {k: (round(v, 4) if isinstance(v, float) else v) for k, v in s.items() if k != "statuses"}
+        | {"statuses": s["statuses"]}
+        for s in summarize(rows)
+    ]
+
+
 BENCHMARKS = {
     "astar": bench_astar.run,
-    "coordination": bench_coordination.run,
+    "coordination": coordination,
     "force": bench_force.run,
     "compare": bench_compare.run,
+    "scale": scale,
 }
 
 
@@ -51,6 +93,9 @@ def main(selected: list[str]) -> None:
     host = machine()
     for name in selected or list(BENCHMARKS):
         report(name, BENCHMARKS[name](), console, host)
+    readme = BENCH.parent / "README.md"
+    readme_tables.update(readme, RESULTS)
+    console.print(f"updated the generated tables of {readme}")
 
 
 if __name__ == "__main__":

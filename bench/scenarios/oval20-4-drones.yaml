@@ -1,6 +1,5 @@
-# The seed's drones 0-3 (bench/instances.py THESIS_DRONES) on its oval20 map, m = 4 paths.
+# The seed's drones 0-3 (bench/instances.py THESIS_DRONES) on its oval20 map.
 map: ../../tests/data/thesis-maps/oval20.map
-planner: {paths: 4}
 robots:
   - {name: d0, start: [14, 1, 0], goal: [1, 25, 6]}
   - {name: d1, start: [1, 1, 0], goal: [14, 25, 6]}

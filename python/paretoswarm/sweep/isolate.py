@@ -7,7 +7,7 @@ The child:
 
 - dies with its parent (Linux ``PR_SET_PDEATHSIG``), so killing a worker kills its run;
 - may add ``memory_limit_mb`` to the address space it starts with (``RLIMIT_AS``);
-- uses ``threads`` threads for the core's parallel path search (``RAYON_NUM_THREADS``);
+- uses ``threads`` threads for the core's parallel searches (``RAYON_NUM_THREADS``);
 - sends its metrics back as one JSON document through a pipe.
 
 The parent waits at most ``time_limit`` + `GRACE_S` (the planner is given what is left of
@@ -72,7 +72,8 @@ def _child(run: dict, deadline: float, write_fd: int, err_fd: int) -> None:
     try:
         os.dup2(err_fd, 2)
         _die_with_parent()
-        os.environ["RAYON_NUM_THREADS"] = str(run.get("threads") or 1)
+        if run.get("threads", 1):  # 0: the core's default, every core
+            os.environ["RAYON_NUM_THREADS"] = str(run.get("threads", 1))
         limit = _address_space() + int(run["memory_limit_mb"]) * 1024 * 1024
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
         from .kinds import KINDS

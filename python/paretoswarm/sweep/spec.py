@@ -55,6 +55,7 @@ class SolverChoice(BaseModel):
     penalty: float | None = Field(None, ge=0)
     heuristic: Literal["l1", "l2"] | None = None
     strict: bool | None = None
+    time_limit: float | None = Field(None, gt=0, description="seconds, instead of the spec's time_limit")
 
 
 class AgentRange(BaseModel):
@@ -88,7 +89,7 @@ class SweepSpec(BaseModel):
     seeds: int | list[int] = Field(1, description="a count (seeds 0..n-1) or a list")
     time_limit: float = Field(60.0, gt=0, description="seconds per run, the hard wall-clock limit")
     memory_limit_mb: int = Field(4096, ge=64, description="address space a run may add, MiB")
-    threads: int = Field(1, ge=1, description="threads per run (candidate path search)")
+    threads: int = Field(1, ge=0, description="threads per run for the core's parallel searches; 0: all cores")
     simulation: SimulationOptions = SimulationOptions()
 
     @model_validator(mode="after")
@@ -186,10 +187,12 @@ def expand(spec: SweepSpec, base: str | Path = ".") -> list[dict]:
                             **inst,
                             "agents": agents,
                             "solver": choice.solver,
-                            "options": json.dumps(choice.model_dump(exclude={"solver"}, exclude_none=True)),
+                            "options": json.dumps(
+                                choice.model_dump(exclude={"solver", "time_limit"}, exclude_none=True)
+                            ),
                             "seed": seed,
                             "method": method,
-                            "time_limit": spec.time_limit,
+                            "time_limit": choice.time_limit or spec.time_limit,
                             "memory_limit_mb": spec.memory_limit_mb,
                             "threads": spec.threads,
                             "noise": spec.simulation.noise if spec.kind in ("simulate", "compare") else None,
