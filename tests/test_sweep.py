@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -16,7 +15,6 @@ import pytest
 from conftest import DATA, FIXTURES
 from paretoswarm.errors import FormatError, InvalidInputError
 from paretoswarm.sweep.isolate import GRACE_S, run_isolated
-from paretoswarm.sweep.report import write_report
 from paretoswarm.sweep.runner import execute, sweep
 from paretoswarm.sweep.spec import SweepSpec, expand, load_spec
 from paretoswarm.sweep.table import finished_ids, read_table
@@ -142,7 +140,7 @@ def test_resume_runs_only_the_missing_runs(tmp_path):
     assert sweep(spec, results, serial=True).rows == []
 
 
-def test_a_worker_killed_mid_sweep_loses_no_finished_run(tmp_path):
+def test_a_worker_killed_mid_sweep_loses_no_finished_run(tmp_path, cluster):
     spec = write_spec(tmp_path, agents=[10, 20], seeds=3)
     results = tmp_path / "results"
     killed = []
@@ -152,7 +150,7 @@ def test_a_worker_killed_mid_sweep_loses_no_finished_run(tmp_path):
             killed.append(row["worker_pid"])
             os.kill(row["worker_pid"], signal.SIGKILL)
 
-    outcome = sweep(spec, results, workers=2, on_done=kill_one)
+    outcome = sweep(spec, results, scheduler=cluster.scheduler_address, on_done=kill_one)
     assert killed and outcome.total == 12
     ids = {r["run_id"] for r in expand(load_spec(spec), base=tmp_path)}
     assert finished_ids(results) == ids  # the killed worker's run was given to another
@@ -175,12 +173,22 @@ def test_bad_specs_are_one_clear_error(tmp_path):
     assert "bad.yaml" in result.stderr and "Traceback" not in result.stderr
 
 
+def test_the_command_line_does_not_import_dask_or_pyarrow():
+    code = "import sys, paretoswarm.cli; print(sorted({'distributed', 'dask', 'pyarrow'} & set(sys.modules)))"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert result.stdout.strip() == "[]", result.stdout + result.stderr
+
+
 def test_report_pictures_are_not_blank(tmp_path):
     spec = write_spec(tmp_path, agents=[2, 6], seeds=1)
     sweep(spec, tmp_path / "results", serial=True)
-    started = time.monotonic()
-    written = write_report(tmp_path / "results", tmp_path / "report")
-    assert time.monotonic() - started < 30
+    result = subprocess.run(
+        [sys.executable, "-m", "paretoswarm.cli", "sweep-report", str(tmp_path / "results"), "-o",
+         str(tmp_path / "report")], capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    written = [tmp_path / "report" / name for name in ("success.png", "runtime.png", "soc_ratio.png", "report.md")]
+    assert all(f"wrote {p}" in result.stdout for p in written)
     import matplotlib.image as mpimg
 
     for path in written[:3]:

@@ -11,7 +11,7 @@ The child:
 - sends its metrics back as one JSON document through a pipe.
 
 The parent waits at most ``time_limit`` + `GRACE_S` (the planner is given what is left of
-``time_limit`` and usually stops itself with its best plan), then kills the child and
+``time_limit``, less `kinds.MARGIN_S`, and usually stops itself with its best plan), then kills the child and
 records a timeout. Peak memory is the child's maximum resident set (``wait4``): the pages
 it touched, including those still shared with the worker it was forked from.
 """
@@ -29,7 +29,9 @@ import tempfile
 import time
 import traceback
 
-GRACE_S = 0.5
+# A run still going this long after its limit is killed: the planner's own stop, the
+# plan's validation and the metrics fit in it; a kill is recorded within 1 s of the limit.
+GRACE_S = 0.75
 STATUSES = ("ok", "no_solution", "timeout", "memory", "error", "crash")
 
 

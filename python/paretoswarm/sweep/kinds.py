@@ -45,6 +45,10 @@ def build_scenario(run: dict) -> Scenario:
     return Scenario(world, robots, PlannerOptions(), sc.collision, scen)
 
 
+# Seconds of a run's limit kept back from the planner for validation and the metrics.
+MARGIN_S = 0.1
+
+
 def _plan(sc: Scenario, run: dict, deadline: float):
     options = json.loads(run["options"])
     started = time.perf_counter()
@@ -55,7 +59,7 @@ def _plan(sc: Scenario, run: dict, deadline: float):
         penalty=options.get("penalty"),
         heuristic=options.get("heuristic"),
         strict=options.get("strict"),
-        time_limit=max(0.01, deadline - time.monotonic()),
+        time_limit=max(0.01, deadline - time.monotonic() - MARGIN_S),
     )
     return plan, time.perf_counter() - started
 
