@@ -53,11 +53,7 @@ def scale() -> list[dict]:
 
     rows = sweep("scale")
     write_report(RESULTS / "sweeps" / "scale", RESULTS / "sweeps" / "scale-report")
-    return [
-        {k: (round(v, 4) if isinstance(v, float) else v) for k, v in s.items() if k != "statuses"}
-        | {"statuses": s["statuses"]}
-        for s in summarize(rows)
-    ]
+    return [{k: (round(v, 4) if isinstance(v, float) else v) for k, v in s.items()} for s in summarize(rows)]
 
 
 BENCHMARKS = {
