@@ -21,6 +21,8 @@ test-rust:
 test-python: sync
 	$(UV) run --locked pytest -q
 
+# The sweeps of bench/specs/ (paretoswarm sweep), the A* and force-method scripts, then the
+# CSVs under bench/results/ and the README's tables, each naming the machine.
 bench: sync
 	$(UV) run --locked python bench/run.py
 

@@ -14,7 +14,7 @@ import pyarrow.parquet as pq
 import pytest
 from conftest import DATA, FIXTURES
 from paretoswarm.errors import FormatError, InvalidInputError
-from paretoswarm.sweep.isolate import GRACE_S, run_isolated
+from paretoswarm.sweep.isolate import GRACE_S
 from paretoswarm.sweep.runner import execute, sweep
 from paretoswarm.sweep.spec import SweepSpec, expand, load_spec
 from paretoswarm.sweep.table import finished_ids, read_table
@@ -78,7 +78,9 @@ def test_tiny_spec_on_two_workers_gives_one_row_per_run(tmp_path, cluster):
 
 def test_seed_zero_is_the_first_rows_and_other_seeds_differ(tmp_path):
     runs = expand(load_spec(write_spec(tmp_path, agents=[5], solvers=[{"solver": "lg2"}], seeds=3)))
-    rows = [run_isolated(r) for r in runs]
+    again = dict(runs[1], run_id="again")
+    by_id = {r["run_id"]: r for r in execute([*runs, again], serial=True).rows}
+    rows = [by_id[r["run_id"]] for r in runs]
     first = subprocess.run(
         [sys.executable, "-m", "paretoswarm.cli", "plan", "--map", str(RANDOM_MAP), "--scen",
          str(DATA / "movingai" / "random-32-32-20-random-1.scen"), "--agents", "5", "--solver", "lg2",
@@ -89,7 +91,7 @@ def test_seed_zero_is_the_first_rows_and_other_seeds_differ(tmp_path):
     plan = json.loads((tmp_path / "p.json").read_text())
     assert rows[0]["makespan"] == plan["makespan"] and rows[0]["sum_of_costs"] == plan["sum_of_costs"]
     assert len({r["soc_lb"] for r in rows}) > 1  # other seeds draw other agents
-    assert run_isolated(runs[1])["soc_lb"] == rows[1]["soc_lb"]  # same seed, same instance
+    assert by_id["again"]["soc_lb"] == rows[1]["soc_lb"]  # same seed, same instance
 
 
 def test_hanging_crashing_and_memory_hungry_runs_are_recorded_and_the_sweep_goes_on(tmp_path, cluster):
@@ -120,11 +122,14 @@ def test_no_solution_and_bad_input_are_statuses_not_crashes(tmp_path):
     (tmp_path / "bad.yaml").write_text("map: c.map\nrobots:\n  - {name: a, start: [0, 0, 0], goal: [4, 1, 0]}\n")
     run = {"kind": "plan", "instance": "swap", "source": "scenario", "solver": "auto", "options": "{}", "seed": 0,
            "time_limit": 5.0, "memory_limit_mb": 512, "run_id": "b1"}  # fmt: skip
-    row = run_isolated(run | {"scenario": str(tmp_path / "swap.yaml")})
-    assert row["status"] == "no_solution" and not row["success"]
-    assert "a and b cannot be coordinated" in row["message"]
-    row = run_isolated(run | {"scenario": str(tmp_path / "bad.yaml")})
-    assert row["status"] == "error" and "inside an obstacle" in row["message"]
+    both = [
+        run | {"scenario": str(tmp_path / "swap.yaml")},
+        run | {"scenario": str(tmp_path / "bad.yaml"), "run_id": "b2"},
+    ]
+    swap, bad = sorted(execute(both, serial=True).rows, key=lambda r: r["run_id"])
+    assert swap["status"] == "no_solution" and not swap["success"]
+    assert "a and b cannot be coordinated" in swap["message"]
+    assert bad["status"] == "error" and "inside an obstacle" in bad["message"]
 
 
 def test_resume_runs_only_the_missing_runs(tmp_path):
@@ -200,3 +205,32 @@ def test_report_pictures_are_not_blank(tmp_path):
             assert (np.abs(pixels - colour).sum(axis=-1) < 0.1).sum() > 20, path
     md = written[3].read_text()
     assert md.count("\n| random-32-32-20 random-1 |") == 4 and "cores" in md
+
+
+def test_simulate_runs_fly_the_plan_with_the_seed_as_noise_seed(tmp_path):
+    spec = write_spec(
+        tmp_path,
+        kind="simulate",
+        instances=[{"scenario": str(FIXTURES / "tiny.yaml")}],
+        agents=None,
+        solvers=[{"solver": "auto"}],
+        seeds=[1, 2],
+        simulation={"noise": 0.02},
+    )
+    outcome = sweep(spec, tmp_path / "results", serial=True)
+    assert outcome.statuses == {"ok": 2}
+    for r in outcome.rows:
+        assert r["sim_success"] is True and r["sim_completion_s"] > 0 and r["sim_distance_m"] > 0
+        assert r["noise"] == 0.02 and r["mode"] == "protocol" and r["robots"] == 2
+    a, b = sorted(outcome.rows, key=lambda r: r["seed"])
+    assert a["makespan"] == b["makespan"] and a["sim_distance_m"] != b["sim_distance_m"]  # same plan, other noise
+
+
+def test_a_serial_sweep_from_a_process_that_used_the_core_does_not_hang(tmp_path):
+    import paretoswarm as ps
+
+    sc = ps.scenario_from_movingai(RANDOM_MAP, DATA / "movingai" / "random-32-32-20-random-1.scen", 10)
+    ps.plan(sc, solver="pp", time_limit=5)  # starts the core's global thread pool in this process
+    spec = write_spec(tmp_path, agents=[10], solvers=[{"solver": "pp"}], seeds=1, time_limit=5)
+    outcome = sweep(spec, tmp_path / "results", serial=True)
+    assert outcome.statuses == {"ok": 1}

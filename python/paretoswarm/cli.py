@@ -433,7 +433,9 @@ def sweep(
 ) -> None:
     """Run an experiment: every run of SPEC (instances x agents x solvers x seeds) in its
     own process with a hard time and memory limit, in parallel on Dask; each finished run
-    is appended to OUTPUT/runs/ (Parquet), a rerun does only the missing ones."""
+    is appended to OUTPUT/runs/ (Parquet), a rerun does only the missing ones.
+
+    The spec's fields are in the README's "Sweeps" (an example: bench/specs/scale.yaml)."""
     from .sweep.progress import sweep_display
     from .sweep.runner import sweep as run_sweep
 

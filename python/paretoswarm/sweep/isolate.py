@@ -1,8 +1,10 @@
 """One run in its own process, under a hard wall-clock and memory limit.
 
 The child is forked from the (already imported) worker, so a run starts in milliseconds
-instead of the ~0.7 s a fresh interpreter needs to import the package; the worker itself
-never calls the core, so no thread pool of the core is copied half-alive into a child.
+instead of the ~0.7 s a fresh interpreter needs to import the package. The worker must be
+a process that never calls the core (a Dask worker, or the runner's own fresh process):
+a fork copies the core's thread pool without its threads, and a child using it would
+wait forever.
 The child:
 
 - dies with its parent (Linux ``PR_SET_PDEATHSIG``), so killing a worker kills its run;

@@ -63,6 +63,18 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
         yield client
 
 
+@contextmanager
+def _clean_process():
+    """One fresh worker process for serial sweeps. Runs are forked from it, never from this
+    process: a process that has used the core's thread pool (a test session, a script) would
+    fork children that wait forever on threads they do not have."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        yield pool
+
+
 def _lost(run: dict, error: BaseException) -> dict:
     """The row of a run whose worker died under it (every time it was tried)."""
     return {
@@ -83,8 +95,8 @@ def execute(
     on_done: Callable[[dict], None] | None = None,
 ) -> Outcome:
     """Execute the runs not yet in ``results`` (every run when ``results`` is None, then
-    rows are only returned). ``serial`` runs them one after the other in this process
-    (each still in its own child), without Dask. ``on_start(todo, skipped, dashboard)``
+    rows are only returned). ``serial`` runs them one after the other in one worker
+    process (each still in its own child), without Dask. ``on_start(todo, skipped, dashboard)``
     and ``on_done(row)`` drive a progress display."""
     started = time.monotonic()
     done = finished_ids(results) if results is not None else set()
@@ -102,8 +114,9 @@ def execute(
     if serial or not todo:
         if on_start:
             on_start(len(todo), outcome.skipped, None)
-        for run in todo:
-            record(run_isolated(run))
+        with _clean_process() as worker:
+            for run in todo:
+                record(worker.submit(run_isolated, run).result())
     else:
         from distributed import as_completed
 
