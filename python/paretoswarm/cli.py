@@ -428,8 +428,10 @@ def sweep(
     scheduler: Annotated[
         str | None, typer.Option(help="address of a running Dask scheduler, e.g. tcp://HOST:8786")
     ] = None,
-    workers: Annotated[int | None, typer.Option(help="local cluster: worker processes [one per core]")] = None,
-    serial: Annotated[bool, typer.Option("--serial", help="one run after another in this process, no Dask")] = False,
+    workers: Annotated[int | None, typer.Option(help="local cluster: worker processes (default: one per core)")] = None,
+    serial: Annotated[
+        bool, typer.Option("--serial", help="one run after another in one worker process, no Dask")
+    ] = False,
 ) -> None:
     """Run an experiment: every run of SPEC (instances x agents x solvers x seeds) in its
     own process with a hard time and memory limit, in parallel on Dask; each finished run
