@@ -178,6 +178,14 @@ def test_bad_specs_are_one_clear_error(tmp_path):
     assert "bad.yaml" in result.stderr and "Traceback" not in result.stderr
 
 
+def test_sweep_commands_have_help():
+    for command in ("sweep", "sweep-report"):
+        result = subprocess.run(
+            [sys.executable, "-m", "paretoswarm.cli", command, "--help"], capture_output=True, text=True, timeout=60
+        )
+        assert result.returncode == 0 and "Usage" in result.stdout, result.stderr
+
+
 def test_the_command_line_does_not_import_dask_or_pyarrow():
     code = "import sys, paretoswarm.cli; print(sorted({'distributed', 'dask', 'pyarrow'} & set(sys.modules)))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
