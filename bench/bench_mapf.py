@@ -105,7 +105,7 @@ def main() -> None:
         print(json.dumps(one(map_name, scen, int(agents), collision, float(limit))))
         return
     sys.path.insert(0, str(Path(__file__).parent))
-    from machine import machine
+    from paretoswarm.sweep.machine import machine
 
     only = sys.argv[1:]
     rows = []

@@ -786,15 +786,14 @@ def compare_methods(
     distance and planning time over the scenarios and seeds; a table and a plot."""
     from rich.table import Table
 
-    from .compare import compare, plot_summary, random_room, summary, write_csv
+    from .compare import compare, plot_summary, room_instance, scenario_instance, summary, write_csv
     from .output import check_output_file
-    from .scenario import load_scenario
 
     for target in (output, csv_file):
         if target is not None:
             check_output_file(target)
-    cases = {path.stem: load_scenario(path) for path in scenarios or []}
-    cases.update({f"room {k}": random_room(k) for k in range(random_rooms)})
+    cases = {path.stem: scenario_instance(path) for path in scenarios or []}
+    cases.update({f"room {k}": room_instance(k) for k in range(random_rooms)})
     if not cases:
         raise typer.BadParameter("give scenarios or --random-rooms")
     rows = summary(compare(cases, seeds=seeds, noise=noise))
@@ -807,6 +806,51 @@ def compare_methods(
     say(f"wrote {plot_summary(rows, output)}")
     if csv_file is not None:
         say(f"wrote {write_csv(rows, csv_file)}")
+
+
+@app.command()
+def sweep(
+    spec: Annotated[Path, typer.Argument(metavar="SPEC", help="sweep spec YAML")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="results folder (resumed if it has runs)")] = Path(
+        "results"
+    ),
+    scheduler: Annotated[
+        str | None, typer.Option(help="address of a running Dask scheduler, e.g. tcp://HOST:8786")
+    ] = None,
+    workers: Annotated[int | None, typer.Option(help="local cluster: worker processes (default: one per core)")] = None,
+    serial: Annotated[
+        bool, typer.Option("--serial", help="one run after another in one worker process, no Dask")
+    ] = False,
+) -> None:
+    """Run an experiment: every run of SPEC (instances x agents x solvers x seeds) in its
+    own process with a hard time and memory limit, in parallel on Dask; each finished run
+    is appended to OUTPUT/runs/ (Parquet), a rerun does only the missing ones.
+
+    The spec's fields are in the README's "Sweeps" (an example: bench/specs/scale.yaml)."""
+    from .sweep.progress import sweep_display
+    from .sweep.runner import sweep as run_sweep
+
+    with sweep_display(state.err) as (on_start, on_done):
+        outcome = run_sweep(spec, output, scheduler, workers, serial, on_start, on_done)
+    counts = ", ".join(f"{n} {status}" for status, n in sorted(outcome.statuses.items())) or "nothing to do"
+    say(
+        f"{spec}: {outcome.total} runs, {outcome.skipped} already done, {len(outcome.rows)} run in "
+        f"{outcome.wall_s:.1f} s ({counts}); wrote {output / 'table.parquet'}"
+    )
+
+
+@app.command(name="sweep-report")
+def sweep_report(
+    results: Annotated[Path, typer.Argument(metavar="RESULTS", help="results folder of a sweep")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="folder for the plots and report.md")] = Path("report"),
+) -> None:
+    """Plots of a sweep's results (success rate, runtime on a log scale, and sum of costs
+    over its lower bound, each against the agent count per map and solver) and a Markdown
+    table."""
+    from .sweep.report import write_report
+
+    for path in write_report(results, output):
+        say(f"wrote {path}")
 
 
 @app.command()
