@@ -13,12 +13,14 @@
 //! - [`coordination`]: the seed's method — fixed candidate paths, timing searched in the
 //!   coordination space (projections, convexification, pair tables, solvers, branch and bound
 //!   over combinations; seed §3.3–3.5).
+//! - [`pareto`]: Pareto fronts of arrival vectors on fixed paths and over combinations.
 //! - [`planner`]: the list of planner names.
 
 pub mod collision;
 pub mod coordination;
 pub mod error;
 pub mod instance;
+pub mod pareto;
 pub mod planner;
 pub mod search;
 pub mod solution;

@@ -1,0 +1,66 @@
+//! The front of one combination of paths: with backing up the joint label search where
+//! the joint space allows it, else (or without backing up) the branch and bound over
+//! passing orders.
+
+use super::joint_labels::front_joint;
+use super::passing_orders::front_forward;
+use super::{nondominated, Approximation, Front, FrontOptions};
+use crate::collision::CollisionModel;
+use crate::error::{invalid, Result};
+use crate::world::grid::CellIndex;
+
+/// The Pareto front of arrival vectors of robots on `paths` (cell lists, start first).
+pub fn pareto_front(paths: &[Vec<CellIndex>], model: &CollisionModel, options: &FrontOptions) -> Result<Front> {
+    check_paths(paths, model)?;
+    let mut front = Front { combinations_searched: 1, ..Front::default() };
+    front_into(paths, model, options, &mut Vec::new(), &mut front);
+    front.points = nondominated(std::mem::take(&mut front.points));
+    Ok(front)
+}
+
+/// Add the points of `paths` to `front`, pruning by (and adding to) `known`.
+pub(crate) fn front_into(
+    paths: &[Vec<CellIndex>],
+    model: &CollisionModel,
+    options: &FrontOptions,
+    known: &mut Vec<Vec<usize>>,
+    front: &mut Front,
+) {
+    if options.backing_up {
+        if let Some(found) = front_joint(paths, model, options, known) {
+            known.extend(found.points.iter().map(|p| p.arrivals.clone()));
+            front.points.extend(found.points);
+            found.approximations.into_iter().for_each(|a| front.note(a));
+            front.work += found.work;
+            return;
+        }
+        front.note(Approximation::BackingUpNotSearched);
+    }
+    front_forward(paths, model, options, known, front);
+}
+
+/// Paths must be non-empty chains of distinct consecutive cells whose starts, and whose
+/// goals, are pairwise free of conflict.
+pub(crate) fn check_paths(paths: &[Vec<CellIndex>], model: &CollisionModel) -> Result<()> {
+    for (r, p) in paths.iter().enumerate() {
+        if p.is_empty() {
+            return invalid(format!("robot #{r}: an empty path"));
+        }
+        if p.windows(2).any(|w| w[0] == w[1]) {
+            return invalid(format!("robot #{r}: its path repeats a cell in consecutive steps"));
+        }
+    }
+    for r in 0..paths.len() {
+        for s in r + 1..paths.len() {
+            for (what, a, b) in [
+                ("start", paths[r][0], paths[s][0]),
+                ("goal", paths[r][paths[r].len() - 1], paths[s][paths[s].len() - 1]),
+            ] {
+                if model.cells_conflict(a, b) {
+                    return invalid(format!("robots #{r} and #{s} conflict at their {what}s"));
+                }
+            }
+        }
+    }
+    Ok(())
+}

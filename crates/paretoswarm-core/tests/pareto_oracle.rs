@@ -1,0 +1,379 @@
+//! Pareto fronts against a brute-force oracle: a label-setting search over (joint state,
+//! time) layers that keeps, at each state and time, the nondominated partial arrival
+//! vectors. The oracle and the checker read cells directly and share no code with the
+//! core's fronts: they implement the cell and strict rules on their own.
+
+use std::collections::{BTreeSet, HashMap, HashSet};
+
+use paretoswarm_core::pareto::{
+    dominates, min_sum_at_makespan, pareto_front, pareto_front_combinations, Approximation, FrontOptions, Point,
+};
+use paretoswarm_core::CollisionModel;
+
+type Paths = Vec<Vec<u32>>;
+
+struct Rng(u64);
+impl Rng {
+    fn below(&mut self, m: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % m
+    }
+}
+
+/// Random simple walks on a w x w grid (cells x + w*y), distinct starts and distinct ends.
+fn random_instance(rng: &mut Rng, n: usize, w: u32, max_len: u64) -> Paths {
+    loop {
+        let mut paths = Vec::new();
+        for _ in 0..n {
+            let mut cell = rng.below((w * w) as u64) as u32;
+            let mut path = vec![cell];
+            for _ in 0..1 + rng.below(max_len) {
+                let (x, y) = (cell % w, cell / w);
+                let options: Vec<u32> = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .filter_map(|&(dx, dy)| {
+                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                        (nx >= 0 && ny >= 0 && nx < w as i32 && ny < w as i32).then(|| nx as u32 + w * ny as u32)
+                    })
+                    .filter(|c| !path.contains(c))
+                    .collect();
+                if options.is_empty() {
+                    break;
+                }
+                cell = options[rng.below(options.len() as u64) as usize];
+                path.push(cell);
+            }
+            paths.push(path);
+        }
+        let starts: HashSet<_> = paths.iter().map(|p| p[0]).collect();
+        let ends: HashSet<_> = paths.iter().map(|p| *p.last().unwrap()).collect();
+        if starts.len() == n && ends.len() == n {
+            return paths;
+        }
+    }
+}
+
+/// The oracle's own reading of the rules: robots a and b stepping (a0 → a1), (b0 → b1).
+fn collide(strict: bool, (a0, a1): (u32, u32), (b0, b1): (u32, u32)) -> bool {
+    let vertex = a1 == b1;
+    let swap = a0 == b1 && a1 == b0 && a0 != a1;
+    let follow = (a1 == b0 && b0 != b1) || (b1 == a0 && a0 != a1);
+    vertex || swap || (strict && follow)
+}
+
+/// Every nondominated arrival vector, by layers t = 0..horizon over joint states.
+fn oracle(paths: &Paths, strict: bool, backing: bool) -> BTreeSet<Vec<usize>> {
+    let n = paths.len();
+    let horizon = 4 * paths.iter().map(Vec::len).sum::<usize>() + 8;
+    let goal = |s: &[usize], r: usize| s[r] == paths[r].len() - 1;
+    let start = vec![0usize; n];
+    let first: Vec<Option<usize>> = (0..n).map(|r| goal(&start, r).then_some(0)).collect();
+    let mut layer: HashMap<Vec<usize>, Vec<Vec<Option<usize>>>> = HashMap::from([(start, vec![first])]);
+    let mut finals: Vec<Vec<usize>> = Vec::new();
+    for t in 0..horizon {
+        let mut next: HashMap<Vec<usize>, Vec<Vec<Option<usize>>>> = HashMap::new();
+        for (state, labels) in &layer {
+            if (0..n).all(|r| goal(state, r)) {
+                finals.extend(labels.iter().map(|l| l.iter().map(|a| a.unwrap()).collect::<Vec<_>>()));
+                continue;
+            }
+            let mut combos: Vec<Vec<usize>> = vec![Vec::new()];
+            for r in 0..n {
+                let deltas: &[i64] = if backing { &[-1, 0, 1] } else { &[0, 1] };
+                combos = combos
+                    .into_iter()
+                    .flat_map(|c| {
+                        deltas.iter().filter_map(move |&d| {
+                            let y = state[r] as i64 + d;
+                            (y >= 0 && (y as usize) < paths[r].len()).then(|| [c.clone(), vec![y as usize]].concat())
+                        })
+                    })
+                    .collect();
+            }
+            for to in combos {
+                let free = (0..n).all(|a| {
+                    (a + 1..n).all(|b| {
+                        let sa = (paths[a][state[a]], paths[a][to[a]]);
+                        let sb = (paths[b][state[b]], paths[b][to[b]]);
+                        !collide(strict, sa, sb)
+                    })
+                });
+                if !free {
+                    continue;
+                }
+                for l in labels {
+                    let label: Vec<Option<usize>> = (0..n)
+                        .map(|r| match (goal(&to, r), l[r]) {
+                            (true, Some(a)) if to[r] == state[r] => Some(a),
+                            (true, _) => Some(t + 1),
+                            (false, _) => None,
+                        })
+                        .collect();
+                    let here = next.entry(to.clone()).or_default();
+                    let le = |x: &Vec<Option<usize>>, y: &Vec<Option<usize>>| {
+                        x.iter().zip(y).all(|(p, q)| match (p, q) {
+                            (Some(p), Some(q)) => p <= q,
+                            _ => true,
+                        })
+                    };
+                    if here.iter().any(|h| le(h, &label)) {
+                        continue;
+                    }
+                    here.retain(|h| !le(&label, h));
+                    here.push(label);
+                }
+            }
+        }
+        layer = next;
+    }
+    finals.iter().filter(|a| !finals.iter().any(|b| dominates(b, a))).cloned().collect()
+}
+
+/// Independent check of one point: schedules walk the paths from start to goal, by at
+/// most one index a step (never back without backing up), the arrivals are right, and no
+/// two robots collide.
+fn check_point(paths: &Paths, strict: bool, backing: bool, p: &Point) {
+    let n = paths.len();
+    let steps = p.schedules.iter().map(Vec::len).max().unwrap();
+    let at = |r: usize, t: usize| p.schedules[r][t.min(p.schedules[r].len() - 1)] as usize;
+    for r in 0..n {
+        let s = &p.schedules[r];
+        assert_eq!(s[0], 0, "robot {r} starts at its start");
+        assert_eq!(*s.last().unwrap() as usize, paths[r].len() - 1, "robot {r} ends at its goal");
+        for w in s.windows(2) {
+            let d = w[1] as i64 - w[0] as i64;
+            assert!(d.abs() <= 1 && (backing || d >= 0), "robot {r} jumps or backs up: {s:?}");
+        }
+        let away = (0..steps).rev().find(|&t| at(r, t) != paths[r].len() - 1).map_or(0, |t| t + 1);
+        assert_eq!(p.arrivals[r], away, "robot {r}'s arrival");
+    }
+    for t in 0..steps {
+        for a in 0..n {
+            for b in a + 1..n {
+                let sa = (paths[a][at(a, t)], paths[a][at(a, t + 1)]);
+                let sb = (paths[b][at(b, t)], paths[b][at(b, t + 1)]);
+                assert!(!collide(strict, sa, sb), "robots {a} and {b} collide at t = {t}");
+                if t == 0 {
+                    assert_ne!(sa.0, sb.0, "robots {a} and {b} start together");
+                }
+            }
+        }
+    }
+}
+
+fn model(strict: bool) -> CollisionModel {
+    if strict {
+        CollisionModel::Strict
+    } else {
+        CollisionModel::Cell
+    }
+}
+
+fn vectors(points: &[Point]) -> BTreeSet<Vec<usize>> {
+    points.iter().map(|p| p.arrivals.clone()).collect()
+}
+
+fn no_point_dominates_another(points: &[Point]) {
+    for a in points {
+        for b in points {
+            assert!(!dominates(&a.arrivals, &b.arrivals), "{:?} dominates {:?}", a.arrivals, b.arrivals);
+        }
+    }
+}
+
+fn instances(seed: u64, count: usize) -> Vec<(Paths, bool)> {
+    let mut rng = Rng(seed);
+    (0..count)
+        .map(|k| {
+            let n = 2 + k % 3;
+            let (w, len) = if n == 4 { (3, 4) } else { (4, 6) };
+            (random_instance(&mut rng, n, w, len), k % 2 == 1)
+        })
+        .collect()
+}
+
+#[test]
+fn pareto_fronts_without_backing_up_equal_the_oracle() {
+    let options = FrontOptions { backing_up: false, ..FrontOptions::default() };
+    for (k, (paths, strict)) in instances(0x9E37_79B9_7F4A_7C15, 300).into_iter().enumerate() {
+        let front = pareto_front(&paths, &model(strict), &options).unwrap();
+        assert!(front.exact(), "instance {k}: {:?}", front.approximations);
+        for p in &front.points {
+            check_point(&paths, strict, false, p);
+        }
+        no_point_dominates_another(&front.points);
+        assert_eq!(vectors(&front.points), oracle(&paths, strict, false), "instance {k}: {paths:?} strict={strict}");
+    }
+}
+
+#[test]
+fn pareto_fronts_with_backing_up_equal_the_oracle() {
+    let options = FrontOptions::default();
+    let mut changed = 0;
+    let cases = instances(0xD1B5_4A32_D192_ED03, 300);
+    for (k, (paths, strict)) in cases.iter().enumerate() {
+        let front = pareto_front(paths, &model(*strict), &options).unwrap();
+        assert!(front.exact(), "instance {k}: {:?}", front.approximations);
+        for p in &front.points {
+            check_point(paths, *strict, true, p);
+        }
+        no_point_dominates_another(&front.points);
+        let expected = oracle(paths, *strict, true);
+        assert_eq!(vectors(&front.points), expected, "instance {k}: {paths:?} strict={strict}");
+        changed += usize::from(expected != oracle(paths, *strict, false));
+    }
+    // Backing up must matter somewhere, or this test would not exercise it.
+    assert!(changed > 0, "backing up changed no front");
+    eprintln!("backing up changed the front of {changed} of {} instances", cases.len());
+}
+
+#[test]
+fn a_joint_space_too_large_gives_the_forward_front_and_says_so() {
+    let options = FrontOptions { joint_states: 0, ..FrontOptions::default() };
+    for (paths, strict) in instances(7, 60) {
+        let front = pareto_front(&paths, &model(strict), &options).unwrap();
+        assert_eq!(front.approximations, vec![Approximation::BackingUpNotSearched]);
+        assert_eq!(vectors(&front.points), oracle(&paths, strict, false));
+    }
+}
+
+#[test]
+fn min_sum_at_the_minimal_makespan_is_pareto_optimal() {
+    for backing in [false, true] {
+        let options = FrontOptions { backing_up: backing, ..FrontOptions::default() };
+        for (k, (paths, strict)) in instances(0xABCD_EF01, 200).into_iter().enumerate() {
+            let front = oracle(&paths, strict, backing);
+            let Some(m) = front.iter().map(|a| *a.iter().max().unwrap()).min() else {
+                let none = min_sum_at_makespan(&paths, &model(strict), 100, &options).unwrap();
+                assert!(none.point.is_none(), "instance {k}: the oracle found no coordination");
+                continue;
+            };
+            let best = min_sum_at_makespan(&paths, &model(strict), m, &options).unwrap();
+            assert!(best.proven, "instance {k}");
+            let p = best.point.expect("a coordination of minimal makespan");
+            check_point(&paths, strict, backing, &p);
+            assert_eq!(p.makespan(), m);
+            assert!(
+                front.contains(&p.arrivals),
+                "instance {k}: {:?} is not on the oracle's front {front:?}",
+                p.arrivals
+            );
+            if m > 0 {
+                let below = min_sum_at_makespan(&paths, &model(strict), m - 1, &options).unwrap();
+                assert!(below.point.is_none(), "instance {k}: nothing has a makespan below the minimum");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_front_over_combinations_is_the_nondominated_union() {
+    let mut rng = Rng(0x5151_7777);
+    for k in 0..60 {
+        let n = 2 + k % 2;
+        let strict = k % 3 == 0;
+        // two candidate paths per robot with the same start and goal
+        let base = random_instance(&mut rng, n, 4, 5);
+        let candidates: Vec<Paths> = base.iter().map(|p| vec![p.clone(), other_walk(&mut rng, p, 4)]).collect();
+        let backing = k % 2 == 0;
+        let options = FrontOptions { backing_up: backing, ..FrontOptions::default() };
+        let front = pareto_front_combinations(&candidates, &model(strict), &options).unwrap();
+        let mut union: Vec<Vec<usize>> = Vec::new();
+        for a in 0..2 {
+            for b in 0..2 {
+                for c in 0..if n == 3 { 2 } else { 1 } {
+                    let choice = [a, b, c];
+                    let paths: Paths = (0..n).map(|r| candidates[r][choice[r]].clone()).collect();
+                    union.extend(oracle(&paths, strict, backing));
+                }
+            }
+        }
+        let expected: BTreeSet<Vec<usize>> =
+            union.iter().filter(|a| !union.iter().any(|b| dominates(b, a))).cloned().collect();
+        assert_eq!(vectors(&front.points), expected);
+        for p in &front.points {
+            let paths: Paths = (0..n).map(|r| candidates[r][p.choice[r]].clone()).collect();
+            check_point(&paths, strict, backing, p);
+        }
+    }
+}
+
+/// Another simple walk from `p`'s start to its end on the w x w grid (found by random
+/// tries), or `p` itself when none turns up.
+fn other_walk(rng: &mut Rng, p: &[u32], w: u32) -> Vec<u32> {
+    let (start, end) = (p[0], *p.last().unwrap());
+    for _ in 0..500 {
+        let mut walk = vec![start];
+        while walk.len() < 10 && *walk.last().unwrap() != end {
+            let cell = *walk.last().unwrap();
+            let (x, y) = ((cell % w) as i32, (cell / w) as i32);
+            let next: Vec<u32> = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                .iter()
+                .map(|&(dx, dy)| (x + dx, y + dy))
+                .filter(|&(a, b)| a >= 0 && b >= 0 && a < w as i32 && b < w as i32)
+                .map(|(a, b)| a as u32 + w * b as u32)
+                .filter(|c| !walk.contains(c))
+                .collect();
+            if next.is_empty() {
+                break;
+            }
+            walk.push(next[rng.below(next.len() as u64) as usize]);
+        }
+        if *walk.last().unwrap() == end && walk != p {
+            return walk;
+        }
+    }
+    p.to_vec()
+}
+
+/// n robots at distance d before one hole, their goals at distance d beyond it, each on
+/// cells of its own otherwise.
+fn funnel(n: usize, d: u32) -> Paths {
+    let hole = 0;
+    (0..n as u32)
+        .map(|r| {
+            let own = |k: u32| 1 + r * 2 * d + k;
+            (0..d).map(own).chain([hole]).chain((d..2 * d).map(own)).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_symmetric_funnel_has_n_factorial_points() {
+    for strict in [false, true] {
+        for n in 1..=5usize {
+            let paths = funnel(n, 3);
+            let options = FrontOptions { backing_up: n <= 3, ..FrontOptions::default() };
+            let front = pareto_front(&paths, &model(strict), &options).unwrap();
+            assert!(front.exact(), "{:?}", front.approximations);
+            assert_eq!(front.points.len(), (1..=n).product::<usize>(), "n = {n}, strict = {strict}");
+            no_point_dominates_another(&front.points);
+            for p in &front.points {
+                check_point(&paths, strict, n <= 3, p);
+                // the k-th through the hole arrives k (strict: 2k) steps after the first
+                let mut a = p.arrivals.clone();
+                a.sort();
+                let gap = if strict { 2 } else { 1 };
+                assert_eq!(a, (0..n).map(|k| 6 + gap * k).collect::<Vec<_>>());
+            }
+        }
+    }
+}
+
+#[test]
+fn the_cap_on_points_says_when_it_is_reached() {
+    let paths = funnel(4, 2);
+    let options = FrontOptions { backing_up: false, max_points: 5, ..FrontOptions::default() };
+    let front = pareto_front(&paths, &CollisionModel::Cell, &options).unwrap();
+    assert_eq!(front.points.len(), 5);
+    assert_eq!(front.approximations, vec![Approximation::CapReached]);
+    let all = pareto_front(&paths, &CollisionModel::Cell, &FrontOptions { max_points: 24, ..options }).unwrap();
+    assert!(all.exact() && all.points.len() == 24, "a cap equal to the front's size is not reached");
+    let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let stopped =
+        pareto_front(&paths, &CollisionModel::Cell, &FrontOptions { cancel: Some(cancel), ..FrontOptions::default() })
+            .unwrap();
+    assert!(stopped.approximations.contains(&Approximation::Cancelled));
+}
