@@ -9,6 +9,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
+mod pareto;
+
 type Xyz = (u32, u32, u32);
 
 /// Name of the `paretoswarm.errors` class for a core error.
@@ -398,6 +400,7 @@ impl PyTransform {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGrid>()?;
     m.add_class::<PyTransform>()?;
+    pareto::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,6 +1,5 @@
-//! The front of one combination of paths: with backing up the joint label search where
-//! the joint space allows it, else (or without backing up) the branch and bound over
-//! passing orders.
+//! The front of one combination of paths: the branch and bound over passing orders, and
+//! with backing up the joint label search too where the joint space allows it.
 
 use super::joint_labels::front_joint;
 use super::passing_orders::front_forward;
@@ -14,11 +13,16 @@ pub fn pareto_front(paths: &[Vec<CellIndex>], model: &CollisionModel, options: &
     check_paths(paths, model)?;
     let mut front = Front { combinations_searched: 1, ..Front::default() };
     front_into(paths, model, options, &mut Vec::new(), &mut front);
-    front.points = nondominated(std::mem::take(&mut front.points));
+    front.finish(options.max_points);
     Ok(front)
 }
 
 /// Add the points of `paths` to `front`, pruning by (and adding to) `known`.
+///
+/// With backing up, the forward-only front comes first: its points are coordinations with
+/// backing up too, so the joint search may prune by them from its start. A front point v
+/// is then still found: a label on the way to it has a lower bound ≤ v, and a known point
+/// weakly dominating that bound is v itself (nothing dominates v).
 pub(crate) fn front_into(
     paths: &[Vec<CellIndex>],
     model: &CollisionModel,
@@ -26,17 +30,24 @@ pub(crate) fn front_into(
     known: &mut Vec<Vec<usize>>,
     front: &mut Front,
 ) {
-    if options.backing_up {
-        if let Some(found) = front_joint(paths, model, options, known) {
-            known.extend(found.points.iter().map(|p| p.arrivals.clone()));
-            front.points.extend(found.points);
-            found.approximations.into_iter().for_each(|a| front.note(a));
-            front.work += found.work;
-            return;
-        }
+    let mut forward = Front::default();
+    let mut seen = known.clone();
+    front_forward(paths, model, options, &mut seen, &mut forward);
+    front.work += forward.work;
+    let joint = if options.backing_up { front_joint(paths, model, options, &seen) } else { None };
+    if options.backing_up && joint.is_none() {
         front.note(Approximation::BackingUpNotSearched);
     }
-    front_forward(paths, model, options, known, front);
+    forward.approximations.iter().for_each(|&a| front.note(a));
+    let mut points = forward.points;
+    if let Some(found) = joint {
+        found.approximations.iter().for_each(|&a| front.note(a));
+        front.work += found.work;
+        points.extend(found.points);
+    }
+    let points = nondominated(points);
+    known.extend(points.iter().map(|p| p.arrivals.clone()));
+    front.points.extend(points);
 }
 
 /// Paths must be non-empty chains of distinct consecutive cells whose starts, and whose

@@ -160,6 +160,15 @@ impl Front {
     pub fn exact(&self) -> bool {
         self.approximations.is_empty()
     }
+    /// Sort and filter the points, and keep at most `max` (noting the cap when it cuts).
+    pub(crate) fn finish(&mut self, max: usize) {
+        self.points = nondominated(std::mem::take(&mut self.points));
+        if self.points.len() > max {
+            self.points.truncate(max);
+            self.note(Approximation::CapReached);
+        }
+    }
+
     pub(crate) fn note(&mut self, a: Approximation) {
         if !self.approximations.contains(&a) {
             self.approximations.push(a);

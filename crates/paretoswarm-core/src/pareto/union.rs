@@ -5,7 +5,7 @@
 //! points found in the others.
 
 use super::fixed_paths::{check_paths, front_into};
-use super::{nondominated, weakly_dominates, Front, FrontOptions};
+use super::{weakly_dominates, Front, FrontOptions};
 use crate::collision::CollisionModel;
 use crate::error::{invalid, Result};
 use crate::world::grid::CellIndex;
@@ -42,7 +42,7 @@ pub fn pareto_front_combinations(
             p.choice = choice.clone();
         }
     }
-    front.points = nondominated(std::mem::take(&mut front.points));
+    front.finish(options.max_points);
     Ok(front)
 }
 
