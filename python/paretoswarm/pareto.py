@@ -1,0 +1,393 @@
+"""Pareto fronts of arrival vectors (format ``paretoswarm.front/1``), choosing a point of
+a front, and retiming a plan to a Pareto-optimal coordination of its paths.
+
+Each robot's cost is its arrival time; a coordination dominates another when no robot
+arrives later and one arrives earlier (Ghrist, O'Kane & LaValle, IJRR 2005). The front is
+the set of arrival vectors nothing dominates, each with one complete plan reaching it and
+its passing orders (which robot was first at each shared cell). The core computes it
+(``paretoswarm_core::pareto``); every point's plan passes the independent validator before
+it is returned or written.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import errors
+from .plan import Plan, RobotPlan
+from .safety import Envelope, intrusions
+from .scenario import Scenario
+from .trajectory import time_parametrize
+from .validate import validate_plan
+
+FRONT_FORMAT = "paretoswarm.front/1"
+OBJECTIVES = ("makespan", "sum", "lexicographic")
+DEFAULT_MAX_POINTS = 1000
+
+
+@dataclass(frozen=True)
+class FrontPoint:
+    """One point: arrivals per robot name, the validated plan reaching them, and the
+    passing orders as (cell, first robot, second robot)."""
+
+    index: int
+    arrivals: dict[str, int]
+    plan: Plan
+    orders: list[tuple[tuple[int, int, int], str, str]]
+
+    @property
+    def makespan(self) -> int:
+        return max(self.arrivals.values(), default=0)
+
+    @property
+    def sum_of_costs(self) -> int:
+        return sum(self.arrivals.values())
+
+    def to_json(self) -> dict:
+        return {
+            "index": self.index,
+            "arrivals": self.arrivals,
+            "makespan": self.makespan,
+            "sum_of_costs": self.sum_of_costs,
+            "orders": [{"cell": list(c), "first": a, "second": b} for c, a, b in self.orders],
+            "plan": self.plan.to_json(),
+        }
+
+
+@dataclass(frozen=True)
+class Front:
+    """A front: points sorted by sum of arrivals, none dominating another. ``exact`` is
+    False when points may be missing; ``approximations`` then says why (``max_points``,
+    ``time_limit``, ``cancelled``, ``node_limit``, ``backing_up_not_searched``)."""
+
+    robots: list[str]
+    collision: str
+    points: list[FrontPoint]
+    exact: bool
+    approximations: list[str]
+    over_combinations: bool
+    backing_up: bool
+    map: str | None = None
+    stats: dict = field(default_factory=dict)
+
+    def to_json(self) -> dict:
+        return {
+            "format": FRONT_FORMAT,
+            "map": self.map,
+            "robots": self.robots,
+            "collision": self.collision,
+            "exact": self.exact,
+            "approximations": self.approximations,
+            "over_combinations": self.over_combinations,
+            "backing_up": self.backing_up,
+            "stats": self.stats,
+            "points": [p.to_json() for p in self.points],
+        }
+
+    def save(self, path: str | Path) -> Path:
+        """Write the front as JSON atomically (a temporary file in the same folder, then a
+        rename), so a reader never sees half a file."""
+        return _write_atomically(Path(path), json.dumps(self.to_json(), indent=1) + "\n")
+
+
+def _write_atomically(path: Path, text: str) -> Path:
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def _collision(scenario: Scenario, strict: bool | None):
+    """(model name, envelope radii or None, core envelope argument or None)."""
+    model = "strict" if strict else scenario.collision.model
+    if model != "envelope":
+        return model, None, None
+    c = scenario.collision
+    radii = (c.radius_xy, c.radius_z)
+    return model, radii, (tuple(scenario.world.cell_size), (c.radius_xy, c.radius_xy, c.radius_z))
+
+
+def _plan_of(scenario, paths, choice, schedules, arrivals, model, radii, solver: dict) -> Plan:
+    """A complete plan from path indices per step, checked by the independent validator
+    (and, under the envelope model, by the envelope check)."""
+    robots = []
+    for r, c, indices, arrival in zip(scenario.robots, choice, schedules, arrivals, strict=True):
+        path = paths[r.name][c]
+        robots.append(RobotPlan(r.name, r.start, r.goal, path, c, [path[i] for i in indices], arrival))
+    source = scenario.world.source
+    plan = Plan(
+        map=str(Path(source).resolve()) if source else None,
+        cell_size=scenario.world.cell_size,
+        origin=scenario.world.origin,
+        collision=model,
+        makespan=max(arrivals, default=0),
+        sum_of_costs=sum(arrivals),
+        lower_bound=max((len(r.path) - 1 for r in robots), default=0),
+        robots=robots,
+        solver=solver,
+        envelope=radii,
+    )
+    problems = validate_plan(plan, scenario.world.blocked)
+    if radii is not None and not problems:
+        problems = [
+            f"{c.a} and {c.b} come inside the envelope at t = {c.time:.2f} s"
+            for c in intrusions(time_parametrize(plan), Envelope(*radii))
+        ]
+    if problems:
+        raise RuntimeError(f"internal error: a point of the front is not a valid plan: {problems[0]}")
+    return plan
+
+
+def pareto_front(
+    scenario: Scenario,
+    *,
+    time_limit: float | None = None,
+    max_points: int = DEFAULT_MAX_POINTS,
+    over_combinations: bool = False,
+    backing_up: bool = True,
+    paths: int | None = None,
+    strict: bool | None = None,
+) -> Front:
+    """The Pareto front of arrival vectors of ``scenario``.
+
+    Without ``over_combinations`` the robots keep to their first candidate path (the
+    shortest); with it, the front of the union over every combination of ``paths``
+    candidate paths per robot (default: the scenario's). ``backing_up`` lets robots back up
+    along their paths, as the planners do. ``time_limit`` (seconds) covers the whole call;
+    at it, or at ``max_points``, the front is the points found so far and says it is
+    approximate. Raises `InvalidInputError` for bad arguments, `NoSolutionError` when no
+    coordination exists."""
+    from .api import candidate_paths
+
+    if max_points < 1:
+        raise errors.InvalidInputError(f"max_points must be at least 1 (got {max_points})")
+    if time_limit is not None and time_limit <= 0:
+        raise errors.InvalidInputError(f"the time limit must be positive (got {time_limit})")
+    started = time.perf_counter()
+    k = paths if over_combinations else 1
+    found = candidate_paths(scenario, paths=k)
+    names = scenario.names
+    model, radii, envelope = _collision(scenario, strict)
+    left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
+    from . import _core
+
+    raw = _core.pareto_front(
+        tuple(scenario.world.dims),
+        [found.paths[n] for n in names],
+        model=model,
+        envelope=envelope,
+        backing_up=backing_up,
+        max_points=max_points,
+        time_limit=left,
+        over_combinations=over_combinations,
+    )
+    points = []
+    for i, p in enumerate(raw["points"]):
+        arrivals = dict(zip(names, p["arrivals"], strict=True))
+        solver = {"name": "pareto", "point": i, "exact_front": raw["exact"]}
+        plan = _plan_of(scenario, found.paths, p["choice"], p["schedules"], p["arrivals"], model, radii, solver)
+        orders = [(tuple(c), names[a], names[b]) for c, a, b in p["orders"]]
+        points.append(FrontPoint(i, arrivals, plan, orders))
+    if not points and raw["exact"]:
+        raise errors.NoSolutionError("no coordination of the robots' paths exists")
+    source = scenario.world.source
+    return Front(
+        robots=names,
+        collision=model,
+        points=points,
+        exact=raw["exact"],
+        approximations=list(raw["approximations"]),
+        over_combinations=over_combinations,
+        backing_up=backing_up,
+        map=str(Path(source).resolve()) if source else None,
+        stats={
+            "time_s": round(time.perf_counter() - started, 6),
+            "work": raw["work"],
+            "combinations_searched": raw["combinations_searched"],
+            "combinations_skipped": raw["combinations_skipped"],
+            "paths_per_robot": found.k,
+            "max_points": max_points,
+            "time_limit": time_limit,
+        },
+    )
+
+
+def choose_point(
+    front: Front,
+    objective: str = "makespan",
+    priority: list[str] | None = None,
+    weights: dict[str, float] | None = None,
+) -> FrontPoint:
+    """The point of ``front`` that is best for the choice; ties go to the smaller sum of
+    arrivals, then the smaller makespan, then the earlier point.
+
+    - ``weights`` (robot name → weight ≥ 0, missing robots weigh 0): the smallest weighted
+      sum of arrivals; it overrides ``objective`` and ``priority``.
+    - ``priority`` (robot names, most important first): the point best for the first robot,
+      among those the best for the second, and so on (lexicographic in that order); it
+      overrides ``objective``.
+    - ``objective``: ``makespan`` (the smallest last arrival), ``sum`` (the smallest sum of
+      arrivals) or ``lexicographic`` (in the front's robot order).
+
+    Raises `InvalidInputError` for an unknown objective or robot name, a negative weight,
+    or an empty front. The caller records the choice in the plan (``point.index``)."""
+    if not front.points:
+        raise errors.InvalidInputError("the front has no point to choose from")
+    known = set(front.robots)
+    for name in list(priority or []) + list(weights or {}):
+        if name not in known:
+            raise errors.InvalidInputError(f"unknown robot {name!r} (robots: {', '.join(front.robots)})")
+    if weights is not None:
+        if any(w < 0 for w in weights.values()):
+            raise errors.InvalidInputError("weights must not be negative")
+
+        def key(p: FrontPoint):
+            return (sum(weights.get(n, 0.0) * a for n, a in p.arrivals.items()),)
+
+    elif priority:
+
+        def key(p: FrontPoint):
+            return tuple(p.arrivals[n] for n in priority)
+
+    elif objective == "makespan":
+
+        def key(p: FrontPoint):
+            return (p.makespan,)
+
+    elif objective == "sum":
+
+        def key(p: FrontPoint):
+            return (p.sum_of_costs,)
+
+    elif objective == "lexicographic":
+
+        def key(p: FrontPoint):
+            return tuple(p.arrivals[n] for n in front.robots)
+
+    else:
+        raise errors.InvalidInputError(f"unknown objective {objective!r} (expected {', '.join(OBJECTIVES)})")
+    return min(front.points, key=lambda p: (*key(p), p.sum_of_costs, p.makespan, p.index))
+
+
+def pareto_optimal_retime(scenario: Scenario, plan: Plan, time_limit: float | None = None) -> Plan:
+    """``plan`` retimed, on its own paths, to a coordination of minimal sum of arrivals
+    among those with makespan ≤ ``plan.makespan``; nothing dominates that one among the
+    coordinations of these paths when the makespan is the minimal one of these paths.
+
+    The returned plan's ``solver`` dict holds ``pareto_optimal``: ``True`` when the search
+    was exact (with backing up: the joint search ran), ``"unknown"`` otherwise (the joint
+    space is too large for an exact search with backing up, or the time limit came first:
+    then the plan is kept when the search found nothing, or retimed to the best found
+    without backing up). ``False`` is never returned for a retimed plan; it is returned
+    when the input plan is kept and a found coordination dominates it (a limit stopped the
+    retime before it could be validated), which does not happen today. Also
+    ``retimed_sum_of_costs_from`` (the input's sum). The plan passed the validator."""
+    from . import _core
+
+    model = plan.collision
+    radii = plan.envelope
+    envelope = None
+    if model == "envelope":
+        rxy, rz = radii or (scenario.collision.radius_xy, scenario.collision.radius_z)
+        radii = (rxy, rz)
+        envelope = (tuple(scenario.world.cell_size), (rxy, rxy, rz))
+    by_name = {r.name: r for r in plan.robots}
+    paths = [by_name[n].path for n in scenario.names]
+    raw = _core.min_sum_at_makespan(
+        tuple(scenario.world.dims),
+        paths,
+        plan.makespan,
+        model=model,
+        envelope=envelope,
+        backing_up=True,
+        time_limit=time_limit,
+    )
+    point = raw["point"]
+    lower = [len(p) - 1 for p in paths]
+    solver = dict(plan.solver)
+    solver["retimed_sum_of_costs_from"] = plan.sum_of_costs
+    if point is None or (not raw["proven"] and sum(point["arrivals"]) >= plan.sum_of_costs):
+        solver["pareto_optimal"] = True if [r.arrival for r in plan.robots] == lower else "unknown"
+        return dataclasses.replace(plan, solver=solver)
+    proven = raw["proven"] or point["arrivals"] == lower
+    solver["pareto_optimal"] = True if proven else "unknown"
+    chosen = {n: (by_name[n].path, by_name[n].path_index) for n in scenario.names}
+    retimed = _plan_of(
+        scenario,
+        {n: {chosen[n][1]: chosen[n][0]} for n in scenario.names},
+        [chosen[n][1] for n in scenario.names],
+        point["schedules"],
+        point["arrivals"],
+        model,
+        radii,
+        solver,
+    )
+    return dataclasses.replace(retimed, map=plan.map, objective=plan.objective)
+
+
+def plot_front(front: Front, path: str | Path, highlight: int | None = None) -> Path:
+    """Draw ``front`` into an image: for two robots the points in the plane of their
+    arrivals (with the staircase of the region they dominate), for more a parallel-
+    coordinates plot (one line per point across the robots' arrival axes). ``highlight``
+    marks one point (by index)."""
+    from .viz.backend import pyplot
+
+    plt = pyplot()
+    path = Path(path)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8), dpi=100)
+    title = f"Pareto front: {len(front.points)} points" + ("" if front.exact else " (approximate)")
+    names = front.robots
+    if len(names) == 2:
+        pts = sorted((p.arrivals[names[0]], p.arrivals[names[1]], p.index) for p in front.points)
+        xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+        ax.step(xs, ys, where="post", color="0.6", linewidth=1)
+        ax.scatter(xs, ys, color="tab:blue", zorder=3)
+        for x, y, i in pts:
+            ax.annotate(str(i), (x, y), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        if highlight is not None:
+            h = front.points[highlight]
+            ax.scatter([h.arrivals[names[0]]], [h.arrivals[names[1]]], s=120, facecolors="none", edgecolors="red")
+        ax.set_xlabel(f"arrival of {names[0]} (steps)")
+        ax.set_ylabel(f"arrival of {names[1]} (steps)")
+    else:
+        axis = list(range(len(names)))
+        cmap = plt.get_cmap("viridis")
+        sums = [p.sum_of_costs for p in front.points] or [0]
+        lo, hi = min(sums), max(sums)
+        for p in front.points:
+            shade = 0.0 if hi == lo else (p.sum_of_costs - lo) / (hi - lo)
+            red = highlight is not None and p.index == highlight
+            ax.plot(
+                axis,
+                [p.arrivals[n] for n in names],
+                color="red" if red else cmap(shade),
+                alpha=1.0 if red else 0.6,
+                linewidth=2.5 if red else 1,
+            )
+        ax.set_xticks(axis, names)
+        ax.set_ylabel("arrival (steps)")
+        ax.set_xlabel("robot (line colour: sum of arrivals, dark = small)")
+        for x in axis:
+            ax.axvline(x, color="0.85", linewidth=0.8, zorder=0)
+    ax.set_title(title)
+    fig.tight_layout()
+    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.stem}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        Path(tmp).unlink(missing_ok=True)
+    return path
