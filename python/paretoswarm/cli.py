@@ -171,6 +171,49 @@ def plan(
 
 
 @app.command()
+def pareto(
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="scenario YAML file")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="front JSON to write")] = Path("front.json"),
+    plot: Annotated[Path | None, typer.Option(help="draw the front (PNG) into this image")] = None,
+    time_limit: Annotated[float | None, typer.Option(help="seconds for the whole command; then approximate")] = None,
+    max_points: Annotated[int, typer.Option(help="stop at this many points (then approximate)")] = 1000,
+    over_combinations: Annotated[
+        bool, typer.Option("--over-combinations", help="the front over all combinations of candidate paths")
+    ] = False,
+    paths_per_robot: Annotated[int | None, typer.Option("--paths", help="candidate paths per robot m [4]")] = None,
+    no_backing_up: Annotated[bool, typer.Option("--no-backing-up", help="robots never back up")] = False,
+    strict: Annotated[bool, typer.Option("--strict", help="also forbid following conflicts")] = False,
+) -> None:
+    """The Pareto front of arrival vectors: every point a validated plan (paretoswarm.front/1).
+
+    Without --over-combinations each robot keeps to its shortest path."""
+    from .pareto import pareto_front, plot_front
+
+    sc = load_scenario(scenario)
+    front = pareto_front(
+        sc,
+        time_limit=time_limit,
+        max_points=max_points,
+        over_combinations=over_combinations,
+        backing_up=not no_backing_up,
+        paths=paths_per_robot,
+        strict=strict or None,
+    )
+    status = "exact" if front.exact else f"approximate ({', '.join(front.approximations)})"
+    table = Table(title=f"Pareto front: {len(front.points)} points, {status}, {front.stats['time_s']:.3f} s")
+    for column in ("point", *front.robots, "makespan", "sum"):
+        table.add_column(column, justify="right")
+    for p in front.points[:50]:
+        table.add_row(str(p.index), *(str(p.arrivals[n]) for n in front.robots), str(p.makespan), str(p.sum_of_costs))
+    out.print(table)
+    if len(front.points) > 50:
+        out.print(f"({len(front.points) - 50} more points in the file)")
+    out.print(f"wrote {front.save(output)} ({len(front.points)} validated plans)")
+    if plot is not None:
+        out.print(f"wrote {plot_front(front, plot)}")
+
+
+@app.command()
 def validate(plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="plan JSON")]) -> None:
     """Check a plan with the independent validator; exit code 1 with the reason if invalid."""
     p = Plan.load(plan_file)

@@ -377,12 +377,14 @@ def plot_front(front: Front, path: str | Path, highlight: int | None = None) -> 
             )
         ax.set_xticks(axis, names)
         ax.set_ylabel("arrival (steps)")
+        ax.yaxis.get_major_locator().set_params(integer=True)
         ax.set_xlabel("robot (line colour: sum of arrivals, dark = small)")
         for x in axis:
             ax.axvline(x, color="0.85", linewidth=0.8, zorder=0)
     ax.set_title(title)
     fig.tight_layout()
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.stem}.", suffix=path.suffix)
+    folder = path.parent if str(path.parent) else "."
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.stem}.", suffix=path.suffix)
     os.close(fd)
     try:
         fig.savefig(tmp)
