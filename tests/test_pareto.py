@@ -10,7 +10,6 @@ import json
 
 import pytest
 from paretoswarm import errors
-from paretoswarm.api import candidate_paths
 from paretoswarm.api import plan as make_plan
 from paretoswarm.examples import example_path
 from paretoswarm.pareto import FRONT_FORMAT, choose_point, pareto_front, pareto_optimal_retime, plot_front
@@ -100,8 +99,9 @@ def test_fronts_of_robot_pairs_equal_a_brute_force_oracle(doughnut, robots, stri
     front = pareto_front(sc, strict=strict)
     assert front.exact
     check_front(front, sc)
-    paths = candidate_paths(sc, paths=1).paths
-    expected = oracle_front([paths[n][0] for n in sc.names], strict)
+    paths = [r.path for r in front.points[0].plan.robots]  # the planner's choice
+    assert all([r.path for r in p.plan.robots] == paths for p in front.points)
+    expected = oracle_front(paths, strict)
     assert {tuple(p.arrivals.values()) for p in front.points} == expected
 
 

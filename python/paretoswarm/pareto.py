@@ -12,6 +12,7 @@ it is returned or written.
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import os
 import tempfile
@@ -29,6 +30,8 @@ from .validate import validate_plan
 FRONT_FORMAT = "paretoswarm.front/1"
 OBJECTIVES = ("makespan", "sum", "lexicographic")
 DEFAULT_MAX_POINTS = 1000
+#: share of a front's time limit the planner may use to choose the paths
+PLAN_SHARE = 0.3
 
 
 @dataclass(frozen=True)
@@ -161,30 +164,41 @@ def pareto_front(
 ) -> Front:
     """The Pareto front of arrival vectors of ``scenario``.
 
-    Without ``over_combinations`` the robots keep to their first candidate path (the
-    shortest); with it, the front of the union over every combination of ``paths``
-    candidate paths per robot (default: the scenario's). ``backing_up`` lets robots back up
+    Without ``over_combinations`` the robots keep to the paths the planner chooses (its plan
+    is computed first, within the time limit); with it, the front of the union over every
+    combination of ``paths`` candidate paths per robot (default: the scenario's). An
+    approximate front of the plan's paths includes the plan's own coordination when nothing
+    found weakly dominates it. ``backing_up`` lets robots back up
     along their paths, as the planners do. ``time_limit`` (seconds) covers the whole call;
     at it, or at ``max_points``, the front is the points found so far and says it is
     approximate. Raises `InvalidInputError` for bad arguments, `NoSolutionError` when no
     coordination exists."""
+    from . import _core
     from .api import candidate_paths
+    from .api import plan as make_plan
 
     if max_points < 1:
         raise errors.InvalidInputError(f"max_points must be at least 1 (got {max_points})")
     if time_limit is not None and time_limit <= 0:
         raise errors.InvalidInputError(f"the time limit must be positive (got {time_limit})")
     started = time.perf_counter()
-    k = paths if over_combinations else 1
-    found = candidate_paths(scenario, paths=k)
     names = scenario.names
     model, radii, envelope = _collision(scenario, strict)
+    planned = None
+    if over_combinations:
+        found = candidate_paths(scenario, paths=paths).paths
+        candidates = {n: dict(enumerate(found[n])) for n in names}
+    else:
+        # The chosen paths are the planner's: its plan is one coordination of them. The
+        # planner gets at most PLAN_SHARE of the time limit (its proof of minimality may
+        # not converge), the front the rest.
+        budget = None if time_limit is None else PLAN_SHARE * time_limit
+        planned = make_plan(scenario, paths=paths, strict=strict, time_limit=budget)
+        candidates = {r.name: {r.path_index: r.path} for r in planned.robots}
     left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
-    from . import _core
-
     raw = _core.pareto_front(
         tuple(scenario.world.dims),
-        [found.paths[n] for n in names],
+        [list(candidates[n].values()) for n in names],
         model=model,
         envelope=envelope,
         backing_up=backing_up,
@@ -192,13 +206,28 @@ def pareto_front(
         time_limit=left,
         over_combinations=over_combinations,
     )
+    found_points = []
+    for p in raw["points"]:
+        choice = [list(candidates[n])[c] for n, c in zip(names, p["choice"], strict=True)]
+        found_points.append((p["arrivals"], choice, p["schedules"], [(tuple(c), a, b) for c, a, b in p["orders"]]))
+    if (
+        planned is not None
+        and not raw["exact"]
+        and (backing_up or planned.robots and not any(r.backs for r in planned.robots))
+    ):
+        # An approximate front may miss the plan's own coordination: it is a point too.
+        mine = [r.arrival for r in planned.robots]
+        if not any(all(x <= y for x, y in zip(a, mine, strict=True)) for a, *_ in found_points):
+            found_points = [q for q in found_points if not all(x <= y for x, y in zip(mine, q[0], strict=True))]
+            schedules = [[r.path.index(c) for c in r.schedule] for r in planned.robots]
+            found_points.append((mine, [r.path_index for r in planned.robots], schedules, _orders(planned)))
+            found_points.sort(key=lambda q: (sum(q[0]), q[0]))
     points = []
-    for i, p in enumerate(raw["points"]):
-        arrivals = dict(zip(names, p["arrivals"], strict=True))
+    for i, (arrivals, choice, schedules, orders) in enumerate(found_points):
         solver = {"name": "pareto", "point": i, "exact_front": raw["exact"]}
-        plan = _plan_of(scenario, found.paths, p["choice"], p["schedules"], p["arrivals"], model, radii, solver)
-        orders = [(tuple(c), names[a], names[b]) for c, a, b in p["orders"]]
-        points.append(FrontPoint(i, arrivals, plan, orders))
+        plan = _plan_of(scenario, candidates, choice, schedules, arrivals, model, radii, solver)
+        named = [(c, names[a], names[b]) for c, a, b in orders]
+        points.append(FrontPoint(i, dict(zip(names, arrivals, strict=True)), plan, named))
     if not points and raw["exact"]:
         raise errors.NoSolutionError("no coordination of the robots' paths exists")
     source = scenario.world.source
@@ -216,11 +245,27 @@ def pareto_front(
             "work": raw["work"],
             "combinations_searched": raw["combinations_searched"],
             "combinations_skipped": raw["combinations_skipped"],
-            "paths_per_robot": found.k,
+            "paths": "all candidate combinations" if over_combinations else "the plan's",
             "max_points": max_points,
             "time_limit": time_limit,
         },
     )
+
+
+def _orders(plan: Plan) -> list[tuple[tuple[int, int, int], int, int]]:
+    """Which robot (by position) was first at each cell two robots' paths share."""
+    first_visit = []
+    for r in plan.robots:
+        seen: dict = {}
+        for t, c in enumerate(r.schedule):
+            seen.setdefault(tuple(c), t)
+        first_visit.append(seen)
+    out = []
+    for a, b in itertools.combinations(range(len(plan.robots)), 2):
+        for cell in sorted(set(first_visit[a]) & set(first_visit[b])):
+            first, second = (a, b) if first_visit[a][cell] <= first_visit[b][cell] else (b, a)
+            out.append((cell, first, second))
+    return sorted(out)
 
 
 def choose_point(
