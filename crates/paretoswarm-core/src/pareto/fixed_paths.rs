@@ -33,6 +33,7 @@ pub(crate) fn front_into(
     let mut forward = Front::default();
     let mut seen = known.clone();
     front_forward(paths, model, options, &mut seen, &mut forward);
+    forward.points.iter_mut().for_each(|p| p.choice.clear());
     front.work += forward.work;
     let joint = if options.backing_up { front_joint(paths, model, options, &seen) } else { None };
     if options.backing_up && joint.is_none() {

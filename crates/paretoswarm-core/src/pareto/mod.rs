@@ -42,8 +42,9 @@ pub struct FrontOptions {
     pub deadline: Option<Instant>,
     /// Stop once this is set.
     pub cancel: Option<Arc<AtomicBool>>,
-    /// Open nodes the branch and bound keeps at most (memory: each holds one time per
-    /// path cell); beyond, it drops nodes and the front says it is approximate.
+    /// Open nodes the branch and bound keeps at most; beyond, it drops nodes and the front
+    /// says it is approximate. Memory: each holds 4 bytes per path cell and 12 per order
+    /// (6 robots on 50-cell paths: about 1.5 kB, so 150 MB at the default).
     pub max_open: usize,
     /// With backing up, the joint label search runs when the product of the path lengths
     /// is at most this; beyond, the front is the one without backing up, flagged.
@@ -61,7 +62,7 @@ impl Default for FrontOptions {
             max_points: 10_000,
             deadline: None,
             cancel: None,
-            max_open: 200_000,
+            max_open: 100_000,
             joint_states: 200_000,
             max_labels: 2_000_000,
             makespan_cap: None,

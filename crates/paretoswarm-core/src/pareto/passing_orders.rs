@@ -9,7 +9,6 @@
 //!
 //! Exact over coordinations in which no robot backs up.
 
-use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
 use super::conflicts::{first_conflict, passing_orders, Conflict};
@@ -21,6 +20,31 @@ use crate::world::grid::CellIndex;
 struct Node {
     times: Vec<u32>,
     edges: Vec<Edge>,
+    /// Which of the searched combinations of paths.
+    combo: u32,
+}
+
+/// A node in the queue, ordered by (sum of arrivals, makespan, newest) smallest first.
+struct Queued {
+    key: (usize, usize, u64),
+    node: Node,
+}
+
+impl PartialEq for Queued {
+    fn eq(&self, other: &Self) -> bool {
+        self.key == other.key
+    }
+}
+impl Eq for Queued {}
+impl PartialOrd for Queued {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Queued {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other.key.cmp(&self.key)
+    }
 }
 
 /// The forward-only front of `paths`. `known` holds arrival vectors found elsewhere (other
@@ -32,25 +56,43 @@ pub fn front_forward(
     known: &mut Vec<Vec<usize>>,
     front: &mut Front,
 ) {
-    let lens: Vec<u32> = paths.iter().map(|p| p.len() as u32).collect();
-    let layout = Layout::new(&lens);
+    front_forward_many(&[paths.to_vec()], model, options, known, front);
+}
+
+/// The forward-only front of the union of several combinations of paths, searched in one
+/// queue: points come out by their sum over all combinations, so each one found is on the
+/// union's front, and a combination whose nodes the points dominate costs nothing more.
+/// A point's `choice` is the index of its combination in `combos`; the front's
+/// `combinations_searched` counts the combinations whose root was expanded.
+pub fn front_forward_many(
+    combos: &[Vec<Vec<CellIndex>>],
+    model: &CollisionModel,
+    options: &FrontOptions,
+    known: &mut Vec<Vec<usize>>,
+    front: &mut Front,
+) {
+    let layouts: Vec<Layout> =
+        combos.iter().map(|paths| Layout::new(&paths.iter().map(|p| p.len() as u32).collect::<Vec<_>>())).collect();
     let follow_gap = u32::from(*model == CollisionModel::Strict);
-    let mut nodes: Vec<Option<Node>> = Vec::new();
-    let mut heap: BinaryHeap<Reverse<(usize, usize, usize)>> = BinaryHeap::new();
-    let push = |nodes: &mut Vec<Option<Node>>, heap: &mut BinaryHeap<_>, node: Node| {
-        let a = layout.arrivals(&node.times);
-        let key = (a.iter().sum::<usize>(), a.iter().copied().max().unwrap_or(0), nodes.len());
-        nodes.push(Some(node));
-        heap.push(Reverse(key));
+    let mut heap: BinaryHeap<Queued> = BinaryHeap::new();
+    let mut created = 0u64;
+    let mut push = |heap: &mut BinaryHeap<Queued>, node: Node| {
+        let a = layouts[node.combo as usize].arrivals(&node.times);
+        // Among equal keys the newest first: depth first, to leaves sooner.
+        let key = (a.iter().sum::<usize>(), a.iter().copied().max().unwrap_or(0), u64::MAX - created);
+        created += 1;
+        heap.push(Queued { key, node });
     };
-    let root = Node { times: layout.straight(), edges: Vec::new() };
-    if options.makespan_cap.is_some_and(|c| layout.arrivals(&root.times).into_iter().any(|a| a > c)) {
-        return;
+    for (c, layout) in layouts.iter().enumerate() {
+        let root = Node { times: layout.straight(), edges: Vec::new(), combo: c as u32 };
+        if !options.makespan_cap.is_some_and(|cap| layout.arrivals(&root.times).into_iter().any(|a| a > cap)) {
+            push(&mut heap, root);
+        }
     }
-    push(&mut nodes, &mut heap, root);
     let mut found = front.points.len();
-    while let Some(Reverse((_, _, id))) = heap.pop() {
-        let node = nodes[id].take().expect("each node is popped once");
+    let mut touched = vec![false; combos.len()];
+    while let Some(Queued { node, .. }) = heap.pop() {
+        let (layout, paths) = (&layouts[node.combo as usize], &combos[node.combo as usize]);
         let arrivals = layout.arrivals(&node.times);
         if known.iter().any(|k| weakly_dominates(k, &arrivals)) {
             continue;
@@ -64,20 +106,25 @@ pub fn front_forward(
             return;
         }
         front.work += 1;
+        if !touched[node.combo as usize] {
+            touched[node.combo as usize] = true;
+            front.combinations_searched += 1;
+        }
         let horizon = arrivals.iter().copied().max().unwrap_or(0);
         let schedules: Vec<Vec<u32>> = (0..paths.len()).map(|r| layout.schedule(&node.times, r, horizon)).collect();
         let Some(conflict) = first_conflict(paths, model, &schedules) else {
             let orders = passing_orders(paths, model, &schedules);
             known.push(arrivals.clone());
-            front.points.push(Point { arrivals, schedules, orders, choice: Vec::new() });
+            let choice = vec![node.combo as usize];
+            front.points.push(Point { arrivals, schedules, orders, choice });
             found += 1;
             continue;
         };
-        for edge in branches(&layout, conflict, follow_gap).into_iter().flatten() {
+        for edge in branches(layout, conflict, follow_gap).into_iter().flatten() {
             let mut times = node.times.clone();
             let mut edges = node.edges.clone();
             edges.push(edge);
-            if !add_constraint(&layout, &mut times, &edges, edge, options.makespan_cap) {
+            if !add_constraint(layout, &mut times, &edges, edge, options.makespan_cap) {
                 continue;
             }
             let a = layout.arrivals(&times);
@@ -88,7 +135,7 @@ pub fn front_forward(
                 front.note(Approximation::NodeLimit);
                 continue;
             }
-            push(&mut nodes, &mut heap, Node { times, edges });
+            push(&mut heap, Node { times, edges, combo: node.combo });
         }
     }
 }

@@ -1,17 +1,20 @@
-//! The front over all combinations of candidate paths: the union of the combinations'
-//! fronts, then its nondominated points. Combinations go in order of their independent
-//! lower bound (the sum of path lengths); one whose vector of path lengths a found point
-//! weakly dominates cannot add a point and is skipped, and every search prunes by the
-//! points found in the others.
+//! The front over all combinations of candidate paths: the nondominated points of the
+//! union of the combinations' fronts. The branch and bound searches every combination in
+//! one queue ordered by the sum of arrivals (see [`front_forward_many`]), so a combination
+//! whose root a found point weakly dominates is never expanded. With backing up, the joint
+//! search then runs on each combination small enough, pruned by every point found so far.
 
-use super::fixed_paths::{check_paths, front_into};
-use super::{weakly_dominates, Front, FrontOptions};
+use super::fixed_paths::check_paths;
+use super::joint_labels::front_joint;
+use super::passing_orders::front_forward_many;
+use super::{Approximation, Front, FrontOptions};
 use crate::collision::CollisionModel;
 use crate::error::{invalid, Result};
 use crate::world::grid::CellIndex;
 
-/// Combinations beyond this are refused (the count is the product of candidate counts).
-pub const MAX_COMBINATIONS: usize = 1 << 20;
+/// Combinations beyond this are refused (the count is the product of candidate counts; the
+/// queue holds a root per combination, one time per path cell each).
+pub const MAX_COMBINATIONS: usize = 1 << 16;
 
 /// The Pareto front over every choice of one candidate path per robot; each point's
 /// `choice` says which.
@@ -20,28 +23,41 @@ pub fn pareto_front_combinations(
     model: &CollisionModel,
     options: &FrontOptions,
 ) -> Result<Front> {
-    let combos = combinations(candidates)?;
+    let choices = combinations(candidates)?;
+    let combos: Vec<Vec<Vec<CellIndex>>> = choices
+        .iter()
+        .map(|choice| choice.iter().enumerate().map(|(r, &k)| candidates[r][k].clone()).collect())
+        .collect();
+    for paths in &combos {
+        check_paths(paths, model)?;
+    }
     let mut front = Front::default();
     let mut known: Vec<Vec<usize>> = Vec::new();
-    for choice in combos {
-        let paths: Vec<Vec<CellIndex>> = choice.iter().enumerate().map(|(r, &k)| candidates[r][k].clone()).collect();
-        let bound: Vec<usize> = paths.iter().map(|p| p.len() - 1).collect();
-        if known.iter().any(|k| weakly_dominates(k, &bound)) {
-            front.combinations_skipped += 1;
-            continue;
-        }
-        if let Some(a) = options.stopped() {
-            front.note(a);
-            break;
-        }
-        check_paths(&paths, model)?;
-        let before = front.points.len();
-        front_into(&paths, model, options, &mut known, &mut front);
-        front.combinations_searched += 1;
-        for p in &mut front.points[before..] {
-            p.choice = choice.clone();
+    front_forward_many(&combos, model, options, &mut known, &mut front);
+    for p in &mut front.points {
+        p.choice = choices[p.choice[0]].clone();
+    }
+    if options.backing_up {
+        for (choice, paths) in choices.iter().zip(&combos) {
+            if let Some(a) = options.stopped() {
+                front.note(a);
+                break;
+            }
+            match front_joint(paths, model, options, &known) {
+                Some(found) => {
+                    known.extend(found.points.iter().map(|p| p.arrivals.clone()));
+                    found.approximations.iter().for_each(|&a| front.note(a));
+                    front.work += found.work;
+                    front.points.extend(found.points.into_iter().map(|mut p| {
+                        p.choice = choice.clone();
+                        p
+                    }));
+                }
+                None => front.note(Approximation::BackingUpNotSearched),
+            }
         }
     }
+    front.combinations_skipped = combos.len() - front.combinations_searched;
     front.finish(options.max_points);
     Ok(front)
 }
