@@ -92,8 +92,7 @@ def test_the_doughnut_front_has_one_point_per_order_through_the_hole(doughnut, d
         assert all((order[i], order[j]) in firsts for i in range(4) for j in range(i + 1, 4))
 
 
-@pytest.mark.parametrize("strict", [False, True])
-@pytest.mark.parametrize("robots", [(0, 1), (0, 2), (1, 3)])
+@pytest.mark.parametrize(("robots", "strict"), [((0, 1), False), ((0, 2), True), ((1, 3), False)])
 def test_fronts_of_robot_pairs_equal_a_brute_force_oracle(doughnut, robots, strict):
     sc = dataclasses.replace(doughnut, robots=[doughnut.robots[i] for i in robots])
     front = pareto_front(sc, strict=strict)

@@ -230,7 +230,7 @@ fn pareto_fronts_with_backing_up_equal_the_oracle() {
 }
 
 #[test]
-fn a_joint_space_too_large_gives_the_forward_front_and_says_so() {
+fn pareto_front_of_a_joint_space_too_large_is_the_forward_one_and_says_so() {
     let options = FrontOptions { joint_states: 0, ..FrontOptions::default() };
     for (paths, strict) in instances(7, 60) {
         let front = pareto_front(&paths, &model(strict), &options).unwrap();
@@ -240,7 +240,7 @@ fn a_joint_space_too_large_gives_the_forward_front_and_says_so() {
 }
 
 #[test]
-fn min_sum_at_the_minimal_makespan_is_pareto_optimal() {
+fn pareto_min_sum_at_the_minimal_makespan_is_on_the_oracle_front() {
     for backing in [false, true] {
         let options = FrontOptions { backing_up: backing, ..FrontOptions::default() };
         for (k, (paths, strict)) in instances(0xABCD_EF01, 200).into_iter().enumerate() {
@@ -269,7 +269,7 @@ fn min_sum_at_the_minimal_makespan_is_pareto_optimal() {
 }
 
 #[test]
-fn the_front_over_combinations_is_the_nondominated_union() {
+fn pareto_front_over_combinations_is_the_nondominated_union() {
     let mut rng = Rng(0x5151_7777);
     for k in 0..60 {
         let n = 2 + k % 2;
@@ -341,7 +341,7 @@ fn funnel(n: usize, d: u32) -> Paths {
 }
 
 #[test]
-fn a_symmetric_funnel_has_n_factorial_points() {
+fn pareto_front_of_a_symmetric_funnel_has_n_factorial_points() {
     for strict in [false, true] {
         for n in 1..=5usize {
             let paths = funnel(n, 3);
@@ -363,7 +363,7 @@ fn a_symmetric_funnel_has_n_factorial_points() {
 }
 
 #[test]
-fn the_cap_on_points_says_when_it_is_reached() {
+fn pareto_cap_on_points_says_when_it_is_reached() {
     let paths = funnel(4, 2);
     let options = FrontOptions { backing_up: false, max_points: 5, ..FrontOptions::default() };
     let front = pareto_front(&paths, &CollisionModel::Cell, &options).unwrap();
