@@ -16,6 +16,7 @@ import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_force  # noqa: E402
+import bench_pareto  # noqa: E402
 from machine import machine  # noqa: E402
 
 RESULTS = Path(__file__).parent / "results"
@@ -24,6 +25,7 @@ BENCHMARKS = {
     "coordination": bench_coordination.run,
     "force": bench_force.run,
     "compare": bench_compare.run,
+    "pareto": bench_pareto.run,
 }
 
 

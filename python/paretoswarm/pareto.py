@@ -164,11 +164,11 @@ def pareto_front(
 ) -> Front:
     """The Pareto front of arrival vectors of ``scenario``.
 
-    Without ``over_combinations`` the robots keep to the paths the planner chooses (its plan
-    is computed first, within the time limit); with it, the front of the union over every
-    combination of ``paths`` candidate paths per robot (default: the scenario's). An
-    approximate front of the plan's paths includes the plan's own coordination when nothing
-    found weakly dominates it. ``backing_up`` lets robots back up
+    The planner runs first (with at most ``PLAN_SHARE`` of the time limit). Without
+    ``over_combinations`` the robots keep to the paths it chose; with it, the front of the
+    union over every combination of ``paths`` candidate paths per robot (default: the
+    scenario's), the planner's combination searched first. An approximate front includes
+    the plan's own coordination when nothing found weakly dominates it. ``backing_up`` lets robots back up
     along their paths, as the planners do. ``time_limit`` (seconds) covers the whole call;
     at it, or at ``max_points``, the front is the points found so far and says it is
     approximate. Raises `InvalidInputError` for bad arguments, `NoSolutionError` when no
@@ -184,16 +184,18 @@ def pareto_front(
     started = time.perf_counter()
     names = scenario.names
     model, radii, envelope = _collision(scenario, strict)
-    planned = None
+    # The chosen paths are the planner's: its plan is one coordination of them, and over
+    # combinations its paths are searched first. The planner gets at most PLAN_SHARE of
+    # the time limit (its proof of minimality may not converge), the front the rest.
+    budget = None if time_limit is None else PLAN_SHARE * time_limit
+    planned = make_plan(scenario, paths=paths, strict=strict, time_limit=budget)
+    seed = None
     if over_combinations:
         found = candidate_paths(scenario, paths=paths).paths
         candidates = {n: dict(enumerate(found[n])) for n in names}
+        if all(found[r.name][r.path_index] == r.path for r in planned.robots if r.path_index < len(found[r.name])):
+            seed = [r.path_index for r in planned.robots]
     else:
-        # The chosen paths are the planner's: its plan is one coordination of them. The
-        # planner gets at most PLAN_SHARE of the time limit (its proof of minimality may
-        # not converge), the front the rest.
-        budget = None if time_limit is None else PLAN_SHARE * time_limit
-        planned = make_plan(scenario, paths=paths, strict=strict, time_limit=budget)
         candidates = {r.name: {r.path_index: r.path} for r in planned.robots}
     left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
     raw = _core.pareto_front(
@@ -205,6 +207,7 @@ def pareto_front(
         max_points=max_points,
         time_limit=left,
         over_combinations=over_combinations,
+        seed_choice=seed,
     )
     found_points = []
     for p in raw["points"]:

@@ -278,8 +278,11 @@ fn pareto_front_over_combinations_is_the_nondominated_union() {
         let base = random_instance(&mut rng, n, 4, 5);
         let candidates: Vec<Paths> = base.iter().map(|p| vec![p.clone(), other_walk(&mut rng, p, 4)]).collect();
         let backing = k % 2 == 0;
-        let options = FrontOptions { backing_up: backing, ..FrontOptions::default() };
+        // every other instance starts from a seed combination (as the planner's would be)
+        let seed_choice = (k % 4 < 2).then(|| vec![1; n]);
+        let options = FrontOptions { backing_up: backing, seed_choice, ..FrontOptions::default() };
         let front = pareto_front_combinations(&candidates, &model(strict), &options).unwrap();
+        assert!(front.exact() && front.combinations_searched + front.combinations_skipped == 1 << n);
         let mut union: Vec<Vec<usize>> = Vec::new();
         for a in 0..2 {
             for b in 0..2 {

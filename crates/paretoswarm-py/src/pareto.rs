@@ -87,10 +87,11 @@ fn options(backing_up: bool, max_points: usize, time_limit: Option<f64>) -> Fron
 
 /// The Pareto front of arrival vectors. `candidates[r]` are robot r's candidate paths
 /// (cell lists, start first); without `over_combinations` only each robot's first path
-/// is used. `model` is "cell", "strict" or "envelope" (with `envelope` = (cell size xyz,
+/// is used; `seed_choice` (a candidate index per robot) is searched first. `model` is
+/// "cell", "strict" or "envelope" (with `envelope` = (cell size xyz,
 /// radii xyz) in metres).
 #[pyfunction]
-#[pyo3(signature = (dims, candidates, model="cell", envelope=None, backing_up=true, max_points=10_000, time_limit=None, over_combinations=false))]
+#[pyo3(signature = (dims, candidates, model="cell", envelope=None, backing_up=true, max_points=10_000, time_limit=None, over_combinations=false, seed_choice=None))]
 #[allow(clippy::too_many_arguments)]
 fn pareto_front(
     py: Python<'_>,
@@ -102,6 +103,7 @@ fn pareto_front(
     max_points: usize,
     time_limit: Option<f64>,
     over_combinations: bool,
+    seed_choice: Option<Vec<usize>>,
 ) -> PyResult<FrontOutput> {
     let collision = self::model(dims, model, envelope).map_err(|e| to_py_err(py, e))?;
     let flat_paths: Result<Vec<Vec<Vec<u32>>>, core::Error> = candidates
@@ -112,7 +114,10 @@ fn pareto_front(
         })
         .collect();
     let flat_paths = flat_paths.map_err(|e| to_py_err(py, e))?;
-    let opts = options(backing_up, max_points, time_limit);
+    let opts = FrontOptions {
+        seed_choice: seed_choice.filter(|_| over_combinations),
+        ..options(backing_up, max_points, time_limit)
+    };
     let front = detached(py, || core::pareto::pareto_front_combinations(&flat_paths, &collision, &opts))?
         .map_err(|e| to_py_err(py, e))?;
     Ok(FrontOutput {

@@ -11,7 +11,7 @@ use crate::world::grid::CellIndex;
 /// The Pareto front of arrival vectors of robots on `paths` (cell lists, start first).
 pub fn pareto_front(paths: &[Vec<CellIndex>], model: &CollisionModel, options: &FrontOptions) -> Result<Front> {
     check_paths(paths, model)?;
-    let mut front = Front { combinations_searched: 1, ..Front::default() };
+    let mut front = Front::default();
     front_into(paths, model, options, &mut Vec::new(), &mut front);
     front.finish(options.max_points);
     Ok(front)
@@ -34,6 +34,7 @@ pub(crate) fn front_into(
     let mut seen = known.clone();
     front_forward(paths, model, options, &mut seen, &mut forward);
     forward.points.iter_mut().for_each(|p| p.choice.clear());
+    front.combinations_searched += forward.combinations_searched;
     front.work += forward.work;
     let joint = if options.backing_up { front_joint(paths, model, options, &seen) } else { None };
     if options.backing_up && joint.is_none() {

@@ -53,6 +53,10 @@ pub struct FrontOptions {
     pub max_labels: usize,
     /// Only coordinations whose makespan is at most this (used by [`min_sum`]).
     pub makespan_cap: Option<usize>,
+    /// Over combinations: search this choice of paths (one index per robot) alone first,
+    /// e.g. the planner's, so that its points prune the rest and a stopped search still
+    /// has them.
+    pub seed_choice: Option<Vec<usize>>,
 }
 
 impl Default for FrontOptions {
@@ -66,6 +70,7 @@ impl Default for FrontOptions {
             joint_states: 200_000,
             max_labels: 2_000_000,
             makespan_cap: None,
+            seed_choice: None,
         }
     }
 }

@@ -3,8 +3,9 @@
 //! one queue ordered by the sum of arrivals (see [`front_forward_many`]), so a combination
 //! whose root a found point weakly dominates is never expanded. With backing up, the joint
 //! search then runs on each combination small enough, pruned by every point found so far.
+//! A seed combination (the planner's) may go first, alone: its points then prune the rest.
 
-use super::fixed_paths::check_paths;
+use super::fixed_paths::{check_paths, front_into};
 use super::joint_labels::front_joint;
 use super::passing_orders::front_forward_many;
 use super::{Approximation, Front, FrontOptions};
@@ -33,7 +34,17 @@ pub fn pareto_front_combinations(
     }
     let mut front = Front::default();
     let mut known: Vec<Vec<usize>> = Vec::new();
+    if let Some(seed) = &options.seed_choice {
+        let Some(at) = choices.iter().position(|c| c == seed) else {
+            return invalid(format!("the seed choice {seed:?} is not a combination of the candidates"));
+        };
+        front_into(&combos[at], model, options, &mut known, &mut front);
+        front.points.iter_mut().for_each(|p| p.choice = vec![at]);
+    }
+    // The seed is searched again in the queue, where its own points prune its root.
+    let seeded = std::mem::take(&mut front.combinations_searched);
     front_forward_many(&combos, model, options, &mut known, &mut front);
+    front.combinations_searched = (front.combinations_searched + seeded).min(combos.len());
     for p in &mut front.points {
         p.choice = choices[p.choice[0]].clone();
     }
