@@ -44,6 +44,7 @@ def funnel_rows() -> list[dict]:
                     "approximations": "+".join(out["approximations"]),
                     "combinations": 1,
                     "time_s": round(time.perf_counter() - t0, 4),
+                    "plan_s": 0.0,
                 }
             )
     return rows
@@ -74,6 +75,7 @@ def thesis_rows() -> list[dict]:
                             "approximations": "+".join(f.approximations),
                             "combinations": f.stats["combinations_searched"],
                             "time_s": round(time.perf_counter() - t0, 4),
+                            "plan_s": round(f.stats["plan_time_s"], 4),
                         }
                     )
                     print(rows[-1], flush=True)

@@ -189,6 +189,7 @@ def pareto_front(
     # the time limit (its proof of minimality may not converge), the front the rest.
     budget = None if time_limit is None else PLAN_SHARE * time_limit
     planned = make_plan(scenario, paths=paths, strict=strict, time_limit=budget)
+    plan_s = time.perf_counter() - started
     seed = None
     if over_combinations:
         found = candidate_paths(scenario, paths=paths).paths
@@ -245,6 +246,7 @@ def pareto_front(
         map=str(Path(source).resolve()) if source else None,
         stats={
             "time_s": round(time.perf_counter() - started, 6),
+            "plan_time_s": round(plan_s, 6),
             "work": raw["work"],
             "combinations_searched": raw["combinations_searched"],
             "combinations_skipped": raw["combinations_skipped"],
@@ -330,17 +332,23 @@ def choose_point(
 
 def pareto_optimal_retime(scenario: Scenario, plan: Plan, time_limit: float | None = None) -> Plan:
     """``plan`` retimed, on its own paths, to a coordination of minimal sum of arrivals
-    among those with makespan ≤ ``plan.makespan``; nothing dominates that one among the
-    coordinations of these paths when the makespan is the minimal one of these paths.
+    among those with makespan ≤ ``plan.makespan``. Nothing dominates that coordination
+    among the coordinations of these paths (one that did would have makespan ≤ M and a
+    smaller sum), whatever M is; when M is the minimal makespan of these paths (the
+    ``exact`` solver), it is moreover a point of minimal makespan.
 
-    The returned plan's ``solver`` dict holds ``pareto_optimal``: ``True`` when the search
-    was exact (with backing up: the joint search ran), ``"unknown"`` otherwise (the joint
-    space is too large for an exact search with backing up, or the time limit came first:
-    then the plan is kept when the search found nothing, or retimed to the best found
-    without backing up). ``False`` is never returned for a retimed plan; it is returned
-    when the input plan is kept and a found coordination dominates it (a limit stopped the
-    retime before it could be validated), which does not happen today. Also
-    ``retimed_sum_of_costs_from`` (the input's sum). The plan passed the validator."""
+    The returned plan's ``solver`` dict holds ``pareto_optimal``:
+
+    - ``True`` when the search was exact, backing up included (the joint search ran), or
+      when every robot arrives after its path length (nothing can be earlier);
+    - ``"unknown"`` otherwise: the joint space was too large for the exact search with
+      backing up (the plan is then of minimal sum among coordinations without backing up,
+      which a backing-up one might dominate), or the time limit came first. The plan is
+      kept as it is when the search found nothing better.
+
+    ``False`` is never returned: a plan found dominated is retimed. Also
+    ``retimed_sum_of_costs_from`` (the input's sum). Raises `InvalidInputError` for a plan
+    whose paths do not fit the scenario. The returned plan passed the validator."""
     from . import _core
 
     model = plan.collision
@@ -351,6 +359,8 @@ def pareto_optimal_retime(scenario: Scenario, plan: Plan, time_limit: float | No
         radii = (rxy, rz)
         envelope = (tuple(scenario.world.cell_size), (rxy, rxy, rz))
     by_name = {r.name: r for r in plan.robots}
+    if sorted(by_name) != sorted(scenario.names):
+        raise errors.InvalidInputError("the plan's robots are not the scenario's")
     paths = [by_name[n].path for n in scenario.names]
     raw = _core.min_sum_at_makespan(
         tuple(scenario.world.dims),
