@@ -136,17 +136,17 @@ fn oracle(paths: &Paths, strict: bool, backing: bool) -> BTreeSet<Vec<usize>> {
 /// two robots collide.
 fn check_point(paths: &Paths, strict: bool, backing: bool, p: &Point) {
     let n = paths.len();
+    assert_eq!((p.schedules.len(), p.arrivals.len()), (n, n), "one schedule and arrival per robot");
     let steps = p.schedules.iter().map(Vec::len).max().unwrap();
     let at = |r: usize, t: usize| p.schedules[r][t.min(p.schedules[r].len() - 1)] as usize;
-    for r in 0..n {
-        let s = &p.schedules[r];
+    for (r, (s, path)) in p.schedules.iter().zip(paths).enumerate() {
         assert_eq!(s[0], 0, "robot {r} starts at its start");
-        assert_eq!(*s.last().unwrap() as usize, paths[r].len() - 1, "robot {r} ends at its goal");
+        assert_eq!(*s.last().unwrap() as usize, path.len() - 1, "robot {r} ends at its goal");
         for w in s.windows(2) {
             let d = w[1] as i64 - w[0] as i64;
             assert!(d.abs() <= 1 && (backing || d >= 0), "robot {r} jumps or backs up: {s:?}");
         }
-        let away = (0..steps).rev().find(|&t| at(r, t) != paths[r].len() - 1).map_or(0, |t| t + 1);
+        let away = (0..steps).rev().find(|&t| at(r, t) != path.len() - 1).map_or(0, |t| t + 1);
         assert_eq!(p.arrivals[r], away, "robot {r}'s arrival");
     }
     for t in 0..steps {

@@ -136,8 +136,8 @@ fn successors(
         let step = (paths[r][state[r] as usize], paths[r][y as usize]);
         let free = (0..r).all(|s| {
             let other = (paths[s][state[s] as usize], paths[s][next[s] as usize]);
-            !model.cells_conflict(step.1, other.1)
-                && !(step.0 != step.1 && other.0 != other.1 && model.moves_conflict(step, other))
+            let both_move = step.0 != step.1 && other.0 != other.1;
+            !(model.cells_conflict(step.1, other.1) || both_move && model.moves_conflict(step, other))
         });
         if free {
             next[r] = y;
