@@ -32,6 +32,8 @@ OBJECTIVES = ("makespan", "sum", "lexicographic")
 DEFAULT_MAX_POINTS = 1000
 #: share of a front's time limit the planner may use to choose the paths
 PLAN_SHARE = 0.3
+#: share of a front's time limit kept for building and validating the points' plans
+VALIDATION_SHARE = 0.15
 
 
 @dataclass(frozen=True)
@@ -198,7 +200,9 @@ def pareto_front(
             seed = [r.path_index for r in planned.robots]
     else:
         candidates = {r.name: {r.path_index: r.path} for r in planned.robots}
-    left = None if time_limit is None else max(0.0, time_limit - (time.perf_counter() - started))
+    # Keep VALIDATION_SHARE of the limit for turning the points into validated plans.
+    spent = time.perf_counter() - started
+    left = None if time_limit is None else max(0.0, (1 - VALIDATION_SHARE) * time_limit - spent)
     raw = _core.pareto_front(
         tuple(scenario.world.dims),
         [list(candidates[n].values()) for n in names],
