@@ -172,3 +172,20 @@ def test_the_pareto_command(tmp_path):
     assert capped.returncode == 0 and "approximate (max_points)" in capped.stdout
     bad = run("pareto", str(example_path("doughnut.yaml")), "--max-points", "0", cwd=tmp_path)
     assert_one_line_error(bad, 2, "max_points")
+
+
+def test_an_interrupt_stops_the_search_and_keeps_its_result():
+    import _thread
+    import threading
+    import time
+
+    from paretoswarm.pareto import _interruptible
+
+    def search(cancel):
+        deadline = time.monotonic() + 30
+        while not cancel.is_set() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        return {"stopped_by_flag": cancel.is_set()}
+
+    threading.Timer(0.2, _thread.interrupt_main).start()
+    assert _interruptible(search) == {"stopped_by_flag": True}

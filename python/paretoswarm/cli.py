@@ -211,6 +211,9 @@ def pareto(
     out.print(f"wrote {front.save(output)} ({len(front.points)} validated plans)")
     if plot is not None:
         out.print(f"wrote {plot_front(front, plot)}")
+    if "cancelled" in front.approximations:
+        err.print("paretoswarm: interrupted (the front so far was written)")
+        raise typer.Exit(130)
 
 
 @app.command()

@@ -16,6 +16,7 @@ import itertools
 import json
 import os
 import tempfile
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -203,7 +204,8 @@ def pareto_front(
     # Keep VALIDATION_SHARE of the limit for turning the points into validated plans.
     spent = time.perf_counter() - started
     left = None if time_limit is None else max(0.0, (1 - VALIDATION_SHARE) * time_limit - spent)
-    raw = _core.pareto_front(
+    raw = _interruptible(
+        _core.pareto_front,
         tuple(scenario.world.dims),
         [list(candidates[n].values()) for n in names],
         model=model,
@@ -259,6 +261,36 @@ def pareto_front(
             "time_limit": time_limit,
         },
     )
+
+
+def _interruptible(search, *args, **kwargs) -> dict:
+    """Run the core's front search in a worker thread with a cancel flag: an interrupt
+    (Ctrl-C) sets the flag and the search returns the points found so far, flagged
+    ``cancelled``, so an interrupt keeps the best result so far."""
+    from . import _core
+
+    cancel = _core.ParetoCancel()
+    result: dict = {}
+    done = threading.Event()  # not Thread.join: an interrupted join can leave it unusable
+
+    def work():
+        try:
+            result["value"] = search(*args, cancel=cancel, **kwargs)
+        except BaseException as e:  # re-raised in the caller's thread
+            result["error"] = e
+        finally:
+            done.set()
+
+    threading.Thread(target=work, name="paretoswarm-front", daemon=True).start()
+    try:
+        while not done.wait(0.1):
+            pass
+    except KeyboardInterrupt:
+        cancel.set()
+        done.wait()
+    if "error" in result:
+        raise result["error"]
+    return result["value"]
 
 
 def _orders(plan: Plan) -> list[tuple[tuple[int, int, int], int, int]]:

@@ -1,6 +1,8 @@
 //! Binding of the core's Pareto fronts (`paretoswarm_core::pareto`): module functions
 //! taking cells as (x, y, z) on a grid of `dims`, returning plain Python data.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use paretoswarm_core as core;
@@ -13,9 +15,35 @@ type Xyz = (u32, u32, u32);
 
 /// Add the module's functions to `m`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<ParetoCancel>()?;
     m.add_function(wrap_pyfunction!(pareto_front, m)?)?;
     m.add_function(wrap_pyfunction!(min_sum_at_makespan, m)?)?;
     Ok(())
+}
+
+/// A flag that stops a running front search (set from another thread, e.g. on an
+/// interrupt); the search then returns the points found so far, flagged `cancelled`.
+#[pyclass(module = "paretoswarm._core", frozen)]
+struct ParetoCancel {
+    flag: Arc<AtomicBool>,
+}
+
+#[pymethods]
+impl ParetoCancel {
+    #[new]
+    fn new() -> ParetoCancel {
+        ParetoCancel { flag: Arc::new(AtomicBool::new(false)) }
+    }
+
+    /// Ask the search to stop.
+    fn set(&self) {
+        self.flag.store(true, Ordering::Relaxed);
+    }
+
+    /// True once `set` was called.
+    fn is_set(&self) -> bool {
+        self.flag.load(Ordering::Relaxed)
+    }
 }
 
 /// One point of a front, as plain data.
@@ -91,7 +119,7 @@ fn options(backing_up: bool, max_points: usize, time_limit: Option<f64>) -> Fron
 /// "cell", "strict" or "envelope" (with `envelope` = (cell size xyz,
 /// radii xyz) in metres).
 #[pyfunction]
-#[pyo3(signature = (dims, candidates, model="cell", envelope=None, backing_up=true, max_points=10_000, time_limit=None, over_combinations=false, seed_choice=None))]
+#[pyo3(signature = (dims, candidates, model="cell", envelope=None, backing_up=true, max_points=10_000, time_limit=None, over_combinations=false, seed_choice=None, cancel=None))]
 #[allow(clippy::too_many_arguments)]
 fn pareto_front(
     py: Python<'_>,
@@ -104,6 +132,7 @@ fn pareto_front(
     time_limit: Option<f64>,
     over_combinations: bool,
     seed_choice: Option<Vec<usize>>,
+    cancel: Option<PyRef<'_, ParetoCancel>>,
 ) -> PyResult<FrontOutput> {
     let collision = self::model(dims, model, envelope).map_err(|e| to_py_err(py, e))?;
     let flat_paths: Result<Vec<Vec<Vec<u32>>>, core::Error> = candidates
@@ -116,6 +145,7 @@ fn pareto_front(
     let flat_paths = flat_paths.map_err(|e| to_py_err(py, e))?;
     let opts = FrontOptions {
         seed_choice: seed_choice.filter(|_| over_combinations),
+        cancel: cancel.map(|c| c.flag.clone()),
         ..options(backing_up, max_points, time_limit)
     };
     let front = detached(py, || core::pareto::pareto_front_combinations(&flat_paths, &collision, &opts))?
