@@ -197,10 +197,15 @@ def pareto_front(
     if over_combinations:
         found = candidate_paths(scenario, paths=paths).paths
         candidates = {n: dict(enumerate(found[n])) for n in names}
-        if all(found[r.name][r.path_index] == r.path for r in planned.robots if r.path_index < len(found[r.name])):
+        on_candidates = [r.path_index is not None and r.path_index < len(found[r.name]) for r in planned.robots]
+        if all(on_candidates) and all(found[r.name][r.path_index] == r.path for r in planned.robots):
             seed = [r.path_index for r in planned.robots]
-    else:
+    elif all(r.path is not None for r in planned.robots):
         candidates = {r.name: {r.path_index: r.path} for r in planned.robots}
+    else:
+        # The MAPF planner plans no fixed paths: the robots keep to their shortest ones.
+        found = candidate_paths(scenario, paths=1).paths
+        candidates = {n: {0: found[n][0]} for n in names}
     # Keep VALIDATION_SHARE of the limit for turning the points into validated plans.
     spent = time.perf_counter() - started
     left = None if time_limit is None else max(0.0, (1 - VALIDATION_SHARE) * time_limit - spent)

@@ -13,6 +13,7 @@
 //! - [`coordination`]: the seed's method — fixed candidate paths, timing searched in the
 //!   coordination space (projections, convexification, pair tables, solvers, branch and bound
 //!   over combinations; seed §3.3–3.5).
+//! - [`mapf`]: the MAPF planner (LaCAM* with PIBT) on the full grid graph.
 //! - [`pareto`]: Pareto fronts of arrival vectors on fixed paths and over combinations.
 //! - [`planner`]: the list of planner names.
 
@@ -20,6 +21,7 @@ pub mod collision;
 pub mod coordination;
 pub mod error;
 pub mod instance;
+pub mod mapf;
 pub mod pareto;
 pub mod planner;
 pub mod search;

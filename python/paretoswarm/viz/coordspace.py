@@ -14,7 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _core
 from ..errors import InvalidInputError
+from ..output import atomic_path
 from ..plan import Plan
 from .backend import pyplot
 
@@ -52,7 +54,7 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
     if plan.collision == "envelope" and plan.envelope:
         rxy, rz = plan.envelope
         envelope = (tuple(plan.cell_size), (rxy, rxy, rz))
-    fig_data = grid.pair_figure(ra.path, rb.path, strict=plan.collision == "strict", envelope=envelope)
+    fig_data = _core.pair_figure(grid, ra.path, rb.path, collision=plan.collision, envelope=envelope)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=size, dpi=100)
     for key, colour, label in LAYERS:
@@ -74,8 +76,8 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
     )
     ax.legend(loc="upper left", fontsize=8, framealpha=0.9)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:  # the folder must exist: one rule for every output
+        fig.savefig(tmp, bbox_inches="tight")
     plt.close(fig)
     return out
 
@@ -95,7 +97,7 @@ def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, siz
     if len(idx) != 3 or len(set(idx)) != 3:
         raise InvalidInputError("--robots needs three different robots")
     robots = [plan.robots[i] for i in idx]
-    lens, blocked = grid.dense_space([r.path for r in robots])
+    lens, blocked = _core.dense_space(grid, [r.path for r in robots])
     points = np.array(blocked, dtype=float).reshape(-1, 3)
     notes = []
     if len(points) > MAX_POINTS_3D:
@@ -118,7 +120,7 @@ def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, siz
     )
     ax.legend(loc="upper left", fontsize=8)
     out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:  # the folder must exist: one rule for every output
+        fig.savefig(tmp, bbox_inches="tight")
     plt.close(fig)
     return out, notes

@@ -14,11 +14,13 @@ use rustc_hash::FxHashSet;
 
 use super::compact::compact;
 use super::critical_events::add_critical_events;
-use super::exact::{check_endpoints, check_limits, pair_distances, solve_exact_below, Bounded, Bounds};
+use super::exact::{solve_exact_below, Bounded, Bounds};
+use super::limits::{check_endpoints, check_limits};
 use super::pocket_greedy::{advance, solve_greedy};
 use super::{Coordination, SolveOptions, SolveStats};
 use crate::coordination::bottleneck::Bottlenecks;
 use crate::coordination::convexify::lower_convexify;
+use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::projection::Projections;
 use crate::coordination::schedule::costs;
 use crate::error::{Error, Result};
@@ -41,7 +43,7 @@ pub fn solve_left_greedy(proj: &Projections, options: &SolveOptions) -> Result<C
     while states.last() != Some(&goal) {
         stats.expanded += 1;
         check_limits(&stats, options)?;
-        match advance(proj, &guided, states.last().expect("not empty"), options.rule, &no_pockets) {
+        match advance(proj, &guided, states.last().expect("not empty"), &no_pockets) {
             Some(next) => states.push(next),
             None => {
                 stuck = true;
@@ -55,7 +57,7 @@ pub fn solve_left_greedy(proj: &Projections, options: &SolveOptions) -> Result<C
             stats: SolveStats { solver: "lg (stuck: reference)", ..stats },
         });
     }
-    compact(proj, &mut states, options.rule);
+    compact(proj, &mut states);
     let greedy = Coordination { states, stats };
     let key = |c: &Coordination| {
         let k = costs(c, &proj.lens);
@@ -76,7 +78,7 @@ pub const REFERENCE_BUDGET: u64 = 100_000;
 /// A monotone coordination: minimal-makespan by `exact` with forward moves only, or `lg2`'s
 /// when that search exceeds [`REFERENCE_BUDGET`].
 fn monotone_reference(proj: &Projections, options: &SolveOptions) -> Result<Coordination> {
-    let bounds = Bounds { pairs: pair_distances(proj, options.rule), cells: Bottlenecks::default() };
+    let bounds = Bounds { pairs: pair_distances(proj), cells: Bottlenecks::default() };
     let monotone = SolveOptions { monotone: true, max_work: options.max_work.min(REFERENCE_BUDGET), ..options.clone() };
     match solve_exact_below(proj, &bounds, &monotone, None) {
         Ok(Bounded::Found(c)) => Ok(c),
