@@ -118,6 +118,7 @@ def test_choosing_a_point(doughnut_front):
     front = doughnut_front
     assert choose_point(front, "makespan").makespan == 21
     assert choose_point(front, "sum").sum_of_costs == 78
+    assert choose_point(front, "sum_of_costs") == choose_point(front, "sum")
     lex = choose_point(front, "lexicographic")
     assert [lex.arrivals[n] for n in front.robots] == [18, 19, 20, 21]
     best = choose_point(front, priority=["cf3", "cf1"])

@@ -458,17 +458,17 @@ def _load_plan(plan_file: Path, need_map: str | None = None):
 
 @app.command()
 def pareto(
-    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="scenario YAML file")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="front JSON to write")] = Path("front.json"),
-    plot: Annotated[Path | None, typer.Option(help="draw the front (PNG) into this image")] = None,
-    time_limit: Annotated[float | None, typer.Option(help="seconds for the whole command; then approximate")] = None,
-    max_points: Annotated[int, typer.Option(help="stop at this many points (then approximate)")] = 1000,
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario YAML file.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Front JSON to write.")] = Path("front.json"),
+    plot: Annotated[Path | None, typer.Option(help="Draw the front (PNG) into this image.")] = None,
+    time_limit: Annotated[float | None, typer.Option(help="Seconds for the whole command (then approximate).")] = None,
+    max_points: Annotated[int, typer.Option(help="Stop at this many points (then approximate).")] = 1000,
     over_combinations: Annotated[
-        bool, typer.Option("--over-combinations", help="the front over all combinations of candidate paths")
+        bool, typer.Option("--over-combinations", help="The front over all combinations of candidate paths.")
     ] = False,
-    paths_per_robot: Annotated[int | None, typer.Option("--paths", help="candidate paths per robot m [4]")] = None,
-    no_backing_up: Annotated[bool, typer.Option("--no-backing-up", help="robots never back up")] = False,
-    strict: Annotated[bool, typer.Option("--strict", help="also forbid following conflicts")] = False,
+    paths_per_robot: Annotated[int | None, typer.Option("--paths", help="Candidate paths per robot m [4].")] = None,
+    no_backing_up: Annotated[bool, typer.Option("--no-backing-up", help="Robots never back up.")] = False,
+    strict: Annotated[bool, typer.Option("--strict", help="Also forbid following conflicts.")] = False,
 ) -> None:
     """The Pareto front of arrival vectors: every point a validated plan (paretoswarm.front/1).
 

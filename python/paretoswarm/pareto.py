@@ -29,7 +29,7 @@ from .trajectory import time_parametrize
 from .validate import validate_plan
 
 FRONT_FORMAT = "paretoswarm.front/1"
-OBJECTIVES = ("makespan", "sum", "lexicographic")
+OBJECTIVES = ("makespan", "sum", "sum_of_costs", "lexicographic")
 DEFAULT_MAX_POINTS = 1000
 #: share of a front's time limit the planner may use to choose the paths
 PLAN_SHARE = 0.3
@@ -328,8 +328,8 @@ def choose_point(
     - ``priority`` (robot names, most important first): the point best for the first robot,
       among those the best for the second, and so on (lexicographic in that order); it
       overrides ``objective``.
-    - ``objective``: ``makespan`` (the smallest last arrival), ``sum`` (the smallest sum of
-      arrivals) or ``lexicographic`` (in the front's robot order).
+    - ``objective``: ``makespan`` (the smallest last arrival), ``sum`` or ``sum_of_costs``
+      (the smallest sum of arrivals) or ``lexicographic`` (in the front's robot order).
 
     Raises `InvalidInputError` for an unknown objective or robot name, a negative weight,
     or an empty front. The caller records the choice in the plan (``point.index``)."""
@@ -356,7 +356,7 @@ def choose_point(
         def key(p: FrontPoint):
             return (p.makespan,)
 
-    elif objective == "sum":
+    elif objective in ("sum", "sum_of_costs"):
 
         def key(p: FrontPoint):
             return (p.sum_of_costs,)
