@@ -27,6 +27,7 @@ import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
+import bench_pareto  # noqa: E402
 import bench_reliability  # noqa: E402
 import readme_tables  # noqa: E402
 from paretoswarm.sweep.machine import machine  # noqa: E402
@@ -67,6 +68,7 @@ BENCHMARKS = {
     "reliability": bench_reliability.run,
     "flight": bench_flight.run,
     "scale": scale,
+    "pareto": bench_pareto.run,
 }
 
 

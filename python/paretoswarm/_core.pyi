@@ -62,3 +62,37 @@ def pair_figure(
     grid: Grid, a: Sequence[Xyz], b: Sequence[Xyz], collision: str = "cell", envelope: EnvelopeArg | None = None
 ) -> dict: ...
 def dense_space(grid: Grid, paths: Sequence[Sequence[Xyz]]) -> tuple[list[int], list[list[int]]]: ...
+
+class ParetoCancel:
+    """A flag that stops a running `pareto_front` (it then returns the points so far)."""
+    def __init__(self) -> None: ...
+    def set(self) -> None: ...
+    def is_set(self) -> bool: ...
+
+def pareto_front(
+    dims: Xyz,
+    candidates: Sequence[Sequence[Sequence[Xyz]]],
+    model: str = "cell",
+    envelope: EnvelopeArg | None = None,
+    backing_up: bool = True,
+    max_points: int = 10_000,
+    time_limit: float | None = None,
+    over_combinations: bool = False,
+    seed_choice: Sequence[int] | None = None,
+    cancel: ParetoCancel | None = None,
+) -> dict:
+    """The Pareto front of arrival vectors: a dict of points (arrivals, schedules as path
+    indices per step, orders as (cell, first, second), choice), exact, approximations,
+    work, combinations_searched, combinations_skipped."""
+
+def min_sum_at_makespan(
+    dims: Xyz,
+    paths: Sequence[Sequence[Xyz]],
+    makespan: int,
+    model: str = "cell",
+    envelope: EnvelopeArg | None = None,
+    backing_up: bool = True,
+    time_limit: float | None = None,
+) -> dict:
+    """A coordination of makespan ≤ ``makespan`` with minimal sum of arrivals: a dict of
+    point (or None), proven and approximations."""

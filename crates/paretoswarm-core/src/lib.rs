@@ -14,6 +14,7 @@
 //!   coordination space (projections, convexification, pair tables, solvers, branch and bound
 //!   over combinations; seed §3.3–3.5).
 //! - [`mapf`]: the MAPF planner (LaCAM* with PIBT) on the full grid graph.
+//! - [`pareto`]: Pareto fronts of arrival vectors on fixed paths and over combinations.
 //! - [`planner`]: the list of planner names.
 
 pub mod collision;
@@ -21,6 +22,7 @@ pub mod coordination;
 pub mod error;
 pub mod instance;
 pub mod mapf;
+pub mod pareto;
 pub mod planner;
 pub mod search;
 pub mod solution;

@@ -18,6 +18,8 @@ use pyo3::prelude::*;
 pub(crate) use error::{detached, to_py_err};
 pub(crate) use grid::PyGrid;
 
+mod pareto;
+
 /// Every planner as (name, family, summary), the default first: the one list the scenario
 /// schema and the command line read.
 #[pyfunction]
@@ -45,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(coordination::pair_figure, m)?)?;
     m.add_function(wrap_pyfunction!(coordination::dense_space, m)?)?;
     m.add_function(wrap_pyfunction!(mapf::solve_mapf, m)?)?;
+    pareto::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
