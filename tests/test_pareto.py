@@ -8,6 +8,7 @@ import dataclasses
 import itertools
 import json
 
+import paretoswarm as ps
 import pytest
 from paretoswarm import errors
 from paretoswarm.api import plan as make_plan
@@ -190,3 +191,26 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
 
     threading.Timer(0.2, _thread.interrupt_main).start()
     assert _interruptible(search) == {"stopped_by_flag": True}
+
+
+def test_plan_chooses_the_front_point_asked_for():
+    sc = ps.load_scenario(example_path("doughnut.yaml"))
+    default = ps.plan(sc)
+    assert default.solver["pareto_optimal"] in (True, "unknown")
+    first = ps.plan(sc, priority=["cf4", "cf1"])
+    front = pareto_front(sc, backing_up=False)
+    best_cf4 = min(p.arrivals["cf4"] for p in front.points)
+    assert first.robot("cf4").arrival == best_cf4 and first.planner["choice"]["priority"] == ["cf4", "cf1"]
+    weighted = ps.plan(sc, weights={"cf2": 10.0})
+    assert weighted.robot("cf2").arrival == min(p.arrivals["cf2"] for p in front.points)
+    summed = ps.plan(sc, objective="sum")
+    assert summed.sum_of_costs == min(p.sum_of_costs for p in front.points)
+    for p in (default, first, weighted, summed):
+        assert validate_plan(p, sc.world.blocked) == []
+    with pytest.raises(ps.InvalidInputError, match="unknown robot"):
+        ps.plan(sc, priority=["nobody"])
+
+
+def test_mapf_plans_say_their_pareto_optimality_is_unknown():
+    sc = ps.load_scenario(example_path("doughnut.yaml"))
+    assert ps.plan(sc, solver="mapf").solver["pareto_optimal"] == "unknown"

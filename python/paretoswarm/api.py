@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -126,6 +127,8 @@ def plan(
     objective: str | None = None,
     seed: int = 0,
     started: float | None = None,
+    priority: list[str] | None = None,
+    weights: dict[str, float] | None = None,
 ) -> Plan:
     """Plan ``scenario`` with ``solver`` and return a plan that passed the independent validator.
 
@@ -140,8 +143,14 @@ def plan(
     ``started`` (a ``time.perf_counter()`` reading, e.g. when a command began reading its
     input; default: now); at the limit the best plan so far is returned, or
     ``LimitReachedError`` raised when there is none.
-    ``objective`` (``makespan`` or ``sum_of_costs``) is what the MAPF planner's improvement
-    minimises (the coordination always minimises the makespan, then the sum of costs).
+    ``objective``: ``makespan`` (the default), ``sum`` (``sum_of_costs``) or
+    ``lexicographic``; ``priority`` (robot names, most important first) and ``weights``
+    (name → weight) choose among the trade-offs instead. For a fixed-path plan the choice is
+    a point of the Pareto front of its paths' coordinations (`paretoswarm.pareto`); with
+    ``makespan`` that is the coordination of least sum of arrivals among those of minimal
+    makespan, so no coordination of these paths dominates it (``solver.pareto_optimal``:
+    true, or "unknown" where the exact search did not finish). For the MAPF planner the
+    objective is what its improvement minimises (``makespan`` or ``sum``).
     ``seed`` seeds the MAPF planner: same input and seed, same plan.
 
     ``progress(phase, evaluated, best_makespan_or_None, elapsed_s)`` is called about every
@@ -150,9 +159,9 @@ def plan(
     solver = solver or opts.solver
     if solver not in SOLVERS:
         raise errors.InvalidInputError(f"unknown solver {solver!r} (expected one of {', '.join(SOLVERS)})")
-    objective = objective or "makespan"
-    if objective not in ("makespan", "sum_of_costs"):
-        raise errors.InvalidInputError(f"unknown objective {objective!r} (expected makespan or sum_of_costs)")
+    objective = {"sum": "sum_of_costs"}.get(objective or "makespan", objective or "makespan")
+    if objective not in OBJECTIVES:
+        raise errors.InvalidInputError(f"unknown objective {objective!r} (expected makespan, sum or lexicographic)")
     clock = _Clock(opts.time_limit if time_limit is None else time_limit, started)
     model = "strict" if strict else scenario.collision.model
     options = _PlanOptions(model, paths, penalty, heuristic, objective, seed, progress)
@@ -174,6 +183,10 @@ def plan(
                 result = _plan_mapf(scenario, options, clock, why)
             except errors.NoSolutionError as none:
                 raise errors.NoSolutionError(f"{failed}; and over the whole grid: {none}") from None
+    if all(r.path is not None for r in result.robots):
+        result = _pareto_choice(scenario, result, objective, priority, weights, clock)
+    else:
+        result = dataclasses.replace(result, solver={**result.solver, "pareto_optimal": "unknown"})
     margin = scenario.collision.grown_margin
     if margin > 0:
         check_walls(result, scenario.world.blocked, margin)
@@ -181,6 +194,40 @@ def plan(
     if problems:
         raise RuntimeError(f"internal error: the planner produced an invalid plan: {problems[0]}")
     return result
+
+
+#: Objectives a plan can be asked for (``sum`` is accepted for ``sum_of_costs``).
+OBJECTIVES = ("makespan", "sum_of_costs", "lexicographic")
+#: Share of the time left that the Pareto step after a fixed-path plan may take.
+PARETO_SHARE = 0.2
+
+
+def _pareto_choice(scenario: Scenario, result: Plan, objective, priority, weights, clock: _Clock) -> Plan:
+    """The fixed-path plan retimed to the Pareto point asked for (see `plan`)."""
+    from . import pareto
+
+    if objective == "makespan" and not priority and not weights:
+        return pareto.pareto_optimal_retime(scenario, result, time_limit=clock.left(PARETO_SHARE))
+    front = pareto.pareto_front(scenario, time_limit=clock.left())
+    point = pareto.choose_point(front, "sum" if objective == "sum_of_costs" else objective, priority, weights)
+    chosen = point.plan
+    note = {
+        "objective": objective,
+        "priority": list(priority or []),
+        "weights": dict(weights or {}),
+        "point": point.index,
+        "front_points": len(front.points),
+        "front_exact": front.exact,
+    }
+    solver = {**chosen.solver, "pareto_optimal": True if front.exact else "unknown"}
+    return dataclasses.replace(
+        chosen,
+        solver=solver,
+        planner={**result.planner, "choice": note},
+        objective=result.objective,
+        lower_bound_sum=result.lower_bound_sum,
+        lower_bound_makespan=result.lower_bound_makespan,
+    )
 
 
 @dataclass(frozen=True)
@@ -273,7 +320,7 @@ def _plan_mapf(scenario: Scenario, o: _PlanOptions, clock: _Clock, why: str) -> 
         envelope=envelope,
         time_limit=clock.left(),
         seed=o.seed,
-        objective="makespan" if o.objective == "makespan" else "soc",
+        objective="soc" if o.objective == "sum_of_costs" else "makespan",
         progress=show if progress is not None else None,
     )
     elapsed = time.perf_counter() - started
@@ -335,7 +382,7 @@ def _plan_of(
         lower_bound=lower_bound,
         robots=robots,
         solver=solver,
-        objective=o.objective,
+        objective="sum_of_costs" if o.objective == "sum_of_costs" else "makespan",
         envelope=radii,
         lower_bound_sum=bounds[0],
         lower_bound_makespan=bounds[1],

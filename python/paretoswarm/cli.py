@@ -163,7 +163,8 @@ class CollisionName(StrEnum):
 
 class ObjectiveName(StrEnum):
     makespan = "makespan"
-    sum_of_costs = "sum_of_costs"
+    sum = "sum"
+    lexicographic = "lexicographic"
 
 
 class MapFormat(StrEnum):
@@ -359,8 +360,20 @@ def plan(
         ),
     ] = None,
     objective: Annotated[
-        ObjectiveName, typer.Option(help="What the MAPF planner's improvement minimises (both are reported).")
+        ObjectiveName,
+        typer.Option(
+            help="Makespan, sum of arrivals, or lexicographic in robot order: the Pareto point of a fixed-path "
+            "plan, what the MAPF planner's improvement minimises."
+        ),
     ] = ObjectiveName.makespan,
+    priority: Annotated[
+        str | None,
+        typer.Option(help="Robots by importance, e.g. r3,r1: the Pareto point best for r3, then for r1."),
+    ] = None,
+    weights: Annotated[
+        str | None,
+        typer.Option(help="Weights of arrival times, e.g. r1=2,r2=1: the Pareto point of least weighted sum."),
+    ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the MAPF planner: same input and seed, same plan.")] = 0,
 ) -> None:
     """Plan paths and timing: a validated plan JSON.
@@ -398,6 +411,8 @@ def plan(
                 objective=objective.value,
                 seed=seed,
                 started=started,
+                priority=_names(priority),
+                weights=_weights(weights),
             )
         except NoSolutionError as e:
             if stop.requested:
@@ -430,6 +445,35 @@ def _plan_input(scenario: Path | None, map_file: Path | None, scen: Path | None,
     if agents is None:
         raise typer.BadParameter("with --scen, say how many of its rows to plan for: --agents N")
     return scenario_from_movingai(map_file, scen, agents)
+
+
+def _names(text: str | None) -> list[str] | None:
+    """``r3,r1`` as a list of robot names."""
+    if text is None:
+        return None
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise typer.BadParameter("--priority needs robot names, e.g. r3,r1")
+    return names
+
+
+def _weights(text: str | None) -> dict[str, float] | None:
+    """``r1=2,r2=1`` as {name: weight}."""
+    if text is None:
+        return None
+    import math
+
+    out = {}
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        try:
+            weight = float(value)
+        except ValueError:
+            weight = math.nan
+        if not sep or not name.strip() or not math.isfinite(weight) or weight < 0:
+            raise typer.BadParameter(f"--weights takes name=weight pairs with finite weights >= 0, got {item!r}")
+        out[name.strip()] = weight
+    return out
 
 
 def _with_overrides(sc, collision: CollisionName | None, cell_size: float | None):

@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import errors
+from .execution.safety import Envelope, intrusions
+from .execution.trajectory import time_parametrize
 from .plan import Plan, RobotPlan
-from .safety import Envelope, intrusions
 from .scenario import Scenario
-from .trajectory import time_parametrize
 from .validate import validate_plan
 
 FRONT_FORMAT = "paretoswarm.front/1"

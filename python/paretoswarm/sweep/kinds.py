@@ -113,8 +113,8 @@ def _flight_metrics(result, success: bool, prefix: str = "sim_") -> dict:
 
 def run_simulate(run: dict, deadline: float) -> dict:
     """Plan, then fly the plan in the simulator with the run's seed as the noise seed."""
-    from ..safety import Envelope
-    from ..sim import simulate
+    from ..execution.safety import Envelope
+    from ..execution.sim import simulate
 
     sc = build_scenario(run)
     plan, planning_s = _plan(sc, run, deadline)
@@ -129,10 +129,10 @@ def run_compare(run: dict, deadline: float) -> dict:
     """One flight of the comparison (`paretoswarm.compare`): ``method`` plan is planned with
     the envelope collision model and flown with the waypoint protocol; ``method`` force is
     the decentralized force method on the robots' A* paths (its deciding time: those paths)."""
+    from ..baselines.force import simulate_force
     from ..errors import ParetoswarmError
-    from ..force import simulate_force
-    from ..safety import Envelope
-    from ..sim import simulate
+    from ..execution.safety import Envelope
+    from ..execution.sim import simulate
 
     sc = build_scenario(run)
     envelope = Envelope(sc.collision.radius_xy, sc.collision.radius_z)

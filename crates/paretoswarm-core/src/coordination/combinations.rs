@@ -88,6 +88,8 @@ pub struct PlanOptions {
     /// Robot names, for error messages.
     pub names: Vec<String>,
     pub progress: Option<ProgressSink>,
+    /// `auto`: the largest share of the time limit its proof attempt may take.
+    pub proof_share: f64,
     /// When two robots collide.
     pub collision: CollisionModel,
 }
@@ -101,6 +103,7 @@ impl Default for PlanOptions {
             greedy_patience: 256,
             names: Vec::new(),
             progress: None,
+            proof_share: 0.1,
             collision: CollisionModel::Cell,
         }
     }
@@ -174,7 +177,14 @@ struct Phase {
     patience: Option<u64>,
     /// End after this much work over all combinations (once a plan is known).
     total_budget: Option<u64>,
+    /// End at this instant (once a plan is known), before the search's own deadline.
+    until: Option<Instant>,
 }
+
+/// `auto`'s proof attempt gets this many times the time to the first plan...
+const PROOF_FACTOR: u32 = 20;
+/// ... and at least this long (see [`Search::proof_deadline`]).
+const PROOF_FLOOR: std::time::Duration = std::time::Duration::from_millis(100);
 
 /// Combinations evaluated together, in parallel: a constant, so that the plan does not
 /// depend on the machine's core count.
@@ -250,9 +260,15 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         budget: options.solve.max_work.min(options.auto_budget / 10),
         patience: Some(options.greedy_patience),
         total_budget: None,
+        until: None,
     };
-    let exact =
-        Phase { solver: PhaseSolver::Exact, budget: options.solve.max_work, patience: None, total_budget: None };
+    let exact = Phase {
+        solver: PhaseSolver::Exact,
+        budget: options.solve.max_work,
+        patience: None,
+        total_budget: None,
+        until: None,
+    };
     let floor = match options.solver {
         SolverKind::Exact => {
             // A greedy plan first: its makespan is the cutoff, so the exact phase only
@@ -273,8 +289,12 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
             if proven || search.out_of_time() {
                 floor
             } else {
-                let bounded =
-                    Phase { budget: options.auto_budget, total_budget: Some(5 * options.auto_budget), ..exact };
+                let bounded = Phase {
+                    budget: options.auto_budget,
+                    total_budget: Some(5 * options.auto_budget),
+                    until: Some(search.proof_deadline()),
+                    ..exact
+                };
                 let floor = search.run(bounded);
                 if search.best.is_none() && !search.out_of_time() {
                     search.run(exact)
@@ -290,6 +310,26 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
 impl Search<'_> {
     fn out_of_time(&self) -> bool {
         self.cancelled.load(AtomicOrdering::Relaxed) || self.options.solve.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Out of time for `phase`: the search's deadline, or the phase's own.
+    fn phase_over(&self, phase: Phase) -> bool {
+        self.out_of_time() || phase.until.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// When `auto`'s proof attempt ends, once a greedy plan is known: a proof that has not
+    /// come within `proof_share` of the time limit, nor within `PROOF_FACTOR` times the time
+    /// the first plan took (at least `PROOF_FLOOR`), is not converging and stops, the plan
+    /// then reporting its bound as not proven. Proofs that close do so far sooner on the
+    /// seed's rooms (README, "auto, measured").
+    fn proof_deadline(&self) -> Instant {
+        let first = std::time::Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
+        let mut budget = (first * PROOF_FACTOR).max(PROOF_FLOOR);
+        if let Some(d) = self.options.solve.deadline {
+            let limit = d.saturating_duration_since(self.started);
+            budget = budget.min(limit.mul_f64(self.options.proof_share));
+        }
+        Instant::now() + budget
     }
 
     fn report(&self, phase: Phase) {
@@ -329,7 +369,7 @@ impl Search<'_> {
             let cutoff = self.best.as_ref().map(|b| b.makespan);
             let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, self.options.solve.deadline);
             spent += popped;
-            if batch.is_empty() || (self.best.is_some() && self.out_of_time()) {
+            if batch.is_empty() || (self.best.is_some() && self.phase_over(phase)) {
                 heap.extend(batch);
                 break;
             }
@@ -350,8 +390,10 @@ impl Search<'_> {
                     Outcome::NoBetter => floor = floor.min(cutoff.unwrap_or(usize::MAX)),
                     Outcome::Failed(e @ Error::LimitReached(_)) => {
                         floor = floor.min(p.bound);
-                        if self.out_of_time() {
-                            self.first_error.get_or_insert(e);
+                        if self.phase_over(phase) {
+                            if self.out_of_time() {
+                                self.first_error.get_or_insert(e);
+                            }
                             stop = true;
                         }
                     }
@@ -415,8 +457,16 @@ impl Search<'_> {
         let paths: Vec<Path> =
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
         let proj = Projections::build(&paths, &self.options.collision);
-        let solve =
-            SolveOptions { max_work: phase.budget, cancel: Some(self.cancelled.clone()), ..self.options.solve.clone() };
+        let deadline = match (self.options.solve.deadline, phase.until) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        let solve = SolveOptions {
+            max_work: phase.budget,
+            cancel: Some(self.cancelled.clone()),
+            deadline,
+            ..self.options.solve.clone()
+        };
         // One robot at a time, pp's work grows with the fleet, not exponentially: it gets
         // the whole budget (the time limit still holds).
         let unbudgeted = SolveOptions { max_work: self.options.solve.max_work, ..solve.clone() };
