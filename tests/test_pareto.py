@@ -138,7 +138,7 @@ def test_retiming_a_plan_gives_the_min_sum_point_of_its_makespan(doughnut):
     retimed = pareto_optimal_retime(sc, p)
     assert validate_plan(retimed, sc.world.blocked) == []
     assert retimed.makespan == p.makespan and retimed.sum_of_costs <= p.sum_of_costs
-    assert retimed.solver["pareto_optimal"] is True
+    assert retimed.solver["pareto_optimal"] == "true"
     paths = [r.path for r in retimed.robots]
     front = oracle_front(paths, strict=False)
     assert tuple(r.arrival for r in retimed.robots) in front
@@ -196,7 +196,7 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
 def test_plan_chooses_the_front_point_asked_for():
     sc = ps.load_scenario(example_path("doughnut.yaml"))
     default = ps.plan(sc)
-    assert default.solver["pareto_optimal"] in (True, "unknown")
+    assert default.solver["pareto_optimal"] in ("true", "unknown")
     first = ps.plan(sc, priority=["cf4", "cf1"])
     front = pareto_front(sc, backing_up=False)
     best_cf4 = min(p.arrivals["cf4"] for p in front.points)

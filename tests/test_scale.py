@@ -84,9 +84,16 @@ def test_mapf_plans_validate_under_every_collision_model(collision):
 
 
 def test_mapf_is_deterministic_for_a_seed():
-    sc = solvable_random_scenario(20, 60, 0.15, 5)
-    a = ps.plan(sc, solver="mapf", time_limit=2, seed=3, objective="makespan")
-    b = ps.plan(sc, solver="mapf", time_limit=2, seed=3, objective="makespan")
+    # Without a deadline the search runs to exhaustion: the same work, so the same plan.
+    # (Under a deadline an anytime search returns what it reached; see the README.)
+    from paretoswarm import _core
+
+    sc = solvable_random_scenario(8, 6, 0.1, 5)
+    starts, goals = [r.start for r in sc.robots], [r.goal for r in sc.robots]
+    runs = [_core.solve_mapf(sc.world.grid, starts, goals, time_limit=None, refine=False, seed=3) for _ in range(2)]
+    assert runs[0]["stats"]["exhausted"] and runs[0]["cells"] == runs[1]["cells"]
+    a = ps.plan(sc, solver="mapf", time_limit=5, seed=3)
+    b = ps.plan(sc, solver="mapf", time_limit=5, seed=3)
     assert [r.schedule for r in a.robots] == [r.schedule for r in b.robots]
 
 

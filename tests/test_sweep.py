@@ -100,7 +100,17 @@ def test_hanging_crashing_and_memory_hungry_runs_are_recorded_and_the_sweep_goes
         {**base, "kind": "_sleep", "time_limit": 1.0, "run_id": "a1"},
         {**base, "kind": "_crash", "time_limit": 5.0, "run_id": "a2"},
         {**base, "kind": "_alloc", "time_limit": 5.0, "run_id": "a3"},
-        {**base, "kind": "plan", "solver": "auto", "options": "{}", "seed": 0, "time_limit": 5.0, "run_id": "a4"},
+        # a plan's thread pools and tables reserve address space beyond what they touch
+        {
+            **base,
+            "kind": "plan",
+            "solver": "auto",
+            "options": "{}",
+            "seed": 0,
+            "time_limit": 5.0,
+            "run_id": "a4",
+            "memory_limit_mb": 1024,
+        },  # fmt: skip
     ]
     outcome = execute(runs, tmp_path, scheduler=cluster.scheduler_address)
     by_id = {r["run_id"]: r for r in outcome.rows}

@@ -207,7 +207,15 @@ def _pareto_choice(scenario: Scenario, result: Plan, objective, priority, weight
     from . import pareto
 
     if objective == "makespan" and not priority and not weights:
-        return pareto.pareto_optimal_retime(scenario, result, time_limit=clock.left(PARETO_SHARE))
+        retimed = pareto.pareto_optimal_retime(scenario, result, time_limit=clock.left(PARETO_SHARE))
+        return dataclasses.replace(
+            retimed,
+            solver={**retimed.solver, "pareto_optimal": _tri(retimed.solver.get("pareto_optimal"))},
+            planner=result.planner,
+            objective=result.objective,
+            lower_bound_sum=result.lower_bound_sum,
+            lower_bound_makespan=result.lower_bound_makespan,
+        )
     front = pareto.pareto_front(scenario, time_limit=clock.left())
     point = pareto.choose_point(front, "sum" if objective == "sum_of_costs" else objective, priority, weights)
     chosen = point.plan
@@ -219,7 +227,7 @@ def _pareto_choice(scenario: Scenario, result: Plan, objective, priority, weight
         "front_points": len(front.points),
         "front_exact": front.exact,
     }
-    solver = {**chosen.solver, "pareto_optimal": True if front.exact else "unknown"}
+    solver = {**chosen.solver, "pareto_optimal": "true" if front.exact else "unknown"}
     return dataclasses.replace(
         chosen,
         solver=solver,
@@ -228,6 +236,12 @@ def _pareto_choice(scenario: Scenario, result: Plan, objective, priority, weight
         lower_bound_sum=result.lower_bound_sum,
         lower_bound_makespan=result.lower_bound_makespan,
     )
+
+
+def _tri(value) -> str:
+    """``pareto_optimal`` as one of "true", "false", "unknown" (one type in every plan, so
+    tables of many plans keep one column type)."""
+    return {True: "true", False: "false"}.get(value, "unknown") if isinstance(value, bool) else "unknown"
 
 
 @dataclass(frozen=True)

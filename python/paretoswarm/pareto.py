@@ -417,10 +417,10 @@ def pareto_optimal_retime(scenario: Scenario, plan: Plan, time_limit: float | No
     solver = dict(plan.solver)
     solver["retimed_sum_of_costs_from"] = plan.sum_of_costs
     if point is None or (not raw["proven"] and sum(point["arrivals"]) >= plan.sum_of_costs):
-        solver["pareto_optimal"] = True if [r.arrival for r in plan.robots] == lower else "unknown"
+        solver["pareto_optimal"] = "true" if [r.arrival for r in plan.robots] == lower else "unknown"
         return dataclasses.replace(plan, solver=solver)
     proven = raw["proven"] or point["arrivals"] == lower
-    solver["pareto_optimal"] = True if proven else "unknown"
+    solver["pareto_optimal"] = "true" if proven else "unknown"
     chosen = {n: (by_name[n].path, by_name[n].path_index) for n in scenario.names}
     retimed = _plan_of(
         scenario,
