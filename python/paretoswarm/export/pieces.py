@@ -109,6 +109,15 @@ def _new_intrusions(traj: Trajectories, merged: list, envelope: Envelope) -> lis
     return out
 
 
+def _split(w: np.ndarray, k0: int, k1: int) -> set[int]:
+    """Breaks that undo a merged piece [k0, k1]: first only the fold of a wait into the run
+    after it (the wait stays one piece), and every step when that was done already."""
+    first_move = next((k for k in range(k0, k1) if np.any(w[k + 1] != w[k])), k0)
+    if k0 < first_move < k1:
+        return {first_move}
+    return set(range(k0 + 1, k1))
+
+
 def _segment_breaks(traj: Trajectories, own: list[set[int]], limit: int) -> set[int]:
     """Steps to cut the flight at so that no drone needs more than ``limit`` pieces in any
     segment (greedy: each segment as long as it can be); ``own[r]``: robot r's own breaks."""
@@ -154,7 +163,7 @@ def flight_segments(
             k = when / traj.step
             for k0, k1 in intervals[r]:
                 if k0 <= k <= k1 and k1 - k0 > 1 and not set(range(k0 + 1, k1)) <= own[r]:
-                    own[r] |= set(range(k0 + 1, k1))
+                    own[r] |= _split(traj.waypoints[r], k0, k1)
                     changed = True
         if not changed:
             break
