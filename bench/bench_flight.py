@@ -267,3 +267,15 @@ def run():
     if hundred:
         plans[hundred[0]] = hundred[1]
     yield "flight_delays", delays(plans, total)
+
+
+def run_envelope(runs: int = 100):
+    """The delay table for envelope-model plans of the 3D seed maps (their 0.2 x 0.231 x
+    0.167 m cells are smaller than the Crazyflie's envelope, so cell-model plans of them
+    come inside it even when flown exactly on time)."""
+    plans = {}
+    for name in ("oval20", "random20"):
+        if (THESIS_MAPS / f"{name}.map").exists():
+            scenario = dataclasses.replace(thesis(name, 6, 4), collision=CollisionOptions(model="envelope"))
+            plans[f"{name} 6 envelope"] = ps.plan(scenario, time_limit=60)
+    yield "flight_delays_envelope", delays(plans, runs * len(MODES) * len(plans))

@@ -27,6 +27,7 @@ BENCHMARKS = {
     "force": bench_force.run,
     "compare": bench_compare.run,
     "flight": bench_flight.run,
+    "flight_envelope": bench_flight.run_envelope,
 }
 
 
