@@ -69,6 +69,7 @@ BENCHMARKS = {
     "flight": bench_flight.run,
     "scale": scale,
     "pareto": bench_pareto.run,
+    "flight_envelope": bench_flight.run_envelope,
 }
 
 
