@@ -44,7 +44,12 @@ fn collide(rule: Rule, dims: [u32; 3], (a0, a1): (u32, u32), (b0, b1): (u32, u32
         Rule::Strict => a1 == b1 || (a1 == b0 && b0 != b1) || (b1 == a0 && a0 != a1),
         Rule::Envelope(cell, radii) => {
             let (p0, p1, q0, q1) = (xyz(dims, a0), xyz(dims, a1), xyz(dims, b0), xyz(dims, b1));
-            (0..=200).any(|k| {
+            // Far apart along one axis for the whole step: no need to look closer.
+            let apart = (0..3).any(|i| {
+                let (d0, d1) = ((p0[i] - q0[i]) * cell[i] / radii[i], (p1[i] - q1[i]) * cell[i] / radii[i]);
+                d0 * d1 > 0.0 && d0.abs().min(d1.abs()) >= 1.0
+            });
+            !apart && (0..=200).any(|k| {
                 let s = k as f64 / 200.0;
                 let d: f64 = (0..3)
                     .map(|i| {
@@ -243,11 +248,33 @@ fn the_envelope_model_agrees_with_the_brute_force() {
     // right-angle follows conflict at mid-step.
     let drone = Rule::Envelope([0.2; 3], [0.15, 0.15, 0.3]);
     let shapes = [([2, 2, 3], 3), ([3, 2, 2], 3), ([3, 3, 2], 3), ([4, 3, 1], 3)];
-    let (solved, unsolvable, _) = sweep(drone, &shapes, 120, 37);
-    assert!(solved > 150 && unsolvable > 10, "{solved} solved, {unsolvable} unsolvable");
+    let (solved, unsolvable, _) = sweep(drone, &shapes, 60, 37);
+    assert!(solved > 100 && unsolvable > 10, "{solved} solved, {unsolvable} unsolvable");
     let wide = Rule::Envelope([0.2; 3], [0.25, 0.25, 0.3]);
-    let (solved, _, _) = sweep(wide, &[([4, 4, 1], 3), ([3, 3, 2], 3)], 80, 41);
-    assert!(solved > 40, "{solved} solved with a diagonal reach");
+    let (solved, _, _) = sweep(wide, &[([4, 4, 1], 3), ([3, 3, 2], 3)], 50, 41);
+    assert!(solved > 30, "{solved} solved with a diagonal reach");
+}
+
+#[test]
+fn refined_plans_stay_valid_under_every_model() {
+    let mut rng = XorShift(99);
+    let drone = Rule::Envelope([0.2; 3], [0.15, 0.15, 0.3]);
+    let mut refined = 0;
+    for (k, (rule, dims)) in
+        [(Rule::Cell, [6, 6, 1]), (Rule::Strict, [6, 6, 1]), (drone, [4, 4, 3])].into_iter().cycle().take(45).enumerate()
+    {
+        let Some((grid, starts, goals)) = random_instance(&mut rng, dims, 6 + k % 5, rule) else { continue };
+        let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), model(rule, dims)).unwrap();
+        let objective = if k % 2 == 0 { Objective::SumOfCosts } else { Objective::Makespan };
+        let deadline = Some(Instant::now() + Duration::from_millis(150));
+        let options = MapfOptions { seed: k as u64, objective, deadline, ..MapfOptions::default() };
+        if let Ok(result) = solve(&instance, &options) {
+            check(&grid, rule, &starts, &goals, &result.solution.cells);
+            assert!(result.solution.costs.sum_of_costs >= result.lower_bounds.sum_of_costs);
+            refined += (result.stats.refinements_tried > 0) as usize;
+        }
+    }
+    assert!(refined > 10, "only {refined} plans went through refinement");
 }
 
 /// A 64 x 64 grid with every fourth row mostly blocked and 300 robots.

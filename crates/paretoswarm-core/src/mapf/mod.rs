@@ -4,14 +4,18 @@
 //! - [`lacam`]: LaCAM*, the complete and eventually optimal search over configurations.
 //! - [`pibt`]: PIBT, its configuration generator, for any collision model.
 //! - [`reach`]: where two robots' steps can conflict, derived from the collision model.
+//! - [`refine`]: large-neighbourhood search after the first plan.
 //! - distances to goals: [`crate::search::dist_table`].
 //!
-//! [`solve`] runs LaCAM* to its first plan, then lets it improve the plan until the
-//! deadline or until its open list is empty.
+//! [`solve`] runs LaCAM* to its first plan and lets it go on for as long again (on a small
+//! instance it empties its open list: the plan is then optimal for its edge cost); with
+//! `refine`, large-neighbourhood search then improves the plan until the deadline.
+//! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
 
 pub(crate) mod lacam;
 pub(crate) mod pibt;
 pub(crate) mod reach;
+pub(crate) mod refine;
 pub(crate) mod rng;
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -137,7 +141,7 @@ pub struct MapfResult {
 }
 
 /// Watches the deadline, the cancel flag and the progress callback.
-struct Clock<'o> {
+pub(crate) struct Clock<'o> {
     start: Instant,
     options: &'o MapfOptions,
     next_report: Instant,
@@ -215,6 +219,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
     let mut best: Option<Solution> = None;
+    let mut lacam_until: Option<f64> = None;
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -226,6 +231,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             }
             if best.as_ref().is_none_or(|b| options.objective.of(&candidate) < options.objective.of(b)) {
                 best = Some(candidate);
+            }
+            if lacam_until.is_none() {
+                let first = stats.first_solution_s;
+                lacam_until = Some(first + first.max(0.05));
             }
         }
         match step {
@@ -242,12 +251,15 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
         }
+        if options.refine && lacam_until.is_some_and(|t| clock.elapsed() >= t) {
+            break;
+        }
     }
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();
     drop(search);
-    let Some(solution) = best else {
+    let Some(mut solution) = best else {
         return Err(if stats.exhausted {
             Error::NoSolution("no plan exists: the configuration search is exhausted".into())
         } else if clock.stopped {
@@ -259,6 +271,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             ))
         });
     };
+    let proven = stats.exhausted && options.objective == Objective::Makespan;
+    if options.refine && !proven {
+        refine::improve(instance, &mut dist, &reach, options, &lower_bounds, &mut solution, &mut stats, &mut clock);
+    }
     stats.makespan_optimal = solution.costs.makespan == lower_bounds.makespan
         || (stats.exhausted && options.objective == Objective::Makespan);
     stats.sum_of_costs_optimal = solution.costs.sum_of_costs == lower_bounds.sum_of_costs;
@@ -267,7 +283,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     Ok(MapfResult { solution, lower_bounds, stats })
 }
 
-fn progress(
+pub(crate) fn progress(
     phase: &'static str,
     elapsed_s: f64,
     nodes: u64,

@@ -161,7 +161,7 @@ impl<'a> Pibt<'a> {
         if self.occ_next[v as usize] != NONE && self.occ_next[v as usize] != r as u32 {
             return false;
         }
-        self.reach.around(v, |w| {
+        self.reach.around_step(u, v, |w| {
             let j = self.occ_next[w as usize];
             if j != NONE && j as usize != r {
                 let j = j as usize;
@@ -186,7 +186,7 @@ impl<'a> Pibt<'a> {
     /// True when robot r resting at u conflicts with no robot that has chosen, the stack's
     /// robots aside (each of them withdraws when a robot it lent its priority to waits).
     fn rest_ok(&self, r: usize, u: CellIndex) -> bool {
-        self.reach.around(u, |w| {
+        self.reach.around_step(u, u, |w| {
             let j = self.occ_next[w as usize];
             j == NONE
                 || j as usize == r
@@ -198,7 +198,7 @@ impl<'a> Pibt<'a> {
     /// Robots that have not chosen and whose resting at their cell conflicts with r's step.
     fn blocked_by(&self, r: usize, u: CellIndex, v: CellIndex) -> Vec<usize> {
         let mut out = Vec::new();
-        self.reach.around(v, |w| {
+        self.reach.around_step(u, v, |w| {
             let k = self.occ_now[w as usize];
             if k != NONE
                 && k as usize != r
@@ -290,7 +290,7 @@ impl<'a> Pibt<'a> {
             if self.occ_next[v as usize] != r as u32 {
                 return false;
             }
-            self.reach.around(v, |w| {
+            self.reach.around_step(u, v, |w| {
                 let j = self.occ_next[w as usize];
                 j == NONE
                     || j as usize == r

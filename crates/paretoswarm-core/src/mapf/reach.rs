@@ -16,6 +16,8 @@ use crate::world::grid::{CellIndex, Grid};
 pub(crate) struct ConflictReach {
     dims: [u32; 3],
     offsets: Vec<[i32; 3]>,
+    /// The same, for a step of a known direction: by move (wait, +x, -x, +y, -y, +z, -z).
+    by_move: Vec<Vec<[i32; 3]>>,
 }
 
 impl ConflictReach {
@@ -46,11 +48,13 @@ impl ConflictReach {
         let sub = |a: [i32; 3], b: [i32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let add = |a: [i32; 3], b: [i32; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
         let mut offsets = Vec::new();
+        let mut by_move = vec![Vec::new(); 7];
+        let all_moves: [[i32; 3]; 7] = [[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
         for dz in -half[2]..=half[2] {
             for dy in -half[1]..=half[1] {
                 for dx in -half[0]..=half[0] {
                     let w = [dx, dy, dz];
-                    let conflicts = moves.iter().any(|&mi| {
+                    let conflicts_after = |mi: [i32; 3]| {
                         moves.iter().any(|&mj| {
                             let vj = add(centre, w);
                             let cells = (at(sub(centre, mi)), at(centre), at(sub(vj, mj)), at(vj));
@@ -62,23 +66,62 @@ impl ConflictReach {
                                 _ => true,
                             }
                         })
-                    });
-                    if conflicts {
+                    };
+                    let mut any = false;
+                    for (k, &mi) in all_moves.iter().enumerate() {
+                        if (0..3).all(|a| mi[a] == 0 || dims[a] > 1) && conflicts_after(mi) {
+                            by_move[k].push(w);
+                            any = true;
+                        }
+                    }
+                    if any {
                         offsets.push(w);
                     }
                 }
             }
         }
         offsets.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
-        ConflictReach { dims, offsets }
+        for list in &mut by_move {
+            list.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
+        }
+        ConflictReach { dims, offsets, by_move }
     }
 
-    /// Calls `f` with every in-grid cell at a conflict offset from `v` (`v` first).
+    /// Calls `f` with every in-grid cell at a conflict offset from `v` (`v` first), until
+    /// `f` returns false; returns false then.
     #[inline]
-    pub(crate) fn around(&self, v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
+    pub(crate) fn around(&self, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
+        self.visit(&self.offsets, v, f)
+    }
+
+    /// As [`Self::around`], for the step u -> v (u and v equal or neighbours): only the
+    /// offsets at which a robot can conflict with a step of this direction.
+    #[inline]
+    pub(crate) fn around_step(&self, u: CellIndex, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
+        let [nx, ny, _] = self.dims;
+        let k = if u == v {
+            0
+        } else if v == u + 1 {
+            1
+        } else if v + 1 == u {
+            2
+        } else if v == u + nx {
+            3
+        } else if v + nx == u {
+            4
+        } else if v == u + nx * ny {
+            5
+        } else {
+            6
+        };
+        self.visit(&self.by_move[k], v, f)
+    }
+
+    #[inline]
+    fn visit(&self, offsets: &[[i32; 3]], v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
         let [nx, ny, nz] = self.dims;
         let p = [(v % nx) as i32, ((v / nx) % ny) as i32, (v / (nx * ny)) as i32];
-        for o in &self.offsets {
+        for o in offsets {
             let q = [p[0] + o[0], p[1] + o[1], p[2] + o[2]];
             if q[0] < 0 || q[1] < 0 || q[2] < 0 || q[0] >= nx as i32 || q[1] >= ny as i32 || q[2] >= nz as i32 {
                 continue;
@@ -105,8 +148,17 @@ mod tests {
     #[test]
     fn the_cell_models_reach_the_cell_and_its_neighbours() {
         let grid = Grid::empty([9, 9, 1]).unwrap();
-        assert_eq!(ConflictReach::new(&CollisionModel::Cell, &grid).len(), 5);
+        let cell = ConflictReach::new(&CollisionModel::Cell, &grid);
+        assert_eq!(cell.len(), 5);
         assert_eq!(ConflictReach::new(&CollisionModel::Strict, &grid).len(), 5);
+        assert_eq!(cell.by_move[0], vec![[0, 0, 0]], "a wait conflicts only in its cell");
+        assert_eq!(cell.by_move[1], vec![[0, 0, 0], [-1, 0, 0]], "a move: its cell, and a swap");
+        let mut seen = Vec::new();
+        cell.around_step(40, 41, |w| {
+            seen.push(w);
+            true
+        });
+        assert_eq!(seen, vec![41, 40]);
     }
 
     #[test]
