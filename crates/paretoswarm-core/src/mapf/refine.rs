@@ -15,7 +15,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use rustc_hash::{FxHashMap, FxHashSet};
+use rustc_hash::FxHashMap;
 
 use crate::instance::Instance;
 use crate::mapf::reach::ConflictReach;
@@ -87,13 +87,64 @@ impl SpaceTime {
     }
 }
 
+/// The states one A* has reached, with the cell each was reached from: flat arrays
+/// stamped per search while (time, cell) fits the dense budget, a hash table beyond.
+struct Visited {
+    cells: usize,
+    stamp: Vec<u32>,
+    came: Vec<CellIndex>,
+    search: u32,
+    sparse: FxHashMap<u64, CellIndex>,
+}
+
+impl Visited {
+    fn new(cells: usize) -> Visited {
+        Visited { cells, stamp: Vec::new(), came: Vec::new(), search: 0, sparse: FxHashMap::default() }
+    }
+
+    fn start(&mut self) {
+        self.search += 1;
+        self.sparse.clear();
+    }
+
+    fn dense(&self, t: usize) -> bool {
+        (t + 1) * self.cells <= DENSE_ENTRIES / 2
+    }
+
+    #[inline]
+    fn get(&self, t: usize, c: CellIndex) -> Option<CellIndex> {
+        if self.dense(t) {
+            let i = t * self.cells + c as usize;
+            (self.stamp.get(i) == Some(&self.search)).then(|| self.came[i])
+        } else {
+            self.sparse.get(&key(t, c)).copied()
+        }
+    }
+
+    fn insert(&mut self, t: usize, c: CellIndex, from: CellIndex) {
+        if self.dense(t) {
+            let i = t * self.cells + c as usize;
+            if i >= self.stamp.len() {
+                self.stamp.resize((t + 1) * self.cells, 0);
+                self.came.resize((t + 1) * self.cells, 0);
+            }
+            self.stamp[i] = self.search;
+            self.came[i] = from;
+        } else {
+            self.sparse.insert(key(t, c), from);
+        }
+    }
+}
+
 /// Paths of every robot (each ends at its arrival), and the tables over them.
 struct Fleet<'a> {
     instance: &'a Instance,
     reach: &'a ConflictReach,
     paths: Vec<Vec<CellIndex>>,
     at: SpaceTime,
-    parked: FxHashMap<CellIndex, (u32, u32)>,
+    /// Per cell, the robot whose goal it is and its arrival, or (u32::MAX, _).
+    parked: Vec<(u32, u32)>,
+    visited: Visited,
 }
 
 fn key(t: usize, c: CellIndex) -> u64 {
@@ -110,7 +161,9 @@ impl<'a> Fleet<'a> {
             .collect();
         let horizon = paths.iter().map(Vec::len).max().unwrap_or(1);
         let at = SpaceTime::new(instance.grid.len(), horizon);
-        let mut fleet = Fleet { instance, reach, paths: Vec::new(), at, parked: FxHashMap::default() };
+        let cells = instance.grid.len();
+        let parked = vec![(u32::MAX, 0); cells];
+        let mut fleet = Fleet { instance, reach, paths: Vec::new(), at, parked, visited: Visited::new(cells) };
         fleet.paths = vec![Vec::new(); paths.len()];
         for (r, p) in paths.into_iter().enumerate() {
             fleet.insert(r, p);
@@ -123,7 +176,7 @@ impl<'a> Fleet<'a> {
             self.at.set(t, c, r as u32);
         }
         let last = path.len() - 1;
-        self.parked.insert(path[last], (r as u32, last as u32));
+        self.parked[path[last] as usize] = (r as u32, last as u32);
         self.paths[r] = path;
     }
 
@@ -132,7 +185,7 @@ impl<'a> Fleet<'a> {
         for (t, &c) in path.iter().enumerate() {
             self.at.clear(t, c);
         }
-        self.parked.remove(&path[path.len() - 1]);
+        self.parked[path[path.len() - 1] as usize] = (u32::MAX, 0);
         path
     }
 
@@ -141,8 +194,8 @@ impl<'a> Fleet<'a> {
         if let Some(r) = self.at.get(t, c) {
             return Some(r as usize);
         }
-        match self.parked.get(&c) {
-            Some(&(r, from)) if t >= from as usize => Some(r as usize),
+        match self.parked[c as usize] {
+            (r, from) if r != u32::MAX && t >= from as usize => Some(r as usize),
             _ => None,
         }
     }
@@ -185,59 +238,57 @@ impl<'a> Fleet<'a> {
 
     /// Space-time A* for robot r from its start to its goal, around the fixed robots,
     /// arriving at `max_t` at the latest.
-    fn plan(&self, dist: &mut DistTables, r: usize, max_t: usize) -> Option<Vec<CellIndex>> {
+    fn plan(&mut self, dist: &mut DistTables, r: usize, max_t: usize) -> Option<Vec<CellIndex>> {
         let grid = &self.instance.grid;
         let (start, goal) = (self.instance.starts[r], self.instance.goals[r]);
         let rest = self.free_from(goal);
         let mut open = BinaryHeap::new();
-        let mut parent: FxHashMap<u64, u64> = FxHashMap::default();
-        let mut closed: FxHashSet<u64> = FxHashSet::default();
+        let mut visited = std::mem::replace(&mut self.visited, Visited::new(0));
+        visited.start();
         let h0 = (dist.get(grid, r, start) as usize).max(rest);
         open.push((Reverse(h0), 0usize, start));
-        parent.insert(key(0, start), u64::MAX);
+        visited.insert(0, start, start);
         let mut out = [0; 6];
         let mut expansions = 0;
         while let Some((Reverse(f), t, u)) = open.pop() {
             if f > max_t {
-                return None;
-            }
-            if !closed.insert(key(t, u)) {
-                continue;
+                break;
             }
             if u == goal && t >= rest {
                 let mut path = vec![u];
-                let mut k = key(t, u);
-                while let Some(&p) = parent.get(&k).filter(|&&p| p != u64::MAX) {
-                    path.push(p as u32);
-                    k = p;
+                let mut c = u;
+                for k in (1..=t).rev() {
+                    c = visited.get(k, c).expect("a reached state has a parent");
+                    path.push(c);
                 }
                 path.reverse();
+                self.visited = visited;
                 return Some(path);
             }
             expansions += 1;
             if expansions > EXPANSIONS {
-                return None;
+                break;
             }
             let n = grid.free_neighbours(u, &mut out);
             let mut next = out;
             next[..n].sort_unstable();
             for &v in next[..n].iter().chain(std::iter::once(&u)) {
-                let k = key(t + 1, v);
-                if closed.contains(&k) || !self.step_free(u, v, t) {
+                // Each state is queued once, when first reached: unit steps make that its
+                // shortest time, so no state needs reopening.
+                if visited.get(t + 1, v).is_some() || !self.step_free(u, v, t) {
                     continue;
                 }
                 let h = dist.get(grid, r, v);
                 if h == UNREACHABLE {
                     continue;
                 }
-                if let std::collections::hash_map::Entry::Vacant(e) = parent.entry(k) {
-                    e.insert(key(t, u));
-                    // The robot cannot rest at its goal before `rest`: still admissible.
-                    let h = (h as usize).max(rest.saturating_sub(t + 1));
-                    open.push((Reverse(t + 1 + h), t + 1, v));
-                }
+                visited.insert(t + 1, v, u);
+                // The robot cannot rest at its goal before `rest`: still admissible.
+                let h = (h as usize).max(rest.saturating_sub(t + 1));
+                open.push((Reverse(t + 1 + h), t + 1, v));
             }
         }
+        self.visited = visited;
         None
     }
 }
