@@ -197,10 +197,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     let mut dist = DistTables::new(grid, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
     // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
-    if clock.expired(|t| progress("tables", t, 0, 0, None)) {
+    let Some(to_start) = dist.get_all(grid, &instance.starts, || clock.expired(|t| progress("tables", t, 0, 0, None)))
+    else {
         return Err(Error::LimitReached("stopped before the distance tables were computed".into()));
-    }
-    let to_start = dist.get_all(grid, &instance.starts);
+    };
     for (r, &d) in to_start.iter().enumerate() {
         if d == UNREACHABLE {
             return Err(Error::NoSolution(format!(
@@ -234,7 +234,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             }
             if lacam_until.is_none() {
                 let first = stats.first_solution_s;
-                lacam_until = Some(first + first.max(0.05));
+                lacam_until = Some(first + first.clamp(0.05, 0.2));
             }
         }
         match step {

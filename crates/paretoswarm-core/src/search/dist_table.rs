@@ -64,10 +64,19 @@ impl Bricks {
             return (0, c as usize);
         }
         let [nx, ny, _] = self.dims;
-        let (x, y, z) = (c % nx, (c / nx) % ny, c / (nx * ny));
-        let [sx, sy, sz] = self.side;
-        let brick = (x / sx) + self.count[0] * ((y / sy) + self.count[1] * (z / sz));
-        let offset = (x % sx) + sx * ((y % sy) + sy * (z % sz));
+        self.locate_xyz([c % nx, (c / nx) % ny, c / (nx * ny)])
+    }
+
+    /// (brick, offset inside the brick) of cell coordinates: shifts and products only,
+    /// bricks being 8 (or 1) cells a side.
+    #[inline]
+    fn locate_xyz(&self, [x, y, z]: [u32; 3]) -> (usize, usize) {
+        if self.whole {
+            return (0, (x + self.dims[0] * (y + self.dims[1] * z)) as usize);
+        }
+        let zs = if self.side[2] == 8 { 3 } else { 0 };
+        let brick = (x >> 3) + self.count[0] * ((y >> 3) + self.count[1] * (z >> zs));
+        let offset = (x & 7) + 8 * ((y & 7) + 8 * (z & ((1 << zs) - 1)));
         (brick as usize, offset as usize)
     }
 }
@@ -79,7 +88,8 @@ pub struct DistTable {
     directory: Vec<u32>,
     storage: Vec<u16>,
     wide: FxHashMap<CellIndex, u32>,
-    queue: VecDeque<CellIndex>,
+    /// The search's frontier, as cell coordinates (no division per expansion).
+    queue: VecDeque<[u32; 3]>,
 }
 
 impl DistTable {
@@ -93,7 +103,8 @@ impl DistTable {
             queue: VecDeque::new(),
         };
         table.set(bricks, goal, 0);
-        table.queue.push_back(goal);
+        let [nx, ny, _] = bricks.dims;
+        table.queue.push_back([goal % nx, (goal / nx) % ny, goal / (nx * ny)]);
         table
     }
 
@@ -103,7 +114,11 @@ impl DistTable {
     }
 
     fn stored(&self, bricks: &Bricks, c: CellIndex) -> u32 {
-        let (b, o) = bricks.locate(c);
+        self.stored_at(bricks.locate(c), c)
+    }
+
+    #[inline]
+    fn stored_at(&self, (b, o): (usize, usize), c: CellIndex) -> u32 {
         let start = self.directory[b];
         if start == NO_BRICK {
             return UNREACHABLE;
@@ -116,7 +131,10 @@ impl DistTable {
     }
 
     fn set(&mut self, bricks: &Bricks, c: CellIndex, d: u32) {
-        let (b, o) = bricks.locate(c);
+        self.set_at(bricks, bricks.locate(c), c, d)
+    }
+
+    fn set_at(&mut self, bricks: &Bricks, (b, o): (usize, usize), c: CellIndex, d: u32) {
         if self.directory[b] == NO_BRICK {
             self.directory[b] = self.storage.len() as u32;
             self.storage.resize(self.storage.len() + bricks.cells_per_brick(), UNSET);
@@ -137,26 +155,45 @@ impl DistTable {
         if known != UNREACHABLE || grid.is_blocked(c) {
             return known;
         }
-        let mut out = [0; 6];
-        while let Some(u) = self.queue.pop_front() {
-            let du = self.stored(bricks, u);
-            let n = grid.free_neighbours(u, &mut out);
-            for &v in &out[..n] {
-                if self.stored(bricks, v) == UNREACHABLE {
-                    self.set(bricks, v, du + 1);
-                    self.queue.push_back(v);
+        let [nx, ny, nz] = bricks.dims;
+        let blocked = grid.blocked_flags();
+        let target = bricks.locate(c);
+        while let Some(p) = self.queue.pop_front() {
+            let [x, y, z] = p;
+            let u = x + nx * (y + ny * z);
+            let du = self.stored_at(bricks.locate_xyz(p), u);
+            let steps: [(bool, [u32; 3]); 6] = [
+                (x + 1 < nx, [x.wrapping_add(1), y, z]),
+                (x > 0, [x.wrapping_sub(1), y, z]),
+                (y + 1 < ny, [x, y.wrapping_add(1), z]),
+                (y > 0, [x, y.wrapping_sub(1), z]),
+                (z + 1 < nz, [x, y, z.wrapping_add(1)]),
+                (z > 0, [x, y, z.wrapping_sub(1)]),
+            ];
+            for (inside, q) in steps {
+                if !inside {
+                    continue;
+                }
+                let v = q[0] + nx * (q[1] + ny * q[2]);
+                if blocked[v as usize] {
+                    continue;
+                }
+                let at = bricks.locate_xyz(q);
+                if self.stored_at(at, v) == UNREACHABLE {
+                    self.set_at(bricks, at, v, du + 1);
+                    self.queue.push_back(q);
                 }
             }
-            if self.stored(bricks, c) != UNREACHABLE {
+            if self.stored_at(target, c) != UNREACHABLE {
                 break;
             }
         }
-        self.stored(bricks, c)
+        self.stored_at(target, c)
     }
 
     /// Bytes held by this table.
     pub fn bytes(&self) -> usize {
-        self.directory.len() * 4 + self.storage.capacity() * 2 + self.queue.capacity() * 4 + self.wide.len() * 16
+        self.directory.len() * 4 + self.storage.capacity() * 2 + self.queue.capacity() * 12 + self.wide.len() * 16
     }
 }
 
@@ -182,10 +219,20 @@ impl DistTables {
 
     /// Steps from each robot's `cells[r]` to its goal, the searches run in parallel (each
     /// table is its own, so the result does not depend on the threads).
-    pub fn get_all(&mut self, grid: &Grid, cells: &[CellIndex]) -> Vec<u32> {
+    /// `stop` is asked between chunks of robots; None when it said stop.
+    pub fn get_all(&mut self, grid: &Grid, cells: &[CellIndex], mut stop: impl FnMut() -> bool) -> Option<Vec<u32>> {
         use rayon::prelude::*;
         let bricks = &self.bricks;
-        self.tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, bricks, c)).collect()
+        let mut out = Vec::with_capacity(cells.len());
+        for (tables, cells) in self.tables.chunks_mut(32).zip(cells.chunks(32)) {
+            if stop() {
+                return None;
+            }
+            let part: Vec<u32> =
+                tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, bricks, c)).collect();
+            out.extend(part);
+        }
+        Some(out)
     }
 
     /// Number of robots.
