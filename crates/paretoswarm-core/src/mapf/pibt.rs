@@ -58,6 +58,7 @@ pub(crate) struct Pibt<'a> {
     model: &'a CollisionModel,
     reach: &'a ConflictReach,
     guidance: Option<&'a Guidance>,
+    goals: Vec<CellIndex>,
     occ_now: Vec<u32>,
     occ_next: Vec<u32>,
     from: Vec<CellIndex>,
@@ -76,14 +77,16 @@ impl<'a> Pibt<'a> {
         model: &'a CollisionModel,
         reach: &'a ConflictReach,
         guidance: Option<&'a Guidance>,
-        robots: usize,
+        goals: &[CellIndex],
         seed: u64,
     ) -> Pibt<'a> {
+        let robots = goals.len();
         Pibt {
             grid,
             model,
             reach,
             guidance,
+            goals: goals.to_vec(),
             occ_now: vec![NONE; grid.len()],
             occ_next: vec![NONE; grid.len()],
             from: vec![0; robots],
@@ -241,14 +244,21 @@ impl<'a> Pibt<'a> {
 
     fn pibt(&mut self, dist: &mut DistTables, r: usize) -> bool {
         let u = self.from[r];
-        let (cells, n) = self.candidates(dist, r);
-        for &v in &cells[..n] {
+        let (mut cells, n) = self.candidates(dist, r);
+        let swapper = self.swap_partner(dist, r, cells[0]);
+        if swapper.is_some() {
+            cells[..n].reverse();
+        }
+        for (k, &v) in cells[..n].iter().enumerate() {
             if !self.step_ok(r, u, v) {
                 continue;
             }
             self.reserve(r, v);
             let blocked = self.blocked_by(r, u, v);
             if blocked.is_empty() {
+                if k == 0 {
+                    self.pull(swapper, u);
+                }
                 return true;
             }
             let fork = blocked.len() > 1;
@@ -270,6 +280,9 @@ impl<'a> Pibt<'a> {
             self.on_stack[r] = false;
             self.forks -= fork as u32;
             if ok {
+                if k == 0 {
+                    self.pull(swapper, u);
+                }
                 return true;
             }
             self.unreserve(r);
@@ -280,6 +293,115 @@ impl<'a> Pibt<'a> {
             self.broken = true;
         }
         self.reserve(r, u);
+        false
+    }
+
+    /// The swap of LaCAM3 (Okumura, "Engineering LaCAM*", AAMAS-24): robot j is pulled
+    /// into the cell r leaves, when that is a valid step that disturbs no waiting robot.
+    fn pull(&mut self, swapper: Option<usize>, u: CellIndex) {
+        let Some(j) = swapper else { return };
+        if self.next[j] == NONE && self.step_ok(j, self.from[j], u) && self.blocked_by(j, self.from[j], u).is_empty() {
+            self.reserve(j, u);
+        }
+    }
+
+    fn degree(&self, c: CellIndex) -> usize {
+        let mut out = [0; 6];
+        self.grid.free_neighbours(c, &mut out)
+    }
+
+    /// A robot r should swap with, pushing it back along a corridor and pulling it past
+    /// (LaCAM3's `is_swap_required_and_possible`): the robot in r's preferred cell when
+    /// the two face each other in a corridor, or a neighbour that r's move would trap.
+    fn swap_partner(&mut self, dist: &mut DistTables, r: usize, best: CellIndex) -> Option<usize> {
+        let u = self.from[r];
+        let j = self.occ_now[best as usize];
+        if j != NONE && j as usize != r && self.next[j as usize] == NONE {
+            let j = j as usize;
+            if self.swap_required(dist, r, j, u, self.from[j]) && self.swap_possible(self.from[j], u) {
+                return Some(j);
+            }
+        }
+        if best != u {
+            let mut out = [0; 6];
+            let n = self.grid.free_neighbours(u, &mut out);
+            for &w in &out[..n] {
+                let k = self.occ_now[w as usize];
+                if k != NONE
+                    && self.next[k as usize] == NONE
+                    && best != self.from[k as usize]
+                    && self.swap_required(dist, k as usize, r, u, best)
+                    && self.swap_possible(best, u)
+                {
+                    return Some(k as usize);
+                }
+            }
+        }
+        None
+    }
+
+    /// Cells next to `at` a robot could be pulled to, `from` and robots resting in a
+    /// dead end at their goal aside; the last of them.
+    fn exits(&self, at: CellIndex, from: CellIndex) -> (usize, CellIndex) {
+        let mut out = [0; 6];
+        let n = self.grid.free_neighbours(at, &mut out);
+        let (mut count, mut last) = (0, at);
+        for &w in &out[..n] {
+            let k = self.occ_now[w as usize];
+            let parked = k != NONE && self.degree(w) == 1 && self.goals_of(k as usize) == w;
+            if w != from && !parked {
+                count += 1;
+                last = w;
+            }
+        }
+        (count, last)
+    }
+
+    fn goals_of(&self, r: usize) -> CellIndex {
+        self.goals[r]
+    }
+
+    fn swap_required(&mut self, dist: &mut DistTables, pusher: usize, puller: usize, pusher_at: CellIndex, puller_at: CellIndex) -> bool {
+        let (mut v_pusher, mut v_puller) = (pusher_at, puller_at);
+        let grid = self.grid;
+        let mut guard = 0;
+        while dist.get(grid, pusher, v_puller) < dist.get(grid, pusher, v_pusher) {
+            let (n, next) = self.exits(v_puller, v_pusher);
+            if n >= 2 {
+                return false;
+            }
+            if n == 0 {
+                break;
+            }
+            v_pusher = v_puller;
+            v_puller = next;
+            guard += 1;
+            if guard > grid.len() {
+                break;
+            }
+        }
+        dist.get(grid, puller, v_pusher) < dist.get(grid, puller, v_puller)
+            && (dist.get(grid, pusher, v_pusher) == 0 || dist.get(grid, pusher, v_puller) < dist.get(grid, pusher, v_pusher))
+    }
+
+    fn swap_possible(&self, pusher_at: CellIndex, puller_at: CellIndex) -> bool {
+        let (mut v_pusher, mut v_puller) = (pusher_at, puller_at);
+        let mut guard = 0;
+        while v_puller != pusher_at {
+            let (n, next) = self.exits(v_puller, v_pusher);
+            if n >= 2 {
+                return true;
+            }
+            if n == 0 {
+                return false;
+            }
+            v_pusher = v_puller;
+            v_puller = next;
+            guard += 1;
+            if guard > self.grid.len() {
+                return false;
+            }
+        }
         false
     }
 
