@@ -32,16 +32,51 @@ INSTANCES = [
 ]
 
 
+# Rows read for the envelope model, of which the first `agents` apart from each other are kept.
+ENVELOPE_ROWS = 2000
+
+
+def apart(starts, goals, agents, cell, radii):
+    """The first `agents` rows whose start and goal are outside the envelope of every
+    earlier kept row's (MovingAI's rows stack robots one cell apart in z, inside the
+    downwash): the envelope instance is the cell instance thinned to robots that can
+    stand where the scenario puts them."""
+    reach = [int(radii[k] / cell[k]) + 1 for k in range(3)]
+    offsets = [
+        (dx, dy, dz)
+        for dx in range(-reach[0], reach[0] + 1)
+        for dy in range(-reach[1], reach[1] + 1)
+        for dz in range(-reach[2], reach[2] + 1)
+        if sum((d * cell[k] / radii[k]) ** 2 for k, d in enumerate((dx, dy, dz))) < 1 - 1e-9
+    ]
+    taken_s, taken_g, keep = set(), set(), []
+    for s, g in zip(starts, goals):
+        near = lambda c, taken: any((c[0] + o[0], c[1] + o[1], c[2] + o[2]) in taken for o in offsets)  # noqa: E731
+        if near(s, taken_s) or near(g, taken_g):
+            continue
+        taken_s.add(s)
+        taken_g.add(g)
+        keep.append((s, g))
+        if len(keep) == agents:
+            break
+    if len(keep) < agents:
+        raise ValueError(f"only {len(keep)} rows are apart under the envelope")
+    return [s for s, _ in keep], [g for _, g in keep]
+
+
 def one(map_name: str, scen: str, agents: int, collision: str, time_limit: float, seed: int = 0) -> dict:
     """Plan one instance in this process; the measured figures as a dict."""
     from paretoswarm import _core
     from paretoswarm.scenario import scenario_from_movingai
 
-    scenario = scenario_from_movingai(DATA / map_name, DATA / scen, agents)
+    envelope = DRONE if collision == "envelope" else None
+    rows = ENVELOPE_ROWS if envelope else agents
+    scenario = scenario_from_movingai(DATA / map_name, DATA / scen, rows)
     grid = scenario.world.grid
     starts = [tuple(int(v) for v in r.start) for r in scenario.robots]
     goals = [tuple(int(v) for v in r.goal) for r in scenario.robots]
-    envelope = DRONE if collision == "envelope" else None
+    if envelope:
+        starts, goals = apart(starts, goals, agents, *envelope)
     t0 = time.perf_counter()
     try:
         r = _core.solve_mapf(
