@@ -304,6 +304,8 @@ fn the_same_seed_gives_the_same_plan() {
     };
     let (a, b) = (run(3).unwrap(), run(3).unwrap());
     assert_eq!(a, b);
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    assert_eq!(one_thread.install(|| run(3).unwrap()), a, "the distance tables are computed in parallel");
     check(&grid, Rule::Cell, &starts, &goals, &a.cells);
 }
 

@@ -7,9 +7,10 @@
 //! - [`refine`]: large-neighbourhood search after the first plan.
 //! - distances to goals: [`crate::search::dist_table`].
 //!
-//! [`solve`] runs LaCAM* to its first plan and lets it go on for as long again (on a small
-//! instance it empties its open list: the plan is then optimal for its edge cost); with
-//! `refine`, large-neighbourhood search then improves the plan until the deadline.
+//! [`solve`] runs LaCAM* to its first plan and lets it go on for as long again, 0.05 to
+//! 0.2 s (on a small instance it empties its open list: the plan is then optimal for its
+//! edge cost); with `refine`, large-neighbourhood search then improves the plan until the
+//! deadline.
 //! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
 
 pub(crate) mod lacam;

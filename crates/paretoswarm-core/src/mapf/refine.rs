@@ -26,7 +26,7 @@ use crate::solution::{LowerBounds, Solution};
 use crate::world::grid::CellIndex;
 
 /// A* expansions allowed per replanned robot.
-const EXPANSIONS: usize = 100_000;
+const EXPANSIONS: usize = 50_000;
 
 /// Entries a dense space-time table may have before a hash table is used instead.
 const DENSE_ENTRIES: usize = 32 << 20;
@@ -236,6 +236,12 @@ impl<'a> Fleet<'a> {
         last
     }
 
+    /// True when `path` conflicts with no fixed robot, resting at its end included.
+    fn path_free(&self, path: &[CellIndex]) -> bool {
+        path.windows(2).enumerate().all(|(t, w)| self.step_free(w[0], w[1], t))
+            && self.free_from(path[path.len() - 1]) < path.len()
+    }
+
     /// Space-time A* for robot r from its start to its goal, around the fixed robots,
     /// arriving at `max_t` at the latest.
     fn plan(&mut self, dist: &mut DistTables, r: usize, max_t: usize) -> Option<Vec<CellIndex>> {
@@ -422,7 +428,8 @@ pub(crate) fn improve(
     let mut groups = Groups::new(instance);
     let mut rng = Rng::new(options.seed.wrapping_add(2));
     let mut best = cost(options.objective, &fleet.paths);
-    let size = 16.min(n);
+    // Group size adapts: it grows after an improvement, shrinks after a failed replan.
+    let mut size = 16.0f64.min(n as f64);
     loop {
         let (makespan, soc) = {
             let c = cost(Objective::Makespan, &fleet.paths);
@@ -435,7 +442,7 @@ pub(crate) fn improve(
             break;
         }
         let kind = groups.pick_kind(&mut rng);
-        let mut group = groups.draw(kind, &fleet, dist, &mut rng, size);
+        let mut group = groups.draw(kind, &fleet, dist, &mut rng, (size as usize).max(2));
         if options.objective == Objective::Makespan && rng.below(2) == 0 {
             let last = (0..n).max_by_key(|&r| (fleet.paths[r].len(), Reverse(r))).unwrap();
             if !group.contains(&last) {
@@ -466,7 +473,14 @@ pub(crate) fn improve(
                 },
                 Objective::Makespan => loose,
             };
-            let pl = fleet.plan(dist, r, max_t);
+            let mut pl = fleet.plan(dist, r, max_t);
+            if pl.is_none() {
+                // The old path, when the robots replanned before left it free.
+                let old_path = &old.iter().find(|(k, _)| *k == r).expect("a group member").1;
+                if old_path.len() <= max_t + 1 && fleet.path_free(old_path) {
+                    pl = Some(old_path.clone());
+                }
+            }
             if let Some(p) = &pl {
                 budget = budget.saturating_sub(p.len() - 1);
             }
@@ -490,6 +504,7 @@ pub(crate) fn improve(
         if better {
             best = new;
             stats.refinements_accepted += 1;
+            size = (size * 1.1).min(32.0).min(n as f64);
             groups.weights[kind] = 0.9 * groups.weights[kind] + 0.1 * 2.0;
         } else {
             for &r in &planned {
@@ -499,6 +514,9 @@ pub(crate) fn improve(
                 fleet.insert(r, p);
             }
             groups.weights[kind] = (0.9 * groups.weights[kind] + 0.1 * 0.2).max(0.05);
+            if !ok {
+                size = (size * 0.9).max(4.0).min(n as f64);
+            }
         }
     }
     *solution = Solution::from_cells(fleet.paths);
