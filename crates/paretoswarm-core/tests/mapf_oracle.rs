@@ -49,16 +49,18 @@ fn collide(rule: Rule, dims: [u32; 3], (a0, a1): (u32, u32), (b0, b1): (u32, u32
                 let (d0, d1) = ((p0[i] - q0[i]) * cell[i] / radii[i], (p1[i] - q1[i]) * cell[i] / radii[i]);
                 d0 * d1 > 0.0 && d0.abs().min(d1.abs()) >= 1.0
             });
-            !apart && (0..=200).any(|k| {
-                let s = k as f64 / 200.0;
-                let d: f64 = (0..3)
-                    .map(|i| {
-                        let delta = (p0[i] + s * (p1[i] - p0[i]) - q0[i] - s * (q1[i] - q0[i])) * cell[i] / radii[i];
-                        delta * delta
-                    })
-                    .sum();
-                d < 1.0 - 1e-9
-            })
+            !apart
+                && (0..=200).any(|k| {
+                    let s = k as f64 / 200.0;
+                    let d: f64 = (0..3)
+                        .map(|i| {
+                            let delta =
+                                (p0[i] + s * (p1[i] - p0[i]) - q0[i] - s * (q1[i] - q0[i])) * cell[i] / radii[i];
+                            delta * delta
+                        })
+                        .sum();
+                    d < 1.0 - 1e-9
+                })
         }
     }
 }
@@ -260,8 +262,11 @@ fn refined_plans_stay_valid_under_every_model() {
     let mut rng = XorShift(99);
     let drone = Rule::Envelope([0.2; 3], [0.15, 0.15, 0.3]);
     let mut refined = 0;
-    for (k, (rule, dims)) in
-        [(Rule::Cell, [6, 6, 1]), (Rule::Strict, [6, 6, 1]), (drone, [4, 4, 3])].into_iter().cycle().take(45).enumerate()
+    for (k, (rule, dims)) in [(Rule::Cell, [6, 6, 1]), (Rule::Strict, [6, 6, 1]), (drone, [4, 4, 3])]
+        .into_iter()
+        .cycle()
+        .take(45)
+        .enumerate()
     {
         let Some((grid, starts, goals)) = random_instance(&mut rng, dims, 6 + k % 5, rule) else { continue };
         let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), model(rule, dims)).unwrap();

@@ -88,8 +88,12 @@ pub(crate) fn solve_mapf(
             .map(|(cell, radii)| core::collision::envelope::Envelope::new(grid.dims(), cell, radii))
             .transpose()?;
         let model = core::CollisionModel::named(collision, envelope)?;
-        let instance =
-            core::Instance::new(grid.clone(), cells_of(grid, &starts, "start")?, cells_of(grid, &goals, "goal")?, model)?;
+        let instance = core::Instance::new(
+            grid.clone(),
+            cells_of(grid, &starts, "start")?,
+            cells_of(grid, &goals, "goal")?,
+            model,
+        )?;
         let guidance = guidance
             .map(|paths| paths.iter().map(|p| cells_of(grid, p, "guidance")).collect::<Result<Vec<_>, _>>())
             .transpose()?;

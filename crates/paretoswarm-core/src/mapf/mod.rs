@@ -215,7 +215,8 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     }
     let reach = reach::ConflictReach::new(&instance.collision, grid);
     let guidance = options.guidance.as_ref().map(|g| pibt::Guidance::new(g));
-    let generator = pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
+    let generator =
+        pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();

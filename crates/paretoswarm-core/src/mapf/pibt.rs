@@ -361,7 +361,14 @@ impl<'a> Pibt<'a> {
         self.goals[r]
     }
 
-    fn swap_required(&mut self, dist: &mut DistTables, pusher: usize, puller: usize, pusher_at: CellIndex, puller_at: CellIndex) -> bool {
+    fn swap_required(
+        &mut self,
+        dist: &mut DistTables,
+        pusher: usize,
+        puller: usize,
+        pusher_at: CellIndex,
+        puller_at: CellIndex,
+    ) -> bool {
         let (mut v_pusher, mut v_puller) = (pusher_at, puller_at);
         let grid = self.grid;
         let mut guard = 0;
@@ -381,7 +388,8 @@ impl<'a> Pibt<'a> {
             }
         }
         dist.get(grid, puller, v_pusher) < dist.get(grid, puller, v_puller)
-            && (dist.get(grid, pusher, v_pusher) == 0 || dist.get(grid, pusher, v_puller) < dist.get(grid, pusher, v_pusher))
+            && (dist.get(grid, pusher, v_pusher) == 0
+                || dist.get(grid, pusher, v_puller) < dist.get(grid, pusher, v_pusher))
     }
 
     fn swap_possible(&self, pusher_at: CellIndex, puller_at: CellIndex) -> bool {

@@ -153,12 +153,8 @@ fn key(t: usize, c: CellIndex) -> u64 {
 
 impl<'a> Fleet<'a> {
     fn new(instance: &'a Instance, reach: &'a ConflictReach, solution: &Solution) -> Fleet<'a> {
-        let paths: Vec<Vec<CellIndex>> = solution
-            .cells
-            .iter()
-            .zip(&solution.costs.arrivals)
-            .map(|(cells, &a)| cells[..=a].to_vec())
-            .collect();
+        let paths: Vec<Vec<CellIndex>> =
+            solution.cells.iter().zip(&solution.costs.arrivals).map(|(cells, &a)| cells[..=a].to_vec()).collect();
         let horizon = paths.iter().map(Vec::len).max().unwrap_or(1);
         let at = SpaceTime::new(instance.grid.len(), horizon);
         let cells = instance.grid.len();
@@ -309,9 +305,8 @@ impl Groups {
     fn new(instance: &Instance) -> Groups {
         let grid = &instance.grid;
         let mut out = [0; 6];
-        let junctions = (0..grid.len() as u32)
-            .filter(|&c| !grid.is_blocked(c) && grid.free_neighbours(c, &mut out) >= 3)
-            .collect();
+        let junctions =
+            (0..grid.len() as u32).filter(|&c| !grid.is_blocked(c) && grid.free_neighbours(c, &mut out) >= 3).collect();
         Groups { weights: [1.0; 3], junctions }
     }
 
@@ -410,6 +405,7 @@ fn cost(objective: Objective, paths: &[Vec<CellIndex>]) -> (usize, usize) {
 }
 
 /// Improves `solution` until the clock stops it.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn improve(
     instance: &Instance,
     dist: &mut DistTables,
