@@ -28,7 +28,7 @@ INSTANCES = [
     *[("warehouse-10-20-10-2-1.map", "warehouse-10-20-10-2-1-random-1.scen", n, "cell") for n in (200, 1000)],
     *[("warehouse-20-40-10-2-2.map", "warehouse-20-40-10-2-2-seeded-1.scen", n, "cell") for n in (1000, 2000)],
     ("3d/Simple.3dmap", "3d/Simple-mapf-1.3dscen", 1000, "cell"),
-    ("3d/Simple.3dmap", "3d/Simple-mapf-1.3dscen", 1000, "envelope"),
+    *[("3d/Simple.3dmap", "3d/Simple-mapf-1.3dscen", n, "envelope") for n in (200, 500, 1000)],
 ]
 
 
@@ -50,7 +50,7 @@ def apart(starts, goals, agents, cell, radii):
         if sum((d * cell[k] / radii[k]) ** 2 for k, d in enumerate((dx, dy, dz))) < 1 - 1e-9
     ]
     taken_s, taken_g, keep = set(), set(), []
-    for s, g in zip(starts, goals):
+    for s, g in zip(starts, goals, strict=True):
         near = lambda c, taken: any((c[0] + o[0], c[1] + o[1], c[2] + o[2]) in taken for o in offsets)  # noqa: E731
         if near(s, taken_s) or near(g, taken_g):
             continue
