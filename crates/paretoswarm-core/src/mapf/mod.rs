@@ -12,6 +12,13 @@
 //! edge cost); with `refine`, large-neighbourhood search then improves the plan until the
 //! deadline.
 //! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
+//!
+//! Known limits (measured in bench/bench_mapf.py): under the envelope model on a 3D map
+//! with 200 robots or more, PIBT falls into a livelock (most robots at their goals, a few
+//! dozen circling) and LaCAM* wanders through ever new configurations; refinement's
+//! space-time A* is slow on long, crowded paths (no safe-interval search yet). With a
+//! deadline the plan depends on how far the search got: the same seed gives the same
+//! plan only for the same amount of work (no deadline, or a search that finishes).
 
 pub(crate) mod lacam;
 pub(crate) mod pibt;
