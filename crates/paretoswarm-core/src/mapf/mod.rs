@@ -15,7 +15,9 @@
 //!
 //! Known limits (measured in bench/bench_mapf.py): under the envelope model on a 3D map
 //! with 200 robots or more, PIBT falls into a livelock (most robots at their goals, a few
-//! dozen circling) and LaCAM* wanders through ever new configurations; refinement's
+//! dozen circling) and LaCAM* wanders through ever new configurations: the envelope
+//! forbids right-angle follows and z-neighbours, so two robots facing each other can only
+//! pass by a detour that PIBT's greedy choice does not take; refinement's
 //! space-time A* is slow on long, crowded paths (no safe-interval search yet). With a
 //! deadline the plan depends on how far the search got: the same seed gives the same
 //! plan only for the same amount of work (no deadline, or a search that finishes).
