@@ -245,16 +245,9 @@ impl<'a> Pibt<'a> {
     fn pibt(&mut self, dist: &mut DistTables, r: usize) -> bool {
         let u = self.from[r];
         let (mut cells, n) = self.candidates(dist, r);
-        let mut swapper = self.swap_partner(dist, r, cells[0]);
-        if let Some(j) = swapper {
+        let swapper = self.swap_partner(dist, r, cells[0]);
+        if swapper.is_some() {
             cells[..n].reverse();
-            // The swap pulls j into u as r steps away: worth it only when the model
-            // allows the two steps together (under the envelope a right-angle pull is a
-            // collision, and stepping away without the pull feeds a livelock).
-            if self.model.steps_conflict((u, cells[0]), (self.from[j], u)) {
-                cells[..n].reverse();
-                swapper = None;
-            }
         }
         for (k, &v) in cells[..n].iter().enumerate() {
             if !self.step_ok(r, u, v) {
