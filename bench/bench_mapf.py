@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "movingai"
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
 RESULTS = Path(__file__).parent / "results"
 TIME_LIMIT = 10.0
 # Crazyflie downwash envelope on 0.2 m cells (the scenario defaults: 0.15 m sideways, 0.30 m in z).

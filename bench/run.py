@@ -27,6 +27,7 @@ import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
+import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
 import bench_reliability  # noqa: E402
 import readme_tables  # noqa: E402
@@ -69,6 +70,7 @@ BENCHMARKS = {
     "flight": bench_flight.run,
     "scale": scale,
     "pareto": bench_pareto.run,
+    "mapf": bench_mapf.run,
     "flight_envelope": bench_flight.run_envelope,
 }
 

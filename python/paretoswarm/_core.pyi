@@ -96,3 +96,21 @@ def min_sum_at_makespan(
 ) -> dict:
     """A coordination of makespan ≤ ``makespan`` with minimal sum of arrivals: a dict of
     point (or None), proven and approximations."""
+
+def solve_mapf(
+    grid: Grid,
+    starts: Sequence[Xyz],
+    goals: Sequence[Xyz],
+    collision: str = "cell",
+    envelope: EnvelopeArg | None = None,
+    time_limit: float | None = None,
+    seed: int = 0,
+    objective: str = "soc",
+    guidance: Sequence[Sequence[Xyz]] | None = None,
+    progress: Callable[[str, float, int, int | None, int | None], bool] | None = None,
+    refine: bool = True,
+) -> dict:
+    """LaCAM* with PIBT on the whole grid, then large-neighbourhood search. A dict of cells
+    (per robot, a cell per step), arrivals, makespan, sum_of_costs, lower_bound_sum,
+    lower_bound_max and stats. ``objective``: "soc" or "makespan" (what the improvement
+    minimises). ``time_limit`` None: until the configuration space is exhausted."""

@@ -317,6 +317,13 @@ def _plan_coordination(
     )
 
 
+def _finishing_reserve(robots: int, limit: float) -> float:
+    """Seconds kept back from the MAPF search for what follows it within the time limit:
+    turning the plan into Python data, the independent validator and writing the file
+    (measured: about 1 s for 1,000 robots on a 450-step plan); at most a quarter of the limit."""
+    return min(0.15 + 0.001 * robots, 0.25 * limit)
+
+
 def _plan_mapf(scenario: Scenario, o: _PlanOptions, clock: _Clock, why: str) -> Plan:
     """Paths and timing together on the whole grid: LaCAM* with PIBT, then refinement."""
     radii, envelope = _envelope_arg(scenario, o.collision)
@@ -332,7 +339,7 @@ def _plan_mapf(scenario: Scenario, o: _PlanOptions, clock: _Clock, why: str) -> 
         [r.goal for r in scenario.robots],
         collision=o.collision,
         envelope=envelope,
-        time_limit=clock.left(),
+        time_limit=max(1e-3, clock.left() - _finishing_reserve(len(scenario.robots), clock.limit)),
         seed=o.seed,
         objective="soc" if o.objective == "sum_of_costs" else "makespan",
         progress=show if progress is not None else None,

@@ -1,14 +1,12 @@
 //! The MAPF planner (LaCAM* with PIBT, `paretoswarm_core::mapf`) as a module function.
 
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
 
 use paretoswarm_core as core;
 use pyo3::prelude::*;
 
+use crate::conversion::{self, Xyz};
 use crate::{detached, to_py_err, PyGrid};
-
-type Xyz = (u32, u32, u32);
 
 /// How the search went, as a dict.
 #[derive(IntoPyObject)]
@@ -73,7 +71,7 @@ pub(crate) fn solve_mapf(
     starts: Vec<Xyz>,
     goals: Vec<Xyz>,
     collision: &str,
-    envelope: Option<([f64; 3], [f64; 3])>,
+    envelope: Option<conversion::EnvelopeArg>,
     time_limit: Option<f64>,
     seed: u64,
     objective: &str,
@@ -81,13 +79,9 @@ pub(crate) fn solve_mapf(
     progress: Option<Py<PyAny>>,
     refine: bool,
 ) -> PyResult<MapfOutput> {
-    let start = Instant::now();
     let grid = &grid.inner;
     let prepared = (|| -> Result<_, core::Error> {
-        let envelope = envelope
-            .map(|(cell, radii)| core::collision::envelope::Envelope::new(grid.dims(), cell, radii))
-            .transpose()?;
-        let model = core::CollisionModel::named(collision, envelope)?;
+        let model = conversion::collision(grid, collision, envelope)?;
         let instance = core::Instance::new(
             grid.clone(),
             cells_of(grid, &starts, "start")?,
@@ -97,9 +91,10 @@ pub(crate) fn solve_mapf(
         let guidance = guidance
             .map(|paths| paths.iter().map(|p| cells_of(grid, p, "guidance")).collect::<Result<Vec<_>, _>>())
             .transpose()?;
-        Ok((instance, guidance, core::mapf::Objective::named(objective)?))
+        let deadline = conversion::deadline(time_limit)?;
+        Ok((instance, guidance, core::mapf::Objective::named(objective)?, deadline))
     })();
-    let (instance, guidance, objective) = prepared.map_err(|e| to_py_err(py, e))?;
+    let (instance, guidance, objective, deadline) = prepared.map_err(|e| to_py_err(py, e))?;
     let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
     let sink = progress.map(|callback| {
         let raised = raised.clone();
@@ -117,7 +112,7 @@ pub(crate) fn solve_mapf(
         f
     });
     let options = core::mapf::MapfOptions {
-        deadline: time_limit.map(|s| start + Duration::from_secs_f64(s.max(0.0))),
+        deadline,
         seed,
         objective,
         guidance,
