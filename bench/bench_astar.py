@@ -1,5 +1,5 @@
 """A* queries per second over every row of the MovingAI scenarios the repository carries, one thread and
-all threads (issue: foundation). Queries are shortest paths (k = 1)."""
+all threads. Queries are shortest paths (k = 1)."""
 
 from __future__ import annotations
 

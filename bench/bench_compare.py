@@ -1,4 +1,4 @@
-"""The planner against the force method (issue #6): the seed's drone instances on its two
+"""The planner against the force method: the seed's drone instances on its two
 maps (4 drones, where both methods apply) and five random 3D rooms, 20 noise seeds each,
 σ = 0.10 m. Same table as `paretoswarm compare`."""
 

@@ -1,5 +1,5 @@
-"""Coordination benchmarks (issue #3): the thesis's drone instances for n = 2..6 and
-m = 1..4, the issue's targets, and the first N rows of MovingAI scenarios, run as sweeps
+"""Coordination benchmarks: the thesis's drone instances for n = 2..6 and
+m = 1..4, the targets, and the first N rows of MovingAI scenarios, run as sweeps
 (bench/specs/coordination*.yaml, movingai.yaml); every plan is checked by the independent
 validator (`paretoswarm.plan` does that before returning).
 
@@ -18,7 +18,7 @@ from collections import defaultdict
 import numpy as np
 import paretoswarm as ps
 
-# The original code's results on the issue's instances (m = 4, measured by the issue).
+# The original code's results on these instances (m = 4, measured with the thesis's code).
 REFERENCE = {("oval20", 4): (50, 5.3), ("oval20", 6): (54, 11.1), ("random20", 6): (43, 9.5)}
 SPECS = ("coordination-targets", "coordination-16", "coordination", "movingai")
 KEYS = ["makespan", "lower_bound", "proven", "soc", "nodes", "evaluated", "combinations", "solvers"]

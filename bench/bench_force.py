@@ -1,4 +1,4 @@
-"""Speed of the force method's step loop (issue #6: 100 robots at >= 100x real time):
+"""Speed of the force method's step loop (target: 100 robots at >= 100x real time):
 simulated seconds per wall-clock second, median of 3 runs."""
 
 from __future__ import annotations

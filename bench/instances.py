@@ -18,7 +18,7 @@ DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 THESIS_MAPS = DATA / "thesis-maps"
 MOVINGAI = DATA / "movingai"
 
-# (start, goal) per drone; the first six are the S[k] -> G[k].
+# (start, goal) per drone; the first six are the benchmark's S[k] -> G[k].
 THESIS_DRONES = [
     ((14, 1, 0), (1, 25, 6)),
     ((1, 1, 0), (14, 25, 6)),

@@ -1,4 +1,4 @@
-"""The offline viewer in a real browser (issue #5): headless Chromium from the system
+"""The offline viewer in a real browser: headless Chromium from the system
 (Debian's ``chromium`` package), driven by Playwright — never a browser download. Skipped,
 with the reason, where Chromium or Playwright is missing."""
 

@@ -1,4 +1,4 @@
-"""Time parametrization and continuous-time safety (issue #4, first slice)."""
+"""Time parametrization and continuous-time safety."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The decentralized force method (issue #6): head-on, crossing and corridor cases with
+"""The decentralized force method: head-on, crossing and corridor cases with
 asserted outcomes, including the documented failure."""
 
 from __future__ import annotations

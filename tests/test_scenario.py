@@ -24,7 +24,7 @@ def test_smallest_scenario_gets_documented_defaults(fixtures):
     assert sc.world.cell_size == pytest.approx((0.75, 2.0, 1.0))  # the seed's 3 m x 6 m room
 
 
-def test_issue_example_on_oval20(tmp_path):
+def test_the_drone_example_on_oval20(tmp_path):
     data_file("thesis-maps", "oval20.map")
     path = tmp_path / "s.yaml"
     path.write_text(

@@ -13,7 +13,7 @@ from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots
 from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
 
-# The drone instances on the seed's maps: drone k goes from S[k] to G[k].
+# The benchmark's drone instances on the seed's maps: drone k goes from S[k] to G[k].
 S = [(14, 1, 0), (1, 1, 0), (1, 25, 6), (14, 25, 6), (1, 1, 6), (14, 1, 6)]
 G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0)]
 

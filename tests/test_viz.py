@@ -1,4 +1,4 @@
-"""Pictures of plans: animations and coordination-space figures (issue #5)."""
+"""Pictures of plans: animations and coordination-space figures."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The coordination planner against the decentralized force method, measured (issue #6):
+"""The coordination planner against the decentralized force method, measured:
 ``paretoswarm compare SCENARIO... [--random-rooms K] --seeds 20``.
 
 Every scenario is flown by both methods in the same simulator conditions — the same speed

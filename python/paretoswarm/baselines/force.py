@@ -1,4 +1,4 @@
-"""The decentralized force method (issue #6, seed §5): every robot follows its own A* path
+"""The decentralized force method (seed §5): every robot follows its own A* path
 under the sum of four vectors, deciding from its neighbourhood only — no coordination.
 
 1. **Flow** along the path: the direction from the closest path point to the next one.

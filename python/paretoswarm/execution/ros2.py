@@ -1,4 +1,4 @@
-"""The seed's execution protocol in ROS 2 (issue #4, seed §4): a node that publishes each
+"""The seed's execution protocol in ROS 2 (seed §4): a node that publishes each
 robot's current waypoint (geometry_msgs/PoseStamped on ``/<name>/goal``), listens to its
 pose (``/<name>/pose``, as Crazyswarm2 publishes it) and moves the fleet on to the next
 waypoint when every robot has reported, after the waypoint was sent, a position within

@@ -1,4 +1,4 @@
-"""Continuous-time safety of timed plans (issue #4): the closest two robots come, against
+"""Continuous-time safety of timed plans: the closest two robots come, against
 a collision envelope.
 
 The envelope is the axis-aligned ellipsoid of the displacement between two robots' centres,

@@ -1,4 +1,4 @@
-"""Execution simulator (issue #4): robots with simple dynamics fly a timed plan, with
+"""Execution simulator: robots with simple dynamics fly a timed plan, with
 position noise, and the run reports completion time, separation and intrusions.
 
 Each robot is a double integrator whose acceleration and speed are clipped to its limits,

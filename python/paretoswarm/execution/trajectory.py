@@ -1,4 +1,4 @@
-"""From a plan's time steps to timed motion (issue #4, seed §4).
+"""From a plan's time steps to timed motion (seed §4).
 
 Every plan step becomes one interval of ``step`` seconds, the same for all robots, so the
 fleet stays synchronized as the seed's protocol requires: waypoint k (the cell of every

@@ -1,4 +1,4 @@
-"""Exports of a plan for the tools around it (issue #4). Each exporter reads only the plan
+"""Exports of a plan for the tools around it. Each exporter reads only the plan
 (and, where it needs one, the map) and writes files into a directory; `EXPORTERS` maps the
 CLI's format names to them."""
 

@@ -1,4 +1,4 @@
-"""A Gazebo world for a plan (issue #4, seed §2.3): an SDF 1.9 file with the map's
+"""A Gazebo world for a plan (seed §2.3): an SDF 1.9 file with the map's
 obstacles as static boxes and a spawn pose per robot.
 
 Runs of blocked cells are merged into larger boxes (greedily along x, then y, then z), so

@@ -1,4 +1,4 @@
-"""A rosbag2 of a plan's trajectories (issue #4), for replay in RViz or Foxglove: every
+"""A rosbag2 of a plan's trajectories, for replay in RViz or Foxglove: every
 robot's pose (geometry_msgs/msg/PoseStamped on ``/<name>/pose``) at ``rate`` Hz over the
 synchronized trajectory, and its waypoints (on ``/<name>/goal``) at the step times.
 Written with the ``rosbags`` library (metadata version 8) (the optional extra ``paretoswarm[ros]``), no ROS

@@ -1,4 +1,4 @@
-"""Pictures of plans (issue #5): animations (`render`), coordination-space figures
+"""Pictures of plans: animations (`render`), coordination-space figures
 (`coordspace`) and the offline HTML viewer (`viewer`). matplotlib runs with its Agg
 backend, so nothing here needs a display."""
 

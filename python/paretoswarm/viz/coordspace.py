@@ -1,4 +1,4 @@
-"""The coordination space of a pair of robots, drawn as the seed's Figures 6–7 (issue #5):
+"""The coordination space of a pair of robots, drawn as the seed's Figures 6–7:
 ``paretoswarm coordspace PLAN.json --pair A B -o fig.png``; of three robots in 3D (Figure
 9) with ``--robots A B C``.
 

@@ -1,4 +1,4 @@
-"""Candidate paths drawn as the seed's Figure 4 (issue #5): ``paretoswarm paths SCENARIO
+"""Candidate paths drawn as the seed's Figure 4: ``paretoswarm paths SCENARIO
 --plot fig.png``. One panel per robot (the first four), its distinct alternatives under
 the reuse penalty in distinct colours, the first (a shortest path) thickest, over the
 obstacles (the room's ring left out) — from above for one-plane maps, in 3D otherwise.

@@ -1,4 +1,4 @@
-"""Animations of a plan (issue #5): ``paretoswarm render PLAN.json -o plan.gif``.
+"""Animations of a plan: ``paretoswarm render PLAN.json -o plan.gif``.
 
 The obstacles are drawn once — a top view for one-plane maps, semi-transparent cubes for
 3D maps (the room's ring of walls left out, downsampled when there are too many) — and every frame moves the robots

@@ -1,4 +1,4 @@
-"""An offline, self-contained HTML viewer of a plan (issue #5): ``paretoswarm view PLAN.json
+"""An offline, self-contained HTML viewer of a plan: ``paretoswarm view PLAN.json
 -o viewer.html [--serve]``.
 
 One file, no CDN: plotly's JavaScript is embedded. The 3D scene shows the obstacles

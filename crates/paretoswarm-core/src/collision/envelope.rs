@@ -1,4 +1,4 @@
-//! The envelope collision model (issue #4): robots conflict when their centres come closer
+//! The envelope collision model: robots conflict when their centres come closer
 //! than an axis-aligned ellipsoid, not only when they share a cell.
 //!
 //! A state conflicts when two robots' cells are within the envelope; a step in which both
