@@ -215,6 +215,7 @@ CORRUPTIONS = {
     "missing schedule": (_drop(("robots", 0, "schedule")), "missing field 'schedule'"),
     "coordinate as a string": (_set(("robots", 0, "start"), ["1", 1, 0]), "3 integers"),
     "coordinate as true": (_set(("robots", 0, "goal"), [True, 1, 0]), "3 integers"),
+    "coordinate beyond any map": (_set(("robots", 0, "schedule", 1), [10**30, 1, 0]), "beyond any map"),
     "two-coordinate cell": (_set(("robots", 0, "schedule", 0), [1, 1]), "3 integers"),
     "envelope plan without its envelope": (_set(("collision",), "envelope"), "needs its envelope"),
     "robots not a list": (_set(("robots",), {"a": 1}), "robots must be a list"),

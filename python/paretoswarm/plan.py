@@ -35,6 +35,8 @@ COLLISION_MODELS = ("cell", "strict", "envelope")
 OBJECTIVES = ("makespan", "sum_of_costs")
 
 Cell = tuple[int, int, int]
+#: Cell coordinates of a plan are 32-bit integers (no map is anywhere near as large).
+_CELL_RANGE = 1 << 31
 
 
 class InvalidPlanError(FormatError):
@@ -295,6 +297,8 @@ class _Reader:
             self.fail(f"{what} must be an integer, got {_shown(value)}")
         if value < low:
             self.fail(f"{what} must be at least {low}, got {value}")
+        if value >= 1 << 62:
+            self.fail(f"{what} {value:.3g} is beyond any plan")
         return value
 
     def number(self, value, what: str, positive: bool = False) -> float:
@@ -312,6 +316,8 @@ class _Reader:
     def cell(self, value, what: str) -> Cell:
         if not isinstance(value, list) or len(value) != 3 or any(type(v) is not int for v in value):
             self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
+        if any(not -_CELL_RANGE <= v < _CELL_RANGE for v in value):
+            self.fail(f"{what} {_shown(value)} is beyond any map (coordinates are 32-bit integers)")
         return tuple(value)  # type: ignore[return-value]
 
     def cells(self, value, what: str) -> list[Cell]:

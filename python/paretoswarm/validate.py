@@ -110,15 +110,23 @@ def _check_header(plan, map_sha256) -> list[str]:
     return out
 
 
+#: Coordinates beyond 32 bits cannot be on any map (and would overflow numpy's integers).
+_CELL_RANGE = 1 << 31
+
+
 def _is_cell(c) -> bool:
-    return isinstance(c, tuple | list) and len(c) == 3 and all(type(v) is int for v in c)
+    return (
+        isinstance(c, tuple | list)
+        and len(c) == 3
+        and all(type(v) is int and -_CELL_RANGE <= v < _CELL_RANGE for v in c)
+    )
 
 
 def _integer_cells(value) -> np.ndarray | None:
     """``value`` as an (n, 3) integer array, or None when it is not a list of integer cells."""
     try:
         array = np.asarray(value)
-    except ValueError:  # ragged
+    except (ValueError, OverflowError):  # ragged, or integers beyond 64 bits
         return None
     if array.ndim != 2 or array.shape[1] != 3 or array.dtype.kind not in "iu":
         return None
@@ -132,9 +140,11 @@ def _schedules(robots, horizon) -> np.ndarray | None:
         return None
     try:
         cells = np.asarray([r.schedule for r in robots])
-    except ValueError:  # ragged
+    except (ValueError, OverflowError):  # ragged, or integers beyond 64 bits
         return None
     if cells.ndim != 3 or cells.shape[2] != 3 or cells.dtype.kind not in "iu":
+        return None
+    if cells.size and (cells.min() < -_CELL_RANGE or cells.max() >= _CELL_RANGE):
         return None
     return cells.astype(np.int64, copy=False)
 
@@ -142,8 +152,9 @@ def _schedules(robots, horizon) -> np.ndarray | None:
 def _check_shape(r, horizon) -> list[str]:
     """Why a robot's schedule is malformed (only called when one is)."""
     who = f"robot {r.name!r}"
-    if not isinstance(r.schedule, list | tuple) or _integer_cells(r.schedule) is None:
-        return [f"{who}: its schedule must be a list of cells of 3 integers"]
+    cells = _integer_cells(r.schedule) if isinstance(r.schedule, list | tuple) else None
+    if cells is None or (cells.size and (cells.min() < -_CELL_RANGE or cells.max() >= _CELL_RANGE)):
+        return [f"{who}: its schedule must be a list of cells of 3 (32-bit) integers"]
     if len(r.schedule) != horizon:
         return [f"{who}: schedule has {len(r.schedule)} steps, expected makespan + 1 = {horizon}"]
     return []
