@@ -683,6 +683,7 @@ def test_the_summary_says_what_was_asked_and_what_ran(tmp_path, capsys):
     code, out, err = run_cli(capsys, "plan", FIXTURES / "tiny.yaml", "--solver", "exact", "-o", tmp_path / "p.json")
     assert code == 0, err
     assert "asked exact, ran " in out or "ran exact" in out
+    assert Plan.load(tmp_path / "p.json").planner["asked"] == "exact"
 
 
 def test_piped_tables_are_not_cut_and_long_fleets_are_capped(tmp_path):

@@ -369,6 +369,9 @@ def plan(
             if stop.requested:
                 raise Interrupted(f"interrupted before any plan was found ({e})") from None
             raise
+    if not p.planner:  # what was asked and what ran, in the plan file too
+        ran = "+".join(p.solver.get("solvers_used", [])) or p.solver.get("solver")
+        p = dataclasses.replace(p, planner={"asked": solver.value if solver else sc.planner.solver, "ran": ran})
     if stop.requested:
         p = dataclasses.replace(p, interrupted=True)
     say(_plan_table(p))
