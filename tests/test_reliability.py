@@ -406,6 +406,30 @@ def test_export_writes_nothing_outside_its_folder_whatever_the_names(tmp_path, c
     assert not Path("/tmp/paretoswarm-evil-absolute.csv").exists()
 
 
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.lists(st.text(min_size=1, max_size=40).filter(str.isprintable), min_size=2, max_size=2, unique=True))
+def test_no_robot_name_makes_an_export_write_outside_its_folder(names):
+    import tempfile
+
+    from paretoswarm.export import write_cflib
+
+    data = base_plan()
+    data["robots"] = data["robots"][:2]
+    data.update(sum_of_costs=6)
+    for r, name in zip(data["robots"], names, strict=True):
+        r["name"] = name
+    plan = Plan.loads(json.dumps(data))
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        out = root / "a" / "b" / "out"
+        out.mkdir(parents=True)
+        written = write_cflib(plan, out)
+        found = {p for p in root.rglob("*") if p.is_file()}
+        assert found and all(out in p.parents for p in found), sorted(map(str, found))
+        # a CSV per robot, and crazyflies.yaml, fly.py, fly_cflib.py (cflib builds on crazyswarm2)
+        assert set(written) <= found and len(found) == len(names) + 3
+
+
 def test_the_crazyswarm2_script_finds_the_sanitized_files(tmp_path, capsys):
     data = base_plan()
     data["robots"][0]["name"] = "../../evil_escape"
