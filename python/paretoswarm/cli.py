@@ -76,9 +76,10 @@ state = _State()
 
 
 def say(*items, **kwargs) -> None:
-    """Print a result line or table unless --quiet."""
+    """Print a result line or table unless --quiet. An item may be a function that makes
+    it (a table), so that --quiet does not even import rich."""
     if not state.quiet:
-        state.out.print(*items, **kwargs)
+        state.out.print(*(item() if callable(item) else item for item in items), **kwargs)
 
 
 def warn(message: str) -> None:
@@ -214,7 +215,7 @@ def paths(
             check_output_file(target)
     sc = load_scenario(scenario)
     found = candidate_paths(sc, paths=k, penalty=penalty, heuristic=heuristic.value if heuristic else None)
-    say(_paths_table(found))
+    say(lambda: _paths_table(found))
     if output is not None:
         found.save(output)
         say(f"wrote {output}")
@@ -374,7 +375,7 @@ def plan(
         p = dataclasses.replace(p, planner={"asked": solver.value if solver else sc.planner.solver, "ran": ran})
     if stop.requested:
         p = dataclasses.replace(p, interrupted=True)
-    say(_plan_table(p))
+    say(lambda: _plan_table(p))
     p.save(output)
     say(f"wrote {output} (validated{', interrupted: the best plan found until then' if p.interrupted else ''})")
     if p.interrupted:
@@ -895,9 +896,9 @@ def demo() -> None:
     scenario_file = example_path("doughnut.yaml")
     sc = load_scenario(scenario_file)
     say(f"scenario {scenario_file} on map {sc.world.source} ({' x '.join(map(str, sc.world.dims))} cells)")
-    say(_paths_table(candidate_paths(sc)))
+    say(lambda: _paths_table(candidate_paths(sc)))
     p = make_plan(sc)
-    say(_plan_table(p))
+    say(lambda: _plan_table(p))
     folder = Path("paretoswarm-demo")
     folder.mkdir(exist_ok=True)
     p.save(folder / "plan.json")
