@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import stat
 from pathlib import Path
 
@@ -52,8 +53,12 @@ def _mb(n: int) -> str:
     return f"{n / (1 << 20):.1f} MB" if n >= 1 << 20 else f"{n} bytes"
 
 
+_INTEGER = re.compile(r"[+-]?[0-9]{1,18}")
+
+
 def parse_int(path, line_no: int, token: str, what: str) -> int:
-    if not token.lstrip("+-").isdigit() or len(token) > 19:
+    """An ASCII decimal integer of at most 18 digits (so no huge or exotic numbers)."""
+    if not _INTEGER.fullmatch(token):
         raise FormatError(path, line_no, f"{what} must be an integer, got {token[:40]!r}")
     return int(token)
 
