@@ -42,7 +42,24 @@ def mutated(draw, reader: str):
         kind = draw(st.sampled_from(["insert", "delete", "replace"]))
         chunk = draw(
             st.sampled_from(
-                [b"0", b"1", b"-1", b"\n", b" ", b",", b"\t", b"nan", b"1e999", b"[", b"{", b"\xff", b"99999999"]
+                [
+                    b"0",
+                    b"1",
+                    b"-1",
+                    b"\n",
+                    b" ",
+                    b",",
+                    b"\t",
+                    b"nan",
+                    b"1e999",
+                    b"[",
+                    b"{",
+                    b"\xff",
+                    b"99999999",
+                    b"+",
+                    b"\xc2\xb2",
+                    b"1" * 30,
+                ]
             )
         )
         if kind == "insert":
