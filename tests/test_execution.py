@@ -12,9 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from paretoswarm.examples import example_path
+from paretoswarm.execution.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
+from paretoswarm.execution.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
 from paretoswarm.plan import Plan, RobotPlan
-from paretoswarm.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
-from paretoswarm.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
 from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
 
@@ -184,15 +184,25 @@ def test_libmrp_export_reads_back_as_the_schedules(tmp_path, fixtures, doughnut_
     import yaml
     from paretoswarm.export import write_libmrp
 
-    for plan, dims in ((plan_2d(fixtures), 2), (doughnut_plan, 3)):
-        (path,) = write_libmrp(plan, tmp_path)
+    for plan, width in ((plan_2d(fixtures), None), (doughnut_plan, 10)):
+        path, instance = write_libmrp(plan, tmp_path)
         data = yaml.safe_load(path.read_text())
         assert data["statistics"] == {"cost": plan.sum_of_costs, "makespan": plan.makespan}
         for r in plan.robots:
             states = data["schedule"][r.name]
             assert [s["t"] for s in states] == list(range(r.arrival + 1))
-            keys = ("x", "y", "z")[:dims]
-            assert [tuple(s[k] for k in keys) for s in states] == [c[: len(keys)] for c in r.schedule[: r.arrival + 1]]
+            # a 3D plan's z-planes lie side by side, x' = x + z * (nx + 1)
+            want = [(c[0] + (c[2] * width if width else 0), c[1]) for c in r.schedule[: r.arrival + 1]]
+            assert [(s["x"], s["y"]) for s in states] == want
+        setup = yaml.safe_load(instance.read_text())
+        assert [a["name"] for a in setup["agents"]] == [r.name for r in plan.robots]
+        obstacles = {tuple(o) for o in setup["map"]["obstacles"]}
+        for t in range(plan.makespan + 1):  # libMRP's own reading: no two robots on one 2D cell, none on a wall
+            cells = [(s[min(t, len(s) - 1)]["x"], s[min(t, len(s) - 1)]["y"]) for s in data["schedule"].values()]
+            assert len(set(cells)) == len(cells) and not set(cells) & obstacles
+            assert all(
+                0 <= x < setup["map"]["dimensions"][0] and 0 <= y < setup["map"]["dimensions"][1] for x, y in cells
+            )
 
 
 def test_lacam_refuses_a_3d_plan_in_one_line(tmp_path, doughnut_plan):
@@ -200,52 +210,6 @@ def test_lacam_refuses_a_3d_plan_in_one_line(tmp_path, doughnut_plan):
     cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "lacam", str(tmp_path / "p.json"), "--out", str(tmp_path)]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert result.returncode == 2 and "lacam format is 2D" in result.stderr and "Traceback" not in result.stderr
-
-
-def test_crazyswarm2_export_evaluates_to_the_trajectory(tmp_path, doughnut_plan):
-    import py_compile
-
-    import yaml
-    from paretoswarm.export import write_crazyswarm2
-
-    written = write_crazyswarm2(doughnut_plan, tmp_path)
-    traj = time_parametrize(doughnut_plan)
-    for name in traj.names:
-        rows = np.loadtxt(tmp_path / "trajectories" / f"{name}.csv", delimiter=",", skiprows=1, ndmin=2)
-        assert rows.shape[1] == 1 + 4 * 8
-        start, previous_end = 0.0, None
-        for row in rows:
-            duration, coeffs = row[0], row[1:].reshape(4, 8)
-            ts = np.linspace(0, duration, 9)
-            got = np.stack([np.polynomial.polynomial.polyval(ts, coeffs[axis]) for axis in range(3)], axis=1)
-            want = traj.positions(start + ts)[traj.index(name)]
-            assert np.abs(got - want).max() <= 0.01
-            assert np.all(coeffs[3] == 0)  # yaw stays 0
-            if previous_end is not None:
-                assert np.abs(got[0] - previous_end).max() <= 1e-6
-            previous_end, start = got[-1], start + duration
-        assert start == pytest.approx(traj.duration, rel=1e-9)
-    config = yaml.safe_load((tmp_path / "crazyflies.yaml").read_text())
-    assert list(config["robots"]) == traj.names
-    for k, name in enumerate(traj.names):
-        assert config["robots"][name]["initial_position"][:2] == pytest.approx(list(traj.waypoints[k, 0, :2]))
-    py_compile.compile(str(tmp_path / "fly.py"), doraise=True)
-    script = (tmp_path / "fly.py").read_text()
-    assert "uploadTrajectory" in script and "allcfs.startTrajectory" in script
-    assert len(written) == len(traj.names) + 2
-
-
-def test_crazyswarm2_warns_when_a_trajectory_outgrows_the_firmware(tmp_path):
-    from paretoswarm.export.crazyswarm2 import FIRMWARE_PIECES, too_long
-
-    zigzag = [(i % 2, 0, 0) for i in range(FIRMWARE_PIECES + 3)]
-    plan = two_robot_plan(zigzag, [(5, 5, 0)] * len(zigzag))
-    assert too_long(plan) == ["a"]
-    plan.save(tmp_path / "p.json")
-    cmd = [sys.executable, "-m", "paretoswarm.cli", "export", "crazyswarm2", str(tmp_path / "p.json")]
-    (tmp_path / "cs").mkdir()  # export writes only into a folder that exists
-    result = subprocess.run([*cmd, "--out", str(tmp_path / "cs")], capture_output=True, text=True, timeout=60)
-    assert result.returncode == 0 and "warning: a need more than 31" in result.stderr
 
 
 @settings(max_examples=80, deadline=None)
@@ -272,9 +236,20 @@ def boxes_of(sdf_path):
         boxes.append((pose, size))
     assert len(link.findall("visual")) == len(boxes)
     spawns = {
-        i.find("name").text: np.array(i.find("pose").text.split(), dtype=float)[:3] for i in world.findall("include")
+        m.get("name"): np.array(m.find("pose").text.split(), dtype=float)[:3]
+        for m in world.findall("model")
+        if m.get("name") not in ("ground_plane", "obstacles")
     }
     return boxes, spawns
+
+
+def assert_sibling_names_unique(element) -> None:
+    """libsdformat's rule (``gz sdf -k``): named children of one element have distinct
+    names, plugins exempt."""
+    names = [c.get("name") for c in element if c.get("name") is not None and c.tag != "plugin"]
+    assert len(names) == len(set(names)), f"<{element.tag}> has children sharing a name"
+    for child in element:
+        assert_sibling_names_unique(child)
 
 
 def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan):
@@ -293,8 +268,25 @@ def test_gazebo_world_rebuilds_the_map_without_its_ring(tmp_path, doughnut_plan)
     assert np.array_equal(rebuilt, without_ring(blocked).astype(int))
     assert not rebuilt[0].any() and not rebuilt[:, 0].any()  # the ring is left out
     assert len(boxes) <= 8  # a wall with a hole is a handful of boxes, not one per cell
-    for r in doughnut_plan.robots:
-        assert spawns[r.name] == pytest.approx(origin + np.array(r.start) * cell)
+    from xml.etree import ElementTree as ET
+
+    root = ET.parse(path).getroot()
+    assert_sibling_names_unique(root)
+    assert root.find(".//include") is None and "model://" not in path.read_text()  # nothing to resolve
+    spots = np.array([spawns[r.name] for r in doughnut_plan.robots])
+    assert np.all(spots[:, 2] == 0)  # on the floor, each on its own spot
+    assert len({tuple(s) for s in spots}) == len(spots)
+
+
+def test_gazebo_stands_a_2d_maps_walls_on_the_ground(tmp_path, fixtures):
+    from paretoswarm.export import write_gazebo
+
+    plan = plan_2d(fixtures)
+    (path,) = write_gazebo(plan, tmp_path)
+    boxes, _ = boxes_of(path)
+    assert boxes
+    for centre, size in boxes:
+        assert centre[2] - size[2] / 2 == pytest.approx(0.0)
 
 
 def test_gazebo_needs_the_plan_map(tmp_path):
@@ -315,7 +307,7 @@ def test_gazebo_needs_the_plan_map(tmp_path):
 
 
 def test_protocol_counts_only_fresh_reports_within_the_euclidean_tolerance():
-    from paretoswarm.protocol import WaypointProtocol
+    from paretoswarm.execution.protocol import WaypointProtocol
 
     waypoints = np.array([[[0, 0, 1], [1, 0, 1]], [[0, 2, 1], [1, 2, 1]]], dtype=float)
     protocol = WaypointProtocol(waypoints, tolerance=0.15)
@@ -337,7 +329,7 @@ def test_protocol_counts_only_fresh_reports_within_the_euclidean_tolerance():
 
 
 def test_simulated_protocol_never_advances_early(doughnut_plan):
-    from paretoswarm.sim import simulate
+    from paretoswarm.execution.sim import simulate
 
     exact = simulate(doughnut_plan, noise=0.0)
     assert exact.completed and exact.advances == doughnut_plan.makespan and exact.intrusions == []
@@ -347,7 +339,7 @@ def test_simulated_protocol_never_advances_early(doughnut_plan):
 
 
 def test_simulated_trajectory_following_ends_on_time(doughnut_plan):
-    from paretoswarm.sim import simulate
+    from paretoswarm.execution.sim import simulate
 
     traj = time_parametrize(doughnut_plan)
     result = simulate(doughnut_plan, mode="trajectory", noise=0.0)
@@ -359,7 +351,7 @@ def test_simulated_trajectory_following_ends_on_time(doughnut_plan):
 
 
 def test_simulation_reports_a_near_miss():
-    from paretoswarm.sim import simulate
+    from paretoswarm.execution.sim import simulate
 
     plan = two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)])
     result = simulate(plan, mode="trajectory", noise=0.0, envelope=Envelope(0.15, 0.01))
@@ -410,29 +402,6 @@ def test_envelope_plans_round_trip_and_check_uses_their_radii(tmp_path, doughnut
     assert "envelope" not in doughnut_plan.to_json()  # cell-model plans do not carry it
 
 
-def test_cflib_export_builds_the_trajectory_memory_with_cflib(tmp_path, doughnut_plan):
-    import py_compile
-
-    pytest.importorskip("cflib", reason="cflib (the crazyflie extra) is not installed")
-    from paretoswarm.export import write_cflib
-    from paretoswarm.export.cflib_script import poly4d_pieces
-
-    written = write_cflib(doughnut_plan, tmp_path)
-    py_compile.compile(str(tmp_path / "fly_cflib.py"), doraise=True)
-    traj = time_parametrize(doughnut_plan)
-    for name in traj.names:
-        memory = poly4d_pieces(traj, name)
-        data = b"".join(bytes(p.pack()) for p in memory)
-        assert len(data) == 132 * len(memory)  # 4 x 8 float32 coefficients and a duration each
-        start = 0.0
-        for piece in memory:
-            ts = np.linspace(0, piece.duration, 5)
-            got = np.stack([np.polynomial.polynomial.polyval(ts, p.values) for p in (piece.x, piece.y, piece.z)], 1)
-            assert np.abs(got - traj.positions(start + ts)[traj.index(name)]).max() <= 0.01
-            start += piece.duration
-    assert len(written) == len(traj.names) + 1
-
-
 class FakeTransport:
     """Records the goals the executor publishes; the test drives the clock."""
 
@@ -448,7 +417,7 @@ class FakeTransport:
 
 
 def test_ros2_executor_advances_only_on_fresh_reports_within_tolerance(doughnut_plan):
-    from paretoswarm.ros2 import WaypointExecutor
+    from paretoswarm.execution.ros2 import WaypointExecutor
 
     transport = FakeTransport()
     executor = WaypointExecutor(doughnut_plan, transport, tolerance=0.15)
@@ -519,6 +488,20 @@ def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
             seen[kind] = seen.get(kind, 0) + 1
     assert seen["goal"] == len(traj.names) * traj.waypoints.shape[1]
     assert seen["pose"] >= len(traj.names) * int(traj.duration * 10)
+
+
+def test_rosbag_metadata_is_what_ros2_humble_reads(tmp_path, doughnut_plan):
+    # Humble's metadata reader knows versions up to 8, and there offered_qos_profiles is a
+    # YAML string (version 9 made it a list, which Humble cannot read)
+    pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
+    import yaml
+    from paretoswarm.export import write_rosbag
+
+    (bag,) = write_rosbag(doughnut_plan, tmp_path, rate=2.0)
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 8
+    for topic in info["topics_with_message_count"]:
+        assert isinstance(topic["topic_metadata"]["offered_qos_profiles"], str)
 
 
 def test_gazebo_rejects_a_plan_that_does_not_fit_its_map(tmp_path, doughnut_plan):

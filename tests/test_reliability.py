@@ -436,9 +436,11 @@ def test_the_crazyswarm2_script_finds_the_sanitized_files(tmp_path, capsys):
     plan_file = write_plan(tmp_path, data)
     assert run_cli(capsys, "export", "crazyswarm2", plan_file, "--out", tmp_path)[0] == 0
     script = (tmp_path / "fly.py").read_text()
-    files = eval(script.split("FILES = ", 1)[1].split("  #", 1)[0])  # the literal dict the script uses
+    assert "FLIGHT['files'][name]" in script  # the script finds its files through flight.json
+    files = json.loads((tmp_path / "flight.json").read_text())["files"]
     assert set(files) == {"../../evil_escape", "b", "c"}
-    assert all((tmp_path / "trajectories" / f).is_file() for f in files.values())
+    assert all((tmp_path / "trajectories" / f"{f}_0.csv").is_file() for f in files.values())
+    assert not (tmp_path.parent / "evil_escape_0.csv").exists()
 
 
 # --- bounded reads -------------------------------------------------------------------------
@@ -728,7 +730,7 @@ def test_help_is_reflowed_and_shows_defaults():
     env = {**os.environ, "COLUMNS": "200"}
     cmd = [sys.executable, "-m", "paretoswarm.cli", "plan", "--help"]
     text = subprocess.run(cmd, capture_output=True, text=True, timeout=60, env=env).stdout
-    assert "Exit code 3 (with the reason) when no coordination exists or the time limit is reached before" in text
+    assert "Exit code 3 (with the reason) when no plan exists or the time limit is reached before a" in text
     assert "[default: (scenario's, else 4); 1<=x<=64]" in text and "[default: plan.json]" in text
 
 
@@ -816,8 +818,12 @@ def _crowded_scenario(folder: Path, robots: int = 25, seed: int = 1) -> Path:
 
 def test_a_real_sigint_stops_a_long_search_promptly(tmp_path):
     scenario = _crowded_scenario(tmp_path)
+    # exact: the fixed-path proof over 25 robots runs long (auto would hand them to the MAPF
+    # planner, done in a blink)
     cmd = [sys.executable, "-m", "paretoswarm.cli", "plan", str(scenario), "-o", str(tmp_path / "p.json")]
-    proc = subprocess.Popen([*cmd, "--time-limit", "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [*cmd, "--solver", "exact", "--time-limit", "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     time.sleep(4.0)
     proc.send_signal(signal.SIGINT)
     started = time.monotonic()

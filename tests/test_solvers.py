@@ -7,7 +7,7 @@ import sys
 
 import paretoswarm as ps
 import pytest
-from conftest import shared_file
+from conftest import data_file
 from hypothesis import HealthCheck, given, settings
 from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots
 from paretoswarm.validate import validate_plan
@@ -19,7 +19,7 @@ G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0)]
 
 
 def thesis(map_name: str, n: int, paths: int = 4) -> Scenario:
-    world = ps.load_map(shared_file("thesis-maps", f"{map_name}.map"))
+    world = ps.load_map(data_file("thesis-maps", f"{map_name}.map"))
     robots = [Robot(f"d{k}", S[k], G[k]) for k in range(n)]
     check_robots(world, robots)
     return Scenario(world, robots, PlannerOptions(paths=paths, time_limit=30))
@@ -66,7 +66,10 @@ def test_thesis_oval20_four_drones_beat_the_reference_and_are_proven():
 def test_thesis_oval20_swapping_drones_are_explained():
     # Drones 0 and 2 swap start and goal: on shortest paths they meet head on.
     with pytest.raises(ps.NoSolutionError, match="d0 and d2 cannot be coordinated"):
-        ps.plan(thesis("oval20", 3, paths=1))
+        ps.plan(thesis("oval20", 3, paths=1), solver="exact")
+    # auto then plans on the whole grid, where one of them steps aside
+    plan = ps.plan(thesis("oval20", 3, paths=1))
+    assert plan.planner["ran"].startswith("mapf") and "d0 and d2 cannot be coordinated" in plan.planner["why"]
 
 
 def test_a_progress_callback_that_stops_ends_the_search():

@@ -8,6 +8,7 @@ import sys
 import numpy as np
 import paretoswarm as ps
 import pytest
+from paretoswarm import _core
 from paretoswarm.examples import example_path
 
 
@@ -24,7 +25,7 @@ def test_seed_figure_5_layers_come_from_the_core():
     world = ps.World(np.zeros((4, 3, 1), dtype=bool))
     p1 = [(0, 0, 0), (0, 1, 0), (1, 1, 0), (2, 1, 0), (3, 1, 0)]
     p2 = [(3, 0, 0), (2, 0, 0), (2, 1, 0), (1, 1, 0), (1, 2, 0), (0, 2, 0)]
-    fig = world.grid.pair_figure(p1, p2)
+    fig = _core.pair_figure(world.grid, p1, p2)
     assert fig["obstacles"] == [(2, 3), (3, 2)]
     assert fig["convexified"] == [(2, 2)]
     assert fig["reference"][0] == (0, 0) and fig["reference"][-1] == (4, 5)
@@ -86,11 +87,11 @@ def test_paths_plot_draws_every_alternative(tmp_path):
         ("3d/Simple.3dmap", "3d/Simple.3dmap.3dscen", 4),
     ],
 )
-def test_pictures_of_large_shared_maps(tmp_path, map_name, scen, agents):
-    from conftest import shared_file
+def test_pictures_of_large_maps(tmp_path, map_name, scen, agents):
+    from conftest import data_file
     from paretoswarm.viz import render_plan, write_viewer
 
-    sc = ps.scenario_from_movingai(shared_file("movingai", map_name), shared_file("movingai", scen), agents)
+    sc = ps.scenario_from_movingai(data_file("movingai", map_name), data_file("movingai", scen), agents)
     plan = ps.plan(sc, solver="lg2", paths=4, time_limit=60)
     report = render_plan(plan, sc.world.blocked, tmp_path / "big.gif", frames_per_step=1, size=(320, 240))
     assert report.frames <= 400 and (tmp_path / "big.gif").stat().st_size > 1000
@@ -107,7 +108,7 @@ def test_coordspace_3d_of_three_robots(tmp_path, doughnut):
 
     plan, path = doughnut
     world = ps.load_map(plan.map)
-    lens, blocked = world.grid.dense_space([r.path for r in plan.robots[:3]])
+    lens, blocked = _core.dense_space(world.grid, [r.path for r in plan.robots[:3]])
     assert lens == [len(r.path) for r in plan.robots[:3]]
     for state in blocked[:50]:  # every listed state has two robots in one cell
         cells = [plan.robots[r].path[i] for r, i in enumerate(state)]
@@ -128,12 +129,12 @@ def test_pictures_of_a_hundred_agents_on_a_movingai_map(tmp_path):
     """The fixed-path planner cannot coordinate 100 agents there yet (see the benchmarks), so
     the pictures get a plan of their shortest paths, collisions and all: drawing does not
     depend on validity, only on size."""
-    from conftest import shared_file
+    from conftest import data_file
     from paretoswarm.plan import Plan, RobotPlan
     from paretoswarm.viz import render_plan, write_viewer
 
     sc = ps.scenario_from_movingai(
-        shared_file("movingai", "random-32-32-20.map"), shared_file("movingai", "random-32-32-20-random-1.scen"), 100
+        data_file("movingai", "random-32-32-20.map"), data_file("movingai", "random-32-32-20-random-1.scen"), 100
     )
     found = ps.candidate_paths(sc, paths=1)
     horizon = max(len(found.paths[r.name][0]) for r in sc.robots)

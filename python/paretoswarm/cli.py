@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
+from . import _core
 from .errors import FormatError, InvalidInputError, ParetoswarmError
 
 if TYPE_CHECKING:
@@ -151,12 +152,19 @@ class HeuristicName(StrEnum):
     l2 = "l2"
 
 
-class SolverName(StrEnum):
-    auto = "auto"
-    exact = "exact"
-    lg = "lg"
-    lg2 = "lg2"
-    pp = "pp"
+#: The planner names the core lists, as a choice of the command line.
+SolverName = StrEnum("SolverName", {name: name for name, _family, _summary in _core.planners()})
+
+
+class CollisionName(StrEnum):
+    cell = "cell"
+    strict = "strict"
+    envelope = "envelope"
+
+
+class ObjectiveName(StrEnum):
+    makespan = "makespan"
+    sum_of_costs = "sum_of_costs"
 
 
 class MapFormat(StrEnum):
@@ -317,7 +325,8 @@ def plan(
     scenario: Annotated[Path | None, typer.Argument(metavar="SCENARIO", help="Scenario YAML file.")] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="Plan JSON to write.")] = Path("plan.json"),
     solver: Annotated[
-        SolverName | None, typer.Option(help="Coordination solver.", show_default="scenario's, else auto")
+        SolverName | None,
+        typer.Option(help="Planner: auto, a fixed-path solver, or mapf.", show_default="scenario's, else auto"),
     ] = None,
     paths_per_robot: Annotated[
         int | None,
@@ -340,17 +349,39 @@ def plan(
     agents: Annotated[
         int | None, typer.Option(min=1, help="With --scen: plan for its first N rows (required with --scen).")
     ] = None,
+    collision: Annotated[
+        CollisionName | None,
+        typer.Option(help="Collision model (envelope: the scenario's radii).", show_default="scenario's, else cell"),
+    ] = None,
+    cell_size: Annotated[
+        float | None,
+        typer.Option(
+            callback=_finite(0, above=True), help="Metres between cell centres, all axes.", show_default="map's"
+        ),
+    ] = None,
+    objective: Annotated[
+        ObjectiveName, typer.Option(help="What the MAPF planner's improvement minimises (both are reported).")
+    ] = ObjectiveName.makespan,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the MAPF planner: same input and seed, same plan.")] = 0,
 ) -> None:
-    """Plan a coordination: candidate paths, best combination, validated plan JSON.
+    """Plan paths and timing: a validated plan JSON.
 
-    Exit code 3 (with the reason) when no coordination exists or the time limit is reached
-    before a plan is found. Ctrl-C stops the search and saves the best plan so far, marked
+    --solver auto (the default) uses the seed's fixed-path coordination for up to 16 robots
+    and the MAPF planner (LaCAM* with PIBT) beyond, or where the fixed paths admit no
+    coordination in half the time limit; the plan says which ran and why. The time limit
+    holds for the whole command.
+
+    Exit code 3 (with the reason) when no plan exists or the time limit is reached before a
+    plan is found. Ctrl-C stops the search and saves the best plan so far, marked
     interrupted (exit code 130); a second Ctrl-C quits at once.
     """
+    import time
+
     from .output import check_output_file
 
+    started = time.perf_counter()  # the time limit counts from here: reading the input is part of it
     check_output_file(output)  # before planning: a bad location must not cost the search
-    sc = _plan_input(scenario, map_file, scen, agents)
+    sc = _with_overrides(_plan_input(scenario, map_file, scen, agents), collision, cell_size)
     from .api import plan as make_plan
     from .errors import NoSolutionError
 
@@ -365,6 +396,9 @@ def plan(
                 strict=strict or None,
                 time_limit=time_limit,
                 progress=show,
+                objective=objective.value,
+                seed=seed,
+                started=started,
             )
         except NoSolutionError as e:
             if stop.requested:
@@ -402,6 +436,16 @@ def _plan_input(scenario: Path | None, map_file: Path | None, scen: Path | None,
     return scenario_from_movingai(map_file, scen, agents)
 
 
+def _with_overrides(sc, collision: CollisionName | None, cell_size: float | None):
+    """The scenario with the command line's collision model and cell size."""
+    if collision is not None:
+        sc = dataclasses.replace(sc, collision=sc.collision.model_copy(update={"model": collision.value}))
+    if cell_size is not None:
+        world = dataclasses.replace(sc.world, cell_size=(cell_size,) * 3)
+        sc = dataclasses.replace(sc, world=world)
+    return sc
+
+
 def _load_plan(plan_file: Path, need_map: str | None = None):
     """The plan, and (with ``need_map``, what the map is needed for) its map's world."""
     from .plan import Plan
@@ -414,6 +458,56 @@ def _load_plan(plan_file: Path, need_map: str | None = None):
     from .formats import load_map
 
     return p, load_map(p.map)
+
+
+@app.command()
+def pareto(
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario YAML file.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Front JSON to write.")] = Path("front.json"),
+    plot: Annotated[Path | None, typer.Option(help="Draw the front (PNG) into this image.")] = None,
+    time_limit: Annotated[float | None, typer.Option(help="Seconds for the whole command (then approximate).")] = None,
+    max_points: Annotated[int, typer.Option(help="Stop at this many points (then approximate).")] = 1000,
+    over_combinations: Annotated[
+        bool, typer.Option("--over-combinations", help="The front over all combinations of candidate paths.")
+    ] = False,
+    paths_per_robot: Annotated[int | None, typer.Option("--paths", help="Candidate paths per robot m [4].")] = None,
+    no_backing_up: Annotated[bool, typer.Option("--no-backing-up", help="Robots never back up.")] = False,
+    strict: Annotated[bool, typer.Option("--strict", help="Also forbid following conflicts.")] = False,
+) -> None:
+    """The Pareto front of arrival vectors: every point a validated plan (paretoswarm.front/1).
+
+    The planner chooses the paths first; without --over-combinations the front is that of
+    its paths, with it the front over all combinations of candidate paths."""
+    from rich.table import Table
+
+    from .pareto import pareto_front, plot_front
+    from .scenario import load_scenario
+
+    sc = load_scenario(scenario)
+    front = pareto_front(
+        sc,
+        time_limit=time_limit,
+        max_points=max_points,
+        over_combinations=over_combinations,
+        backing_up=not no_backing_up,
+        paths=paths_per_robot,
+        strict=strict or None,
+    )
+    status = "exact" if front.exact else f"approximate ({', '.join(front.approximations)})"
+    table = Table(title=f"Pareto front: {len(front.points)} points, {status}, {front.stats['time_s']:.3f} s")
+    for column in ("point", *front.robots, "makespan", "sum"):
+        table.add_column(column, justify="right")
+    for p in front.points[:50]:
+        table.add_row(str(p.index), *(str(p.arrivals[n]) for n in front.robots), str(p.makespan), str(p.sum_of_costs))
+    say(table)
+    if len(front.points) > 50:
+        say(f"({len(front.points) - 50} more points in the file)")
+    say(f"wrote {front.save(output)} ({len(front.points)} validated plans)")
+    if plot is not None:
+        say(f"wrote {plot_front(front, plot)}")
+    if "cancelled" in front.approximations:
+        state.err.print("paretoswarm: interrupted (the front so far was written)")
+        raise typer.Exit(130)
 
 
 @app.command()
@@ -453,10 +547,12 @@ def _invalid(plan_file: Path, problems: list[str]):
 
 
 def _envelope(p: Plan, radius_xy: float | None, radius_z: float | None):
-    """The envelope of the options, else the plan's, else a Crazyflie's."""
-    from .safety import Envelope
+    """The envelope of the options, else the plan's (without the margin it was planned with:
+    the margin is the room for tracking error, not part of the drone), else a Crazyflie's."""
+    from .execution.safety import Envelope
 
-    default = Envelope(*p.envelope) if p.envelope else Envelope()
+    m = float(p.solver.get("margin", 0.0))
+    default = Envelope(p.envelope[0] - m, p.envelope[1] - m) if p.envelope else Envelope()
     return Envelope(radius_xy or default.radius_xy, radius_z or default.radius_z)
 
 
@@ -481,8 +577,8 @@ def check(
     of every pair against the collision ellipsoid; exit code 1 on any intrusion."""
     from rich.table import Table
 
-    from .safety import cell_model_is_safe, pair_clearances
-    from .trajectory import Limits, time_parametrize
+    from .execution.safety import cell_model_is_safe, pair_clearances
+    from .execution.trajectory import Limits, time_parametrize
 
     p, _ = _load_plan(plan_file)
     traj = time_parametrize(p, Limits(v_max, a_max))
@@ -621,17 +717,31 @@ class SimMethod(StrEnum):
 class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
+    adg = "adg"
+
+
+class LocalizationSystem(StrEnum):
+    mocap = "mocap"
+    lighthouse = "lighthouse"
+    loco = "loco"
 
 
 @app.command()
 def simulate(
     source: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON, or a scenario YAML to plan first.")],
     noise: Annotated[
-        float, typer.Option(callback=_finite(0), help="Position noise sigma, metres (Loco: 0.10).")
-    ] = 0.10,
+        float | None,
+        typer.Option(
+            callback=_finite(0), help="Position noise sigma, metres.", show_default="by --localization, else 0.10"
+        ),
+    ] = None,
+    localization: Annotated[
+        LocalizationSystem | None,
+        typer.Option(help="Noise of mocap (0.005 m), lighthouse (0.02 m) or loco (0.10 m)."),
+    ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Random seed of the noise.")] = 1,
     mode: Annotated[
-        SimMode, typer.Option(help="Seed's waypoint protocol, or trajectory following.")
+        SimMode, typer.Option(help="Seed's waypoint protocol, trajectory following, or the dependency graph.")
     ] = SimMode.protocol,
     tolerance: Annotated[
         float,
@@ -655,12 +765,16 @@ def simulate(
         from .output import check_output_file
 
         check_output_file(render_to, (".gif", ".mp4"))
+    if noise is None:
+        from .execution.localization import SYSTEMS
+
+        noise = SYSTEMS[localization.value].noise if localization else 0.10
     if method is SimMethod.force:
         if source.suffix.lower() not in (".yaml", ".yml"):
             raise typer.BadParameter("--method force flies a scenario YAML, not a plan")
         _simulate_force(source, noise, seed, radius_xy, radius_z, render_to)
         return
-    from .sim import simulate as run_simulation
+    from .execution.sim import simulate as run_simulation
 
     if source.suffix.lower() in (".yaml", ".yml"):
         from .api import plan as make_plan
@@ -685,8 +799,8 @@ def simulate(
 
 
 def _simulate_force(source: Path, noise: float, seed: int, radius_xy, radius_z, render_to: Path | None) -> None:
-    from .force import ForceParams, simulate_force
-    from .safety import Envelope
+    from .baselines.force import ForceParams, simulate_force
+    from .execution.safety import Envelope
     from .scenario import load_scenario
     from .viz.render import MAX_FRAMES, render_positions
 
@@ -726,15 +840,14 @@ def compare_methods(
     distance and planning time over the scenarios and seeds; a table and a plot."""
     from rich.table import Table
 
-    from .compare import compare, plot_summary, random_room, summary, write_csv
+    from .compare import compare, plot_summary, room_instance, scenario_instance, summary, write_csv
     from .output import check_output_file
-    from .scenario import load_scenario
 
     for target in (output, csv_file):
         if target is not None:
             check_output_file(target)
-    cases = {path.stem: load_scenario(path) for path in scenarios or []}
-    cases.update({f"room {k}": random_room(k) for k in range(random_rooms)})
+    cases = {path.stem: scenario_instance(path) for path in scenarios or []}
+    cases.update({f"room {k}": room_instance(k) for k in range(random_rooms)})
     if not cases:
         raise typer.BadParameter("give scenarios or --random-rooms")
     rows = summary(compare(cases, seeds=seeds, noise=noise))
@@ -750,24 +863,73 @@ def compare_methods(
 
 
 @app.command()
+def sweep(
+    spec: Annotated[Path, typer.Argument(metavar="SPEC", help="sweep spec YAML")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="results folder (resumed if it has runs)")] = Path(
+        "results"
+    ),
+    scheduler: Annotated[
+        str | None, typer.Option(help="address of a running Dask scheduler, e.g. tcp://HOST:8786")
+    ] = None,
+    workers: Annotated[int | None, typer.Option(help="local cluster: worker processes (default: one per core)")] = None,
+    serial: Annotated[
+        bool, typer.Option("--serial", help="one run after another in one worker process, no Dask")
+    ] = False,
+) -> None:
+    """Run an experiment: every run of SPEC (instances x agents x solvers x seeds) in its
+    own process with a hard time and memory limit, in parallel on Dask; each finished run
+    is appended to OUTPUT/runs/ (Parquet), a rerun does only the missing ones.
+
+    The spec's fields are in the README's "Sweeps" (an example: bench/specs/scale.yaml)."""
+    from .sweep.progress import sweep_display
+    from .sweep.runner import sweep as run_sweep
+
+    with sweep_display(state.err) as (on_start, on_done):
+        outcome = run_sweep(spec, output, scheduler, workers, serial, on_start, on_done)
+    counts = ", ".join(f"{n} {status}" for status, n in sorted(outcome.statuses.items())) or "nothing to do"
+    say(
+        f"{spec}: {outcome.total} runs, {outcome.skipped} already done, {len(outcome.rows)} run in "
+        f"{outcome.wall_s:.1f} s ({counts}); wrote {output / 'table.parquet'}"
+    )
+
+
+@app.command(name="sweep-report")
+def sweep_report(
+    results: Annotated[Path, typer.Argument(metavar="RESULTS", help="results folder of a sweep")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="folder for the plots and report.md")] = Path("report"),
+) -> None:
+    """Plots of a sweep's results (success rate, runtime on a log scale, and sum of costs
+    over its lower bound, each against the agent count per map and solver) and a Markdown
+    table."""
+    from .sweep.report import write_report
+
+    for path in write_report(results, output):
+        say(f"wrote {path}")
+
+
+@app.command()
 def ros2(
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON.")],
     tolerance: Annotated[
         float, typer.Option(callback=_finite(0, above=True), help="Metres from a waypoint that count as reached.")
     ] = 0.15,
     frame: Annotated[str, typer.Option(help="frame_id of the published goals.")] = "world",
+    adg: Annotated[bool, typer.Option("--adg", help="Run the action dependency graph instead.")] = False,
 ) -> None:
-    """Run the seed's waypoint protocol as a ROS 2 node (needs a sourced ROS 2).
+    """Run the seed's waypoint protocol (or, with --adg, the dependency graph) as a ROS 2
+    node (needs a sourced ROS 2).
 
     PoseStamped goals on /<name>/goal, poses from /<name>/pose; the fleet advances when
-    everyone has reached its waypoint."""
-    from .ros2 import run_node as run_ros2_node
+    everyone has reached its waypoint (--adg: each robot as soon as those it depends on
+    have passed)."""
+    from .execution.ros2 import run_node as run_ros2_node
 
     p, _ = _load_plan(plan_file)
-    run_ros2_node(p, tolerance=tolerance, frame=frame)
+    run_ros2_node(p, tolerance=tolerance, frame=frame, mode="adg" if adg else "protocol")
 
 
 class ExportFormat(StrEnum):
+    adg = "adg"
     cflib = "cflib"
     crazyswarm2 = "crazyswarm2"
     gazebo = "gazebo"
@@ -779,12 +941,18 @@ class ExportFormat(StrEnum):
 @app.command()
 def export(
     format: Annotated[
-        ExportFormat, typer.Argument(metavar="FORMAT", help="cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag.")
+        ExportFormat,
+        typer.Argument(metavar="FORMAT", help="adg, cflib, crazyswarm2, gazebo, lacam, libmrp or rosbag."),
     ],
     plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON.")],
     out_dir: Annotated[Path, typer.Option("--out", help="Folder to write into (it must exist).")] = Path("."),
+    height: Annotated[
+        float | None,
+        typer.Option(callback=_finite(0, above=True), help="cflib/crazyswarm2: metres a 2D plan is flown at."),
+    ] = None,
 ) -> None:
-    """Write a plan for other tools: cflib (trajectory CSVs and fly_cflib.py for cflib's
+    """Write a plan for other tools: adg (adg.json, the action dependency graph for
+    delay-robust execution), cflib (trajectory CSVs and fly_cflib.py for cflib's
     high-level commander), crazyswarm2 (trajectory CSVs, crazyflies.yaml, fly.py),
     gazebo (world.sdf: obstacles as merged boxes, a spawn pose per robot), lacam
     (solution.txt, read by mapf-visualizer), libmrp (schedule.yaml,
@@ -792,23 +960,28 @@ def export(
 
     Files are named after robots only through a sanitizer: a name that is not a plain file
     name gets a safe one, and nothing is ever written outside the folder."""
+    import json
+
     from .output import check_output_dir
 
     check_output_dir(out_dir)
     p, _ = _load_plan(plan_file)
     from .export import EXPORTERS
+    from .export.pieces import FIRMWARE_PIECES
 
-    for path in EXPORTERS[format.value](p, out_dir):
+    drones = format in (ExportFormat.crazyswarm2, ExportFormat.cflib)
+    written = EXPORTERS[format.value](p, out_dir, height=height) if drones else EXPORTERS[format.value](p, out_dir)
+    for path in written:
         say(f"wrote {path}")
-    if format in (ExportFormat.crazyswarm2, ExportFormat.cflib):
-        from .export.crazyswarm2 import FIRMWARE_PIECES, too_long
-
-        long = too_long(p)
-        if long:
-            warn(
-                f"{', '.join(long)} need more than {FIRMWARE_PIECES} trajectory pieces, "
-                "more than a Crazyflie's trajectory memory holds: fly the plan in parts"
-            )
+    if drones:
+        flight = json.loads((out_dir / "flight.json").read_text(encoding="utf-8"))
+        if flight["lift"]:
+            say(f"2D plan: flown at {p.origin[2] + flight['lift']:.2f} m (--height)")
+        segments = len(flight["segments"])
+        say(
+            f"{segments} upload{'s' if segments > 1 else ''} of at most {FIRMWARE_PIECES} trajectory pieces per drone"
+            + (" (flown one after the other, the fleet hovering between)" if segments > 1 else "")
+        )
 
 
 @app.command()

@@ -15,11 +15,15 @@ from typing import Annotated, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from ._core import planners
 from .errors import FormatError, InvalidInputError, NoSolutionError
 from .formats import load_map, read_3dscen, read_movingai_scen
 from .formats._text import read_text
 from .limits import MAX_ROBOTS, MAX_SCENARIO_BYTES, MAX_TIME_LIMIT
 from .world import THESIS_Z_RANGE, Cell, World
+
+#: Planner names, the default first: the core keeps the one list.
+PLANNER_NAMES = tuple(name for name, _family, _summary in planners())
 
 #: A number in a scenario: an int or a float written as a number (not "1", not true),
 #: finite (not .nan, not .inf).
@@ -46,7 +50,7 @@ class PlannerOptions(BaseModel):
         2.0, ge=0, allow_inf_nan=False, description="extra cost per earlier path through a cell (p in seed §3.2)"
     )
     heuristic: Literal["l1", "l2"] = Field("l1", description="A* heuristic: l1 (Manhattan) or l2 (Euclidean)")
-    solver: Literal["auto", "exact", "lg", "lg2", "pp"] = Field("auto", description="coordination solver")
+    solver: Literal[PLANNER_NAMES] = Field("auto", description="planner: " + ", ".join(PLANNER_NAMES))
     time_limit: float = Field(
         60.0, gt=0, le=MAX_TIME_LIMIT, allow_inf_nan=False, description="seconds before the planner gives up"
     )
@@ -60,6 +64,24 @@ class CollisionOptions(BaseModel):
     model: Literal["cell", "strict", "envelope"] = "cell"
     radius_xy: float = Field(0.15, gt=0, allow_inf_nan=False, description="envelope radius in x and y, m (Crazyflie)")
     radius_z: float = Field(0.30, gt=0, allow_inf_nan=False, description="envelope half-height in z, m (downwash)")
+    localization: Literal["mocap", "lighthouse", "loco"] | None = Field(
+        None, description="the fleet's localization system; sets the default margin (execution/localization.py)"
+    )
+    margin: float | None = Field(
+        None,
+        ge=0,
+        allow_inf_nan=False,
+        description="metres the envelope grows by for tracking error [mocap 0.015, lighthouse 0.06, loco 0.30]",
+    )
+
+    @property
+    def grown_margin(self) -> float:
+        """The margin in metres: the given one, else the localization system's, else 0."""
+        from .execution.localization import SYSTEMS
+
+        if self.margin is not None:
+            return self.margin
+        return SYSTEMS[self.localization].margin if self.localization else 0.0
 
 
 class ScenarioSpec(BaseModel):

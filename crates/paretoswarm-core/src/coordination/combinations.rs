@@ -1,0 +1,581 @@
+//! m candidate paths per robot (seed §3.5): choose one path per robot so that the
+//! coordination's makespan is minimal, by branch and bound over the combinations.
+//!
+//! Combinations are visited best bound first ([`crate::coordination::combination_bounds`]: a best-first
+//! search over partial choices, robots in order), evaluated in parallel batches, and a
+//! phase ends when no remaining combination's bound is below the best makespan found.
+//! `exact` evaluates each combination with a cutoff at the best makespan so far, so a
+//! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first
+//! (a good plan within milliseconds), then an exact phase that tries to beat or prove it.
+//! The lower bound reported is the least makespan any combination may still have: the
+//! open heap's best bound, and for evaluated combinations their exact makespan, the
+//! cutoff they were proven not to beat, or only their bound when a greedy solved them.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::collision::CollisionModel;
+use crate::coordination::bottleneck::Bottlenecks;
+use crate::coordination::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
+use crate::coordination::projection::Projections;
+use crate::coordination::schedule::costs;
+use crate::coordination::solvers::exact::{solve_exact_below, Bounded, Bounds};
+use crate::coordination::solvers::left_greedy::solve_left_greedy;
+use crate::coordination::solvers::pocket_greedy::solve_greedy;
+use crate::coordination::solvers::prioritized::solve_prioritized;
+use crate::coordination::solvers::{Coordination, SolveOptions};
+use crate::error::{invalid, Error, Result};
+use crate::search::astar::Path;
+
+/// Which coordination solver evaluates the combinations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SolverKind {
+    /// A* over the coordination space: minimal makespan, proven over all combinations
+    /// (an `lg2` phase first gives the cutoff and a plan should the time run out; the plan
+    /// it finds is kept when `exact` proves nothing beats it).
+    Exact,
+    /// Left greedy guided by the critical events of a monotone reference: monotone,
+    /// Pareto-optimal in two dimensions, not always of minimal makespan.
+    Lg,
+    /// Greedy with backtracking out of pockets: fast, monotone, not always minimal.
+    Lg2,
+    /// Prioritized velocity tuning: one robot at a time, for hundreds of robots.
+    Pp,
+    /// An `lg2` phase (with `pp` where `lg2` fails), then an `exact` phase within `auto_budget` units of work per
+    /// combination (and five times that in all); `exact` without the budgets when neither
+    /// found a plan.
+    #[default]
+    Auto,
+}
+
+/// A snapshot of a running combination search, for progress displays.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// "lg2", "lg", "exact" or "exact (budget)".
+    pub phase: &'static str,
+    pub evaluated: u64,
+    /// Makespan of the best plan so far.
+    pub best: Option<usize>,
+    pub elapsed_s: f64,
+}
+
+/// Called with a [`Progress`] about every 0.1 s; returning true stops the search (it then
+/// ends as at its deadline).
+#[derive(Clone)]
+pub struct ProgressSink(pub Arc<dyn Fn(&Progress) -> bool + Send + Sync>);
+
+impl std::fmt::Debug for ProgressSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ProgressSink")
+    }
+}
+
+/// Options of [`plan_combinations`].
+#[derive(Debug, Clone)]
+pub struct PlanOptions {
+    pub solver: SolverKind,
+    pub solve: SolveOptions,
+    /// Work the exact phase of `auto` allows per combination (five times as much over all
+    /// its combinations), and a tenth of it the greedy steps of a greedy phase.
+    pub auto_budget: u64,
+    /// A greedy phase ends after this many evaluated combinations without a better plan.
+    pub greedy_patience: u64,
+    /// Robot names, for error messages.
+    pub names: Vec<String>,
+    pub progress: Option<ProgressSink>,
+    /// When two robots collide.
+    pub collision: CollisionModel,
+}
+
+impl Default for PlanOptions {
+    fn default() -> Self {
+        PlanOptions {
+            solver: SolverKind::Auto,
+            solve: SolveOptions::default(),
+            auto_budget: 1_000_000,
+            greedy_patience: 256,
+            names: Vec::new(),
+            progress: None,
+            collision: CollisionModel::Cell,
+        }
+    }
+}
+
+/// What the combination search did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct CombinationStats {
+    /// Π_r (candidates of r).
+    pub total: f64,
+    /// Combinations whose coordination was searched (over all phases).
+    pub evaluated: u64,
+    /// Combinations never searched: bound too high, or a pair that cannot be coordinated.
+    pub pruned: f64,
+    /// Pairs of candidate paths whose two-robot table was computed.
+    pub pair_searches: u64,
+    /// Lower bound of the best combination's makespan over all combinations.
+    pub lower_bound: usize,
+    /// True when the makespan is proven minimal over all combinations.
+    pub proven_optimal: bool,
+    /// Solvers that produced the evaluated coordinations ("exact", "lg2", ...).
+    pub solvers_used: Vec<&'static str>,
+    /// Seconds from the start to the first plan found.
+    pub first_plan_s: f64,
+}
+
+/// The chosen path of every robot, its coordination and the search statistics.
+#[derive(Debug, Clone)]
+pub struct CombinationResult {
+    pub choice: Vec<usize>,
+    pub coordination: Coordination,
+    pub stats: CombinationStats,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq)]
+struct Partial {
+    /// Heap order, lowest first: (bound, robots left) for a best-first phase, (robots
+    /// left, bound) for a depth-first one.
+    key: (usize, usize),
+    bound: usize,
+    choice: Vec<u8>,
+}
+
+impl Partial {
+    fn new(bound: usize, choice: Vec<u8>, robots: usize, depth_first: bool) -> Partial {
+        let left = robots - choice.len();
+        let key = if depth_first { (left, bound) } else { (bound, left) };
+        Partial { key, bound, choice }
+    }
+}
+
+impl Ord for Partial {
+    /// Max-heap: lowest key first, then lexicographic choice.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.key.cmp(&self.key).then(o.choice.cmp(&self.choice))
+    }
+}
+impl PartialOrd for Partial {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+/// One pass of the branch and bound with one solver.
+#[derive(Debug, Clone, Copy)]
+struct Phase {
+    solver: PhaseSolver,
+    /// Work allowed per combination (see [`SolveOptions::max_work`]).
+    budget: u64,
+    /// End after this many evaluations without a better plan.
+    patience: Option<u64>,
+    /// End after this much work over all combinations (once a plan is known).
+    total_budget: Option<u64>,
+}
+
+/// Combinations evaluated together, in parallel: a constant, so that the plan does not
+/// depend on the machine's core count.
+const BATCH: usize = 16;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum PhaseSolver {
+    Exact,
+    Lg,
+    Lg2,
+    Pp,
+    /// `lg2`, and `pp` where it fails.
+    Greedy,
+}
+
+/// What evaluating one combination established.
+enum Outcome {
+    /// A coordination, and whether its makespan is minimal for these paths.
+    Solved(Coordination, bool),
+    /// `exact` proved that no coordination beats the cutoff.
+    NoBetter,
+    /// The solver gave up or found that these paths cannot be coordinated.
+    Failed(Error),
+}
+
+struct Best {
+    makespan: usize,
+    soc: usize,
+    choice: Vec<u8>,
+    coordination: Coordination,
+}
+
+/// The search over combinations, shared by its phases.
+struct Search<'a> {
+    candidates: &'a [Vec<Path>],
+    tables: &'a PairTables,
+    bounds: ChoiceBounds<'a>,
+    options: &'a PlanOptions,
+    started: Instant,
+    best: Option<Best>,
+    stats: CombinationStats,
+    first_error: Option<Error>,
+    /// Set when the progress sink asked to stop; the solvers watch it.
+    cancelled: Arc<AtomicBool>,
+    last_report: Mutex<Instant>,
+}
+
+/// The best combination of candidate paths (one list per robot, each non-empty).
+pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Result<CombinationResult> {
+    if candidates.is_empty() || candidates.iter().any(|c| c.is_empty() || c.len() > 255) {
+        return invalid("every robot needs between 1 and 255 candidate paths");
+    }
+    let started = Instant::now();
+    let tables = pair_tables(candidates, &options.collision, options.solve.deadline)?;
+    let mut search = Search {
+        candidates,
+        tables: &tables,
+        bounds: ChoiceBounds::new(candidates, &tables),
+        options,
+        started,
+        best: None,
+        stats: CombinationStats {
+            total: candidates.iter().map(|c| c.len() as f64).product(),
+            pair_searches: tables.len() as u64,
+            ..CombinationStats::default()
+        },
+        first_error: None,
+        cancelled: Arc::new(AtomicBool::new(false)),
+        last_report: Mutex::new(started),
+    };
+    let greedy = |solver| Phase {
+        solver,
+        budget: options.solve.max_work.min(options.auto_budget / 10),
+        patience: Some(options.greedy_patience),
+        total_budget: None,
+    };
+    let exact =
+        Phase { solver: PhaseSolver::Exact, budget: options.solve.max_work, patience: None, total_budget: None };
+    let floor = match options.solver {
+        SolverKind::Exact => {
+            // A greedy plan first: its makespan is the cutoff, so the exact phase only
+            // searches for better plans, and the time limit still leaves a plan.
+            let floor = search.run(greedy(PhaseSolver::Greedy));
+            if search.best.as_ref().is_some_and(|b| floor >= b.makespan) || search.out_of_time() {
+                floor
+            } else {
+                search.run(exact)
+            }
+        }
+        SolverKind::Lg => search.run(greedy(PhaseSolver::Lg)),
+        SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
+        SolverKind::Pp => search.run(greedy(PhaseSolver::Pp)),
+        SolverKind::Auto => {
+            let floor = search.run(greedy(PhaseSolver::Greedy));
+            let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
+            if proven || search.out_of_time() {
+                floor
+            } else {
+                let bounded =
+                    Phase { budget: options.auto_budget, total_budget: Some(5 * options.auto_budget), ..exact };
+                let floor = search.run(bounded);
+                if search.best.is_none() && !search.out_of_time() {
+                    search.run(exact)
+                } else {
+                    floor
+                }
+            }
+        }
+    };
+    search.finish(floor)
+}
+
+impl Search<'_> {
+    fn out_of_time(&self) -> bool {
+        self.cancelled.load(AtomicOrdering::Relaxed) || self.options.solve.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    fn report(&self, phase: Phase) {
+        let Some(sink) = &self.options.progress else { return };
+        let Ok(mut last) = self.last_report.lock() else { return };
+        if last.elapsed().as_secs_f64() < 0.1 {
+            return;
+        }
+        *last = Instant::now();
+        let progress = Progress {
+            phase: match phase.solver {
+                PhaseSolver::Lg => "lg",
+                PhaseSolver::Lg2 => "lg2",
+                PhaseSolver::Pp => "pp",
+                PhaseSolver::Greedy => "lg2/pp",
+                PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
+                PhaseSolver::Exact => "exact",
+            },
+            evaluated: self.stats.evaluated,
+            best: self.best.as_ref().map(|b| b.makespan),
+            elapsed_s: self.started.elapsed().as_secs_f64(),
+        };
+        if (sink.0)(&progress) {
+            self.cancelled.store(true, AtomicOrdering::Relaxed);
+        }
+    }
+
+    /// Run one phase; returns the least makespan any combination may still have.
+    fn run(&mut self, phase: Phase) -> usize {
+        let n = self.candidates.len();
+        let depth_first = phase.solver != PhaseSolver::Exact;
+        let mut heap = BinaryHeap::from([Partial::new(self.bounds.rest[0], Vec::new(), n, depth_first)]);
+        let mut floor = usize::MAX;
+        let mut since_better = 0u64;
+        let mut spent = 0u64;
+        loop {
+            let cutoff = self.best.as_ref().map(|b| b.makespan);
+            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, self.options.solve.deadline);
+            spent += popped;
+            if batch.is_empty() || (self.best.is_some() && self.out_of_time()) {
+                heap.extend(batch);
+                break;
+            }
+            let outcomes = self.evaluate_batch(&batch, phase, cutoff);
+            let mut stop = false;
+            for (p, (expanded, outcome)) in batch.into_iter().zip(outcomes) {
+                self.stats.evaluated += 1;
+                spent += expanded;
+                since_better += 1;
+                match outcome {
+                    Outcome::Solved(c, exact) => {
+                        let makespan = self.offer(p.choice, c);
+                        if makespan.1 {
+                            since_better = 0;
+                        }
+                        floor = floor.min(if exact { makespan.0 } else { p.bound });
+                    }
+                    Outcome::NoBetter => floor = floor.min(cutoff.unwrap_or(usize::MAX)),
+                    Outcome::Failed(e @ Error::LimitReached(_)) => {
+                        floor = floor.min(p.bound);
+                        if self.out_of_time() {
+                            self.first_error.get_or_insert(e);
+                            stop = true;
+                        }
+                    }
+                    Outcome::Failed(e) => {
+                        self.first_error.get_or_insert(e);
+                    }
+                }
+            }
+            self.report(phase);
+            let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
+            let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);
+            if stop || patience_over || budget_over {
+                break;
+            }
+        }
+        floor.min(heap.iter().map(|t| t.bound).min().unwrap_or(usize::MAX))
+    }
+
+    /// Evaluate `batch` in parallel. With a progress sink, the calling thread reports
+    /// while a helper thread waits for the pool.
+    fn evaluate_batch(&self, batch: &[Partial], phase: Phase, cutoff: Option<usize>) -> Vec<(u64, Outcome)> {
+        let all = || batch.par_iter().map(|p| self.evaluate(&p.choice, phase, cutoff)).collect::<Vec<_>>();
+        if self.options.progress.is_none() {
+            return all();
+        }
+        let caller = std::thread::current();
+        std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                let outcomes = all();
+                caller.unpark();
+                outcomes
+            });
+            while !worker.is_finished() {
+                std::thread::park_timeout(std::time::Duration::from_millis(100));
+                self.report(phase);
+            }
+            worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+        })
+    }
+
+    /// Keep `c` when it beats the best plan; returns its makespan and whether it did.
+    fn offer(&mut self, choice: Vec<u8>, c: Coordination) -> (usize, bool) {
+        let lens: Vec<u32> =
+            choice.iter().enumerate().map(|(r, &k)| self.candidates[r][k as usize].len() as u32).collect();
+        let k = costs(&c, &lens);
+        if !self.stats.solvers_used.contains(&c.stats.solver) {
+            self.stats.solvers_used.push(c.stats.solver);
+        }
+        let better = self.best.as_ref().is_none_or(|b| (k.makespan, k.sum_of_costs) < (b.makespan, b.soc));
+        if better {
+            if self.best.is_none() {
+                self.stats.first_plan_s = self.started.elapsed().as_secs_f64();
+            }
+            self.best = Some(Best { makespan: k.makespan, soc: k.sum_of_costs, choice, coordination: c });
+        }
+        (k.makespan, better)
+    }
+
+    /// Coordinate one combination; also returns the work it took.
+    fn evaluate(&self, choice: &[u8], phase: Phase, cutoff: Option<usize>) -> (u64, Outcome) {
+        let paths: Vec<Path> =
+            choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
+        let proj = Projections::build(&paths, &self.options.collision);
+        let solve =
+            SolveOptions { max_work: phase.budget, cancel: Some(self.cancelled.clone()), ..self.options.solve.clone() };
+        // One robot at a time, pp's work grows with the fleet, not exponentially: it gets
+        // the whole budget (the time limit still holds).
+        let unbudgeted = SolveOptions { max_work: self.options.solve.max_work, ..solve.clone() };
+        let result = if phase.solver == PhaseSolver::Lg2 {
+            solve_greedy(&proj, &solve).map(Bounded::Found)
+        } else if phase.solver == PhaseSolver::Lg {
+            solve_left_greedy(&proj, &solve).map(Bounded::Found)
+        } else if phase.solver == PhaseSolver::Pp {
+            solve_prioritized(&proj, &unbudgeted).map(Bounded::Found)
+        } else if phase.solver == PhaseSolver::Greedy {
+            solve_greedy(&proj, &solve).or_else(|_| solve_prioritized(&proj, &unbudgeted)).map(Bounded::Found)
+        } else {
+            let tables = self.tables;
+            let bounds = Bounds {
+                pairs: proj
+                    .pairs
+                    .iter()
+                    .map(|&((a, b), _)| tables[&(a, choice[a] as usize, b, choice[b] as usize)].clone())
+                    .collect(),
+                cells: Bottlenecks::new(&paths),
+            };
+            solve_exact_below(&proj, &bounds, &solve, cutoff.map(|c| c as u32))
+        };
+        match result {
+            Ok(Bounded::Found(c)) => {
+                let exact = c.stats.solver.starts_with("exact");
+                (c.stats.expanded + c.stats.generated, Outcome::Solved(c, exact))
+            }
+            Ok(Bounded::NotBelow { work }) => (work, Outcome::NoBetter),
+            Err(e @ Error::LimitReached(_)) => (phase.budget, Outcome::Failed(e)),
+            Err(e) => (0, Outcome::Failed(e)),
+        }
+    }
+
+    fn finish(self, floor: usize) -> Result<CombinationResult> {
+        let out_of_time = self.out_of_time();
+        let mut stats = self.stats;
+        match self.best {
+            Some(best) => {
+                stats.proven_optimal = floor >= best.makespan;
+                stats.lower_bound = floor.min(best.makespan);
+                stats.pruned = (stats.total - stats.evaluated as f64).max(0.0);
+                let choice = best.choice.into_iter().map(usize::from).collect();
+                Ok(CombinationResult { choice, coordination: best.coordination, stats })
+            }
+            None if out_of_time || matches!(self.first_error, Some(Error::LimitReached(_))) => {
+                let why = if self.cancelled.load(AtomicOrdering::Relaxed) {
+                    "stopped before a plan was found".to_string()
+                } else if out_of_time {
+                    "no plan found within the time limit".to_string()
+                } else {
+                    "no plan found within the work budget".to_string()
+                };
+                let last = self.first_error.map(|e| format!(" (last: {e})")).unwrap_or_default();
+                Err(Error::LimitReached(format!("{why}{last}")))
+            }
+            None => Err(self
+                .first_error
+                .unwrap_or_else(|| explain_infeasible(self.candidates, self.tables, &self.options.names))),
+        }
+    }
+}
+
+/// Up to [`BATCH`] full combinations, each with a bound below `cutoff`, expanding partial
+/// choices on the way: best bound first, or (`depth_first`, for a greedy phase that wants
+/// a plan soon among hundreds of robots) the most robots chosen first. Partial choices
+/// at or above the cutoff stay in the heap: they are the proof's open floor. Also returns
+/// the partial choices popped (work), and stops early at the deadline.
+fn next_batch(
+    heap: &mut BinaryHeap<Partial>,
+    bounds: &ChoiceBounds,
+    cutoff: Option<usize>,
+    depth_first: bool,
+    deadline: Option<Instant>,
+) -> (Vec<Partial>, u64) {
+    let n = bounds.candidates.len();
+    let mut batch = Vec::new();
+    let mut scratch = BinaryHeap::new();
+    let mut popped = 0u64;
+    while batch.len() < BATCH {
+        let Some(top) = heap.pop() else { break };
+        if cutoff.is_some_and(|c| top.bound >= c) {
+            if depth_first {
+                continue; // cannot beat the best plan: dropped (a greedy phase proves nothing)
+            }
+            heap.push(top);
+            break;
+        }
+        popped += 1;
+        if popped % 1024 == 0 && deadline.is_some_and(|d| Instant::now() >= d) {
+            heap.push(top);
+            break;
+        }
+        if top.choice.len() == n {
+            batch.push(top);
+            continue;
+        }
+        let r = top.choice.len();
+        for c in 0..bounds.candidates[r].len() {
+            if let Some(bound) = bounds.extend(&top.choice, top.bound, c, &mut scratch) {
+                let mut choice = top.choice.clone();
+                choice.push(c as u8);
+                heap.push(Partial::new(bound, choice, n, depth_first));
+            }
+        }
+    }
+    (batch, popped)
+}
+
+fn robot_name(names: &[String], r: usize) -> String {
+    names.get(r).cloned().unwrap_or_else(|| format!("#{r}"))
+}
+
+/// Why no combination can be coordinated: a pair of robots that fails on every pair of
+/// their candidates, with the facts that hold for all of those candidates.
+fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[String]) -> Error {
+    let n = candidates.len();
+    for a in 0..n {
+        for b in a + 1..n {
+            let all_fail = (0..candidates[a].len()).all(|ca| {
+                (0..candidates[b].len()).all(|cb| tables.get(&(a, ca, b, cb)).is_some_and(|t| t.makespan().is_none()))
+            });
+            if !all_fail {
+                continue;
+            }
+            let (na, nb) = (robot_name(names, a), robot_name(names, b));
+            let mut facts = Vec::new();
+            for (x, y, nx, ny) in [(a, b, &na, &nb), (b, a, &nb, &na)] {
+                for (what, cell) in [("goal", *candidates[y][0].last().unwrap()), ("start", candidates[y][0][0])] {
+                    if candidates[x].iter().all(|p| p.contains(&cell)) {
+                        facts.push(format!("the path of {nx} passes through the {what} of {ny} in every candidate"));
+                    }
+                }
+            }
+            let why = if facts.is_empty() { String::new() } else { format!(": {}", facts.join("; ")) };
+            return Error::NoSolution(format!(
+                "{na} and {nb} cannot be coordinated on any of their candidate paths{why}"
+            ));
+        }
+    }
+    Error::NoSolution("no combination of candidate paths can be coordinated".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_detour_beats_a_head_on_corridor() {
+        // Corridor 0-1-2-3-4 plus a bypass 1-5-6-7-3 for robot 0; robot 1 goes 4 -> 0.
+        let r0 = vec![vec![0, 1, 2, 3, 4], vec![0, 1, 5, 6, 7, 3, 4]];
+        let r1 = vec![vec![4, 3, 2, 1, 0]];
+        let options =
+            PlanOptions { solver: SolverKind::Exact, names: vec!["a".into(), "b".into()], ..PlanOptions::default() };
+        let err = plan_combinations(&[r0[..1].to_vec(), r1.clone()], &options).unwrap_err();
+        assert!(err.to_string().starts_with("a and b cannot be coordinated"), "{err}");
+        let result = plan_combinations(&[r0, r1], &options).unwrap();
+        assert_eq!(result.choice, vec![1, 0]);
+        assert!(result.stats.proven_optimal);
+        assert_eq!(result.stats.total, 2.0);
+    }
+}
