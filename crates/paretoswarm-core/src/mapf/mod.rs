@@ -4,14 +4,28 @@
 //! - [`lacam`]: LaCAM*, the complete and eventually optimal search over configurations.
 //! - [`pibt`]: PIBT, its configuration generator, for any collision model.
 //! - [`reach`]: where two robots' steps can conflict, derived from the collision model.
+//! - [`refine`]: large-neighbourhood search after the first plan.
 //! - distances to goals: [`crate::search::dist_table`].
 //!
-//! [`solve`] runs LaCAM* to its first plan, then lets it improve the plan until the
-//! deadline or until its open list is empty.
+//! [`solve`] runs LaCAM* to its first plan and lets it go on for as long again, 0.05 to
+//! 0.2 s (on a small instance it empties its open list: the plan is then optimal for its
+//! edge cost); with `refine`, large-neighbourhood search then improves the plan until the
+//! deadline.
+//! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
+//!
+//! Known limits (measured in bench/bench_mapf.py): under the envelope model on a 3D map
+//! with 200 robots or more, PIBT falls into a livelock (most robots at their goals, a few
+//! dozen circling) and LaCAM* wanders through ever new configurations: the envelope
+//! forbids right-angle follows and z-neighbours, so two robots facing each other can only
+//! pass by a detour that PIBT's greedy choice does not take; refinement's
+//! space-time A* is slow on long, crowded paths (no safe-interval search yet). With a
+//! deadline the plan depends on how far the search got: the same seed gives the same
+//! plan only for the same amount of work (no deadline, or a search that finishes).
 
 pub(crate) mod lacam;
 pub(crate) mod pibt;
 pub(crate) mod reach;
+pub(crate) mod refine;
 pub(crate) mod rng;
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -137,7 +151,7 @@ pub struct MapfResult {
 }
 
 /// Watches the deadline, the cancel flag and the progress callback.
-struct Clock<'o> {
+pub(crate) struct Clock<'o> {
     start: Instant,
     options: &'o MapfOptions,
     next_report: Instant,
@@ -193,10 +207,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     let mut dist = DistTables::new(grid, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
     // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
-    if clock.expired(|t| progress("tables", t, 0, 0, None)) {
+    let Some(to_start) = dist.get_all(grid, &instance.starts, || clock.expired(|t| progress("tables", t, 0, 0, None)))
+    else {
         return Err(Error::LimitReached("stopped before the distance tables were computed".into()));
-    }
-    let to_start = dist.get_all(grid, &instance.starts);
+    };
     for (r, &d) in to_start.iter().enumerate() {
         if d == UNREACHABLE {
             return Err(Error::NoSolution(format!(
@@ -210,11 +224,13 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     }
     let reach = reach::ConflictReach::new(&instance.collision, grid);
     let guidance = options.guidance.as_ref().map(|g| pibt::Guidance::new(g));
-    let generator = pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), n, options.seed);
+    let generator =
+        pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
     let mut best: Option<Solution> = None;
+    let mut lacam_until: Option<f64> = None;
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -226,6 +242,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             }
             if best.as_ref().is_none_or(|b| options.objective.of(&candidate) < options.objective.of(b)) {
                 best = Some(candidate);
+            }
+            if lacam_until.is_none() {
+                let first = stats.first_solution_s;
+                lacam_until = Some(first + first.clamp(0.05, 0.2));
             }
         }
         match step {
@@ -242,12 +262,15 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
         }
+        if options.refine && lacam_until.is_some_and(|t| clock.elapsed() >= t) {
+            break;
+        }
     }
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();
     drop(search);
-    let Some(solution) = best else {
+    let Some(mut solution) = best else {
         return Err(if stats.exhausted {
             Error::NoSolution("no plan exists: the configuration search is exhausted".into())
         } else if clock.stopped {
@@ -259,6 +282,10 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             ))
         });
     };
+    let proven = stats.exhausted && options.objective == Objective::Makespan;
+    if options.refine && !proven {
+        refine::improve(instance, &mut dist, &reach, options, &lower_bounds, &mut solution, &mut stats, &mut clock);
+    }
     stats.makespan_optimal = solution.costs.makespan == lower_bounds.makespan
         || (stats.exhausted && options.objective == Objective::Makespan);
     stats.sum_of_costs_optimal = solution.costs.sum_of_costs == lower_bounds.sum_of_costs;
@@ -267,7 +294,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     Ok(MapfResult { solution, lower_bounds, stats })
 }
 
-fn progress(
+pub(crate) fn progress(
     phase: &'static str,
     elapsed_s: f64,
     nodes: u64,
