@@ -215,6 +215,7 @@ CORRUPTIONS = {
     "missing schedule": (_drop(("robots", 0, "schedule")), "missing field 'schedule'"),
     "coordinate as a string": (_set(("robots", 0, "start"), ["1", 1, 0]), "3 integers"),
     "coordinate as true": (_set(("robots", 0, "goal"), [True, 1, 0]), "3 integers"),
+    "coordinate beyond any map": (_set(("robots", 0, "schedule", 1), [10**30, 1, 0]), "beyond any map"),
     "two-coordinate cell": (_set(("robots", 0, "schedule", 0), [1, 1]), "3 integers"),
     "envelope plan without its envelope": (_set(("collision",), "envelope"), "needs its envelope"),
     "robots not a list": (_set(("robots",), {"a": 1}), "robots must be a list"),
@@ -403,6 +404,30 @@ def test_export_writes_nothing_outside_its_folder_whatever_the_names(tmp_path, c
     new = {p for p in tmp_path.rglob("*")} - before
     assert new and all(out in p.parents for p in new), sorted(map(str, new))
     assert not Path("/tmp/paretoswarm-evil-absolute.csv").exists()
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
+@given(st.lists(st.text(min_size=1, max_size=40).filter(str.isprintable), min_size=2, max_size=2, unique=True))
+def test_no_robot_name_makes_an_export_write_outside_its_folder(names):
+    import tempfile
+
+    from paretoswarm.export import write_cflib
+
+    data = base_plan()
+    data["robots"] = data["robots"][:2]
+    data.update(sum_of_costs=6)
+    for r, name in zip(data["robots"], names, strict=True):
+        r["name"] = name
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        (root / "open.map").write_text(OPEN_MAP)
+        plan = Plan.loads(json.dumps(data), folder=root)
+        out = root / "a" / "b" / "out"
+        out.mkdir(parents=True)
+        written = write_cflib(plan, out)
+        found = {p for p in root.rglob("*") if p.is_file()} - {root / "open.map"}
+        assert found and all(out in p.parents for p in found), sorted(map(str, found))
+        assert set(written) <= found
 
 
 def test_the_crazyswarm2_script_finds_the_sanitized_files(tmp_path, capsys):
@@ -684,6 +709,7 @@ def test_the_summary_says_what_was_asked_and_what_ran(tmp_path, capsys):
     code, out, err = run_cli(capsys, "plan", FIXTURES / "tiny.yaml", "--solver", "exact", "-o", tmp_path / "p.json")
     assert code == 0, err
     assert "asked exact, ran " in out or "ran exact" in out
+    assert Plan.load(tmp_path / "p.json").planner["asked"] == "exact"
 
 
 def test_piped_tables_are_not_cut_and_long_fleets_are_capped(tmp_path):

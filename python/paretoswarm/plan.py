@@ -35,6 +35,8 @@ COLLISION_MODELS = ("cell", "strict", "envelope")
 OBJECTIVES = ("makespan", "sum_of_costs")
 
 Cell = tuple[int, int, int]
+#: Cell coordinates of a plan are 32-bit integers (no map is anywhere near as large).
+_CELL_RANGE = 1 << 31
 
 
 class InvalidPlanError(FormatError):
@@ -295,6 +297,8 @@ class _Reader:
             self.fail(f"{what} must be an integer, got {_shown(value)}")
         if value < low:
             self.fail(f"{what} must be at least {low}, got {value}")
+        if value >= 1 << 62:
+            self.fail(f"{what} {value:.3g} is beyond any plan")
         return value
 
     def number(self, value, what: str, positive: bool = False) -> float:
@@ -314,6 +318,12 @@ class _Reader:
         if type(value) is list and len(value) == 3:
             x, y, z = value
             if type(x) is int and type(y) is int and type(z) is int:
+                if not (
+                    -_CELL_RANGE <= x < _CELL_RANGE
+                    and -_CELL_RANGE <= y < _CELL_RANGE
+                    and -_CELL_RANGE <= z < _CELL_RANGE
+                ):
+                    self.fail(f"{what} {_shown(value)} is beyond any map (coordinates are 32-bit integers)")
                 return (x, y, z)
         self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
 
