@@ -87,18 +87,27 @@ def test_edges_imply_exactly_the_orders_the_plan_needs():
     assert len(adg.edges) < len(required)
 
 
-@given(st.data())
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-def test_edges_match_the_brute_force_oracle_on_random_plans(data):
+def _drawn_plan(data):
+    """A plan of a small random scenario under the cell or a wide envelope model, with the
+    model's name; None when the drawn scenario has no plan."""
     scenario = data.draw(small_scenarios())
     if scenario is None:
-        return
+        return None
     model = data.draw(st.sampled_from(["cell", "envelope"]))
     scenario = dataclasses.replace(scenario, collision=CollisionOptions(model=model, radius_xy=1.2, radius_z=0.3))
     try:
-        plan = ps.plan(scenario)
+        return ps.plan(scenario), model
     except ps.ParetoswarmError:
+        return None
+
+
+@given(st.data())
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+def test_edges_match_the_brute_force_oracle_on_random_plans(data):
+    drawn = _drawn_plan(data)
+    if drawn is None:
         return
+    plan, model = drawn
     adg = build_adg(plan)
     assert _required_pairs(adg) <= _closure_pairs(adg)
 
@@ -136,15 +145,10 @@ def test_executor_releases_only_after_the_dependency_is_done():
 @given(st.data())
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 def test_random_delays_never_make_two_robots_conflict_or_deadlock(data):
-    scenario = data.draw(small_scenarios())
-    if scenario is None:
+    drawn = _drawn_plan(data)
+    if drawn is None:
         return
-    model = data.draw(st.sampled_from(["cell", "envelope"]))
-    scenario = dataclasses.replace(scenario, collision=CollisionOptions(model=model, radius_xy=1.2, radius_z=0.3))
-    try:
-        plan = ps.plan(scenario)
-    except ps.ParetoswarmError:
-        return
+    plan, model = drawn
     try:
         check_acyclic(build_adg(plan))
     except ps.InvalidInputError as e:

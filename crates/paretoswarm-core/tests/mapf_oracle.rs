@@ -13,16 +13,8 @@ use std::time::{Duration, Instant};
 use paretoswarm_core::collision::envelope::Envelope;
 use paretoswarm_core::mapf::{solve, MapfOptions, Objective};
 use paretoswarm_core::{CollisionModel, Error, Grid, Instance};
-
-struct XorShift(u64);
-impl XorShift {
-    fn below(&mut self, m: u64) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0 % m
-    }
-}
+mod common;
+use common::Rng;
 
 /// The collision rules, written from their definitions.
 #[derive(Clone, Copy)]
@@ -144,17 +136,12 @@ fn model(rule: Rule, dims: [u32; 3]) -> CollisionModel {
 }
 
 /// A random instance whose starts and goals are distinct free cells in no conflict.
-fn random_instance(
-    rng: &mut XorShift,
-    dims: [u32; 3],
-    robots: usize,
-    rule: Rule,
-) -> Option<(Grid, Vec<u32>, Vec<u32>)> {
+fn random_instance(rng: &mut Rng, dims: [u32; 3], robots: usize, rule: Rule) -> Option<(Grid, Vec<u32>, Vec<u32>)> {
     let cells = (dims[0] * dims[1] * dims[2]) as usize;
     let blocked: Vec<bool> = (0..cells).map(|_| rng.below(100) < 20).collect();
     let grid = Grid::new(dims, blocked).unwrap();
     let free: Vec<u32> = (0..cells as u32).filter(|&c| !grid.is_blocked(c)).collect();
-    let pick = |rng: &mut XorShift| -> Option<Vec<u32>> {
+    let pick = |rng: &mut Rng| -> Option<Vec<u32>> {
         let mut chosen: Vec<u32> = Vec::new();
         for _ in 0..50 {
             if chosen.len() == robots {
@@ -206,7 +193,7 @@ fn agree(grid: Grid, rule: Rule, starts: Vec<u32>, goals: Vec<u32>, objective: O
 }
 
 fn sweep(rule: Rule, shapes: &[([u32; 3], usize)], per_shape: usize, seed: u64) -> (usize, usize, usize) {
-    let mut rng = XorShift(seed);
+    let mut rng = Rng(seed);
     let (mut solved, mut unsolvable, mut proven) = (0, 0, 0);
     for &(dims, max_robots) in shapes {
         for k in 0..per_shape {
@@ -259,7 +246,7 @@ fn the_envelope_model_agrees_with_the_brute_force() {
 
 #[test]
 fn refined_plans_stay_valid_under_every_model() {
-    let mut rng = XorShift(99);
+    let mut rng = Rng(99);
     let drone = Rule::Envelope([0.2; 3], [0.15, 0.15, 0.3]);
     let mut refined = 0;
     for (k, (rule, dims)) in [(Rule::Cell, [6, 6, 1]), (Rule::Strict, [6, 6, 1]), (drone, [4, 4, 3])]
@@ -285,11 +272,11 @@ fn refined_plans_stay_valid_under_every_model() {
 /// A 64 x 64 grid with every fourth row mostly blocked and 300 robots.
 fn large_instance(robots: usize) -> (Grid, Vec<u32>, Vec<u32>) {
     let dims = [64, 64, 1];
-    let mut rng = XorShift(5);
+    let mut rng = Rng(5);
     let blocked: Vec<bool> = (0..64 * 64).map(|c| (c / 64) % 4 == 3 && (c % 64) % 9 != 0).collect();
     let grid = Grid::new(dims, blocked).unwrap();
     let free: Vec<u32> = (0..64 * 64).filter(|&c| !grid.is_blocked(c)).collect();
-    let draw = |rng: &mut XorShift| {
+    let draw = |rng: &mut Rng| {
         let mut pool = free.clone();
         (0..robots).map(|_| pool.swap_remove(rng.below(pool.len() as u64) as usize)).collect::<Vec<u32>>()
     };

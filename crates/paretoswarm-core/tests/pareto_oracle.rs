@@ -3,57 +3,14 @@
 //! vectors. The oracle and the checker read cells directly and share no code with the
 //! core's fronts: they implement the cell and strict rules on their own.
 
-use std::collections::{BTreeSet, HashMap, HashSet};
+use std::collections::{BTreeSet, HashMap};
 
 use paretoswarm_core::pareto::{
     dominates, min_sum_at_makespan, pareto_front, pareto_front_combinations, Approximation, FrontOptions, Point,
 };
 use paretoswarm_core::CollisionModel;
-
-type Paths = Vec<Vec<u32>>;
-
-struct Rng(u64);
-impl Rng {
-    fn below(&mut self, m: u64) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0 % m
-    }
-}
-
-/// Random simple walks on a w x w grid (cells x + w*y), distinct starts and distinct ends.
-fn random_instance(rng: &mut Rng, n: usize, w: u32, max_len: u64) -> Paths {
-    loop {
-        let mut paths = Vec::new();
-        for _ in 0..n {
-            let mut cell = rng.below((w * w) as u64) as u32;
-            let mut path = vec![cell];
-            for _ in 0..1 + rng.below(max_len) {
-                let (x, y) = (cell % w, cell / w);
-                let options: Vec<u32> = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
-                    .iter()
-                    .filter_map(|&(dx, dy)| {
-                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
-                        (nx >= 0 && ny >= 0 && nx < w as i32 && ny < w as i32).then(|| nx as u32 + w * ny as u32)
-                    })
-                    .filter(|c| !path.contains(c))
-                    .collect();
-                if options.is_empty() {
-                    break;
-                }
-                cell = options[rng.below(options.len() as u64) as usize];
-                path.push(cell);
-            }
-            paths.push(path);
-        }
-        let starts: HashSet<_> = paths.iter().map(|p| p[0]).collect();
-        let ends: HashSet<_> = paths.iter().map(|p| *p.last().unwrap()).collect();
-        if starts.len() == n && ends.len() == n {
-            return paths;
-        }
-    }
-}
+mod common;
+use common::{random_instance, Paths, Rng};
 
 /// The oracle's own reading of the rules: robots a and b stepping (a0 → a1), (b0 → b1).
 fn collide(strict: bool, (a0, a1): (u32, u32), (b0, b1): (u32, u32)) -> bool {

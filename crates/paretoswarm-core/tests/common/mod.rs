@@ -1,0 +1,52 @@
+//! What the oracle tests share: a seedable generator and random instances of paths.
+
+#![allow(dead_code)] // each test file uses its own part
+
+/// Candidate paths, one per robot, as flat cell indices.
+pub type Paths = Vec<Vec<u32>>;
+
+/// xorshift64: deterministic, seedable, good enough to draw random test instances.
+pub struct Rng(pub u64);
+impl Rng {
+    /// A number in `0..m`.
+    pub fn below(&mut self, m: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % m
+    }
+}
+
+/// Random simple walks on a w x w grid (cells x + w*y), distinct starts and distinct ends.
+pub fn random_instance(rng: &mut Rng, n: usize, w: u32, max_len: u64) -> Paths {
+    loop {
+        let mut paths = Vec::new();
+        for _ in 0..n {
+            let mut cell = rng.below((w * w) as u64) as u32;
+            let mut path = vec![cell];
+            let len = 1 + rng.below(max_len);
+            for _ in 0..len {
+                let (x, y) = (cell % w, cell / w);
+                let options: Vec<u32> = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .filter_map(|&(dx, dy)| {
+                        let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                        (nx >= 0 && ny >= 0 && nx < w as i32 && ny < w as i32).then(|| nx as u32 + w * ny as u32)
+                    })
+                    .filter(|c| !path.contains(c))
+                    .collect();
+                if options.is_empty() {
+                    break;
+                }
+                cell = options[rng.below(options.len() as u64) as usize];
+                path.push(cell);
+            }
+            paths.push(path);
+        }
+        let starts: std::collections::HashSet<_> = paths.iter().map(|p| p[0]).collect();
+        let ends: std::collections::HashSet<_> = paths.iter().map(|p| *p.last().unwrap()).collect();
+        if starts.len() == n && ends.len() == n {
+            return paths;
+        }
+    }
+}
