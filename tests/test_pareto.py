@@ -213,4 +213,4 @@ def test_plan_chooses_the_front_point_asked_for():
 
 def test_mapf_plans_say_their_pareto_optimality_is_unknown():
     sc = ps.load_scenario(example_path("doughnut.yaml"))
-    assert ps.plan(sc, solver="mapf").solver["pareto_optimal"] == "unknown"
+    assert ps.plan(sc, solver="mapf", time_limit=2).solver["pareto_optimal"] == "unknown"

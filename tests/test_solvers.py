@@ -68,7 +68,7 @@ def test_thesis_oval20_swapping_drones_are_explained():
     with pytest.raises(ps.NoSolutionError, match="d0 and d2 cannot be coordinated"):
         ps.plan(thesis("oval20", 3, paths=1), solver="exact")
     # auto then plans on the whole grid, where one of them steps aside
-    plan = ps.plan(thesis("oval20", 3, paths=1))
+    plan = ps.plan(thesis("oval20", 3, paths=1), time_limit=4)
     assert plan.planner["ran"].startswith("mapf") and "d0 and d2 cannot be coordinated" in plan.planner["why"]
 
 

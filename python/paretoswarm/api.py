@@ -198,8 +198,10 @@ def plan(
 
 #: Objectives a plan can be asked for (``sum`` is accepted for ``sum_of_costs``).
 OBJECTIVES = ("makespan", "sum_of_costs", "lexicographic")
-#: Share of the time left that the Pareto step after a fixed-path plan may take.
+#: Share of the time left that the Pareto step after a fixed-path plan may take, and at
+#: most this many seconds: it refines a plan already found, it must not dominate the run.
 PARETO_SHARE = 0.2
+PARETO_MAX_S = 1.0
 
 
 def _pareto_choice(scenario: Scenario, result: Plan, objective, priority, weights, clock: _Clock) -> Plan:
@@ -207,7 +209,8 @@ def _pareto_choice(scenario: Scenario, result: Plan, objective, priority, weight
     from . import pareto
 
     if objective == "makespan" and not priority and not weights:
-        retimed = pareto.pareto_optimal_retime(scenario, result, time_limit=clock.left(PARETO_SHARE))
+        seconds = min(clock.left(PARETO_SHARE), PARETO_MAX_S)
+        retimed = pareto.pareto_optimal_retime(scenario, result, time_limit=seconds)
         return dataclasses.replace(
             retimed,
             solver={**retimed.solver, "pareto_optimal": _tri(retimed.solver.get("pareto_optimal"))},
