@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import paretoswarm as ps
-from instances import SHARED, THESIS_DRONES, THESIS_MAPS, movingai, nearest_free, thesis
+from instances import DATA, THESIS_DRONES, THESIS_MAPS, movingai, nearest_free, thesis
 from paretoswarm.examples import example_path
 from paretoswarm.execution.adg import build_adg, check_acyclic
 from paretoswarm.execution.delays import run_delayed
@@ -79,7 +79,7 @@ def movingai_plan(*agents: int, maps=("random-32-32-20", "empty-32-32")) -> tupl
     planning over 8 candidate paths, a minute at most per try); failures are printed."""
     for n in agents:
         for map_name in maps:
-            if not (SHARED / "movingai" / f"{map_name}.map").exists():
+            if not (DATA / "movingai" / f"{map_name}.map").exists():
                 continue
             try:
                 return f"{map_name} {n}", ps.plan(movingai(map_name, n, 8), solver="pp", time_limit=60)

@@ -17,7 +17,7 @@ from paretoswarm.execution.delays import run_delayed
 from paretoswarm.plan import Plan
 
 sys.path.insert(0, str(Path(__file__).parent))
-from machine import machine  # noqa: E402
+from paretoswarm.sweep.machine import machine  # noqa: E402
 
 PLAN = Path(__file__).parent / "plans" / "empty-32-32-100-mapf-strict.json"
 RUNS = {"adg": (20, 0.02), "protocol": (2, 0.1), "trajectory": (2, 0.1)}
