@@ -7,7 +7,7 @@ import statistics
 import time
 from pathlib import Path
 
-from paretoswarm import load_map
+from paretoswarm import _core, load_map
 from paretoswarm.formats import read_3dscen, read_movingai_scen
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data" / "movingai"
@@ -29,7 +29,7 @@ def median_seconds(world, queries, threads, repeats):
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        world.grid.paths(queries, k=1, penalty=0.0, threads=threads)
+        _core.candidate_paths(world.grid, queries, k=1, penalty=0.0, threads=threads)
         times.append(time.perf_counter() - t0)
     return statistics.median(times)
 

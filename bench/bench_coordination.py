@@ -17,6 +17,7 @@ from collections import defaultdict
 
 import numpy as np
 import paretoswarm as ps
+from paretoswarm import _core
 
 # The original code's results on these instances (m = 4, measured with the thesis's code).
 REFERENCE = {("oval20", 4): (50, 5.3), ("oval20", 6): (54, 11.1), ("random20", 6): (43, 9.5)}
@@ -98,7 +99,7 @@ def crossing_row() -> dict:
     times = []
     for _ in range(5):
         t0 = time.perf_counter()
-        out = grid.coordinate([[a], [b]], ["a", "b"], solver="exact")
+        out = _core.coordinate(grid, [[a], [b]], ["a", "b"], solver="exact")
         times.append(time.perf_counter() - t0)
     result = {
         "makespan": out["makespan"],
