@@ -1,7 +1,7 @@
 """Benchmark instances: the thesis's drone runs on its 16x27x7 maps and the first N rows of
 MovingAI scenarios.
 
-Issue #3 gives six starts and goals; drones 6 and 7 (for the 8-drone target) and drones
+The thesis's benchmark gives six starts and goals; drones 6 and 7 (for the 8-drone target) and drones
 8..15 (for 16 drones) are added here, placed the same way (opposite corners and edges,
 crossing the map), so the instances stay reproducible.
 """

@@ -14,8 +14,6 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
-import os
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -99,19 +97,9 @@ class Front:
     def save(self, path: str | Path) -> Path:
         """Write the front as JSON atomically (a temporary file in the same folder, then a
         rename), so a reader never sees half a file."""
-        return _write_atomically(Path(path), json.dumps(self.to_json(), indent=1) + "\n")
+        from .output import atomic_write
 
-
-def _write_atomically(path: Path, text: str) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+        return atomic_write(path, json.dumps(self.to_json(), indent=1) + "\n")
 
 
 def _collision(scenario: Scenario, strict: bool | None):
@@ -482,13 +470,11 @@ def plot_front(front: Front, path: str | Path, highlight: int | None = None) -> 
             ax.axvline(x, color="0.85", linewidth=0.8, zorder=0)
     ax.set_title(title)
     fig.tight_layout()
-    folder = path.parent if str(path.parent) else "."
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.stem}.", suffix=path.suffix)
-    os.close(fd)
+    from .output import atomic_path
+
     try:
-        fig.savefig(tmp)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp)
     finally:
         plt.close(fig)
-        Path(tmp).unlink(missing_ok=True)
     return path

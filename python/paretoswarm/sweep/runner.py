@@ -169,12 +169,9 @@ def sweep(
 
 
 def _write_json(path: Path, data: dict) -> None:
-    import tempfile
+    from ..output import atomic_write
 
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=path.parent)
-    with os.fdopen(fd, "w") as f:
-        json.dump(data, f, indent=1)
-    os.replace(tmp, path)
+    atomic_write(path, json.dumps(data, indent=1))
 
 
 __all__ = ["Outcome", "dask_client", "execute", "sweep", "write_atomic"]

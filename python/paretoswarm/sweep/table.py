@@ -9,8 +9,6 @@ The same files read as one table elsewhere too, e.g. DuckDB:
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 RUNS = "runs"
@@ -26,15 +24,11 @@ def _run_file(results: Path, run_id: str) -> Path:
 def write_atomic(table, path: Path) -> None:
     import pyarrow.parquet as pq
 
+    from ..output import atomic_path
+
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", suffix=".parquet", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def append_run(results: Path, row: dict) -> Path:
@@ -51,7 +45,7 @@ def finished_ids(results: Path) -> set[str]:
     folder = results / RUNS
     if not folder.is_dir():
         return set()
-    return {p.stem for p in folder.glob("*.parquet") if not p.name.startswith(".tmp-")}
+    return {p.stem for p in folder.glob("*.parquet") if not p.name.startswith(".")}
 
 
 def read_table(results: str | Path):
@@ -60,7 +54,7 @@ def read_table(results: str | Path):
     import pyarrow.parquet as pq
 
     folder = Path(results) / RUNS
-    files = sorted(p for p in folder.glob("*.parquet") if not p.name.startswith(".tmp-")) if folder.is_dir() else []
+    files = sorted(p for p in folder.glob("*.parquet") if not p.name.startswith(".")) if folder.is_dir() else []
     if not files:
         return pa.table({})
     tables = [pq.read_table(p) for p in files]
