@@ -153,8 +153,9 @@ def plan(
     objective is what its improvement minimises (``makespan`` or ``sum``).
     ``seed`` seeds the MAPF planner: same input and seed, same plan.
 
-    ``progress(phase, evaluated, best_makespan_or_None, elapsed_s)`` is called about every
-    0.1 s during a long search; returning True stops it with the best plan so far."""
+    ``progress(phase, evaluated, best_makespan_or_None, elapsed_s)`` is called when the first
+    plan is found and about every 0.1 s during a long search; returning True stops it with
+    the best plan so far."""
     opts = scenario.planner
     solver = solver or opts.solver
     if solver not in SOLVERS:

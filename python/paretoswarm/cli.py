@@ -248,7 +248,7 @@ def _plan_table(p: Plan):
     which = f"asked {asked}, ran {ran}" if asked and asked != ran else f"ran {ran}"
     bounds = ""
     if p.lower_bound_sum is not None:
-        bounds = f" (lower bounds: makespan {p.lower_bound_makespan}, sum {p.lower_bound_sum})"
+        bounds = f" (on any paths at least: makespan {p.lower_bound_makespan}, sum {p.lower_bound_sum})"
     state_text = "; INTERRUPTED: best plan so far" if p.interrupted else ""
     table = Table(
         title=f"makespan {p.makespan}, {proof} over {_count(s.get('combinations_total', 1))} combinations; "

@@ -5,6 +5,8 @@ use std::collections::{HashMap, VecDeque};
 
 use paretoswarm_core::collision::envelope::Envelope;
 use paretoswarm_core::coordination::bottleneck::Bottlenecks;
+use paretoswarm_core::coordination::combination_bounds::{pair_tables, ChoiceBounds, TightScratch};
+use paretoswarm_core::coordination::combinations::{plan_combinations, PlanOptions, SolverKind};
 use paretoswarm_core::coordination::pair_distance::pair_distances;
 use paretoswarm_core::coordination::projection::Projections;
 use paretoswarm_core::coordination::solvers::exact::{solve_exact, solve_exact_below, Bounded, Bounds};
@@ -216,4 +218,146 @@ fn exact_is_optimal_under_the_envelope_model() {
         }
     }
     assert!(solved > 300, "too few solvable instances: {solved}");
+}
+
+/// Robots crossing between two rooms of a 5 x 3 grid (cells x + 5y) through the one hole at
+/// (2, 1), in both directions: each path runs x first, then y, to (1, 1) or (3, 1), through
+/// the hole, and on to its goal. Distinct starts and distinct goals.
+fn hole_instance(rng: &mut Rng, n: usize) -> Paths {
+    let cell = |x: u32, y: u32| x + 5 * y;
+    let walk = |path: &mut Vec<u32>, (mut x, mut y): (u32, u32), (tx, ty): (u32, u32)| {
+        while x != tx {
+            x = if x < tx { x + 1 } else { x - 1 };
+            path.push(cell(x, y));
+        }
+        while y != ty {
+            y = if y < ty { y + 1 } else { y - 1 };
+            path.push(cell(x, y));
+        }
+    };
+    loop {
+        let mut paths = Vec::new();
+        for _ in 0..n {
+            let left = (rng.below(2) as u32, rng.below(3) as u32);
+            let right = (3 + rng.below(2) as u32, rng.below(3) as u32);
+            let (from, to, door, exit) =
+                if rng.below(2) == 0 { (left, right, (1, 1), (3, 1)) } else { (right, left, (3, 1), (1, 1)) };
+            let mut path = vec![cell(from.0, from.1)];
+            walk(&mut path, from, door);
+            path.push(cell(2, 1));
+            path.push(cell(exit.0, exit.1));
+            walk(&mut path, exit, to);
+            paths.push(path);
+        }
+        let starts: std::collections::HashSet<_> = paths.iter().map(|p| p[0]).collect();
+        let ends: std::collections::HashSet<_> = paths.iter().map(|p| *p.last().unwrap()).collect();
+        if starts.len() == n && ends.len() == n {
+            return paths;
+        }
+    }
+}
+
+/// The combination search's bound of one path per robot: extended robot by robot, each
+/// prefix of three or more robots tightened (as the search does).
+fn choice_bound(paths: &Paths, model: &CollisionModel) -> Option<(usize, usize)> {
+    let candidates: Vec<Vec<Vec<u32>>> = paths.iter().map(|p| vec![p.clone()]).collect();
+    let tables = pair_tables(&candidates, model, None).unwrap();
+    let bounds = ChoiceBounds::new(&candidates, &tables, model);
+    let (mut plain, mut tight) = (bounds.rest[0], bounds.rest[0]);
+    let mut scratch = std::collections::BinaryHeap::new();
+    let mut tight_scratch = TightScratch::default();
+    let choice = vec![0u8; paths.len()];
+    for r in 0..paths.len() {
+        plain = bounds.extend(&choice[..r], plain, 0, &mut scratch)?;
+        tight = tight.max(plain);
+        if r >= 2 {
+            tight = bounds.tighten(&choice[..=r], tight, usize::MAX, &mut tight_scratch);
+        }
+    }
+    Some((plain, tight))
+}
+
+#[test]
+fn queues_with_changeovers_never_exceed_the_optimum() {
+    let mut rng = Rng(0xC0FF_EE00_1234_5678);
+    let (mut checked, mut sharper) = (0, 0);
+    for case in 0..2400 {
+        let n = 3 + case % 3;
+        let rule = if case % 3 == 2 { StepRule::Strict } else { StepRule::Cell };
+        let paths = if case % 2 == 0 { hole_instance(&mut rng, n) } else { random_instance(&mut rng, n.min(4), 4, 6) };
+        let Some(optimum) = bfs_makespan(&paths, rule) else { continue };
+        let (plain, tight) = choice_bound(&paths, &rule.model()).expect("coordinable pairs");
+        assert!(tight >= plain, "tightening lowered the bound on {paths:?}");
+        assert!(tight <= optimum, "bound {tight} above the optimum {optimum} ({rule:?}) on {paths:?}");
+        checked += 1;
+        sharper += usize::from(tight > plain);
+    }
+    assert!(checked > 900, "too few solvable instances: {checked}");
+    assert!(sharper > 150, "the change-overs sharpened only {sharper} bounds");
+}
+
+#[test]
+fn queues_with_changeovers_never_exceed_the_optimum_under_the_envelope_model() {
+    let mut rng = Rng(0x5EED_00FE_E4E1_0BE5);
+    let (mut checked, mut sharper) = (0, 0);
+    for _ in 0..1000 {
+        let paths = hole_instance(&mut rng, 3);
+        let cell = [0.1 + rng.below(20) as f64 * 0.01, 0.1 + rng.below(20) as f64 * 0.01];
+        let radii = [0.1 + rng.below(10) as f64 * 0.01, 0.1 + rng.below(10) as f64 * 0.01];
+        let envelope = Envelope::new([5, 3, 1], [cell[0], cell[1], 1.0], [radii[0], radii[1], 0.5]).unwrap();
+        let Some(optimum) = bfs_makespan_with(&paths, &|x, y| step_ok_envelope(&paths, x, y, 5, cell, radii)) else {
+            continue;
+        };
+        let (plain, tight) = choice_bound(&paths, &CollisionModel::Envelope(envelope)).expect("coordinable pairs");
+        assert!(tight <= optimum, "bound {tight} above the optimum {optimum} on {paths:?} {cell:?} {radii:?}");
+        checked += 1;
+        sharper += usize::from(tight > plain);
+    }
+    assert!(checked > 250, "too few solvable instances: {checked}");
+    assert!(sharper > 80, "the change-overs sharpened only {sharper} bounds");
+}
+
+#[test]
+fn the_combination_search_finds_and_proves_the_best_combination() {
+    let mut rng = Rng(0xBADC_0FFE_E0DD_F00D);
+    let (mut proven, mut raised) = (0, 0);
+    for case in 0..300 {
+        let rule = if case % 3 == 2 { StepRule::Strict } else { StepRule::Cell };
+        let (a, b) = (hole_instance(&mut rng, 3), hole_instance(&mut rng, 3));
+        let candidates: Vec<Vec<Vec<u32>>> = a.into_iter().zip(b).map(|(p, q)| vec![p, q]).collect();
+        // The brute force: every combination's optimum (BFS), the least of them.
+        let best = (0..8usize)
+            .filter_map(|code| bfs_makespan(&(0..3).map(|r| candidates[r][(code >> r) & 1].clone()).collect(), rule))
+            .min();
+        if let Some(t) = best {
+            let tables = pair_tables(&candidates, &rule.model(), None).unwrap();
+            let root = ChoiceBounds::new(&candidates, &tables, &rule.model()).unavoidable_queues(None);
+            assert!(root <= t, "unavoidable queues bound {root} above the best {t} on {candidates:?}");
+            raised += usize::from(
+                root > candidates.iter().map(|c| c.iter().map(|p| p.len() - 1).min().unwrap()).max().unwrap(),
+            );
+        }
+        for solver in [SolverKind::Exact, SolverKind::Auto] {
+            let options = PlanOptions { solver, collision: rule.model(), ..PlanOptions::default() };
+            match (plan_combinations(&candidates, &options), best) {
+                (Ok(result), Some(t)) => {
+                    let paths: Paths =
+                        result.choice.iter().enumerate().map(|(r, &c)| candidates[r][c].clone()).collect();
+                    check_coordination(&paths, &result.coordination.states, rule);
+                    assert!(result.stats.proven_optimal, "not proven on {candidates:?}");
+                    assert_eq!(
+                        result.coordination.makespan(),
+                        t,
+                        "{solver:?} missed the best combination of {candidates:?}"
+                    );
+                    assert!(result.stats.lower_bound <= t);
+                    proven += 1;
+                }
+                (Err(_), None) => {}
+                (got, want) => panic!("{solver:?}: {got:?} but brute force {want:?} on {candidates:?}"),
+            }
+        }
+    }
+    assert!(proven > 300, "too few solved instances: {proven}");
+    assert!(raised > 20, "the unavoidable queues raised only {raised} bounds");
 }

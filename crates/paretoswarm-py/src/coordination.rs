@@ -22,8 +22,8 @@ use crate::grid::PyGrid;
 /// robot r's paths as cell lists; `collision` is "cell", "strict" or "envelope" (with
 /// `envelope` = (cell size xyz, radii xyz) in metres). Time limit in seconds.
 ///
-/// `progress`, if given, is called about every 0.1 s as progress(phase, evaluated,
-/// best_makespan_or_None, elapsed_s); a true return value stops the search (it then
+/// `progress`, if given, is called at the first plan and about every 0.1 s as
+/// progress(phase, evaluated, best_makespan_or_None, elapsed_s); a true return value stops the search (it then
 /// returns its best plan, as at the time limit). An exception it raises stops the search
 /// and is re-raised.
 // Python keyword arguments, each one option: a struct would only move them around.

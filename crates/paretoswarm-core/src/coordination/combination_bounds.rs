@@ -8,11 +8,14 @@
 //! the A* heuristic of every combination containing the pair — and (c) the queue at every
 //! cell that three or more chosen paths pass ([`crate::coordination::bottleneck`]). The seed's
 //! "Euclidean" bound int(√Σ|P_r|²) is not a lower bound and pruned better combinations
-//! away; (a), (b) and (c) are.
+//! away; (a), (b) and (c) are. [`ChoiceBounds::tighten`] sharpens (c) where the search is
+//! about to spend work on a choice: the queues with change-over times of
+//! [`crate::coordination::changeover`], which see that robots crossing a hole in opposite
+//! directions need more than a step between them.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -20,17 +23,25 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
+use crate::coordination::changeover::{queue_bound, Crossing, Job, QueueScratch, MAX_QUEUE, NEVER};
 use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::pair_distance::PairDistance;
-use crate::coordination::projection::Projections;
+use crate::coordination::projection::{PairSpace, Projections};
 use crate::error::{Error, Result};
 use crate::search::astar::Path;
 
 /// (robot a, candidate of a, robot b, candidate of b), a < b.
 pub type PairKey = (usize, usize, usize, usize);
 
+/// A pair of candidates that meet: its coordination space and its two-robot table.
+#[derive(Debug, Clone)]
+pub struct PairTable {
+    pub space: Arc<PairSpace>,
+    pub distance: Arc<PairDistance>,
+}
+
 /// The two-robot table of every pair of candidates that meet.
-pub type PairTables = FxHashMap<PairKey, Arc<PairDistance>>;
+pub type PairTables = FxHashMap<PairKey, PairTable>;
 
 /// Pairs of candidates (of different robots) that have cells in conflict under the
 /// collision model (for the cell models: that share a cell).
@@ -89,20 +100,33 @@ pub fn pair_tables(
                 return Err(Error::LimitReached("the time limit passed while the pair tables were computed".into()));
             }
             let proj = Projections::build(&[candidates[a][ca].clone(), candidates[b][cb].clone()], collision);
-            let table = match pair_distances(&proj).pop() {
+            let distance = match pair_distances(&proj).pop() {
                 Some(table) => table,
                 None => Arc::new(PairDistance::new(&Default::default(), None)),
             };
-            Ok(((a, ca, b, cb), table))
+            let space = Arc::new(proj.pairs.into_iter().next().map(|p| p.1).unwrap_or_default());
+            Ok(((a, ca, b, cb), PairTable { space, distance }))
         })
         .collect()
 }
+
+/// Cells [`ChoiceBounds::unavoidable_queues`] solves at most (each a few thousand small
+/// searches on the seed's rooms).
+const ROOT_CELLS: usize = 4;
+
+/// (cell, robot a, candidate of a, robot b, candidate of b): the change-over from a to b.
+type ChangeoverKey = (u32, u32, u32, u32, u32);
 
 /// Lower bounds of partial choices: path lengths, the pair tables' exact two-robot
 /// makespans, and the bottleneck queues of cells that three or more chosen paths pass.
 pub struct ChoiceBounds<'a> {
     pub candidates: &'a [Vec<Path>],
     tables: &'a PairTables,
+    collision: CollisionModel,
+    /// Change-over times computed so far (a few thousand on the seed's rooms).
+    changeovers: Mutex<FxHashMap<ChangeoverKey, u32>>,
+    /// Coordination spaces of candidate pairs, built for change-overs.
+    spaces: Mutex<FxHashMap<PairKey, Arc<PairSpace>>>,
     /// `rest[k]`: bound contributed by robots k.. whatever they choose.
     pub rest: Vec<usize>,
     /// Per cell that candidates of three or more robots pass: (robot, candidate, last index).
@@ -112,7 +136,7 @@ pub struct ChoiceBounds<'a> {
 }
 
 impl<'a> ChoiceBounds<'a> {
-    pub fn new(candidates: &'a [Vec<Path>], tables: &'a PairTables) -> ChoiceBounds<'a> {
+    pub fn new(candidates: &'a [Vec<Path>], tables: &'a PairTables, collision: &CollisionModel) -> ChoiceBounds<'a> {
         let n = candidates.len();
         let mut rest = vec![0usize; n + 1];
         for r in (0..n).rev() {
@@ -147,7 +171,8 @@ impl<'a> ChoiceBounds<'a> {
                 list.sort_unstable();
             }
         }
-        ChoiceBounds { candidates, tables, rest, visits, shared }
+        let (collision, changeovers, spaces) = (collision.clone(), Mutex::default(), Mutex::default());
+        ChoiceBounds { candidates, tables, collision, changeovers, spaces, rest, visits, shared }
     }
 
     /// The bound of `choice` (robots 0..r) extended by candidate `c` of robot r, `None` when
@@ -158,7 +183,7 @@ impl<'a> ChoiceBounds<'a> {
         let mut bound = bound.max(path.len() - 1).max(self.rest[r + 1]);
         for (s, &cs) in choice.iter().enumerate() {
             if let Some(table) = self.tables.get(&(s, cs as usize, r, c)) {
-                bound = bound.max(table.makespan()? as usize);
+                bound = bound.max(table.distance.makespan()? as usize);
             }
         }
         let mut jobs = Vec::new();
@@ -176,4 +201,217 @@ impl<'a> ChoiceBounds<'a> {
         }
         Some(bound)
     }
+
+    /// [`Self::tighten`] for every prefix of `choice` in turn: for a choice whose prefixes
+    /// were never tightened.
+    pub fn tighten_all(&self, choice: &[u8], bound: usize, cap: usize, scratch: &mut TightScratch) -> usize {
+        (3..=choice.len()).fold(bound, |b, k| self.tighten(&choice[..k], b, cap, scratch))
+    }
+
+    /// A sharper bound of `choice`, whose bound is `bound`: the queues with change-over
+    /// times at every cell the last chosen robot shares with two or more chosen others (the
+    /// choice without it is taken as tightened already: adding a robot only adds a job to
+    /// the queues it joins). Stops refining once the bound reaches `cap`. The queues are
+    /// solved most promising first, and none whose value cannot exceed the bound so far.
+    pub fn tighten(&self, choice: &[u8], bound: usize, cap: usize, scratch: &mut TightScratch) -> usize {
+        let Some(r) = choice.len().checked_sub(1) else { return bound };
+        scratch.queues.clear();
+        scratch.jobs.clear();
+        scratch.gaps.clear();
+        for &(cell, _) in &self.shared[r][choice[r] as usize] {
+            scratch.queue.clear();
+            for &(s, cs, j) in &self.visits[&cell] {
+                let len = self.candidates[s][cs].len() as u32;
+                if s <= r && choice[s] as usize == cs && j + 1 < len {
+                    scratch.queue.push((s, cs, j, Job { release: j + 1, tail: len - 2 - j }));
+                }
+            }
+            if scratch.queue.len() < 3 {
+                continue;
+            }
+            // Of a longer queue the most pressing robots (any subset bounds from below).
+            scratch.queue.sort_by_key(|&(s, _, _, job)| (std::cmp::Reverse(job.release + job.tail), s));
+            scratch.queue.truncate(MAX_QUEUE);
+            let at = (scratch.jobs.len(), scratch.gaps.len());
+            for (x, &qx) in scratch.queue.iter().enumerate() {
+                for (y, &qy) in scratch.queue.iter().enumerate() {
+                    scratch.gaps.push(if x == y {
+                        NEVER
+                    } else {
+                        self.changeover(cell, (qx.0, qx.1, qx.2), (qy.0, qy.1, qy.2))
+                    });
+                }
+            }
+            scratch.jobs.extend(scratch.queue.iter().map(|q| q.3));
+            let potential =
+                potential(&scratch.jobs[at.0..], &scratch.gaps[at.1..], &mut scratch.unit, &mut scratch.heap);
+            scratch.queues.push((potential, at.0, at.1, scratch.queue.len()));
+        }
+        scratch.queues.sort_unstable_by_key(|q| std::cmp::Reverse(q.0));
+        let mut best = bound;
+        for &(potential, jobs, gaps, k) in &scratch.queues {
+            if best >= cap || potential <= best {
+                break;
+            }
+            let (jobs, gaps) = (&scratch.jobs[jobs..jobs + k], &scratch.gaps[gaps..gaps + k * k]);
+            best = best.max(queue_bound(jobs, gaps, cap as u32, &mut scratch.dp) as usize);
+        }
+        best
+    }
+
+    /// The change-over from robot `a` to robot `b` at `cell`, each given as (robot,
+    /// candidate, index of the cell on it); computed once, with its reverse.
+    fn changeover(&self, cell: u32, (ra, ca, ia): (usize, usize, u32), (rb, cb, ib): (usize, usize, u32)) -> u32 {
+        let key = (cell, ra as u32, ca as u32, rb as u32, cb as u32);
+        if let Some(&g) = self.changeovers.lock().expect("not poisoned").get(&key) {
+            return g;
+        }
+        let (pa, pb) = (&self.candidates[ra][ca], &self.candidates[rb][cb]);
+        let space = self.pair_space((ra, ca), (rb, cb));
+        let crossing =
+            |a_rows, a, b, ia, ib| Crossing { space: &space, a_rows, a, b, ia, ib, collision: &self.collision };
+        let there = crossing(ra < rb, pa, pb, ia, ib).changeover().unwrap_or(1);
+        let back = crossing(rb < ra, pb, pa, ib, ia).changeover().unwrap_or(1);
+        let mut known = self.changeovers.lock().expect("not poisoned");
+        known.insert(key, there);
+        known.insert((cell, rb as u32, cb as u32, ra as u32, ca as u32), back);
+        there
+    }
+
+    /// The coordination space of two candidates (of different robots), the lower robot on
+    /// its rows: the pair table's, or built once (pairs that meet under another model).
+    fn pair_space(&self, (ra, ca): (usize, usize), (rb, cb): (usize, usize)) -> Arc<PairSpace> {
+        let ((a, ca), (b, cb)) = if ra < rb { ((ra, ca), (rb, cb)) } else { ((rb, cb), (ra, ca)) };
+        let key = (a, ca, b, cb);
+        if let Some(table) = self.tables.get(&key) {
+            return table.space.clone();
+        }
+        if let Some(space) = self.spaces.lock().expect("not poisoned").get(&key) {
+            return space.clone();
+        }
+        let paths = [self.candidates[a][ca].clone(), self.candidates[b][cb].clone()];
+        let proj = Projections::build(&paths, &self.collision);
+        let space = Arc::new(proj.pairs.into_iter().next().map(|p| p.1).unwrap_or_default());
+        self.spaces.lock().expect("not poisoned").insert(key, space.clone());
+        space
+    }
+
+    /// A bound of every combination: the queues with change-over times at each cell that
+    /// every candidate of three or more robots passes, each robot's job the least over its
+    /// candidates and each gap the least over their pairs (whatever the robots choose, the
+    /// queue there is at least as long). On the seed's `oval20`, whose one hole every path
+    /// crosses, it is the optimum (49 for 6 to 12 drones): the proof is then immediate.
+    /// Stops at `deadline`, with what it has.
+    pub fn unavoidable_queues(&self, deadline: Option<Instant>) -> usize {
+        let mut on_every_candidate: FxHashMap<u32, Vec<usize>> = FxHashMap::default();
+        for (r, cands) in self.candidates.iter().enumerate() {
+            let mut common: FxHashSet<u32> = cands[0].iter().copied().collect();
+            for path in &cands[1..] {
+                let cells: FxHashSet<u32> = path.iter().copied().collect();
+                common.retain(|c| cells.contains(c));
+            }
+            for cell in common {
+                on_every_candidate.entry(cell).or_default().push(r);
+            }
+        }
+        let cells = on_every_candidate.into_iter().filter(|(_, r)| r.len() >= 3);
+        // The most pressing cells first, by their unit queues (no change-overs needed); a
+        // cell whose robots a more pressing one has queued already (the cells beside a
+        // hole repeat its queue) is skipped: any set of cells gives a bound.
+        let mut cells: Vec<(usize, Vec<usize>, u32)> = cells.map(|(c, r)| (self.unavoidable_jobs(c).1, r, c)).collect();
+        cells.sort_unstable_by(|a, b| (b.0, &a.1, a.2).cmp(&(a.0, &b.1, b.2)));
+        let mut queued: Vec<&Vec<usize>> = Vec::new();
+        let mut best = self.rest[0];
+        for (_, robots, cell) in &cells {
+            if queued.len() >= ROOT_CELLS || deadline.is_some_and(|d| Instant::now() >= d) {
+                break;
+            }
+            if !queued.contains(&robots) {
+                queued.push(robots);
+                best = best.max(self.unavoidable_queue(*cell));
+            }
+        }
+        best
+    }
+
+    /// The robots that pass `cell` on every candidate and do not end there, each with its
+    /// least job over its candidates, and the value of their unit queue.
+    fn unavoidable_jobs(&self, cell: u32) -> (Vec<(usize, Job)>, usize) {
+        let visits = &self.visits[&cell];
+        let mut robots: Vec<(usize, Job)> = Vec::new();
+        for (r, cands) in self.candidates.iter().enumerate() {
+            let mine = visits.iter().filter(|v| v.0 == r);
+            let jobs: Vec<Job> = mine
+                .map(|&(_, c, i)| Job { release: i + 1, tail: (cands[c].len() as u32).saturating_sub(i + 2) })
+                .collect();
+            let ends_here = visits.iter().any(|&(s, c, i)| s == r && i as usize + 1 == cands[c].len());
+            if jobs.len() == cands.len() && !ends_here {
+                let least = |f: fn(&Job) -> u32| jobs.iter().map(f).min().unwrap_or(0);
+                robots.push((r, Job { release: least(|j| j.release), tail: least(|j| j.tail) }));
+            }
+        }
+        let mut unit: Vec<(u32, u32)> = robots.iter().map(|r| (r.1.release, r.1.tail)).collect();
+        let value = schedule_bound(&mut unit, &mut BinaryHeap::new()) as usize;
+        (robots, value)
+    }
+
+    /// [`Self::unavoidable_queues`] at one cell.
+    fn unavoidable_queue(&self, cell: u32) -> usize {
+        let visits = &self.visits[&cell];
+        let (mut robots, _) = self.unavoidable_jobs(cell);
+        if robots.len() < 3 {
+            return 0;
+        }
+        robots.sort_by_key(|&(r, job)| (std::cmp::Reverse(job.release + job.tail), r));
+        robots.truncate(MAX_QUEUE);
+        let k = robots.len();
+        // The least change-over over the candidate pairs; 1 is the least there is.
+        let least_gap = |x: usize| {
+            let (ra, rb) = (robots[x / k].0, robots[x % k].0);
+            if ra == rb {
+                return NEVER;
+            }
+            let mut least = NEVER;
+            for &(_, ca, ia) in visits.iter().filter(|v| v.0 == ra) {
+                for &(_, cb, ib) in visits.iter().filter(|v| v.0 == rb) {
+                    least = least.min(self.changeover(cell, (ra, ca, ia), (rb, cb, ib)));
+                    if least <= 1 {
+                        return least;
+                    }
+                }
+            }
+            least
+        };
+        let gaps: Vec<u32> = (0..k * k).into_par_iter().map(least_gap).collect();
+        let jobs: Vec<Job> = robots.iter().map(|r| r.1).collect();
+        queue_bound(&jobs, &gaps, u32::MAX, &mut QueueScratch::default()) as usize
+    }
+}
+
+/// The most a queue's value can be: the unit queue's value plus the widest extra gap for
+/// every robot but the first (serving the unit queue's order with the gaps delays each
+/// robot by at most that much); unbounded when some order is impossible.
+fn potential(jobs: &[Job], gaps: &[u32], unit: &mut Vec<(u32, u32)>, heap: &mut BinaryHeap<u32>) -> usize {
+    let k = jobs.len();
+    let widest = gaps.iter().enumerate().filter(|(i, _)| i / k != i % k).map(|(_, &g)| g).max().unwrap_or(1);
+    if widest >= NEVER {
+        return usize::MAX;
+    }
+    unit.clear();
+    unit.extend(jobs.iter().map(|j| (j.release, j.tail)));
+    schedule_bound(unit, heap) as usize + (widest as usize - 1) * (k - 1)
+}
+
+/// Reusable buffers of [`ChoiceBounds::tighten`].
+#[derive(Debug, Default)]
+pub struct TightScratch {
+    /// (robot, candidate, index of the cell on it, its job) of the queue being gathered.
+    queue: Vec<(usize, usize, u32, Job)>,
+    /// Per queue: (potential, start in `jobs`, start in `gaps`, robots).
+    queues: Vec<(usize, usize, usize, usize)>,
+    jobs: Vec<Job>,
+    gaps: Vec<u32>,
+    unit: Vec<(u32, u32)>,
+    heap: BinaryHeap<u32>,
+    dp: QueueScratch,
 }

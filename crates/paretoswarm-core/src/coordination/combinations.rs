@@ -21,7 +21,7 @@ use rayon::prelude::*;
 
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::Bottlenecks;
-use crate::coordination::combination_bounds::{pair_tables, ChoiceBounds, PairTables};
+use crate::coordination::combination_bounds::{pair_tables, ChoiceBounds, PairTables, TightScratch};
 use crate::coordination::projection::Projections;
 use crate::coordination::schedule::costs;
 use crate::coordination::solvers::exact::{solve_exact_below, Bounded, Bounds};
@@ -64,8 +64,8 @@ pub struct Progress {
     pub elapsed_s: f64,
 }
 
-/// Called with a [`Progress`] about every 0.1 s; returning true stops the search (it then
-/// ends as at its deadline).
+/// Called with a [`Progress`] when the first plan is found and about every 0.1 s; returning
+/// true stops the search (it then ends as at its deadline).
 #[derive(Clone)]
 pub struct ProgressSink(pub Arc<dyn Fn(&Progress) -> bool + Send + Sync>);
 
@@ -145,13 +145,23 @@ struct Partial {
     key: (usize, usize),
     bound: usize,
     choice: Vec<u8>,
+    /// The bound is [`ChoiceBounds::tighten`]ed already.
+    tight: bool,
+    /// The parent's bound was: tightening needs to look only at the last robot.
+    parent_tight: bool,
 }
 
 impl Partial {
     fn new(bound: usize, choice: Vec<u8>, robots: usize, depth_first: bool) -> Partial {
         let left = robots - choice.len();
         let key = if depth_first { (left, bound) } else { (bound, left) };
-        Partial { key, bound, choice }
+        Partial { key, bound, choice, tight: false, parent_tight: false }
+    }
+
+    /// This choice with its bound raised to at least `floor`, keyed for the order asked.
+    fn raised_to(self, floor: usize, robots: usize, depth_first: bool) -> Partial {
+        let (tight, parent_tight) = (self.tight, self.parent_tight);
+        Partial { tight, parent_tight, ..Partial::new(self.bound.max(floor), self.choice, robots, depth_first) }
     }
 }
 
@@ -185,6 +195,11 @@ struct Phase {
 const PROOF_FACTOR: u32 = 20;
 /// ... and at least this long (see [`Search::proof_deadline`]).
 const PROOF_FLOOR: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// A greedy phase goes depth first until it has a plan (the fastest way to one), then
+/// best bound first, for fleets up to this size; larger ones stay depth first, whose open
+/// list stays short (a best-first list of partial choices can grow by m per choice).
+const BEST_FIRST_MAX_ROBOTS: usize = 32;
 
 /// Combinations evaluated together, in parallel: a constant, so that the plan does not
 /// depend on the machine's core count.
@@ -222,6 +237,11 @@ struct Search<'a> {
     candidates: &'a [Vec<Path>],
     tables: &'a PairTables,
     bounds: ChoiceBounds<'a>,
+    /// Bound of every combination: the longest shortest path, raised by
+    /// [`ChoiceBounds::unavoidable_queues`] once there is a plan to prove (`proves`).
+    root_bound: usize,
+    proves: bool,
+    root_raised: bool,
     options: &'a PlanOptions,
     started: Instant,
     best: Option<Best>,
@@ -239,10 +259,14 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     }
     let started = Instant::now();
     let tables = pair_tables(candidates, &options.collision, options.solve.deadline)?;
+    let bounds = ChoiceBounds::new(candidates, &tables, &options.collision);
     let mut search = Search {
         candidates,
         tables: &tables,
-        bounds: ChoiceBounds::new(candidates, &tables),
+        root_bound: bounds.rest[0],
+        proves: matches!(options.solver, SolverKind::Exact | SolverKind::Auto),
+        root_raised: false,
+        bounds,
         options,
         started,
         best: None,
@@ -332,10 +356,11 @@ impl Search<'_> {
         Instant::now() + budget
     }
 
-    fn report(&self, phase: Phase) {
+    /// Tell the progress sink, at most every 0.1 s unless `now`.
+    fn report(&self, phase: Phase, now: bool) {
         let Some(sink) = &self.options.progress else { return };
         let Ok(mut last) = self.last_report.lock() else { return };
-        if last.elapsed().as_secs_f64() < 0.1 {
+        if !now && last.elapsed().as_secs_f64() < 0.1 {
             return;
         }
         *last = Instant::now();
@@ -360,19 +385,21 @@ impl Search<'_> {
     /// Run one phase; returns the least makespan any combination may still have.
     fn run(&mut self, phase: Phase) -> usize {
         let n = self.candidates.len();
-        let depth_first = phase.solver != PhaseSolver::Exact;
-        let mut heap = BinaryHeap::from([Partial::new(self.bounds.rest[0], Vec::new(), n, depth_first)]);
+        let mut depth_first = phase.solver != PhaseSolver::Exact;
+        let mut heap = BinaryHeap::from([Partial::new(self.root_bound, Vec::new(), n, depth_first)]);
         let mut floor = usize::MAX;
         let mut since_better = 0u64;
         let mut spent = 0u64;
         loop {
             let cutoff = self.best.as_ref().map(|b| b.makespan);
-            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, self.options.solve.deadline);
+            let deadline = self.options.solve.deadline;
+            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, deadline, &mut floor);
             spent += popped;
             if batch.is_empty() || (self.best.is_some() && self.phase_over(phase)) {
                 heap.extend(batch);
                 break;
             }
+            let first_plan = self.best.is_none();
             let outcomes = self.evaluate_batch(&batch, phase, cutoff);
             let mut stop = false;
             for (p, (expanded, outcome)) in batch.into_iter().zip(outcomes) {
@@ -381,11 +408,12 @@ impl Search<'_> {
                 since_better += 1;
                 match outcome {
                     Outcome::Solved(c, exact) => {
+                        let greedy_bound = (!exact).then(|| self.settled(&p, c.makespan()));
                         let makespan = self.offer(p.choice, c);
                         if makespan.1 {
                             since_better = 0;
                         }
-                        floor = floor.min(if exact { makespan.0 } else { p.bound });
+                        floor = floor.min(greedy_bound.unwrap_or(makespan.0));
                     }
                     Outcome::NoBetter => floor = floor.min(cutoff.unwrap_or(usize::MAX)),
                     Outcome::Failed(e @ Error::LimitReached(_)) => {
@@ -402,14 +430,44 @@ impl Search<'_> {
                     }
                 }
             }
-            self.report(phase);
+            // The first plan is news at once (a display shows it; a caller may stop there).
+            self.report(phase, first_plan && self.best.is_some());
+            let mut rebuild = false;
+            if self.best.is_some() && !self.root_raised && self.proves {
+                // A plan to prove: the bound of all combinations is worth its cost now.
+                self.root_raised = true;
+                let root = self.bounds.unavoidable_queues(self.options.solve.deadline);
+                rebuild = root > self.root_bound;
+                self.root_bound = self.root_bound.max(root);
+            }
+            if self.best.is_some() && depth_first && n <= BEST_FIRST_MAX_ROBOTS {
+                // A plan to beat: the combinations of least bound are the likeliest to.
+                depth_first = false;
+                rebuild = true;
+            }
+            if rebuild {
+                heap = heap.drain().map(|p| p.raised_to(self.root_bound, n, depth_first)).collect();
+            }
             let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
             let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);
             if stop || patience_over || budget_over {
                 break;
             }
         }
-        floor.min(heap.iter().map(|t| t.bound).min().unwrap_or(usize::MAX))
+        floor.min(heap.iter().map(|t| t.bound).min().unwrap_or(usize::MAX)).max(self.root_bound)
+    }
+
+    /// The bound a greedy plan of makespan `makespan` leaves for its combination `p`: no
+    /// proof of its own, so its bound, tightened (up to the best makespan) if it was not yet.
+    fn settled(&self, p: &Partial, makespan: usize) -> usize {
+        let cap = self.best.as_ref().map_or(makespan, |b| b.makespan.min(makespan));
+        let choice = &p.choice;
+        let scratch = &mut TightScratch::default();
+        match (p.tight, p.parent_tight) {
+            (true, _) => p.bound,
+            (false, true) => self.bounds.tighten(choice, p.bound, cap, scratch),
+            (false, false) => self.bounds.tighten_all(choice, p.bound, cap, scratch),
+        }
     }
 
     /// Evaluate `batch` in parallel. With a progress sink, the calling thread reports
@@ -428,7 +486,7 @@ impl Search<'_> {
             });
             while !worker.is_finished() {
                 std::thread::park_timeout(std::time::Duration::from_millis(100));
-                self.report(phase);
+                self.report(phase, false);
             }
             worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
         })
@@ -484,7 +542,7 @@ impl Search<'_> {
                 pairs: proj
                     .pairs
                     .iter()
-                    .map(|&((a, b), _)| tables[&(a, choice[a] as usize, b, choice[b] as usize)].clone())
+                    .map(|&((a, b), _)| tables[&(a, choice[a] as usize, b, choice[b] as usize)].distance.clone())
                     .collect(),
                 cells: Bottlenecks::new(&paths),
             };
@@ -533,24 +591,30 @@ impl Search<'_> {
 /// Up to [`BATCH`] full combinations, each with a bound below `cutoff`, expanding partial
 /// choices on the way: best bound first, or (`depth_first`, for a greedy phase that wants
 /// a plan soon among hundreds of robots) the most robots chosen first. Partial choices
-/// at or above the cutoff stay in the heap: they are the proof's open floor. Also returns
-/// the partial choices popped (work), and stops early at the deadline.
+/// at or above the cutoff stay in the heap: they are the proof's open floor. A choice is
+/// tightened when it is first popped (lazily: most never are) and goes back into the heap
+/// when that raised its bound; a greedy phase tightens only once it has a plan to beat,
+/// and drops the choices that cannot beat it, lowering `dropped` to their least bound.
+/// Also returns the partial choices popped (work), and stops early at the deadline.
 fn next_batch(
     heap: &mut BinaryHeap<Partial>,
     bounds: &ChoiceBounds,
     cutoff: Option<usize>,
     depth_first: bool,
     deadline: Option<Instant>,
+    dropped: &mut usize,
 ) -> (Vec<Partial>, u64) {
     let n = bounds.candidates.len();
     let mut batch = Vec::new();
     let mut scratch = BinaryHeap::new();
+    let mut tight = TightScratch::default();
     let mut popped = 0u64;
     while batch.len() < BATCH {
-        let Some(top) = heap.pop() else { break };
+        let Some(mut top) = heap.pop() else { break };
         if cutoff.is_some_and(|c| top.bound >= c) {
             if depth_first {
-                continue; // cannot beat the best plan: dropped (a greedy phase proves nothing)
+                *dropped = (*dropped).min(top.bound); // cannot beat the best plan
+                continue;
             }
             heap.push(top);
             break;
@@ -559,6 +623,20 @@ fn next_batch(
         if popped % 1024 == 0 && deadline.is_some_and(|d| Instant::now() >= d) {
             heap.push(top);
             break;
+        }
+        if !top.tight && top.choice.len() >= 3 && (!depth_first || cutoff.is_some()) {
+            let cap = cutoff.unwrap_or(usize::MAX);
+            let bound = if top.parent_tight {
+                bounds.tighten(&top.choice, top.bound, cap, &mut tight)
+            } else {
+                bounds.tighten_all(&top.choice, top.bound, cap, &mut tight)
+            };
+            let raised = bound > top.bound;
+            top = Partial { tight: true, ..Partial::new(bound, top.choice, n, depth_first) };
+            if raised {
+                heap.push(top);
+                continue;
+            }
         }
         if top.choice.len() == n {
             batch.push(top);
@@ -569,7 +647,8 @@ fn next_batch(
             if let Some(bound) = bounds.extend(&top.choice, top.bound, c, &mut scratch) {
                 let mut choice = top.choice.clone();
                 choice.push(c as u8);
-                heap.push(Partial::new(bound, choice, n, depth_first));
+                let parent_tight = top.tight || top.choice.len() < 3;
+                heap.push(Partial { parent_tight, ..Partial::new(bound, choice, n, depth_first) });
             }
         }
     }
@@ -587,7 +666,8 @@ fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[St
     for a in 0..n {
         for b in a + 1..n {
             let all_fail = (0..candidates[a].len()).all(|ca| {
-                (0..candidates[b].len()).all(|cb| tables.get(&(a, ca, b, cb)).is_some_and(|t| t.makespan().is_none()))
+                (0..candidates[b].len())
+                    .all(|cb| tables.get(&(a, ca, b, cb)).is_some_and(|t| t.distance.makespan().is_none()))
             });
             if !all_fail {
                 continue;

@@ -4,6 +4,7 @@
 //! bound over the combinations of candidate paths.
 
 pub mod bottleneck;
+pub mod changeover;
 pub mod combination_bounds;
 pub mod combinations;
 pub mod convexify;
