@@ -33,7 +33,7 @@ impl StepRule {
 }
 use paretoswarm_core::Error;
 mod common;
-use common::{random_instance, Paths, Rng};
+use common::{envelope_steps_collide, random_instance, Paths, Rng};
 
 fn step_ok(paths: &Paths, x: &[u32], y: &[u32], rule: StepRule) -> bool {
     let n = paths.len();
@@ -56,31 +56,14 @@ fn step_ok(paths: &Paths, x: &[u32], y: &[u32], rule: StepRule) -> bool {
     true
 }
 
-/// The envelope model by its definition: cells of a w x w plane at `cell` metres, a
-/// conflict when two robots' centres, moving in straight lines with the same timing, come
-/// closer than the ellipse of radii `radii` at any moment of the step.
+/// The envelope model by its definition (see `common::envelope_steps_collide`) for every
+/// pair of robots stepping from joint state x to y.
 fn step_ok_envelope(paths: &Paths, x: &[u32], y: &[u32], w: u32, cell: [f64; 2], radii: [f64; 2]) -> bool {
-    let at = |c: u32| [(c % w) as f64 * cell[0] / radii[0], (c / w) as f64 * cell[1] / radii[1]];
     let n = paths.len();
-    for a in 0..n {
-        for b in a + 1..n {
-            let (a0, a1) = (at(paths[a][x[a] as usize]), at(paths[a][y[a] as usize]));
-            let (b0, b1) = (at(paths[b][x[b] as usize]), at(paths[b][y[b] as usize]));
-            let p = [a0[0] - b0[0], a0[1] - b0[1]];
-            let q = [(a1[0] - b1[0]) - p[0], (a1[1] - b1[1]) - p[1]];
-            let qq = q[0] * q[0] + q[1] * q[1];
-            let s = if qq == 0.0 { 0.0 } else { (-(p[0] * q[0] + p[1] * q[1]) / qq).clamp(0.0, 1.0) };
-            let closest = (p[0] + s * q[0]).powi(2) + (p[1] + s * q[1]).powi(2);
-            let end = (p[0] + q[0]).powi(2) + (p[1] + q[1]).powi(2);
-            if closest.min(end) < 1.0 - 1e-9 {
-                return false;
-            }
-        }
-    }
-    true
+    let step = |r: usize| (paths[r][x[r] as usize], paths[r][y[r] as usize]);
+    (0..n).all(|a| (a + 1..n).all(|b| !envelope_steps_collide(w, cell, radii, step(a), step(b))))
 }
 
-/// Minimal makespan by BFS over all joint states, moves in {-1, 0, +1}^n.
 fn bfs_makespan(paths: &Paths, rule: StepRule) -> Option<usize> {
     bfs_makespan_with(paths, &|x, y| step_ok(paths, x, y, rule))
 }

@@ -5,23 +5,62 @@
 
 use std::collections::{BTreeSet, HashMap};
 
+use paretoswarm_core::collision::envelope::Envelope;
 use paretoswarm_core::pareto::{
     dominates, min_sum_at_makespan, pareto_front, pareto_front_combinations, Approximation, FrontOptions, Point,
 };
 use paretoswarm_core::CollisionModel;
 mod common;
-use common::{random_instance, Paths, Rng};
+use common::{envelope_steps_collide, random_instance, Paths, Rng};
 
-/// The oracle's own reading of the rules: robots a and b stepping (a0 → a1), (b0 → b1).
-fn collide(strict: bool, (a0, a1): (u32, u32), (b0, b1): (u32, u32)) -> bool {
-    let vertex = a1 == b1;
-    let swap = a0 == b1 && a1 == b0 && a0 != a1;
-    let follow = (a1 == b0 && b0 != b1) || (b1 == a0 && a0 != a1);
-    vertex || swap || (strict && follow)
+/// The oracle's own reading of the collision rules.
+#[derive(Debug, Clone, Copy)]
+enum Rule {
+    Cell,
+    Strict,
+    /// Cells x + w·y of `cell` metres, the ellipse of `radii` (see `common`).
+    Envelope {
+        w: u32,
+        cell: [f64; 2],
+        radii: [f64; 2],
+    },
+}
+
+impl Rule {
+    fn of(strict: bool) -> Rule {
+        if strict {
+            Rule::Strict
+        } else {
+            Rule::Cell
+        }
+    }
+
+    /// Robots a and b stepping (a0 → a1), (b0 → b1) collide.
+    fn collide(self, (a0, a1): (u32, u32), (b0, b1): (u32, u32)) -> bool {
+        let vertex = a1 == b1;
+        let swap = a0 == b1 && a1 == b0 && a0 != a1;
+        let follow = (a1 == b0 && b0 != b1) || (b1 == a0 && a0 != a1);
+        match self {
+            Rule::Cell => vertex || swap,
+            Rule::Strict => vertex || swap || follow,
+            Rule::Envelope { w, cell, radii } => envelope_steps_collide(w, cell, radii, (a0, a1), (b0, b1)),
+        }
+    }
+
+    /// The core's model of the same rule.
+    fn model(self) -> CollisionModel {
+        match self {
+            Rule::Cell => CollisionModel::Cell,
+            Rule::Strict => CollisionModel::Strict,
+            Rule::Envelope { w, cell, radii } => CollisionModel::Envelope(
+                Envelope::new([w, w, 1], [cell[0], cell[1], 1.0], [radii[0], radii[1], 0.5]).unwrap(),
+            ),
+        }
+    }
 }
 
 /// Every nondominated arrival vector, by layers t = 0..horizon over joint states.
-fn oracle(paths: &Paths, strict: bool, backing: bool) -> BTreeSet<Vec<usize>> {
+fn oracle(paths: &Paths, rule: Rule, backing: bool) -> BTreeSet<Vec<usize>> {
     let n = paths.len();
     let horizon = 4 * paths.iter().map(Vec::len).sum::<usize>() + 8;
     let goal = |s: &[usize], r: usize| s[r] == paths[r].len() - 1;
@@ -54,7 +93,7 @@ fn oracle(paths: &Paths, strict: bool, backing: bool) -> BTreeSet<Vec<usize>> {
                     (a + 1..n).all(|b| {
                         let sa = (paths[a][state[a]], paths[a][to[a]]);
                         let sb = (paths[b][state[b]], paths[b][to[b]]);
-                        !collide(strict, sa, sb)
+                        !rule.collide(sa, sb)
                     })
                 });
                 if !free {
@@ -91,7 +130,7 @@ fn oracle(paths: &Paths, strict: bool, backing: bool) -> BTreeSet<Vec<usize>> {
 /// Independent check of one point: schedules walk the paths from start to goal, by at
 /// most one index a step (never back without backing up), the arrivals are right, and no
 /// two robots collide.
-fn check_point(paths: &Paths, strict: bool, backing: bool, p: &Point) {
+fn check_point(paths: &Paths, rule: Rule, backing: bool, p: &Point) {
     let n = paths.len();
     assert_eq!((p.schedules.len(), p.arrivals.len()), (n, n), "one schedule and arrival per robot");
     let steps = p.schedules.iter().map(Vec::len).max().unwrap();
@@ -111,20 +150,12 @@ fn check_point(paths: &Paths, strict: bool, backing: bool, p: &Point) {
             for b in a + 1..n {
                 let sa = (paths[a][at(a, t)], paths[a][at(a, t + 1)]);
                 let sb = (paths[b][at(b, t)], paths[b][at(b, t + 1)]);
-                assert!(!collide(strict, sa, sb), "robots {a} and {b} collide at t = {t}");
+                assert!(!rule.collide(sa, sb), "robots {a} and {b} collide at t = {t}");
                 if t == 0 {
-                    assert_ne!(sa.0, sb.0, "robots {a} and {b} start together");
+                    assert!(!rule.collide((sa.0, sa.0), (sb.0, sb.0)), "robots {a} and {b} start together");
                 }
             }
         }
-    }
-}
-
-fn model(strict: bool) -> CollisionModel {
-    if strict {
-        CollisionModel::Strict
-    } else {
-        CollisionModel::Cell
     }
 }
 
@@ -155,13 +186,17 @@ fn instances(seed: u64, count: usize) -> Vec<(Paths, bool)> {
 fn pareto_fronts_without_backing_up_equal_the_oracle() {
     let options = FrontOptions { backing_up: false, ..FrontOptions::default() };
     for (k, (paths, strict)) in instances(0x9E37_79B9_7F4A_7C15, 300).into_iter().enumerate() {
-        let front = pareto_front(&paths, &model(strict), &options).unwrap();
+        let front = pareto_front(&paths, &Rule::of(strict).model(), &options).unwrap();
         assert!(front.exact(), "instance {k}: {:?}", front.approximations);
         for p in &front.points {
-            check_point(&paths, strict, false, p);
+            check_point(&paths, Rule::of(strict), false, p);
         }
         no_point_dominates_another(&front.points);
-        assert_eq!(vectors(&front.points), oracle(&paths, strict, false), "instance {k}: {paths:?} strict={strict}");
+        assert_eq!(
+            vectors(&front.points),
+            oracle(&paths, Rule::of(strict), false),
+            "instance {k}: {paths:?} strict={strict}"
+        );
     }
 }
 
@@ -171,15 +206,15 @@ fn pareto_fronts_with_backing_up_equal_the_oracle() {
     let mut changed = 0;
     let cases = instances(0xD1B5_4A32_D192_ED03, 300);
     for (k, (paths, strict)) in cases.iter().enumerate() {
-        let front = pareto_front(paths, &model(*strict), &options).unwrap();
+        let front = pareto_front(paths, &Rule::of(*strict).model(), &options).unwrap();
         assert!(front.exact(), "instance {k}: {:?}", front.approximations);
         for p in &front.points {
-            check_point(paths, *strict, true, p);
+            check_point(paths, Rule::of(*strict), true, p);
         }
         no_point_dominates_another(&front.points);
-        let expected = oracle(paths, *strict, true);
+        let expected = oracle(paths, Rule::of(*strict), true);
         assert_eq!(vectors(&front.points), expected, "instance {k}: {paths:?} strict={strict}");
-        changed += usize::from(expected != oracle(paths, *strict, false));
+        changed += usize::from(expected != oracle(paths, Rule::of(*strict), false));
     }
     // Backing up must matter somewhere, or this test would not exercise it.
     assert!(changed > 0, "backing up changed no front");
@@ -190,9 +225,9 @@ fn pareto_fronts_with_backing_up_equal_the_oracle() {
 fn pareto_front_of_a_joint_space_too_large_is_the_forward_one_and_says_so() {
     let options = FrontOptions { joint_states: 0, ..FrontOptions::default() };
     for (paths, strict) in instances(7, 60) {
-        let front = pareto_front(&paths, &model(strict), &options).unwrap();
+        let front = pareto_front(&paths, &Rule::of(strict).model(), &options).unwrap();
         assert_eq!(front.approximations, vec![Approximation::BackingUpNotSearched]);
-        assert_eq!(vectors(&front.points), oracle(&paths, strict, false));
+        assert_eq!(vectors(&front.points), oracle(&paths, Rule::of(strict), false));
     }
 }
 
@@ -201,16 +236,16 @@ fn pareto_min_sum_at_the_minimal_makespan_is_on_the_oracle_front() {
     for backing in [false, true] {
         let options = FrontOptions { backing_up: backing, ..FrontOptions::default() };
         for (k, (paths, strict)) in instances(0xABCD_EF01, 200).into_iter().enumerate() {
-            let front = oracle(&paths, strict, backing);
+            let front = oracle(&paths, Rule::of(strict), backing);
             let Some(m) = front.iter().map(|a| *a.iter().max().unwrap()).min() else {
-                let none = min_sum_at_makespan(&paths, &model(strict), 100, &options).unwrap();
+                let none = min_sum_at_makespan(&paths, &Rule::of(strict).model(), 100, &options).unwrap();
                 assert!(none.point.is_none(), "instance {k}: the oracle found no coordination");
                 continue;
             };
-            let best = min_sum_at_makespan(&paths, &model(strict), m, &options).unwrap();
+            let best = min_sum_at_makespan(&paths, &Rule::of(strict).model(), m, &options).unwrap();
             assert!(best.proven, "instance {k}");
             let p = best.point.expect("a coordination of minimal makespan");
-            check_point(&paths, strict, backing, &p);
+            check_point(&paths, Rule::of(strict), backing, &p);
             assert_eq!(p.makespan(), m);
             assert!(
                 front.contains(&p.arrivals),
@@ -218,7 +253,7 @@ fn pareto_min_sum_at_the_minimal_makespan_is_on_the_oracle_front() {
                 p.arrivals
             );
             if m > 0 {
-                let below = min_sum_at_makespan(&paths, &model(strict), m - 1, &options).unwrap();
+                let below = min_sum_at_makespan(&paths, &Rule::of(strict).model(), m - 1, &options).unwrap();
                 assert!(below.point.is_none(), "instance {k}: nothing has a makespan below the minimum");
             }
         }
@@ -238,7 +273,7 @@ fn pareto_front_over_combinations_is_the_nondominated_union() {
         // every other instance starts from a seed combination (as the planner's would be)
         let seed_choice = (k % 4 < 2).then(|| vec![1; n]);
         let options = FrontOptions { backing_up: backing, seed_choice, ..FrontOptions::default() };
-        let front = pareto_front_combinations(&candidates, &model(strict), &options).unwrap();
+        let front = pareto_front_combinations(&candidates, &Rule::of(strict).model(), &options).unwrap();
         assert!(front.exact() && front.combinations_searched + front.combinations_skipped == 1 << n);
         let mut union: Vec<Vec<usize>> = Vec::new();
         for a in 0..2 {
@@ -246,7 +281,7 @@ fn pareto_front_over_combinations_is_the_nondominated_union() {
                 for c in 0..if n == 3 { 2 } else { 1 } {
                     let choice = [a, b, c];
                     let paths: Paths = (0..n).map(|r| candidates[r][choice[r]].clone()).collect();
-                    union.extend(oracle(&paths, strict, backing));
+                    union.extend(oracle(&paths, Rule::of(strict), backing));
                 }
             }
         }
@@ -255,7 +290,7 @@ fn pareto_front_over_combinations_is_the_nondominated_union() {
         assert_eq!(vectors(&front.points), expected);
         for p in &front.points {
             let paths: Paths = (0..n).map(|r| candidates[r][p.choice[r]].clone()).collect();
-            check_point(&paths, strict, backing, p);
+            check_point(&paths, Rule::of(strict), backing, p);
         }
     }
 }
@@ -306,12 +341,12 @@ fn pareto_front_of_a_symmetric_funnel_has_n_factorial_points() {
         for n in 1..=5usize {
             let paths = funnel(n, 3);
             let options = FrontOptions { backing_up: n <= 3, ..FrontOptions::default() };
-            let front = pareto_front(&paths, &model(strict), &options).unwrap();
+            let front = pareto_front(&paths, &Rule::of(strict).model(), &options).unwrap();
             assert!(front.exact(), "{:?}", front.approximations);
             assert_eq!(front.points.len(), (1..=n).product::<usize>(), "n = {n}, strict = {strict}");
             no_point_dominates_another(&front.points);
             for p in &front.points {
-                check_point(&paths, strict, n <= 3, p);
+                check_point(&paths, Rule::of(strict), n <= 3, p);
                 // the k-th through the hole arrives k (strict: 2k) steps after the first
                 let mut a = p.arrivals.clone();
                 a.sort();
@@ -336,4 +371,49 @@ fn pareto_cap_on_points_says_when_it_is_reached() {
         pareto_front(&paths, &CollisionModel::Cell, &FrontOptions { cancel: Some(cancel), ..FrontOptions::default() })
             .unwrap();
     assert!(stopped.approximations.contains(&Approximation::Cancelled));
+}
+
+/// Random envelopes on a w x w plane: cells of 0.1–0.3 m, radii of 0.1–0.3 m, so that
+/// robots in neighbouring and diagonal cells sometimes collide and sometimes do not.
+fn envelope_rule(rng: &mut Rng, w: u32) -> Rule {
+    let size = |rng: &mut Rng| 0.1 + rng.below(21) as f64 * 0.01;
+    Rule::Envelope { w, cell: [size(rng), size(rng)], radii: [size(rng), size(rng)] }
+}
+
+#[test]
+fn pareto_fronts_under_the_envelope_model_equal_the_oracle() {
+    let mut rng = Rng(0xE4E1_0BE5_F20A_7001);
+    let (mut checked, mut far_conflicts) = (0, 0);
+    for k in 0..240 {
+        let n = 2 + k % 2;
+        let w = 4;
+        let paths = random_instance(&mut rng, n, w, 5);
+        let rule = envelope_rule(&mut rng, w);
+        let backing = k % 3 == 0;
+        let Ok(front) =
+            pareto_front(&paths, &rule.model(), &FrontOptions { backing_up: backing, ..Default::default() })
+        else {
+            // The core refuses paths that collide at their start or goal; so must the rule.
+            let ends = |r: usize| (paths[r][0], *paths[r].last().unwrap());
+            let clash = (0..n).any(|a| {
+                (a + 1..n).any(|b| {
+                    let (sa, ga, sb, gb) = (ends(a).0, ends(a).1, ends(b).0, ends(b).1);
+                    rule.collide((sa, sa), (sb, sb)) || rule.collide((ga, ga), (gb, gb))
+                })
+            });
+            assert!(clash, "instance {k}: refused without a clash at the ends: {paths:?} {rule:?}");
+            continue;
+        };
+        assert!(front.exact(), "instance {k}: {:?}", front.approximations);
+        for p in &front.points {
+            check_point(&paths, rule, backing, p);
+        }
+        no_point_dominates_another(&front.points);
+        assert_eq!(vectors(&front.points), oracle(&paths, rule, backing), "instance {k}: {paths:?} {rule:?}");
+        checked += 1;
+        // Conflicts between different cells are what the envelope adds to the cell rule.
+        far_conflicts += usize::from(oracle(&paths, Rule::Cell, backing) != vectors(&front.points));
+    }
+    assert!(checked > 100, "too few instances checked: {checked}");
+    assert!(far_conflicts > 10, "the envelope changed only {far_conflicts} fronts");
 }

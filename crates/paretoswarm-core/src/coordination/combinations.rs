@@ -158,10 +158,10 @@ impl Partial {
         Partial { key, bound, choice, tight: false, parent_tight: false }
     }
 
-    /// This choice with its bound raised to at least `floor`, keyed for the order asked.
-    fn raised_to(self, floor: usize, robots: usize, depth_first: bool) -> Partial {
+    /// This choice keyed for the order asked.
+    fn rekeyed(self, robots: usize, depth_first: bool) -> Partial {
         let (tight, parent_tight) = (self.tight, self.parent_tight);
-        Partial { tight, parent_tight, ..Partial::new(self.bound.max(floor), self.choice, robots, depth_first) }
+        Partial { tight, parent_tight, ..Partial::new(self.bound, self.choice, robots, depth_first) }
     }
 }
 
@@ -386,11 +386,14 @@ impl Search<'_> {
     fn run(&mut self, phase: Phase) -> usize {
         let n = self.candidates.len();
         let mut depth_first = phase.solver != PhaseSolver::Exact;
-        let mut heap = BinaryHeap::from([Partial::new(self.root_bound, Vec::new(), n, depth_first)]);
+        let mut heap = BinaryHeap::from([Partial::new(self.bounds.rest[0], Vec::new(), n, depth_first)]);
         let mut floor = usize::MAX;
         let mut since_better = 0u64;
         let mut spent = 0u64;
         loop {
+            if self.best.as_ref().is_some_and(|b| self.root_bound >= b.makespan) {
+                break; // proven: no combination is below the bound of them all
+            }
             let cutoff = self.best.as_ref().map(|b| b.makespan);
             let deadline = self.options.solve.deadline;
             let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, deadline, &mut floor);
@@ -432,21 +435,16 @@ impl Search<'_> {
             }
             // The first plan is news at once (a display shows it; a caller may stop there).
             self.report(phase, first_plan && self.best.is_some());
-            let mut rebuild = false;
             if self.best.is_some() && !self.root_raised && self.proves {
-                // A plan to prove: the bound of all combinations is worth its cost now.
+                // A plan to prove: the bound of all combinations is worth its cost now. It
+                // stays out of the choices' own bounds, which keep ordering the search.
                 self.root_raised = true;
-                let root = self.bounds.unavoidable_queues(self.options.solve.deadline);
-                rebuild = root > self.root_bound;
-                self.root_bound = self.root_bound.max(root);
+                self.root_bound = self.root_bound.max(self.bounds.unavoidable_queues(self.options.solve.deadline));
             }
             if self.best.is_some() && depth_first && n <= BEST_FIRST_MAX_ROBOTS {
                 // A plan to beat: the combinations of least bound are the likeliest to.
                 depth_first = false;
-                rebuild = true;
-            }
-            if rebuild {
-                heap = heap.drain().map(|p| p.raised_to(self.root_bound, n, depth_first)).collect();
+                heap = heap.drain().map(|p| p.rekeyed(n, depth_first)).collect();
             }
             let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
             let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);

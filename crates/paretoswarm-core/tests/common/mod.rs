@@ -50,3 +50,19 @@ pub fn random_instance(rng: &mut Rng, n: usize, w: u32, max_len: u64) -> Paths {
         }
     }
 }
+
+/// The envelope model by its definition, for cells x + w·y of a plane of `cell`-metre
+/// cells: robots stepping (a0 → a1) and (b0 → b1) in straight lines with the same timing
+/// collide when their centres come inside the ellipse of radii `radii` at any moment of the
+/// step, its end included.
+pub fn envelope_steps_collide(w: u32, cell: [f64; 2], radii: [f64; 2], a: (u32, u32), b: (u32, u32)) -> bool {
+    let at = |c: u32| [(c % w) as f64 * cell[0] / radii[0], (c / w) as f64 * cell[1] / radii[1]];
+    let (a0, a1, b0, b1) = (at(a.0), at(a.1), at(b.0), at(b.1));
+    let p = [a0[0] - b0[0], a0[1] - b0[1]];
+    let q = [(a1[0] - b1[0]) - p[0], (a1[1] - b1[1]) - p[1]];
+    let qq = q[0] * q[0] + q[1] * q[1];
+    let s = if qq == 0.0 { 0.0 } else { (-(p[0] * q[0] + p[1] * q[1]) / qq).clamp(0.0, 1.0) };
+    let closest = (p[0] + s * q[0]).powi(2) + (p[1] + s * q[1]).powi(2);
+    let end = (p[0] + q[0]).powi(2) + (p[1] + q[1]).powi(2);
+    closest.min(end) < 1.0 - 1e-9
+}
