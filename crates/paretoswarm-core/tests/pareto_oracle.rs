@@ -11,7 +11,7 @@ use paretoswarm_core::pareto::{
 };
 use paretoswarm_core::CollisionModel;
 mod common;
-use common::{envelope_steps_collide, random_instance, Paths, Rng};
+use common::{envelope_steps_collide, hole_instance, random_instance, Paths, Rng};
 
 /// The oracle's own reading of the collision rules.
 #[derive(Debug, Clone, Copy)]
@@ -258,6 +258,28 @@ fn pareto_min_sum_at_the_minimal_makespan_is_on_the_oracle_front() {
             }
         }
     }
+}
+
+#[test]
+fn pareto_min_sum_at_the_minimal_makespan_through_one_hole_is_on_the_oracle_front() {
+    // Robots crossing one hole both ways: the queues with change-over times prune there.
+    let mut rng = Rng(0x401E_5EED_1234_9876);
+    let mut checked = 0;
+    for k in 0..150 {
+        let (n, strict) = (3 + k % 2, k % 3 == 2);
+        let paths = hole_instance(&mut rng, n);
+        let options = FrontOptions { backing_up: false, ..FrontOptions::default() };
+        let front = oracle(&paths, Rule::of(strict), false);
+        let Some(m) = front.iter().map(|a| *a.iter().max().unwrap()).min() else { continue };
+        let best = min_sum_at_makespan(&paths, &Rule::of(strict).model(), m, &options).unwrap();
+        let p = best.point.expect("a coordination of minimal makespan");
+        check_point(&paths, Rule::of(strict), false, &p);
+        assert!(best.proven && p.makespan() == m && front.contains(&p.arrivals), "instance {k}: {paths:?}");
+        let below = min_sum_at_makespan(&paths, &Rule::of(strict).model(), m - 1, &options).unwrap();
+        assert!(below.point.is_none(), "instance {k}: nothing has a makespan below the minimum");
+        checked += 1;
+    }
+    assert!(checked > 40, "too few solvable instances: {checked}");
 }
 
 #[test]

@@ -105,46 +105,50 @@ impl Crossing<'_> {
         let j_lo = ib.saturating_sub(MAX_LEVELS);
         let i_lo = (ia + 1).saturating_sub(MAX_LEVELS);
         let i_hi = (ia + 1 + MAX_LEVELS).min(self.a.len() as u32 - 1);
-        let whole = j_lo == 0 && i_lo == 0 && i_hi + 1 == self.a.len() as u32;
+        let whole = j_lo == 0 && ib < MAX_LEVELS && i_lo == 0 && i_hi + 1 == self.a.len() as u32;
         let width = (ib + 2 - j_lo) as usize;
-        let mut seen = vec![false; (i_hi - i_lo + 1) as usize * width];
+        let mut best = vec![u32::MAX; (i_hi - i_lo + 1) as usize * width];
         let at = |(i, j): (u32, u32)| (i - i_lo) as usize * width + (j - j_lo) as usize;
-        // Sources: (ia + 1, j), j ≤ ib, entered from (ia, j') with j' ≤ ib by a free step.
-        let mut level: Vec<(u32, u32)> = (j_lo..=ib)
-            .filter(|&j| {
-                let from = j.saturating_sub(1)..=(j + 1).min(ib);
-                !self.blocked(ia + 1, j)
-                    && from.into_iter().any(|j0| !self.blocked(ia, j0) && self.step_free((ia, j0), (ia + 1, j)))
-            })
-            .map(|j| (ia + 1, j))
-            .collect();
-        if level.is_empty() && whole {
-            return Some(NEVER);
-        }
-        level.iter().for_each(|&x| seen[at(x)] = true);
-        let mut next = Vec::new();
-        for depth in 1..=MAX_LEVELS {
-            next.clear();
-            for &state in &level {
+        // A* by buckets of f = g + h, h = ib + 1 − j (b gains at most one index a step: a
+        // consistent heuristic). The source (ia + 1, j) — a has just stepped past, from
+        // (ia, j') with j' ≤ ib by a free step — joins at its own f, so far sources are
+        // looked at only when nothing nearer reaches b's event sooner.
+        let source = |j: u32| {
+            let from = j.saturating_sub(1)..=(j + 1).min(ib);
+            !self.blocked(ia + 1, j)
+                && from.into_iter().any(|j0| !self.blocked(ia, j0) && self.step_free((ia, j0), (ia + 1, j)))
+        };
+        let mut buckets: Vec<Vec<(u32, u32)>> = vec![Vec::new(); MAX_LEVELS as usize + 1];
+        let mut cut = !whole; // some path was not followed: NEVER cannot be concluded
+        for f in 1..=MAX_LEVELS {
+            if let Some(j) = (ib + 1).checked_sub(f).filter(|&j| j >= j_lo && source(j)) {
+                if best[at((ia + 1, j))] > 0 {
+                    best[at((ia + 1, j))] = 0;
+                    buckets[f as usize].push((ia + 1, j));
+                }
+            }
+            while let Some(state) = buckets[f as usize].pop() {
+                let g = best[at(state)];
+                if g + ib + 1 - state.1 != f {
+                    continue; // reached more cheaply since
+                }
                 for nb in self.neighbours(state) {
                     if nb.1 == ib + 1 {
-                        return Some(depth);
+                        return Some(g + 1); // optimal: every open path costs at least f ≥ g + 1
                     }
-                    let inside = nb.0 >= i_lo && nb.0 <= i_hi && nb.1 >= j_lo;
-                    if inside && !seen[at(nb)] {
-                        seen[at(nb)] = true;
-                        next.push(nb);
+                    if nb.0 < i_lo || nb.0 > i_hi || nb.1 < j_lo || best[at(nb)] <= g + 1 {
+                        continue;
+                    }
+                    best[at(nb)] = g + 1;
+                    match g + 1 + ib + 1 - nb.1 {
+                        nf if nf <= MAX_LEVELS => buckets[nf as usize].push(nb),
+                        _ => cut = true,
                     }
                 }
             }
-            if next.is_empty() {
-                // Nothing left: no such coordination, or (a window) none within the window,
-                // which every shorter one stays in.
-                return Some(if whole { NEVER } else { MAX_LEVELS });
-            }
-            std::mem::swap(&mut level, &mut next);
         }
-        Some(MAX_LEVELS)
+        // Nothing left: no such coordination, or none within MAX_LEVELS steps.
+        Some(if cut { MAX_LEVELS } else { NEVER })
     }
 }
 
@@ -215,12 +219,13 @@ fn meets_due_dates(jobs: &[Job], gap: &[u32], stride: usize, makespan: u32, reac
             _ => return false,
         }
     }
-    let mut urgent: Vec<usize> = (0..k).collect();
-    urgent.sort_by_key(|&j| (due[j], jobs[j].release));
+    let mut urgent = [0usize; MAX_QUEUE];
+    urgent.iter_mut().enumerate().for_each(|(j, u)| *u = j);
+    urgent[..k].sort_by_key(|&j| (due[j], jobs[j].release));
     reached.clear();
     reached.resize((1 << k) * k, u32::MAX);
-    let order = Order { jobs, gap, stride, due: &due[..k], urgent: &urgent, full: (1 << k) - 1 };
-    urgent.iter().any(|&j| order.extend(1 << j, j, jobs[j].release, reached))
+    let order = Order { jobs, gap, stride, due: &due[..k], urgent: &urgent[..k], full: (1 << k) - 1 };
+    urgent[..k].iter().any(|&j| order.extend(1 << j, j, jobs[j].release, reached))
 }
 
 /// The search of [`meets_due_dates`].
@@ -246,8 +251,10 @@ impl Order<'_> {
         }
         *slot = t;
         let open = || self.urgent.iter().copied().filter(|&j| set & (1 << j) == 0);
-        // Every job still to come is served after t.
-        if open().any(|j| self.jobs[j].release.max(t + 1) > self.due[j]) {
+        // Every job still to come is served after t, at its own time: the m-th most urgent
+        // no earlier than t + m.
+        let late = open().enumerate().any(|(m, j)| self.jobs[j].release.max(t + 1 + m as u32) > self.due[j]);
+        if late {
             return false;
         }
         let row = &self.gap[last * self.stride..];
@@ -306,6 +313,83 @@ mod tests {
             let below = queue_bound(&jobs, &gap, want + 1, &mut scratch);
             assert!(below < want + 1, "capped above the value: {below} for {want}");
         }
+    }
+
+    /// s(a, b) by its definition: a plain breadth-first search over the whole pair space
+    /// from every source, to the first state with b past its cell.
+    fn by_definition(c: &Crossing) -> u32 {
+        let (ia, ib) = (c.ia, c.ib);
+        let mut level: Vec<(u32, u32)> = (0..=ib)
+            .filter(|&j| {
+                let from = j.saturating_sub(1)..=(j + 1).min(ib);
+                !c.blocked(ia + 1, j)
+                    && from.into_iter().any(|j0| !c.blocked(ia, j0) && c.step_free((ia, j0), (ia + 1, j)))
+            })
+            .map(|j| (ia + 1, j))
+            .collect();
+        let mut seen: std::collections::HashSet<(u32, u32)> = level.iter().copied().collect();
+        for depth in 1.. {
+            let mut next = Vec::new();
+            for &x in &level {
+                for nb in c.neighbours(x) {
+                    if nb.1 == ib + 1 {
+                        return depth;
+                    }
+                    if seen.insert(nb) {
+                        next.push(nb);
+                    }
+                }
+            }
+            if next.is_empty() {
+                return NEVER;
+            }
+            level = next;
+        }
+        unreachable!()
+    }
+
+    #[test]
+    fn changeovers_equal_their_definition_on_random_walks() {
+        // Random simple walks on a 4 x 4 grid (cells x + 4y); pairs that share a cell.
+        let mut rng = crate::testutil::XorShift(0x0C4A_06E0_7E55_1234);
+        let walk = |rng: &mut crate::testutil::XorShift| -> Path {
+            let mut path = vec![rng.below(16)];
+            for _ in 0..rng.below(9) {
+                let c = *path.last().unwrap();
+                let next: Vec<u32> = [(1i32, 0i32), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .map(|&(dx, dy)| ((c % 4) as i32 + dx, (c / 4) as i32 + dy))
+                    .filter(|&(x, y)| (0..4).contains(&x) && (0..4).contains(&y))
+                    .map(|(x, y)| (x + 4 * y) as u32)
+                    .filter(|n| !path.contains(n))
+                    .collect();
+                if next.is_empty() {
+                    break;
+                }
+                path.push(next[rng.below(next.len() as u64) as usize]);
+            }
+            path
+        };
+        let mut compared = 0;
+        for case in 0..3000 {
+            let collision = if case % 2 == 0 { CollisionModel::Cell } else { CollisionModel::Strict };
+            let (p, q) = (walk(&mut rng), walk(&mut rng));
+            let proj = Projections::build(&[p.clone(), q.clone()], &collision);
+            let Some((_, space)) = proj.pairs.first() else { continue };
+            for (ia, &cell) in p.iter().enumerate() {
+                let Some(ib) = q.iter().position(|&x| x == cell) else { continue };
+                let (ia, ib) = (ia as u32, ib as u32);
+                let x = Crossing { space, a_rows: true, a: &p, b: &q, ia, ib, collision: &collision };
+                let y = Crossing { space, a_rows: false, a: &q, b: &p, ia: ib, ib: ia, collision: &collision };
+                for c in [x, y] {
+                    if let Some(got) = c.changeover() {
+                        assert_eq!(got, by_definition(&c), "{p:?} {q:?} at {cell} ({collision:?})");
+                        compared += 1;
+                    }
+                }
+            }
+        }
+        assert!(compared > 2000, "too few change-overs compared: {compared}");
     }
 
     #[test]

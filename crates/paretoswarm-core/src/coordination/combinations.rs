@@ -435,16 +435,21 @@ impl Search<'_> {
             }
             // The first plan is news at once (a display shows it; a caller may stop there).
             self.report(phase, first_plan && self.best.is_some());
-            if self.best.is_some() && !self.root_raised && self.proves {
-                // A plan to prove: the bound of all combinations is worth its cost now. It
-                // stays out of the choices' own bounds, which keep ordering the search.
-                self.root_raised = true;
-                self.root_bound = self.root_bound.max(self.bounds.unavoidable_queues(self.options.solve.deadline));
-            }
             if self.best.is_some() && depth_first && n <= BEST_FIRST_MAX_ROBOTS {
                 // A plan to beat: the combinations of least bound are the likeliest to.
                 depth_first = false;
                 heap = heap.drain().map(|p| p.rekeyed(n, depth_first)).collect();
+            }
+            let cheap_proof = !depth_first
+                && self
+                    .best
+                    .as_ref()
+                    .is_some_and(|b| floor >= b.makespan && heap.peek().is_none_or(|p| p.bound >= b.makespan));
+            if self.best.is_some() && !self.root_raised && self.proves && !cheap_proof {
+                // A plan to prove: the bound of all combinations is worth its cost now. It
+                // stays out of the choices' own bounds, which keep ordering the search.
+                self.root_raised = true;
+                self.root_bound = self.root_bound.max(self.bounds.unavoidable_queues(self.options.solve.deadline));
             }
             let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
             let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);

@@ -6,7 +6,7 @@
 //! set of arrival vectors nothing dominates, each with one coordination reaching it.
 //!
 //! - [`passing_orders`]: branch and bound over passing orders, CBS-style — exact over the
-//!   coordinations in which no robot backs up.
+//!   coordinations in which no robot backs up; [`queue_bounds`] orders and prunes it.
 //! - [`joint_labels`]: label setting over joint states — exact with backing up, for joint
 //!   spaces up to [`FrontOptions::joint_states`].
 //! - [`fixed_paths`]: the front of one combination of paths (chooses between the two).
@@ -19,6 +19,7 @@ pub mod fixed_paths;
 pub mod joint_labels;
 pub mod min_sum;
 pub mod passing_orders;
+pub mod queue_bounds;
 pub mod union;
 
 use std::sync::atomic::{AtomicBool, Ordering};

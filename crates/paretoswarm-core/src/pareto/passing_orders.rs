@@ -13,6 +13,7 @@ use std::collections::BinaryHeap;
 
 use super::conflicts::{first_conflict, passing_orders, Conflict};
 use super::earliest::{add_constraint, Edge, Layout};
+use super::queue_bounds::{Queues, Scratch};
 use super::{weakly_dominates, Approximation, Front, FrontOptions, Point};
 use crate::collision::CollisionModel;
 use crate::world::grid::CellIndex;
@@ -24,7 +25,8 @@ struct Node {
     combo: u32,
 }
 
-/// A node in the queue, ordered by (sum of arrivals, makespan, newest) smallest first.
+/// A node in the queue, ordered by (bound of the sum of arrivals, makespan, newest)
+/// smallest first.
 struct Queued {
     key: (usize, usize, u64),
     node: Node,
@@ -73,13 +75,24 @@ pub fn front_forward_many(
 ) {
     let layouts: Vec<Layout> =
         combos.iter().map(|paths| Layout::new(&paths.iter().map(|p| p.len() as u32).collect::<Vec<_>>())).collect();
+    let capped = options.makespan_cap.is_some();
+    let queues: Vec<Queues> = combos.iter().map(|paths| Queues::new(paths, model, capped)).collect();
     let follow_gap = u32::from(*model == CollisionModel::Strict);
     let mut heap: BinaryHeap<Queued> = BinaryHeap::new();
     let mut created = 0u64;
+    let mut scratch = Scratch::default();
+    // Queue the node under its bounds, or drop it when its makespan bound exceeds the cap.
     let mut push = |heap: &mut BinaryHeap<Queued>, node: Node| {
-        let a = layouts[node.combo as usize].arrivals(&node.times);
+        let c = node.combo as usize;
+        let a = layouts[c].arrivals(&node.times);
+        let (sum, makespan) = queues[c].bounds(&layouts[c], &node.times, &a, &mut scratch);
+        if let Some(cap) = options.makespan_cap {
+            if makespan > cap || queues[c].exceeds(&layouts[c], &node.times, cap, &mut scratch) {
+                return;
+            }
+        }
         // Among equal keys the newest first: depth first, to leaves sooner.
-        let key = (a.iter().sum::<usize>(), a.iter().copied().max().unwrap_or(0), u64::MAX - created);
+        let key = (sum, makespan, u64::MAX - created);
         created += 1;
         heap.push(Queued { key, node });
     };

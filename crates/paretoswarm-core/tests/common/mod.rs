@@ -66,3 +66,40 @@ pub fn envelope_steps_collide(w: u32, cell: [f64; 2], radii: [f64; 2], a: (u32, 
     let end = (p[0] + q[0]).powi(2) + (p[1] + q[1]).powi(2);
     closest.min(end) < 1.0 - 1e-9
 }
+
+/// Robots crossing between two rooms of a 5 x 3 grid (cells x + 5y) through the one hole at
+/// (2, 1), in both directions: each path runs x first, then y, to (1, 1) or (3, 1), through
+/// the hole, and on to its goal. Distinct starts and distinct goals.
+pub fn hole_instance(rng: &mut Rng, n: usize) -> Paths {
+    let cell = |x: u32, y: u32| x + 5 * y;
+    let walk = |path: &mut Vec<u32>, (mut x, mut y): (u32, u32), (tx, ty): (u32, u32)| {
+        while x != tx {
+            x = if x < tx { x + 1 } else { x - 1 };
+            path.push(cell(x, y));
+        }
+        while y != ty {
+            y = if y < ty { y + 1 } else { y - 1 };
+            path.push(cell(x, y));
+        }
+    };
+    loop {
+        let mut paths = Vec::new();
+        for _ in 0..n {
+            let left = (rng.below(2) as u32, rng.below(3) as u32);
+            let right = (3 + rng.below(2) as u32, rng.below(3) as u32);
+            let (from, to, door, exit) =
+                if rng.below(2) == 0 { (left, right, (1, 1), (3, 1)) } else { (right, left, (3, 1), (1, 1)) };
+            let mut path = vec![cell(from.0, from.1)];
+            walk(&mut path, from, door);
+            path.push(cell(2, 1));
+            path.push(cell(exit.0, exit.1));
+            walk(&mut path, exit, to);
+            paths.push(path);
+        }
+        let starts: std::collections::HashSet<_> = paths.iter().map(|p| p[0]).collect();
+        let ends: std::collections::HashSet<_> = paths.iter().map(|p| *p.last().unwrap()).collect();
+        if starts.len() == n && ends.len() == n {
+            return paths;
+        }
+    }
+}
