@@ -92,7 +92,29 @@ def scale(rows: list[dict]) -> str:
     return _table(["map", "solver", *(f"N = {n}" for n in counts)], body)
 
 
-GENERATORS = {"astar": astar, "coordination": coordination, "force": force, "compare": compare, "scale": scale}
+def seed(rows: list[dict]) -> str:
+    """The seed's instances with ``auto``: makespan, bound, times, the original's time."""
+    body = []
+    for r in rows:
+        bound = f"{r['bound']}, proven" if r["proven"] == "True" else r["bound"]
+        times = [_time(r["first_s"]), _time(r["solver_s"]), _time(r["plan_s"])]
+        body.append([f"{r['instance']}, {r['n']} drones", f"{r['makespan']} ({bound})", *times, r["original"] or "—"])
+    return _table(["instance (m = 4)", "makespan (bound)", "first plan", "solver", "plan", "original code"], body)
+
+
+def pareto(rows: list[dict]) -> str:
+    """The fronts: points, whether exact (else why not), the time and the planner's share."""
+    body = []
+    for r in rows:
+        exact = "yes" if r["exact"] == "True" else f"no: {r['approximations'].replace('+', ', ')}"
+        front = f"{r['front']}" + (" (backing up)" if r["backing_up"] == "True" else "")
+        points = r["points"] + (f" (n! = {r['expected']})" if r["expected"] else "")
+        body.append([r["instance"], front, points, exact, r["combinations"], _time(r["time_s"]), _time(r["plan_s"])])
+    header = ["instance", "front", "points", "exact", "combinations searched", "total", "of which planner"]
+    return _table(header, body)
+
+
+GENERATORS = {"seed": seed, "pareto": pareto, "astar": astar, "coordination": coordination, "force": force, "compare": compare, "scale": scale}
 
 
 def update(readme: Path, results: Path) -> None:

@@ -5,7 +5,8 @@ one process, which a run of the product in its own process would not measure). P
 table per benchmark, writes CSV files under bench/results/ naming the machine, and rewrites
 the README's generated tables (between ``<!-- bench:NAME -->`` markers).
 
-``python bench/run.py NAME...`` runs some of them: astar, coordination, force, compare, scale.
+``python bench/run.py NAME...`` runs some of them (the names of ``BENCHMARKS``: seed, astar,
+coordination, force, compare, scale, ...).
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import bench_force  # noqa: E402
 import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
 import bench_reliability  # noqa: E402
+import bench_seed  # noqa: E402
 import readme_tables  # noqa: E402
 from paretoswarm.sweep.machine import machine  # noqa: E402
 from paretoswarm.sweep.table import read_table  # noqa: E402
@@ -62,6 +64,7 @@ def scale() -> list[dict]:
 
 
 BENCHMARKS = {
+    "seed": bench_seed.run,
     "astar": bench_astar.run,
     "coordination": coordination,
     "force": bench_force.run,
