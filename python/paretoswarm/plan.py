@@ -157,12 +157,7 @@ class Plan:
 
     @staticmethod
     def loads(text: str | bytes, source: str = "<plan>", folder: str | Path | None = None) -> Plan:
-        constants: list[str] = []
-        data = parse_json(text, source, constants)
-        plan = Plan.from_json(data, source, folder)
-        if constants:  # NaN or Infinity in a field no check above looked at (e.g. solver)
-            raise InvalidPlanError(source, None, f"the plan holds {constants[0]}, which is not a number JSON allows")
-        return plan
+        return read_document(text, source, lambda data: Plan.from_json(data, source, folder), InvalidPlanError)
 
     @staticmethod
     def load(path: str | Path) -> Plan:
@@ -171,25 +166,47 @@ class Plan:
         return Plan.loads(read_plan_bytes(path), str(path), path.parent)
 
 
-def read_plan_bytes(path: Path) -> bytes:
-    """The plan file's bytes, refusing non-regular and oversized files before reading."""
+def read_document(text: str | bytes, source: str, read, error: type[FormatError] = FormatError):
+    """``read(data)`` of the parsed JSON ``text``. NaN or Infinity is refused after ``read``
+    ran, so that a field it checks is the one named; one it never looked at (e.g. a plan's
+    ``solver``) still fails, with ``error``."""
+    constants: list[str] = []
+    data = parse_json(text, source, constants)
+    result = read(data)
+    if constants:
+        raise error(source, None, f"the file holds {constants[0]}, which is not a number JSON allows")
+    return result
+
+
+def resolve_map(map_name: str | None, folder: str | Path | None) -> str | None:
+    """A map named in a file, relative to that file's ``folder`` (never the current
+    directory), as an absolute path; an absolute name, or no folder, is kept."""
+    if map_name is None or folder is None or Path(map_name).is_absolute():
+        return map_name
+    return str((Path(folder) / map_name).resolve())
+
+
+def read_plan_bytes(path: Path, what: str = "plan") -> bytes:
+    """The bytes of a plan file (or another JSON file of at most `MAX_PLAN_BYTES`, named
+    ``what`` in the messages), refusing non-regular and oversized files before reading."""
+    limit = f"the {what} is larger than the limit of {MAX_PLAN_BYTES >> 20} MB"
     try:
         with open(path, "rb") as f:
             info = os.fstat(f.fileno())
             if not stat.S_ISREG(info.st_mode):
-                raise FormatError(path, None, "cannot read the plan: not a regular file")
+                raise FormatError(path, None, f"cannot read the {what}: not a regular file")
             if info.st_size > MAX_PLAN_BYTES:
-                raise FormatError(path, None, f"the plan is larger than the limit of {MAX_PLAN_BYTES >> 20} MB")
+                raise FormatError(path, None, limit)
             head = f.read(1 << 20)
             if len(head) == 1 << 20 and not head.strip():
-                raise FormatError(path, None, "not a plan: its first MB is blank (a plan is a JSON object)")
+                raise FormatError(path, None, f"not a {what}: its first MB is blank (it is a JSON object)")
             data = head + f.read(MAX_PLAN_BYTES + 1 - len(head))
     except IsADirectoryError:
-        raise FormatError(path, None, "cannot read the plan: it is a folder") from None
+        raise FormatError(path, None, f"cannot read the {what}: it is a folder") from None
     except OSError as e:
-        raise FormatError(path, None, f"cannot read the plan ({e.strerror or e})") from None
+        raise FormatError(path, None, f"cannot read the {what} ({e.strerror or e})") from None
     if len(data) > MAX_PLAN_BYTES:
-        raise FormatError(path, None, f"the plan is larger than the limit of {MAX_PLAN_BYTES >> 20} MB")
+        raise FormatError(path, None, limit)
     return data
 
 
@@ -281,11 +298,13 @@ def _robot_json(r: RobotPlan) -> dict:
 class _Reader:
     """Field-by-field reading of a plan document with one clear message per bad field."""
 
+    error: type[FormatError] = InvalidPlanError
+
     def __init__(self, source: str):
         self.source = source
 
     def fail(self, problem: str):
-        raise InvalidPlanError(self.source, None, problem)
+        raise self.error(self.source, None, problem)
 
     def get(self, data: dict, key: str, where: str = ""):
         if key not in data:
@@ -385,8 +404,7 @@ class _Reader:
         map_name = data.get("map")
         if map_name is not None and not isinstance(map_name, str):
             self.fail(f"map must be a file name, got {_shown(map_name)}")
-        if map_name is not None and folder is not None and not Path(map_name).is_absolute():
-            map_name = str((Path(folder) / map_name).resolve())
+        map_name = resolve_map(map_name, folder)
         digest = data.get("map_sha256")
         if digest is not None and (not isinstance(digest, str) or len(digest) != 64):
             self.fail(f"map_sha256 must be 64 hex digits, got {_shown(digest)}")
