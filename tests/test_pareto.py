@@ -13,7 +13,7 @@ import pytest
 from paretoswarm import errors
 from paretoswarm.api import plan as make_plan
 from paretoswarm.examples import example_path
-from paretoswarm.pareto import FRONT_FORMAT, choose_point, pareto_front, pareto_optimal_retime, plot_front
+from paretoswarm.pareto import FRONT_FORMAT, Front, choose_point, pareto_front, pareto_optimal_retime, plot_front
 from paretoswarm.plan import Plan
 from paretoswarm.scenario import load_scenario
 from paretoswarm.validate import validate_plan
@@ -156,6 +156,19 @@ def test_the_front_file_and_the_picture(tmp_path, doughnut, doughnut_front):
     assert plot_front(doughnut_front, tmp_path / "front.png").stat().st_size > 1000
     pair = pareto_front(dataclasses.replace(doughnut, robots=doughnut.robots[:2]))
     assert plot_front(pair, tmp_path / "pair.png", highlight=0).stat().st_size > 1000
+
+
+def test_the_front_file_reads_back(tmp_path, doughnut_front):
+    written = doughnut_front.save(tmp_path / "front.json")
+    loaded = Front.load(written)
+    assert json.loads(json.dumps(loaded.to_json())) == json.loads(written.read_text())
+    assert loaded.points[5].orders == doughnut_front.points[5].orders
+    assert (
+        choose_point(loaded, priority=["cf3", "cf1"]).index
+        == choose_point(doughnut_front, priority=["cf3", "cf1"]).index
+    )
+    with pytest.raises(errors.FormatError, match="not a paretoswarm front"):
+        Front.loads(json.dumps(doughnut_front.points[0].plan.to_json()), "plan.json")
 
 
 def test_the_cap_says_when_it_is_reached(doughnut):
