@@ -150,6 +150,41 @@ def test_pictures_of_a_hundred_agents_on_a_movingai_map(tmp_path):
     assert html.read_text().count('"name":"a99"') >= 1
 
 
+def test_the_plan_viewer_keeps_hostile_robot_names_out_of_its_markup(tmp_path, doughnut):
+    import dataclasses
+    import html
+    import json
+    import re
+
+    from paretoswarm.viz import write_viewer
+
+    plan, _ = doughnut
+    names = ["</script><b>x", 'R&D "1"', "<!--", "cf4"]
+    hostile = dataclasses.replace(
+        plan, robots=[dataclasses.replace(r, name=n) for r, n in zip(plan.robots, names, strict=True)]
+    )
+    page = write_viewer(hostile, ps.load_map(plan.map).blocked, tmp_path / "v.html").read_text()
+    assert "<b>x" not in page and "<!--" not in page and 'R&D "1"' not in page
+    assert page.count("</script>") == page.count("<script")
+    assert f"<td>{html.escape(names[0])}</td>" in page
+    assert json.loads(re.search(r"names: (\[.*?\]), frame", page).group(1)) == names
+
+
+def test_view_refuses_a_plan_whose_schedules_differ_in_length_in_one_line(tmp_path, doughnut):
+    import json
+
+    from test_cli import assert_one_line_error
+
+    _, path = doughnut
+    data = json.loads(path.read_text())
+    data["robots"][1]["schedule"] = data["robots"][1]["schedule"][:5]
+    torn = path.with_name("torn.json")  # next to the plan: its map may be named relative to it
+    torn.write_text(json.dumps(data))
+    cmd = [sys.executable, "-m", "paretoswarm.cli", "view", str(torn), "-o", str(tmp_path / "v.html")]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert_one_line_error(result, 2, "the schedule of robot 'cf2' has 5 steps")
+
+
 def test_view_serve_answers_on_localhost(tmp_path, doughnut):
     import re
     import urllib.request

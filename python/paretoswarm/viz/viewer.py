@@ -8,13 +8,14 @@ a timeline slider step through the plan's time steps; clicking a robot in the le
 or shows it (double-click isolates it); a table lists every robot's path length, arrival,
 waits and backs. The page keeps its state in ``window.paretoswarm`` (the plan's positions,
 and the frame the slider is on) for scripts and tests.
+
+`plan_figure` is the scene of the front viewer (`front_viewer`) too.
 """
 
 from __future__ import annotations
 
 import colorsys
 import html
-import json
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +24,12 @@ from ..errors import InvalidInputError
 from ..formats.thesis_map import without_ring
 from ..output import atomic_write
 from ..plan import Plan
+from .page import TRACK_FRAME_JS, check_html_path, figure_html, page, plotly_text, script_json
 
 MAX_OBSTACLES = 6000
 SPEEDS = (0.5, 1.0, 2.0, 4.0)
+#: Seconds per plan step at speed 1x.
+STEP_SECONDS = 0.5
 
 
 def _obstacle_trace(blocked: np.ndarray, cell, origin):
@@ -67,26 +71,52 @@ def palette(n: int) -> list[str]:
     return colours
 
 
-def plan_figure(plan: Plan, blocked: np.ndarray, step_seconds: float = 0.5):
-    """The plotly figure: obstacles, one trace per robot, one frame per time step; a top
-    view for a one-plane map."""
-    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
-    schedules = np.array([r.schedule for r in plan.robots], dtype=float)  # (robots, T + 1, 3)
-    pos = origin + schedules * cell
-    if blocked.shape[2] == 1:
+def plan_positions(plan: Plan) -> np.ndarray:
+    """Every robot's position (metres) at every step: (robots, steps, 3). Raises
+    `InvalidInputError` when the plan has no robots or schedules of different lengths."""
+    if not plan.robots:
+        raise InvalidInputError("cannot show the plan: it has no robots")
+    lengths = {len(r.schedule) for r in plan.robots}
+    if len(lengths) > 1:
+        short, long = min(plan.robots, key=lambda r: len(r.schedule)), max(plan.robots, key=lambda r: len(r.schedule))
+        raise InvalidInputError(
+            f"cannot show the plan: the schedule of robot {short.name[:60]!r} has {len(short.schedule)} steps, "
+            f"that of {long.name[:60]!r} {len(long.schedule)} (a plan's schedules are all of one length)"
+        )
+    schedules = np.array([r.schedule for r in plan.robots], dtype=float)
+    return np.asarray(plan.origin) + schedules * np.asarray(plan.cell_size)
+
+
+def is_top_view(blocked: np.ndarray) -> bool:
+    """A one-plane map is shown from the top (2D), any other in a 3D scene."""
+    return blocked.shape[2] == 1
+
+
+def plan_figure(plan: Plan, blocked: np.ndarray, step_seconds: float = STEP_SECONDS):
+    """The plotly figure and the positions it shows: obstacles (trace 0), one trace per
+    robot (1..n), one frame per time step, named by the step; a top view for a one-plane
+    map."""
+    pos = plan_positions(plan)
+    if is_top_view(blocked):
         return _top_view(plan, blocked, pos, step_seconds), pos
     return _scene_3d(plan, blocked, pos, step_seconds), pos
 
 
+def scene_title(plan: Plan, top_view: bool) -> str:
+    """The scene's title (text: plotly reads it as HTML, so no robot name goes in)."""
+    view = " (top view)" if top_view else ""
+    return f"{len(plan.robots)} robots, makespan {plan.makespan} steps, sum of costs {plan.sum_of_costs}{view}"
+
+
+def play_options(step_seconds: float, speed: float, redraw: bool) -> dict:
+    """Plotly.animate's options for playing the frames at ``speed``."""
+    return {"frame": {"duration": int(step_seconds * 1000 / speed), "redraw": redraw}, "fromcurrent": True}
+
+
 def _controls(steps: int, step_seconds: float, redraw: bool) -> tuple[dict, dict]:
     """The play/pause buttons and the timeline slider."""
-    duration = int(step_seconds * 1000)
     play = [
-        {
-            "label": f"play {speed:g}x",
-            "method": "animate",
-            "args": [None, {"frame": {"duration": int(duration / speed), "redraw": redraw}, "fromcurrent": True}],
-        }
+        {"label": f"play {speed:g}x", "method": "animate", "args": [None, play_options(step_seconds, speed, redraw)]}
         for speed in SPEEDS
     ]
     pause = {
@@ -133,11 +163,11 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
             x=[pos[r, 0, 0]],
             y=[pos[r, 0, 1]],
             mode="markers" if many else "markers+text",
-            text=[robot.name],
+            text=[plotly_text(robot.name)],
             textposition="top center",
-            hovertemplate=f"{html.escape(robot.name)}<extra></extra>",
+            hovertemplate=f"{plotly_text(robot.name)}<extra></extra>",
             marker={"size": max(5, min(12, 500 // max(nx, ny))), "color": colours[r], "line": {"width": 1}},
-            name=robot.name,
+            name=plotly_text(robot.name),
         )
         for r, robot in enumerate(plan.robots)
     ]
@@ -153,7 +183,7 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
     fig = go.Figure(data=[obstacles, *robots], frames=frames)
     half = cell / 2
     fig.update_layout(
-        title=f"{len(plan.robots)} robots, makespan {plan.makespan} steps, sum of costs {plan.sum_of_costs} (top view)",
+        title=scene_title(plan, top_view=True),
         xaxis={
             "range": [origin[0] - half[0], origin[0] + (nx - 0.5) * cell[0]],
             "title": "x (m)",
@@ -187,9 +217,12 @@ def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
             y=[pos[r, 0, 1]],
             z=[pos[r, 0, 2]],
             mode="markers+text",
+            # Drawn on the WebGL canvas, where an HTML entity would show as such: the raw
+            # name, kept out of the (HTML) hover label by the template.
             text=[robot.name],
+            hovertemplate=f"{plotly_text(robot.name)}<br>(%{{x:.2f}}, %{{y:.2f}}, %{{z:.2f}}) m<extra></extra>",
             marker={"size": 7, "color": colours[r]},
-            name=robot.name,
+            name=plotly_text(robot.name),
         )
         for r, robot in enumerate(plan.robots)
     ]
@@ -206,7 +239,7 @@ def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
     extent = origin + (np.array(blocked.shape) - 1) * cell
     fig = go.Figure(data=[_obstacle_trace(blocked, cell, origin), *robots], frames=frames)
     fig.update_layout(
-        title=f"{len(plan.robots)} robots, makespan {plan.makespan} steps, sum of costs {plan.sum_of_costs}",
+        title=scene_title(plan, top_view=False),
         scene={
             "xaxis": {"range": [origin[0] - cell[0], extent[0] + cell[0]], "title": "x (m)"},
             "yaxis": {"range": [origin[1] - cell[1], extent[1] + cell[1]], "title": "y (m)"},
@@ -231,38 +264,21 @@ def _table(plan: Plan) -> str:
     return f'<table id="arrivals">{head}{rows}</table>'
 
 
-PAGE = """<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><title>{title}</title>
-<style>body{{font-family:sans-serif;margin:1em}} table{{border-collapse:collapse;margin-top:1em}}
-td,th{{border:1px solid #ccc;padding:2px 8px;text-align:right}}</style></head>
-<body><h2>{title}</h2>{plot}{table}
-<script>
-window.paretoswarm = {{positions: {positions}, names: {names}, frame: 0}};
-(function () {{
-  var div = document.getElementById("scene");
-  div.on("plotly_animated", function () {{
-    window.paretoswarm.frame = Number(div.layout.sliders[0].active || 0);
-  }});
-  div.on("plotly_sliderchange", function (e) {{ window.paretoswarm.frame = Number(e.step.label); }});
-}})();
-</script></body></html>
-"""
+PLAN_SCRIPT = """window.paretoswarm = {{positions: {positions}, names: {names}, frame: 0}};
+{track_frame}
+trackFrame(document.getElementById("scene"), window.paretoswarm);"""
 
 
 def write_viewer(plan: Plan, blocked: np.ndarray, out: str | Path) -> Path:
     """Write the self-contained viewer of ``plan`` to ``out`` (.html)."""
-    out = Path(out)
-    if out.suffix.lower() not in (".html", ".htm"):
-        raise InvalidInputError(f"{out}: the viewer is an .html file")
+    out = check_html_path(out)
     fig, pos = plan_figure(plan, blocked)
-    plot = fig.to_html(include_plotlyjs=True, full_html=False, div_id="scene", auto_play=False)
-    title = html.escape(f"paretoswarm plan: {Path(plan.map).name if plan.map else 'plan'}")
-    page = PAGE.format(
-        title=title,
-        plot=plot,
-        table=_table(plan),
-        positions=json.dumps(np.round(pos, 4).tolist()),
-        names=json.dumps([r.name for r in plan.robots]),
+    title = f"paretoswarm plan: {Path(plan.map).name if plan.map else 'plan'}"
+    body = f"<h2>{html.escape(title)}</h2>{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(plan)}"
+    script = PLAN_SCRIPT.format(
+        positions=script_json(np.round(pos, 4).tolist()),
+        names=script_json([r.name for r in plan.robots]),
+        track_frame=TRACK_FRAME_JS,
     )
-    atomic_write(out, page)  # the folder must exist: one rule for every output
+    atomic_write(out, page(title, body, script))  # the folder must exist: one rule for every output
     return out
