@@ -5,40 +5,80 @@ with the reason, where Chromium or Playwright is missing."""
 from __future__ import annotations
 
 import shutil
+from contextlib import contextmanager
 
 import numpy as np
 import paretoswarm as ps
 import pytest
 from paretoswarm.examples import example_path
 from paretoswarm.viz import write_viewer
+from paretoswarm.viz.viewer import plan_positions
 
 CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser")) if p), None)
+#: The positions of the scene's robots (traces 1..n) as the browser shows them (x, y in a
+#: top view).
+SCENE_POSITIONS = "() => document.getElementById('scene').data.slice(1).map(t => [t.x[0], t.y[0], ...(t.z || [])])"
 
 
 @pytest.fixture(scope="module")
-def page(tmp_path_factory):
+def browser():
+    """One headless Chromium for the module's pages (one Playwright per thread)."""
     if CHROMIUM is None:
         pytest.skip("no system Chromium (apt-get install chromium); the browser test cannot run")
     sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
-    sc = ps.load_scenario(example_path("doughnut.yaml"))
-    plan = ps.plan(sc)
-    html = write_viewer(plan, sc.world.blocked, tmp_path_factory.mktemp("viewer") / "viewer.html")
-    errors: list[str] = []
     with sync_api.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox", "--disable-gpu"])
-        tab = browser.new_page(viewport={"width": 1000, "height": 900})
-        tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-        tab.on("pageerror", lambda e: errors.append(str(e)))
-        tab.route("http*://**", lambda route: route.abort())  # offline: any network request fails
-        tab.goto(html.as_uri())
-        tab.wait_for_function("window.Plotly && document.getElementById('scene').data", timeout=30_000)
-        yield tab, plan, errors
+        yield browser
         browser.close()
 
 
+@contextmanager
+def browse(browser, html):
+    """A tab on the page ``html`` without network, once its scene is drawn, and the list
+    its console errors are collected in."""
+    errors: list[str] = []
+    tab = browser.new_page(viewport={"width": 1000, "height": 900})
+    tab.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    tab.on("pageerror", lambda e: errors.append(str(e)))
+    tab.route("http*://**", lambda route: route.abort())  # offline: any network request fails
+    tab.goto(html.as_uri())
+    tab.wait_for_function("window.Plotly && document.getElementById('scene').data", timeout=30_000)
+    yield tab, errors
+    tab.close()
+
+
+@pytest.fixture(scope="module")
+def page(browser, tmp_path_factory):
+    sc = ps.load_scenario(example_path("doughnut.yaml"))
+    plan = ps.plan(sc)
+    html = write_viewer(plan, sc.world.blocked, tmp_path_factory.mktemp("viewer") / "viewer.html")
+    with browse(browser, html) as (tab, errors):
+        yield tab, plan, errors
+
+
 def robot_positions(tab):
-    return np.array(
-        tab.evaluate("() => document.getElementById('scene').data.slice(1).map(t => [t.x[0], t.y[0], t.z[0]])")
+    return np.array(tab.evaluate(SCENE_POSITIONS))
+
+
+def drag_slider_to_the_end(tab, start: bool = False):
+    """Drag the scene's slider handle past the far right end, the last time step (or with
+    ``start`` past the left end, the first)."""
+    tab.locator("#scene .slider-rail-rect").first.scroll_into_view_if_needed()
+    rail = tab.locator("#scene .slider-rail-rect").first.bounding_box()
+    handle = tab.locator("#scene .slider-grip-rect").first.bounding_box()
+    tab.mouse.move(handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2)
+    tab.mouse.down()
+    x = rail["x"] - 50 if start else rail["x"] + rail["width"] + 50
+    tab.mouse.move(x, rail["y"] + rail["height"] / 2, steps=10)
+    tab.mouse.up()
+
+
+def wait_for_scene(tab, positions: np.ndarray):
+    """Wait until the scene's robots stand at ``positions`` (robots x 3, metres)."""
+    tab.wait_for_function(
+        f"""want => ({SCENE_POSITIONS})().every((p, r) => p.every((v, k) => Math.abs(v - want[r][k]) < 1e-3))""",
+        arg=np.asarray(positions).tolist(),
+        timeout=10_000,
     )
 
 
@@ -55,19 +95,31 @@ def test_moving_the_slider_moves_the_robots(page):
     state = tab.evaluate("() => window.paretoswarm.positions")
     before = robot_positions(tab)
     assert np.allclose(before, np.array(state)[:, 0, :], atol=1e-3)
-    # Drag the slider's handle to the far right end: the last time step.
-    rail = tab.locator(".slider-rail-rect").first.bounding_box()
-    handle = tab.locator(".slider-grip-rect").first.bounding_box()
-    tab.mouse.move(handle["x"] + handle["width"] / 2, handle["y"] + handle["height"] / 2)
-    tab.mouse.down()
-    tab.mouse.move(rail["x"] + rail["width"] + 50, rail["y"] + rail["height"] / 2, steps=10)
-    tab.mouse.up()
-    tab.wait_for_timeout(500)
+    drag_slider_to_the_end(tab)
+    wait_for_scene(tab, np.array(state)[:, -1, :])
     after = robot_positions(tab)
     assert np.allclose(after, np.array(state)[:, -1, :], atol=1e-3), "the robots are not at the last step"
     assert not np.allclose(before, after)
     assert tab.evaluate("() => window.paretoswarm.frame") == plan.makespan
     assert errors == []
+
+
+def test_a_top_view_keeps_its_map_while_the_robots_move(browser, tmp_path, fixtures):
+    sc = ps.scenario_from_movingai(fixtures / "tiny-movingai.map", fixtures / "tiny.scen", 2)
+    plan = ps.plan(sc)
+    positions = plan_positions(plan)[..., :2]
+    with browse(browser, write_viewer(plan, sc.world.blocked, tmp_path / "flat.html")) as (tab, errors):
+        obstacles = "() => document.querySelectorAll('#scene .hm image').length"
+        assert tab.evaluate(obstacles) == 1
+        tab.locator("#scene .updatemenu-button").filter(has_text="play 4x").click()
+        tab.wait_for_function("window.paretoswarm.frame >= 2", timeout=10_000)
+        assert tab.evaluate(obstacles) == 1, "the map is gone while the robots move"
+        tab.wait_for_function(f"window.paretoswarm.frame === {plan.makespan} && !window.paretoswarm.animating")
+        np.testing.assert_allclose(robot_positions(tab), positions[:, -1], atol=1e-3)
+        drag_slider_to_the_end(tab, start=True)
+        wait_for_scene(tab, positions[:, 0])
+        assert tab.evaluate(obstacles) == 1, "the map is gone after a step of the slider"
+        assert errors == []
 
 
 def test_a_screenshot_is_not_blank(page, tmp_path):

@@ -108,15 +108,22 @@ def scene_title(plan: Plan, top_view: bool) -> str:
     return f"{len(plan.robots)} robots, makespan {plan.makespan} steps, sum of costs {plan.sum_of_costs}{view}"
 
 
-def play_options(step_seconds: float, speed: float, redraw: bool) -> dict:
+#: Frames are redrawn, without a transition between them: in the top view, plotly drops
+#: the obstacle heatmap from the page during a transition or at a frame without redraw (a
+#: 3D scene has no transitions anyway).
+STILL_FRAME = {"frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}, "mode": "immediate"}
+
+
+def play_options(step_seconds: float, speed: float) -> dict:
     """Plotly.animate's options for playing the frames at ``speed``."""
-    return {"frame": {"duration": int(step_seconds * 1000 / speed), "redraw": redraw}, "fromcurrent": True}
+    duration = int(step_seconds * 1000 / speed)
+    return {"frame": {"duration": duration, "redraw": True}, "transition": {"duration": 0}, "fromcurrent": True}
 
 
-def _controls(steps: int, step_seconds: float, redraw: bool) -> tuple[dict, dict]:
+def _controls(steps: int, step_seconds: float) -> tuple[dict, dict]:
     """The play/pause buttons and the timeline slider."""
     play = [
-        {"label": f"play {speed:g}x", "method": "animate", "args": [None, play_options(step_seconds, speed, redraw)]}
+        {"label": f"play {speed:g}x", "method": "animate", "args": [None, play_options(step_seconds, speed)]}
         for speed in SPEEDS
     ]
     pause = {
@@ -131,7 +138,7 @@ def _controls(steps: int, step_seconds: float, redraw: bool) -> tuple[dict, dict
             {
                 "label": str(t),
                 "method": "animate",
-                "args": [[str(t)], {"frame": {"duration": 0, "redraw": redraw}, "mode": "immediate"}],
+                "args": [[str(t)], STILL_FRAME],
             }
             for t in range(steps)
         ],
@@ -179,7 +186,7 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
         )
         for t in range(pos.shape[1])
     ]
-    buttons, slider = _controls(pos.shape[1], step_seconds, redraw=False)
+    buttons, slider = _controls(pos.shape[1], step_seconds)
     fig = go.Figure(data=[obstacles, *robots], frames=frames)
     half = cell / 2
     fig.update_layout(
@@ -235,7 +242,7 @@ def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
         )
         for t in range(steps)
     ]
-    buttons, slider = _controls(steps, step_seconds, redraw=True)
+    buttons, slider = _controls(steps, step_seconds)
     extent = origin + (np.array(blocked.shape) - 1) * cell
     fig = go.Figure(data=[_obstacle_trace(blocked, cell, origin), *robots], frames=frames)
     fig.update_layout(
