@@ -1,4 +1,4 @@
-"""The offline viewer in a real browser: headless Chromium from the system
+"""The offline viewers in a real browser: headless Chromium from the system
 (Debian's ``chromium`` package), driven by Playwright — never a browser download. Skipped,
 with the reason, where Chromium or Playwright is missing."""
 
@@ -10,8 +10,10 @@ from contextlib import contextmanager
 import numpy as np
 import paretoswarm as ps
 import pytest
+from conftest import HOSTILE_NAMES, uneven_doughnut
 from paretoswarm.examples import example_path
-from paretoswarm.viz import write_viewer
+from paretoswarm.pareto import pareto_front
+from paretoswarm.viz import write_front_viewer, write_viewer
 from paretoswarm.viz.viewer import plan_positions
 
 CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser")) if p), None)
@@ -131,3 +133,72 @@ def test_a_screenshot_is_not_blank(page, tmp_path):
     image = np.asarray(Image.open(path).convert("RGB"), dtype=float)
     assert image.std() > 10
     assert (image.reshape(-1, 3).std(axis=0) > 5).all()
+
+
+# --- the viewer of a Pareto front ------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def front_page(browser, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("front")
+    sc = uneven_doughnut(folder)
+    front = pareto_front(sc)
+    assert [p.makespan for p in front.points] == [18, 19]  # the slider must change length
+    html = write_front_viewer(front, sc.world.blocked, folder / "front.html")
+    with browse(browser, html) as (tab, errors):
+        tab.wait_for_function("document.getElementById('front').data", timeout=30_000)
+        yield tab, front, errors
+
+
+def test_the_front_viewer_loads_offline_with_hostile_names_shown_as_text(front_page):
+    tab, front, errors = front_page
+    assert errors == []
+    state = tab.evaluate("() => window.paretoswarm")  # select() is a function: left out
+    assert state["names"] == list(HOSTILE_NAMES) and state["selected"] == 0
+    assert [p["arrivals"] for p in state["points"]] == [p.arrivals for p in front.points]
+    heads = tab.evaluate("() => Array.from(document.querySelectorAll('#points th')).map(th => th.textContent)")
+    assert heads == ["point", "makespan", "sum", *HOSTILE_NAMES]
+    legend = tab.evaluate("() => Array.from(document.querySelectorAll('#scene .legendtext')).map(t => t.textContent)")
+    assert legend == ["obstacles", *HOSTILE_NAMES]
+    assert tab.evaluate("() => document.querySelectorAll('b').length") == 0  # no name became a tag
+    np.testing.assert_allclose(state["positions"], plan_positions(front.points[0].plan), atol=1e-3)
+
+
+def test_clicking_a_row_shows_that_points_plan_and_the_slider_steps_through_it(front_page):
+    tab, front, errors = front_page
+    first, second = (plan_positions(p.plan) for p in front.points)
+    tab.evaluate("() => { window.paretoswarm.autoplay = false; }")  # to look at t = 0
+    tab.locator("#points tbody tr").nth(1).click()
+    tab.wait_for_function("window.paretoswarm.selected === 1", timeout=10_000)
+    np.testing.assert_allclose(tab.evaluate("() => window.paretoswarm.positions"), second, atol=1e-3)
+    np.testing.assert_allclose(robot_positions(tab), second[:, 0], atol=1e-3)
+    assert tab.evaluate("() => document.getElementById('scene').layout.sliders[0].steps.length") == second.shape[1]
+    assert tab.locator("#points tr.selected").get_attribute("data-index") == "1"
+    ring = tab.evaluate("() => { const t = document.getElementById('front').data[1]; return [t.x[0], t.y[0]]; }")
+    assert ring == [front.points[1].makespan, front.points[1].sum_of_costs]
+    drag_slider_to_the_end(tab)
+    wait_for_scene(tab, second[:, -1])
+    assert tab.evaluate("() => window.paretoswarm.frame") == front.points[1].makespan == 19
+    # The frames are the new plan's: at a step where the two plans differ, the scene shows the second.
+    step = next(t for t in range(first.shape[1]) if not np.allclose(first[:, t], second[:, t]))
+    tab.evaluate(
+        "t => Plotly.animate('scene', [String(t)], {frame: {duration: 0, redraw: true}, mode: 'immediate'})", step
+    )
+    wait_for_scene(tab, second[:, step])
+    assert errors == []
+
+
+def test_clicking_a_point_of_the_chart_plays_its_plan(front_page):
+    tab, front, errors = front_page
+    tab.evaluate("() => { window.paretoswarm.autoplay = true; }")
+    tab.locator("#front").scroll_into_view_if_needed()
+    marker = tab.locator("#front .scatterlayer .trace").first.locator(".points path").first.bounding_box()
+    tab.mouse.click(marker["x"] + marker["width"] / 2, marker["y"] + marker["height"] / 2)
+    tab.wait_for_function("window.paretoswarm.selected === 0", timeout=10_000)
+    assert tab.evaluate("() => document.getElementById('scene').layout.sliders[0].steps.length") == 19
+    tab.wait_for_function("window.paretoswarm.frame >= 2", timeout=10_000)  # it plays on its own
+    assert tab.locator("#points tr.selected").get_attribute("data-index") == "0"
+    tab.locator("#points tbody tr").nth(1).click()  # while it plays: the choice interrupts it
+    tab.wait_for_function("window.paretoswarm.selected === 1 && window.paretoswarm.frame >= 1", timeout=10_000)
+    assert tab.evaluate("() => document.getElementById('scene').layout.sliders[0].steps.length") == 20
+    assert errors == []

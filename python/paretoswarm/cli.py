@@ -495,13 +495,16 @@ def _load_plan(plan_file: Path, need_map: str | None = None):
     from .plan import Plan
 
     p = Plan.load(plan_file)
-    if need_map is None:
-        return p, None
-    if p.map is None:
-        raise FormatError(plan_file, None, f"the plan names no map {need_map}")
+    return p, None if need_map is None else _map_world(p.map, plan_file, f"the plan names no map {need_map}")
+
+
+def _map_world(map_name: str | None, source: Path, missing: str):
+    """The world of the map a file names (already resolved against the file's folder)."""
+    if map_name is None:
+        raise FormatError(source, None, missing)
     from .formats import load_map
 
-    return p, load_map(p.map)
+    return load_map(map_name)
 
 
 @app.command()
@@ -728,20 +731,35 @@ def coordspace(
 
 @app.command()
 def view(
-    plan_file: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON.")],
+    source: Annotated[
+        Path,
+        typer.Argument(metavar="PLAN_OR_FRONT", help="Plan JSON, or a Pareto front JSON (from paretoswarm pareto)."),
+    ],
     output: Annotated[Path, typer.Option("-o", "--output", help="HTML file to write.")] = Path("viewer.html"),
     serve: Annotated[bool, typer.Option("--serve", help="Also serve it on localhost until Ctrl-C.")] = False,
     port: Annotated[int, typer.Option(min=0, max=65535, help="With --serve: the port (0 picks a free one).")] = 0,
 ) -> None:
-    """An interactive, self-contained HTML viewer (works offline): the 3D scene, play and
-    pause, speed, a timeline slider, robots to hide or isolate, a table of arrivals."""
+    """An interactive, self-contained HTML viewer (works offline) of a plan or of a Pareto
+    front, told apart by the file's format field.
+
+    A plan: the 3D scene (a top view for a one-plane map), play and pause, speed, a
+    timeline slider, robots to hide or isolate, a table of arrivals.
+
+    A front (paretoswarm pareto -o front.json): its chart (two robots' arrivals, or makespan
+    against sum of arrivals), a table of its points, and the scene of the chosen point's
+    plan; clicking a point or a row plays its plan."""
     from .output import check_output_file
 
     check_output_file(output, (".html", ".htm"))
-    p, world = _load_plan(plan_file, "to show")
-    from .viz import write_viewer
+    from .pareto import Front, load_plan_or_front
 
-    written = write_viewer(p, world.blocked, output)
+    shown = load_plan_or_front(source)
+    kind = "front" if isinstance(shown, Front) else "plan"
+    world = _map_world(shown.map, source, f"the {kind} names no map to show")
+    from .viz import write_front_viewer, write_viewer
+
+    write = write_front_viewer if kind == "front" else write_viewer
+    written = write(shown, world.blocked, output)
     say(f"wrote {written}")
     if serve:
         import functools
