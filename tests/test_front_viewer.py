@@ -200,6 +200,30 @@ def test_relative_maps_are_read_from_the_fronts_folder(front_file, tmp_path):
     assert "paretoswarm front: room.map" in (elsewhere / "v.html").read_text()
 
 
+def test_a_saved_front_moves_with_its_map(doughnut, tmp_path):
+    sc, front = doughnut
+    folder = tmp_path / "run"
+    folder.mkdir()
+    shutil.copy(example_path("doughnut.map"), folder / "doughnut.map")
+    moved = dataclasses.replace(
+        front,
+        map=str(folder / "doughnut.map"),
+        points=[
+            dataclasses.replace(p, plan=dataclasses.replace(p.plan, map=str(folder / "doughnut.map")))
+            for p in front.points
+        ],
+    )
+    saved = moved.save(folder / "front.json")
+    data = json.loads(saved.read_text())
+    assert data["map"] == "doughnut.map"
+    digests = {p["plan"]["map_sha256"] for p in data["points"]}
+    assert [p["plan"]["map"] for p in data["points"]] == ["doughnut.map"] * len(front.points) and len(digests) == 1
+    shutil.move(folder, tmp_path / "elsewhere")
+    again = Front.load(tmp_path / "elsewhere" / "front.json")
+    assert again.map == str((tmp_path / "elsewhere" / "doughnut.map").resolve())
+    assert [p.arrivals for p in again.points] == [p.arrivals for p in front.points]
+
+
 def test_view_still_takes_a_plan_and_its_help_names_both(front_file, tmp_path):
     plan = Front.load(front_file).points[0].plan
     plan.save(tmp_path / "plan.json")

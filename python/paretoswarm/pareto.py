@@ -30,7 +30,9 @@ from .plan import (
     Plan,
     RobotPlan,
     _Reader,
+    _relative,
     _shown,
+    map_digest,
     read_document,
     read_plan_bytes,
     resolve_map,
@@ -65,14 +67,21 @@ class FrontPoint:
     def sum_of_costs(self) -> int:
         return sum(self.arrivals.values())
 
-    def to_json(self) -> dict:
+    def to_json(self, folder: str | Path | None = None, digest: str | None = None) -> dict:
+        """The point; with ``folder`` its plan names the map relative to it, with ``digest``
+        (the map's, computed once for the whole front)."""
+        plan = self.plan.to_json()
+        if folder is not None and self.plan.map is not None:
+            plan["map"] = _relative(self.plan.map, folder)
+            if digest is not None and "map_sha256" not in plan:
+                plan["map_sha256"] = digest
         return {
             "index": self.index,
             "arrivals": self.arrivals,
             "makespan": self.makespan,
             "sum_of_costs": self.sum_of_costs,
             "orders": [{"cell": list(c), "first": a, "second": b} for c, a, b in self.orders],
-            "plan": self.plan.to_json(),
+            "plan": plan,
         }
 
 
@@ -92,10 +101,14 @@ class Front:
     map: str | None = None
     stats: dict = field(default_factory=dict)
 
-    def to_json(self) -> dict:
+    def to_json(self, folder: str | Path | None = None) -> dict:
+        """The JSON document; with ``folder`` (where it will be written) the maps are named
+        relative to it and the plans carry the map's digest, so that a front moved together
+        with its map still finds it, and a changed map is noticed."""
+        digest = map_digest(self.map) if folder is not None and self.map and Path(self.map).is_file() else None
         return {
             "format": FRONT_FORMAT,
-            "map": self.map,
+            "map": _relative(self.map, folder) if folder is not None and self.map else self.map,
             "robots": self.robots,
             "collision": self.collision,
             "exact": self.exact,
@@ -103,7 +116,7 @@ class Front:
             "over_combinations": self.over_combinations,
             "backing_up": self.backing_up,
             "stats": self.stats,
-            "points": [p.to_json() for p in self.points],
+            "points": [p.to_json(folder, digest) for p in self.points],
         }
 
     def save(self, path: str | Path) -> Path:
@@ -111,7 +124,7 @@ class Front:
         rename), so a reader never sees half a file."""
         from .output import atomic_write
 
-        return atomic_write(path, json.dumps(self.to_json(), indent=1) + "\n")
+        return atomic_write(path, json.dumps(self.to_json(Path(path).parent), indent=1) + "\n")
 
     @staticmethod
     def from_json(data, source: str = "<front>", folder: str | Path | None = None) -> Front:
