@@ -114,7 +114,15 @@ def pareto(rows: list[dict]) -> str:
     return _table(header, body)
 
 
-GENERATORS = {"seed": seed, "pareto": pareto, "astar": astar, "coordination": coordination, "force": force, "compare": compare, "scale": scale}
+GENERATORS = {
+    "seed": seed,
+    "pareto": pareto,
+    "astar": astar,
+    "coordination": coordination,
+    "force": force,
+    "compare": compare,
+    "scale": scale,
+}
 
 
 def update(readme: Path, results: Path) -> None:
