@@ -224,11 +224,21 @@ fn pareto_fronts_with_backing_up_equal_the_oracle() {
 #[test]
 fn pareto_front_of_a_joint_space_too_large_is_the_forward_one_and_says_so() {
     let options = FrontOptions { joint_states: 0, ..FrontOptions::default() };
+    let mut settled = 0;
     for (paths, strict) in instances(7, 60) {
         let front = pareto_front(&paths, &Rule::of(strict).model(), &options).unwrap();
-        assert_eq!(front.approximations, vec![Approximation::BackingUpNotSearched]);
         assert_eq!(vectors(&front.points), oracle(&paths, Rule::of(strict), false));
+        // Unless every robot arrives at its path's length: then nothing can be earlier.
+        let ideal: Vec<usize> = paths.iter().map(|p| p.len() - 1).collect();
+        if front.points.len() == 1 && front.points[0].arrivals == ideal {
+            assert!(front.exact(), "{:?}", front.approximations);
+            assert_eq!(vectors(&front.points), oracle(&paths, Rule::of(strict), true));
+            settled += 1;
+        } else {
+            assert_eq!(front.approximations, vec![Approximation::BackingUpNotSearched]);
+        }
     }
+    assert!(settled > 0 && settled < 60, "{settled} fronts at the ideal point");
 }
 
 #[test]

@@ -36,8 +36,11 @@ pub(crate) fn front_into(
     forward.points.iter_mut().for_each(|p| p.choice.clear());
     front.combinations_searched += forward.combinations_searched;
     front.work += forward.work;
-    let joint = if options.backing_up { front_joint(paths, model, options, &seen) } else { None };
-    if options.backing_up && joint.is_none() {
+    // Every robot at its path's length: nothing, backing up or not, can be earlier.
+    let ideal: Vec<usize> = paths.iter().map(|p| p.len() - 1).collect();
+    let settled = forward.points.iter().any(|p| p.arrivals == ideal);
+    let joint = if options.backing_up && !settled { front_joint(paths, model, options, &seen) } else { None };
+    if options.backing_up && !settled && joint.is_none() {
         front.note(Approximation::BackingUpNotSearched);
     }
     forward.approximations.iter().for_each(|&a| front.note(a));

@@ -48,7 +48,10 @@ pub fn pareto_front_combinations(
     for p in &mut front.points {
         p.choice = choices[p.choice[0]].clone();
     }
-    if options.backing_up {
+    // Every robot at its shortest candidate's length: nothing can be earlier.
+    let ideal: Vec<usize> = candidates.iter().map(|c| c.iter().map(|p| p.len() - 1).min().unwrap_or(0)).collect();
+    let settled = front.points.iter().any(|p| p.arrivals == ideal);
+    if options.backing_up && !settled {
         for (choice, paths) in choices.iter().zip(&combos) {
             if let Some(a) = options.stopped() {
                 front.note(a);
