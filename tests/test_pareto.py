@@ -109,7 +109,8 @@ def test_the_front_over_combinations_is_at_least_as_good(doughnut, doughnut_fron
     sc = dataclasses.replace(doughnut, robots=doughnut.robots[:3])
     fixed = pareto_front(sc)
     union = pareto_front(sc, over_combinations=True, paths=3)
-    assert union.exact and union.stats["combinations_searched"] > 1
+    # Every combination is searched or skipped (its root weakly dominated by points found).
+    assert union.exact and union.stats["combinations_searched"] + union.stats["combinations_skipped"] == 27
     check_front(union, sc)
     for p in fixed.points:
         assert any(all(q.arrivals[n] <= p.arrivals[n] for n in sc.names) for q in union.points)
@@ -161,7 +162,7 @@ def test_the_front_file_and_the_picture(tmp_path, doughnut, doughnut_front):
 def test_the_front_file_reads_back(tmp_path, doughnut_front):
     written = doughnut_front.save(tmp_path / "front.json")
     loaded = Front.load(written)
-    assert json.loads(json.dumps(loaded.to_json())) == json.loads(written.read_text())
+    assert json.loads(json.dumps(loaded.to_json(written.parent))) == json.loads(written.read_text())
     assert loaded.points[5].orders == doughnut_front.points[5].orders
     assert (
         choose_point(loaded, priority=["cf3", "cf1"]).index
