@@ -2,8 +2,11 @@
 //! coordination's makespan is minimal, by branch and bound over the combinations.
 //!
 //! Combinations are visited best bound first ([`crate::coordination::combination_bounds`]: a best-first
-//! search over partial choices, robots in order), evaluated in parallel batches, and a
-//! phase ends when no remaining combination's bound is below the best makespan found.
+//! search over partial choices, robots in order, each choice's bound sharpened by queues
+//! with change-over times when it is first popped), evaluated in parallel batches, and a
+//! phase ends when no remaining combination's bound is below the best makespan found, or
+//! when the bound of all combinations at once (the queues every candidate passes) reaches
+//! it.
 //! `exact` evaluates each combination with a cutoff at the best makespan so far, so a
 //! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first
 //! (a good plan within milliseconds), then an exact phase that tries to beat or prove it.
