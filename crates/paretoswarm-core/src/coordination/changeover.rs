@@ -19,8 +19,9 @@
 //! gaps: the least max_r (φ_r + tail_r) over orders with the gaps between consecutive
 //! robots (a single machine with release times, due dates and sequence-dependent set-ups,
 //! 1 | r_j, s_ij | L_max) bounds its makespan from below. It is solved exactly by dynamic
-//! programming over subsets for up to [`MAX_QUEUE`] robots; of a longer queue the most
-//! pressing [`MAX_QUEUE`] are kept (any subset gives a lower bound).
+//! programming over subsets, explored depth first: for up to [`MAX_QUEUE`] robots where it
+//! runs for every choice of a search, up to [`MAX_LONG_QUEUE`] where it runs once; of a
+//! longer queue the most pressing are kept (any subset gives a lower bound).
 
 use std::collections::BinaryHeap;
 
@@ -32,8 +33,12 @@ use crate::search::astar::Path;
 /// A change-over that no coordination of the pair allows (that order cannot happen).
 pub const NEVER: u32 = u32::MAX / 4;
 
-/// The longest queue solved exactly (2^k·k² work per makespan tried).
-pub const MAX_QUEUE: usize = 10;
+/// The longest queue solved exactly for every choice of a search (at most 2^k·k states per
+/// makespan tried)...
+pub const MAX_QUEUE: usize = 8;
+/// ... and once per search, for the bound of all combinations (16 robots: a million
+/// states, 4 MB, a few tenths of a second at most).
+pub const MAX_LONG_QUEUE: usize = 16;
 
 /// Breadth-first levels searched for a change-over before its level so far is returned (a
 /// lower bound: every state nearer was searched).
@@ -164,9 +169,9 @@ pub struct QueueScratch {
 /// t_next ≥ t_prev + `gap[prev][next]` (row-major k×k). With a finite `cap`, only whether it
 /// reaches `cap` is asked (one search, as a branch and bound needs no more): `cap` when it
 /// does, otherwise the unit queue's value, a lower bound still. Only the first
-/// [`MAX_QUEUE`] jobs count.
+/// [`MAX_LONG_QUEUE`] jobs count (callers that run it often keep [`MAX_QUEUE`]).
 pub fn queue_bound(jobs: &[Job], gap: &[u32], cap: u32, scratch: &mut QueueScratch) -> u32 {
-    let k = jobs.len().min(MAX_QUEUE);
+    let k = jobs.len().min(MAX_LONG_QUEUE);
     let stride = jobs.len();
     scratch.unit.clear();
     scratch.unit.extend(jobs[..k].iter().map(|j| (j.release, j.tail)));
@@ -212,14 +217,14 @@ pub fn queue_bound(jobs: &[Job], gap: &[u32], cap: u32, scratch: &mut QueueScrat
 /// over subsets, explored only where the due dates let it go.
 fn meets_due_dates(jobs: &[Job], gap: &[u32], stride: usize, makespan: u32, reached: &mut Vec<u32>) -> bool {
     let k = jobs.len();
-    let mut due = [0u32; MAX_QUEUE];
+    let mut due = [0u32; MAX_LONG_QUEUE];
     for (d, j) in due.iter_mut().zip(jobs) {
         match makespan.checked_sub(j.tail) {
             Some(t) if t >= j.release => *d = t,
             _ => return false,
         }
     }
-    let mut urgent = [0usize; MAX_QUEUE];
+    let mut urgent = [0usize; MAX_LONG_QUEUE];
     urgent.iter_mut().enumerate().for_each(|(j, u)| *u = j);
     urgent[..k].sort_by_key(|&j| (due[j], jobs[j].release));
     reached.clear();

@@ -23,7 +23,7 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
-use crate::coordination::changeover::{queue_bound, Crossing, Job, QueueScratch, MAX_QUEUE, NEVER};
+use crate::coordination::changeover::{queue_bound, Crossing, Job, QueueScratch, MAX_LONG_QUEUE, MAX_QUEUE, NEVER};
 use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::pair_distance::PairDistance;
 use crate::coordination::projection::{PairSpace, Projections};
@@ -363,7 +363,7 @@ impl<'a> ChoiceBounds<'a> {
             return 0;
         }
         robots.sort_by_key(|&(r, job)| (std::cmp::Reverse(job.release + job.tail), r));
-        robots.truncate(MAX_QUEUE);
+        robots.truncate(MAX_LONG_QUEUE);
         let k = robots.len();
         // The least change-over over the candidate pairs; 1 is the least there is.
         let least_gap = |x: usize| {
