@@ -13,9 +13,10 @@ from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots
 from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
 
-# The benchmark's drone instances on the seed's maps: drone k goes from S[k] to G[k].
-S = [(14, 1, 0), (1, 1, 0), (1, 25, 6), (14, 25, 6), (1, 1, 6), (14, 1, 6)]
-G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0)]
+# The benchmark's drone instances on the seed's maps: drone k goes from S[k] to G[k] (the
+# last two added the same way, as bench/instances.py does, for the 8-drone target).
+S = [(14, 1, 0), (1, 1, 0), (1, 25, 6), (14, 25, 6), (1, 1, 6), (14, 1, 6), (7, 1, 0), (8, 25, 0)]
+G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0), (8, 25, 6), (7, 1, 6)]
 
 
 def thesis(map_name: str, n: int, paths: int = 4) -> Scenario:
@@ -61,6 +62,15 @@ def test_thesis_oval20_four_drones_beat_the_reference_and_are_proven():
     p = ps.plan(sc, solver="exact")
     assert p.makespan <= 48 and p.solver["proven_optimal"]  # the reference's pruning gave 50
     assert validate_plan(p, sc.world.blocked) == []
+
+
+@pytest.mark.parametrize("n", [6, 8])
+def test_thesis_oval20_drones_through_the_one_hole_are_proven_minimal(n):
+    # Five drones cross the hole one way and the rest the other: the queue with change-over
+    # times bounds every combination by 49, the optimum (the unit queue saw only 47).
+    p = ps.plan(thesis("oval20", n), solver="auto")
+    assert p.makespan == 49 and p.solver["proven_optimal"]
+    assert p.solver["lower_bound_all_combinations"] == 49 and p.solver["combinations_total"] == 4**n
 
 
 def test_thesis_oval20_swapping_drones_are_explained():
