@@ -29,7 +29,7 @@ bench: sync
 # Coverage-guided fuzzing (atheris) of every reader, FUZZ_RUNS inputs each (or FUZZ_SECONDS
 # each, whichever ends first); 2 GB and 10 s per input at most. New inputs collect in
 # .fuzz/<reader>; the seed corpus in the repository is tests/fuzz/corpus/<reader>.
-FUZZ_READERS := thesis_map movingai_map movingai_scen voxel_map voxel_scen any_map scenario plan
+FUZZ_READERS := thesis_map movingai_map movingai_scen voxel_map voxel_scen any_map scenario plan front
 FUZZ_RUNS ?= 1000000
 FUZZ_SECONDS ?= 0
 

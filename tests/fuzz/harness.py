@@ -92,6 +92,13 @@ def _plan(ws: Workspace, data: bytes) -> None:
     validate_plan(plan, ws.thesis.blocked)
 
 
+def _front(ws: Workspace, data: bytes) -> None:
+    from paretoswarm.pareto import Front
+
+    front = Front.load(ws.file("front.json", data))
+    front.grid_disagreement()
+
+
 READERS = {
     "thesis_map": _thesis_map,
     "movingai_map": _movingai_map,
@@ -101,6 +108,7 @@ READERS = {
     "any_map": _any_map,
     "scenario": _scenario,
     "plan": _plan,
+    "front": _front,
 }
 
 
