@@ -1,6 +1,6 @@
 """The seed's drone instances with the default planner, as a user runs them: ``plan`` with
 ``auto`` (time limit 20 s) on oval20 and random20, drones S[k] -> G[k], m = 4. Per
-instance the median of 3 runs of the time to the first plan and of the coordination search
+instance the median of 5 runs of the time to the first plan and of the coordination search
 (``solver.time_s``, its proof attempt included), and the whole ``plan`` call (candidate
 paths, search, Pareto retime, validation). The original code's times are the thesis code's
 on the same instances (measured earlier on this machine type; not rebuilt here).
@@ -20,7 +20,7 @@ from instances import THESIS_MAPS, thesis  # noqa: E402
 
 CASES = [("oval20", n) for n in (4, 6, 8, 12, 16)] + [("random20", n) for n in (6, 8, 16)]
 ORIGINAL = {("oval20", 4): "4.0–5.3 s", ("oval20", 6): "5.5–11.1 s", ("random20", 6): "8.8–9.5 s"}
-REPEATS = 3
+REPEATS = 5
 
 
 def case_row(name: str, n: int) -> dict:
