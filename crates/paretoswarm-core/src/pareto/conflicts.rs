@@ -18,11 +18,18 @@ fn at(schedule: &[u32], t: usize) -> u32 {
     schedule[t.min(schedule.len() - 1)]
 }
 
-/// The earliest conflict of forward-only `schedules` (robot r's index per step) on `paths`.
-pub fn first_conflict(paths: &[Vec<CellIndex>], model: &CollisionModel, schedules: &[Vec<u32>]) -> Option<Conflict> {
+/// The earliest conflict of forward-only `schedules` (robot r's index per step) on `paths`,
+/// at time `from` or later (the caller knows there is none before: no state before it and
+/// no step that starts before it is in conflict).
+pub fn first_conflict(
+    paths: &[Vec<CellIndex>],
+    model: &CollisionModel,
+    schedules: &[Vec<u32>],
+    from: usize,
+) -> Option<Conflict> {
     let n = paths.len();
     let horizon = schedules.iter().map(Vec::len).max().unwrap_or(1);
-    for t in 0..horizon {
+    for t in from..horizon {
         for r in 0..n {
             let i = at(&schedules[r], t);
             for s in r + 1..n {

@@ -21,6 +21,8 @@ use crate::world::grid::CellIndex;
 struct Node {
     times: Vec<u32>,
     edges: Vec<Edge>,
+    /// No state before this time and no step starting before it is in conflict.
+    clean_until: usize,
     /// Which of the searched combinations of paths.
     combo: u32,
 }
@@ -97,7 +99,7 @@ pub fn front_forward_many(
         heap.push(Queued { key, node });
     };
     for (c, layout) in layouts.iter().enumerate() {
-        let root = Node { times: layout.straight(), edges: Vec::new(), combo: c as u32 };
+        let root = Node { times: layout.straight(), edges: Vec::new(), clean_until: 0, combo: c as u32 };
         if !options.makespan_cap.is_some_and(|cap| layout.arrivals(&root.times).into_iter().any(|a| a > cap)) {
             push(&mut heap, root);
         }
@@ -125,7 +127,7 @@ pub fn front_forward_many(
         }
         let horizon = arrivals.iter().copied().max().unwrap_or(0);
         let schedules: Vec<Vec<u32>> = (0..paths.len()).map(|r| layout.schedule(&node.times, r, horizon)).collect();
-        let Some(conflict) = first_conflict(paths, model, &schedules) else {
+        let Some(conflict) = first_conflict(paths, model, &schedules, node.clean_until) else {
             let orders = passing_orders(paths, model, &schedules);
             known.push(arrivals.clone());
             let choice = vec![node.combo as usize];
@@ -148,9 +150,22 @@ pub fn front_forward_many(
                 front.note(Approximation::NodeLimit);
                 continue;
             }
-            push(&mut heap, Node { times, edges, combo: node.combo });
+            let clean_until = still_clean(&node.times, &times, conflict);
+            push(&mut heap, Node { times, edges, clean_until, combo: node.combo });
         }
     }
+}
+
+/// How far the child's schedules (earliest `times`, raised from the parent's `before`) are
+/// known free of conflict: the parent's were before its `conflict`, and a raised time
+/// changes a robot's schedule only from its old value on, so the two agree on every state
+/// before the earliest raised old time — and on every step that ends before it.
+fn still_clean(before: &[u32], times: &[u32], conflict: Conflict) -> usize {
+    let changed = before.iter().zip(times).filter(|(b, t)| b != t).map(|(&b, _)| b as usize).min();
+    let t0 = match conflict {
+        Conflict::Vertex { t, .. } | Conflict::Move { t, .. } => t,
+    };
+    changed.map_or(t0, |m| t0.min(m.saturating_sub(1)))
 }
 
 /// The two orders that resolve `conflict`: r first, s first (None where impossible: a
