@@ -165,6 +165,21 @@ pub struct QueueScratch {
     heap: BinaryHeap<u32>,
 }
 
+/// The most [`queue_bound`] can be for `jobs` and `gap` (row-major k×k): the unit queue's
+/// value plus the widest extra gap for every robot but the first (serving the unit queue's
+/// order with the gaps delays each robot by at most that much); unbounded when some order
+/// is impossible. A queue whose potential is not above a bound cannot raise it.
+pub fn queue_potential(jobs: &[Job], gap: &[u32], scratch: &mut QueueScratch) -> usize {
+    let k = jobs.len();
+    let widest = gap.iter().enumerate().filter(|(i, _)| i / k != i % k).map(|(_, &g)| g).max().unwrap_or(1);
+    if widest >= NEVER {
+        return usize::MAX;
+    }
+    scratch.unit.clear();
+    scratch.unit.extend(jobs.iter().map(|j| (j.release, j.tail)));
+    schedule_bound(&mut scratch.unit, &mut scratch.heap) as usize + (widest as usize - 1) * (k - 1)
+}
+
 /// The least max_j (t_j + tail_j) over orders of `jobs` with t_j ≥ release_j and
 /// t_next ≥ t_prev + `gap[prev][next]` (row-major k×k). With a finite `cap`, only whether it
 /// reaches `cap` is asked (one search, as a branch and bound needs no more): `cap` when it

@@ -23,7 +23,9 @@ use rustc_hash::{FxHashMap, FxHashSet};
 
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
-use crate::coordination::changeover::{queue_bound, Crossing, Job, QueueScratch, MAX_LONG_QUEUE, MAX_QUEUE, NEVER};
+use crate::coordination::changeover::{
+    queue_bound, queue_potential, Crossing, Job, QueueScratch, MAX_LONG_QUEUE, MAX_QUEUE, NEVER,
+};
 use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::pair_distance::PairDistance;
 use crate::coordination::projection::{PairSpace, Projections};
@@ -243,8 +245,7 @@ impl<'a> ChoiceBounds<'a> {
                 }
             }
             scratch.jobs.extend(scratch.queue.iter().map(|q| q.3));
-            let potential =
-                potential(&scratch.jobs[at.0..], &scratch.gaps[at.1..], &mut scratch.unit, &mut scratch.heap);
+            let potential = queue_potential(&scratch.jobs[at.0..], &scratch.gaps[at.1..], &mut scratch.dp);
             scratch.queues.push((potential, at.0, at.1, scratch.queue.len()));
         }
         scratch.queues.sort_unstable_by_key(|q| std::cmp::Reverse(q.0));
@@ -318,17 +319,22 @@ impl<'a> ChoiceBounds<'a> {
         // The most pressing cells first, by their unit queues (no change-overs needed); a
         // cell whose robots a more pressing one has queued already (the cells beside a
         // hole repeat its queue) is skipped: any set of cells gives a bound.
-        let mut cells: Vec<(usize, Vec<usize>, u32)> = cells.map(|(c, r)| (self.unavoidable_jobs(c).1, r, c)).collect();
-        cells.sort_unstable_by(|a, b| (b.0, &a.1, a.2).cmp(&(a.0, &b.1, b.2)));
+        let mut cells: Vec<UnavoidableCell> = cells
+            .map(|(cell, passing)| {
+                let (jobs, unit) = self.unavoidable_jobs(cell);
+                UnavoidableCell { unit, passing, cell, jobs }
+            })
+            .collect();
+        cells.sort_unstable_by(|a, b| (b.unit, &a.passing, a.cell).cmp(&(a.unit, &b.passing, b.cell)));
         let mut queued: Vec<&Vec<usize>> = Vec::new();
         let mut best = self.rest[0];
-        for (_, robots, cell) in &cells {
+        for c in &cells {
             if queued.len() >= ROOT_CELLS || deadline.is_some_and(|d| Instant::now() >= d) {
                 break;
             }
-            if !queued.contains(&robots) {
-                queued.push(robots);
-                best = best.max(self.unavoidable_queue(*cell));
+            if !queued.contains(&&c.passing) {
+                queued.push(&c.passing);
+                best = best.max(self.unavoidable_queue(c.cell, c.jobs.clone()));
             }
         }
         best
@@ -355,10 +361,9 @@ impl<'a> ChoiceBounds<'a> {
         (robots, value)
     }
 
-    /// [`Self::unavoidable_queues`] at one cell.
-    fn unavoidable_queue(&self, cell: u32) -> usize {
+    /// [`Self::unavoidable_queues`] at one cell, whose robots and least jobs are `robots`.
+    fn unavoidable_queue(&self, cell: u32, mut robots: Vec<(usize, Job)>) -> usize {
         let visits = &self.visits[&cell];
-        let (mut robots, _) = self.unavoidable_jobs(cell);
         if robots.len() < 3 {
             return 0;
         }
@@ -388,18 +393,13 @@ impl<'a> ChoiceBounds<'a> {
     }
 }
 
-/// The most a queue's value can be: the unit queue's value plus the widest extra gap for
-/// every robot but the first (serving the unit queue's order with the gaps delays each
-/// robot by at most that much); unbounded when some order is impossible.
-fn potential(jobs: &[Job], gaps: &[u32], unit: &mut Vec<(u32, u32)>, heap: &mut BinaryHeap<u32>) -> usize {
-    let k = jobs.len();
-    let widest = gaps.iter().enumerate().filter(|(i, _)| i / k != i % k).map(|(_, &g)| g).max().unwrap_or(1);
-    if widest >= NEVER {
-        return usize::MAX;
-    }
-    unit.clear();
-    unit.extend(jobs.iter().map(|j| (j.release, j.tail)));
-    schedule_bound(unit, heap) as usize + (widest as usize - 1) * (k - 1)
+/// A cell every candidate of `passing` (three or more robots) passes: the jobs of those that
+/// go on past it, and the value of their unit queue.
+struct UnavoidableCell {
+    unit: usize,
+    passing: Vec<usize>,
+    cell: u32,
+    jobs: Vec<(usize, Job)>,
 }
 
 /// Reusable buffers of [`ChoiceBounds::tighten`].
@@ -411,7 +411,5 @@ pub struct TightScratch {
     queues: Vec<(usize, usize, usize, usize)>,
     jobs: Vec<Job>,
     gaps: Vec<u32>,
-    unit: Vec<(u32, u32)>,
-    heap: BinaryHeap<u32>,
     dp: QueueScratch,
 }

@@ -626,7 +626,8 @@ fn next_batch(
             break;
         }
         popped += 1;
-        if popped % 1024 == 0 && deadline.is_some_and(|d| Instant::now() >= d) {
+        // Every pop: tightening can make one cost a millisecond, and the clock is cheap.
+        if deadline.is_some_and(|d| Instant::now() >= d) {
             heap.push(top);
             break;
         }

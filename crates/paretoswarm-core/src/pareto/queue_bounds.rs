@@ -23,7 +23,7 @@ use rustc_hash::FxHashMap;
 use super::earliest::Layout;
 use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
-use crate::coordination::changeover::{queue_bound, Crossing, Job, QueueScratch, MAX_QUEUE, NEVER};
+use crate::coordination::changeover::{queue_bound, queue_potential, Crossing, Job, QueueScratch, MAX_QUEUE, NEVER};
 use crate::coordination::projection::Projections;
 use crate::world::grid::CellIndex;
 
@@ -88,8 +88,8 @@ impl Queues {
             for &(x, _) in &scratch.pressing {
                 scratch.sub.extend(scratch.pressing.iter().map(|&(y, _)| gaps[x * k + y]));
             }
-            if !may_exceed(&scratch.chosen, &scratch.sub, cap, &mut scratch.jobs, &mut scratch.heap) {
-                continue;
+            if queue_potential(&scratch.chosen, &scratch.sub, &mut scratch.dp) <= cap {
+                continue; // cannot take a robot past the cap
             }
             let cap = cap as u32 + 1;
             if queue_bound(&scratch.chosen, &scratch.sub, cap, &mut scratch.dp) >= cap {
@@ -126,20 +126,6 @@ impl Queues {
         }
         (sum, makespan)
     }
-}
-
-/// False when the queue cannot take a robot past `cap`: every order possible, and the unit
-/// queue's value plus the widest extra gap for each robot but the first within it (the
-/// unit queue's order served with the gaps is that late at most).
-fn may_exceed(jobs: &[Job], gaps: &[u32], cap: usize, unit: &mut Vec<(u32, u32)>, heap: &mut BinaryHeap<u32>) -> bool {
-    let k = jobs.len();
-    let widest = gaps.iter().enumerate().filter(|(i, _)| i / k != i % k).map(|(_, &g)| g).max().unwrap_or(1);
-    if widest >= NEVER {
-        return true;
-    }
-    unit.clear();
-    unit.extend(jobs.iter().map(|j| (j.release, j.tail)));
-    schedule_bound(unit, heap) as usize + (widest as usize - 1) * (k - 1) > cap
 }
 
 /// The change-over times between the robots of one queue (`cell`: (robot, index)), row-major;
