@@ -16,6 +16,7 @@
 //! - [`mapf`]: the MAPF planner (LaCAM* with PIBT) on the full grid graph.
 //! - [`pareto`]: Pareto fronts of arrival vectors on fixed paths and over combinations.
 //! - [`planner`]: the list of planner names.
+//! - [`stop`]: the one budget type (a deadline and a cancel flag) every long loop polls.
 
 pub mod collision;
 pub mod coordination;
@@ -26,6 +27,7 @@ pub mod pareto;
 pub mod planner;
 pub mod search;
 pub mod solution;
+pub mod stop;
 #[cfg(test)]
 mod testutil;
 pub mod world;
@@ -36,6 +38,7 @@ pub use instance::Instance;
 pub use search::alternatives::{alternative_paths, candidate_paths, PathOptions};
 pub use search::astar::{shortest_path, Heuristic, Path, SearchBuffer};
 pub use solution::{Costs, LowerBounds, Solution};
+pub use stop::{Poll, Stop, StopReason};
 pub use world::components::{connected_components, Components};
 pub use world::grid::{Cell, CellIndex, Grid};
 pub use world::transform::WorldTransform;
