@@ -6,13 +6,11 @@
 //! planner.
 
 use std::collections::{HashMap, VecDeque};
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use paretoswarm_core::collision::envelope::Envelope;
 use paretoswarm_core::mapf::{solve, MapfOptions, Objective};
-use paretoswarm_core::{CollisionModel, Error, Grid, Instance};
+use paretoswarm_core::{CollisionModel, Error, Grid, Instance, Stop};
 mod common;
 use common::Rng;
 
@@ -258,8 +256,8 @@ fn refined_plans_stay_valid_under_every_model() {
         let Some((grid, starts, goals)) = random_instance(&mut rng, dims, 6 + k % 5, rule) else { continue };
         let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), model(rule, dims)).unwrap();
         let objective = if k % 2 == 0 { Objective::SumOfCosts } else { Objective::Makespan };
-        let deadline = Some(Instant::now() + Duration::from_millis(150));
-        let options = MapfOptions { seed: k as u64, objective, deadline, ..MapfOptions::default() };
+        let stop = Stop::after(Duration::from_millis(150));
+        let options = MapfOptions { seed: k as u64, objective, stop, ..MapfOptions::default() };
         if let Ok(result) = solve(&instance, &options) {
             check(&grid, rule, &starts, &goals, &result.solution.cells);
             assert!(result.solution.costs.sum_of_costs >= result.lower_bounds.sum_of_costs);
@@ -290,8 +288,8 @@ fn the_same_seed_gives_the_same_plan() {
     let (grid, starts, goals) = large_instance(120);
     let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), CollisionModel::Cell).unwrap();
     let run = |seed| {
-        let deadline = Some(Instant::now() + Duration::from_secs(30));
-        let options = MapfOptions { seed, deadline, refine: false, memory_limit: 1 << 26, ..MapfOptions::default() };
+        let stop = Stop::after(Duration::from_secs(30));
+        let options = MapfOptions { seed, stop, refine: false, memory_limit: 1 << 26, ..MapfOptions::default() };
         solve(&instance, &options).map(|r| r.solution)
     };
     let (a, b) = (run(3).unwrap(), run(3).unwrap());
@@ -305,15 +303,16 @@ fn the_same_seed_gives_the_same_plan() {
 fn a_deadline_or_a_cancel_stops_the_search() {
     let (grid, starts, goals) = large_instance(900);
     let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), CollisionModel::Strict).unwrap();
-    let options = MapfOptions { deadline: Some(Instant::now() + Duration::from_millis(300)), ..MapfOptions::default() };
+    let options = MapfOptions { stop: Stop::after(Duration::from_millis(300)), ..MapfOptions::default() };
     match solve(&instance, &options) {
         Ok(result) => {
             check(&grid, Rule::Strict, &starts, &goals, &result.solution.cells);
         }
         Err(e) => assert!(matches!(e, Error::LimitReached(_)), "{e}"),
     }
-    let cancel = Arc::new(AtomicBool::new(true));
-    let options = MapfOptions { cancel: Some(cancel), ..MapfOptions::default() };
+    let stop = Stop::never();
+    stop.cancel();
+    let options = MapfOptions { stop, ..MapfOptions::default() };
     match solve(&instance, &options) {
         Err(Error::LimitReached(_)) => {}
         other => panic!("a cancelled search returns LimitReached, got {:?}", other.map(|r| r.stats)),

@@ -91,10 +91,10 @@ pub(crate) fn solve_mapf(
         let guidance = guidance
             .map(|paths| paths.iter().map(|p| cells_of(grid, p, "guidance")).collect::<Result<Vec<_>, _>>())
             .transpose()?;
-        let deadline = conversion::deadline(time_limit)?;
-        Ok((instance, guidance, core::mapf::Objective::named(objective)?, deadline))
+        let stop = core::Stop::after_seconds(time_limit)?;
+        Ok((instance, guidance, core::mapf::Objective::named(objective)?, stop))
     })();
-    let (instance, guidance, objective, deadline) = prepared.map_err(|e| to_py_err(py, e))?;
+    let (instance, guidance, objective, stop) = prepared.map_err(|e| to_py_err(py, e))?;
     let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
     let sink = progress.map(|callback| {
         let raised = raised.clone();
@@ -112,7 +112,7 @@ pub(crate) fn solve_mapf(
         f
     });
     let options = core::mapf::MapfOptions {
-        deadline,
+        stop,
         seed,
         objective,
         guidance,

@@ -28,7 +28,6 @@ pub(crate) mod reach;
 pub(crate) mod refine;
 pub(crate) mod rng;
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -36,6 +35,7 @@ use crate::error::{invalid, Error, Result};
 use crate::instance::Instance;
 use crate::search::dist_table::{DistTables, UNREACHABLE};
 use crate::solution::{LowerBounds, Solution};
+use crate::stop::Stop;
 use crate::world::grid::CellIndex;
 
 /// What the improvement phase minimises (both costs are always reported).
@@ -87,11 +87,10 @@ pub type ProgressFn = Arc<dyn Fn(&MapfProgress) -> bool + Send + Sync>;
 /// Options of [`solve`].
 #[derive(Clone)]
 pub struct MapfOptions {
-    /// Stop at this instant with the best plan so far. Without one the search runs until
-    /// LaCAM* has exhausted its open list (proving optimality) — only for small instances.
-    pub deadline: Option<Instant>,
-    /// Set to stop as at the deadline.
-    pub cancel: Option<Arc<AtomicBool>>,
+    /// The command's budget: at its deadline, or once it is cancelled, the search stops
+    /// with the best plan so far. Without a deadline the search runs until LaCAM* has
+    /// exhausted its open list (proving optimality) — only for small instances.
+    pub stop: Stop,
     pub seed: u64,
     pub objective: Objective,
     /// Per robot a preferred path, start to goal (e.g. the seed's candidate paths under the
@@ -107,8 +106,7 @@ pub struct MapfOptions {
 impl Default for MapfOptions {
     fn default() -> Self {
         MapfOptions {
-            deadline: None,
-            cancel: None,
+            stop: Stop::never(),
             seed: 0,
             objective: Objective::default(),
             guidance: None,
@@ -174,9 +172,7 @@ impl<'o> Clock<'o> {
             return true;
         }
         let now = Instant::now();
-        let late = self.options.deadline.is_some_and(|d| now >= d);
-        let cancelled = self.options.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed));
-        if late || cancelled {
+        if self.options.stop.expired() {
             self.stopped = true;
         } else if now >= self.next_report {
             self.next_report = now + Duration::from_millis(100);
