@@ -125,9 +125,9 @@ impl Stop {
 
     /// A stop for a part that may take `fraction` (0..=1) of the time left: its deadline
     /// is that far from now (never later than this one's), its flag this one's. Without a
-    /// deadline the share has none either.
+    /// deadline the share has none either. A fraction outside 0..=1 is clamped (NaN: 0).
     pub fn share(&self, fraction: f64) -> Stop {
-        let fraction = fraction.clamp(0.0, 1.0);
+        let fraction = if fraction.is_nan() { 0.0 } else { fraction.clamp(0.0, 1.0) };
         let now = Instant::now();
         let deadline = self.deadline.map(|d| (now + d.saturating_duration_since(now).mul_f64(fraction)).min(d));
         Stop { deadline, cancel: self.cancel.clone() }
@@ -150,10 +150,16 @@ impl Stop {
 
     /// `Err(LimitReached)` naming `what` when it is time to stop.
     pub fn check(&self, what: &str) -> Result<()> {
-        match self.reason() {
-            None => Ok(()),
-            Some(StopReason::Deadline) => Err(Error::LimitReached(format!("{what} reached the time limit"))),
-            Some(StopReason::Cancelled) => Err(Error::LimitReached(format!("{what} was stopped"))),
+        self.reason().map_or(Ok(()), |reason| Err(reason.error(what)))
+    }
+}
+
+impl StopReason {
+    /// The `LimitReached` error of `what` stopped for this reason.
+    pub fn error(self, what: &str) -> Error {
+        match self {
+            StopReason::Deadline => Error::LimitReached(format!("{what} reached the time limit")),
+            StopReason::Cancelled => Error::LimitReached(format!("{what} was stopped")),
         }
     }
 }
@@ -190,6 +196,11 @@ impl<'s> Poll<'s> {
     pub fn expired(&mut self) -> bool {
         self.reason().is_some()
     }
+
+    /// `Err(LimitReached)` naming `what` when it is time to stop.
+    pub fn check(&mut self, what: &str) -> Result<()> {
+        self.reason().map_or(Ok(()), |reason| Err(reason.error(what)))
+    }
 }
 
 #[cfg(test)]
@@ -217,6 +228,8 @@ mod tests {
         half.cancel();
         assert_eq!(parent.reason(), Some(StopReason::Cancelled));
         assert!(Stop::never().share(0.1).deadline().is_none());
+        assert!(parent.share(f64::NAN).remaining().unwrap() <= Duration::from_millis(1));
+        assert!(parent.keeping(Duration::MAX).remaining().unwrap() <= Duration::from_millis(1));
     }
 
     #[test]

@@ -14,7 +14,7 @@ use paretoswarm_core::coordination::solvers::left_greedy::solve_left_greedy;
 use paretoswarm_core::coordination::solvers::pocket_greedy::solve_greedy;
 use paretoswarm_core::coordination::solvers::prioritized::solve_prioritized;
 use paretoswarm_core::coordination::solvers::SolveOptions;
-use paretoswarm_core::CollisionModel;
+use paretoswarm_core::{CollisionModel, Stop};
 
 /// The oracle's own reading of the two cell rules (the planner's is `CollisionModel`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -207,7 +207,7 @@ fn exact_is_optimal_under_the_envelope_model() {
 /// prefix of three or more robots tightened (as the search does).
 fn choice_bound(paths: &Paths, model: &CollisionModel) -> Option<(usize, usize)> {
     let candidates: Vec<Vec<Vec<u32>>> = paths.iter().map(|p| vec![p.clone()]).collect();
-    let tables = pair_tables(&candidates, model, None).unwrap();
+    let tables = pair_tables(&candidates, model, &Stop::never()).unwrap();
     let bounds = ChoiceBounds::new(&candidates, &tables, model);
     let (mut plain, mut tight) = (bounds.rest[0], bounds.rest[0]);
     let mut scratch = std::collections::BinaryHeap::new();
@@ -276,8 +276,8 @@ fn the_combination_search_finds_and_proves_the_best_combination() {
             .filter_map(|code| bfs_makespan(&(0..3).map(|r| candidates[r][(code >> r) & 1].clone()).collect(), rule))
             .min();
         if let Some(t) = best {
-            let tables = pair_tables(&candidates, &rule.model(), None).unwrap();
-            let root = ChoiceBounds::new(&candidates, &tables, &rule.model()).unavoidable_queues(None);
+            let tables = pair_tables(&candidates, &rule.model(), &Stop::never()).unwrap();
+            let root = ChoiceBounds::new(&candidates, &tables, &rule.model()).unavoidable_queues(&Stop::never());
             assert!(root <= t, "unavoidable queues bound {root} above the best {t} on {candidates:?}");
             raised += usize::from(
                 root > candidates.iter().map(|c| c.iter().map(|p| p.len() - 1).min().unwrap()).max().unwrap(),

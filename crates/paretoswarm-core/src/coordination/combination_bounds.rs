@@ -16,7 +16,6 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
 
 use rayon::prelude::*;
 use rustc_hash::{FxHashMap, FxHashSet};
@@ -29,8 +28,9 @@ use crate::coordination::changeover::{
 use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::pair_distance::PairDistance;
 use crate::coordination::projection::{PairSpace, Projections};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::search::astar::Path;
+use crate::stop::Stop;
 
 /// (robot a, candidate of a, robot b, candidate of b), a < b.
 pub type PairKey = (usize, usize, usize, usize);
@@ -89,18 +89,12 @@ fn meeting_candidates(candidates: &[Vec<Path>], collision: &CollisionModel) -> V
 /// The two-robot cost-to-go table of every meeting candidate pair, computed in parallel.
 /// Its value at the start is the pair's exact makespan (`None`: they cannot be
 /// coordinated), a lower bound of every combination that contains the pair.
-/// `LimitReached` when `deadline` passes first.
-pub fn pair_tables(
-    candidates: &[Vec<Path>],
-    collision: &CollisionModel,
-    deadline: Option<Instant>,
-) -> Result<PairTables> {
+/// `LimitReached` when `stop` says stop first.
+pub fn pair_tables(candidates: &[Vec<Path>], collision: &CollisionModel, stop: &Stop) -> Result<PairTables> {
     meeting_candidates(candidates, collision)
         .into_par_iter()
         .map(|(a, ca, b, cb)| {
-            if deadline.is_some_and(|d| Instant::now() >= d) {
-                return Err(Error::LimitReached("the time limit passed while the pair tables were computed".into()));
-            }
+            stop.check("the search of the pair tables")?;
             let proj = Projections::build(&[candidates[a][ca].clone(), candidates[b][cb].clone()], collision);
             let distance = match pair_distances(&proj).pop() {
                 Some(table) => table,
@@ -302,8 +296,8 @@ impl<'a> ChoiceBounds<'a> {
     /// candidates and each gap the least over their pairs (whatever the robots choose, the
     /// queue there is at least as long). On the seed's `oval20`, whose one hole every path
     /// crosses, it is the optimum (49 for 6 to 12 drones): the proof is then immediate.
-    /// Stops at `deadline`, with what it has.
-    pub fn unavoidable_queues(&self, deadline: Option<Instant>) -> usize {
+    /// Stops when `stop` says so, with what it has.
+    pub fn unavoidable_queues(&self, stop: &Stop) -> usize {
         let mut on_every_candidate: FxHashMap<u32, Vec<usize>> = FxHashMap::default();
         for (r, cands) in self.candidates.iter().enumerate() {
             let mut common: FxHashSet<u32> = cands[0].iter().copied().collect();
@@ -329,7 +323,7 @@ impl<'a> ChoiceBounds<'a> {
         let mut queued: Vec<&Vec<usize>> = Vec::new();
         let mut best = self.rest[0];
         for c in &cells {
-            if queued.len() >= ROOT_CELLS || deadline.is_some_and(|d| Instant::now() >= d) {
+            if queued.len() >= ROOT_CELLS || stop.expired() {
                 break;
             }
             if !queued.contains(&&c.passing) {

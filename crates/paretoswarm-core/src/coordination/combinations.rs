@@ -16,9 +16,8 @@
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
-use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
@@ -34,6 +33,7 @@ use crate::coordination::solvers::prioritized::solve_prioritized;
 use crate::coordination::solvers::{Coordination, SolveOptions};
 use crate::error::{invalid, Error, Result};
 use crate::search::astar::Path;
+use crate::stop::{Stop, StopReason};
 
 /// Which coordination solver evaluates the combinations.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -68,7 +68,8 @@ pub struct Progress {
 }
 
 /// Called with a [`Progress`] when the first plan is found and about every 0.1 s; returning
-/// true stops the search (it then ends as at its deadline).
+/// true cancels the search's stop (the search then ends as at its deadline, with its best
+/// plan).
 #[derive(Clone)]
 pub struct ProgressSink(pub Arc<dyn Fn(&Progress) -> bool + Send + Sync>);
 
@@ -82,6 +83,8 @@ impl std::fmt::Debug for ProgressSink {
 #[derive(Debug, Clone)]
 pub struct PlanOptions {
     pub solver: SolverKind,
+    /// The solvers' work budget and rules, and the stop of the whole search (pair tables,
+    /// bounds, every phase).
     pub solve: SolveOptions,
     /// Work the exact phase of `auto` allows per combination (five times as much over all
     /// its combinations), and a tenth of it the greedy steps of a greedy phase.
@@ -91,7 +94,8 @@ pub struct PlanOptions {
     /// Robot names, for error messages.
     pub names: Vec<String>,
     pub progress: Option<ProgressSink>,
-    /// `auto`: the largest share of the time limit its proof attempt may take.
+    /// `auto`: the largest share of the time left after the greedy phase that its proof
+    /// attempt may take.
     pub proof_share: f64,
     /// When two robots collide.
     pub collision: CollisionModel,
@@ -181,7 +185,7 @@ impl PartialOrd for Partial {
 }
 
 /// One pass of the branch and bound with one solver.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Phase {
     solver: PhaseSolver,
     /// Work allowed per combination (see [`SolveOptions::max_work`]).
@@ -190,14 +194,15 @@ struct Phase {
     patience: Option<u64>,
     /// End after this much work over all combinations (once a plan is known).
     total_budget: Option<u64>,
-    /// End at this instant (once a plan is known), before the search's own deadline.
-    until: Option<Instant>,
+    /// The phase's share of the search's stop: the solvers of the phase stop at it, and the
+    /// phase ends at it once a plan is known.
+    stop: Stop,
 }
 
 /// `auto`'s proof attempt gets this many times the time to the first plan...
 const PROOF_FACTOR: u32 = 20;
-/// ... and at least this long (see [`Search::proof_deadline`]).
-const PROOF_FLOOR: std::time::Duration = std::time::Duration::from_millis(100);
+/// ... and at least this long (see [`Search::proof_stop`]).
+const PROOF_FLOOR: Duration = Duration::from_millis(100);
 
 /// A greedy phase goes depth first until it has a plan (the fastest way to one), then
 /// best bound first, for fleets up to this size; larger ones stay depth first, whose open
@@ -246,12 +251,11 @@ struct Search<'a> {
     proves: bool,
     root_raised: bool,
     options: &'a PlanOptions,
+    /// When the search began (for progress reports and the time to the first plan).
     started: Instant,
     best: Option<Best>,
     stats: CombinationStats,
     first_error: Option<Error>,
-    /// Set when the progress sink asked to stop; the solvers watch it.
-    cancelled: Arc<AtomicBool>,
     last_report: Mutex<Instant>,
 }
 
@@ -261,7 +265,8 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         return invalid("every robot needs between 1 and 255 candidate paths");
     }
     let started = Instant::now();
-    let tables = pair_tables(candidates, &options.collision, options.solve.deadline)?;
+    let stop = &options.solve.stop;
+    let tables = pair_tables(candidates, &options.collision, stop)?;
     let bounds = ChoiceBounds::new(candidates, &tables, &options.collision);
     let mut search = Search {
         candidates,
@@ -279,7 +284,6 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
             ..CombinationStats::default()
         },
         first_error: None,
-        cancelled: Arc::new(AtomicBool::new(false)),
         last_report: Mutex::new(started),
     };
     let greedy = |solver| Phase {
@@ -287,14 +291,14 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         budget: options.solve.max_work.min(options.auto_budget / 10),
         patience: Some(options.greedy_patience),
         total_budget: None,
-        until: None,
+        stop: stop.clone(),
     };
-    let exact = Phase {
+    let exact = || Phase {
         solver: PhaseSolver::Exact,
         budget: options.solve.max_work,
         patience: None,
         total_budget: None,
-        until: None,
+        stop: stop.clone(),
     };
     let floor = match options.solver {
         SolverKind::Exact => {
@@ -304,7 +308,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
             if search.best.as_ref().is_some_and(|b| floor >= b.makespan) || search.out_of_time() {
                 floor
             } else {
-                search.run(exact)
+                search.run(exact())
             }
         }
         SolverKind::Lg => search.run(greedy(PhaseSolver::Lg)),
@@ -319,12 +323,12 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
                 let bounded = Phase {
                     budget: options.auto_budget,
                     total_budget: Some(5 * options.auto_budget),
-                    until: Some(search.proof_deadline()),
-                    ..exact
+                    stop: search.proof_stop(),
+                    ..exact()
                 };
                 let floor = search.run(bounded);
                 if search.best.is_none() && !search.out_of_time() {
-                    search.run(exact)
+                    search.run(exact())
                 } else {
                     floor
                 }
@@ -335,32 +339,25 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
 }
 
 impl Search<'_> {
+    /// The search's stop says stop (its deadline, or a cancel: the caller's or the
+    /// progress sink's).
     fn out_of_time(&self) -> bool {
-        self.cancelled.load(AtomicOrdering::Relaxed) || self.options.solve.deadline.is_some_and(|d| Instant::now() >= d)
-    }
-
-    /// Out of time for `phase`: the search's deadline, or the phase's own.
-    fn phase_over(&self, phase: Phase) -> bool {
-        self.out_of_time() || phase.until.is_some_and(|d| Instant::now() >= d)
+        self.options.solve.stop.expired()
     }
 
     /// When `auto`'s proof attempt ends, once a greedy plan is known: a proof that has not
-    /// come within `proof_share` of the time limit, nor within `PROOF_FACTOR` times the time
+    /// come within `proof_share` of the time left, nor within `PROOF_FACTOR` times the time
     /// the first plan took (at least `PROOF_FLOOR`), is not converging and stops, the plan
     /// then reporting its bound as not proven. Proofs that close do so far sooner on the
     /// seed's rooms (README, "auto, measured").
-    fn proof_deadline(&self) -> Instant {
-        let first = std::time::Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
-        let mut budget = (first * PROOF_FACTOR).max(PROOF_FLOOR);
-        if let Some(d) = self.options.solve.deadline {
-            let limit = d.saturating_duration_since(self.started);
-            budget = budget.min(limit.mul_f64(self.options.proof_share));
-        }
-        Instant::now() + budget
+    fn proof_stop(&self) -> Stop {
+        let first = Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
+        let budget = (first * PROOF_FACTOR).max(PROOF_FLOOR);
+        self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget)
     }
 
     /// Tell the progress sink, at most every 0.1 s unless `now`.
-    fn report(&self, phase: Phase, now: bool) {
+    fn report(&self, phase: &Phase, now: bool) {
         let Some(sink) = &self.options.progress else { return };
         let Ok(mut last) = self.last_report.lock() else { return };
         if !now && last.elapsed().as_secs_f64() < 0.1 {
@@ -381,12 +378,14 @@ impl Search<'_> {
             elapsed_s: self.started.elapsed().as_secs_f64(),
         };
         if (sink.0)(&progress) {
-            self.cancelled.store(true, AtomicOrdering::Relaxed);
+            self.options.solve.stop.cancel();
         }
     }
 
     /// Run one phase; returns the least makespan any combination may still have.
     fn run(&mut self, phase: Phase) -> usize {
+        let options = self.options;
+        let stop = &options.solve.stop;
         let n = self.candidates.len();
         let mut depth_first = phase.solver != PhaseSolver::Exact;
         let mut heap = BinaryHeap::from([Partial::new(self.bounds.rest[0], Vec::new(), n, depth_first)]);
@@ -398,16 +397,15 @@ impl Search<'_> {
                 break; // proven: no combination is below the bound of them all
             }
             let cutoff = self.best.as_ref().map(|b| b.makespan);
-            let deadline = self.options.solve.deadline;
-            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, deadline, &mut floor);
+            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, stop, &mut floor);
             spent += popped;
-            if batch.is_empty() || (self.best.is_some() && self.phase_over(phase)) {
+            if batch.is_empty() || (self.best.is_some() && phase.stop.expired()) {
                 heap.extend(batch);
                 break;
             }
             let first_plan = self.best.is_none();
-            let outcomes = self.evaluate_batch(&batch, phase, cutoff);
-            let mut stop = false;
+            let outcomes = self.evaluate_batch(&batch, &phase, cutoff);
+            let mut phase_stopped = false;
             for (p, (expanded, outcome)) in batch.into_iter().zip(outcomes) {
                 self.stats.evaluated += 1;
                 spent += expanded;
@@ -424,11 +422,11 @@ impl Search<'_> {
                     Outcome::NoBetter => floor = floor.min(cutoff.unwrap_or(usize::MAX)),
                     Outcome::Failed(e @ Error::LimitReached(_)) => {
                         floor = floor.min(p.bound);
-                        if self.phase_over(phase) {
+                        if phase.stop.expired() {
                             if self.out_of_time() {
                                 self.first_error.get_or_insert(e);
                             }
-                            stop = true;
+                            phase_stopped = true;
                         }
                     }
                     Outcome::Failed(e) => {
@@ -437,7 +435,7 @@ impl Search<'_> {
                 }
             }
             // The first plan is news at once (a display shows it; a caller may stop there).
-            self.report(phase, first_plan && self.best.is_some());
+            self.report(&phase, first_plan && self.best.is_some());
             if self.best.is_some() && depth_first && n <= BEST_FIRST_MAX_ROBOTS {
                 // A plan to beat: the combinations of least bound are the likeliest to.
                 depth_first = false;
@@ -452,11 +450,11 @@ impl Search<'_> {
                 // A plan to prove: the bound of all combinations is worth its cost now. It
                 // stays out of the choices' own bounds, which keep ordering the search.
                 self.root_raised = true;
-                self.root_bound = self.root_bound.max(self.bounds.unavoidable_queues(self.options.solve.deadline));
+                self.root_bound = self.root_bound.max(self.bounds.unavoidable_queues(stop));
             }
             let patience_over = phase.patience.is_some_and(|p| self.best.is_some() && since_better >= p);
             let budget_over = phase.total_budget.is_some_and(|b| self.best.is_some() && spent >= b);
-            if stop || patience_over || budget_over {
+            if phase_stopped || patience_over || budget_over {
                 break;
             }
         }
@@ -478,7 +476,7 @@ impl Search<'_> {
 
     /// Evaluate `batch` in parallel. With a progress sink, the calling thread reports
     /// while a helper thread waits for the pool.
-    fn evaluate_batch(&self, batch: &[Partial], phase: Phase, cutoff: Option<usize>) -> Vec<(u64, Outcome)> {
+    fn evaluate_batch(&self, batch: &[Partial], phase: &Phase, cutoff: Option<usize>) -> Vec<(u64, Outcome)> {
         let all = || batch.par_iter().map(|p| self.evaluate(&p.choice, phase, cutoff)).collect::<Vec<_>>();
         if self.options.progress.is_none() {
             return all();
@@ -491,7 +489,7 @@ impl Search<'_> {
                 outcomes
             });
             while !worker.is_finished() {
-                std::thread::park_timeout(std::time::Duration::from_millis(100));
+                std::thread::park_timeout(Duration::from_millis(100));
                 self.report(phase, false);
             }
             worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
@@ -517,20 +515,11 @@ impl Search<'_> {
     }
 
     /// Coordinate one combination; also returns the work it took.
-    fn evaluate(&self, choice: &[u8], phase: Phase, cutoff: Option<usize>) -> (u64, Outcome) {
+    fn evaluate(&self, choice: &[u8], phase: &Phase, cutoff: Option<usize>) -> (u64, Outcome) {
         let paths: Vec<Path> =
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
         let proj = Projections::build(&paths, &self.options.collision);
-        let deadline = match (self.options.solve.deadline, phase.until) {
-            (Some(a), Some(b)) => Some(a.min(b)),
-            (a, b) => a.or(b),
-        };
-        let solve = SolveOptions {
-            max_work: phase.budget,
-            cancel: Some(self.cancelled.clone()),
-            deadline,
-            ..self.options.solve.clone()
-        };
+        let solve = SolveOptions { max_work: phase.budget, stop: phase.stop.clone(), ..self.options.solve.clone() };
         // One robot at a time, pp's work grows with the fleet, not exponentially: it gets
         // the whole budget (the time limit still holds).
         let unbudgeted = SolveOptions { max_work: self.options.solve.max_work, ..solve.clone() };
@@ -577,12 +566,10 @@ impl Search<'_> {
                 Ok(CombinationResult { choice, coordination: best.coordination, stats })
             }
             None if out_of_time || matches!(self.first_error, Some(Error::LimitReached(_))) => {
-                let why = if self.cancelled.load(AtomicOrdering::Relaxed) {
-                    "stopped before a plan was found".to_string()
-                } else if out_of_time {
-                    "no plan found within the time limit".to_string()
-                } else {
-                    "no plan found within the work budget".to_string()
+                let why = match self.options.solve.stop.reason() {
+                    Some(StopReason::Cancelled) => "stopped before a plan was found",
+                    Some(StopReason::Deadline) => "no plan found within the time limit",
+                    None => "no plan found within the work budget",
                 };
                 let last = self.first_error.map(|e| format!(" (last: {e})")).unwrap_or_default();
                 Err(Error::LimitReached(format!("{why}{last}")))
@@ -601,13 +588,13 @@ impl Search<'_> {
 /// tightened when it is first popped (lazily: most never are) and goes back into the heap
 /// when that raised its bound; a greedy phase tightens only once it has a plan to beat,
 /// and drops the choices that cannot beat it, lowering `dropped` to their least bound.
-/// Also returns the partial choices popped (work), and stops early at the deadline.
+/// Also returns the partial choices popped (work), and stops early when `stop` says so.
 fn next_batch(
     heap: &mut BinaryHeap<Partial>,
     bounds: &ChoiceBounds,
     cutoff: Option<usize>,
     depth_first: bool,
-    deadline: Option<Instant>,
+    stop: &Stop,
     dropped: &mut usize,
 ) -> (Vec<Partial>, u64) {
     let n = bounds.candidates.len();
@@ -627,7 +614,7 @@ fn next_batch(
         }
         popped += 1;
         // Every pop: tightening can make one cost a millisecond, and the clock is cheap.
-        if deadline.is_some_and(|d| Instant::now() >= d) {
+        if stop.expired() {
             heap.push(top);
             break;
         }

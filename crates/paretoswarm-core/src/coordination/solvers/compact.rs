@@ -7,12 +7,15 @@
 
 use super::step_free;
 use crate::coordination::projection::Projections;
+use crate::stop::Stop;
 
 /// Compact `states` (a valid coordination of `proj`) in place, then drop trailing repeats
-/// of the final state.
-pub fn compact(proj: &Projections, states: &mut Vec<Vec<u32>>) {
+/// of the final state. Every pass keeps the coordination valid, so when `stop` says stop
+/// (a pass costs O(makespan · robots · partners), and hundreds of robots may need as many
+/// passes) the passes end there with a valid, less compact plan.
+pub fn compact(proj: &Projections, states: &mut Vec<Vec<u32>>, stop: &Stop) {
     let mut changed = true;
-    while changed {
+    while changed && !stop.expired() {
         changed = false;
         for t in 1..states.len().saturating_sub(1) {
             for r in 0..proj.robots() {
@@ -48,7 +51,7 @@ mod tests {
         // Robot 1 waits at the start although robot 0 is never in its way.
         let proj = Projections::build(&[vec![0, 1, 2], vec![5, 6, 7, 8]], &CollisionModel::Cell);
         let mut states = vec![vec![0, 0], vec![1, 0], vec![2, 1], vec![2, 2], vec![2, 3]];
-        compact(&proj, &mut states);
+        compact(&proj, &mut states, &Stop::never());
         assert_eq!(states, vec![vec![0, 0], vec![1, 1], vec![2, 2], vec![2, 3]]);
     }
 
@@ -57,7 +60,7 @@ mod tests {
         // Robot 1 must wait for robot 0 to clear cell 1.
         let proj = Projections::build(&[vec![0, 1, 2], vec![3, 1, 4]], &CollisionModel::Cell);
         let mut states = vec![vec![0, 0], vec![1, 0], vec![2, 1], vec![2, 2]];
-        compact(&proj, &mut states);
+        compact(&proj, &mut states, &Stop::never());
         assert_eq!(states, vec![vec![0, 0], vec![1, 0], vec![2, 1], vec![2, 2]]);
     }
 }

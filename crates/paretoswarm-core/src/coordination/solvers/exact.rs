@@ -103,7 +103,7 @@ pub fn solve_exact_below(
         parts.push((group, c));
     }
     let mut c = merge_groups(proj.robots(), parts, "exact");
-    compact(proj, &mut c.states);
+    compact(proj, &mut c.states, &options.stop);
     Ok(Bounded::Found(c))
 }
 

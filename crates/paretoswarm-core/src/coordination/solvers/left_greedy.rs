@@ -57,7 +57,7 @@ pub fn solve_left_greedy(proj: &Projections, options: &SolveOptions) -> Result<C
             stats: SolveStats { solver: "lg (stuck: reference)", ..stats },
         });
     }
-    compact(proj, &mut states);
+    compact(proj, &mut states, &options.stop);
     let greedy = Coordination { states, stats };
     let key = |c: &Coordination| {
         let k = costs(c, &proj.lens);
@@ -83,9 +83,8 @@ fn monotone_reference(proj: &Projections, options: &SolveOptions) -> Result<Coor
     match solve_exact_below(proj, &bounds, &monotone, None) {
         Ok(Bounded::Found(c)) => Ok(c),
         Ok(Bounded::NotBelow { .. }) => Err(Error::NoSolution("no monotone coordination exists".into())),
-        Err(Error::LimitReached(_)) if options.deadline.is_none_or(|d| std::time::Instant::now() < d) => {
-            solve_greedy(proj, options)
-        }
+        // Out of its work budget, not stopped: the greedy's plan is the reference.
+        Err(Error::LimitReached(_)) if !options.stop.expired() => solve_greedy(proj, options),
         Err(e) => Err(e),
     }
 }

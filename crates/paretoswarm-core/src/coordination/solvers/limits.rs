@@ -1,7 +1,5 @@
-//! What every solver checks: that the start and goal states are free, and its budget,
-//! deadline and cancellation flag.
-
-use std::time::Instant;
+//! What every solver checks: that the start and goal states are free, its work budget and
+//! its stop.
 
 use super::{SolveOptions, SolveStats};
 use crate::coordination::projection::Projections;
@@ -25,19 +23,12 @@ pub(crate) fn check_limits(stats: &SolveStats, options: &SolveOptions) -> Result
     check_work(stats.solver, stats.expanded + stats.generated, options)
 }
 
-/// `LimitReached` once `work` exceeds the budget, the deadline has passed or the search
-/// was cancelled. Called once per expansion or step, each of which costs far more than
-/// reading the clock; work grows by uneven amounts, so a test every k units of work could
-/// miss the deadline for good.
+/// `LimitReached` once `work` exceeds the budget, or when the stop says stop. Called once
+/// per expansion or step, each of which costs far more than reading the clock; work grows
+/// by uneven amounts, so a test every k units of work could miss the deadline for good.
 pub(crate) fn check_work(solver: &str, work: u64, options: &SolveOptions) -> Result<()> {
     if work >= options.max_work {
         return Err(Error::LimitReached(format!("{solver} stopped after {work} units of work (its budget)")));
     }
-    if options.deadline.is_some_and(|d| Instant::now() >= d) {
-        return Err(Error::LimitReached(format!("{solver} reached the time limit")));
-    }
-    if options.cancel.as_ref().is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
-        return Err(Error::LimitReached(format!("{solver} was stopped")));
-    }
-    Ok(())
+    options.stop.check(solver)
 }

@@ -13,11 +13,8 @@ mod limits;
 pub mod pocket_greedy;
 pub mod prioritized;
 
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-use std::time::Instant;
-
 use crate::coordination::projection::Projections;
+use crate::stop::Stop;
 
 /// Limits shared by the solvers (the collision model comes with the projections).
 #[derive(Debug, Clone)]
@@ -25,17 +22,15 @@ pub struct SolveOptions {
     /// Give up (with `LimitReached`) after this much work: for `exact` expanded plus
     /// generated states (every successor enumerated counts), for the greedy solvers steps.
     pub max_work: u64,
-    /// Give up at this instant.
-    pub deadline: Option<Instant>,
+    /// Give up (with `LimitReached`) at its deadline or once it is cancelled.
+    pub stop: Stop,
     /// `exact` only: robots never back up (the reference path of `lg`).
     pub monotone: bool,
-    /// Give up (with `LimitReached`) once this is set, e.g. by a progress display.
-    pub cancel: Option<Arc<AtomicBool>>,
 }
 
 impl Default for SolveOptions {
     fn default() -> Self {
-        SolveOptions { max_work: 1_000_000_000, deadline: None, monotone: false, cancel: None }
+        SolveOptions { max_work: 1_000_000_000, stop: Stop::never(), monotone: false }
     }
 }
 

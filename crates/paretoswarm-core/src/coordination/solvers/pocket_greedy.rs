@@ -35,7 +35,7 @@ pub fn solve_greedy(proj: &Projections, options: &SolveOptions) -> Result<Coordi
         parts.push((group, c));
     }
     let mut c = merge_groups(proj.robots(), parts, "lg2");
-    compact(proj, &mut c.states);
+    compact(proj, &mut c.states, &options.stop);
     Ok(c)
 }
 

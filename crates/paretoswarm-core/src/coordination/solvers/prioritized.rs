@@ -28,7 +28,7 @@ pub fn solve_prioritized(proj: &Projections, options: &SolveOptions) -> Result<C
     let steps = schedules.iter().map(Vec::len).max().unwrap_or(1);
     let states = (0..steps).map(|t| schedules.iter().map(|s| s[t.min(s.len() - 1)]).collect()).collect();
     let mut c = Coordination { states, stats };
-    compact(proj, &mut c.states);
+    compact(proj, &mut c.states, &options.stop);
     Ok(c)
 }
 
