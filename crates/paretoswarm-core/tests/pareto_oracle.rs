@@ -9,7 +9,7 @@ use paretoswarm_core::collision::envelope::Envelope;
 use paretoswarm_core::pareto::{
     dominates, min_sum_at_makespan, pareto_front, pareto_front_combinations, Approximation, FrontOptions, Point,
 };
-use paretoswarm_core::CollisionModel;
+use paretoswarm_core::{CollisionModel, Stop};
 mod common;
 use common::{envelope_steps_collide, hole_instance, random_instance, Paths, Rng};
 
@@ -398,10 +398,10 @@ fn pareto_cap_on_points_says_when_it_is_reached() {
     assert_eq!(front.approximations, vec![Approximation::CapReached]);
     let all = pareto_front(&paths, &CollisionModel::Cell, &FrontOptions { max_points: 24, ..options }).unwrap();
     assert!(all.exact() && all.points.len() == 24, "a cap equal to the front's size is not reached");
-    let cancel = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let stop = Stop::never();
+    stop.cancel();
     let stopped =
-        pareto_front(&paths, &CollisionModel::Cell, &FrontOptions { cancel: Some(cancel), ..FrontOptions::default() })
-            .unwrap();
+        pareto_front(&paths, &CollisionModel::Cell, &FrontOptions { stop, ..FrontOptions::default() }).unwrap();
     assert!(stopped.approximations.contains(&Approximation::Cancelled));
 }
 

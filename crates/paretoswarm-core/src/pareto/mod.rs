@@ -22,10 +22,7 @@ pub mod passing_orders;
 pub mod queue_bounds;
 pub mod union;
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::time::Instant;
-
+use crate::stop::{Stop, StopReason};
 use crate::world::grid::CellIndex;
 
 pub use fixed_paths::pareto_front;
@@ -39,10 +36,9 @@ pub struct FrontOptions {
     pub backing_up: bool,
     /// Stop once the front has this many points (it then says so).
     pub max_points: usize,
-    /// Stop at this instant with the points found so far (the front then says so).
-    pub deadline: Option<Instant>,
-    /// Stop once this is set.
-    pub cancel: Option<Arc<AtomicBool>>,
+    /// At its deadline, or once it is cancelled, the search stops with the points found so
+    /// far (the front then says which of the two stopped it).
+    pub stop: Stop,
     /// Open nodes the branch and bound keeps at most; beyond, it drops nodes and the front
     /// says it is approximate. Memory: each holds 4 bytes per path cell and 12 per order
     /// (6 robots on 50-cell paths: about 1.5 kB, so 150 MB at the default).
@@ -65,8 +61,7 @@ impl Default for FrontOptions {
         FrontOptions {
             backing_up: true,
             max_points: 10_000,
-            deadline: None,
-            cancel: None,
+            stop: Stop::never(),
             max_open: 100_000,
             joint_states: 200_000,
             max_labels: 2_000_000,
@@ -79,13 +74,7 @@ impl Default for FrontOptions {
 impl FrontOptions {
     /// The limit that stops the search now, if any.
     pub(crate) fn stopped(&self) -> Option<Approximation> {
-        if self.cancel.as_ref().is_some_and(|c| c.load(Ordering::Relaxed)) {
-            return Some(Approximation::Cancelled);
-        }
-        if self.deadline.is_some_and(|d| Instant::now() >= d) {
-            return Some(Approximation::Deadline);
-        }
-        None
+        self.stop.reason().map(Approximation::from)
     }
 }
 
@@ -103,6 +92,15 @@ pub enum Approximation {
     /// Backing up is allowed but the joint space was too large to search: the points are
     /// those of coordinations without backing up, which a backing-up one may dominate.
     BackingUpNotSearched,
+}
+
+impl From<StopReason> for Approximation {
+    fn from(reason: StopReason) -> Approximation {
+        match reason {
+            StopReason::Deadline => Approximation::Deadline,
+            StopReason::Cancelled => Approximation::Cancelled,
+        }
+    }
 }
 
 impl Approximation {

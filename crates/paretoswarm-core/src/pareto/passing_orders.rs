@@ -78,7 +78,15 @@ pub fn front_forward_many(
     let layouts: Vec<Layout> =
         combos.iter().map(|paths| Layout::new(&paths.iter().map(|p| p.len() as u32).collect::<Vec<_>>())).collect();
     let capped = options.makespan_cap.is_some();
-    let queues: Vec<Queues> = combos.iter().map(|paths| Queues::new(paths, model, capped)).collect();
+    let mut queues: Vec<Queues> = Vec::with_capacity(combos.len());
+    for paths in combos {
+        // Up to 65,536 combinations, each with its queues (and change-overs under a cap).
+        if let Some(a) = options.stopped() {
+            front.note(a);
+            return;
+        }
+        queues.push(Queues::new(paths, model, capped, &options.stop));
+    }
     let follow_gap = u32::from(*model == CollisionModel::Strict);
     let mut heap: BinaryHeap<Queued> = BinaryHeap::new();
     let mut created = 0u64;

@@ -25,6 +25,7 @@ use crate::collision::CollisionModel;
 use crate::coordination::bottleneck::schedule_bound;
 use crate::coordination::changeover::{queue_bound, queue_potential, Crossing, Job, QueueScratch, MAX_QUEUE, NEVER};
 use crate::coordination::projection::Projections;
+use crate::stop::Stop;
 use crate::world::grid::CellIndex;
 
 /// The cells two or more robots pass, each with its (robot, last index on the path), for
@@ -39,12 +40,19 @@ pub struct Queues {
 
 impl Queues {
     /// The queues of `paths`; with `changeovers`, also the change-over times of the queues
-    /// of three or more robots under `model` (a few thousand small searches).
-    pub fn new(paths: &[Vec<CellIndex>], model: &CollisionModel, changeovers: bool) -> Queues {
+    /// of three or more robots under `model` (a few thousand small searches). Once `stop`
+    /// says stop, the queues left get none: [`Queues::exceeds`] then skips them, a weaker
+    /// bound but still one.
+    pub fn new(paths: &[Vec<CellIndex>], model: &CollisionModel, changeovers: bool, stop: &Stop) -> Queues {
         let mut queues = Queues::without_changeovers(paths);
         if changeovers {
             let mut spaces = FxHashMap::default();
-            queues.gaps = queues.cells.iter().map(|cell| gaps(paths, model, cell, &mut spaces)).collect();
+            for (cell, slot) in queues.cells.iter().zip(&mut queues.gaps) {
+                if stop.expired() {
+                    break;
+                }
+                *slot = gaps(paths, model, cell, &mut spaces);
+            }
         }
         queues
     }
