@@ -80,8 +80,8 @@ pub struct MapfProgress {
     pub sum_of_costs: Option<usize>,
 }
 
-/// Called with each progress report on the calling thread; returning true stops the
-/// search as the deadline would.
+/// Called with each progress report on the calling thread; returning true cancels the
+/// options' stop: the search ends as at its deadline.
 pub type ProgressFn = Arc<dyn Fn(&MapfProgress) -> bool + Send + Sync>;
 
 /// Options of [`solve`].
@@ -148,7 +148,8 @@ pub struct MapfResult {
     pub stats: MapfStats,
 }
 
-/// Watches the deadline, the cancel flag and the progress callback.
+/// Watches the stop and calls the progress callback; a callback that asks to stop cancels
+/// the stop, so that every part polling it stops too.
 pub(crate) struct Clock<'o> {
     start: Instant,
     options: &'o MapfOptions,
@@ -178,6 +179,7 @@ impl<'o> Clock<'o> {
             self.next_report = now + Duration::from_millis(100);
             if let Some(progress) = &self.options.progress {
                 if progress(&report(self.elapsed())) {
+                    self.options.stop.cancel();
                     self.stopped = true;
                 }
             }
@@ -203,10 +205,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     let mut dist = DistTables::new(grid, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
     // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
-    let Some(to_start) = dist.get_all(grid, &instance.starts, || clock.expired(|t| progress("tables", t, 0, 0, None)))
-    else {
-        return Err(Error::LimitReached("stopped before the distance tables were computed".into()));
-    };
+    let to_start = dist.get_all(grid, &instance.starts, &options.stop, || {
+        clock.expired(|t| progress("tables", t, 0, 0, None));
+    })?;
     for (r, &d) in to_start.iter().enumerate() {
         if d == UNREACHABLE {
             return Err(Error::NoSolution(format!(
@@ -226,7 +227,8 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
     let mut best: Option<Solution> = None;
-    let mut lacam_until: Option<f64> = None;
+    // After its first plan LaCAM* goes on for as long again (0.05 to 0.2 s), then refinement.
+    let mut lacam_stop: Option<Stop> = None;
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -239,9 +241,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             if best.as_ref().is_none_or(|b| options.objective.of(&candidate) < options.objective.of(b)) {
                 best = Some(candidate);
             }
-            if lacam_until.is_none() {
-                let first = stats.first_solution_s;
-                lacam_until = Some(first + first.clamp(0.05, 0.2));
+            if lacam_stop.is_none() {
+                let again = Duration::from_secs_f64(stats.first_solution_s.clamp(0.05, 0.2));
+                lacam_stop = Some(options.stop.until(Instant::now() + again));
             }
         }
         match step {
@@ -258,7 +260,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
         }
-        if options.refine && lacam_until.is_some_and(|t| clock.elapsed() >= t) {
+        if options.refine && lacam_stop.as_ref().is_some_and(Stop::expired) {
             break;
         }
     }

@@ -6,11 +6,19 @@
 //! plane) its search has reached, as u16. The rare distance of 65,535 or more goes to a
 //! side table. A query costs O(1) once its cell is reached; the search behind it costs each
 //! cell once over the table's life.
+//!
+//! The long searches are the first ones, to every robot's start ([`DistTables::get_all`]:
+//! on a large map, a whole component per robot); they poll the command's [`Stop`] and can
+//! be resumed where they stopped. After them every cell at most as far from the goal as the
+//! start is known, and a query of the planner ([`DistTables::get`], unpolled: it must
+//! answer exactly) extends the search by the few layers a robot strays beyond that.
 
 use std::collections::VecDeque;
 
 use rustc_hash::FxHashMap;
 
+use crate::error::Result;
+use crate::stop::{Poll, Stop};
 use crate::world::grid::{CellIndex, Grid};
 
 /// The distance of a cell the goal cannot reach.
@@ -151,14 +159,24 @@ impl DistTable {
     /// Shortest number of steps from `c` to the goal, or [`UNREACHABLE`]; resumes the
     /// search until `c` is reached or the goal's component is exhausted.
     pub fn get(&mut self, grid: &Grid, bricks: &Bricks, c: CellIndex) -> u32 {
+        self.reach(grid, bricks, c, None).expect("an unpolled search runs to its end")
+    }
+
+    /// [`DistTable::get`], polling `poll` between expansions: `None` when it said stop (the
+    /// search keeps its frontier and resumes from there on the next query).
+    fn reach(&mut self, grid: &Grid, bricks: &Bricks, c: CellIndex, mut poll: Option<&mut Poll>) -> Option<u32> {
         let known = self.stored(bricks, c);
         if known != UNREACHABLE || grid.is_blocked(c) {
-            return known;
+            return Some(known);
         }
         let [nx, ny, nz] = bricks.dims;
         let blocked = grid.blocked_flags();
         let target = bricks.locate(c);
-        while let Some(p) = self.queue.pop_front() {
+        loop {
+            if poll.as_mut().is_some_and(|p| p.expired()) {
+                return None;
+            }
+            let Some(p) = self.queue.pop_front() else { break };
             let [x, y, z] = p;
             let u = x + nx * (y + ny * z);
             let du = self.stored_at(bricks.locate_xyz(p), u);
@@ -188,7 +206,7 @@ impl DistTable {
                 break;
             }
         }
-        self.stored_at(target, c)
+        Some(self.stored_at(target, c))
     }
 
     /// Bytes held by this table.
@@ -218,21 +236,34 @@ impl DistTables {
     }
 
     /// Steps from each robot's `cells[r]` to its goal, the searches run in parallel (each
-    /// table is its own, so the result does not depend on the threads).
-    /// `stop` is asked between chunks of robots; None when it said stop.
-    pub fn get_all(&mut self, grid: &Grid, cells: &[CellIndex], mut stop: impl FnMut() -> bool) -> Option<Vec<u32>> {
+    /// table is its own, so the result does not depend on the threads). Every search polls
+    /// `stop`; `between` is called between chunks of robots (progress reports).
+    /// `LimitReached` when `stop` said stop; the tables keep what they searched.
+    pub fn get_all(
+        &mut self,
+        grid: &Grid,
+        cells: &[CellIndex],
+        stop: &Stop,
+        mut between: impl FnMut(),
+    ) -> Result<Vec<u32>> {
         use rayon::prelude::*;
         let bricks = &self.bricks;
         let mut out = Vec::with_capacity(cells.len());
         for (tables, cells) in self.tables.chunks_mut(32).zip(cells.chunks(32)) {
-            if stop() {
-                return None;
+            between();
+            stop.check("the distance search")?;
+            let part: Option<Vec<u32>> = tables
+                .par_iter_mut()
+                .zip(cells.par_iter())
+                // An expansion costs a few nanoseconds: the clock is read every 4,096.
+                .map(|(t, &c)| t.reach(grid, bricks, c, Some(&mut Poll::new(stop, 4096))))
+                .collect();
+            match part {
+                Some(part) => out.extend(part),
+                None => stop.check("the distance search")?,
             }
-            let part: Vec<u32> =
-                tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, bricks, c)).collect();
-            out.extend(part);
         }
-        Some(out)
+        Ok(out)
     }
 
     /// Number of robots.
