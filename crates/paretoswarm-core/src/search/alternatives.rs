@@ -8,8 +8,9 @@
 
 use rayon::prelude::*;
 
-use crate::error::{invalid, Result};
+use crate::error::{invalid, Error, Result};
 use crate::search::astar::{check_endpoints, search, unreachable_goal, Heuristic, Path, SearchBuffer};
+use crate::stop::{Poll, Stop};
 use crate::world::grid::{CellIndex, Grid};
 
 /// How candidate paths are searched.
@@ -28,10 +29,14 @@ impl Default for PathOptions {
     }
 }
 
+/// Candidate paths per robot at most: what the combination search takes
+/// ([`crate::coordination::combinations::plan_combinations`] keys a choice by a byte).
+pub const MAX_PATHS: usize = 255;
+
 impl PathOptions {
     fn check(&self) -> Result<()> {
-        if self.k == 0 {
-            return invalid("paths per robot must be at least 1");
+        if !(1..=MAX_PATHS).contains(&self.k) {
+            return invalid(format!("paths per robot must be between 1 and {MAX_PATHS}, got {}", self.k));
         }
         if !(self.penalty.is_finite() && self.penalty >= 0.0) {
             return invalid(format!("penalty must be a finite number ≥ 0, got {}", self.penalty));
@@ -41,23 +46,54 @@ impl PathOptions {
 }
 
 /// Up to `options.k` distinct paths from `start` to `goal`, the first one a shortest path.
+/// `LimitReached` when `stop` says stop first (no partial result: which paths a query gets
+/// must not depend on the clock).
 pub fn alternative_paths(
     grid: &Grid,
     start: CellIndex,
     goal: CellIndex,
     options: &PathOptions,
     buffer: &mut SearchBuffer,
+    stop: &Stop,
 ) -> Result<Vec<Path>> {
     options.check()?;
     check_endpoints(grid, start, goal)?;
-    let mut paths: Vec<Path> = Vec::with_capacity(options.k);
+    let mut paths: Vec<Path> = Vec::new();
+    let searched = penalised_rounds(grid, start, goal, options, buffer, stop, &mut paths);
+    // Every cell counted is on a path kept (a repeated path is a kept one): reset them all
+    // for the buffer's next query, whether or not the rounds were stopped.
+    for path in &paths {
+        for &cell in path {
+            buffer.uses[cell as usize] = 0;
+        }
+    }
+    searched?;
+    if paths.is_empty() {
+        return Err(unreachable_goal(grid, start, goal));
+    }
+    Ok(paths)
+}
+
+/// The rounds of [`alternative_paths`], adding the distinct paths found to `paths` and
+/// counting their interior cells in `buffer.uses`.
+fn penalised_rounds(
+    grid: &Grid,
+    start: CellIndex,
+    goal: CellIndex,
+    options: &PathOptions,
+    buffer: &mut SearchBuffer,
+    stop: &Stop,
+    paths: &mut Vec<Path>,
+) -> Result<()> {
+    // An expansion costs a few tens of nanoseconds: the clock is read every 1,024.
+    let mut poll = Poll::new(stop, 1024);
     let mut rounds = 0;
-    while paths.len() < options.k && rounds < 2 * options.k {
+    while paths.len() < options.k && rounds < options.k.saturating_mul(2) {
         if options.penalty == 0.0 && !paths.is_empty() {
             break; // without a penalty every round repeats the first path
         }
         rounds += 1;
-        let Some(path) = search(grid, start, goal, options.heuristic, options.penalty, buffer) else {
+        let Some(path) = search(grid, start, goal, options.heuristic, options.penalty, buffer, &mut poll)? else {
             break;
         };
         let interior = path.len().saturating_sub(2);
@@ -69,38 +105,44 @@ pub fn alternative_paths(
             paths.push(path);
         }
     }
-    for path in &paths {
-        for &cell in path {
-            buffer.uses[cell as usize] = 0;
-        }
-    }
-    if paths.is_empty() {
-        return Err(unreachable_goal(grid, start, goal));
-    }
-    Ok(paths)
+    Ok(())
 }
 
 /// Candidate paths for many `(start, goal)` queries, in parallel on `threads` threads
-/// (`None` = rayon's global pool, all cores). Results keep the order of `queries`.
+/// (`None` = rayon's global pool, all cores). Results keep the order of `queries`: per
+/// query its paths or why it has none. `LimitReached` for the whole call when `stop` said
+/// stop before every query was answered.
 pub fn candidate_paths(
     grid: &Grid,
     queries: &[(CellIndex, CellIndex)],
     options: &PathOptions,
     threads: Option<usize>,
-) -> Vec<Result<Vec<Path>>> {
-    let run = || {
+    stop: &Stop,
+) -> Result<Vec<Result<Vec<Path>>>> {
+    let run = || -> Vec<Result<Vec<Path>>> {
         queries
             .par_iter()
-            .map_init(|| SearchBuffer::new(grid.len()), |buf, &(s, g)| alternative_paths(grid, s, g, options, buf))
+            .map_init(
+                || SearchBuffer::new(grid.len()),
+                |buf, &(s, g)| match stop.check("the path search") {
+                    Ok(()) => alternative_paths(grid, s, g, options, buf, stop),
+                    Err(e) => Err(e),
+                },
+            )
             .collect()
     };
-    match threads {
+    let results = match threads {
         None => run(),
         Some(n) => match rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build() {
             Ok(pool) => pool.install(run),
             Err(_) => run(),
         },
+    };
+    // Only a stop makes a query end in LimitReached.
+    if let Some(Err(e)) = results.iter().find(|r| matches!(r, Err(Error::LimitReached(_)))) {
+        return Err(e.clone());
     }
+    Ok(results)
 }
 
 #[cfg(test)]
@@ -116,7 +158,8 @@ mod tests {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
         let opts = PathOptions { k: 4, penalty: 2.0, heuristic: Heuristic::L1 };
-        let paths = alternative_paths(&g, g.index([0, 0, 0]), g.index([5, 5, 0]), &opts, &mut buf).unwrap();
+        let paths =
+            alternative_paths(&g, g.index([0, 0, 0]), g.index([5, 5, 0]), &opts, &mut buf, &Stop::never()).unwrap();
         assert_eq!(paths.len(), 4);
         assert_eq!(paths[0].len(), 11);
         for (i, p) in paths.iter().enumerate() {
@@ -130,7 +173,7 @@ mod tests {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
         let opts = PathOptions { k: 3, ..PathOptions::default() };
-        assert_eq!(alternative_paths(&g, 7, 7, &opts, &mut buf).unwrap(), vec![vec![7]]);
+        assert_eq!(alternative_paths(&g, 7, 7, &opts, &mut buf, &Stop::never()).unwrap(), vec![vec![7]]);
     }
 
     #[test]
@@ -138,7 +181,7 @@ mod tests {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
         let opts = PathOptions { k: 4, penalty: 0.0, heuristic: Heuristic::L1 };
-        assert_eq!(alternative_paths(&g, 0, 35, &opts, &mut buf).unwrap().len(), 1);
+        assert_eq!(alternative_paths(&g, 0, 35, &opts, &mut buf, &Stop::never()).unwrap().len(), 1);
     }
 
     #[test]
@@ -146,7 +189,7 @@ mod tests {
         let g = Grid::empty([7, 1, 1]).unwrap();
         let mut buf = SearchBuffer::new(g.len());
         let opts = PathOptions { k: 3, penalty: 5.0, heuristic: Heuristic::L1 };
-        assert_eq!(alternative_paths(&g, 0, 6, &opts, &mut buf).unwrap().len(), 1);
+        assert_eq!(alternative_paths(&g, 0, 6, &opts, &mut buf, &Stop::never()).unwrap().len(), 1);
     }
 
     #[test]
@@ -154,8 +197,8 @@ mod tests {
         let g = open_plane();
         let queries: Vec<_> = (0..20).map(|i| (i as CellIndex, 35 - i as CellIndex)).collect();
         let opts = PathOptions { k: 3, ..PathOptions::default() };
-        let a = candidate_paths(&g, &queries, &opts, None);
-        let b = candidate_paths(&g, &queries, &opts, Some(1));
+        let a = candidate_paths(&g, &queries, &opts, None, &Stop::never()).unwrap();
+        let b = candidate_paths(&g, &queries, &opts, Some(1), &Stop::never()).unwrap();
         assert_eq!(a, b);
         for (r, &(s, t)) in a.iter().zip(&queries) {
             let p = &r.as_ref().unwrap()[0];
@@ -168,8 +211,8 @@ mod tests {
         let g = open_plane();
         let mut buf = SearchBuffer::new(g.len());
         let opts = PathOptions { k: 0, ..PathOptions::default() };
-        assert!(alternative_paths(&g, 0, 1, &opts, &mut buf).is_err());
+        assert!(alternative_paths(&g, 0, 1, &opts, &mut buf, &Stop::never()).is_err());
         let opts = PathOptions { penalty: f64::NAN, ..PathOptions::default() };
-        assert!(alternative_paths(&g, 0, 1, &opts, &mut buf).is_err());
+        assert!(alternative_paths(&g, 0, 1, &opts, &mut buf, &Stop::never()).is_err());
     }
 }

@@ -8,6 +8,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use crate::error::{invalid, Error, Result};
+use crate::stop::{Poll, Stop};
 use crate::world::grid::{CellIndex, Grid};
 
 /// A path as the flat indices of its cells, start first, goal last.
@@ -127,7 +128,8 @@ pub fn shortest_path(
     buffer: &mut SearchBuffer,
 ) -> Result<Path> {
     check_endpoints(grid, start, goal)?;
-    search(grid, start, goal, heuristic, 0.0, buffer).ok_or_else(|| unreachable_goal(grid, start, goal))
+    search(grid, start, goal, heuristic, 0.0, buffer, &mut Poll::new(&Stop::never(), u32::MAX))?
+        .ok_or_else(|| unreachable_goal(grid, start, goal))
 }
 
 pub(crate) fn unreachable_goal(grid: &Grid, start: CellIndex, goal: CellIndex) -> Error {
@@ -137,6 +139,7 @@ pub(crate) fn unreachable_goal(grid: &Grid, start: CellIndex, goal: CellIndex) -
 /// A* where entering cell `n` costs `1 + penalty * buffer.uses[n]` (the seed's
 /// `f = g + h + b(n)·p`, with the reuse term accumulated along the path so that it is a
 /// real path cost and A* stays exact for it). Endpoints must already be checked.
+/// `LimitReached` when `poll` says stop (a search on a large map expands millions of cells).
 pub(crate) fn search(
     grid: &Grid,
     start: CellIndex,
@@ -144,7 +147,8 @@ pub(crate) fn search(
     heuristic: Heuristic,
     penalty: f64,
     buffer: &mut SearchBuffer,
-) -> Option<Path> {
+    poll: &mut Poll,
+) -> Result<Option<Path>> {
     buffer.begin(grid.len());
     let generation = buffer.generation;
     let goal_cell = grid.cell(goal);
@@ -158,10 +162,11 @@ pub(crate) fn search(
         if buffer.closed[current] == generation {
             continue;
         }
+        poll.check("the path search")?;
         buffer.closed[current] = generation;
         buffer.expanded += 1;
         if node.cell == goal {
-            return Some(trace_back(&buffer.parent, start, goal));
+            return Ok(Some(trace_back(&buffer.parent, start, goal)));
         }
         let count = grid.free_neighbours(node.cell, &mut neighbours);
         for &next in &neighbours[..count] {
@@ -180,7 +185,7 @@ pub(crate) fn search(
             buffer.heap.push(OpenNode { f, g, cell: next });
         }
     }
-    None
+    Ok(None)
 }
 
 fn trace_back(parent: &[CellIndex], start: CellIndex, goal: CellIndex) -> Path {
