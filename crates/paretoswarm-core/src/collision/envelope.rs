@@ -26,11 +26,23 @@ pub struct Envelope {
 /// Tolerance of "inside": touching the envelope is allowed.
 const INSIDE: f64 = 1.0 - 1e-9;
 
+/// Cells of the box around a robot that an envelope may reach at most: every collision test
+/// walks its offsets, and a box of a million cells (radii of 50 cells) is far past any
+/// drone's downwash on any map.
+pub const MAX_BOX_CELLS: f64 = 1_048_576.0;
+
 impl Envelope {
     /// A checked envelope.
     pub fn new(dims: [u32; 3], cell: [f64; 3], radii: [f64; 3]) -> Result<Envelope> {
         if cell.iter().chain(&radii).any(|v| !(v.is_finite() && *v > 0.0)) {
             return invalid(format!("cell sizes and envelope radii must be positive, got {cell:?} and {radii:?}"));
+        }
+        let box_cells: f64 = (0..3).map(|k| 2.0 * (radii[k] / cell[k]).ceil() + 1.0).product();
+        if box_cells > MAX_BOX_CELLS {
+            return invalid(format!(
+                "an envelope of radii {radii:?} m reaches over {box_cells:.0} cells of {cell:?} m around a robot \
+                 (at most {MAX_BOX_CELLS}): are the sizes in metres?"
+            ));
         }
         Ok(Envelope { dims, cell, radii })
     }
@@ -113,6 +125,14 @@ mod tests {
         assert!(!offsets.contains(&[0, 0, 2]), "0.4 m above is outside 0.3 m");
         assert_eq!(offsets.len(), 3);
         assert_eq!(crazyflie(0.3).offsets(), vec![[0, 0, 0]]);
+    }
+
+    #[test]
+    fn an_envelope_reaching_over_a_million_cells_is_refused() {
+        // 51 cells a side: 103^3 cells, just over the limit; 50: 101^3, just under.
+        assert!(Envelope::new([10, 10, 10], [1.0; 3], [51.0; 3]).is_err());
+        assert!(Envelope::new([10, 10, 10], [1.0; 3], [50.0; 3]).is_ok());
+        assert!(Envelope::new([10, 10, 10], [1e-300, 1.0, 1.0], [1e300, 1.0, 1.0]).is_err(), "an infinite ratio");
     }
 
     #[test]

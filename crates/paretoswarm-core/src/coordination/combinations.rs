@@ -264,6 +264,9 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     if candidates.is_empty() || candidates.iter().any(|c| c.is_empty() || c.len() > 255) {
         return invalid("every robot needs between 1 and 255 candidate paths");
     }
+    if let Some(r) = candidates.iter().position(|c| c.iter().any(|p| p.is_empty())) {
+        return invalid(format!("robot {}: an empty candidate path", robot_name(&options.names, r)));
+    }
     let started = Instant::now();
     let stop = &options.solve.stop;
     let tables = pair_tables(candidates, &options.collision, stop)?;

@@ -10,6 +10,7 @@ use crate::world::grid::CellIndex;
 
 /// The Pareto front of arrival vectors of robots on `paths` (cell lists, start first).
 pub fn pareto_front(paths: &[Vec<CellIndex>], model: &CollisionModel, options: &FrontOptions) -> Result<Front> {
+    options.check()?;
     check_paths(paths, model)?;
     let mut front = Front::default();
     front_into(paths, model, options, &mut Vec::new(), &mut front);

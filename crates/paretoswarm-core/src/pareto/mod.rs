@@ -72,6 +72,14 @@ impl Default for FrontOptions {
 }
 
 impl FrontOptions {
+    /// An error for options no search can meet.
+    pub(crate) fn check(&self) -> crate::error::Result<()> {
+        if self.max_points == 0 {
+            return crate::error::invalid("max_points must be at least 1");
+        }
+        Ok(())
+    }
+
     /// The limit that stops the search now, if any.
     pub(crate) fn stopped(&self) -> Option<Approximation> {
         self.stop.reason().map(Approximation::from)

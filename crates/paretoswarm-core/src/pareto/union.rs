@@ -24,6 +24,7 @@ pub fn pareto_front_combinations(
     model: &CollisionModel,
     options: &FrontOptions,
 ) -> Result<Front> {
+    options.check()?;
     let choices = combinations(candidates)?;
     let combos: Vec<Vec<Vec<CellIndex>>> = choices
         .iter()

@@ -110,8 +110,8 @@ fn penalised_rounds(
 
 /// Candidate paths for many `(start, goal)` queries, in parallel on `threads` threads
 /// (`None` = rayon's global pool, all cores). Results keep the order of `queries`: per
-/// query its paths or why it has none. `LimitReached` for the whole call when `stop` said
-/// stop before every query was answered.
+/// query its paths or why it has none. `InvalidInput` for the whole call for bad options,
+/// `LimitReached` when `stop` said stop before every query was answered.
 pub fn candidate_paths(
     grid: &Grid,
     queries: &[(CellIndex, CellIndex)],
@@ -119,6 +119,7 @@ pub fn candidate_paths(
     threads: Option<usize>,
     stop: &Stop,
 ) -> Result<Vec<Result<Vec<Path>>>> {
+    options.check()?;
     let run = || -> Vec<Result<Vec<Path>>> {
         queries
             .par_iter()

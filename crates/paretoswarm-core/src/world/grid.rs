@@ -124,6 +124,25 @@ impl Grid {
         let d: u32 = (0..3).map(|k| a[k].abs_diff(b[k])).sum();
         d == 1
     }
+
+    /// An error unless `path` (in-bounds flat indices) is a walk a robot can follow: at
+    /// least one cell, every cell free, every step to a 6-neighbour.
+    pub fn check_walk(&self, path: &[CellIndex]) -> Result<()> {
+        if path.is_empty() {
+            return invalid("an empty path");
+        }
+        if let Some(&c) = path.iter().find(|&&c| self.is_blocked(c)) {
+            return invalid(format!("the path enters the obstacle at {:?}", self.cell(c)));
+        }
+        match path.windows(2).find(|w| !Grid::adjacent(self.cell(w[0]), self.cell(w[1]))) {
+            Some(w) => invalid(format!(
+                "the path steps from {:?} to {:?}, which are not neighbours",
+                self.cell(w[0]),
+                self.cell(w[1])
+            )),
+            None => Ok(()),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -153,6 +172,17 @@ mod tests {
         assert_eq!(g.free_neighbours(g.index([0, 0, 0]), &mut out), 3);
         let flat = Grid::empty([3, 3, 1]).unwrap();
         assert_eq!(flat.free_neighbours(flat.index([1, 1, 0]), &mut out), 4);
+    }
+
+    #[test]
+    fn a_walk_is_free_and_steps_to_neighbours() {
+        let mut blocked = vec![false; 9];
+        blocked[4] = true;
+        let g = Grid::new([3, 3, 1], blocked).unwrap();
+        assert!(g.check_walk(&[0, 1, 2, 5]).is_ok() && g.check_walk(&[3]).is_ok());
+        for bad in [&[][..], &[0, 1, 4], &[0, 2], &[0, 0, 1], &[0, 3, 6, 8]] {
+            assert!(g.check_walk(bad).is_err(), "{bad:?}");
+        }
     }
 
     #[test]
