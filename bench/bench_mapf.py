@@ -80,7 +80,7 @@ def one(map_name: str, scen: str, agents: int, collision: str, time_limit: float
     t0 = time.perf_counter()
     try:
         r = _core.solve_mapf(
-            grid, starts, goals, collision=collision, envelope=envelope, time_limit=time_limit, seed=seed
+            grid, starts, goals, collision=collision, envelope=envelope, stop=_core.Stop(time_limit), seed=seed
         )
     except Exception as e:  # a row that says what happened, not a crashed benchmark
         return {"solved": False, "error": f"{type(e).__name__}: {e}", "total_s": time.perf_counter() - t0}

@@ -197,14 +197,14 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
 
     from paretoswarm.pareto import _interruptible
 
-    def search(cancel):
+    def search(stop):
         deadline = time.monotonic() + 30
-        while not cancel.is_set() and time.monotonic() < deadline:
+        while not stop.cancelled and time.monotonic() < deadline:
             time.sleep(0.01)
-        return {"stopped_by_flag": cancel.is_set()}
+        return {"stopped_by_flag": stop.cancelled}
 
     threading.Timer(0.2, _thread.interrupt_main).start()
-    assert _interruptible(search) == {"stopped_by_flag": True}
+    assert _interruptible(search, None) == {"stopped_by_flag": True}
 
 
 def test_plan_chooses_the_front_point_asked_for():

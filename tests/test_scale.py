@@ -90,7 +90,7 @@ def test_mapf_is_deterministic_for_a_seed():
 
     sc = solvable_random_scenario(8, 6, 0.1, 5)
     starts, goals = [r.start for r in sc.robots], [r.goal for r in sc.robots]
-    runs = [_core.solve_mapf(sc.world.grid, starts, goals, time_limit=None, refine=False, seed=3) for _ in range(2)]
+    runs = [_core.solve_mapf(sc.world.grid, starts, goals, stop=None, refine=False, seed=3) for _ in range(2)]
     assert runs[0]["stats"]["exhausted"] and runs[0]["cells"] == runs[1]["cells"]
     a = ps.plan(sc, solver="mapf", time_limit=5, seed=3)
     b = ps.plan(sc, solver="mapf", time_limit=5, seed=3)

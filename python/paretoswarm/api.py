@@ -64,15 +64,19 @@ def candidate_paths(
     penalty: float | None = None,
     heuristic: str | None = None,
     threads: int | None = None,
+    stop: _core.Stop | None = None,
 ) -> CandidatePaths:
     """Up to ``paths`` distinct candidate paths per robot (default: the scenario's planner
-    options), searched in parallel on ``threads`` threads (default: all cores)."""
+    options), searched in parallel on ``threads`` threads (default: all cores), within
+    ``stop`` (default: no limit; `LimitReachedError` when it stops the search)."""
     opts = scenario.planner
     k = opts.paths if paths is None else paths
     p = opts.penalty if penalty is None else penalty
     h = opts.heuristic if heuristic is None else heuristic
     queries = [(r.start, r.goal) for r in scenario.robots]
-    results = _core.candidate_paths(scenario.world.grid, queries, k=k, penalty=p, heuristic=h, threads=threads)
+    results = _core.candidate_paths(
+        scenario.world.grid, queries, k=k, penalty=p, heuristic=h, threads=threads, stop=stop
+    )
     found: dict[str, list[list[Cell]]] = {}
     for robot, result in zip(scenario.robots, results, strict=True):
         if isinstance(result, tuple):
@@ -274,8 +278,8 @@ def _plan_coordination(
 ) -> Plan:
     """The seed's method: candidate paths, then the best combination's coordination, within
     ``seconds`` from now."""
-    until = clock.elapsed() + seconds
-    found = candidate_paths(scenario, paths=o.paths, penalty=o.penalty, heuristic=o.heuristic)
+    stop = _core.Stop(seconds)
+    found = candidate_paths(scenario, paths=o.paths, penalty=o.penalty, heuristic=o.heuristic, stop=stop)
     names = scenario.names
     radii, envelope = _envelope_arg(scenario, o.collision)
     started = time.perf_counter()
@@ -286,7 +290,7 @@ def _plan_coordination(
         solver=solver,
         collision=o.collision,
         envelope=envelope,
-        time_limit=max(1e-3, until - clock.elapsed()),
+        stop=stop,
         progress=o.progress,
     )
     elapsed = time.perf_counter() - started
@@ -343,7 +347,7 @@ def _plan_mapf(scenario: Scenario, o: _PlanOptions, clock: _Clock, why: str) -> 
         [r.goal for r in scenario.robots],
         collision=o.collision,
         envelope=envelope,
-        time_limit=max(1e-3, clock.left() - _finishing_reserve(len(scenario.robots), clock.limit)),
+        stop=_core.Stop(max(1e-3, clock.left() - _finishing_reserve(len(scenario.robots), clock.limit))),
         seed=o.seed,
         objective="soc" if o.objective == "sum_of_costs" else "makespan",
         progress=show if progress is not None else None,

@@ -376,16 +376,16 @@ def pareto_front(
         candidates = {n: {0: found[n][0]} for n in names}
     # Keep VALIDATION_SHARE of the limit for turning the points into validated plans.
     spent = time.perf_counter() - started
-    left = None if time_limit is None else max(0.0, (1 - VALIDATION_SHARE) * time_limit - spent)
+    left = None if time_limit is None else max(1e-3, (1 - VALIDATION_SHARE) * time_limit - spent)
     raw = _interruptible(
         _core.pareto_front,
+        left,
         tuple(scenario.world.dims),
         [list(candidates[n].values()) for n in names],
         model=model,
         envelope=envelope,
         backing_up=backing_up,
         max_points=max_points,
-        time_limit=left,
         over_combinations=over_combinations,
         seed_choice=seed,
     )
@@ -436,19 +436,19 @@ def pareto_front(
     )
 
 
-def _interruptible(search, *args, **kwargs) -> dict:
-    """Run the core's front search in a worker thread with a cancel flag: an interrupt
-    (Ctrl-C) sets the flag and the search returns the points found so far, flagged
-    ``cancelled``, so an interrupt keeps the best result so far."""
+def _interruptible(search, seconds: float | None, *args, **kwargs) -> dict:
+    """Run the core's front search in a worker thread with a stop of ``seconds`` (None: no
+    limit): an interrupt (Ctrl-C) cancels the stop and the search returns the points found
+    so far, flagged ``cancelled``, so an interrupt keeps the best result so far."""
     from . import _core
 
-    cancel = _core.ParetoCancel()
+    stop = _core.Stop(seconds)
     result: dict = {}
     done = threading.Event()  # not Thread.join: an interrupted join can leave it unusable
 
     def work():
         try:
-            result["value"] = search(*args, cancel=cancel, **kwargs)
+            result["value"] = search(*args, stop=stop, **kwargs)
         except BaseException as e:  # re-raised in the caller's thread
             result["error"] = e
         finally:
@@ -459,7 +459,7 @@ def _interruptible(search, *args, **kwargs) -> dict:
         while not done.wait(0.1):
             pass
     except KeyboardInterrupt:
-        cancel.set()
+        stop.cancel()
         done.wait()
     if "error" in result:
         raise result["error"]
@@ -578,7 +578,7 @@ def pareto_optimal_retime(scenario: Scenario, plan: Plan, time_limit: float | No
         model=model,
         envelope=envelope,
         backing_up=True,
-        time_limit=time_limit,
+        stop=_core.Stop(time_limit),
     )
     point = raw["point"]
     lower = [len(p) - 1 for p in paths]

@@ -1,7 +1,7 @@
 //! The seed's method from Python: branch and bound over candidate combinations, and the
 //! coordination-space pictures (pair figure, dense space).
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use paretoswarm_core as core;
 use paretoswarm_core::coordination::combinations::{
@@ -13,57 +13,58 @@ use paretoswarm_core::coordination::schedule::{costs, robot_schedule};
 use paretoswarm_core::coordination::solvers::SolveOptions;
 use pyo3::prelude::*;
 
-use crate::conversion::{self, EnvelopeArg, Xyz};
-use crate::error::{detached, py_result};
+use crate::conversion::{self, Cell, Count, Dims, EnvelopeArg};
+use crate::error::{enter, invalid, BindingResult};
 use crate::grid::PyGrid;
+use crate::stop::PyStop;
 
 /// Choose one candidate path per robot and coordinate them (branch and bound over the
 /// combinations; see the core's `coordination::combinations`). `candidates[r]` lists
-/// robot r's paths as cell lists; `collision` is "cell", "strict" or "envelope" (with
-/// `envelope` = (cell size xyz, radii xyz) in metres). Time limit in seconds.
+/// robot r's paths as cell lists; `names` has one name per robot; `collision` is "cell",
+/// "strict" or "envelope" (with `envelope` = (cell size xyz, radii xyz) in metres).
+/// `stop` bounds the whole search (None: no limit).
 ///
 /// `progress`, if given, is called at the first plan and about every 0.1 s as
-/// progress(phase, evaluated, best_makespan_or_None, elapsed_s); a true return value stops the search (it then
-/// returns its best plan, as at the time limit). An exception it raises stops the search
-/// and is re-raised.
+/// progress(phase, evaluated, best_makespan_or_None, elapsed_s); a true return value
+/// cancels `stop` (the search then returns its best plan, as at the deadline). An
+/// exception it raises stops the search and is re-raised.
 // Python keyword arguments, each one option: a struct would only move them around.
 #[allow(clippy::too_many_arguments)]
 #[pyfunction]
-#[pyo3(signature = (grid, candidates, names, solver="auto", collision="cell", envelope=None, time_limit=None, auto_budget=1_000_000, progress=None))]
+#[pyo3(signature = (grid, candidates, names, solver="auto", collision="cell", envelope=None, stop=None, auto_budget=Count(1_000_000), progress=None))]
 pub fn coordinate(
     py: Python<'_>,
     grid: &PyGrid,
-    candidates: Vec<Vec<Vec<Xyz>>>,
+    candidates: Vec<Vec<Vec<Cell>>>,
     names: Vec<String>,
     solver: &str,
     collision: &str,
     envelope: Option<EnvelopeArg>,
-    time_limit: Option<f64>,
-    auto_budget: u64,
+    stop: Option<PyRef<'_, PyStop>>,
+    auto_budget: Count,
     progress: Option<Py<PyAny>>,
-) -> PyResult<PlanOutput> {
+) -> BindingResult<PlanOutput> {
     let grid = &grid.inner;
-    let flat: Vec<Vec<core::Path>> = py_result(
-        candidates
-            .iter()
-            .map(|cands| cands.iter().map(|p| conversion::path(grid, p)).collect())
-            .collect::<core::Result<_>>(),
-    )?;
-    let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
+    let dims = Dims::of(grid);
+    let flat = candidates
+        .iter()
+        .enumerate()
+        .map(|(r, cands)| conversion::walks(grid, cands, |c| format!("robot {r}, candidate {c}")))
+        .collect::<BindingResult<Vec<_>>>()?;
+    conversion::per_robot(&names, flat.len(), "names")?;
+    let progress = progress.map(conversion::Progress::new);
     let options = PlanOptions {
-        solver: py_result(solver_kind(solver))?,
-        solve: SolveOptions { deadline: py_result(conversion::deadline(time_limit))?, ..SolveOptions::default() },
-        auto_budget,
+        solver: solver_kind(solver)?,
+        solve: SolveOptions { stop: conversion::stop(stop.as_deref()), ..SolveOptions::default() },
+        auto_budget: auto_budget.0,
         names,
-        progress: progress.map(|callback| progress_sink(callback, raised.clone())),
-        collision: py_result(conversion::collision(grid, collision, envelope))?,
+        progress: progress.clone().map(progress_sink),
+        collision: conversion::collision(dims, collision, envelope)?,
         ..PlanOptions::default()
     };
-    let result = detached(py, || plan_combinations(&flat, &options))?;
-    if let Some(err) = raised.lock().ok().and_then(|mut e| e.take()) {
-        return Err(err);
-    }
-    let result = py_result(result)?;
+    let result = enter(py, || plan_combinations(&flat, &options));
+    conversion::Progress::reraise(progress.as_ref())?;
+    let result = result?;
     let c = &result.coordination;
     let s = &result.stats;
     let lens: Vec<u32> = result.choice.iter().enumerate().map(|(r, &k)| flat[r][k].len() as u32).collect();
@@ -117,24 +118,13 @@ pub struct PlanOutput {
     first_plan_s: f64,
 }
 
-/// A progress sink that calls the Python `callback`; an exception it raises is kept in
-/// `raised` and stops the search.
-fn progress_sink(callback: Py<PyAny>, raised: Arc<Mutex<Option<PyErr>>>) -> ProgressSink {
-    ProgressSink(Arc::new(move |p: &Progress| {
-        Python::attach(|py| match callback.call1(py, (p.phase, p.evaluated, p.best, p.elapsed_s)) {
-            Ok(value) => value.is_truthy(py).unwrap_or(true),
-            Err(err) => {
-                if let Ok(mut slot) = raised.lock() {
-                    slot.get_or_insert(err);
-                }
-                true
-            }
-        })
-    }))
+/// The core's progress sink of a Python progress callable.
+fn progress_sink(progress: conversion::Progress) -> ProgressSink {
+    ProgressSink(Arc::new(move |p: &Progress| progress.call((p.phase, p.evaluated, p.best, p.elapsed_s))))
 }
 
 /// The coordination solver a planner name stands for.
-fn solver_kind(name: &str) -> core::Result<SolverKind> {
+fn solver_kind(name: &str) -> BindingResult<SolverKind> {
     match name {
         "exact" => Ok(SolverKind::Exact),
         "lg" => Ok(SolverKind::Lg),
@@ -147,10 +137,7 @@ fn solver_kind(name: &str) -> core::Result<SolverKind> {
                 .filter(|p| p.family != core::planner::Family::Mapf)
                 .map(|p| p.name)
                 .collect();
-            Err(core::Error::InvalidInput(format!(
-                "{other:?} is not a fixed-path solver (expected one of {})",
-                names.join(", ")
-            )))
+            Err(invalid(format!("{other:?} is not a fixed-path solver (expected one of {})", names.join(", "))))
         }
     }
 }
@@ -173,18 +160,16 @@ pub struct PairFigureOutput {
 pub fn pair_figure(
     py: Python<'_>,
     grid: &PyGrid,
-    a: Vec<Xyz>,
-    b: Vec<Xyz>,
+    a: Vec<Cell>,
+    b: Vec<Cell>,
     collision: &str,
     envelope: Option<EnvelopeArg>,
-) -> PyResult<PairFigureOutput> {
+) -> BindingResult<PairFigureOutput> {
     let grid = &grid.inner;
-    let (pa, pb) = (py_result(conversion::path(grid, &a))?, py_result(conversion::path(grid, &b))?);
-    if pa.is_empty() || pb.is_empty() {
-        return py_result(Err(core::Error::InvalidInput("both paths need at least one cell".into())));
-    }
-    let model = py_result(conversion::collision(grid, collision, envelope))?;
-    let fig = py_result(detached(py, || core_pair_figure(&pa, &pb, &model))?)?;
+    let mut paths = conversion::walks(grid, &[a, b], |k| format!("path {}", ["a", "b"][k]))?.into_iter();
+    let (pa, pb) = (paths.next().unwrap_or_default(), paths.next().unwrap_or_default());
+    let model = conversion::collision(Dims::of(grid), collision, envelope)?;
+    let fig = enter(py, || core_pair_figure(&pa, &pb, &model))?;
     Ok(PairFigureOutput {
         len_a: fig.len_a,
         len_b: fig.len_b,
@@ -195,16 +180,23 @@ pub fn pair_figure(
     })
 }
 
+/// States a dense space is built with at most (one byte each).
+const MAX_DENSE_STATES: u128 = 50_000_000;
+
 /// The blocked states of the dense coordination space of two or three robots on the
 /// given paths (cell lists), as index tuples — the seed's Figure 9 (n <= 3 only: the
 /// planner itself never builds a dense space).
 #[pyfunction]
-pub fn dense_space(grid: &PyGrid, paths: Vec<Vec<Xyz>>) -> PyResult<(Vec<u32>, Vec<Vec<u32>>)> {
-    let grid = &grid.inner;
-    let flat: Vec<core::Path> =
-        py_result(paths.iter().map(|p| conversion::path(grid, p)).collect::<core::Result<_>>())?;
-    if !(2..=3).contains(&flat.len()) || flat.iter().any(|p| p.is_empty()) {
-        return py_result(Err(core::Error::InvalidInput("a dense space takes 2 or 3 non-empty paths".into())));
+pub fn dense_space(grid: &PyGrid, paths: Vec<Vec<Cell>>) -> BindingResult<(Vec<u32>, Vec<Vec<u32>>)> {
+    if !(2..=3).contains(&paths.len()) {
+        return Err(invalid(format!("a dense space takes 2 or 3 paths, got {}", paths.len())));
+    }
+    let flat = conversion::walks(&grid.inner, &paths, |r| format!("robot {r}"))?;
+    let states = flat.iter().map(|p| p.len() as u128).product::<u128>();
+    if states > MAX_DENSE_STATES {
+        return Err(invalid(format!(
+            "a dense space of {states} states is too large for a figure (at most {MAX_DENSE_STATES})"
+        )));
     }
     let proj = Projections::build(&flat, &core::CollisionModel::Cell);
     let dense = proj.dense().unwrap_or_default();

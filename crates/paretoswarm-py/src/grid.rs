@@ -4,8 +4,8 @@ use paretoswarm_core as core;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
-use crate::conversion::Xyz;
-use crate::error::{detached, py_result};
+use crate::conversion::{Dims, Xyz};
+use crate::error::{enter, BindingResult};
 
 /// An occupancy grid held by the core. `blocked` holds one byte per cell (non-zero =
 /// obstacle) in x-fastest order, i.e. a numpy array of shape (nx, ny, nz) in Fortran order.
@@ -17,9 +17,9 @@ pub struct PyGrid {
 #[pymethods]
 impl PyGrid {
     #[new]
-    fn new(dims: Xyz, blocked: &[u8]) -> PyResult<PyGrid> {
+    fn new(dims: Dims, blocked: &[u8]) -> BindingResult<PyGrid> {
         let flags = blocked.iter().map(|&b| b != 0).collect();
-        py_result(core::Grid::new([dims.0, dims.1, dims.2], flags)).map(|inner| PyGrid { inner })
+        Ok(PyGrid { inner: core::Grid::new(dims.0, flags)? })
     }
 
     /// (nx, ny, nz) in cells.
@@ -36,8 +36,8 @@ impl PyGrid {
 
     /// Connected components of the free cells: (labels as little-endian u32 bytes in flat
     /// order, 0xFFFFFFFF for obstacles; component sizes in cells).
-    fn components<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyBytes>, Vec<u32>)> {
-        let c = detached(py, || core::connected_components(&self.inner))?;
+    fn components<'py>(&self, py: Python<'py>) -> BindingResult<(Bound<'py, PyBytes>, Vec<u32>)> {
+        let c = enter(py, || Ok(core::connected_components(&self.inner)))?;
         let bytes: Vec<u8> = c.labels.iter().flat_map(|l| l.to_le_bytes()).collect();
         Ok((PyBytes::new(py, &bytes), c.sizes))
     }

@@ -1,12 +1,14 @@
 //! The MAPF planner (LaCAM* with PIBT, `paretoswarm_core::mapf`) as a module function.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 use paretoswarm_core as core;
 use pyo3::prelude::*;
 
-use crate::conversion::{self, Xyz};
-use crate::{detached, to_py_err, PyGrid};
+use crate::conversion::{self, Cell, Count, Dims, Xyz};
+use crate::error::{enter, BindingResult};
+use crate::grid::PyGrid;
+use crate::stop::PyStop;
 
 /// How the search went, as a dict.
 #[derive(IntoPyObject)]
@@ -39,99 +41,69 @@ pub(crate) struct MapfOutput {
     stats: StatsOutput,
 }
 
-fn cells_of(grid: &core::Grid, cells: &[Xyz], what: &str) -> Result<Vec<core::CellIndex>, core::Error> {
-    cells
-        .iter()
-        .enumerate()
-        .map(|(r, &(x, y, z))| {
-            grid.checked_index([x, y, z]).map_err(|e| core::Error::InvalidInput(format!("robot {r}: {what}: {e}")))
-        })
-        .collect()
-}
-
 /// Plans paths and timing together on the full grid graph (LaCAM* with PIBT, refined by
 /// large-neighbourhood search), for `starts[r] -> goals[r]` given as (x, y, z) cells.
 ///
 /// `collision` is "cell", "strict" or "envelope"; "envelope" needs `envelope` = (cell size
-/// xyz, radii xyz) in metres. `time_limit` in seconds (None: run until the search space is
-/// exhausted, small instances only). `objective` is "soc" or "makespan": the one the
+/// xyz, radii xyz) in metres. `stop` bounds the search (None: run until the search space
+/// is exhausted, small instances only). `objective` is "soc" or "makespan": the one the
 /// improvement phase minimises. `guidance`, per robot a path of cells from its start to its
 /// goal, is followed where it helps. `progress(phase, elapsed_s, nodes, makespan, soc)` is
-/// called about every 0.1 s; a truthy return stops the search with the best plan so far.
+/// called about every 0.1 s; a truthy return cancels `stop` (the search ends with the best
+/// plan so far).
 ///
 /// Returns a dict: cells, arrivals, makespan, sum_of_costs, lower_bound_sum,
 /// lower_bound_max, stats (a dict). Raises NoSolutionError when no plan exists,
 /// LimitReachedError when stopped before a first plan, InvalidInputError on bad input.
 #[pyfunction]
-#[pyo3(signature = (grid, starts, goals, collision="cell", envelope=None, time_limit=None, seed=0, objective="soc", guidance=None, progress=None, refine=true))]
+#[pyo3(signature = (grid, starts, goals, collision="cell", envelope=None, stop=None, seed=Count(0), objective="soc", guidance=None, progress=None, refine=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_mapf(
     py: Python<'_>,
-    grid: PyRef<'_, PyGrid>,
-    starts: Vec<Xyz>,
-    goals: Vec<Xyz>,
+    grid: &PyGrid,
+    starts: Vec<Cell>,
+    goals: Vec<Cell>,
     collision: &str,
     envelope: Option<conversion::EnvelopeArg>,
-    time_limit: Option<f64>,
-    seed: u64,
+    stop: Option<PyRef<'_, PyStop>>,
+    seed: Count,
     objective: &str,
-    guidance: Option<Vec<Vec<Xyz>>>,
+    guidance: Option<Vec<Vec<Cell>>>,
     progress: Option<Py<PyAny>>,
     refine: bool,
-) -> PyResult<MapfOutput> {
+) -> BindingResult<MapfOutput> {
     let grid = &grid.inner;
-    let prepared = (|| -> Result<_, core::Error> {
-        let model = conversion::collision(grid, collision, envelope)?;
-        let instance = core::Instance::new(
-            grid.clone(),
-            cells_of(grid, &starts, "start")?,
-            cells_of(grid, &goals, "goal")?,
-            model,
-        )?;
-        let guidance = guidance
-            .map(|paths| paths.iter().map(|p| cells_of(grid, p, "guidance")).collect::<Result<Vec<_>, _>>())
-            .transpose()?;
-        let stop = core::Stop::after_seconds(time_limit)?;
-        Ok((instance, guidance, core::mapf::Objective::named(objective)?, stop))
-    })();
-    let (instance, guidance, objective, stop) = prepared.map_err(|e| to_py_err(py, e))?;
-    let raised: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
-    let sink = progress.map(|callback| {
-        let raised = raised.clone();
+    let dims = Dims::of(grid);
+    let robot_cells = |cells: &[Cell], what: &str| -> BindingResult<Vec<core::CellIndex>> {
+        cells.iter().enumerate().map(|(r, &c)| dims.at(c, &format!("robot {r}: {what}"))).collect()
+    };
+    let model = conversion::collision(dims, collision, envelope)?;
+    let instance =
+        core::Instance::new(grid.clone(), robot_cells(&starts, "start")?, robot_cells(&goals, "goal")?, model)?;
+    let guidance =
+        guidance.map(|paths| conversion::walks(grid, &paths, |r| format!("robot {r}: guidance"))).transpose()?;
+    let progress = progress.map(conversion::Progress::new);
+    let sink = progress.clone().map(|progress| {
         let f: core::mapf::ProgressFn = Arc::new(move |p: &core::mapf::MapfProgress| {
-            Python::attach(|py| match callback.call1(py, (p.phase, p.elapsed_s, p.nodes, p.makespan, p.sum_of_costs)) {
-                Ok(value) => value.is_truthy(py).unwrap_or(true),
-                Err(err) => {
-                    if let Ok(mut slot) = raised.lock() {
-                        slot.get_or_insert(err);
-                    }
-                    true
-                }
-            })
+            progress.call((p.phase, p.elapsed_s, p.nodes, p.makespan, p.sum_of_costs))
         });
         f
     });
     let options = core::mapf::MapfOptions {
-        stop,
-        seed,
-        objective,
+        stop: conversion::stop(stop.as_deref()),
+        seed: seed.0,
+        objective: core::mapf::Objective::named(objective)?,
         guidance,
         progress: sink,
         refine,
         ..core::mapf::MapfOptions::default()
     };
-    let result = detached(py, || core::mapf::solve(&instance, &options))?;
-    if let Some(err) = raised.lock().ok().and_then(|mut e| e.take()) {
-        return Err(err);
-    }
-    let r = result.map_err(|e| to_py_err(py, e))?;
+    let result = enter(py, || core::mapf::solve(&instance, &options));
+    conversion::Progress::reraise(progress.as_ref())?;
+    let r = result?;
     let s = &r.stats;
-    let xyz = |c: core::CellIndex| {
-        let [x, y, z] = grid.cell(c);
-        (x, y, z)
-    };
     Ok(MapfOutput {
-        cells: r.solution.cells.iter().map(|p| p.iter().map(|&c| xyz(c)).collect()).collect(),
+        cells: r.solution.cells.iter().map(|p| dims.cells_of(p)).collect(),
         arrivals: r.solution.costs.arrivals.clone(),
         makespan: r.solution.costs.makespan,
         sum_of_costs: r.solution.costs.sum_of_costs,

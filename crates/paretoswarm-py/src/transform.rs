@@ -3,8 +3,8 @@
 use paretoswarm_core as core;
 use pyo3::prelude::*;
 
-use crate::conversion::Xyz;
-use crate::error::py_result;
+use crate::conversion::Dims;
+use crate::error::BindingResult;
 
 /// Grid <-> world transform held by the core (metres; a cell's centre is
 /// origin + index * cell_size).
@@ -16,15 +16,14 @@ pub struct PyTransform {
 #[pymethods]
 impl PyTransform {
     #[new]
-    fn new(cell_size: [f64; 3], origin: [f64; 3]) -> PyResult<PyTransform> {
-        py_result(core::WorldTransform::new(cell_size, origin)).map(|inner| PyTransform { inner })
+    fn new(cell_size: [f64; 3], origin: [f64; 3]) -> BindingResult<PyTransform> {
+        Ok(PyTransform { inner: core::WorldTransform::new(cell_size, origin)? })
     }
 
     /// The seed's room convention (see the core's `WorldTransform::from_room`).
     #[staticmethod]
-    fn from_room(dims: Xyz, room_xy: [f64; 2], z_range: [f64; 2]) -> PyResult<PyTransform> {
-        py_result(core::WorldTransform::from_room([dims.0, dims.1, dims.2], room_xy, z_range))
-            .map(|inner| PyTransform { inner })
+    fn from_room(dims: Dims, room_xy: [f64; 2], z_range: [f64; 2]) -> BindingResult<PyTransform> {
+        Ok(PyTransform { inner: core::WorldTransform::from_room(dims.0, room_xy, z_range)? })
     }
 
     #[getter]
