@@ -120,14 +120,17 @@ pub fn candidate_paths(
     stop: &Stop,
 ) -> Result<Vec<Result<Vec<Path>>>> {
     options.check()?;
+    // A buffer is 22 bytes a cell (a hundred megabytes on a large map): made only for a
+    // query that is to run, not for those a stop cancels.
     let run = || -> Vec<Result<Vec<Path>>> {
         queries
             .par_iter()
             .map_init(
-                || SearchBuffer::new(grid.len()),
-                |buf, &(s, g)| match stop.check("the path search") {
-                    Ok(()) => alternative_paths(grid, s, g, options, buf, stop),
-                    Err(e) => Err(e),
+                || None,
+                |buf: &mut Option<SearchBuffer>, &(s, g)| {
+                    stop.check("the path search")?;
+                    let buf = buf.get_or_insert_with(|| SearchBuffer::new(grid.len()));
+                    alternative_paths(grid, s, g, options, buf, stop)
                 },
             )
             .collect()
