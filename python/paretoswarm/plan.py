@@ -362,10 +362,12 @@ class _Reader:
         if not isinstance(r, dict):
             self.fail(f"robots[{k}] must be an object, got {_shown(r)}")
         name = self.get(r, "name", f"robots[{k}]: ")
-        if not isinstance(name, str) or not name or len(name) > 200:
-            self.fail(f"robots[{k}].name must be a string of 1 to 200 characters, got {_shown(name)}")
-        if not name.isprintable() or name != name.encode("utf-8", "replace").decode("utf-8"):
-            self.fail(f"robots[{k}].name {_shown(name)} holds control characters or unpaired surrogates")
+        from .names import name_problem, terminal_text
+
+        problem = name_problem(name)  # the one rule of names.py, the scenario reader's too
+        if problem is not None:
+            shown = f'"{terminal_text(name, 40)}"' if isinstance(name, str) else _shown(name)
+            self.fail(f"robots[{k}].name {shown} {problem}")
         who = f"robot {name[:60]!r}"
         path = r.get("path")
         index = r.get("path_index")
