@@ -221,7 +221,7 @@ CORRUPTIONS = {
     "robots not a list": (_set(("robots",), {"a": 1}), "robots must be a list"),
     "cell size of two numbers": (_set(("cell_size",), [1, 1]), "list of 3 numbers"),
     "interrupted not a boolean": (_set(("interrupted",), "yes"), "true or false"),
-    "name with a control character": (_set(("robots", 0, "name"), "a\nb"), "control characters"),
+    "name with a control character": (_set(("robots", 0, "name"), "a\nb"), "control character"),
 }
 
 
@@ -434,13 +434,14 @@ def test_the_crazyswarm2_script_finds_the_sanitized_files(tmp_path, capsys):
     data = base_plan()
     data["robots"][0]["name"] = "../../evil_escape"
     plan_file = write_plan(tmp_path, data)
-    assert run_cli(capsys, "export", "crazyswarm2", plan_file, "--out", tmp_path)[0] == 0
-    script = (tmp_path / "fly.py").read_text()
+    out = tmp_path / "cs"  # a folder of its own: the export replaces it whole
+    assert run_cli(capsys, "export", "crazyswarm2", plan_file, "--out", out)[0] == 0
+    script = (out / "fly.py").read_text()
     assert "FLIGHT['files'][name]" in script  # the script finds its files through flight.json
-    files = json.loads((tmp_path / "flight.json").read_text())["files"]
+    files = json.loads((out / "flight.json").read_text())["files"]
     assert set(files) == {"../../evil_escape", "b", "c"}
-    assert all((tmp_path / "trajectories" / f"{f}_0.csv").is_file() for f in files.values())
-    assert not (tmp_path.parent / "evil_escape_0.csv").exists()
+    assert all((out / "trajectories" / f"{f}_0.csv").is_file() for f in files.values())
+    assert not (tmp_path / "evil_escape_0.csv").exists() and not (tmp_path.parent / "evil_escape_0.csv").exists()
 
 
 # --- bounded reads -------------------------------------------------------------------------
@@ -553,9 +554,15 @@ def test_kill_9_at_any_moment_leaves_a_complete_file(tmp_path):
 
 @pytest.mark.parametrize(
     ("target", "words"),
-    [("/nonexistent/dir/plan.json", "does not exist"), ("{tmp}", "is a folder"), ("/dev/full", "not a regular file")],
+    [
+        ("{tmp}/a-file/dir/plan.json", "is not a folder"),
+        ("{tmp}", "is a folder"),
+        ("/dev/full", "not a regular file"),
+        ("/proc/plan.json", "cannot create a file in /proc"),
+    ],
 )
 def test_plan_checks_its_output_before_planning(tmp_path, capsys, target, words):
+    (tmp_path / "a-file").write_text("not a folder")
     target = target.format(tmp=tmp_path)
     # the scenario does not exist: the output is checked first, so that is the error shown
     code, _, err = run_cli(capsys, "plan", tmp_path / "missing.yaml", "-o", target)
@@ -574,18 +581,20 @@ def test_a_read_only_folder_is_refused(tmp_path, capsys):
 @pytest.mark.parametrize(
     "args",
     [
-        ("render", "{plan}", "-o", "/nonexistent/x/plan.gif"),
-        ("view", "{plan}", "-o", "/nonexistent/x/viewer.html"),
-        ("export", "libmrp", "{plan}", "--out", "/nonexistent/x"),
-        ("coordspace", "{plan}", "--pair", "a", "b", "-o", "/nonexistent/x/c.png"),
-        ("convert", str(FIXTURES / "tiny.map"), "/nonexistent/x/t.map"),
+        ("render", "{plan}", "-o", "{file}/x/plan.gif"),
+        ("view", "{plan}", "-o", "{file}/x/viewer.html"),
+        ("export", "libmrp", "{plan}", "--out", "{file}/x"),
+        ("coordspace", "{plan}", "--pair", "a", "b", "-o", "{file}/x/c.png"),
+        ("convert", str(FIXTURES / "tiny-movingai.map"), "{file}/x/t.map"),
     ],
 )
-def test_every_command_refuses_a_missing_folder_and_creates_nothing(tmp_path, capsys, args):
+def test_every_command_refuses_a_file_where_a_folder_must_be_and_creates_nothing(tmp_path, capsys, args):
     plan_file = write_plan(tmp_path, base_plan())
-    code, _, err = run_cli(capsys, *(a.format(plan=plan_file) for a in args))
-    assert code == 2 and "does not exist" in err and one_line(err), err
-    assert not Path("/nonexistent").exists()
+    (tmp_path / "a-file").write_text("not a folder")
+    before = sorted(tmp_path.rglob("*"))
+    code, _, err = run_cli(capsys, *(a.format(plan=plan_file, file=tmp_path / "a-file") for a in args))
+    assert code == 2 and "a-file is not a folder" in err and one_line(err), err
+    assert sorted(tmp_path.rglob("*")) == before
 
 
 # --- one clear line for plain bad input ----------------------------------------------------

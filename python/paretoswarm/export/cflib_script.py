@@ -17,7 +17,7 @@ from pathlib import Path
 from ..errors import InvalidInputError
 from ..execution.safety import Envelope
 from ..execution.trajectory import Limits
-from ..output import atomic_write
+from ..output import atomic_folder, atomic_write, relocate
 from ..plan import Plan
 from .crazyswarm2 import write_crazyswarm2
 from .flight import ADG_RUNNER, make_flight
@@ -41,11 +41,13 @@ def write_cflib(
 ) -> list[Path]:
     """Trajectory CSVs, ``flight.json`` and ``fly_cflib.py`` under ``out``."""
     flight = make_flight(plan, limits, height, envelope)
-    written = [p for p in write_crazyswarm2(plan, out, flight=flight) if p.name not in ("fly.py", "crazyflies.yaml")]
-    uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(flight.traj.names)}
-    script = out / "fly_cflib.py"
-    atomic_write(script, FLY_CFLIB.replace("URIS = {}", f"URIS = {uris!r}").replace("# ADG_RUNNER", ADG_RUNNER))
-    return [*written, script]
+    with atomic_folder(out) as work:
+        made = write_crazyswarm2(plan, work, flight=flight)
+        written = [p for p in made if p.name not in ("fly.py", "crazyflies.yaml")]
+        uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(flight.traj.names)}
+        script = work / "fly_cflib.py"
+        atomic_write(script, FLY_CFLIB.replace("URIS = {}", f"URIS = {uris!r}").replace("# ADG_RUNNER", ADG_RUNNER))
+    return relocate([*written, script], work, out)
 
 
 FLY_CFLIB = '''#!/usr/bin/env python3

@@ -16,7 +16,7 @@ import yaml
 
 from ..execution.safety import Envelope
 from ..execution.trajectory import Limits
-from ..output import atomic_write
+from ..output import atomic_folder, atomic_write, relocate
 from ..plan import Plan
 from .flight import ADG_RUNNER, Flight, make_flight, write_flight
 from .pieces import FIRMWARE_PIECES
@@ -34,12 +34,13 @@ def write_crazyswarm2(
 ) -> list[Path]:
     """Trajectory CSVs, ``flight.json``, ``crazyflies.yaml`` and ``fly.py`` under ``out``."""
     flight = flight or make_flight(plan, limits, height, envelope)
-    written = write_flight(flight, out)
-    config = out / "crazyflies.yaml"
-    atomic_write(config, yaml.safe_dump(crazyflies_config(flight), sort_keys=False))
-    script = out / "fly.py"
-    atomic_write(script, FLY_PY.replace("# ADG_RUNNER", ADG_RUNNER))
-    return [*written, config, script]
+    with atomic_folder(out) as work:
+        written = write_flight(flight, work)
+        config = work / "crazyflies.yaml"
+        atomic_write(config, yaml.safe_dump(crazyflies_config(flight), sort_keys=False))
+        script = work / "fly.py"
+        atomic_write(script, FLY_PY.replace("# ADG_RUNNER", ADG_RUNNER))
+    return relocate([*written, config, script], work, out)
 
 
 def crazyflies_config(flight: Flight) -> dict:

@@ -22,7 +22,7 @@ import numpy as np
 import yaml
 
 from ..errors import InvalidInputError
-from ..output import atomic_write
+from ..output import atomic_folder, atomic_write, relocate
 from ..plan import Plan
 
 
@@ -69,11 +69,12 @@ def write_libmrp(plan: Plan, out: Path) -> list[Path]:
     for r in plan.robots:
         schedule[r.name] = [{"x": x_of(c), "y": int(c[1]), "t": t} for t, c in enumerate(r.schedule[: r.arrival + 1])]
     data = {"statistics": {"cost": plan.sum_of_costs, "makespan": plan.makespan}, "schedule": schedule}
-    path = out / "schedule.yaml"
-    atomic_write(path, yaml.safe_dump(data, sort_keys=False))
-    instance = out / "instance.yaml"
-    atomic_write(instance, yaml.safe_dump(libmrp_instance(plan, blocked, flat, x_of), sort_keys=False))
-    return [path, instance]
+    with atomic_folder(out) as work:
+        path = work / "schedule.yaml"
+        atomic_write(path, yaml.safe_dump(data, sort_keys=False))
+        instance = work / "instance.yaml"
+        atomic_write(instance, yaml.safe_dump(libmrp_instance(plan, blocked, flat, x_of), sort_keys=False))
+    return relocate([path, instance], work, out)
 
 
 def _blocked(plan: Plan) -> np.ndarray:

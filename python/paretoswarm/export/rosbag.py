@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..execution.trajectory import Limits, time_parametrize
-from ..output import atomic_dir
+from ..output import atomic_folder
 from ..plan import Plan
 
 TYPESTORE = "ROS2_HUMBLE"
@@ -48,7 +48,7 @@ def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: floa
     bag = out / "rosbag"
     times = np.arange(0.0, traj.duration + 1e-9, 1.0 / rate)
     positions = traj.positions(times)
-    with atomic_dir(bag) as work, Writer(work, version=BAG_VERSION) as writer:
+    with atomic_folder(bag, create=False) as work, Writer(work, version=BAG_VERSION) as writer:
         for r, name in enumerate(traj.names):
             poses = writer.add_connection(f"/{name}/pose", pose_type.__msgtype__, typestore=store)
             goals = writer.add_connection(f"/{name}/goal", pose_type.__msgtype__, typestore=store)
