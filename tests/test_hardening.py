@@ -415,3 +415,267 @@ def test_a_failure_in_the_middle_of_an_export_keeps_the_old_export(tmp_path, cap
     assert tree(out) == before and sorted(p.name for p in tmp_path.iterdir()) == sorted(
         ["first.json", "second.json", "open.map", "out"]
     )
+
+
+# --- names: one rule, and safe text on a terminal -------------------------------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from paretoswarm.names import (  # noqa: E402
+    MAX_NAME_LENGTH,
+    describe_token,
+    markup_text,
+    name_problem,
+    rich_text,
+    terminal_text,
+)
+
+GOOD_NAMES = ["cf1", 'R&D "1"', "</script><b>x", "[/]", "[bold]x", "drone ünï 7", "🚁", "a\\b", "x" * MAX_NAME_LENGTH]
+BAD_NAMES = {
+    "a\x07b": "control character U+0007 at position 2",
+    "a\nb": "control character U+000A",
+    "\x1b[31mred": "control character U+001B at position 1",
+    "abc\u202edcba": "format character U+202E at position 4",
+    "\u2066x\u2069": "format character U+2066",
+    "a\u200db": "format character U+200D",
+    "a\u200bb": "format character U+200B",
+    "a\ud800": "surrogate U+D800",
+    "a\u2028b": "line separator U+2028",
+    "a\u00a0b": "non-ASCII space U+00A0",
+    "a\ue000": "private-use character U+E000",
+    "": "is empty",
+    "   ": "is blank",
+    "x" * (MAX_NAME_LENGTH + 1): f"has {MAX_NAME_LENGTH + 1} characters",
+}
+
+
+@pytest.mark.parametrize("name", GOOD_NAMES)
+def test_printable_names_follow_the_rule(name):
+    assert name_problem(name) is None
+
+
+@pytest.mark.parametrize(("name", "words"), BAD_NAMES.items())
+def test_names_that_hide_or_act_are_refused(name, words):
+    assert words in name_problem(name)
+
+
+def test_a_name_that_is_not_a_string_is_refused():
+    assert name_problem(7) == "must be a string, got int" and name_problem(None) == "must be a string, got NoneType"
+
+
+def _plan_accepts(name: str) -> bool:
+    from paretoswarm.plan import InvalidPlanError, Plan
+    from test_reliability import base_plan
+
+    data = base_plan()
+    data["robots"][0]["name"] = name
+    try:
+        Plan.from_json(data)
+    except InvalidPlanError:
+        return False
+    return True
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.text(max_size=8) | st.sampled_from(GOOD_NAMES + list(BAD_NAMES)))
+def test_the_plan_reader_accepts_exactly_the_names_of_the_rule(name):
+    if name in ("b", "c"):  # the base plan's other robots
+        return
+    assert _plan_accepts(name) == (name_problem(name) is None)
+
+
+def test_the_plan_reader_names_the_problem(tmp_path, capsys):
+    from test_reliability import base_plan, write_plan
+
+    data = base_plan()
+    data["robots"][0]["name"] = "evil\u202egnp.exe"
+    code, _, err = run_cli(capsys, "validate", write_plan(tmp_path, data))
+    assert code == 1 and "format character U+202E at position 5" in err and "\u202e" not in err and one_line(err), err
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.text())
+def test_terminal_text_holds_only_printable_characters(text):
+    shown = terminal_text(text, None)
+    assert shown.isprintable() or shown == ""
+    if text.isprintable():
+        assert shown == text  # printable text is shown as it is
+
+
+@given(st.text(min_size=81))
+def test_terminal_text_is_cut_to_its_bound(text):
+    shown = terminal_text(text)
+    assert shown.endswith("…") and len(shown.replace("…", "")) <= 79 * 10
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.text(alphabet=st.sampled_from("[]/\\ab =#@\x07\u202e"), max_size=30) | st.text())
+def test_markup_text_renders_as_the_terminal_text_in_rich(text):
+    from rich.text import Text
+
+    shown = terminal_text(text, None)
+    rendered = Text.from_markup(markup_text(text, None)).plain
+    trailing = len(shown) - len(shown.rstrip("\\"))
+    # a trailing backslash is doubled, so that no markup after it can be escaped by it
+    assert rendered == (shown + "\\" if trailing % 2 else shown)
+    # followed by markup it never escapes it (no error, the style applies); its trailing
+    # backslashes may then show fewer
+    followed = Text.from_markup(markup_text(text, None) + "[bold]x[/bold]")
+    core = shown.rstrip("\\")
+    assert followed.plain.startswith(core) and followed.plain.endswith("x") and followed.spans[-1].style == "bold"
+    assert set(followed.plain[len(core) : -1]) <= {"\\"}
+
+
+def test_a_name_that_looks_like_markup_prints_in_a_rich_table():
+    from io import StringIO
+
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table()
+    table.add_column("robot")
+    for name in ("[/]", "[bold]x[/bold]", "a\x1b[2Jb"):
+        table.add_row(markup_text(name))
+    console = Console(file=StringIO(), width=80)
+    console.print(table)
+    printed = console.file.getvalue()
+    assert "[/]" in printed and "[bold]x[/bold]" in printed and "\x1b[2J" not in printed and "\\x1b[2Jb" in printed
+    console = Console(file=StringIO(), width=80)
+    console.print(rich_text("[/]"), rich_text("a\x1b[2Jb"))
+    assert console.file.getvalue() == "[/] a\\x1b[2Jb\n"
+
+
+@pytest.mark.parametrize(
+    ("token", "shown"),
+    [("2", "'2'"), ("-1.5", "'-1.5'"), ("root:x:0:0:root:/root:/bin/bash", "text of 31 characters"), ("a", None)],
+)
+def test_describe_token_quotes_only_short_numbers(token, shown):
+    assert describe_token(token) == (shown or "text of 1 character")
+
+
+# --- readers: versions, and no file content in messages --------------------------------------
+
+SECRET = "api_key: s3cr3t-t0ken\npassword=hunter2\n"
+
+
+@pytest.mark.parametrize("name", ["secret.map", "secret.3dmap"])
+def test_a_file_that_is_not_a_map_is_never_echoed(tmp_path, capsys, name):
+    for text in (SECRET, "type " + SECRET, "type octile\n" + SECRET, "0,0,1\n1,s3cr3t,1\n", "voxel " + SECRET):
+        (tmp_path / name).write_text(text)
+        code, _, err = run_cli(capsys, "info", tmp_path / name)
+        assert code == 2 and one_line(err), err
+        for secret in ("s3cr3t", "hunter2", "api_key", "password"):
+            assert secret not in err, err
+
+
+def test_the_passwd_file_as_a_map_shows_none_of_it(capsys):
+    passwd = Path("/etc/passwd")
+    if not passwd.is_file():
+        pytest.skip("no /etc/passwd")
+    code, _, err = run_cli(capsys, "info", passwd)
+    first = passwd.read_text().splitlines()[0]
+    assert code == 2 and first not in err and first.split(":")[0] + ":" not in err and one_line(err), err
+
+
+@pytest.mark.parametrize(
+    ("first", "ok"),
+    [("version 1", True), ("version 1.0", True), ("version 2", False), ("version 1 extra", False), ("version", False)],
+)
+def test_only_movingai_scenario_versions_are_read(tmp_path, first, ok):
+    from paretoswarm.errors import FormatError
+    from paretoswarm.formats import read_3dscen, read_movingai_map, read_movingai_scen
+
+    world = read_movingai_map(FIXTURES / "tiny-movingai.map")
+    scen = (FIXTURES / "tiny.scen").read_text().split("\n", 1)[1]
+    (tmp_path / "a.scen").write_text(f"{first}\n{scen}")
+    scen3d = (FIXTURES / "tiny.3dscen").read_text().split("\n", 1)[1]
+    (tmp_path / "a.3dscen").write_text(f"{first}\n{scen3d}")
+    for read in (lambda: read_movingai_scen(tmp_path / "a.scen", world), lambda: read_3dscen(tmp_path / "a.3dscen")):
+        if ok:
+            read()
+        else:
+            with pytest.raises(FormatError, match="is not one paretoswarm reads|'version 1' first line") as e:
+                read()
+            assert e.value.line == 1
+
+
+def test_a_version_2_scen_does_not_plan(tmp_path, capsys):
+    scen = (FIXTURES / "tiny.scen").read_text().replace("version 1", "version 2", 1)
+    (tmp_path / "a.scen").write_text(scen)
+    code, _, err = run_cli(
+        capsys, "plan", "--map", FIXTURES / "tiny-movingai.map", "--scen", tmp_path / "a.scen", "--agents", "1",
+        "-o", tmp_path / "p.json",
+    )  # fmt: skip
+    assert code == 2 and "scenario version '2' is not one paretoswarm reads" in err and one_line(err), err
+    assert not (tmp_path / "p.json").exists()
+
+
+# --- bounded YAML ---------------------------------------------------------------------------
+
+from paretoswarm.errors import FormatError  # noqa: E402
+from paretoswarm.formats.yaml_bounded import load_yaml  # noqa: E402
+
+
+def scenario_text(robots: int) -> str:
+    rows = (f"  - {{name: r{i}, start: [{i % 100}, {i // 100}, 0], goal: [0, 0, 0]}}\n" for i in range(robots))
+    return "map: m.map\nrobots:\n" + "".join(rows)
+
+
+def test_a_scenario_of_100000_robots_is_refused_at_the_first_robot_too_many():
+    with pytest.raises(FormatError) as e:
+        load_yaml(scenario_text(100_000), "s.yaml")
+    assert e.value.line == 10_003 and "more than 10,000 items" in str(e.value)
+
+
+def test_the_robot_limit_itself_is_read():
+    data, _ = load_yaml(scenario_text(10_000), "s.yaml")
+    assert len(data["robots"]) == 10_000
+
+
+@pytest.mark.parametrize("levels", [9, 21])
+def test_alias_bombs_are_refused_before_they_expand(levels):
+    lines = ["a0: &a0 [x, x, x, x, x, x, x, x, x, x]"]
+    lines += [f"a{k}: &a{k} [{', '.join([f'*a{k - 1}'] * 10)}]" for k in range(1, levels)]
+    with pytest.raises(FormatError, match="more than 1,000,000 values") as e:
+        load_yaml("\n".join(lines) + "\n", "bomb.yaml")
+    assert e.value.line == 6  # where the count passes a million: 10**6 at level 5
+
+
+@pytest.mark.parametrize(
+    ("text", "line", "words"),
+    [
+        ("a: &a [1, *a]\n", 1, "the alias *a is inside what it names"),
+        ("map: m\nrobots: " + "[" * 40 + "]" * 40 + "\n", 2, "nested more than 32 levels deep"),
+        ("a: 1\n---\nb: 2\n", 2, "another document"),
+        ("a: *nothing\n", 1, "undefined alias"),
+        ("a: !!python/object/apply:os.system [ls]\n", 1, "could not determine a constructor"),
+    ],
+)
+def test_hostile_yaml_is_one_line_with_its_line(text, line, words):
+    with pytest.raises(FormatError) as e:
+        load_yaml(text, "h.yaml")
+    assert e.value.line == line and words in str(e.value)
+
+
+_scalars = st.one_of(st.integers(-5, 5), st.booleans(), st.none(), st.text(alphabet="abc xyz-_", max_size=5))
+_documents = st.recursive(
+    _scalars,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(alphabet="abcxyz", max_size=4), inner),
+    max_leaves=25,
+)
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=list(HealthCheck))
+@given(_documents, st.booleans())
+def test_bounded_yaml_reads_what_safe_load_reads_with_the_same_lines(document, flow):
+    import yaml
+    from paretoswarm.scenario import _line_of
+
+    text = yaml.safe_dump({"doc": document}, default_flow_style=flow)
+    data, root = load_yaml(text, "d.yaml")
+    assert data == yaml.safe_load(text)
+    reference = yaml.compose(text)
+    keys = range(len(document)) if isinstance(document, list) else document if isinstance(document, dict) else []
+    paths = [("doc",)] + [("doc", k) for k in keys]
+    for path in paths:
+        assert _line_of(root, path) == _line_of(reference, path)

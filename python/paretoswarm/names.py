@@ -88,12 +88,35 @@ def terminal_text(text, max_chars: int | None = 80) -> str:
 
 def markup_text(text, max_chars: int | None = 80) -> str:
     """`terminal_text` with Rich's markup escaped, for a Rich table cell, title or a
-    ``print`` with markup: ``[/]`` shows as it is instead of ending a style."""
-    from rich.markup import escape
+    ``print`` with markup: ``[/]`` shows as it is instead of ending a style, and Rich shows
+    exactly the text. A trailing backslash is doubled (as Rich's own `escape` does), so that
+    it cannot escape markup put after it; alone it then shows doubled. Where no markup is
+    needed, `rich_text` is simpler."""
+    shown = terminal_text(text, max_chars)
+    out, done = [], 0
+    for found in _BRACKET.finditer(shown):
+        backslashes = found.group(1)
+        # Rich halves the backslashes before a tag, and only drops the one of "\[" elsewhere.
+        tag = _TAG.match(shown, found.end() - 1) is not None
+        out += [shown[done : found.start()], backslashes * (2 if tag else 1), "\\["]
+        done = found.end()
+    out.append(shown[done:])
+    escaped = "".join(out)
+    trailing = len(escaped) - len(escaped.rstrip("\\"))
+    return escaped + "\\" if trailing % 2 else escaped
 
-    return escape(terminal_text(text, max_chars))
+
+def rich_text(text, max_chars: int | None = 80):
+    """`terminal_text` as a Rich ``Text``: a table cell or title that Rich never reads as
+    markup."""
+    from rich.text import Text
+
+    return Text(terminal_text(text, max_chars))
 
 
+_BRACKET = re.compile(r"(\\*)\[")
+#: What Rich reads as a tag (rich.markup's pattern).
+_TAG = re.compile(r"\[[a-z#/@][^[]*?]")
 _SHORT_NUMBER = re.compile(r"[+-]?[0-9]{1,6}(\.[0-9]{1,6})?")
 
 
