@@ -80,7 +80,7 @@ RING = "1,1,1\n1,0,1\n1,1,1\n"
         ("1,1,1\n1,0,0\n1,1,1\n", 2, "ring"),  # missing ring on the right
         ("1,1,1\n1,0,1\n1,0,1\n", 3, "ring"),  # missing ring at the bottom
         ("1,1,1\n1,2,1\n1,1,1\n", 2, "'2'"),  # bad character
-        ("1,1,1\n1,a,1\n1,1,1\n", 2, "'a'"),
+        ("1,1,1\n1,a,1\n1,1,1\n", 2, "value 2 is text of 1 character"),
         ("1,1,1\n1,,1\n1,1,1\n", 2, "empty value"),
         (RING + "\n1,1,1\n1,0,1\n", 5, "2 rows"),  # truncated second plane
         ("1,1\n1,1\n", 1, "at least 3x3"),
@@ -113,7 +113,7 @@ def test_movingai_terrain_letters(fixtures):
     [
         ("type octile\nheight 2\nwidth 2\nmap\n..\n", 5, "ends after 1"),  # truncated
         ("type octile\nheight 2\nwidth 2\nmap\n..\n.\n", 6, "1 characters"),  # ragged
-        ("type octile\nheight 2\nwidth 2\nmap\n..\n.x\n", 6, "unknown terrain 'x'"),
+        ("type octile\nheight 2\nwidth 2\nmap\n..\n.x\n", 6, "unknown terrain at x=1"),
         ("type octile\nwidth 2\nheight 2\nmap\n..\n..\n", 2, "'height'"),  # wrong header order
         ("type octile\nheight two\nwidth 2\nmap\n", 2, "integer"),
         ("type octile\nheight 1\nwidth 1\nmap\n.\n.\n", 6, "after the 1 map rows"),

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..errors import FormatError
 from ..limits import MAX_MAP_BYTES
+from ..names import describe_token
 
 
 def read_bytes(path: str | Path, limit: int, what: str = "file", head: int | None = None) -> bytes:
@@ -59,7 +60,7 @@ _INTEGER = re.compile(r"[+-]?[0-9]{1,18}")
 def parse_int(path, line_no: int, token: str, what: str) -> int:
     """An ASCII decimal integer of at most 18 digits (so no huge or exotic numbers)."""
     if not _INTEGER.fullmatch(token):
-        raise FormatError(path, line_no, f"{what} must be an integer, got {token[:40]!r}")
+        raise FormatError(path, line_no, f"{what} must be an integer, got {describe_token(token)}")
     return int(token)
 
 
@@ -67,7 +68,24 @@ def parse_float(path, line_no: int, token: str, what: str) -> float:
     try:
         value = float(token)
     except ValueError:
-        raise FormatError(path, line_no, f"{what} must be a number, got {token[:40]!r}") from None
+        raise FormatError(path, line_no, f"{what} must be a number, got {describe_token(token)}") from None
     if not math.isfinite(value):
-        raise FormatError(path, line_no, f"{what} must be a finite number, got {token[:40]!r}")
+        raise FormatError(path, line_no, f"{what} must be a finite number, got {describe_token(token)}")
     return value
+
+
+#: The versions MovingAI's scenario files (.scen, .3dscen) carry: its benchmarks say
+#: ``version 1`` (some older 2D sets ``version 1.0``); any other is a format we do not know.
+SCENARIO_VERSIONS = ("1", "1.0")
+
+
+def check_scenario_version(path, lines: list[str]) -> None:
+    """Refuse a MovingAI scenario whose first line is not ``version 1`` (or ``1.0``)."""
+    first = lines[0].split() if lines else []
+    if first[:1] != ["version"]:
+        raise FormatError(path, 1, "expected a 'version 1' first line")
+    if len(first) != 2 or first[1] not in SCENARIO_VERSIONS:
+        found = describe_token(first[1]) if len(first) == 2 else f"{len(first) - 1} values"
+        raise FormatError(
+            path, 1, f"scenario version {found} is not one paretoswarm reads (MovingAI's files say 'version 1')"
+        )

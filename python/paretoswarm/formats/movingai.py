@@ -22,9 +22,10 @@ import numpy as np
 
 from ..errors import FormatError
 from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
+from ..names import describe_token, terminal_text
 from ..output import atomic_write
 from ..world import World
-from ._text import parse_float, parse_int, read_lines
+from ._text import check_scenario_version, parse_float, parse_int, read_lines
 
 PASSABLE = frozenset(".GS")
 IMPASSABLE = frozenset("@OTW")
@@ -49,7 +50,7 @@ def read_movingai_map(path: str | Path) -> World:
             if ch in IMPASSABLE:
                 blocked[x, y, 0] = True
             elif ch not in PASSABLE:
-                raise FormatError(path, line_no, f"unknown terrain {ch!r} at x={x} (expected one of . G S @ O T W)")
+                raise FormatError(path, line_no, f"unknown terrain at x={x} (expected one of . G S @ O T W)")
     extra = [i for i, line in enumerate(lines[first_row + height :], start=first_row + height + 1) if line.strip()]
     if extra:
         raise FormatError(path, extra[0], f"unexpected text after the {height} map rows")
@@ -64,12 +65,10 @@ def _parse_header(lines: list[str], path) -> tuple[int, int, int]:
             raise FormatError(path, index + 1, f"truncated header: expected a '{key}' line")
         parts = lines[index].split()
         if not parts or parts[0].lower() != key:
-            got = lines[index].strip()[:40]
-            raise FormatError(path, index + 1, f"expected a '{key}' header line, got {got!r}")
+            # What the line holds is not shown: the file may be anything (a password file).
+            raise FormatError(path, index + 1, f"expected a '{key}' header line, got {describe_token(lines[index])}")
         if key == "type" and len(parts) == 2 and parts[1].lower() not in SQUARE_TYPES:
-            raise FormatError(
-                path, 1, f"map type {parts[1][:20]!r} is not a square grid; paretoswarm reads 'type octile' maps"
-            )
+            raise FormatError(path, 1, "the map type is not a square grid; paretoswarm reads 'type octile' maps")
         if key != "map":
             if len(parts) != 2:
                 raise FormatError(path, index + 1, f"'{key}' needs exactly one value")
@@ -110,8 +109,7 @@ class ScenRow:
 def read_movingai_scen(path: str | Path, world: World | None = None) -> list[ScenRow]:
     """Read a MovingAI 2D ``.scen``; with ``world``, check the map size and the cells."""
     lines = read_lines(path, MAX_SCENARIO_BYTES, "scenario")
-    if not lines or lines[0].split()[:1] != ["version"]:
-        raise FormatError(path, 1, "expected a 'version 1' first line")
+    check_scenario_version(path, lines)
     rows = []
     for line_no, raw in enumerate(lines[1:], start=2):
         if not raw.strip():
@@ -139,7 +137,10 @@ def _check_map_name(path, line_no, name: str, world: World) -> None:
     """Refuse a query written for another map file (compared by file name)."""
     if world.source is not None and Path(name).name != Path(world.source).name:
         raise FormatError(
-            path, line_no, f"the scenario is for map {Path(name).name!r}, not {Path(world.source).name!r}"
+            path,
+            line_no,
+            f"the scenario is for map '{terminal_text(Path(name).name, 60)}', "
+            f"not '{terminal_text(Path(world.source).name, 60)}'",
         )
 
 

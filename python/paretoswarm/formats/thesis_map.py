@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..limits import MAX_MAP_CELLS
+from ..names import describe_token
 from ..output import atomic_write
 from ..world import World
 from ._text import read_lines
@@ -74,8 +75,8 @@ def _parse_row(path, line_no: int, text: str) -> list[int]:
     for column, token in enumerate(text.split(","), start=1):
         token = token.strip()
         if token not in ("0", "1"):
-            shown = token if token else "an empty value"
-            raise FormatError(path, line_no, f"value {column} is {shown!r}; expected 0 (free) or 1 (obstacle)")
+            shown = describe_token(token) if token else "an empty value"
+            raise FormatError(path, line_no, f"value {column} is {shown}; expected 0 (free) or 1 (obstacle)")
         row.append(int(token))
     return row
 

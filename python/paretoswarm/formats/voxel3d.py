@@ -16,9 +16,10 @@ import numpy as np
 
 from ..errors import FormatError
 from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
+from ..names import describe_token, terminal_text
 from ..output import atomic_write
 from ..world import World
-from ._text import parse_float, parse_int, read_lines
+from ._text import check_scenario_version, parse_float, parse_int, read_lines
 
 
 def read_3dmap(path: str | Path) -> World:
@@ -28,7 +29,7 @@ def read_3dmap(path: str | Path) -> World:
         raise FormatError(path, None, "the file is empty: expected a 'voxel X Y Z' header")
     header = lines[0].split()
     if len(header) != 4 or header[0].lower() != "voxel":
-        raise FormatError(path, 1, f"expected a 'voxel X Y Z' header, got {lines[0].strip()[:40]!r}")
+        raise FormatError(path, 1, f"expected a 'voxel X Y Z' header, got {describe_token(lines[0].strip())}")
     dims = tuple(parse_int(path, 1, v, w) for v, w in zip(header[1:], ("X", "Y", "Z"), strict=True))
     if min(dims) <= 0:
         raise FormatError(path, 1, f"voxel dimensions must be positive, got {dims}")
@@ -71,13 +72,17 @@ class Scen3dRow:
 def read_3dscen(path: str | Path, world: World | None = None) -> tuple[str, list[Scen3dRow]]:
     """Read a ``.3dscen``: (map file name, queries); with ``world``, check cells are in bounds."""
     lines = read_lines(path, MAX_SCENARIO_BYTES, "scenario")
-    if not lines or lines[0].split()[:1] != ["version"]:
-        raise FormatError(path, 1, "expected a 'version 1' first line")
+    check_scenario_version(path, lines)
     if len(lines) < 2 or not lines[1].strip():
         raise FormatError(path, 2, "expected the map's file name on line 2")
     map_name = lines[1].strip()
     if world is not None and world.source is not None and Path(map_name).name != Path(world.source).name:
-        raise FormatError(path, 2, f"the scenario is for map {Path(map_name).name!r}, not {Path(world.source).name!r}")
+        raise FormatError(
+            path,
+            2,
+            f"the scenario is for map '{terminal_text(Path(map_name).name, 60)}', "
+            f"not '{terminal_text(Path(world.source).name, 60)}'",
+        )
     rows = []
     for line_no, raw in enumerate(lines[2:], start=3):
         parts = raw.split()
