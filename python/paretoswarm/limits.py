@@ -24,6 +24,11 @@ MAX_STEPS = 100_000
 MAX_PLAN_CELLS = 20_000_000
 #: Nesting depth of a plan's JSON (a plan needs 4: plan, robots, robot, cells).
 MAX_JSON_DEPTH = 32
+#: Values (nodes) of a YAML scenario, an alias counting as all it repeats: a scenario of
+#: `MAX_ROBOTS` robots has about 13 per robot, 130,000 in all.
+MAX_YAML_NODES = 1_000_000
+#: Nesting depth of a YAML scenario (a scenario needs 4: scenario, robots, robot, start).
+MAX_YAML_DEPTH = 32
 #: Longest time limit, seconds (a week): also the rule for --time-limit, which must be a
 #: finite number above 0 like the scenario's ``planner.time_limit``.
 MAX_TIME_LIMIT = 7 * 24 * 3600.0
