@@ -679,3 +679,141 @@ def test_bounded_yaml_reads_what_safe_load_reads_with_the_same_lines(document, f
     paths = [("doc",)] + [("doc", k) for k in keys]
     for path in paths:
         assert _line_of(root, path) == _line_of(reference, path)
+
+
+# --- the page server: the page, nothing else ------------------------------------------------
+
+import http.client  # noqa: E402
+import socket  # noqa: E402
+import threading  # noqa: E402
+from contextlib import contextmanager  # noqa: E402
+
+from paretoswarm.viz import serve  # noqa: E402
+
+PAGE = b"<!DOCTYPE html><html><body>the viewer</body></html>"
+
+
+@contextmanager
+def serving(folder: Path, log=None):
+    """The page server of ``folder/viewer.html`` (beside a secret) in a thread: (host, port)."""
+    (folder / "viewer.html").write_bytes(PAGE)
+    (folder / "secret.txt").write_text("TOP SECRET")
+    (folder / "link.html").symlink_to(folder / "secret.txt")
+    (folder / "sub").mkdir()
+    (folder / "sub" / "secret.txt").write_text("TOP SECRET")
+    stop, ready = threading.Event(), []
+    thread = threading.Thread(target=serve.serve_page, args=(folder / "viewer.html", 0, ready.append, stop, log))
+    thread.start()
+    try:
+        for _ in range(200):
+            if ready:
+                break
+            time.sleep(0.02)
+        url = ready[0]
+        assert url.startswith("http://127.0.0.1:") and url.endswith("/viewer.html")
+        yield "127.0.0.1", int(url.split(":")[2].split("/")[0])
+    finally:
+        stop.set()
+        thread.join(10)
+    assert not thread.is_alive()
+
+
+def get(port: int, path: str, method: str = "GET", host: str | None = None) -> tuple[int, bytes]:
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    try:
+        conn.putrequest(method, path, skip_host=host is not None)
+        if host is not None:
+            conn.putheader("Host", host)
+        conn.endheaders()
+        answer = conn.getresponse()
+        return answer.status, answer.read()
+    finally:
+        conn.close()
+
+
+def raw(port: int, request: bytes) -> bytes:
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(request)
+        chunks = []
+        while chunk := s.recv(65536):
+            chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def test_the_server_serves_the_page(tmp_path):
+    with serving(tmp_path) as (_, port):
+        for path in ("/", "/viewer.html", "/viewer.html?t=3"):
+            assert get(port, path) == (200, PAGE)
+        assert get(port, "/viewer.html", "HEAD") == (200, b"")
+
+
+TRICKS = [
+    "/secret.txt",
+    "/../secret.txt",
+    "/%2e%2e/secret.txt",
+    "/..%2fsecret.txt",
+    "/viewer.html/../secret.txt",
+    "//secret.txt",
+    "/./secret.txt",
+    "/%2fsecret.txt",
+    "/sub/",
+    "/sub/secret.txt",
+    "/sub",
+    "/link.html",
+    "/viewer.html/",
+    "/VIEWER.HTML",
+    "/viewer.html%00",
+    "/" + str(Path("/etc/passwd")),
+]
+
+
+@pytest.mark.parametrize("path", TRICKS)
+def test_the_server_serves_no_other_path(tmp_path, path):
+    with serving(tmp_path) as (_, port):
+        status, body = get(port, path)
+        assert status == 404 and b"SECRET" not in body and b"<a href" not in body
+
+
+def test_the_server_answers_only_get_and_head(tmp_path):
+    with serving(tmp_path) as (_, port):
+        for method in ("POST", "PUT", "DELETE", "OPTIONS"):
+            status, body = get(port, "/viewer.html", method)
+            assert status == 501 and b"the viewer" not in body
+
+
+def test_the_server_refuses_another_host_name(tmp_path):
+    with serving(tmp_path) as (_, port):
+        assert get(port, "/viewer.html", host="attacker.example:80")[0] == 421
+        assert get(port, "/viewer.html", host=f"localhost:{port}") == (200, PAGE)
+
+
+def test_the_server_keeps_the_page_it_started_with(tmp_path):
+    with serving(tmp_path) as (_, port):
+        page = tmp_path / "viewer.html"
+        page.unlink()
+        page.symlink_to(tmp_path / "secret.txt")
+        assert get(port, "/viewer.html") == (200, PAGE)
+
+
+def test_the_server_logs_requests_escaped(tmp_path):
+    lines = []
+    with serving(tmp_path, log=lines.append) as (_, port):
+        raw(port, b"GET /\x1b[2J\x07x HTTP/1.0\r\nHost: 127.0.0.1:%d\r\n\r\n" % port)
+    assert lines and all(line.isprintable() for line in lines) and any("\\x1b" in line for line in lines)
+
+
+def test_a_silent_client_is_dropped(tmp_path, monkeypatch):
+    monkeypatch.setattr(serve, "CONNECTION_SECONDS", 0.5)
+    with serving(tmp_path) as (_, port), socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(b"GET /viewer.html HTTP/1.1\r\n")  # and never the end of the request
+        assert s.recv(100) == b""  # the server closed the connection
+        assert get(port, "/viewer.html") == (200, PAGE)  # and still serves others
+
+
+def test_a_port_in_use_is_one_line(tmp_path):
+    (tmp_path / "viewer.html").write_bytes(PAGE)
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        with pytest.raises(serve.InvalidInputError, match="cannot serve on 127.0.0.1"):
+            serve.serve_page(tmp_path / "viewer.html", taken.getsockname()[1])
