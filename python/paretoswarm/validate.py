@@ -6,7 +6,9 @@ module's own reading of the model.
 What it checks (each problem is one line naming the robot, the time and the cells):
 
 - the header: known collision model and objective, finite positive cell sizes and envelope
-  radii, distinct robot names, the map's SHA-256 when the plan records one;
+  radii, distinct robot names, at least one robot, the map's SHA-256 (a ``plan/2`` file that
+  names a map must record it: every one this version writes does; a ``plan/1`` file, older
+  than the digest, is checked without it and the report says so);
 - every schedule: makespan + 1 steps, starting at the robot's start and ending at its goal,
   every cell in bounds and free, every step a wait or a move to one of the 4 (2D) / 6 (3D)
   face neighbours; robots may revisit cells (plans that step aside do);
@@ -22,16 +24,23 @@ What it checks (each problem is one line naming the robot, the time and the cell
   the robots of a step moving with one shared profile, so that their displacement is
   linear within the step (see `paretoswarm.execution.trajectory`).
 
-Everything is vectorized with numpy over robots x steps; the envelope check finds the
-candidate pairs of each step with a spatial hash of the moves' midpoints (buckets as large
-as the envelope plus one move, so only neighbouring buckets can hold a conflict), not by
-looking at all pairs.
+Everything is vectorized with numpy over robots x steps, one window of steps at a time
+(`CHUNK_CELLS` robot-steps), so that the memory of a check does not grow with the plan;
+the envelope check finds the candidate pairs of each step with a spatial hash of the moves'
+midpoints (buckets as large as the envelope plus one move, so only neighbouring buckets
+can hold a conflict), not by looking at all pairs.
+
+Size: `validate_file` reads the plan file compactly (`paretoswarm.formats.plan_compact`:
+12 bytes per cell besides the file's text), so the largest plan allowed
+(`paretoswarm.limits.MAX_PLAN_CELLS` cells) is validated in well under a gigabyte.
 """
 
 from __future__ import annotations
 
 import math
 from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -41,43 +50,121 @@ OBJECTIVES = ("makespan", "sum_of_costs")
 #: robots x free cells is at most this (about 0.5 s of Python); above, the bounds are only
 #: checked against the costs, so that validating a large fleet's plan stays a small part of planning.
 EXACT_BOUND_WORK = 400_000
+#: Robot-steps per window of the checks (bounds their memory: about 100 bytes each, 25 MB).
+CHUNK_CELLS = 250_000
 #: Robot-steps per chunk of the envelope check (bounds its memory).
 ENVELOPE_CHUNK = 200_000
+#: Problems of one kind listed at most.
+MAX_LISTED = 100
+NO_ROBOTS = "the plan has no robots: there is nothing to validate"
+#: Formats that record the map's digest whenever they name a map.
+DIGEST_FORMATS = ("paretoswarm.plan/2",)
+
+
+@dataclass(frozen=True)
+class FileReport:
+    """What `validate_file` found: the plan's size and state, and its problems (none: valid)."""
+
+    path: str
+    format: str
+    robots: int
+    makespan: int
+    interrupted: bool
+    problems: list[str]
+    #: things the user should know about a valid plan (e.g. an old plan without a digest)
+    notes: list[str] = field(default_factory=list)
+
+
+def validate_file(path: str | Path) -> FileReport:
+    """Validate the plan file at ``path`` against the map it names, reading it compactly
+    (module text). Raises `FormatError` for a file that is not valid JSON, names no map or
+    whose map cannot be read, and `paretoswarm.plan.InvalidPlanError` (a `FormatError`)
+    for one that is not a plan (its first bad field)."""
+    from .errors import FormatError
+    from .formats import load_map
+    from .formats.plan_compact import read_compact_plan
+    from .plan import map_digest
+
+    compact = read_compact_plan(path)
+    plan = compact.header
+    if plan.map is None:
+        raise FormatError(path, None, "the plan names no map to check it against")
+    notes, problems = [], []
+    if plan.map_sha256 is None:
+        if compact.format in DIGEST_FORMATS:
+            problems.append(
+                f"map_sha256 is missing: a {compact.format} plan that names a map records its SHA-256 "
+                "(this one was edited, or not written by paretoswarm)"
+            )
+        else:
+            notes.append(f"a {compact.format} plan records no map digest: the map was not checked to be its own")
+    world = load_map(plan.map)
+    digest = map_digest(plan.map)
+    if not problems:
+        problems = _validate(plan, compact.robots, [r.schedule for r in compact.robots], world.blocked, digest)
+    return FileReport(str(path), compact.format, len(compact.robots), plan.makespan, plan.interrupted, problems, notes)
 
 
 def validate_plan(plan, blocked, map_sha256: str | None = None) -> list[str]:
     """Problems found in ``plan`` (a `Plan`) on the occupancy ``blocked[x, y, z]``; empty
     when the plan is valid. ``map_sha256`` is the digest of the map file the plan is
     checked against, compared with the plan's own when both are known."""
+    rows = [_integer_cells(r.schedule) if isinstance(r.schedule, list | tuple) else None for r in plan.robots]
+    return _validate(plan, plan.robots, rows, blocked, map_sha256)
+
+
+def _validate(plan, robots, rows: list[np.ndarray | None], blocked, map_sha256) -> list[str]:
+    """The checks of module text on ``robots`` (name, start, goal, path, path_index,
+    arrival) whose schedules are ``rows`` ((steps, 3) integer arrays; None: malformed)."""
     blocked = np.asarray(blocked, dtype=bool)
     if blocked.ndim == 2:
         blocked = blocked[:, :, None]
     problems = _check_header(plan, map_sha256)
     if problems:
         return problems
+    if not robots:
+        return [NO_ROBOTS]
     horizon = plan.makespan + 1
-    if not plan.robots:
-        return [] if plan.makespan == 0 else ["a plan without robots has makespan 0"]
-    cells = _schedules(plan.robots, horizon)  # (robots, steps, 3), or None when malformed
-    if cells is None:
-        return [p for r in plan.robots for p in _check_shape(r, horizon)] or ["malformed schedules"]
-    problems = [p for r in plan.robots for p in _check_ends(r)]
+    problems = [p for r, row in zip(robots, rows, strict=True) for p in _check_shape(r, row, horizon)]
+    problems += [p for r in robots for p in _check_ends(r)]
     if problems:
         return problems
-    problems = _check_schedules(plan, cells, blocked)
+    schedules = _Schedules(rows)
+    problems = _check_schedules(robots, schedules, blocked)
     if problems:
         return problems
-    problems += _check_paths(plan, blocked)
-    problems += _check_costs(plan, cells)
-    ids = _cell_ids(cells, blocked.shape)
-    problems += _vertex_conflicts(plan, ids)
-    problems += _swap_conflicts(plan, ids)
-    if plan.collision == "strict":
-        problems += _following_conflicts(plan, ids)
+    problems += _check_paths(plan, robots, schedules, blocked)
+    problems += _check_costs(plan, robots, schedules)
+    problems += _conflicts(plan, robots, schedules, blocked.shape)
     if plan.collision == "envelope" and not problems:
-        problems += _envelope_conflicts(plan, cells)
-    problems += _check_bounds(plan, blocked)
+        problems += _envelope_conflicts(plan, robots, schedules)
+    problems += _check_bounds(plan, robots, blocked)
     return problems
+
+
+class _Schedules:
+    """The robots' schedules, read one window of steps at a time (module text)."""
+
+    def __init__(self, rows: list[np.ndarray]):
+        self.rows = rows
+        self.robots = len(rows)
+        self.steps = len(rows[0])
+        self.span = max(1, CHUNK_CELLS // self.robots)
+
+    def windows(self, moves: bool = False):
+        """(first step, (robots, steps of the window, 3) int64 cells) over the plan; with
+        ``moves`` the windows overlap by one step, so that every move t -> t + 1 is in one."""
+        last = self.steps - 1 if moves else self.steps
+        for first in range(0, max(last, 0), self.span):
+            end = min(self.steps, first + self.span + (1 if moves else 0))
+            yield first, np.stack([row[first:end] for row in self.rows]).astype(np.int64, copy=False)
+
+    def cell(self, robot: int, t: int) -> tuple[int, ...]:
+        return tuple(int(v) for v in self.rows[robot][t])
+
+    def ends(self, k: int) -> np.ndarray:
+        """Every robot's cell at step ``k`` (0 or -1)."""
+        return np.stack([row[k] for row in self.rows]).astype(np.int64)
 
 
 def _finite_positive(values) -> bool:
@@ -124,40 +211,29 @@ def _is_cell(c) -> bool:
 
 
 def _integer_cells(value) -> np.ndarray | None:
-    """``value`` as an (n, 3) integer array, or None when it is not a list of integer cells."""
-    try:
-        array = np.asarray(value)
-    except (ValueError, OverflowError):  # ragged, or integers beyond 64 bits
-        return None
+    """``value`` as an (n, 3) integer array of 32-bit coordinates, or None when it is not a
+    list of such cells."""
+    if isinstance(value, np.ndarray):
+        array = value
+    else:
+        try:
+            array = np.asarray(value)
+        except (ValueError, OverflowError):  # ragged, or integers beyond 64 bits
+            return None
     if array.ndim != 2 or array.shape[1] != 3 or array.dtype.kind not in "iu":
         return None
-    return array.astype(np.int64, copy=False)
+    if array.size and (array.min() < -_CELL_RANGE or array.max() >= _CELL_RANGE):
+        return None
+    return array
 
 
-def _schedules(robots, horizon) -> np.ndarray | None:
-    """All schedules as one (robots, steps, 3) array in one conversion, when they are all
-    well-formed integer cells of ``horizon`` steps."""
-    if any(not isinstance(r.schedule, list | tuple) or len(r.schedule) != horizon for r in robots):
-        return None
-    try:
-        cells = np.asarray([r.schedule for r in robots])
-    except (ValueError, OverflowError):  # ragged, or integers beyond 64 bits
-        return None
-    if cells.ndim != 3 or cells.shape[2] != 3 or cells.dtype.kind not in "iu":
-        return None
-    if cells.size and (cells.min() < -_CELL_RANGE or cells.max() >= _CELL_RANGE):
-        return None
-    return cells.astype(np.int64, copy=False)
-
-
-def _check_shape(r, horizon) -> list[str]:
-    """Why a robot's schedule is malformed (only called when one is)."""
+def _check_shape(r, cells: np.ndarray | None, horizon: int) -> list[str]:
+    """Why a robot's schedule is malformed: not cells of 3 integers, or not makespan + 1 steps."""
     who = f"robot {r.name!r}"
-    cells = _integer_cells(r.schedule) if isinstance(r.schedule, list | tuple) else None
-    if cells is None or (cells.size and (cells.min() < -_CELL_RANGE or cells.max() >= _CELL_RANGE)):
+    if cells is None:
         return [f"{who}: its schedule must be a list of cells of 3 (32-bit) integers"]
-    if len(r.schedule) != horizon:
-        return [f"{who}: schedule has {len(r.schedule)} steps, expected makespan + 1 = {horizon}"]
+    if len(cells) != horizon:
+        return [f"{who}: schedule has {len(cells)} steps, expected makespan + 1 = {horizon}"]
     return []
 
 
@@ -170,52 +246,61 @@ def _check_ends(r) -> list[str]:
     return []
 
 
-def _check_schedules(plan, cells, blocked) -> list[str]:
+def _cell(values) -> tuple[int, ...]:
+    return tuple(int(v) for v in values)
+
+
+def _first_per_robot(schedules: _Schedules, bad, moves: bool = False) -> dict[int, int]:
+    """{robot: first step} of every robot for which ``bad(window)`` (a (robots, steps)
+    mask of the window) holds somewhere."""
+    first: dict[int, int] = {}
+    for start, window in schedules.windows(moves):
+        mask = bad(window)
+        for i in np.flatnonzero(mask.any(axis=1)):
+            first.setdefault(int(i), start + int(np.argmax(mask[i])))
+    return dict(sorted(first.items()))
+
+
+def _check_schedules(robots, schedules: _Schedules, blocked) -> list[str]:
     """Bounds, obstacles, start, goal and the step rule, all robots at once."""
     out = []
-    names = [r.name for r in plan.robots]
     dims = np.array(blocked.shape)
-    outside = ((cells < 0) | (cells >= dims)).any(axis=2)
-    for i, t in _first_per_robot(outside):
-        out.append(f"robot {names[i]!r}: at t={t} cell {tuple(cells[i, t])} is outside the map {tuple(dims)}")
+    shown = _cell(dims)
+    outside = _first_per_robot(schedules, lambda w: ((w < 0) | (w >= dims)).any(axis=2))
+    for i, t in outside.items():
+        out.append(f"robot {robots[i].name!r}: at t={t} cell {schedules.cell(i, t)} is outside the map {shown}")
     if out:
         return out
-    hit = blocked[cells[..., 0], cells[..., 1], cells[..., 2]]
-    for i, t in _first_per_robot(hit):
-        out.append(f"robot {names[i]!r}: at t={t} cell {tuple(cells[i, t])} is inside an obstacle")
-    starts = np.array([r.start for r in plan.robots])
-    goals = np.array([r.goal for r in plan.robots])
-    for i in np.flatnonzero((cells[:, 0] != starts).any(axis=1)):
+    hit = _first_per_robot(schedules, lambda w: blocked[w[..., 0], w[..., 1], w[..., 2]])
+    for i, t in hit.items():
+        out.append(f"robot {robots[i].name!r}: at t={t} cell {schedules.cell(i, t)} is inside an obstacle")
+    first, last = schedules.ends(0), schedules.ends(-1)
+    starts = np.array([r.start for r in robots])
+    goals = np.array([r.goal for r in robots])
+    for i in np.flatnonzero((first != starts).any(axis=1)):
+        r = robots[i]
+        out.append(f"robot {r.name!r}: its schedule starts at {_cell(first[i])}, not at its start {_cell(r.start)}")
+    for i in np.flatnonzero((last != goals).any(axis=1)):
+        r = robots[i]
+        out.append(f"robot {r.name!r}: does not end at its goal {_cell(r.goal)} but at {_cell(last[i])}")
+    jumps = _first_per_robot(schedules, lambda w: np.abs(np.diff(w, axis=1)).sum(axis=2) > 1, moves=True)
+    for i, t in jumps.items():
         out.append(
-            f"robot {names[i]!r}: its schedule starts at {tuple(cells[i, 0])}, not at its start {plan.robots[i].start}"
+            f"robot {robots[i].name!r}: at t={t}->{t + 1} it moves from {schedules.cell(i, t)} "
+            f"to {schedules.cell(i, t + 1)}, not a wait or a step to a neighbouring cell"
         )
-    for i in np.flatnonzero((cells[:, -1] != goals).any(axis=1)):
-        out.append(f"robot {names[i]!r}: does not end at its goal {plan.robots[i].goal} but at {tuple(cells[i, -1])}")
-    if cells.shape[1] > 1:
-        jump = np.abs(np.diff(cells, axis=1)).sum(axis=2) > 1
-        for i, t in _first_per_robot(jump):
-            out.append(
-                f"robot {names[i]!r}: at t={t}->{t + 1} it moves from {tuple(cells[i, t])} "
-                f"to {tuple(cells[i, t + 1])}, not a wait or a step to a neighbouring cell"
-            )
     return out
 
 
-def _first_per_robot(mask: np.ndarray):
-    """(robot, first step) of every robot with a True in its row of ``mask``."""
-    rows = np.flatnonzero(mask.any(axis=1))
-    return [(int(i), int(np.argmax(mask[i]))) for i in rows]
-
-
-def _check_paths(plan, blocked) -> list[str]:
+def _check_paths(plan, robots, schedules: _Schedules, blocked) -> list[str]:
     """The fixed-path part of a plan: path chain, path_index range, schedule along the path."""
     out = []
     candidates = plan.solver.get("paths_per_robot") if isinstance(plan.solver, dict) else None
-    for r in plan.robots:
+    for i, r in enumerate(robots):
         if r.path is None:
             continue
         who = f"robot {r.name!r}"
-        path = [tuple(c) for c in r.path]
+        path = [_cell(c) for c in r.path]
         if type(r.path_index) is not int or r.path_index < 0:
             out.append(f"{who}: path_index {r.path_index!r} must be a non-negative integer")
         elif type(candidates) is int and r.path_index >= candidates:
@@ -234,15 +319,27 @@ def _check_paths(plan, blocked) -> list[str]:
         if len(set(path)) != len(path):
             out.append(f"{who}: its path visits a cell twice")
             continue
-        position = {c: k for k, c in enumerate(path)}
-        index = 0
-        for t, cell in enumerate(r.schedule):
-            k = position.get(tuple(cell))
-            if k is None or abs(k - index) > 1:
-                out.append(f"{who}: at t={t} cell {tuple(cell)} is not on its path next to index {index}")
-                break
-            index = k
+        out += _along_path(who, path, schedules, i, blocked.shape)
     return out
+
+
+def _along_path(who: str, path, schedules: _Schedules, robot: int, shape) -> list[str]:
+    """The schedule moves along ``path`` one index at a time (or waits), from index 0."""
+    nx, ny, _ = shape
+    ids = np.array([x + nx * (y + ny * z) for x, y, z in path], dtype=np.int64)
+    order = np.argsort(ids)
+    cells = schedules.rows[robot].astype(np.int64)
+    found = cells[:, 0] + nx * (cells[:, 1] + ny * cells[:, 2])
+    slot = np.minimum(np.searchsorted(ids[order], found), len(ids) - 1)
+    on_path = ids[order][slot] == found
+    index = np.where(on_path, order[slot], -10)
+    before = np.concatenate([[0], index[:-1]])
+    bad = np.flatnonzero(~on_path | (np.abs(index - before) > 1))
+    if bad.size == 0:
+        return []
+    t = int(bad[0])
+    at = 0 if t == 0 else int(index[t - 1])
+    return [f"{who}: at t={t} cell {schedules.cell(robot, t)} is not on its path next to index {at}"]
 
 
 def _l1(a, b) -> int:
@@ -253,19 +350,23 @@ def _free(blocked, cell) -> bool:
     return all(0 <= c < d for c, d in zip(cell, blocked.shape, strict=False)) and not blocked[tuple(cell)]
 
 
-def _arrivals(plan, cells) -> np.ndarray:
-    goals = np.array([r.goal for r in plan.robots])
-    away = (cells != goals[:, None, :]).any(axis=2)  # (robots, steps)
-    last = away.shape[1] - 1 - np.argmax(away[:, ::-1], axis=1)
-    return np.where(away.any(axis=1), last + 1, 0)
+def _arrivals(robots, schedules: _Schedules) -> np.ndarray:
+    """Every robot's arrival: 1 + the last step it is not at its goal (0 if never away)."""
+    goals = np.array([r.goal for r in robots], dtype=np.int64)
+    arrivals = np.zeros(len(robots), dtype=np.int64)
+    for start, window in schedules.windows():
+        away = (window != goals[:, None, :]).any(axis=2)
+        last = away.shape[1] - 1 - np.argmax(away[:, ::-1], axis=1)
+        arrivals = np.where(away.any(axis=1), start + last + 1, arrivals)
+    return arrivals
 
 
-def _check_costs(plan, cells) -> list[str]:
+def _check_costs(plan, robots, schedules: _Schedules) -> list[str]:
     out = []
-    arrivals = _arrivals(plan, cells)
-    for r, a in zip(plan.robots, arrivals, strict=False):
+    arrivals = _arrivals(robots, schedules)
+    for r, a in zip(robots, arrivals, strict=True):
         if r.arrival != a:
-            out.append(f"robot {r.name!r}: reported arrival {r.arrival}, but it stays at its goal from t={a}")
+            out.append(f"robot {r.name!r}: reported arrival {r.arrival}, but it stays at its goal from t={int(a)}")
     if plan.makespan != int(arrivals.max()):
         out.append(f"makespan {plan.makespan} is not the last arrival {int(arrivals.max())}")
     if plan.sum_of_costs != int(arrivals.sum()):
@@ -278,21 +379,39 @@ def _cell_ids(cells, shape) -> np.ndarray:
     return cells[..., 0] + nx * (cells[..., 1] + ny * cells[..., 2])
 
 
-def _vertex_conflicts(plan, ids) -> list[str]:
-    n, steps = ids.shape
+def _conflicts(plan, robots, schedules: _Schedules, shape) -> list[str]:
+    """Vertex and swap conflicts (and following ones under ``strict``), window by window,
+    at most `MAX_LISTED` of each kind in time order."""
+    vertex: list[str] = []
+    for start, window in schedules.windows():
+        if len(vertex) < MAX_LISTED:
+            vertex += _vertex_conflicts(robots, schedules, _cell_ids(window, shape), start)
+    swap: list[str] = []
+    following: list[str] = []
+    for start, window in schedules.windows(moves=True):
+        ids = _cell_ids(window, shape)
+        if len(swap) < MAX_LISTED:
+            swap += _swap_conflicts(robots, schedules, ids, start)
+        if plan.collision == "strict" and len(following) < MAX_LISTED:
+            following += _following_conflicts(robots, schedules, ids, start)
+    return vertex[:MAX_LISTED] + swap[:MAX_LISTED] + following[:MAX_LISTED]
+
+
+def _vertex_conflicts(robots, schedules: _Schedules, ids, first: int) -> list[str]:
     order = np.argsort(ids, axis=0, kind="stable")
     ranked = np.take_along_axis(ids, order, axis=0)
     same = ranked[1:] == ranked[:-1]  # (n-1, steps)
     out = []
     conflict_k, conflict_t = np.nonzero(same)
-    first = np.argsort(conflict_t, kind="stable")[:100]
-    for k, t in zip(conflict_k[first], conflict_t[first], strict=True):
-        a, b = plan.robots[order[k, t]], plan.robots[order[k + 1, t]]
-        out.append(f"t={t}: {a.name!r} and {b.name!r} are both in {tuple(a.schedule[t])}")
+    chosen = np.argsort(conflict_t, kind="stable")[:MAX_LISTED]
+    for k, t in zip(conflict_k[chosen], conflict_t[chosen], strict=True):
+        i, j = int(order[k, t]), int(order[k + 1, t])
+        step = first + int(t)
+        out.append(f"t={step}: {robots[i].name!r} and {robots[j].name!r} are both in {schedules.cell(i, step)}")
     return out
 
 
-def _swap_conflicts(plan, ids) -> list[str]:
+def _swap_conflicts(robots, schedules: _Schedules, ids, first: int) -> list[str]:
     if ids.shape[1] < 2:
         return []
     src, dst = ids[:, :-1], ids[:, 1:]
@@ -304,22 +423,21 @@ def _swap_conflicts(plan, ids) -> list[str]:
     order = np.lexsort((high, low, t))
     same = (t[order][1:] == t[order][:-1]) & (low[order][1:] == low[order][:-1]) & (high[order][1:] == high[order][:-1])
     out = []
-    for k in np.flatnonzero(same)[:100]:
-        i, j = robot[order[k]], robot[order[k + 1]]
-        step = int(t[order[k]])
-        ri, rj = plan.robots[i], plan.robots[j]
+    for k in np.flatnonzero(same)[:MAX_LISTED]:
+        i, j = int(robot[order[k]]), int(robot[order[k + 1]])
+        step = first + int(t[order[k]])
         out.append(
-            f"t={step}->{step + 1}: {ri.name!r} and {rj.name!r} swap cells "
-            f"{tuple(ri.schedule[step])} and {tuple(ri.schedule[step + 1])}"
+            f"t={step}->{step + 1}: {robots[i].name!r} and {robots[j].name!r} swap cells "
+            f"{schedules.cell(i, step)} and {schedules.cell(i, step + 1)}"
         )
     return out
 
 
-def _following_conflicts(plan, ids) -> list[str]:
+def _following_conflicts(robots, schedules: _Schedules, ids, first: int) -> list[str]:
     """``strict``: a robot enters a cell that another robot occupied at the step before."""
     if ids.shape[1] < 2:
         return []
-    n, steps = ids.shape
+    steps = ids.shape[1]
     span = int(ids.max()) + 1
     t_grid = np.arange(steps - 1)[None, :]
     before = (t_grid * span + ids[:, :-1]).ravel()  # key of (step, cell) occupied at step t
@@ -331,14 +449,13 @@ def _following_conflicts(plan, ids) -> list[str]:
     pos = np.minimum(pos, sorted_before.size - 1)
     hit = sorted_before[pos] == entered
     out = []
-    for k in np.flatnonzero(hit)[:100]:
+    for k in np.flatnonzero(hit)[:MAX_LISTED]:
         i = int(robot[k])
         j = int(order[pos[k]] // (steps - 1))
-        step = int(t[k])
-        ri, rj = plan.robots[i], plan.robots[j]
+        step = first + int(t[k])
         out.append(
-            f"t={step}->{step + 1}: {ri.name!r} enters {tuple(ri.schedule[step + 1])} "
-            f"while {rj.name!r} leaves it (strict)"
+            f"t={step}->{step + 1}: {robots[i].name!r} enters {schedules.cell(i, step + 1)} "
+            f"while {robots[j].name!r} leaves it (strict)"
         )
     return out
 
@@ -348,26 +465,31 @@ def _following_conflicts(plan, ids) -> list[str]:
 _HALF = [(dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1) if (dx, dy, dz) > (0, 0, 0)]
 
 
-def _envelope_conflicts(plan, cells) -> list[str]:
+def _envelope_conflicts(plan, robots, schedules: _Schedules) -> list[str]:
     """Pairs whose scaled distance (metres / radii) drops below 1 in some step."""
     rxy, rz = plan.envelope
     scale = np.asarray(plan.cell_size, dtype=float) / np.array([rxy, rxy, rz])
-    q = cells.astype(float) * scale  # (robots, steps, 3): the ellipsoid is the unit ball here
-    if q.shape[1] == 1:
-        q = np.concatenate([q, q], axis=1)
-    n, steps = q.shape[0], q.shape[1] - 1
-    reach = 1.0 + float(np.linalg.norm(np.diff(q, axis=1), axis=2).max(initial=0.0))
+    n = schedules.robots
+    if schedules.steps == 1:  # a plan of one step: the robots stand still for it
+        q = schedules.ends(0).astype(float)[:, None, :] * scale
+        return _envelope_chunk(robots, np.concatenate([q, q], axis=1), 0, 1.0)
+    reach = 1.0
+    for _, window in schedules.windows(moves=True):  # the longest move, scaled
+        q = window.astype(float) * scale
+        reach = max(reach, 1.0 + float(np.linalg.norm(np.diff(q, axis=1), axis=2).max(initial=0.0)))
     chunk = max(1, ENVELOPE_CHUNK // n)
     out: list[str] = []
-    for first in range(0, steps, chunk):
-        last = min(steps, first + chunk)
-        out += _envelope_chunk(plan, q[:, first : last + 1], first, reach)
-        if len(out) >= 100:
-            break
-    return out[:100]
+    for start, window in schedules.windows(moves=True):
+        q = window.astype(float) * scale
+        for first in range(0, q.shape[1] - 1, chunk):
+            last = min(q.shape[1] - 1, first + chunk)
+            out += _envelope_chunk(robots, q[:, first : last + 1], start + first, reach)
+            if len(out) >= MAX_LISTED:
+                return out[:MAX_LISTED]
+    return out[:MAX_LISTED]
 
 
-def _envelope_chunk(plan, q, first: int, reach: float) -> list[str]:
+def _envelope_chunk(robots, q, first: int, reach: float) -> list[str]:
     n, steps = q.shape[0], q.shape[1] - 1
     p0 = q[:, :-1].reshape(-1, 3)  # item = robot * steps + t
     p1 = q[:, 1:].reshape(-1, 3)
@@ -409,20 +531,19 @@ def _envelope_chunk(plan, q, first: int, reach: float) -> list[str]:
     bad = np.flatnonzero(clearance < 1.0 - 1e-9)
     bad = bad[np.argsort(a[bad] % steps, kind="stable")]
     out = []
-    for k in bad[:100]:
+    for k in bad[:MAX_LISTED]:
         i, j, step = int(a[k] // steps), int(b[k] // steps), int(a[k] % steps) + first
-        ri, rj = plan.robots[i], plan.robots[j]
         out.append(
-            f"t={step}->{step + 1}: {ri.name!r} and {rj.name!r} come inside the envelope "
+            f"t={step}->{step + 1}: {robots[i].name!r} and {robots[j].name!r} come inside the envelope "
             f"(clearance {clearance[k]:.3f} < 1)"
         )
     return out
 
 
-def _check_bounds(plan, blocked) -> list[str]:
+def _check_bounds(plan, robots, blocked) -> list[str]:
     out = []
-    if plan.robots and all(r.path is not None for r in plan.robots):
-        seed_bound = max(len(r.path) - 1 for r in plan.robots)
+    if robots and all(r.path is not None for r in robots):
+        seed_bound = max(len(r.path) - 1 for r in robots)
         if plan.lower_bound != seed_bound:
             out.append(f"lower_bound {plan.lower_bound} is not the longest chosen path {seed_bound}")
     elif plan.lower_bound > plan.makespan:
@@ -435,9 +556,9 @@ def _check_bounds(plan, blocked) -> list[str]:
         out.append(f"lower_bound_sum {total} exceeds the sum of costs {plan.sum_of_costs}")
     if longest is not None and longest > plan.makespan:
         out.append(f"lower_bound_makespan {longest} exceeds the makespan {plan.makespan}")
-    if len(plan.robots) * int((~blocked).sum()) > EXACT_BOUND_WORK:
+    if len(robots) * int((~blocked).sum()) > EXACT_BOUND_WORK:
         return out
-    distances = [_distance(blocked, tuple(r.start), tuple(r.goal)) for r in plan.robots]
+    distances = [_distance(blocked, tuple(r.start), tuple(r.goal)) for r in robots]
     if total is not None and total != sum(distances):
         out.append(f"lower_bound_sum {total} is not the sum of shortest distances {sum(distances)}")
     if longest is not None and longest != max(distances):

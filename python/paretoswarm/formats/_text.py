@@ -26,13 +26,24 @@ def read_bytes(path: str | Path, limit: int, what: str = "file", head: int | Non
                 raise FormatError(path, None, f"the {what} is {_mb(info.st_size)}, more than the limit of {_mb(limit)}")
             if head is not None:
                 return f.read(head)
-            data = f.read(limit + 1)  # the file may grow while it is read
+            data = read_at_most(f, info.st_size, limit)
     except IsADirectoryError:
         raise FormatError(path, None, f"cannot read the {what}: it is a folder") from None
     except OSError as e:
         raise FormatError(path, None, f"cannot read the {what} ({e.strerror or e})") from None
     if len(data) > limit:
         raise FormatError(path, None, f"the {what} is more than the limit of {_mb(limit)}")
+    return data
+
+
+def read_at_most(f, size: int, limit: int, data: bytes = b"") -> bytes:
+    """The rest of the open file ``f`` (``size`` bytes by fstat, ``data`` already read), and
+    if it grew meanwhile up to ``limit`` + 1 bytes: a buffer of the file's size, not of the
+    limit's (a read of ``limit`` + 1 bytes allocates that much at once)."""
+    want = min(size, limit) + 1 - len(data)
+    data += f.read(max(want, 0))
+    if len(data) > size and len(data) <= limit:  # it grew while it was read
+        data += f.read(limit + 1 - len(data))
     return data
 
 

@@ -1,0 +1,323 @@
+"""A plan file read into compact arrays, one robot at a time: what ``validate`` and the
+size check of ``view`` read, so that a plan of the largest size allowed (`MAX_PLAN_CELLS`
+cells) costs the file's text and 12 bytes per cell, not the 180 bytes per cell of Python
+lists of lists (a 190 MB plan: 3.7 GB that way, under 0.7 GB this way).
+
+The top-level object is walked key by key; every value but ``robots`` is parsed as it is
+(JSON, strict: UTF-8, no NaN, nesting bounded); each robot is parsed alone, checked, and its
+schedule kept as an (steps, 3) ``int32`` array before the next one is read. Limits are
+checked as the robots come (`MAX_ROBOTS`, `MAX_STEPS`, `MAX_PLAN_CELLS`), before more memory
+is spent. The fields other than the robots are read by `paretoswarm.plan`'s own reader, so
+that both readings agree; a robot's fields are read by the same rules (names by
+`paretoswarm.names`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import stat
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+from ..limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, MAX_STEPS
+from ..names import name_problem, terminal_text
+from ..plan import InvalidPlanError, Plan
+from ._text import read_at_most
+
+#: Cell coordinates are 32-bit integers (the plan reader's rule).
+_CELL_RANGE = 1 << 31
+_SPACE = re.compile(r"[ \t\n\r]*")
+
+
+@dataclass(frozen=True)
+class CompactRobot:
+    """One robot of a plan; cells are (n, 3) ``int32`` arrays of grid indices."""
+
+    name: str
+    start: tuple[int, int, int]
+    goal: tuple[int, int, int]
+    path: np.ndarray | None
+    path_index: int | None
+    schedule: np.ndarray
+    arrival: int
+
+
+@dataclass(frozen=True)
+class CompactPlan:
+    """A plan read by `read_compact_plan`: its format string, every field but the robots (a
+    `Plan` whose ``robots`` is empty: ``header``), and the robots."""
+
+    format: str
+    header: Plan
+    robots: list[CompactRobot]
+
+    @property
+    def cells(self) -> int:
+        return sum(len(r.schedule) for r in self.robots)
+
+
+class _Text:
+    """The plan's text and a position in it, with messages that name the line."""
+
+    def __init__(self, text: str, source: str):
+        self.text, self.source, self.at = text, source, 0
+        self.constants: list[str] = []
+
+        def constant(name: str) -> float:
+            self.constants.append(name)
+            return float(name)
+
+        self.decoder = json.JSONDecoder(parse_constant=constant)
+
+    def line(self, at: int | None = None) -> int:
+        return self.text.count("\n", 0, self.at if at is None else at) + 1
+
+    def syntax(self, problem: str, at: int | None = None):
+        raise FormatError(self.source, self.line(at), f"not valid JSON: {problem}")
+
+    def skip(self) -> None:
+        self.at = _SPACE.match(self.text, self.at).end()
+
+    def expect(self, chars: str) -> str:
+        self.skip()
+        found = self.text[self.at : self.at + 1]
+        if not found or found not in chars:
+            self.syntax(f"expected {' or '.join(repr(c) for c in chars)}")
+        self.at += 1
+        return found
+
+    def peek(self) -> str:
+        self.skip()
+        return self.text[self.at : self.at + 1]
+
+    def value(self):
+        self.skip()
+        try:
+            value, self.at = self.decoder.raw_decode(self.text, self.at)
+        except json.JSONDecodeError as e:
+            self.syntax(e.msg, e.pos)
+        except ValueError as e:  # an integer too long to convert
+            self.syntax(str(e))
+        except RecursionError:
+            raise FormatError(self.source, self.line(), f"JSON nested more than {MAX_JSON_DEPTH} levels deep") from None
+        return value
+
+
+def _depth(value) -> int:
+    """Nesting depth of a parsed value (iterative)."""
+    deepest, stack = 0, [(value, 1)]
+    while stack:
+        item, depth = stack.pop()
+        if isinstance(item, dict | list):
+            deepest = max(deepest, depth)
+            if deepest > MAX_JSON_DEPTH:
+                return deepest
+            stack.extend((v, depth + 1) for v in (item.values() if isinstance(item, dict) else item))
+    return deepest
+
+
+def stream_plan(text: str, source: str, on_robot: Callable[[int, object, bool], None]) -> dict:
+    """Walk a plan's JSON ``text``: the fields other than ``robots`` are returned (``robots``
+    is there as the number of robots), and ``on_robot(k, value, maybe_bool)`` is called with
+    each robot as soon as it is parsed (``maybe_bool``: its text holds a ``true`` or a
+    ``false`` somewhere). Raises `FormatError` for invalid JSON (with its line)."""
+    reader = _Text(text, source)
+    header: dict = {}
+    reader.expect("{")
+    if reader.peek() != "}":
+        while True:
+            reader.skip()
+            if reader.peek() != '"':
+                reader.syntax("expected a field name in double quotes")
+            key = reader.value()
+            reader.expect(":")
+            if key in header:
+                raise InvalidPlanError(source, reader.line(), f"the field {terminal_text(key, 40)!r} comes twice")
+            if key == "robots":
+                header[key] = _robots(reader, on_robot)
+            else:
+                header[key] = reader.value()
+                if _depth(header[key]) + 1 > MAX_JSON_DEPTH:
+                    raise FormatError(source, reader.line(), f"JSON nested more than {MAX_JSON_DEPTH} levels deep")
+            if reader.expect(",}") == "}":
+                break
+    else:
+        reader.at += 1
+    reader.skip()
+    if reader.at != len(text):
+        reader.syntax("extra data after the plan")
+    if reader.constants:
+        header["__constants__"] = reader.constants
+    return header
+
+
+def _robots(reader: _Text, on_robot) -> int:
+    if reader.peek() != "[":
+        return reader.value()  # not a list: the plan reader says so
+    reader.at += 1
+    if reader.peek() == "]":
+        reader.at += 1
+        return 0
+    k = 0
+    while True:
+        if k >= MAX_ROBOTS:
+            raise InvalidPlanError(
+                reader.source, reader.line(), f"the plan has more than the limit of {MAX_ROBOTS} robots"
+            )
+        start = reader.at
+        value = reader.value()
+        # numpy reads true as 1 among integers: say where a true or false may hide
+        maybe_bool = reader.text.find("true", start, reader.at) >= 0 or reader.text.find("false", start, reader.at) >= 0
+        on_robot(k, value, maybe_bool)
+        k += 1
+        if reader.expect(",]") == "]":
+            return k
+
+
+class _RobotReader:
+    """A robot's fields by the plan reader's rules, cells as compact arrays."""
+
+    def __init__(self, source: str):
+        self.source = source
+        self.total = 0
+        self.names: set[str] = set()
+
+    def fail(self, problem: str):
+        raise InvalidPlanError(self.source, None, problem)
+
+    def get(self, r: dict, key: str, where: str):
+        if key not in r:
+            self.fail(f"{where}missing field {key!r}")
+        return r[key]
+
+    def integer(self, value, what: str) -> int:
+        if type(value) is not int:
+            self.fail(f"{what} must be an integer, got {_shown(value)}")
+        if value < 0:
+            self.fail(f"{what} must be at least 0, got {value}")
+        if value >= 1 << 62:
+            self.fail(f"{what} {value:.3g} is beyond any plan")
+        return value
+
+    def cell(self, value, what: str) -> tuple[int, int, int]:
+        if type(value) is list and len(value) == 3 and all(type(v) is int for v in value):
+            if not all(-_CELL_RANGE <= v < _CELL_RANGE for v in value):
+                self.fail(f"{what} {_shown(value)} is beyond any map (coordinates are 32-bit integers)")
+            return (value[0], value[1], value[2])
+        self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
+
+    def cells(self, value, what: str, maybe_bool: bool = True) -> np.ndarray:
+        if not isinstance(value, list) or not value:
+            self.fail(f"{what} must be a non-empty list of cells, got {_shown(value)}")
+        if len(value) > MAX_STEPS:
+            self.fail(f"{what} has {len(value)} cells, more than the limit of {MAX_STEPS}")
+        try:
+            array = np.array(value)
+        except (ValueError, OverflowError, TypeError):
+            array = None
+        malformed = array is None or array.ndim != 2 or array.shape[1] != 3 or array.dtype.kind not in "iu"
+        if malformed or (maybe_bool and any(type(v) is bool for c in value for v in c)):
+            for k, c in enumerate(value):  # the first bad cell, by the exact rule
+                self.cell(c, f"{what}[{k}]")
+            self.fail(f"{what} must be a list of cells [x, y, z] of 3 integers")
+        if array.size and (array.min() < -_CELL_RANGE or array.max() >= _CELL_RANGE):
+            k = int(np.flatnonzero((array < -_CELL_RANGE).any(axis=1) | (array >= _CELL_RANGE).any(axis=1))[0])
+            self.fail(f"{what}[{k}] {_shown(value[k])} is beyond any map (coordinates are 32-bit integers)")
+        return array.astype(np.int32)
+
+    def robot(self, k: int, r, maybe_bool: bool = True) -> CompactRobot:
+        if not isinstance(r, dict):
+            self.fail(f"robots[{k}] must be an object, got {_shown(r)}")
+        name = self.get(r, "name", f"robots[{k}]: ")
+        problem = name_problem(name)
+        if problem is not None:
+            shown = f'"{terminal_text(name, 40)}"' if isinstance(name, str) else _shown(name)
+            self.fail(f"robots[{k}].name {shown} {problem}")
+        if name in self.names:
+            self.fail(f"the robot name {terminal_text(name, 60)!r} is used twice")
+        self.names.add(name)
+        who = f"robot {terminal_text(name, 60)!r}"
+        path, index = r.get("path"), r.get("path_index")
+        if (path is None) != (index is None):
+            self.fail(f"{who}: path and path_index come together")
+        schedule = self.get(r, "schedule", f"{who}: ")
+        if isinstance(schedule, list):
+            self.total += len(schedule)
+            if self.total > MAX_PLAN_CELLS:
+                self.fail(f"the schedules hold more than the limit of {MAX_PLAN_CELLS:,} cells")
+        return CompactRobot(
+            name,
+            self.cell(self.get(r, "start", f"{who}: "), f"{who}: start"),
+            self.cell(self.get(r, "goal", f"{who}: "), f"{who}: goal"),
+            None if path is None else self.cells(path, f"{who}: path", maybe_bool),
+            None if index is None else self.integer(index, f"{who}: path_index"),
+            self.cells(schedule, f"{who}: schedule", maybe_bool),
+            self.integer(self.get(r, "arrival", f"{who}: "), f"{who}: arrival"),
+        )
+
+
+def read_compact_plan(path: str | Path) -> CompactPlan:
+    """The plan file at ``path`` as a `CompactPlan`. Raises `FormatError` for a file that is
+    not valid JSON or not readable, `InvalidPlanError` (a `FormatError`) for one that is not
+    a plan, naming the first bad field."""
+    path = Path(path)
+    source = str(path)
+    data = _read_plan_bytes(path)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise FormatError(source, None, f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+    del data
+    robots: list[CompactRobot] = []
+    reader = _RobotReader(source)
+    header = stream_plan(text, source, lambda k, r, maybe_bool: robots.append(reader.robot(k, r, maybe_bool)))
+    del text
+    constants = header.pop("__constants__", [])
+    found = header.get("format")
+    if "robots" not in header:
+        raise InvalidPlanError(source, None, "missing field 'robots'")
+    count = header.pop("robots")
+    if not isinstance(count, int) or isinstance(count, bool):
+        raise InvalidPlanError(source, None, f"robots must be a list, got {_shown(count)}")
+    plan = Plan.from_json({**header, "robots": []}, source, path.parent)  # the plan reader's own checks
+    if constants:
+        raise InvalidPlanError(source, None, f"the file holds {constants[0]}, which is not a number JSON allows")
+    return CompactPlan(str(found), plan, robots)
+
+
+def _read_plan_bytes(path: Path) -> bytes:
+    """The bytes of a plan file, by the plan reader's rules (a regular file of at most
+    `MAX_PLAN_BYTES`, not blank in its first MB) with a buffer of the file's size."""
+    limit = f"the plan is larger than the limit of {MAX_PLAN_BYTES >> 20} MB"
+    try:
+        with open(path, "rb") as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise FormatError(path, None, "cannot read the plan: not a regular file")
+            if info.st_size > MAX_PLAN_BYTES:
+                raise FormatError(path, None, limit)
+            head = f.read(1 << 20)
+            if len(head) == 1 << 20 and not head.strip():
+                raise FormatError(path, None, "not a plan: its first MB is blank (it is a JSON object)")
+            data = read_at_most(f, info.st_size, MAX_PLAN_BYTES, head)
+    except IsADirectoryError:
+        raise FormatError(path, None, "cannot read the plan: it is a folder") from None
+    except OSError as e:
+        raise FormatError(path, None, f"cannot read the plan ({e.strerror or e})") from None
+    if len(data) > MAX_PLAN_BYTES:
+        raise FormatError(path, None, limit)
+    return data
+
+
+def _shown(value) -> str:
+    try:
+        text = json.dumps(value) if not isinstance(value, float) else repr(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return terminal_text(text if len(text) <= 40 else text[:37] + "...", None)
