@@ -115,7 +115,8 @@ def test_a_top_view_keeps_its_map_while_the_robots_move(browser, tmp_path, fixtu
         assert tab.evaluate(obstacles) == 1
         tab.locator("#scene .updatemenu-button").filter(has_text="play 4x").click()
         tab.wait_for_function("window.paretoswarm.frame >= 2", timeout=10_000)
-        assert tab.evaluate(obstacles) == 1, "the map is gone while the robots move"
+        # plotly redraws the map at each frame (it is absent for a moment); it must come back
+        tab.wait_for_function(f"({obstacles})() === 1 && window.paretoswarm.animating", timeout=2_000)
         tab.wait_for_function(f"window.paretoswarm.frame === {plan.makespan} && !window.paretoswarm.animating")
         np.testing.assert_allclose(robot_positions(tab), positions[:, -1], atol=1e-3)
         drag_slider_to_the_end(tab, start=True)
@@ -202,3 +203,32 @@ def test_clicking_a_point_of_the_chart_plays_its_plan(front_page):
     tab.wait_for_function("window.paretoswarm.selected === 1 && window.paretoswarm.frame >= 1", timeout=10_000)
     assert tab.evaluate("() => document.getElementById('scene').layout.sliders[0].steps.length") == 20
     assert errors == []
+
+
+def test_a_large_fleet_is_one_trace_that_the_slider_moves(browser, tmp_path):
+    """Beyond SEPARATE_TRACES robots the scene draws them as one trace; its frames, made in
+    the page, still move every robot (here 120 robots, each on its own row)."""
+    import sys
+    from pathlib import Path
+
+    from paretoswarm.formats import load_map
+    from paretoswarm.plan import Plan
+    from paretoswarm.viz.viewer import SEPARATE_TRACES
+
+    sys.path.insert(0, str(Path(__file__).parent / "fuzz"))
+    from sizes import write_big_plan
+
+    plan = Plan.load(write_big_plan(tmp_path, 120, 9))
+    assert len(plan.robots) > SEPARATE_TRACES
+    html = write_viewer(plan, load_map(plan.map).blocked, tmp_path / "fleet.html")
+    with browse(browser, html) as (tab, errors):
+        positions = plan_positions(plan)
+        np.testing.assert_allclose(tab.evaluate("() => window.paretoswarm.positions"), positions, atol=1e-6)
+        fleet = "() => { const t = document.getElementById('scene').data[1]; return [t.x, t.y]; }"
+        assert tab.evaluate("() => document.getElementById('scene').data.length") == 2
+        np.testing.assert_allclose(np.array(tab.evaluate(fleet)).T, positions[:, 0, :2], atol=1e-6)
+        drag_slider_to_the_end(tab)
+        tab.wait_for_function("window.paretoswarm.frame === 8", timeout=10_000)
+        tab.wait_for_function(f"() => ({fleet})()[0][0] === {positions[0, -1, 0]}", timeout=10_000)
+        np.testing.assert_allclose(np.array(tab.evaluate(fleet)).T, positions[:, -1, :2], atol=1e-6)
+        assert errors == []

@@ -147,7 +147,8 @@ def test_pictures_of_a_hundred_agents_on_a_movingai_map(tmp_path):
     report = render_plan(plan, sc.world.blocked, tmp_path / "many.gif", frames_per_step=1, size=(320, 320))
     assert report.frames == horizon
     html = write_viewer(plan, sc.world.blocked, tmp_path / "many.html")
-    assert html.read_text().count('"name":"a99"') >= 1
+    text = html.read_text()
+    assert "<td>a99</td>" in text and '"a99"]' in text  # in the table and in the page's names
 
 
 def test_the_plan_viewer_keeps_hostile_robot_names_out_of_its_markup(tmp_path, doughnut):

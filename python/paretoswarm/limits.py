@@ -22,6 +22,13 @@ MAX_ROBOTS = 10_000
 MAX_STEPS = 100_000
 #: Cells of all schedules of a plan together (robots x steps).
 MAX_PLAN_CELLS = 20_000_000
+#: Robot-steps (robots x (makespan + 1)) a viewer page shows at most: about 50 MB of
+#: positions in the page, what a browser still plays (the planner's 2,000-robot plans have
+#: about 600,000).
+MAX_VIEW_STEPS = 2_000_000
+#: Bytes of a plan or front file given to ``view``: checked before the file is read, since
+#: reading a bigger one would cost gigabytes for a page no browser could play.
+MAX_VIEW_BYTES = 64 << 20
 #: Nesting depth of a plan's JSON (a plan needs 4: plan, robots, robot, cells).
 MAX_JSON_DEPTH = 32
 #: Values (nodes) of a YAML scenario, an alias counting as all it repeats: a scenario of

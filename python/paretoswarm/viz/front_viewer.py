@@ -31,8 +31,17 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..output import atomic_write
-from .page import TRACK_FRAME_JS, check_html_path, figure_html, page, plotly_text, script_json
-from .viewer import STEP_SECONDS, STILL_FRAME, is_top_view, plan_figure, plan_positions, play_options, scene_title
+from .page import PLAN_FRAMES_JS, TRACK_FRAME_JS, check_html_path, figure_html, page, plotly_text, script_json
+from .viewer import (
+    MAX_SLIDER_STEPS,
+    STEP_SECONDS,
+    STILL_FRAME,
+    is_top_view,
+    plan_figure,
+    plan_positions,
+    play_options,
+    scene_title,
+)
 
 if TYPE_CHECKING:
     from ..pareto import Front, FrontPoint
@@ -242,6 +251,8 @@ def _positions(p: FrontPoint) -> list:
 
 FRONT_SCRIPT = (
     TRACK_FRAME_JS
+    + "\n"
+    + PLAN_FRAMES_JS
     + """
 (function () {
   var data = __DATA__;
@@ -252,34 +263,24 @@ FRONT_SCRIPT = (
     positions: data.positions[data.selected], frame: 0, autoplay: true, select: select
   };
   trackFrame(scene, state);
+  Plotly.addFrames(scene, planFrames(scene, state.positions));
 
-  function frames(pos) {
-    var robots = pos.map(function (_, r) { return r + 1; }), out = [];
-    for (var t = 0; t < pos[0].length; t++) {
-      out.push({name: String(t), traces: robots, data: pos.map(function (robot, r) {
-        return at(scene.data[r + 1].type, robot[t]);
-      })});
-    }
-    return out;
-  }
-  function at(type, p) {
-    return type === "scatter3d" ? {type: type, x: [p[0]], y: [p[1]], z: [p[2]]} : {type: type, x: [p[0]], y: [p[1]]};
-  }
   function slider(steps) {
     var old = scene.layout.sliders[0], step = old.steps[0], out = [];
-    for (var t = 0; t < steps; t++) {
+    var stride = Math.max(1, Math.ceil(steps / data.maxSliderSteps));
+    for (var t = 0; t < steps; t += stride) {
       out.push({label: String(t), method: step.method, args: [[String(t)], step.args[1]]});
+    }
+    if (out[out.length - 1].label !== String(steps - 1)) {
+      out.push({label: String(steps - 1), method: step.method, args: [[String(steps - 1)], step.args[1]]});
     }
     return Object.assign({}, old, {active: 0, steps: out});
   }
   function showPlan(index) {
     var pos = data.positions[index];
-    var traces = scene.data.map(function (trace, k) {
-      return k === 0 ? trace : Object.assign({}, trace, at(trace.type, pos[k - 1][0]));
-    });
     var title = Object.assign({}, scene.layout.title, {text: data.titles[index]});
     var layout = Object.assign({}, scene.layout, {sliders: [slider(pos[0].length)], title: title});
-    return Plotly.react(scene, {data: traces, layout: layout, frames: frames(pos)});
+    return Plotly.react(scene, {data: firstTraces(scene, pos), layout: layout, frames: planFrames(scene, pos)});
   }
   function mark(index) {
     var place = data.places[index];
@@ -375,6 +376,7 @@ def write_front_viewer(front: Front, blocked: np.ndarray, out: str | Path) -> Pa
         "groups": [[p.index for p in g] for g in groups],
         "play": play_options(STEP_SECONDS, 1.0),
         "still": STILL_FRAME,
+        "maxSliderSteps": MAX_SLIDER_STEPS,
         "traces": _chart_traces(front),
     }
     script = FRONT_SCRIPT.replace("__DATA__", script_json(data))

@@ -10,6 +10,14 @@ waits and backs. The page keeps its state in ``window.paretoswarm`` (the plan's 
 and the frame the slider is on) for scripts and tests.
 
 `plan_figure` is the scene of the front viewer (`front_viewer`) too.
+
+Size: the page holds each robot's position at each step once (``window.paretoswarm``); the
+animation's frames are made from them in the page (`PLAN_FRAMES_JS`), not written out per
+step, and a fleet of more than `SEPARATE_TRACES` robots is one trace (markers coloured per
+robot, named on hover) instead of one per robot: the page of the planner's own 2,000-robot
+plan is written in seconds. `check_view_file` refuses, before the plan is read, a file
+beyond `MAX_VIEW_BYTES` or a plan beyond `MAX_VIEW_STEPS` robot-steps (limits.py), which no
+browser would play.
 """
 
 from __future__ import annotations
@@ -22,11 +30,29 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..formats.thesis_map import without_ring
+from ..limits import MAX_VIEW_BYTES, MAX_VIEW_STEPS
 from ..output import atomic_write
 from ..plan import Plan
-from .page import TRACK_FRAME_JS, check_html_path, figure_html, page, plotly_text, script_json
+from .page import (
+    CELL_POSITIONS_JS,
+    PLAN_FRAMES_JS,
+    TRACK_FRAME_JS,
+    cells_base64,
+    cells_bits,
+    check_html_path,
+    figure_html,
+    page,
+    plotly_text,
+    script_json,
+)
 
 MAX_OBSTACLES = 6000
+#: Robots drawn as a trace each (a legend entry to hide or isolate each); a larger fleet is
+#: one trace, since thousands of traces make plotly slow and the legend useless.
+SEPARATE_TRACES = 50
+#: Steps of the timeline slider at most: a longer plan's slider moves in strides (playing
+#: still shows every step).
+MAX_SLIDER_STEPS = 1000
 SPEEDS = (0.5, 1.0, 2.0, 4.0)
 #: Seconds per plan step at speed 1x.
 STEP_SECONDS = 0.5
@@ -71,11 +97,54 @@ def palette(n: int) -> list[str]:
     return colours
 
 
-def plan_positions(plan: Plan) -> np.ndarray:
-    """Every robot's position (metres) at every step: (robots, steps, 3). Raises
-    `InvalidInputError` when the plan has no robots or schedules of different lengths."""
+#: Files up to this size are read as they are; a bigger one's robot-steps are counted
+#: first, one robot at a time (`check_view_file`).
+VIEW_COUNT_BYTES = 32 << 20
+
+
+def check_view_file(path: str | Path) -> Path:
+    """``path`` if ``view`` may read it: a regular file of at most `MAX_VIEW_BYTES`, and, for
+    a plan, at most `MAX_VIEW_STEPS` robot-steps (counted one robot at a time for a file
+    over `VIEW_COUNT_BYTES`, so that a plan too large is refused before it is read whole).
+    Raises `FormatError` or `InvalidInputError`, one line."""
+    from ..formats._text import read_bytes
+    from ..formats.plan_compact import stream_plan
+
+    path = Path(path)
+    data = read_bytes(path, MAX_VIEW_BYTES, "file to view")  # refuses folders, devices, bigger files
+    if len(data) <= VIEW_COUNT_BYTES:
+        return path
+    steps = [0]
+
+    def count(_k, robot, _maybe_bool) -> None:
+        if isinstance(robot, dict) and isinstance(robot.get("schedule"), list):
+            steps[0] += len(robot["schedule"])
+
+    try:
+        header = stream_plan(data.decode("utf-8"), str(path), count)
+    except (UnicodeDecodeError, InvalidInputError):
+        return path  # not a plan the counter reads: the reader gives the exact reason
+    if str(header.get("format", "")).startswith("paretoswarm.plan/"):
+        robots = header.get("robots")
+        _check_view_steps(steps[0], robots if isinstance(robots, int) else 0)
+    return path
+
+
+def _check_view_steps(steps: int, robots: int) -> None:
+    if steps > MAX_VIEW_STEPS:
+        raise InvalidInputError(
+            f"cannot show the plan: its {robots} robots take {steps:,} robot-steps, more than the "
+            f"{MAX_VIEW_STEPS:,} a viewer page can play (validate and render take any plan)"
+        )
+
+
+def plan_cells(plan: Plan) -> np.ndarray:
+    """Every robot's cell at every step: (robots, steps, 3) ``int32``. Raises
+    `InvalidInputError` when the plan has no robots, schedules of different lengths, or
+    more than `MAX_VIEW_STEPS` robot-steps."""
     if not plan.robots:
         raise InvalidInputError("cannot show the plan: it has no robots")
+    _check_view_steps(sum(len(r.schedule) for r in plan.robots), len(plan.robots))
     lengths = {len(r.schedule) for r in plan.robots}
     if len(lengths) > 1:
         short, long = min(plan.robots, key=lambda r: len(r.schedule)), max(plan.robots, key=lambda r: len(r.schedule))
@@ -83,8 +152,14 @@ def plan_positions(plan: Plan) -> np.ndarray:
             f"cannot show the plan: the schedule of robot {short.name[:60]!r} has {len(short.schedule)} steps, "
             f"that of {long.name[:60]!r} {len(long.schedule)} (a plan's schedules are all of one length)"
         )
-    schedules = np.array([r.schedule for r in plan.robots], dtype=float)
-    return np.asarray(plan.origin) + schedules * np.asarray(plan.cell_size)
+    return np.array([r.schedule for r in plan.robots], dtype=np.int32)
+
+
+def plan_positions(plan: Plan, cells: np.ndarray | None = None) -> np.ndarray:
+    """Every robot's position (metres) at every step: (robots, steps, 3); raises as
+    `plan_cells` does."""
+    cells = plan_cells(plan) if cells is None else cells
+    return np.asarray(plan.origin) + cells * np.asarray(plan.cell_size)
 
 
 def is_top_view(blocked: np.ndarray) -> bool:
@@ -92,11 +167,12 @@ def is_top_view(blocked: np.ndarray) -> bool:
     return blocked.shape[2] == 1
 
 
-def plan_figure(plan: Plan, blocked: np.ndarray, step_seconds: float = STEP_SECONDS):
+def plan_figure(plan: Plan, blocked: np.ndarray, step_seconds: float = STEP_SECONDS, cells: np.ndarray | None = None):
     """The plotly figure and the positions it shows: obstacles (trace 0), one trace per
-    robot (1..n), one frame per time step, named by the step; a top view for a one-plane
-    map."""
-    pos = plan_positions(plan)
+    robot (1..n; beyond `SEPARATE_TRACES` robots, trace 1 holds them all), the robots at
+    step 0; the page makes a frame per time step from the positions (`PLAN_FRAMES_JS`). A
+    top view for a one-plane map. ``cells``: `plan_cells` of the plan, when already made."""
+    pos = plan_positions(plan, cells)
     if is_top_view(blocked):
         return _top_view(plan, blocked, pos, step_seconds), pos
     return _scene_3d(plan, blocked, pos, step_seconds), pos
@@ -120,6 +196,14 @@ def play_options(step_seconds: float, speed: float) -> dict:
     return {"frame": {"duration": duration, "redraw": True}, "transition": {"duration": 0}, "fromcurrent": True}
 
 
+def slider_steps(steps: int) -> list[int]:
+    """The time steps the slider offers: all of them, or every k-th and the last, at most
+    `MAX_SLIDER_STEPS` + 1."""
+    stride = max(1, -(-steps // MAX_SLIDER_STEPS))
+    chosen = list(range(0, steps, stride))
+    return chosen if chosen[-1] == steps - 1 else [*chosen, steps - 1]
+
+
 def _controls(steps: int, step_seconds: float) -> tuple[dict, dict]:
     """The play/pause buttons and the timeline slider."""
     play = [
@@ -134,14 +218,7 @@ def _controls(steps: int, step_seconds: float) -> tuple[dict, dict]:
     slider = {
         "active": 0,
         "currentvalue": {"prefix": "t = "},
-        "steps": [
-            {
-                "label": str(t),
-                "method": "animate",
-                "args": [[str(t)], STILL_FRAME],
-            }
-            for t in range(steps)
-        ],
+        "steps": [{"label": str(t), "method": "animate", "args": [[str(t)], STILL_FRAME]} for t in slider_steps(steps)],
     }
     buttons = {"type": "buttons", "direction": "left", "x": 0.0, "y": 0.0, "buttons": [*play, pause]}
     return buttons, slider
@@ -164,30 +241,10 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
         hoverinfo="skip",
         name="obstacles",
     )
-    many = len(plan.robots) > 40  # labels would cover the map: names on hover only
-    robots = [
-        go.Scatter(
-            x=[pos[r, 0, 0]],
-            y=[pos[r, 0, 1]],
-            mode="markers" if many else "markers+text",
-            text=[plotly_text(robot.name)],
-            textposition="top center",
-            hovertemplate=f"{plotly_text(robot.name)}<extra></extra>",
-            marker={"size": max(5, min(12, 500 // max(nx, ny))), "color": colours[r], "line": {"width": 1}},
-            name=plotly_text(robot.name),
-        )
-        for r, robot in enumerate(plan.robots)
-    ]
-    frames = [
-        go.Frame(
-            name=str(t),
-            data=[go.Scatter(x=[pos[r, t, 0]], y=[pos[r, t, 1]]) for r in range(len(robots))],
-            traces=list(range(1, 1 + len(robots))),
-        )
-        for t in range(pos.shape[1])
-    ]
+    size = max(5, min(12, 500 // max(nx, ny)))
+    robots = _robots_2d(plan, pos, size, colours)
     buttons, slider = _controls(pos.shape[1], step_seconds)
-    fig = go.Figure(data=[obstacles, *robots], frames=frames)
+    fig = go.Figure(data=[obstacles, *robots])
     half = cell / 2
     fig.update_layout(
         title=scene_title(plan, top_view=True),
@@ -212,13 +269,59 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
     return fig
 
 
-def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: float):
+def _robots_2d(plan: Plan, pos: np.ndarray, size: int, colours: list[str]) -> list:
+    """The robots of the top view at step 0: a labelled trace each, or one for them all."""
     import plotly.graph_objects as go
 
-    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
-    steps = pos.shape[1]
-    colours = palette(len(plan.robots))
-    robots = [
+    if len(plan.robots) > SEPARATE_TRACES:
+        return [
+            go.Scatter(
+                x=pos[:, 0, 0].tolist(),  # plain numbers, as the page's frames give them
+                y=pos[:, 0, 1].tolist(),
+                mode="markers",
+                hovertext=[plotly_text(r.name) for r in plan.robots],
+                hovertemplate="%{hovertext}<extra></extra>",
+                marker={"size": size, "color": colours, "line": {"width": 1}},
+                name=f"{len(plan.robots)} robots",
+                meta="all robots",
+            )
+        ]
+    many = len(plan.robots) > 40  # labels would cover the map: names on hover only
+    return [
+        go.Scatter(
+            x=[pos[r, 0, 0]],
+            y=[pos[r, 0, 1]],
+            mode="markers" if many else "markers+text",
+            text=[plotly_text(robot.name)],
+            textposition="top center",
+            hovertemplate=f"{plotly_text(robot.name)}<extra></extra>",
+            marker={"size": size, "color": colours[r], "line": {"width": 1}},
+            name=plotly_text(robot.name),
+        )
+        for r, robot in enumerate(plan.robots)
+    ]
+
+
+def _robots_3d(plan: Plan, pos: np.ndarray, colours: list[str]) -> list:
+    """The robots of the 3D scene at step 0: a labelled trace each, or one for them all."""
+    import plotly.graph_objects as go
+
+    where = "<br>(%{x:.2f}, %{y:.2f}, %{z:.2f}) m<extra></extra>"
+    if len(plan.robots) > SEPARATE_TRACES:
+        return [
+            go.Scatter3d(
+                x=pos[:, 0, 0].tolist(),
+                y=pos[:, 0, 1].tolist(),
+                z=pos[:, 0, 2].tolist(),
+                mode="markers",
+                hovertext=[plotly_text(r.name) for r in plan.robots],
+                hovertemplate="%{hovertext}" + where,
+                marker={"size": 4, "color": colours},
+                name=f"{len(plan.robots)} robots",
+                meta="all robots",
+            )
+        ]
+    return [
         go.Scatter3d(
             x=[pos[r, 0, 0]],
             y=[pos[r, 0, 1]],
@@ -227,24 +330,24 @@ def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
             # Drawn on the WebGL canvas, where an HTML entity would show as such: the raw
             # name, kept out of the (HTML) hover label by the template.
             text=[robot.name],
-            hovertemplate=f"{plotly_text(robot.name)}<br>(%{{x:.2f}}, %{{y:.2f}}, %{{z:.2f}}) m<extra></extra>",
+            hovertemplate=plotly_text(robot.name) + where,
             marker={"size": 7, "color": colours[r]},
             name=plotly_text(robot.name),
         )
         for r, robot in enumerate(plan.robots)
     ]
-    first = 1  # trace 0 is the obstacles
-    frames = [
-        go.Frame(
-            name=str(t),
-            data=[go.Scatter3d(x=[pos[r, t, 0]], y=[pos[r, t, 1]], z=[pos[r, t, 2]]) for r in range(len(robots))],
-            traces=list(range(first, first + len(robots))),
-        )
-        for t in range(steps)
-    ]
+
+
+def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: float):
+    import plotly.graph_objects as go
+
+    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    steps = pos.shape[1]
+    colours = palette(len(plan.robots))
+    robots = _robots_3d(plan, pos, colours)
     buttons, slider = _controls(steps, step_seconds)
     extent = origin + (np.array(blocked.shape) - 1) * cell
-    fig = go.Figure(data=[_obstacle_trace(blocked, cell, origin), *robots], frames=frames)
+    fig = go.Figure(data=[_obstacle_trace(blocked, cell, origin), *robots])
     fig.update_layout(
         title=scene_title(plan, top_view=False),
         scene={
@@ -261,31 +364,58 @@ def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
     return fig
 
 
-def _table(plan: Plan) -> str:
+def robot_counts(plan: Plan, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per robot: its waits (steps before arrival it stays where it is) and its moves (steps
+    in which it changes cell), counted on ``cells`` (`plan_cells`) all at once: the same
+    numbers as `RobotPlan.waits` and, without a path, `RobotPlan.length`."""
+    stays = (cells[:, 1:] == cells[:, :-1]).all(axis=2)  # (robots, steps - 1)
+    arrivals = np.array([r.arrival for r in plan.robots])
+    before = np.arange(stays.shape[1])[None, :] < arrivals[:, None]
+    return (stays & before).sum(axis=1), (~stays).sum(axis=1)
+
+
+def _table(plan: Plan, cells: np.ndarray) -> str:
+    waits, moves = robot_counts(plan, cells)
     rows = "".join(
-        f"<tr><td>{html.escape(r.name)}</td><td>{r.length}</td><td>{r.arrival}</td>"
-        f"<td>{r.waits}</td><td>{'—' if r.backs is None else r.backs}</td></tr>"
-        for r in plan.robots
+        f"<tr><td>{html.escape(r.name)}</td><td>{r.length if r.path is not None else int(moves[k])}</td>"
+        f"<td>{r.arrival}</td><td>{int(waits[k])}</td><td>{'—' if r.path is None else r.backs}</td></tr>"
+        for k, r in enumerate(plan.robots)
     )
     head = "<tr><th>robot</th><th>path length</th><th>arrival</th><th>waits</th><th>backs</th></tr>"
     return f'<table id="arrivals">{head}{rows}</table>'
 
 
-PLAN_SCRIPT = """window.paretoswarm = {{positions: {positions}, names: {names}, frame: 0}};
+PLAN_SCRIPT = """{cell_positions}
+window.paretoswarm = {{
+  positions: cellPositions({cells}, {bits}, {robots}, {steps}, {origin}, {size}), names: {names}, frame: 0
+}};
 {track_frame}
-trackFrame(document.getElementById("scene"), window.paretoswarm);"""
+{plan_frames}
+(function () {{
+  var scene = document.getElementById("scene");
+  trackFrame(scene, window.paretoswarm);
+  Plotly.addFrames(scene, planFrames(scene, window.paretoswarm.positions));
+}})();"""
 
 
 def write_viewer(plan: Plan, blocked: np.ndarray, out: str | Path) -> Path:
     """Write the self-contained viewer of ``plan`` to ``out`` (.html)."""
     out = check_html_path(out)
-    fig, pos = plan_figure(plan, blocked)
+    cells = plan_cells(plan)
+    fig, _ = plan_figure(plan, blocked, cells=cells)
     title = f"paretoswarm plan: {Path(plan.map).name if plan.map else 'plan'}"
-    body = f"<h2>{html.escape(title)}</h2>{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(plan)}"
+    body = f"<h2>{html.escape(title)}</h2>{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(plan, cells)}"
     script = PLAN_SCRIPT.format(
-        positions=script_json(np.round(pos, 4).tolist()),
+        cell_positions=CELL_POSITIONS_JS,
+        cells=script_json(cells_base64(cells)),
+        bits=cells_bits(cells),
+        robots=cells.shape[0],
+        steps=cells.shape[1],
+        origin=script_json([float(v) for v in plan.origin]),
+        size=script_json([float(v) for v in plan.cell_size]),
         names=script_json([r.name for r in plan.robots]),
         track_frame=TRACK_FRAME_JS,
+        plan_frames=PLAN_FRAMES_JS,
     )
-    atomic_write(out, page(title, body, script))  # the folder must exist: one rule for every output
+    atomic_write(out, page(title, body, script))
     return out
