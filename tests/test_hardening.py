@@ -817,3 +817,255 @@ def test_a_port_in_use_is_one_line(tmp_path):
         taken.listen()
         with pytest.raises(serve.InvalidInputError, match="cannot serve on 127.0.0.1"):
             serve.serve_page(tmp_path / "viewer.html", taken.getsockname()[1])
+
+
+# --- view at size ---------------------------------------------------------------------------
+
+sys.path.insert(0, str(Path(__file__).parent / "fuzz"))
+from sizes import write_big_plan  # noqa: E402
+
+
+def _load(path):
+    from paretoswarm.formats import load_map
+    from paretoswarm.plan import Plan
+
+    plan = Plan.load(path)
+    return plan, load_map(plan.map).blocked
+
+
+def test_the_viewer_writes_no_frame_per_step(tmp_path, monkeypatch):
+    import plotly.graph_objects as go
+    from paretoswarm.viz import write_viewer
+
+    def no_frames(*args, **kwargs):
+        raise AssertionError("a frame per step is made in the page, not in Python")
+
+    monkeypatch.setattr(go, "Frame", no_frames)
+    plan, blocked = _load(write_big_plan(tmp_path, 60, 30))
+    assert "planFrames(scene" in write_viewer(plan, blocked, tmp_path / "v.html").read_text()
+
+
+def test_a_large_fleet_is_one_trace_with_every_robot_named(tmp_path):
+    from paretoswarm.viz.viewer import SEPARATE_TRACES, plan_figure
+
+    (tmp_path / "large").mkdir()
+    (tmp_path / "small").mkdir()
+    plan, blocked = _load(write_big_plan(tmp_path / "large", SEPARATE_TRACES + 1, 5))
+    fig, _ = plan_figure(plan, blocked)
+    assert len(fig.data) == 2 and fig.data[1].meta == "all robots"
+    assert list(fig.data[1].hovertext) == [r.name for r in plan.robots]
+    small, blocked = _load(write_big_plan(tmp_path / "small", 3, 5))
+    assert len(plan_figure(small, blocked)[0].data) == 4  # a trace each: the legend hides or isolates one
+
+
+@pytest.mark.parametrize("coordinate", [5, 40_000])
+def test_the_page_holds_the_cells_it_shows(tmp_path, coordinate):
+    import base64
+
+    import numpy as np
+    from paretoswarm.viz.page import cells_base64, cells_bits
+
+    cells = np.array([[[0, 1, 0], [coordinate, -2, 3]]], dtype=np.int32)
+    bits = cells_bits(cells)
+    assert bits == (16 if coordinate < 1 << 15 else 32)
+    raw = np.frombuffer(base64.b64decode(cells_base64(cells)), dtype="<i2" if bits == 16 else "<i4")
+    assert raw.reshape(cells.shape).tolist() == cells.tolist()
+
+
+def test_the_table_counts_agree_with_the_plans_own():
+    import dataclasses
+
+    import paretoswarm as ps
+    from paretoswarm.examples import example_path
+    from paretoswarm.viz.viewer import plan_cells, robot_counts
+
+    plan = ps.plan(ps.load_scenario(example_path("doughnut.yaml")))
+    assert any(r.waits for r in plan.robots)  # the case worth checking
+    waits, moves = robot_counts(plan, plan_cells(plan))
+    assert waits.tolist() == [r.waits for r in plan.robots]
+    pathless = [dataclasses.replace(r, path=None, path_index=None) for r in plan.robots]
+    assert moves.tolist() == [r.length for r in pathless]
+
+
+def test_view_refuses_a_file_too_large_before_reading_it(tmp_path, capsys):
+    from paretoswarm.limits import MAX_VIEW_BYTES
+    from paretoswarm.viz.viewer import check_view_file
+
+    path = tmp_path / "huge.json"
+    with path.open("wb") as f:
+        f.truncate(MAX_VIEW_BYTES + 1)  # sparse: reading it would take a while
+    with pytest.raises(FormatError, match="more than the limit of 64.0 MB"):
+        check_view_file(path)
+
+
+def test_view_counts_the_robot_steps_of_a_large_file_and_refuses_too_many(tmp_path, monkeypatch):
+    from paretoswarm.errors import InvalidInputError
+    from paretoswarm.viz import viewer
+
+    path = write_big_plan(tmp_path, 20, 500)
+    monkeypatch.setattr(viewer, "VIEW_COUNT_BYTES", 1000)
+    monkeypatch.setattr(viewer, "MAX_VIEW_STEPS", 9_999)
+    with pytest.raises(InvalidInputError, match="its 20 robots take 10,000 robot-steps, more than the 9,999"):
+        viewer.check_view_file(path)
+    monkeypatch.setattr(viewer, "MAX_VIEW_STEPS", 10_000)
+    assert viewer.check_view_file(path) == path
+    plan, _ = _load(path)
+    monkeypatch.setattr(viewer, "MAX_VIEW_STEPS", 9_999)
+    with pytest.raises(InvalidInputError, match="10,000 robot-steps"):
+        viewer.plan_cells(plan)  # the same limit on a plan already read
+
+
+# --- validate: compact reading, refusals, plain messages ------------------------------------
+
+from paretoswarm.plan import InvalidPlanError, Plan  # noqa: E402
+from paretoswarm.validate import validate_file, validate_plan  # noqa: E402
+
+
+def validate_outcome(path: Path) -> list[str]:
+    """What `validate_file` says of ``path``: its problems, or the one line of its refusal."""
+    try:
+        return validate_file(path).problems
+    except FormatError as e:
+        return [str(e)]
+
+
+def _corruption_text(name: str) -> str:
+    from test_reliability import CORRUPTIONS, base_plan
+
+    change, _ = CORRUPTIONS[name]
+    data = base_plan()
+    change(data)
+    return json.dumps(data).replace('"__NaN__"', "NaN").replace('"__INF__"', "1e999")
+
+
+def _corruptions():
+    from test_reliability import CORRUPTIONS
+
+    return sorted(CORRUPTIONS)
+
+
+@pytest.mark.parametrize("name", _corruptions())
+def test_the_file_validator_rejects_every_corruption_with_its_reason(tmp_path, name):
+    from test_reliability import CORRUPTIONS, write_plan
+
+    found = validate_outcome(write_plan(tmp_path, _corruption_text(name)))
+    words = CORRUPTIONS[name][1]
+    assert found and any(words in line for line in found), found
+    assert not any("np." in line for line in found), found  # plain integers, never np.int64(4)
+
+
+def test_the_file_validator_passes_the_valid_plans(tmp_path):
+    from test_reliability import base_plan, write_plan
+
+    report = validate_file(write_plan(tmp_path, base_plan()))
+    assert (report.problems, report.robots, report.makespan, report.format) == ([], 3, 3, "paretoswarm.plan/2")
+
+
+def test_a_plan_without_robots_is_refused(tmp_path):
+    from test_reliability import base_plan, write_plan
+
+    data = base_plan()
+    data.update(robots=[], makespan=0, sum_of_costs=0, lower_bound=0)
+    del data["lower_bound_sum"], data["lower_bound_makespan"]
+    nothing = ["the plan has no robots: there is nothing to validate"]
+    assert validate_file(write_plan(tmp_path, data)).problems == nothing
+    assert validate_plan(Plan.from_json(data), np.zeros((6, 5, 1), dtype=bool)) == nothing
+
+
+def test_a_plan_2_whose_digest_was_deleted_is_refused_and_a_plan_1_is_noted(tmp_path):
+    from test_reliability import base_plan, write_plan
+
+    data = base_plan()
+    del data["map_sha256"]
+    (problem,) = validate_file(write_plan(tmp_path, data)).problems
+    assert "map_sha256 is missing" in problem
+    data["format"] = "paretoswarm.plan/1"
+    for key in ("lower_bound_sum", "lower_bound_makespan"):
+        del data[key]
+    report = validate_file(write_plan(tmp_path, data))
+    assert report.problems == [] and "records no map digest" in report.notes[0]
+
+
+def test_messages_print_plain_integers(tmp_path):
+    from test_reliability import base_plan, write_plan
+
+    data = base_plan()
+    data["robots"][0]["schedule"][1] = [1, 7, 0]  # outside the 6 x 5 map
+    (problem,) = validate_file(write_plan(tmp_path, data)).problems
+    assert problem == "robot 'a': at t=1 cell (1, 7, 0) is outside the map (6, 5, 1)"
+
+
+import numpy as np  # noqa: E402
+
+_cells_2d = st.tuples(st.integers(0, 5), st.integers(0, 4)).map(lambda c: [c[0], c[1], 0])
+
+
+@st.composite
+def edited_plans(draw):
+    """The base plan with random edits: cells, arrivals, costs, names, a path dropped."""
+    from test_reliability import base_plan
+
+    data = base_plan()
+    robots = data["robots"]
+    for _ in range(draw(st.integers(0, 4))):
+        r = draw(st.sampled_from(robots))
+        kind = draw(st.sampled_from(["cell", "arrival", "makespan", "path", "wait", "collision"]))
+        if kind == "cell":
+            r["schedule"][draw(st.integers(0, len(r["schedule"]) - 1))] = draw(_cells_2d)
+        elif kind == "arrival":
+            r["arrival"] = draw(st.integers(0, 6))
+        elif kind == "makespan":
+            data["sum_of_costs"] = draw(st.integers(0, 12))
+        elif kind == "path":
+            r.pop("path", None), r.pop("path_index", None)
+        elif kind == "wait":
+            for other in robots:
+                other["schedule"].append(other["schedule"][-1])
+            data["makespan"] += 1
+        else:
+            data["collision"] = draw(st.sampled_from(["cell", "strict"]))
+    return data
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=list(HealthCheck))
+@given(edited_plans(), st.integers(1, 7))
+def test_the_file_validator_agrees_with_the_plan_validator_window_by_window(data, window):
+    import tempfile
+
+    from paretoswarm import validate
+    from paretoswarm.formats import load_map
+    from paretoswarm.plan import map_digest
+    from test_reliability import write_plan
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = write_plan(Path(tmp), data)
+        try:
+            plan = Plan.load(path)
+        except InvalidPlanError as e:
+            assert validate_outcome(path) == [str(e)]
+            return
+        expected = validate_plan(plan, load_map(plan.map).blocked, map_digest(plan.map))
+        assert validate_outcome(path) == expected
+        old = validate.CHUNK_CELLS
+        validate.CHUNK_CELLS = window  # windows of a few robot-steps: every window edge is crossed
+        try:
+            assert validate_outcome(path) == expected
+            assert validate_plan(plan, load_map(plan.map).blocked, map_digest(plan.map)) == expected
+        finally:
+            validate.CHUNK_CELLS = old
+
+
+def test_a_large_plan_is_validated_in_compact_memory(tmp_path):
+    """1,000,000 cells: the file and its text, 12 bytes a cell and one window of the checks,
+    not Python's 180 bytes a cell (Plan.load)."""
+    import tracemalloc
+
+    from paretoswarm.validate import CHUNK_CELLS
+
+    path = write_big_plan(tmp_path, 100, 10_000)
+    tracemalloc.start()
+    report = validate_file(path)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert report.problems == [] and report.robots == 100
+    assert peak < path.stat().st_size * 2 + 12 * 1_000_000 + 150 * CHUNK_CELLS, peak
