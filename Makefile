@@ -8,7 +8,7 @@ ifeq ($(UV),)
 UV := .tools/bin/uv
 endif
 
-.PHONY: demo test test-rust test-python bench fuzz develop lint format sync clean
+.PHONY: demo test test-rust test-python bench fuzz fuzz-cli develop lint format sync clean
 
 demo: sync
 	$(UV) run --locked paretoswarm demo
@@ -28,7 +28,9 @@ bench: sync
 
 # Coverage-guided fuzzing (atheris) of every reader, FUZZ_RUNS inputs each (or FUZZ_SECONDS
 # each, whichever ends first); 2 GB and 10 s per input at most. New inputs collect in
-# .fuzz/<reader>; the seed corpus in the repository is tests/fuzz/corpus/<reader>.
+# .fuzz/<reader>; the seed corpus in the repository is tests/fuzz/corpus/<reader>. Then the
+# hostile command-line runs of tests/fuzz/fuzz_cli.py (every command, in subprocesses; the
+# outcomes in .fuzz/cli.json), failing on a failure outside the files being restructured.
 FUZZ_READERS := thesis_map movingai_map movingai_scen voxel_map voxel_scen any_map scenario plan front
 FUZZ_RUNS ?= 1000000
 FUZZ_SECONDS ?= 0
@@ -43,6 +45,10 @@ fuzz: sync
 		echo "fuzz $$reader: $$(grep -E '^stat::number_of_executed_units' .fuzz/$$reader.log | grep -oE '[0-9]+$$') inputs," \
 			"$$(grep -E '^stat::peak_rss_mb' .fuzz/$$reader.log | grep -oE '[0-9]+$$') MB peak, no failure"; \
 	done
+	$(MAKE) --no-print-directory fuzz-cli
+
+fuzz-cli: sync
+	$(UV) run --locked python tests/fuzz/fuzz_cli.py --report .fuzz/cli.json
 
 lint: sync
 	cargo fmt --all --check
