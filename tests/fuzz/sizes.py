@@ -1,5 +1,5 @@
 """Valid plans of any size, written fast, for the size tests and the measurements of
-``validate`` and ``view`` (see the README of tests/fuzz).
+``validate`` and ``view``.
 
 Robot r lives on row y = r of an open MovingAI map 2 cells wide and steps between x = 0 and
 x = 1 at every step, so that no two robots ever meet: the plan is valid under every
