@@ -1069,3 +1069,24 @@ def test_a_large_plan_is_validated_in_compact_memory(tmp_path):
     tracemalloc.stop()
     assert report.problems == [] and report.robots == 100
     assert peak < path.stat().st_size * 2 + 12 * 1_000_000 + 150 * CHUNK_CELLS, peak
+
+
+@pytest.mark.parametrize("make", ["check", "atomic_write", "atomic_path", "check_folder", "atomic_folder", "check_dir"])
+def test_a_name_too_long_is_one_output_error(tmp_path, make):
+    target = tmp_path / ("n" * 300 + ".json")
+    with pytest.raises(OutputError, match="File name too long"):
+        if make == "check":
+            check_output_file(target)
+        elif make == "atomic_write":
+            atomic_write(target, "x")
+        elif make == "atomic_path":
+            with atomic_path(target):
+                pass
+        elif make == "check_folder":
+            check_output_folder(target)
+        elif make == "check_dir":
+            check_output_dir(target / "x")
+        else:
+            with atomic_folder(target):
+                pass
+    assert list(tmp_path.iterdir()) == []

@@ -126,8 +126,11 @@ def check_output_dir(folder: str | Path) -> Path:
     """``folder`` if files can be written into it (it is a folder, or can be created below
     a writable one), checked by creating and removing a temporary file there."""
     folder = Path(folder)
-    if folder.exists() and not folder.is_dir():
-        raise OutputError(f"cannot write into {folder}: it is not a folder")
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise OutputError(f"cannot write into {folder}: it is not a folder")
+    except OSError as e:
+        raise _describe(folder, e) from None
     with _parents_for_a_moment(folder, folder) as made:
         _probe_file(made, folder)
     return folder
@@ -145,10 +148,13 @@ def check_output_folder(target: str | Path) -> Path:
 
 
 def _check_file_target(path: Path) -> None:
-    if path.is_dir():
-        raise OutputError(f"cannot write {path}: it is a folder; name a file")
-    if path.exists() and not stat.S_ISREG(path.stat().st_mode):
-        raise OutputError(f"cannot write {path}: it is not a regular file")
+    try:
+        if path.is_dir():
+            raise OutputError(f"cannot write {path}: it is a folder; name a file")
+        if path.exists() and not stat.S_ISREG(path.stat().st_mode):
+            raise OutputError(f"cannot write {path}: it is not a regular file")
+    except OSError as e:  # a name too long, a loop of links, ...
+        raise _describe(path, e) from None
 
 
 def _nearest_existing(folder: Path, target: Path) -> Path:
@@ -506,6 +512,13 @@ def _folder_target(target: str | Path) -> Path:
 
 def _check_replaceable(target: Path) -> None:
     """Refuse a target that `atomic_folder` must not replace (module text)."""
+    try:
+        _check_replaceable_folder(target)
+    except OSError as e:  # a name too long, a folder that cannot be read, ...
+        raise _describe(target, e) from None
+
+
+def _check_replaceable_folder(target: Path) -> None:
     if target.is_symlink():
         raise OutputError(f"cannot write {target}: it is a symbolic link; name the folder itself")
     if not target.exists():

@@ -209,7 +209,9 @@ NUMERIC = [
     ("render", ["{plan}", "-o", "{root}/n.gif"], ["--frames-per-step", "--fps"]),
     ("simulate", ["{plan}"], ["--noise", "--seed", "--tolerance", "--radius-xy"]),
     ("view", ["{plan}", "-o", "{root}/n.html"], ["--port"]),
-    ("compare", ["{scenario}", "-o", "{root}/nc.png"], ["--seeds", "--noise", "--random-rooms"]),
+    # one seed unless the option is --seeds itself (the last one given counts): the default
+    # 20 seeds of both methods take minutes, which would read as a hang
+    ("compare", ["{scenario}", "-o", "{root}/nc.png", "--seeds", "1"], ["--seeds", "--noise", "--random-rooms"]),
     ("export", ["crazyswarm2", "{plan}", "--out", "{root}/nx"], ["--height"]),
 ]
 # Not sweep's --workers: a huge count would start that many processes on a shared machine.
@@ -446,12 +448,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--timeout", type=float, default=90.0, help="seconds per run before it counts as a hang")
     parser.add_argument("--report", type=Path, help="write the outcomes and the summary as JSON here")
     parser.add_argument("--seed", type=int, default=0, help="order of the runs (the cases are fixed)")
+    parser.add_argument("--family", default="", help="only the cases whose family holds this text, e.g. output:")
     options = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="paretoswarm-fuzz-cli-") as tmp:
         ws = Workspace(Path(tmp))
         cases = all_cases(ws)
         if options.fast:
             cases = fast_cases(cases)
+        cases = [c for c in cases if options.family in c.family]
         random.Random(options.seed).shuffle(cases)
         outcomes = run_all(cases, options.jobs, options.timeout, ws.root)
     result = summary(outcomes)
