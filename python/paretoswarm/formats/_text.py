@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..errors import FormatError
 from ..limits import MAX_MAP_BYTES
+from ..names import describe_token
 
 
 def read_bytes(path: str | Path, limit: int, what: str = "file", head: int | None = None) -> bytes:
@@ -25,13 +26,24 @@ def read_bytes(path: str | Path, limit: int, what: str = "file", head: int | Non
                 raise FormatError(path, None, f"the {what} is {_mb(info.st_size)}, more than the limit of {_mb(limit)}")
             if head is not None:
                 return f.read(head)
-            data = f.read(limit + 1)  # the file may grow while it is read
+            data = read_at_most(f, info.st_size, limit)
     except IsADirectoryError:
         raise FormatError(path, None, f"cannot read the {what}: it is a folder") from None
     except OSError as e:
         raise FormatError(path, None, f"cannot read the {what} ({e.strerror or e})") from None
     if len(data) > limit:
         raise FormatError(path, None, f"the {what} is more than the limit of {_mb(limit)}")
+    return data
+
+
+def read_at_most(f, size: int, limit: int, data: bytes = b"") -> bytes:
+    """The rest of the open file ``f`` (``size`` bytes by fstat, ``data`` already read), and
+    if it grew meanwhile up to ``limit`` + 1 bytes: a buffer of the file's size, not of the
+    limit's (a read of ``limit`` + 1 bytes allocates that much at once)."""
+    want = min(size, limit) + 1 - len(data)
+    data += f.read(max(want, 0))
+    if len(data) > size and len(data) <= limit:  # it grew while it was read
+        data += f.read(limit + 1 - len(data))
     return data
 
 
@@ -59,7 +71,7 @@ _INTEGER = re.compile(r"[+-]?[0-9]{1,18}")
 def parse_int(path, line_no: int, token: str, what: str) -> int:
     """An ASCII decimal integer of at most 18 digits (so no huge or exotic numbers)."""
     if not _INTEGER.fullmatch(token):
-        raise FormatError(path, line_no, f"{what} must be an integer, got {token[:40]!r}")
+        raise FormatError(path, line_no, f"{what} must be an integer, got {describe_token(token)}")
     return int(token)
 
 
@@ -67,7 +79,24 @@ def parse_float(path, line_no: int, token: str, what: str) -> float:
     try:
         value = float(token)
     except ValueError:
-        raise FormatError(path, line_no, f"{what} must be a number, got {token[:40]!r}") from None
+        raise FormatError(path, line_no, f"{what} must be a number, got {describe_token(token)}") from None
     if not math.isfinite(value):
-        raise FormatError(path, line_no, f"{what} must be a finite number, got {token[:40]!r}")
+        raise FormatError(path, line_no, f"{what} must be a finite number, got {describe_token(token)}")
     return value
+
+
+#: The versions MovingAI's scenario files (.scen, .3dscen) carry: its benchmarks say
+#: ``version 1`` (some older 2D sets ``version 1.0``); any other is a format we do not know.
+SCENARIO_VERSIONS = ("1", "1.0")
+
+
+def check_scenario_version(path, lines: list[str]) -> None:
+    """Refuse a MovingAI scenario whose first line is not ``version 1`` (or ``1.0``)."""
+    first = lines[0].split() if lines else []
+    if first[:1] != ["version"]:
+        raise FormatError(path, 1, "expected a 'version 1' first line")
+    if len(first) != 2 or first[1] not in SCENARIO_VERSIONS:
+        found = describe_token(first[1]) if len(first) == 2 else f"{len(first) - 1} values"
+        raise FormatError(
+            path, 1, f"scenario version {found} is not one paretoswarm reads (MovingAI's files say 'version 1')"
+        )
