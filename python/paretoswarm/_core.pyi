@@ -39,6 +39,9 @@ class Stop:
     def keeping(self, seconds: float) -> Stop:
         """A stop ``seconds`` (≥ 0, else InvalidInputError; +inf keeps it all) before this
         one's deadline, never before now; it shares the cancel flag."""
+    def within(self, seconds: float) -> Stop:
+        """A stop ``seconds`` (≥ 0) from now or at this one's deadline, whichever comes
+        first (+inf: this one's); it shares the cancel flag."""
 
 class Grid:
     """An occupancy grid: one byte per cell (non-zero = obstacle), x fastest."""

@@ -66,6 +66,18 @@ impl PyStop {
         Ok(PyStop { inner: self.inner.keeping(reserve) })
     }
 
+    /// A stop `seconds` from now or at this one's deadline, whichever comes first (+inf:
+    /// this one's); it shares this stop's cancel flag.
+    fn within(&self, seconds: f64) -> BindingResult<PyStop> {
+        if seconds.is_nan() || seconds < 0.0 {
+            return Err(invalid(format!("the time must be a number of seconds ≥ 0, got {seconds}")));
+        }
+        match Duration::try_from_secs_f64(seconds.min(1e9)) {
+            Ok(d) if seconds.is_finite() => Ok(PyStop { inner: self.inner.until(std::time::Instant::now() + d) }),
+            _ => Ok(PyStop { inner: self.inner.clone() }),
+        }
+    }
+
     fn __repr__(&self) -> String {
         let state = if self.inner.is_cancelled() { ", cancelled" } else { "" };
         match self.inner.remaining() {

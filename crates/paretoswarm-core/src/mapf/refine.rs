@@ -404,7 +404,11 @@ fn cost(objective: Objective, paths: &[Vec<CellIndex>]) -> (usize, usize) {
     }
 }
 
-/// Improves `solution` until the clock stops it.
+/// Replans in a row without an improvement after which a search without a deadline ends.
+const UNLIMITED_PATIENCE: usize = 2_000;
+
+/// Improves `solution` until the clock stops it (or, without a deadline, until
+/// `UNLIMITED_PATIENCE` replans in a row found nothing better).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn improve(
     instance: &Instance,
@@ -426,7 +430,13 @@ pub(crate) fn improve(
     let mut best = cost(options.objective, &fleet.paths);
     // Group size adapts: it grows after an improvement, shrinks after a failed replan.
     let mut size = 16.0f64.min(n as f64);
+    // Without a deadline the search ends once this many replans in a row found nothing
+    // better: a search with no time limit must still end.
+    let mut fruitless = 0usize;
     loop {
+        if options.stop.deadline().is_none() && fruitless >= UNLIMITED_PATIENCE {
+            break;
+        }
         let (makespan, soc) = {
             let c = cost(Objective::Makespan, &fleet.paths);
             (c.0, c.1)
@@ -447,6 +457,7 @@ pub(crate) fn improve(
         }
         rng.shuffle(&mut group);
         stats.refinements_tried += 1;
+        fruitless += 1;
         let old: Vec<(usize, Vec<CellIndex>)> = group.iter().map(|&r| (r, fleet.remove(r))).collect();
         let loose = fleet.horizon().max(old.iter().map(|(_, p)| p.len()).max().unwrap_or(0)) + 64;
         // Under sum of costs, the group's new arrivals must sum to less than the old ones:
@@ -500,6 +511,7 @@ pub(crate) fn improve(
         if better {
             best = new;
             stats.refinements_accepted += 1;
+            fruitless = 0;
             size = (size * 1.1).min(32.0).min(n as f64);
             groups.weights[kind] = 0.9 * groups.weights[kind] + 0.1 * 2.0;
         } else {
