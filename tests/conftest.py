@@ -34,10 +34,11 @@ def uneven_doughnut(folder: Path):
     `HOSTILE_NAMES`: a front of two points with different makespans (18 and 19)."""
     import yaml
     from paretoswarm.examples import example_path
-    from paretoswarm.scenario import load_scenario
+    from paretoswarm.formats import load_scenario
 
     starts_goals = (([1, 1, 0], [7, 11, 2]), ([4, 4, 1], [1, 11, 2]), ([7, 1, 2], [4, 8, 1]))
     robots = [{"name": n, "start": s, "goal": g} for n, (s, g) in zip(HOSTILE_NAMES, starts_goals, strict=True)]
     path = Path(folder) / "uneven.yaml"
-    path.write_text(yaml.safe_dump({"map": str(example_path("doughnut.map")), "robots": robots}))
+    scenario = {"map": str(example_path("doughnut.map")), "fleet": {"model": "cell"}, "robots": robots}
+    path.write_text(yaml.safe_dump(scenario))
     return load_scenario(path)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import paretoswarm as ps
 from hypothesis import strategies as st
-from paretoswarm.scenario import PlannerOptions, Robot, Scenario
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, make_scenario
 
 
 @st.composite
@@ -25,4 +26,4 @@ def small_scenarios(draw, density: float = 0.2, max_paths: int = 3):
     starts = draw(st.permutations(cells))[:n]
     goals = draw(st.permutations(cells))[:n]
     robots = [Robot(f"r{i}", starts[i], goals[i]) for i in range(n)]
-    return Scenario(world, robots, PlannerOptions(paths=draw(st.integers(1, max_paths)), time_limit=10))
+    return make_scenario(world, robots, request=Request(paths=draw(st.integers(1, max_paths)), time_limit=10))

@@ -3,7 +3,6 @@ random delays that never let two robots conflict or deadlock."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import subprocess
 import sys
@@ -18,15 +17,16 @@ from paretoswarm.execution.adg import build_adg, check_acyclic, conflict_offsets
 from paretoswarm.execution.adg_executor import ADGExecutor
 from paretoswarm.execution.delays import Delays, run_delayed
 from paretoswarm.execution.safety import Envelope
+from paretoswarm.fleet import Body, Fleet
 from paretoswarm.plan import Plan, RobotPlan
-from paretoswarm.scenario import CollisionOptions
 from strategies import small_scenarios
 
 
 def plan_of(schedules: dict[str, list[tuple]], collision="cell", envelope=None, cell=(1.0, 1.0, 1.0)) -> Plan:
     robots = [RobotPlan(n, s[0], s[-1], list(dict.fromkeys(s)), 0, s, len(s) - 1) for n, s in schedules.items()]
     m = max(len(s) for s in schedules.values()) - 1
-    return Plan(None, cell, (0.0, 0.0, 0.0), collision, m, 0, 0, robots, envelope=envelope)
+    fleet = Fleet(collision, Body("custom", *envelope)) if envelope else collision
+    return Plan(None, cell, (0.0, 0.0, 0.0), fleet, m, 0, 0, robots)
 
 
 def _closure_pairs(adg) -> set[tuple[int, int]]:
@@ -94,7 +94,7 @@ def _drawn_plan(data):
     if scenario is None:
         return None
     model = data.draw(st.sampled_from(["cell", "envelope"]))
-    scenario = dataclasses.replace(scenario, collision=CollisionOptions(model=model, radius_xy=1.2, radius_z=0.3))
+    scenario = scenario.with_fleet(collision=model, radius_xy=1.2, radius_z=0.3)
     try:
         return ps.plan(scenario), model
     except ps.ParetoswarmError:

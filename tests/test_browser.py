@@ -12,7 +12,7 @@ import paretoswarm as ps
 import pytest
 from conftest import HOSTILE_NAMES, uneven_doughnut
 from paretoswarm.examples import example_path
-from paretoswarm.pareto import pareto_front
+from paretoswarm.planning import pareto_front
 from paretoswarm.viz import write_front_viewer, write_viewer
 from paretoswarm.viz.viewer import plan_positions
 

@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 from paretoswarm.examples import example_path
 from paretoswarm.execution.safety import Envelope, cell_model_is_safe, intrusions, pair_clearances
 from paretoswarm.execution.trajectory import PEAK_ACCELERATION, PEAK_SPEED, Limits, profile, time_parametrize
+from paretoswarm.fleet import Body, Fleet
 from paretoswarm.plan import Plan, RobotPlan
 from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
@@ -102,7 +103,7 @@ def test_a_right_angle_follow_is_a_near_miss_on_small_cells():
 
 def test_downwash_flags_a_drone_right_above_another():
     plan = two_robot_plan([(0, 0, 0), (0, 0, 0)], [(0, 0, 1), (0, 0, 1)], cell_size=(0.2, 0.2, 0.167))
-    (c,) = intrusions(time_parametrize(plan))
+    (c,) = intrusions(time_parametrize(plan), Envelope(0.15, 0.30))
     assert c.distance == pytest.approx(0.167)
 
 
@@ -151,8 +152,9 @@ def test_cli_check_passes_a_safe_plan_and_fails_a_near_miss(tmp_path, doughnut_p
     assert ok.returncode == 0, ok.stderr
     assert "no pair comes inside the envelope" in ok.stdout
     bad = tmp_path / "bad.json"
-    two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)]).save(bad)
-    fail = subprocess.run([*run, str(bad), "--radius-z", "0.05"], capture_output=True, text=True, timeout=60)
+    body = Fleet("cell", Body("custom", 0.15, 0.05))  # the check reads the plan's own body
+    two_robot_plan([(0, 0, 0), (1, 0, 0)], [(1, 0, 0), (1, 1, 0)], collision=body).save(bad)
+    fail = subprocess.run([*run, str(bad)], capture_output=True, text=True, timeout=60)
     assert fail.returncode == 1
     assert "a and b come within 0.141 m" in fail.stderr and "Traceback" not in fail.stderr
 
@@ -371,12 +373,10 @@ def test_cli_simulate_plans_a_scenario_first(fixtures):
     st.sampled_from(["exact", "lg", "lg2", "auto"]),
 )
 def test_envelope_model_plans_pass_the_safety_check_by_construction(sc, cell_xy, solver):
-    from paretoswarm.scenario import CollisionOptions
-
     if sc is None:
         return
     world = sc.world.with_transform(cell_size=[cell_xy[0], cell_xy[1], 0.2])
-    sc = dataclasses.replace(sc, world=world, collision=CollisionOptions(model="envelope"))
+    sc = sc.with_world(world).with_fleet(robot="crazyflie", margin=0.0)
     try:
         plan = ps.plan(sc, solver=solver)
     except ps.NoSolutionError:
@@ -387,10 +387,8 @@ def test_envelope_model_plans_pass_the_safety_check_by_construction(sc, cell_xy,
 
 
 def test_envelope_plans_round_trip_and_check_uses_their_radii(tmp_path, doughnut_plan):
-    from paretoswarm.scenario import CollisionOptions
-
     sc = ps.load_scenario(example_path("doughnut.yaml"))
-    sc = dataclasses.replace(sc, collision=CollisionOptions(model="envelope", radius_xy=0.2, radius_z=0.45))
+    sc = sc.with_fleet(collision="envelope", radius_xy=0.2, radius_z=0.45, margin=0.0)
     plan = ps.plan(sc)
     plan.save(tmp_path / "p.json")
     again = Plan.load(tmp_path / "p.json")

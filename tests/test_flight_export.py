@@ -62,13 +62,13 @@ def test_a_straight_run_is_one_piece_and_a_zigzag_is_cut_into_uploads_that_fit(t
 
 def test_merged_pieces_keep_the_doughnut_out_of_the_envelope_and_within_the_limits(doughnut_plan):
     traj = time_parametrize(doughnut_plan)
-    (segment,) = flight_segments(traj)
+    (segment,) = flight_segments(traj, Envelope.kept(doughnut_plan.fleet))
     t = np.linspace(0, traj.duration, 20_001)
     p = np.stack([evaluate(pieces, t) for pieces in segment.pieces])
     assert p[:, -1] == pytest.approx(traj.waypoints[:, -1])
     for a in range(len(p)):
         for b in range(a + 1, len(p)):
-            assert np.min(np.linalg.norm((p[a] - p[b]) / Envelope().radii, axis=1)) >= 1.0
+            assert np.min(np.linalg.norm((p[a] - p[b]) / Envelope.kept(doughnut_plan.fleet).radii, axis=1)) >= 1.0
     dt = t[1] - t[0]
     assert np.linalg.norm(np.diff(p, axis=1), axis=2).max() / dt <= traj.limits.v_max * 1.001
     assert max(len(x) for x in segment.pieces) < max(len(traj.pieces(n)) for n in traj.names)

@@ -11,7 +11,8 @@ import paretoswarm as ps
 import pytest
 from paretoswarm.baselines.force import ForceParams, simulate_force
 from paretoswarm.examples import example_path
-from paretoswarm.scenario import PlannerOptions, Robot, Scenario
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, make_scenario
 
 
 def room(nx, ny, walls=()):
@@ -23,7 +24,7 @@ def room(nx, ny, walls=()):
 
 def fly(world, pairs, **kw):
     robots = [Robot(f"r{i}", s, g) for i, (s, g) in enumerate(pairs)]
-    return simulate_force(Scenario(world, robots, PlannerOptions(paths=1)), **kw)
+    return simulate_force(make_scenario(world, robots, request=Request(paths=1), robot="crazyflie"), **kw)
 
 
 def test_head_on_robots_pass_side_by_side_without_contact():
@@ -81,7 +82,7 @@ def test_cli_simulates_the_force_method_and_refuses_a_plan(tmp_path):
 
 
 def test_random_rooms_are_reproducible_and_valid():
-    from paretoswarm.compare import random_room
+    from paretoswarm.generate import random_room
 
     a, b = random_room(3), random_room(3)
     assert [(r.start, r.goal) for r in a.robots] == [(r.start, r.goal) for r in b.robots]
@@ -90,8 +91,8 @@ def test_random_rooms_are_reproducible_and_valid():
 
 
 def test_compare_measures_both_methods_the_same_way(tmp_path):
-    from paretoswarm.compare import compare, plot_summary, scenario_instance, summary
     from paretoswarm.formats import save_map
+    from paretoswarm.sweep.compare import compare, plot_summary, scenario_instance, summary
 
     save_map(room(14, 7), tmp_path / "room.map", "movingai")
     (tmp_path / "head-on.yaml").write_text(

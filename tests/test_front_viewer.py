@@ -15,8 +15,9 @@ import pytest
 from conftest import HOSTILE_NAMES, uneven_doughnut
 from paretoswarm import errors
 from paretoswarm.examples import example_path
-from paretoswarm.pareto import Front, pareto_front
-from paretoswarm.scenario import load_scenario
+from paretoswarm.formats import load_scenario
+from paretoswarm.front import Front
+from paretoswarm.planning import pareto_front
 from paretoswarm.viz import front_viewer, write_front_viewer
 from paretoswarm.viz.viewer import plan_positions
 from test_cli import assert_one_line_error, run
@@ -24,7 +25,7 @@ from test_cli import assert_one_line_error, run
 
 @pytest.fixture(scope="module")
 def doughnut():
-    sc = load_scenario(example_path("doughnut.yaml"))
+    sc = load_scenario(example_path("doughnut.yaml")).with_fleet(collision="cell")  # the front the tests know
     return sc, pareto_front(sc)
 
 

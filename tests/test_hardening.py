@@ -197,12 +197,16 @@ def _kill_at_random(args, rng, tries, longest=0.3):
 
 
 @pytest.mark.skipif(not hasattr(os, "O_TMPFILE"), reason="no O_TMPFILE on this system")
-def test_kill_9_during_atomic_write_leaves_no_temporary_file(tmp_path):
+def test_kill_9_during_atomic_write_leaves_at_most_a_recognisable_file_the_next_check_sweeps(tmp_path):
+    # The bytes are written to an unnamed file; only replacing an existing file needs a
+    # name for the instant between linking it and renaming it over the target.
     target = tmp_path / "plan.json"
     atomic_write(target, '{"version": 0, "pad": ""}')
     for _ in _kill_at_random([FILE_WRITER, str(target), "write"], random.Random(3), 8):
         json.loads(target.read_text())  # whole: the old or a new version
-        assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
+        assert all(p.name in ("plan.json",) or p.name.startswith(".plan.json.paretoswarm-") for p in tmp_path.iterdir())
+    check_output_file(target)
+    assert [p.name for p in tmp_path.iterdir()] == ["plan.json"]
 
 
 def test_kill_9_during_atomic_path_leaves_a_recognisable_file_that_the_next_write_sweeps(tmp_path):
@@ -669,7 +673,7 @@ _documents = st.recursive(
 @given(_documents, st.booleans())
 def test_bounded_yaml_reads_what_safe_load_reads_with_the_same_lines(document, flow):
     import yaml
-    from paretoswarm.scenario import _line_of
+    from paretoswarm.formats.scenario_yaml import _line_of
 
     text = yaml.safe_dump({"doc": document}, default_flow_style=flow)
     data, root = load_yaml(text, "d.yaml")
@@ -917,8 +921,9 @@ def test_view_counts_the_robot_steps_of_a_large_file_and_refuses_too_many(tmp_pa
 
 # --- validate: compact reading, refusals, plain messages ------------------------------------
 
+from paretoswarm.formats.plan_check import validate_file  # noqa: E402
 from paretoswarm.plan import InvalidPlanError, Plan  # noqa: E402
-from paretoswarm.validate import validate_file, validate_plan  # noqa: E402
+from paretoswarm.validate import validate_plan  # noqa: E402
 
 
 def validate_outcome(path: Path) -> list[str]:

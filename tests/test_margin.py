@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import paretoswarm as ps
 import pytest
-from paretoswarm.execution.localization import SYSTEMS
-from paretoswarm.scenario import CollisionOptions, PlannerOptions, Robot, Scenario
+from paretoswarm.fleet import LOCALIZATION, Margin
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, Scenario, make_scenario
 
 
 def corridor(localization=None, margin=None, cell=0.2) -> Scenario:
@@ -15,22 +16,30 @@ def corridor(localization=None, margin=None, cell=0.2) -> Scenario:
     blocked[1:5, 0, 0] = blocked[1:5, 2, 0] = True
     world = ps.World(blocked, cell_size=(cell, cell, cell))
     robots = [Robot("a", (0, 1, 0), (5, 1, 0))]
-    collision = CollisionOptions(model="envelope", localization=localization, margin=margin)
-    return Scenario(world, robots, PlannerOptions(paths=1), collision)
+    return make_scenario(
+        world,
+        robots,
+        request=Request(paths=1),
+        robot="crazyflie",
+        localization=localization,
+        margin=margin,
+        tracking=0.0,
+    )
 
 
 def test_the_margin_defaults_to_the_localization_systems_figure():
-    assert CollisionOptions().grown_margin == 0.0
-    for name, system in SYSTEMS.items():
-        assert CollisionOptions(localization=name).grown_margin == system.margin
+    assert Margin().total == 0.0
+    for name, system in LOCALIZATION.items():
+        assert Margin(name).total == system.margin
         assert system.margin >= 2.5 * system.noise  # a few sigma of the noise the simulator draws
-    assert CollisionOptions(localization="loco", margin=0.01).grown_margin == 0.01
+    assert Margin("loco", given=0.01).total == 0.01
+    assert Margin("lighthouse", tracking=0.02).total == pytest.approx(0.08)
 
 
 def test_a_plan_is_made_with_the_grown_envelope(tmp_path):
     plan = ps.plan(corridor(localization="mocap"))
-    assert plan.envelope == pytest.approx((0.15 + 0.015, 0.30 + 0.015))
-    assert plan.solver["margin"] == 0.015
+    assert plan.envelope == pytest.approx((0.15 + 0.03, 0.30 + 0.03))  # each drone may be 0.015 m off
+    assert plan.margin == 0.015 and plan.fleet.margin.localization == "mocap"
 
 
 def test_a_passage_that_cannot_hold_the_grown_envelope_is_refused_by_name():

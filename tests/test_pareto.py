@@ -11,18 +11,22 @@ import json
 import paretoswarm as ps
 import pytest
 from paretoswarm import errors
-from paretoswarm.api import plan as make_plan
+from paretoswarm.budget import Deadline
 from paretoswarm.examples import example_path
-from paretoswarm.pareto import FRONT_FORMAT, Front, choose_point, pareto_front, pareto_optimal_retime, plot_front
+from paretoswarm.formats import load_scenario
+from paretoswarm.front import FRONT_FORMAT, Front
 from paretoswarm.plan import Plan
-from paretoswarm.scenario import load_scenario
+from paretoswarm.planning import choose_point, pareto_front, pareto_optimal_retime
+from paretoswarm.planning import plan as make_plan
 from paretoswarm.validate import validate_plan
+from paretoswarm.viz.front_plot import plot_front
 from test_cli import assert_one_line_error, run
 
 
 @pytest.fixture(scope="module")
 def doughnut():
-    return load_scenario(example_path("doughnut.yaml"))
+    """The doughnut under the seed's cell model (the oracles below are of that model)."""
+    return load_scenario(example_path("doughnut.yaml")).with_fleet(collision="cell")
 
 
 @pytest.fixture(scope="module")
@@ -96,7 +100,7 @@ def test_the_doughnut_front_has_one_point_per_order_through_the_hole(doughnut, d
 @pytest.mark.parametrize(("robots", "strict"), [((0, 1), False), ((0, 2), True), ((1, 3), False)])
 def test_fronts_of_robot_pairs_equal_a_brute_force_oracle(doughnut, robots, strict):
     sc = dataclasses.replace(doughnut, robots=[doughnut.robots[i] for i in robots])
-    front = pareto_front(sc, strict=strict)
+    front = pareto_front(sc.with_fleet(collision="strict" if strict else "cell"))
     assert front.exact
     check_front(front, sc)
     paths = [r.path for r in front.points[0].plan.robots]  # the planner's choice
@@ -108,7 +112,7 @@ def test_fronts_of_robot_pairs_equal_a_brute_force_oracle(doughnut, robots, stri
 def test_the_front_over_combinations_is_at_least_as_good(doughnut, doughnut_front):
     sc = dataclasses.replace(doughnut, robots=doughnut.robots[:3])
     fixed = pareto_front(sc)
-    union = pareto_front(sc, over_combinations=True, paths=3)
+    union = pareto_front(sc.with_request(paths=3), over_combinations=True)
     # Every combination is searched or skipped (its root weakly dominated by points found).
     assert union.exact and union.stats["combinations_searched"] + union.stats["combinations_skipped"] == 27
     check_front(union, sc)
@@ -179,7 +183,8 @@ def test_the_cap_says_when_it_is_reached(doughnut):
 
 
 def test_the_pareto_command(tmp_path):
-    result = run("pareto", str(example_path("doughnut.yaml")), "-o", "front.json", "--plot", "front.png", cwd=tmp_path)
+    doughnut = str(example_path("doughnut.yaml"))
+    result = run("pareto", doughnut, "--collision", "cell", "-o", "front.json", "--plot", "front.png", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "24 points, exact" in result.stdout
     assert json.loads((tmp_path / "front.json").read_text())["format"] == FRONT_FORMAT
@@ -187,7 +192,7 @@ def test_the_pareto_command(tmp_path):
     capped = run("pareto", str(example_path("doughnut.yaml")), "-o", "f.json", "--max-points", "3", cwd=tmp_path)
     assert capped.returncode == 0 and "approximate (max_points)" in capped.stdout
     bad = run("pareto", str(example_path("doughnut.yaml")), "--max-points", "0", cwd=tmp_path)
-    assert_one_line_error(bad, 2, "max_points")
+    assert_one_line_error(bad, 2, "max-points")
 
 
 def test_an_interrupt_stops_the_search_and_keeps_its_result():
@@ -195,7 +200,7 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
     import threading
     import time
 
-    from paretoswarm.pareto import _interruptible
+    from paretoswarm.planning.pareto import _interruptible
 
     def search(stop):
         deadline = time.monotonic() + 30
@@ -204,7 +209,7 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
         return {"stopped_by_flag": stop.cancelled}
 
     threading.Timer(0.2, _thread.interrupt_main).start()
-    assert _interruptible(search, None) == {"stopped_by_flag": True}
+    assert _interruptible(search, stop=Deadline(None).stop) == {"stopped_by_flag": True}
 
 
 def test_plan_chooses_the_front_point_asked_for():

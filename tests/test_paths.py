@@ -109,7 +109,7 @@ def test_unreachable_goal_names_the_robot(tmp_path):
     world = World(np.array([[[False], [True], [False]]]).reshape(1, 3, 1))
     (result,) = _core.candidate_paths(world.grid, [((0, 0, 0), (0, 2, 0))])
     assert result[0] == "NoSolutionError"
-    from paretoswarm.scenario import Robot, Scenario
+    from paretoswarm.scenario import Robot, make_scenario
 
     with pytest.raises(NoSolutionError, match="robot 'x'"):
-        candidate_paths(Scenario(world, [Robot("x", (0, 0, 0), (0, 2, 0))]))
+        candidate_paths(make_scenario(world, [Robot("x", (0, 0, 0), (0, 2, 0))], check=False))

@@ -39,7 +39,7 @@ def test_plan_json_round_trip(tmp_path, doughnut):
     _, p = doughnut
     p.save(tmp_path / "plan.json")
     data = json.loads((tmp_path / "plan.json").read_text())
-    assert data["format"] == "paretoswarm.plan/2" and data["robots"][0]["schedule"][0] == list(p.robots[0].start)
+    assert data["format"] == "paretoswarm.plan/3" and data["robots"][0]["schedule"][0] == list(p.robots[0].start)
     loaded = Plan.load(tmp_path / "plan.json")
     assert loaded.map_sha256 == hashlib.sha256(open(p.map, "rb").read()).hexdigest()
     assert loaded == dataclasses.replace(p, map_sha256=loaded.map_sha256)
@@ -82,12 +82,12 @@ def test_validator_catches_a_swap_and_a_following_conflict():
     c = ps.RobotPlan("c", (1, 0, 0), (2, 0, 0), [(1, 0, 0), (2, 0, 0)], 0, [(1, 0, 0), (2, 0, 0)], 1)
     follow = Plan(None, (1, 1, 1), (0, 0, 0), "cell", 1, 2, 1, [a, c])
     assert validate_plan(follow, world.blocked) == []
-    assert any("strict" in m for m in validate_plan(dataclasses.replace(follow, collision="strict"), world.blocked))
+    assert any("strict" in m for m in validate_plan(dataclasses.replace(follow, fleet="strict"), world.blocked))
 
 
 def test_strict_plans_have_no_following_conflicts(doughnut):
     sc, _ = doughnut
-    p = ps.plan(sc, solver="exact", strict=True)
+    p = ps.plan(sc.with_fleet(collision="strict"), solver="exact")
     assert p.collision == "strict" and validate_plan(p, sc.world.blocked) == []
 
 
@@ -148,7 +148,7 @@ def test_plan_made_from_a_relative_path_validates_from_elsewhere(tmp_path, fixtu
 
 @pytest.mark.parametrize(
     ("text", "words"),
-    [("{not json", "not valid JSON"), ('{"format": "other"}', "not a paretoswarm plan"), ("[1]", "format")],
+    [("{not json", "not valid JSON"), ('{"format": "other"}', "not a paretoswarm plan"), ("[1]", "a JSON object")],
 )
 def test_validate_rejects_bad_plan_files_in_one_line(tmp_path, text, words):
     (tmp_path / "p.json").write_text(text)

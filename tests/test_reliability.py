@@ -20,6 +20,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from paretoswarm import cli
 from paretoswarm.errors import OutputError
+from paretoswarm.fleet import Body, Fleet
 from paretoswarm.output import atomic_path, atomic_write, file_names, inside, safe_filename
 from paretoswarm.plan import Plan
 
@@ -243,7 +244,7 @@ def test_a_swapped_map_of_the_same_size_is_rejected(tmp_path, capsys):
 @pytest.mark.parametrize(
     ("text", "words"),
     [
-        ("[" * 100_000 + "]" * 100_000, "nested"),
+        ("[" * 100_000 + "]" * 100_000, "a JSON object"),
         (b'{"format": "paretoswarm.plan/2", "map": "caf\xe9"}', "not a UTF-8 text file"),
     ],
 )
@@ -305,7 +306,14 @@ def _envelope_plan(robots, radii):
     makespan = len(robots[0][1]) - 1
     arrivals = [r.arrival for r in rps]
     return Plan(
-        None, (0.5, 0.5, 0.6), (0, 0, 0), "envelope", max(arrivals), sum(arrivals), 0, rps, envelope=radii
+        None,
+        (0.5, 0.5, 0.6),
+        (0, 0, 0),
+        Fleet("envelope", Body("custom", *radii)),
+        max(arrivals),
+        sum(arrivals),
+        0,
+        rps,
     ), makespan
 
 
@@ -605,7 +613,7 @@ def test_every_command_refuses_a_file_where_a_folder_must_be_and_creates_nothing
     [
         ("--paths", "-1"),
         ("--paths", "0"),
-        ("--time-limit", "inf"),
+        ("--time-limit", "-inf"),
         ("--time-limit", "0"),
         ("--time-limit", "-1"),
         ("--time-limit", "nan"),
@@ -619,7 +627,7 @@ def test_bad_numbers_on_the_command_line_are_one_line(tmp_path, capsys, option, 
 
 
 def test_the_yaml_follows_the_same_time_limit_rule(tmp_path, capsys):
-    for value in (".inf", "-1", "0", ".nan"):
+    for value in ("-.inf", "-1", "0", ".nan"):
         text = (FIXTURES / "tiny.yaml").read_text() + f"planner: {{time_limit: {value}}}\n"
         (tmp_path / "tiny.map").write_text((FIXTURES / "tiny.map").read_text())
         (tmp_path / "s.yaml").write_text(text)
@@ -647,7 +655,7 @@ def test_bad_coordinates_are_one_line_with_the_line(tmp_path, capsys, start, wor
 def test_deeply_nested_yaml_is_one_line(tmp_path, capsys):
     (tmp_path / "s.yaml").write_text("map: " + "[" * 50_000 + "]" * 50_000 + "\n")
     code, _, err = run_cli(capsys, "plan", tmp_path / "s.yaml", "-o", tmp_path / "p.json")
-    assert code == 2 and "nested too deeply" in err and one_line(err), err
+    assert code == 2 and "nest" in err and one_line(err), err
 
 
 def test_a_scen_naming_another_map_is_refused(tmp_path, capsys):
@@ -683,7 +691,7 @@ def test_agents_is_required_with_scen_and_refused_with_a_scenario(tmp_path, caps
         ("render", "-o", "{tmp}/x.gif"),
         ("view", "-o", "{tmp}/x.html"),
         ("simulate",),
-        ("export", "libmrp", "--out", "{tmp}"),
+        ("export", "libmrp", "--out", "{tmp}/out"),
         ("coordspace", "--pair", "a", "b", "-o", "{tmp}/c.png"),
     ],
 )
@@ -765,22 +773,23 @@ def test_help_and_version_import_no_heavy_library():
 def test_ctrl_c_saves_the_best_plan_marked_interrupted(tmp_path, capsys, monkeypatch):
     """The search is a stand-in that reports progress until told to stop, then returns a
     real (validated) plan, as the core does; the SIGINT is a real signal to this process."""
-    import paretoswarm.api as api
+    import paretoswarm.planning as planning
 
-    real_plan = api.plan
+    real_plan = planning.plan
     asked_to_stop = []
 
-    def search(sc, progress=None, **options):
+    def search(sc, deadline=None, progress=None):
         for k in range(200):
             if k == 3:
                 os.kill(os.getpid(), signal.SIGINT)
             if progress("combinations", k, 7, k * 0.1):
                 asked_to_stop.append(k)
-                return real_plan(sc, **options)
+                assert deadline.cancelled  # the interrupt cancels the command's one deadline
+                return real_plan(sc)
             time.sleep(0.01)
         raise AssertionError("the search was never asked to stop")
 
-    monkeypatch.setattr(api, "plan", search)
+    monkeypatch.setattr(planning, "plan", search)
     code, out, err = run_cli(capsys, "plan", FIXTURES / "tiny.yaml", "-o", tmp_path / "p.json")
     assert code == 130 and asked_to_stop, err
     saved = Plan.load(tmp_path / "p.json")
@@ -789,16 +798,16 @@ def test_ctrl_c_saves_the_best_plan_marked_interrupted(tmp_path, capsys, monkeyp
 
 
 def test_ctrl_c_before_any_plan_says_so(tmp_path, capsys, monkeypatch):
-    import paretoswarm.api as api
+    import paretoswarm.planning as planning
     from paretoswarm.errors import LimitReachedError
 
-    def search(sc, progress=None, **options):
+    def search(sc, deadline=None, progress=None):
         os.kill(os.getpid(), signal.SIGINT)
         while not progress("candidate paths", 0, None, 0.0):
             time.sleep(0.01)
         raise LimitReachedError("stopped before a first plan")
 
-    monkeypatch.setattr(api, "plan", search)
+    monkeypatch.setattr(planning, "plan", search)
     code, _, err = run_cli(capsys, "plan", FIXTURES / "tiny.yaml", "-o", tmp_path / "p.json")
     assert code == 130 and "interrupted before any plan was found" in err and one_line(err)
     assert not (tmp_path / "p.json").exists()

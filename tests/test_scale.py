@@ -9,7 +9,8 @@ import numpy as np
 import paretoswarm as ps
 import pytest
 from paretoswarm.errors import LimitReachedError, NoSolutionError
-from paretoswarm.scenario import CollisionOptions, PlannerOptions, Robot, Scenario
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, Scenario, make_scenario
 from paretoswarm.validate import validate_plan
 from paretoswarm.world import World
 
@@ -25,8 +26,7 @@ def random_scenario(
     cells = [tuple(int(v) for v in free[k]) for k in picks]
     world = World(blocked, cell_size=(cell, cell, cell))
     bots = [Robot(f"r{i}", cells[i], cells[robots + i]) for i in range(robots)]
-    model = CollisionOptions(model=collision, radius_xy=0.15, radius_z=0.3)
-    return Scenario(world, bots, PlannerOptions(), model)
+    return make_scenario(world, bots, collision=collision, radius_xy=0.15, radius_z=0.3)
 
 
 def solvable_random_scenario(side, robots, density, seed, **kw) -> Scenario:
@@ -62,7 +62,7 @@ def test_auto_turns_to_mapf_where_fixed_paths_admit_no_coordination():
     blocked[2, 1, 0] = False
     world = World(blocked)
     robots = [Robot("a", (0, 0, 0), (4, 0, 0)), Robot("b", (4, 0, 0), (0, 0, 0))]
-    sc = Scenario(world, robots, PlannerOptions(paths=1), CollisionOptions())
+    sc = make_scenario(world, robots, request=Request(paths=1))
     with pytest.raises(NoSolutionError):
         ps.plan(sc, solver="exact", time_limit=5)
     p = ps.plan(sc, time_limit=5)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from conftest import data_file
 from paretoswarm import FormatError, InvalidInputError, NoSolutionError, load_scenario, scenario_from_movingai
-from paretoswarm.scenario import scenario_json_schema
+from paretoswarm.formats import scenario_json_schema
 
 
 def scenario(tmp_path, fixtures, body: str):
@@ -19,8 +19,9 @@ def test_smallest_scenario_gets_documented_defaults(fixtures):
     sc = load_scenario(fixtures / "tiny.yaml")
     assert sc.names == ["r1", "r2"]
     assert sc.robots[0].start == (1, 1, 0) and sc.robots[1].goal == (1, 1, 1)
-    assert sc.planner.paths == 4 and sc.planner.penalty == 2 and sc.planner.heuristic == "l1"
-    assert sc.planner.solver == "auto" and sc.collision.model == "cell"
+    assert sc.request.paths == 4 and sc.request.penalty == 2 and sc.request.heuristic == "l1"
+    assert sc.request.solver == "auto" and sc.request.given == ()
+    assert sc.fleet.drones and sc.fleet.collision == "envelope"  # the seed's maps are 3D rooms in metres
     assert sc.world.cell_size == pytest.approx((0.75, 2.0, 1.0))  # the seed's 3 m x 6 m room
 
 

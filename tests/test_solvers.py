@@ -9,7 +9,8 @@ import paretoswarm as ps
 import pytest
 from conftest import data_file
 from hypothesis import HealthCheck, given, settings
-from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, Scenario, make_scenario
 from paretoswarm.validate import validate_plan
 from strategies import small_scenarios
 
@@ -22,8 +23,8 @@ G = [(1, 25, 6), (14, 25, 6), (14, 1, 0), (1, 1, 0), (14, 25, 0), (1, 25, 0), (8
 def thesis(map_name: str, n: int, paths: int = 4) -> Scenario:
     world = ps.load_map(data_file("thesis-maps", f"{map_name}.map"))
     robots = [Robot(f"d{k}", S[k], G[k]) for k in range(n)]
-    check_robots(world, robots)
-    return Scenario(world, robots, PlannerOptions(paths=paths, time_limit=30))
+    # The seed's model: robots on cells (its drones' cells are thinner than their downwash).
+    return make_scenario(world, robots, request=Request(paths=paths, time_limit=30), robot="point")
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -1,7 +1,9 @@
 """paretoswarm: Pareto-optimal coordination of robot fleets in 3D grid worlds.
 
-The data flow: a scenario (world + robots) -> candidate paths per robot -> coordination ->
-plan -> validate / render / export. See the README for the formats and the CLI.
+The data flow: a scenario (world, robots, fleet model, request) -> planning (candidate
+paths and coordination, or the MAPF planner; the Pareto point asked for) -> a plan that
+carries its fleet and request -> validate / check / simulate / export / view. See the
+README and docs/ for the formats and the command line.
 
 The names below are imported when first used (PEP 562), so that ``import paretoswarm``
 and the command line start fast: numpy, pydantic and the plotting libraries load only
@@ -20,8 +22,12 @@ from . import plan as _plan_module  # noqa: F401
 
 _WHERE = {
     "__version__": "._core",
-    "CandidatePaths": ".api",
-    "candidate_paths": ".api",
+    "CandidatePaths": ".planning",
+    "candidate_paths": ".planning",
+    "Deadline": ".budget",
+    "Fleet": ".fleet",
+    "Request": ".request",
+    "pareto_front": ".planning",
     "FormatError": ".errors",
     "InvalidInputError": ".errors",
     "LimitReachedError": ".errors",
@@ -29,17 +35,20 @@ _WHERE = {
     "OutputError": ".errors",
     "ParetoswarmError": ".errors",
     "load_map": ".formats",
+    "load_scenario": ".formats",
+    "scenario_from_movingai": ".formats",
     "Plan": ".plan",
     "RobotPlan": ".plan",
     "Robot": ".scenario",
     "Scenario": ".scenario",
-    "load_scenario": ".scenario",
-    "scenario_from_movingai": ".scenario",
     "World": ".world",
 }
 
 __all__ = [
     "CandidatePaths",
+    "Deadline",
+    "Fleet",
+    "Request",
     "FormatError",
     "InvalidInputError",
     "LimitReachedError",
@@ -55,14 +64,15 @@ __all__ = [
     "candidate_paths",
     "load_map",
     "load_scenario",
+    "pareto_front",
     "plan",
     "scenario_from_movingai",
 ]
 
 
 def plan(scenario, *args, **kwargs):
-    """Plan a coordination for ``scenario``: see `paretoswarm.api.plan`."""
-    from .api import plan as run
+    """Plan ``scenario``: see `paretoswarm.planning.planner.plan`."""
+    from .planning import plan as run
 
     return run(scenario, *args, **kwargs)
 
@@ -82,7 +92,7 @@ def __dir__() -> list[str]:
 
 if TYPE_CHECKING:
     from ._core import __version__
-    from .api import CandidatePaths, candidate_paths
+    from .budget import Deadline
     from .errors import (
         FormatError,
         InvalidInputError,
@@ -91,7 +101,10 @@ if TYPE_CHECKING:
         OutputError,
         ParetoswarmError,
     )
-    from .formats import load_map
+    from .fleet import Fleet
+    from .formats import load_map, load_scenario, scenario_from_movingai
     from .plan import Plan, RobotPlan
-    from .scenario import Robot, Scenario, load_scenario, scenario_from_movingai
+    from .planning import CandidatePaths, candidate_paths, pareto_front
+    from .request import Request
+    from .scenario import Robot, Scenario
     from .world import World

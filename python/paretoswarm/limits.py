@@ -36,18 +36,6 @@ MAX_JSON_DEPTH = 32
 MAX_YAML_NODES = 1_000_000
 #: Nesting depth of a YAML scenario (a scenario needs 4: scenario, robots, robot, start).
 MAX_YAML_DEPTH = 32
-#: Longest time limit, seconds (a week): also the rule for --time-limit, which must be a
-#: finite number above 0 like the scenario's ``planner.time_limit``.
+#: Longest time limit, seconds (a week): also the rule for --time-limit, a number above 0
+#: like the scenario's ``planner.time_limit``, or inf for none.
 MAX_TIME_LIMIT = 7 * 24 * 3600.0
-
-
-def check_time_limit(value: float, what: str = "time limit") -> float:
-    """``value`` if it is a finite number of seconds in (0, `MAX_TIME_LIMIT`], else a
-    one-line `InvalidInputError` (the same rule as the scenario YAML's)."""
-    from .errors import InvalidInputError
-
-    if not isinstance(value, int | float) or isinstance(value, bool) or not (0 < value <= MAX_TIME_LIMIT):
-        raise InvalidInputError(
-            f"{what} must be a number of seconds above 0 and at most {MAX_TIME_LIMIT:g}, got {value}"
-        )
-    return float(value)

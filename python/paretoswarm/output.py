@@ -380,7 +380,9 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
 def atomic_write(path: str | Path, data: str | bytes) -> Path:
     """Write ``data`` (text as UTF-8) to ``path`` atomically; returns ``path``. Missing
     folders are created. The bytes go to an unnamed file where the system has them (Linux
-    ``O_TMPFILE``), so that a killed writer leaves nothing behind."""
+    ``O_TMPFILE``), so that a killed writer leaves nothing behind but, if killed in the
+    instant between naming that file and renaming it over an existing target, one file of
+    a recognisable name that the next check or write in the folder sweeps."""
     path = Path(path)
     raw = data.encode("utf-8") if isinstance(data, str) else data
     _check_file_target(path)

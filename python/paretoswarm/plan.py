@@ -1,5 +1,5 @@
-"""The plan: what the planner returns and every export reads (format ``paretoswarm.plan/2``;
-``paretoswarm.plan/1`` files are still read).
+"""The plan: what the planner returns and every export reads (format ``paretoswarm.plan/3``;
+``paretoswarm.plan/1`` and ``/2`` files are still read).
 
 The truth of a plan is its ``schedule``: per robot one grid cell (of the map file) per time
 step t = 0..makespan. Fixed-path plans also carry the chosen candidate ``path`` and its
@@ -14,6 +14,13 @@ Version 2 adds to version 1: optional ``path``/``path_index``, ``lower_bound_sum
 ``lower_bound_makespan`` (sum and maximum of single-robot shortest distances), ``map_sha256``,
 ``planner`` (what was asked and what ran) and ``interrupted`` (the search was stopped by
 the user and this is the best plan found until then).
+
+Version 3 adds the ``fleet`` (`paretoswarm.fleet`: collision model, body, margin and its
+sources, dynamics) and the ``request`` (`paretoswarm.request`: planner, options, objective,
+seed, time limit) the plan was made for; every later command reads them from here. Its
+``collision`` and ``envelope`` are the fleet's, no longer fields of their own. A version 1
+or 2 plan gets the fleet its fields describe (its ``envelope`` is the body grown by
+``solver.margin``: a per-robot margin of half that) and no request.
 """
 
 from __future__ import annotations
@@ -27,10 +34,11 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from .errors import FormatError
+from .fleet import Body, Fleet, Margin, cell_fleet, fleet_from_json
 from .limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, MAX_STEPS
 
-PLAN_FORMAT = "paretoswarm.plan/2"
-READABLE_FORMATS = ("paretoswarm.plan/1", PLAN_FORMAT)
+PLAN_FORMAT = "paretoswarm.plan/3"
+READABLE_FORMATS = ("paretoswarm.plan/1", "paretoswarm.plan/2", PLAN_FORMAT)
 COLLISION_MODELS = ("cell", "strict", "envelope")
 OBJECTIVES = ("makespan", "sum_of_costs")
 
@@ -54,6 +62,34 @@ class RobotPlan:
     path_index: int | None
     schedule: list[Cell]
     arrival: int
+
+    @property
+    def route(self) -> list[Cell]:
+        """The cells the robot passes in order: its fixed path, or (a plan that searched the
+        whole grid) its schedule without its waits — every plan has paths."""
+        if self.path is not None:
+            return self.path
+        route = [self.schedule[0]]
+        for c in self.schedule[1:]:
+            if c != route[-1]:
+                route.append(c)
+        return route
+
+    @property
+    def indices(self) -> list[int]:
+        """The schedule as indices along `route` (a wait repeats an index, a step back
+        along a fixed path lowers it)."""
+        route, out, k = self.route, [], 0
+        for c in self.schedule:
+            if c != route[k]:
+                if k + 1 < len(route) and route[k + 1] == c:
+                    k += 1
+                elif k > 0 and route[k - 1] == c:
+                    k -= 1
+                else:
+                    raise ValueError(f"robot {self.name!r} leaves its route at {c}")
+            out.append(k)
+        return out
 
     @property
     def waits(self) -> int:
@@ -86,15 +122,14 @@ class Plan:
     map: str | None
     cell_size: tuple[float, float, float]
     origin: tuple[float, float, float]
-    collision: str
+    #: the fleet model (a collision model's name is read as that model's default fleet)
+    fleet: Fleet
     makespan: int
     sum_of_costs: int
     lower_bound: int
     robots: list[RobotPlan]
     solver: dict = field(default_factory=dict)
     objective: str = "makespan"
-    #: (radius_xy, radius_z) in metres when ``collision`` is ``envelope``
-    envelope: tuple[float, float] | None = None
     lower_bound_sum: int | None = None
     lower_bound_makespan: int | None = None
     #: SHA-256 (hex) of the map file the plan was made on
@@ -103,6 +138,27 @@ class Plan:
     planner: dict = field(default_factory=dict)
     #: True when the user stopped the search: this is the best plan found until then
     interrupted: bool = False
+    #: what was asked (`paretoswarm.request.Request`), None for plans of format 1 and 2
+    request: object = None
+
+    def __post_init__(self) -> None:
+        if isinstance(self.fleet, str):
+            object.__setattr__(self, "fleet", cell_fleet(self.fleet, self.cell_size))
+
+    @property
+    def collision(self) -> str:
+        """The collision model the plan keeps (the fleet's)."""
+        return self.fleet.collision
+
+    @property
+    def envelope(self) -> tuple[float, float] | None:
+        """(radius_xy, radius_z), metres, of the body grown by the margin under the envelope
+        model, else None."""
+        return self.fleet.envelope
+
+    @property
+    def margin(self) -> float:
+        return self.fleet.margin.total
 
     def robot(self, name: str) -> RobotPlan:
         for r in self.robots:
@@ -116,10 +172,13 @@ class Plan:
         # Field by field, not dataclasses.asdict: that deep-copies every cell of every robot.
         data = {"format": PLAN_FORMAT}
         for f in fields(self):
-            if f.name != "robots":
+            if f.name not in ("robots", "fleet", "request"):
                 value = getattr(self, f.name)
                 data[f.name] = dict(value) if isinstance(value, dict) else value
-        for key in ("envelope", "lower_bound_sum", "lower_bound_makespan", "map_sha256"):
+        data["fleet"] = self.fleet.to_json()
+        if self.request is not None:
+            data["request"] = self.request.to_json()
+        for key in ("lower_bound_sum", "lower_bound_makespan", "map_sha256"):
             if data[key] is None:
                 del data[key]
         if folder is not None and self.map is not None:
@@ -399,10 +458,9 @@ class _Reader:
         if len(set(names)) != len(names):
             twice = next(n for n in names if names.count(n) > 1)
             self.fail(f"the robot name {twice[:60]!r} is used twice")
-        collision = self.choice(data.get("collision", "cell"), COLLISION_MODELS, "collision model")
-        envelope = data.get("envelope")
-        if collision == "envelope" and envelope is None:
-            self.fail("an envelope plan needs its envelope [radius_xy, radius_z]")
+        cell_size = self.numbers(self.get(data, "cell_size"), 3, "cell_size", positive=True)
+        fleet = self.fleet(data, cell_size)
+        request = self.request(data)
         map_name = data.get("map")
         if map_name is not None and not isinstance(map_name, str):
             self.fail(f"map must be a file name, got {_shown(map_name)}")
@@ -419,21 +477,50 @@ class _Reader:
             self.fail(f"interrupted must be true or false, got {_shown(interrupted)}")
         return Plan(
             map_name,
-            self.numbers(self.get(data, "cell_size"), 3, "cell_size", positive=True),
+            cell_size,
             self.numbers(self.get(data, "origin"), 3, "origin"),
-            collision,
+            fleet,
             self.integer(self.get(data, "makespan"), "makespan"),
             self.integer(self.get(data, "sum_of_costs"), "sum_of_costs"),
             self.integer(self.get(data, "lower_bound"), "lower_bound"),
             robots,
             solver,
             self.choice(data.get("objective", "makespan"), OBJECTIVES, "objective"),
-            None if envelope is None else self.numbers(envelope, 2, "envelope", positive=True),
             *(None if v is None else self.integer(v, k) for k, v in optional.items()),
             digest,
             planner,
             interrupted,
+            request,
         )
+
+    def fleet(self, data: dict, cell_size) -> Fleet:
+        """The plan's fleet; a plan of format 1 or 2 gets the one its fields describe."""
+        if data.get("format") == PLAN_FORMAT:
+            return fleet_from_json(self.get(data, "fleet"), self.fail)
+        collision = self.choice(data.get("collision", "cell"), COLLISION_MODELS, "collision model")
+        envelope = data.get("envelope")
+        if collision != "envelope":
+            return cell_fleet(collision, cell_size, why="read from a plan of an earlier format")
+        if envelope is None:
+            self.fail("an envelope plan needs its envelope [radius_xy, radius_z]")
+        rxy, rz = self.numbers(envelope, 2, "envelope", positive=True)
+        solver = data.get("solver") if isinstance(data.get("solver"), dict) else {}
+        margin = solver.get("margin", 0.0)
+        if type(margin) not in (int, float) or not (0 <= margin < min(rxy, rz)):
+            margin = 0.0
+        # Earlier plans grew the envelope by their margin once; the fleet grows the body by
+        # twice its per-robot margin, so half of it keeps the plan's own envelope.
+        body = Body("custom", rxy - margin, rz - margin)
+        why = "read from a plan of an earlier format"
+        return Fleet("envelope", body, Margin(given=float(margin) / 2), drones=True, why=why)
+
+    def request(self, data: dict):
+        """The plan's request (None for a plan of format 1 or 2)."""
+        if data.get("format") != PLAN_FORMAT or "request" not in data:
+            return None
+        from .request import request_from_json
+
+        return request_from_json(data["request"], self.fail)
 
 
 def _shown(value) -> str:

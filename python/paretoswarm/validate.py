@@ -30,7 +30,7 @@ the envelope check finds the candidate pairs of each step with a spatial hash of
 midpoints (buckets as large as the envelope plus one move, so only neighbouring buckets
 can hold a conflict), not by looking at all pairs.
 
-Size: `validate_file` reads the plan file compactly (`paretoswarm.formats.plan_compact`:
+Size: `paretoswarm.formats.plan_check.validate_file` reads the plan file compactly (`paretoswarm.formats.plan_compact`:
 12 bytes per cell besides the file's text), so the largest plan allowed
 (`paretoswarm.limits.MAX_PLAN_CELLS` cells) is validated in well under a gigabyte.
 """
@@ -39,8 +39,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -57,52 +55,6 @@ ENVELOPE_CHUNK = 200_000
 #: Problems of one kind listed at most.
 MAX_LISTED = 100
 NO_ROBOTS = "the plan has no robots: there is nothing to validate"
-#: Formats that record the map's digest whenever they name a map.
-DIGEST_FORMATS = ("paretoswarm.plan/2",)
-
-
-@dataclass(frozen=True)
-class FileReport:
-    """What `validate_file` found: the plan's size and state, and its problems (none: valid)."""
-
-    path: str
-    format: str
-    robots: int
-    makespan: int
-    interrupted: bool
-    problems: list[str]
-    #: things the user should know about a valid plan (e.g. an old plan without a digest)
-    notes: list[str] = field(default_factory=list)
-
-
-def validate_file(path: str | Path) -> FileReport:
-    """Validate the plan file at ``path`` against the map it names, reading it compactly
-    (module text). Raises `FormatError` for a file that is not valid JSON, names no map or
-    whose map cannot be read, and `paretoswarm.plan.InvalidPlanError` (a `FormatError`)
-    for one that is not a plan (its first bad field)."""
-    from .errors import FormatError
-    from .formats import load_map
-    from .formats.plan_compact import read_compact_plan
-    from .plan import map_digest
-
-    compact = read_compact_plan(path)
-    plan = compact.header
-    if plan.map is None:
-        raise FormatError(path, None, "the plan names no map to check it against")
-    notes, problems = [], []
-    if plan.map_sha256 is None:
-        if compact.format in DIGEST_FORMATS:
-            problems.append(
-                f"map_sha256 is missing: a {compact.format} plan that names a map records its SHA-256 "
-                "(this one was edited, or not written by paretoswarm)"
-            )
-        else:
-            notes.append(f"a {compact.format} plan records no map digest: the map was not checked to be its own")
-    world = load_map(plan.map)
-    digest = map_digest(plan.map)
-    if not problems:
-        problems = _validate(plan, compact.robots, [r.schedule for r in compact.robots], world.blocked, digest)
-    return FileReport(str(path), compact.format, len(compact.robots), plan.makespan, plan.interrupted, problems, notes)
 
 
 def validate_plan(plan, blocked, map_sha256: str | None = None) -> list[str]:
@@ -110,10 +62,10 @@ def validate_plan(plan, blocked, map_sha256: str | None = None) -> list[str]:
     when the plan is valid. ``map_sha256`` is the digest of the map file the plan is
     checked against, compared with the plan's own when both are known."""
     rows = [_integer_cells(r.schedule) if isinstance(r.schedule, list | tuple) else None for r in plan.robots]
-    return _validate(plan, plan.robots, rows, blocked, map_sha256)
+    return validate_rows(plan, plan.robots, rows, blocked, map_sha256)
 
 
-def _validate(plan, robots, rows: list[np.ndarray | None], blocked, map_sha256) -> list[str]:
+def validate_rows(plan, robots, rows: list[np.ndarray | None], blocked, map_sha256) -> list[str]:
     """The checks of module text on ``robots`` (name, start, goal, path, path_index,
     arrival) whose schedules are ``rows`` ((steps, 3) integer arrays; None: malformed)."""
     blocked = np.asarray(blocked, dtype=bool)

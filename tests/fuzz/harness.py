@@ -79,7 +79,7 @@ def _any_map(ws: Workspace, data: bytes) -> None:
 
 
 def _scenario(ws: Workspace, data: bytes) -> None:
-    from paretoswarm.scenario import load_scenario
+    from paretoswarm.formats import load_scenario
 
     load_scenario(ws.file("in.yaml", data))
 
@@ -93,7 +93,7 @@ def _plan(ws: Workspace, data: bytes) -> None:
 
 
 def _front(ws: Workspace, data: bytes) -> None:
-    from paretoswarm.pareto import Front
+    from paretoswarm.front import Front
 
     front = Front.load(ws.file("front.json", data))
     front.grid_disagreement()

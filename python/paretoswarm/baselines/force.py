@@ -24,10 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..api import candidate_paths
 from ..errors import InvalidInputError
 from ..execution.safety import Envelope, inside_obstacles
 from ..execution.trajectory import Limits
+from ..planning.paths import candidate_paths
 from ..scenario import Scenario
 
 
@@ -99,8 +99,8 @@ def simulate_force(
 ) -> ForceResult:
     """Fly ``scenario`` with the force method on its shortest A* paths."""
     params = params or ForceParams()
-    limits = limits or Limits()
-    envelope = envelope or Envelope()
+    limits = limits or Limits.of(scenario.fleet)
+    envelope = envelope or Envelope.body(scenario.fleet)
     world = scenario.world
     names = scenario.names
     found = candidate_paths(scenario, paths=1)

@@ -117,7 +117,7 @@ def conflict_radii(plan: Plan, margin: float = 0.0) -> tuple[float, float] | Non
     the envelope model, none (same cell) otherwise."""
     if plan.collision != "envelope":
         return None
-    rxy, rz = plan.envelope or (0.15, 0.30)
+    rxy, rz = plan.envelope
     return (rxy + margin, rz + margin)
 
 

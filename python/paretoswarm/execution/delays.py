@@ -28,7 +28,7 @@ from ..plan import Plan
 from .adg import ADG, build_adg, conflict_offsets
 from .adg_executor import ADGExecutor
 from .safety import Envelope
-from .timeoptimal import DEFAULT_JERK, leg_profile
+from .timeoptimal import leg_profile
 from .trajectory import Limits, time_parametrize
 
 
@@ -293,12 +293,13 @@ def run_delayed(
     envelope: Envelope | None = None,
     adg: ADG | None = None,
     sample_dt: float = 0.02,
-    j_max: float = DEFAULT_JERK,
+    j_max: float | None = None,
 ) -> DelayedRun:
     """One execution of ``plan`` in ``mode`` under random delays; see the module text."""
     delays = delays or Delays()
-    limits = limits or Limits()
-    envelope = envelope or (Envelope(*plan.envelope) if plan.envelope else Envelope())
+    limits = limits or Limits.of(plan.fleet)
+    j_max = limits.j_max if j_max is None else j_max
+    envelope = envelope or Envelope.body(plan.fleet)
     if mode == "adg":
         adg = adg or build_adg(plan)
         motions, held, deadlock = _run_adg(adg, rng, delays, limits, j_max, envelope)
@@ -319,7 +320,7 @@ def run_delayed(
 
 def _nominal_adg_time(adg: ADG, limits: Limits, j_max: float) -> float:
     """The ADG's execution time without delays (speed factor 1, no stalls)."""
-    motions, *_ = _run_adg(adg, np.random.default_rng(0), Delays(1.0, 1.0, 0.0, 0.0), limits, j_max, Envelope())
+    motions, *_ = _run_adg(adg, np.random.default_rng(0), Delays(1.0, 1.0, 0.0, 0.0), limits, j_max, None)
     return max(m.end_time for m in motions)
 
 

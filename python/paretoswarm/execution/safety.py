@@ -44,6 +44,17 @@ class Envelope:
     def radii(self) -> np.ndarray:
         return np.array([self.radius_xy, self.radius_xy, self.radius_z])
 
+    @classmethod
+    def body(cls, fleet) -> Envelope:
+        """The fleet's body: what a robot must never come inside (`paretoswarm.fleet`)."""
+        return cls(fleet.body.radius_xy, fleet.body.radius_z)
+
+    @classmethod
+    def kept(cls, fleet) -> Envelope:
+        """The body grown by the fleet's margin: what a plan keeps clear, so that tracking
+        and localization errors within the margin never bring robots inside the body."""
+        return cls(*fleet.grown)
+
 
 @dataclass(frozen=True)
 class Clearance:
@@ -61,10 +72,9 @@ class Clearance:
         return self.clearance < 1.0 - 1e-9
 
 
-def pair_clearances(traj: Trajectories, envelope: Envelope | None = None) -> list[Clearance]:
+def pair_clearances(traj: Trajectories, envelope: Envelope) -> list[Clearance]:
     """Closest approach of every pair that comes within twice the envelope (scaled
     clearance < 2), most critical first."""
-    envelope = envelope or Envelope()
     radii = envelope.radii
     w = traj.waypoints
     cells = _cell_size(w)
@@ -91,7 +101,7 @@ def pair_clearances(traj: Trajectories, envelope: Envelope | None = None) -> lis
     return sorted(out, key=lambda c: (c.clearance, c.a, c.b))
 
 
-def intrusions(traj: Trajectories, envelope: Envelope | None = None) -> list[Clearance]:
+def intrusions(traj: Trajectories, envelope: Envelope) -> list[Clearance]:
     """The pairs that come inside the envelope."""
     return [c for c in pair_clearances(traj, envelope) if c.intrudes]
 
@@ -105,7 +115,7 @@ def inside_obstacles(points: np.ndarray, blocked: np.ndarray, cell_size, origin)
     return off_map | blocked[tuple(np.clip(idx, 0, shape - 1).T)]
 
 
-def cell_model_is_safe(cell_size, envelope: Envelope | None = None, strict: bool = False) -> bool:
+def cell_model_is_safe(cell_size, envelope: Envelope, strict: bool = False) -> bool:
     """True when every plan of the cell model (or the strict model) on cells of this size
     keeps every pair outside the envelope, with the shared step profile.
 
@@ -114,7 +124,6 @@ def cell_model_is_safe(cell_size, envelope: Envelope | None = None, strict: bool
     angle, half a cell along each of two axes at mid-step. The strict model forbids the
     latter.
     """
-    envelope = envelope or Envelope()
     c = np.asarray(cell_size, dtype=float) / envelope.radii
     if np.any(c < 1.0 - 1e-12):
         return False

@@ -1,13 +1,16 @@
 """Execution simulator: robots with simple dynamics fly a timed plan, with
 position noise, and the run reports completion time, separation and intrusions.
 
-Each robot is a double integrator whose acceleration and speed are clipped to its limits,
-driven by a critically damped PD controller towards its setpoint, from its *measured*
-position: the true position plus Gaussian noise (σ = 0.10 m by default, as with the Loco
-positioning system), one fresh measurement per control tick. Two ways to fly:
+Each robot is a double integrator whose acceleration and speed are clipped to what the
+vehicle can do (`ACTUATOR_HEADROOM` times the plan's limits), driven by a critically damped
+PD controller with the setpoint's velocity and acceleration fed forward (as the Crazyflie's
+controllers use the full-state setpoints of its high-level commander), from its *measured*
+position: the true position plus Gaussian noise (σ of the plan's localization system by
+default, `paretoswarm.fleet.LOCALIZATION`), one fresh measurement per control tick. Two ways to fly:
 
-- ``protocol`` (the seed's): setpoints are the waypoints of `WaypointProtocol`, and the
-  fleet advances when every robot's fresh measurement is within the tolerance;
+- ``protocol`` (the seed's): the fleet advances when every robot's fresh measurement is
+  within the tolerance of its waypoint (`WaypointProtocol`); each waypoint sent is flown as
+  the commander's ``goTo`` of one synchronized step;
 - ``trajectory``: the setpoint follows the synchronized trajectory in time (with its
   velocity fed forward), as the Crazyflie's high-level commander does;
 - ``adg``: the action dependency graph (`adg_executor`): each robot's setpoint flies its
@@ -15,7 +18,6 @@ positioning system), one fresh measurement per control tick. Two ways to fly:
   when more of the run is released; a move is done when the setpoint has passed its end
   cell and the measured position is within the tolerance of it along the run.
 
-Noise σ by localization system: `localization` (mocap 0.005 m, Lighthouse 0.02 m, Loco 0.10 m).
 
 Separation and intrusions are measured on the true positions at every tick.
 """
@@ -30,7 +32,12 @@ from ..errors import InvalidInputError
 from ..plan import Plan
 from .protocol import WaypointProtocol
 from .safety import Envelope, inside_obstacles
-from .trajectory import Limits, time_parametrize
+from .trajectory import Limits, profile_state, time_parametrize
+
+#: The vehicle's acceleration and speed, as multiples of the plan's limits: the plan flies
+#: well inside what a Crazyflie can do (its thrust is about twice its weight), which leaves
+#: the controller room to correct errors while it follows a plan at its limits.
+ACTUATOR_HEADROOM = 2.0
 
 
 @dataclass(frozen=True)
@@ -52,12 +59,34 @@ class SimulationResult:
     distance: dict | None = None
 
 
+def noise_of(fleet, localization: str | None = None, noise: float | None = None) -> float:
+    """σ (metres) to fly with: ``noise`` when given, else the named localization system's,
+    else the one the fleet's margin assumes (0 without one)."""
+    from ..fleet import LOCALIZATION
+
+    if noise is not None:
+        return float(noise)
+    if localization is not None:
+        if localization not in LOCALIZATION:
+            raise InvalidInputError(
+                f"unknown localization system {localization!r} (expected {', '.join(LOCALIZATION)})"
+            )
+        return LOCALIZATION[localization].noise
+    return fleet.margin.noise
+
+
+def default_tolerance(fleet) -> float:
+    """Metres from a waypoint that count as reached: the fleet's margin (the error the plan
+    leaves room for), at least 5 cm."""
+    return max(0.05, fleet.margin.total)
+
+
 def simulate(
     plan: Plan,
     mode: str = "protocol",
-    noise: float = 0.10,
+    noise: float | None = None,
     seed: int = 1,
-    tolerance: float = 0.15,
+    tolerance: float | None = None,
     limits: Limits | None = None,
     envelope: Envelope | None = None,
     dt: float = 0.01,
@@ -69,12 +98,14 @@ def simulate(
     whose true position enters an obstacle cell are reported too."""
     if mode not in ("protocol", "trajectory", "adg"):
         raise InvalidInputError(f"unknown simulation mode {mode!r} (expected protocol, trajectory or adg)")
-    if noise < 0:
+    if noise is not None and noise < 0:
         raise InvalidInputError(f"the position noise must be at least 0 m, got {noise}")
     if dt <= 0:
         raise InvalidInputError(f"the time step must be positive, got {dt}")
-    limits = limits or Limits()
-    envelope = envelope or Envelope()
+    noise = noise_of(plan.fleet, None, noise)
+    tolerance = default_tolerance(plan.fleet) if tolerance is None else tolerance
+    limits = limits or Limits.of(plan.fleet)
+    envelope = envelope or Envelope.body(plan.fleet)
     traj = time_parametrize(plan, limits)
     rng = np.random.default_rng(seed)
     names = traj.names
@@ -82,7 +113,8 @@ def simulate(
     p = traj.waypoints[:, 0, :].copy()
     v = np.zeros_like(p)
     protocol = WaypointProtocol(traj.waypoints, tolerance)
-    target = protocol.send(0.0)
+    protocol.send(0.0)
+    goto = _GoTo(traj.waypoints[:, 0, :], traj.step)
     damping = 2 * np.sqrt(gain)
     horizon = 3 * traj.duration + 30.0
     tri = np.triu_indices(n, 1)
@@ -95,32 +127,31 @@ def simulate(
     online = _OnlineADG(plan, limits, tolerance) if mode == "adg" else None
     if online is not None:
         horizon = 3 * online.nominal + 30.0
+    a_limit, v_limit = ACTUATOR_HEADROOM * limits.a_max, ACTUATOR_HEADROOM * limits.v_max
     while t <= horizon:
         measured = p + rng.normal(0.0, noise, p.shape) if noise > 0 else p.copy()
         if mode == "protocol":
             for r in range(n):
                 if protocol.report(r, measured[r], t):
-                    target = protocol.send(t)
+                    goto.send(protocol.setpoints(), t)
             completed = protocol.done
-            feed = np.zeros_like(v)
+            target, feed, accel = goto.state(t)
         elif mode == "adg":
-            target, feed = online.tick(t, measured)
+            target, feed, accel = online.tick(t, measured)
             completed = online.executor.done and bool(
                 np.all(np.linalg.norm(measured - online.goals, axis=1) <= tolerance)
             )
         else:
-            target = traj.positions(min(t, traj.duration))[:, 0, :]
-            ahead = traj.positions(min(t + dt, traj.duration))[:, 0, :]
-            feed = (ahead - target) / dt
+            target, feed, accel = traj.state(min(t, traj.duration))
             completed = t >= traj.duration and bool(
                 np.all(np.linalg.norm(measured - traj.waypoints[:, -1, :], axis=1) <= tolerance)
             )
         if completed:
             break
-        a = gain * (target - measured) + damping * (feed - v)
-        a *= np.minimum(1.0, limits.a_max / np.maximum(np.linalg.norm(a, axis=1), 1e-12))[:, None]
+        a = accel + gain * (target - measured) + damping * (feed - v)
+        a *= np.minimum(1.0, a_limit / np.maximum(np.linalg.norm(a, axis=1), 1e-12))[:, None]
         v = v + a * dt
-        v *= np.minimum(1.0, limits.v_max / np.maximum(np.linalg.norm(v, axis=1), 1e-12))[:, None]
+        v *= np.minimum(1.0, v_limit / np.maximum(np.linalg.norm(v, axis=1), 1e-12))[:, None]
         p = p + v * dt
         flown += np.linalg.norm(v, axis=1) * dt
         t += dt
@@ -152,6 +183,27 @@ def simulate(
     )
 
 
+class _GoTo:
+    """The setpoints of the seed's protocol as a Crazyflie's high-level commander flies
+    them: each waypoint sent starts a ``goTo`` of one synchronized step (the shared degree-7
+    profile of `trajectory`) from the previous waypoint, for every robot at once — so the
+    fleet's moves stay synchronized however long the fleet waited for its reports."""
+
+    def __init__(self, start: np.ndarray, step: float) -> None:
+        self.a = start.copy()
+        self.b = start.copy()
+        self.t0 = -np.inf
+        self.step = step
+
+    def send(self, waypoints: np.ndarray, now: float) -> None:
+        self.a, self.b, self.t0 = self.b, waypoints.copy(), now
+
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s, ds, dds = profile_state((t - self.t0) / self.step)
+        d = self.b - self.a
+        return self.a + d * s, d * (ds / self.step), d * (dds / self.step**2)
+
+
 class _OnlineADG:
     """Setpoints of every robot under the dependency graph; see the module text."""
 
@@ -159,16 +211,15 @@ class _OnlineADG:
         from .adg import build_adg
         from .adg_executor import ADGExecutor
         from .delays import _nominal_adg_time
-        from .timeoptimal import DEFAULT_JERK
 
         self.adg = build_adg(plan)
         self.executor = ADGExecutor(self.adg)
-        self.limits, self.j_max, self.tolerance = limits, DEFAULT_JERK, tolerance
+        self.limits, self.j_max, self.tolerance = limits, limits.j_max, tolerance
         n = len(self.adg.names)
         self.legs: list = [None] * n
         self.goals = np.array([self.executor.position(r, int(self.executor.count[r])) for r in range(n)])
         self.rest = np.array([self.executor.position(r) for r in range(n)])
-        self.nominal = _nominal_adg_time(self.adg, limits, DEFAULT_JERK)
+        self.nominal = _nominal_adg_time(self.adg, limits, limits.j_max)
 
     def _run_end(self, r: int, first: int, direction) -> int:
         ex, cells = self.executor, self.adg.cells[r]
@@ -181,7 +232,7 @@ class _OnlineADG:
         from .delays import _ruckig
 
         ex = self.executor
-        target, feed = self.rest.copy(), np.zeros_like(self.rest)
+        target, feed, accel = self.rest.copy(), np.zeros_like(self.rest), np.zeros_like(self.rest)
         for r in range(len(self.legs)):
             leg = self.legs[r]
             if leg is not None:  # moves passed: setpoint beyond the cell, measurement near it
@@ -220,9 +271,11 @@ class _OnlineADG:
             leg = self.legs[r]
             if leg is not None:
                 first, a, u, t0, traj, step = leg
-                p, v, _ = traj.at_time(min(max(t - t0, 0.0), traj.duration))
-                target[r], feed[r] = a + u * p[0], u * (v[0] if t - t0 < traj.duration else 0.0)
-        return target, feed
+                p, v, acc = traj.at_time(min(max(t - t0, 0.0), traj.duration))
+                moving = t - t0 < traj.duration
+                target[r], feed[r] = a + u * p[0], u * (v[0] if moving else 0.0)
+                accel[r] = u * (acc[0] if moving else 0.0)
+        return target, feed, accel
 
 
 def leg_last(leg, ex, r) -> int:

@@ -42,16 +42,38 @@ class Limits:
 
     v_max: float = 1.0
     a_max: float = 2.0
+    #: m/s³, for the time-optimal legs (ruckig)
+    j_max: float = 10.0
 
     def __post_init__(self) -> None:
-        if not (self.v_max > 0 and self.a_max > 0 and math.isfinite(self.v_max) and math.isfinite(self.a_max)):
-            raise InvalidInputError(f"speed and acceleration limits must be positive, got {self.v_max}, {self.a_max}")
+        values = (self.v_max, self.a_max, self.j_max)
+        if not all(v > 0 and math.isfinite(v) for v in values):
+            raise InvalidInputError(f"speed, acceleration and jerk limits must be positive, got {values}")
+
+    @classmethod
+    def of(cls, fleet) -> Limits:
+        """The limits of a fleet model (`paretoswarm.fleet.Fleet`)."""
+        d = fleet.dynamics
+        return cls(d.speed, d.acceleration, d.jerk)
 
 
 def profile(tau: np.ndarray | float) -> np.ndarray:
     """s(τ) for τ in [0, 1] (clipped outside)."""
     t = np.clip(np.asarray(tau, dtype=float), 0.0, 1.0)
     return np.polynomial.polynomial.polyval(t, PROFILE)
+
+
+def profile_state(tau: float) -> tuple[float, float, float]:
+    """s(τ), s'(τ) and s''(τ) (derivatives in τ); rest before 0 and after 1."""
+    if tau <= 0.0:
+        return 0.0, 0.0, 0.0
+    if tau >= 1.0:
+        return 1.0, 0.0, 0.0
+    c = PROFILE
+    s = np.polynomial.polynomial.polyval(tau, c)
+    ds = np.polynomial.polynomial.polyval(tau, np.polynomial.polynomial.polyder(c))
+    dds = np.polynomial.polynomial.polyval(tau, np.polynomial.polynomial.polyder(c, 2))
+    return float(s), float(ds), float(dds)
 
 
 def step_duration(distance: float, limits: Limits) -> float:
@@ -94,6 +116,16 @@ class Trajectories:
         b = self.waypoints[:, np.minimum(k + 1, last), :]
         return a + (b - a) * s
 
+    def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every robot's position, velocity and acceleration at time ``t`` (seconds):
+        each of shape (robots, 3)."""
+        last = self.waypoints.shape[1] - 1
+        k = int(min(max(np.floor(t / self.step), 0), max(last - 1, 0)))
+        s, ds, dds = profile_state(t / self.step - k)
+        a = self.waypoints[:, k, :]
+        d = self.waypoints[:, min(k + 1, last), :] - a
+        return a + d * s, d * (ds / self.step), d * (dds / self.step**2)
+
     def pieces(self, name: str) -> list[tuple[float, np.ndarray]]:
         """Robot ``name``'s trajectory as (duration, coefficients) pieces: coefficients of
         shape (3, 8), x/y/z, lowest degree first, in the piece's own time from 0. A wait
@@ -121,7 +153,7 @@ class Trajectories:
 def time_parametrize(plan: Plan, limits: Limits | None = None, step: float | None = None) -> Trajectories:
     """Timed waypoints of ``plan`` in metres; ``step`` defaults to the shortest that keeps
     every move within ``limits`` (a longer one may be given, a shorter one is an error)."""
-    limits = limits or Limits()
+    limits = limits or Limits.of(plan.fleet)
     cell = np.asarray(plan.cell_size, dtype=float)
     origin = np.asarray(plan.origin, dtype=float)
     schedules = np.array([r.schedule for r in plan.robots], dtype=float)  # (robots, T + 1, 3)

@@ -37,10 +37,15 @@ def poly4d_pieces(pieces) -> list:
 
 
 def write_cflib(
-    plan: Plan, out: Path, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
+    plan: Plan,
+    out: Path,
+    limits: Limits | None = None,
+    height: float | None = None,
+    envelope: Envelope | None = None,
+    flight=None,
 ) -> list[Path]:
     """Trajectory CSVs, ``flight.json`` and ``fly_cflib.py`` under ``out``."""
-    flight = make_flight(plan, limits, height, envelope)
+    flight = flight or make_flight(plan, limits, height, envelope)
     with atomic_folder(out) as work:
         made = write_crazyswarm2(plan, work, flight=flight)
         written = [p for p in made if p.name not in ("fly.py", "crazyflies.yaml")]

@@ -55,7 +55,7 @@ def make_flight(
     """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m)."""
     if height is not None and not height > 0:
         raise InvalidInputError(f"the flight height must be positive, got {height} m")
-    envelope = envelope or (Envelope(*plan.envelope) if plan.envelope else Envelope())
+    envelope = envelope or Envelope.kept(plan.fleet)
     lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
     traj = time_parametrize(plan, limits)
     traj = Trajectories(traj.names, traj.step, traj.waypoints + np.array([0.0, 0.0, lift]), traj.limits)

@@ -143,7 +143,7 @@ def write_gazebo(plan: Plan, out: Path) -> list[Path]:
     from .takeoff import plan_ground
 
     lift = (DEFAULT_HEIGHT - plan.origin[2]) if is_2d(plan) else 0.0
-    envelope = Envelope(*plan.envelope) if plan.envelope else Envelope()
+    envelope = Envelope.kept(plan.fleet)
     spots = plan_ground(plan, blocked, envelope, lift).spots
     tree = ET.ElementTree(world_sdf(plan, blocked, spots=spots))
     ET.indent(tree)

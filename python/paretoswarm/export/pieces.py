@@ -147,12 +147,9 @@ def _fits(traj, own, breaks, first: int, last: int, limit: int) -> bool:
     return True
 
 
-def flight_segments(
-    traj: Trajectories, envelope: Envelope | None = None, limit: int = FIRMWARE_PIECES
-) -> list[Segment]:
+def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIECES) -> list[Segment]:
     """The flight in uploads of at most ``limit`` pieces per drone; see the module text. A
     merged piece during which a pair comes inside the envelope is split back into steps."""
-    envelope = envelope or Envelope()
     n = len(traj.names)
     own: list[set[int]] = [set() for _ in range(n)]
     while True:

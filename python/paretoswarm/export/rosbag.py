@@ -7,6 +7,7 @@ installation needed.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -22,8 +23,18 @@ TYPESTORE = "ROS2_HUMBLE"
 BAG_VERSION = 8
 
 
-def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: float = 20.0, frame: str = "world"):
-    """``out/rosbag/`` (a rosbag2 directory, sqlite3 storage)."""
+def write_rosbag(
+    plan: Plan,
+    out: Path,
+    limits: Limits | None = None,
+    rate: float = 20.0,
+    frame: str = "world",
+    height: float | None = None,
+):
+    """``out/rosbag/`` (a rosbag2 directory, sqlite3 storage); a 2D plan's poses at
+    ``height`` metres (default 1.0 m), as the Crazyflie exports fly it."""
+    from .flight import DEFAULT_HEIGHT, is_2d
+
     try:
         from rosbags.rosbag2 import Writer
         from rosbags.typesys import Stores, get_typestore
@@ -45,6 +56,8 @@ def write_rosbag(plan: Plan, out: Path, limits: Limits | None = None, rate: floa
         return store.serialize_cdr(pose_type(header=header, pose=pose), pose_type.__msgtype__)
 
     traj = time_parametrize(plan, limits)
+    lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
+    traj = dataclasses.replace(traj, waypoints=traj.waypoints + np.array([0.0, 0.0, lift]))
     bag = out / "rosbag"
     times = np.arange(0.0, traj.duration + 1e-9, 1.0 / rate)
     positions = traj.positions(times)

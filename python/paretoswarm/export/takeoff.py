@@ -110,10 +110,9 @@ def _spot_and_path(
     raise InvalidInputError(f"drone {r}: no free take-off or landing spot can be reached from its cell {cell}")
 
 
-def plan_ground(plan, blocked: np.ndarray, envelope: Envelope | None = None, lift: float = 0.0) -> Ground:
+def plan_ground(plan, blocked: np.ndarray, envelope: Envelope, lift: float = 0.0) -> Ground:
     """Spots and checked take-off and landing legs for ``plan`` on the occupancy
     ``blocked``; ``lift`` (m) raises the plan's cells (2D plans flown at a height)."""
-    envelope = envelope or Envelope()
     radii = envelope.radii
     origin = np.asarray(plan.origin, dtype=float) + np.array([0.0, 0.0, lift])
     cs = plan.cell_size

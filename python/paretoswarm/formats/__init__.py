@@ -1,5 +1,6 @@
-"""Map and scenario file formats: the seed's ``.map``, MovingAI 2D ``.map``/``.scen`` and
-MovingAI 3D ``.3dmap``/``.3dscen``. Every reader raises `FormatError` naming file and line."""
+"""Map and scenario file formats: the seed's ``.map``, MovingAI 2D ``.map``/``.scen``,
+MovingAI 3D ``.3dmap``/``.3dscen`` and the YAML scenario. Every reader raises `FormatError`
+naming file and line."""
 
 from __future__ import annotations
 
@@ -10,18 +11,25 @@ from ..limits import MAX_MAP_BYTES
 from ..world import World
 from ._text import read_bytes
 from .movingai import read_movingai_map, read_movingai_scen, write_movingai_map
+from .plan_input import plan_world, scenario_of_plan
+from .scenario_yaml import load_scenario, scenario_from_movingai, scenario_json_schema
 from .thesis_map import read_thesis_map, write_thesis_map
 from .voxel3d import read_3dmap, read_3dscen, write_3dmap
 
 __all__ = [
     "detect_map_format",
     "load_map",
+    "load_scenario",
+    "plan_world",
     "read_3dmap",
     "read_3dscen",
     "read_movingai_map",
     "read_movingai_scen",
     "read_thesis_map",
     "save_map",
+    "scenario_from_movingai",
+    "scenario_json_schema",
+    "scenario_of_plan",
     "write_3dmap",
     "write_movingai_map",
     "write_thesis_map",

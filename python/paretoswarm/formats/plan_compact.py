@@ -27,7 +27,7 @@ import numpy as np
 from ..errors import FormatError
 from ..limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, MAX_STEPS
 from ..names import name_problem, terminal_text
-from ..plan import InvalidPlanError, Plan
+from ..plan import PLAN_FORMAT, READABLE_FORMATS, InvalidPlanError, Plan
 from ._text import read_at_most
 
 #: Cell coordinates are 32-bit integers (the plan reader's rule).
@@ -129,6 +129,9 @@ def stream_plan(text: str, source: str, on_robot: Callable[[int, object, bool], 
     ``false`` somewhere). Raises `FormatError` for invalid JSON (with its line)."""
     reader = _Text(text, source)
     header: dict = {}
+    reader.skip()
+    if reader.peek() != "{":
+        raise FormatError(source, reader.line(), "not a paretoswarm plan: a plan is a JSON object")
     reader.expect("{")
     if reader.peek() != "}":
         while True:
@@ -280,6 +283,9 @@ def read_compact_plan(path: str | Path) -> CompactPlan:
     del text
     constants = header.pop("__constants__", [])
     found = header.get("format")
+    if found not in READABLE_FORMATS:
+        shown = str(found)[:40]
+        raise FormatError(source, None, f"not a paretoswarm plan: format field is {shown!r}, expected {PLAN_FORMAT}")
     if "robots" not in header:
         raise InvalidPlanError(source, None, "missing field 'robots'")
     count = header.pop("robots")

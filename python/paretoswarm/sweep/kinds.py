@@ -7,15 +7,17 @@ Fields a solver does not report are simply absent; the table fills them with nul
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import time
 
 import numpy as np
 
-from .. import api
-from ..scenario import PlannerOptions, Robot, Scenario, check_robots, load_scenario, scenario_from_movingai
+from ..budget import Deadline
+from ..formats import load_scenario, scenario_from_movingai
+from ..planning import candidate_paths
+from ..planning import plan as make_plan
+from ..scenario import Robot, Scenario, make_scenario
 
 
 def build_scenario(run: dict) -> Scenario:
@@ -25,7 +27,7 @@ def build_scenario(run: dict) -> Scenario:
     if source == "scenario":
         return load_scenario(run["scenario"])
     if source == "random_room":
-        from ..compare import random_room
+        from ..generate import random_room
 
         return random_room(int(run["room"]))
     agents, seed = int(run["agents"]), int(run["seed"])
@@ -41,8 +43,7 @@ def build_scenario(run: dict) -> Scenario:
         return scenario_from_movingai(run["map"], scen, agents)  # the API's own error
     pick = np.sort(np.random.default_rng(seed).choice(len(rows), agents, replace=False))
     robots = [Robot(f"a{i}", tuple(rows[k].start), tuple(rows[k].goal), rows[k].line) for i, k in enumerate(pick)]
-    check_robots(world, robots, scen)
-    return Scenario(world, robots, PlannerOptions(), sc.collision, scen)
+    return make_scenario(world, robots, source=scen, metric=False)
 
 
 # Seconds of a run's limit kept back from the planner for validation and the metrics.
@@ -50,24 +51,23 @@ MARGIN_S = 0.1
 
 
 def _plan(sc: Scenario, run: dict, deadline: float):
+    """The run's plan: its solver and options on the scenario's fleet and request, within
+    the run's limit (a ``time.monotonic()`` instant) less `MARGIN_S`."""
     options = json.loads(run["options"])
+    collision = "strict" if options.pop("strict", None) else options.pop("collision", None)
+    if collision is not None:
+        sc = sc.with_fleet(collision=collision)
+    sc = sc.with_request(solver=run["solver"], **options)
     started = time.perf_counter()
-    plan = api.plan(
-        sc,
-        solver=run["solver"],
-        paths=options.get("paths"),
-        penalty=options.get("penalty"),
-        heuristic=options.get("heuristic"),
-        strict=options.get("strict"),
-        time_limit=max(0.01, deadline - time.monotonic() - MARGIN_S),
-    )
+    budget = Deadline(max(0.01, deadline - time.monotonic() - MARGIN_S))
+    plan = make_plan(sc, deadline=budget)
     return plan, time.perf_counter() - started
 
 
 def plan_metrics(sc: Scenario, plan, planning_s: float) -> dict:
     """Quality and effort of a plan: costs, lower bounds from the robots' shortest paths
     (makespan: the longest; sum of costs: their sum), ratios, the solver's statistics."""
-    shortest = api.candidate_paths(sc, paths=1, threads=1)
+    shortest = candidate_paths(sc, paths=1, threads=1)
     lengths = [len(shortest.paths[n][0]) - 1 for n in sc.names]
     makespan_lb = max(lengths)
     soc_lb = sum(lengths)
@@ -113,15 +113,11 @@ def _flight_metrics(result, success: bool, prefix: str = "sim_") -> dict:
 
 def run_simulate(run: dict, deadline: float) -> dict:
     """Plan, then fly the plan in the simulator with the run's seed as the noise seed."""
-    from ..execution.safety import Envelope
     from ..execution.sim import simulate
 
     sc = build_scenario(run)
     plan, planning_s = _plan(sc, run, deadline)
-    envelope = Envelope(sc.collision.radius_xy, sc.collision.radius_z)
-    r = simulate(
-        plan, mode=run["mode"], noise=run["noise"], seed=run["seed"], envelope=envelope, blocked=sc.world.blocked
-    )
+    r = simulate(plan, mode=run["mode"], noise=run["noise"], seed=run["seed"], blocked=sc.world.blocked)
     return {"robots": len(sc.robots), **plan_metrics(sc, plan, planning_s), **_flight_metrics(r, r.completed)}
 
 
@@ -135,15 +131,15 @@ def run_compare(run: dict, deadline: float) -> dict:
     from ..execution.sim import simulate
 
     sc = build_scenario(run)
-    envelope = Envelope(sc.collision.radius_xy, sc.collision.radius_z)
+    envelope = Envelope.body(sc.fleet)
     out: dict = {"robots": len(sc.robots)}
     if run["method"] == "force":
         started = time.perf_counter()
-        api.candidate_paths(sc, paths=1)
+        candidate_paths(sc, paths=1)
         out["planning_s"] = time.perf_counter() - started
         f = simulate_force(sc, noise=run["noise"], seed=run["seed"], envelope=envelope)
         return {**out, "success": True, **_flight_metrics(f, f.success)}
-    safe = dataclasses.replace(sc, collision=sc.collision.model_copy(update={"model": "envelope"}))
+    safe = sc.with_fleet(collision="envelope")
     started = time.perf_counter()
     try:
         plan, _ = _plan(safe, run, deadline)
@@ -152,7 +148,7 @@ def run_compare(run: dict, deadline: float) -> dict:
         return {**out, "success": False, "planning_s": time.perf_counter() - started, "sim_success": False,
                 "message": f"{type(e).__name__}: {e}"}  # fmt: skip
     out |= plan_metrics(safe, plan, time.perf_counter() - started)
-    r = simulate(plan, noise=run["noise"], seed=run["seed"], envelope=envelope, blocked=sc.world.blocked)
+    r = simulate(plan, noise=run["noise"], seed=run["seed"], blocked=sc.world.blocked)
     return {**out, **_flight_metrics(r, r.completed)}
 
 

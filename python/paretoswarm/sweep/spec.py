@@ -54,7 +54,9 @@ class SolverChoice(BaseModel):
     paths: int | None = Field(None, ge=1, le=64)
     penalty: float | None = Field(None, ge=0)
     heuristic: Literal["l1", "l2"] | None = None
-    strict: bool | None = None
+    strict: bool | None = Field(None, description="the strict collision model (as collision: strict)")
+    collision: Literal["cell", "strict", "envelope"] | None = Field(None, description="collision model")
+    objective: Literal["makespan", "sum", "lexicographic"] | None = None
     time_limit: float | None = Field(None, gt=0, description="seconds, instead of the spec's time_limit")
 
 
@@ -170,7 +172,7 @@ def _instances(spec: SweepSpec, base: Path) -> list[dict]:
 def expand(spec: SweepSpec, base: str | Path = ".") -> list[dict]:
     """The runs of ``spec`` (relative globs resolved against ``base``, the spec's folder),
     in a fixed order: instance, agent count, solver, seed (and method for compare)."""
-    from ..api import SOLVERS  # the solver list grows with the product; the API knows it
+    from ..request import SOLVERS  # the solver list grows with the product; the core knows it
 
     for choice in spec.solvers:
         if choice.solver not in SOLVERS:

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _core
+from .._core import dense_space, pair_figure
 from ..errors import InvalidInputError
 from ..output import atomic_path
 from ..plan import Plan
@@ -36,12 +36,7 @@ def robot_index(plan: Plan, key: str) -> int:
 
 def coordination(plan: Plan, robots: list[int]) -> np.ndarray:
     """The plan's path indices of ``robots`` at every time step: shape (steps, robots)."""
-    out = []
-    for r in robots:
-        robot = plan.robots[r]
-        index = {tuple(c): k for k, c in enumerate(robot.path)}
-        out.append([index[tuple(c)] for c in robot.schedule])
-    return np.array(out).T
+    return np.array([plan.robots[r].indices for r in robots]).T
 
 
 def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path, size=(6.0, 6.0)) -> Path:
@@ -50,11 +45,8 @@ def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path,
     if a == b:
         raise InvalidInputError("--pair needs two different robots")
     ra, rb = plan.robots[a], plan.robots[b]
-    envelope = None
-    if plan.collision == "envelope" and plan.envelope:
-        rxy, rz = plan.envelope
-        envelope = (tuple(plan.cell_size), (rxy, rxy, rz))
-    fig_data = _core.pair_figure(grid, ra.path, rb.path, collision=plan.collision, envelope=envelope)
+    envelope = plan.fleet.core_envelope(plan.cell_size)
+    fig_data = pair_figure(grid, ra.route, rb.route, collision=plan.collision, envelope=envelope)
     plt = pyplot()
     fig, ax = plt.subplots(figsize=size, dpi=100)
     for key, colour, label in LAYERS:
@@ -97,7 +89,7 @@ def coordspace_figure_3d(plan: Plan, grid, keys: list[str], out: str | Path, siz
     if len(idx) != 3 or len(set(idx)) != 3:
         raise InvalidInputError("--robots needs three different robots")
     robots = [plan.robots[i] for i in idx]
-    lens, blocked = _core.dense_space(grid, [r.path for r in robots])
+    lens, blocked = dense_space(grid, [r.route for r in robots])
     points = np.array(blocked, dtype=float).reshape(-1, 3)
     notes = []
     if len(points) > MAX_POINTS_3D:

@@ -44,7 +44,7 @@ from .viewer import (
 )
 
 if TYPE_CHECKING:
-    from ..pareto import Front, FrontPoint
+    from ..front import Front, FrontPoint
 
 #: Points whose plans the page can play, at most.
 MAX_PLAYABLE_POINTS = 500

@@ -18,7 +18,7 @@ MAX_PANELS = 4
 
 
 def plot_candidate_paths(found, out: str | Path) -> tuple[Path, list[str]]:
-    """Write the figure of ``found`` (`paretoswarm.CandidatePaths`); returns it and notes."""
+    """Write the figure of ``found`` (the candidate paths of a scenario); returns it and notes."""
     plt = pyplot()
     world = found.scenario.world
     cell, origin = np.asarray(world.cell_size), np.asarray(world.origin)

@@ -19,10 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import errors
-from .output import atomic_path
-from .scenario import PlannerOptions, Robot, Scenario, check_robots, load_scenario
-from .world import World
+from ..errors import ParetoswarmError
+from ..formats import load_scenario
+from ..output import atomic_path
 
 
 @dataclass(frozen=True)
@@ -35,29 +34,6 @@ class Run:
     completion_time: float
     distance: float
     planning_time: float
-
-
-def random_room(seed: int, robots: int = 5, dims=(10, 10, 4), density: float = 0.12) -> Scenario:
-    """A random 3D room (0.3 m cells, obstacles at ``density``) with ``robots`` drones
-    between random distinct free cells of its largest component."""
-    rng = np.random.default_rng(seed)
-    for _ in range(100):
-        world = World(rng.random(dims) < density, cell_size=(0.3, 0.3, 0.3), source=f"random room {seed}")
-        labels, sizes = world.components
-        if not sizes:
-            continue
-        cells = np.argwhere(labels == int(np.argmax(sizes)))
-        if len(cells) < 2 * robots:
-            continue
-        pick = rng.permutation(len(cells))
-        starts, goals = cells[pick[:robots]], cells[pick[robots : 2 * robots]]
-        rs = [
-            Robot(f"d{k}", tuple(map(int, s)), tuple(map(int, g)))
-            for k, (s, g) in enumerate(zip(starts, goals, strict=True))
-        ]
-        check_robots(world, rs)
-        return Scenario(world, rs, PlannerOptions(paths=4, time_limit=20), source=f"random room {seed}")
-    raise errors.InvalidInputError(f"could not draw a random room with seed {seed}")
 
 
 def scenario_instance(path: str | Path) -> dict:
@@ -77,8 +53,8 @@ def compare(
     """Fly every instance (`scenario_instance`, `room_instance`) with both methods, ``seeds``
     noise seeds each. Every flight is one run of the sweep engine (``compare`` kind: its own
     process, in parallel on a local Dask cluster); the plan is the same for every seed."""
-    from .sweep.runner import execute
-    from .sweep.spec import run_id
+    from .runner import execute
+    from .spec import run_id
 
     runs = []
     for name, inst in instances.items():
@@ -91,7 +67,7 @@ def compare(
     rows = execute(runs, workers=workers).rows
     failed = [r for r in rows if r["status"] not in ("ok", "no_solution")]
     if failed:
-        raise errors.ParetoswarmError(f"{failed[0]['instance']}: {failed[0]['status']}: {failed[0].get('message')}")
+        raise ParetoswarmError(f"{failed[0]['instance']}: {failed[0]['status']}: {failed[0].get('message')}")
     order = {r["run_id"]: k for k, r in enumerate(runs)}
     return [
         Run(r["instance"], r["method"], r["seed"], bool(r.get("sim_success")), int(r.get("sim_collisions") or 0),
@@ -135,7 +111,7 @@ def write_csv(rows: list[dict], path: str | Path) -> Path:
 
 def plot_summary(rows: list[dict], path: str | Path) -> Path:
     """Bars per scenario of success rate, runs with a collision and completion time."""
-    from .viz.backend import pyplot
+    from ..viz.backend import pyplot
 
     plt = pyplot()
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))

@@ -1,0 +1,99 @@
+"""The deadline of one command: made once, when the command starts (before it reads its
+input), and handed down to every part — the core's searches get its `Deadline.stop`, a
+`paretoswarm._core.Stop` that every long loop polls (distance tables included); Python
+phases (validation, writing, the Pareto step) ask `left`. A part that may use only a share
+of the time takes `share`, which keeps the same cancel flag, so one Ctrl-C stops them all.
+
+``None`` and ``inf`` both mean no limit, here and everywhere (the core reads them alike).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+from . import _core
+from .errors import InvalidInputError
+from .limits import MAX_TIME_LIMIT
+
+
+class Deadline:
+    """``seconds`` from ``started`` (a ``time.perf_counter()`` reading, default now), or
+    no limit for None / inf."""
+
+    def __init__(self, seconds: float | None = None, started: float | None = None, *, _stop=None) -> None:
+        if seconds is not None and seconds != math.inf:
+            if type(seconds) not in (int, float) or not 0 < seconds <= MAX_TIME_LIMIT:
+                raise InvalidInputError(
+                    f"the time limit must be a number of seconds above 0 and at most {MAX_TIME_LIMIT:g}, "
+                    f"or inf, got {seconds}"
+                )
+        else:
+            seconds = None
+        self.started = time.perf_counter() if started is None else started
+        self.seconds = seconds
+        if _stop is None:
+            left = None if seconds is None else max(1e-6, seconds - (time.perf_counter() - self.started))
+            _stop = _core.Stop(left)
+        self.stop = _stop
+
+    @classmethod
+    def never(cls) -> Deadline:
+        return cls(None)
+
+    @property
+    def limited(self) -> bool:
+        return self.seconds is not None
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def left(self) -> float:
+        """Seconds left (inf without a limit; 0 once past it)."""
+        remaining = self.stop.remaining()
+        return math.inf if remaining is None else max(0.0, remaining)
+
+    def expired(self) -> bool:
+        return self.stop.expired()
+
+    @property
+    def cancelled(self) -> bool:
+        return self.stop.cancelled
+
+    def cancel(self) -> None:
+        """Stop every part that polls this deadline or a share of it."""
+        self.stop.cancel()
+
+    def share(self, fraction: float) -> Deadline:
+        """A deadline ``fraction`` of the time left from now (never later than this one),
+        with this one's cancel flag."""
+        stop = self.stop.share(fraction)
+        return self._child(stop)
+
+    def keeping(self, seconds: float) -> Deadline:
+        """This deadline less ``seconds`` kept for what follows (never before now)."""
+        return self._child(self.stop.keeping(seconds))
+
+    def at_most(self, seconds: float) -> Deadline:
+        """The sooner of this deadline and ``seconds`` from now, with this one's cancel flag."""
+        return self._child(self.stop.within(seconds))
+
+    def _child(self, stop) -> Deadline:
+        child = Deadline.__new__(Deadline)
+        child.started = self.started
+        remaining = stop.remaining()
+        child.seconds = None if remaining is None else self.elapsed() + remaining
+        child.stop = stop
+        return child
+
+
+def check_time_limit(value: float, what: str = "time limit") -> float:
+    """``value`` if it is a number of seconds in (0, `MAX_TIME_LIMIT`], or ``inf`` (no
+    limit: the one meaning of infinity everywhere), else a one-line `InvalidInputError`."""
+    if isinstance(value, int | float) and not isinstance(value, bool) and value == float("inf"):
+        return float(value)
+    if not isinstance(value, int | float) or isinstance(value, bool) or not (0 < value <= MAX_TIME_LIMIT):
+        raise InvalidInputError(
+            f"{what} must be a number of seconds above 0 and at most {MAX_TIME_LIMIT:g}, or inf, got {value}"
+        )
+    return float(value)

@@ -1,0 +1,5 @@
+"""``python -m paretoswarm.cli``: the command line."""
+
+from . import main
+
+main()
