@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from paretoswarm.compare import compare, room_instance, scenario_instance, summary
+from paretoswarm.sweep.compare import compare, room_instance, scenario_instance, summary
 
 SCENARIOS = Path(__file__).parent / "scenarios"
 

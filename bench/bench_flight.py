@@ -19,7 +19,6 @@ Run: ``uv run --locked python bench/run.py flight`` (writes bench/results/flight
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import time
 from pathlib import Path
@@ -30,13 +29,14 @@ from instances import DATA, THESIS_DRONES, THESIS_MAPS, movingai, nearest_free, 
 from paretoswarm.examples import example_path
 from paretoswarm.execution.adg import build_adg, check_acyclic
 from paretoswarm.execution.delays import run_delayed
-from paretoswarm.execution.localization import SYSTEMS
 from paretoswarm.execution.safety import Envelope
 from paretoswarm.execution.sim import simulate
 from paretoswarm.execution.trajectory import time_parametrize
 from paretoswarm.export.flight import make_flight
+from paretoswarm.fleet import LOCALIZATION as SYSTEMS
 from paretoswarm.plan import Plan, RobotPlan
-from paretoswarm.scenario import CollisionOptions, PlannerOptions, Robot, Scenario, check_robots
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, make_scenario
 
 SEED_MAPS = ["bump", "empty", "line_bump", "maze", "oval", "oval20", "random20", "small_maze"]
 MODES = ("protocol", "trajectory", "adg")
@@ -47,7 +47,7 @@ def scaled_thesis(name: str, n: int, paths: int):
     map's dimensions, then moved to the nearest free cell."""
     world = ps.load_map(THESIS_MAPS / f"{name}.map")
     if tuple(world.dims) == (16, 27, 7):
-        return thesis(name, n, paths)
+        return thesis(name, n, paths, collision="cell")
     scale = (np.array(world.dims) - 1) / np.array([15, 26, 6])
     robots, starts, goals = [], set(), set()
     for k, (s, g) in enumerate(THESIS_DRONES[:n]):
@@ -56,8 +56,8 @@ def scaled_thesis(name: str, n: int, paths: int):
         starts.add(s)
         goals.add(g)
         robots.append(Robot(f"d{k}", s, g))
-    check_robots(world, robots, f"{name} drones")
-    return Scenario(world, robots, PlannerOptions(paths=paths), source=str(THESIS_MAPS / f"{name}.map"))
+    source = str(THESIS_MAPS / f"{name}.map")
+    return make_scenario(world, robots, request=Request(paths=paths), source=source, collision="cell")
 
 
 def seed_plans() -> dict[str, Plan]:
@@ -149,10 +149,10 @@ def noise(runs: int = 100) -> list[dict]:
     rows = []
     if not (THESIS_MAPS / "oval20.map").exists():
         return rows
-    base = thesis("oval20", 4, 4)
+    base = thesis("oval20", 4, 4, collision="cell")
     blocked = base.world.blocked
     for system in ("lighthouse", "loco"):
-        scenario = dataclasses.replace(base, collision=CollisionOptions(model="envelope", localization=system))
+        scenario = base.with_fleet(collision="envelope", localization=system)
         try:
             plan = ps.plan(scenario)
         except ps.ParetoswarmError as e:
@@ -276,6 +276,6 @@ def run_envelope(runs: int = 100):
     plans = {}
     for name in ("oval20", "random20"):
         if (THESIS_MAPS / f"{name}.map").exists():
-            scenario = dataclasses.replace(thesis(name, 6, 4), collision=CollisionOptions(model="envelope"))
+            scenario = thesis(name, 6, 4, collision="envelope")
             plans[f"{name} 6 envelope"] = ps.plan(scenario, time_limit=60)
     yield "flight_delays_envelope", delays(plans, runs * len(MODES) * len(plans))

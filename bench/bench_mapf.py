@@ -67,7 +67,7 @@ def apart(starts, goals, agents, cell, radii):
 def one(map_name: str, scen: str, agents: int, collision: str, time_limit: float, seed: int = 0) -> dict:
     """Plan one instance in this process; the measured figures as a dict."""
     from paretoswarm import _core
-    from paretoswarm.scenario import scenario_from_movingai
+    from paretoswarm.formats import scenario_from_movingai
 
     envelope = DRONE if collision == "envelope" else None
     rows = ENVELOPE_ROWS if envelope else agents

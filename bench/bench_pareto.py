@@ -14,7 +14,8 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from instances import THESIS_MAPS, thesis  # noqa: E402
 from paretoswarm import _core  # noqa: E402
-from paretoswarm.pareto import pareto_front  # noqa: E402
+from paretoswarm.budget import Deadline  # noqa: E402
+from paretoswarm.planning import pareto_front  # noqa: E402
 
 TIME_LIMIT = 10.0
 
@@ -57,13 +58,13 @@ def thesis_rows() -> list[dict]:
     rows = []
     for name in ("oval20", "random20"):
         for n in (4, 6, 8):
-            sc = thesis(name, n, 4)
+            sc = thesis(name, n, 4, collision="cell")
             for combos in (False, True):
                 for backing in (False, True):
                     if combos and n == 8:
                         continue
                     t0 = time.perf_counter()
-                    f = pareto_front(sc, over_combinations=combos, backing_up=backing, time_limit=TIME_LIMIT)
+                    f = pareto_front(sc, over_combinations=combos, backing_up=backing, deadline=Deadline(TIME_LIMIT))
                     rows.append(
                         {
                             "instance": f"{name} n={n} m=4",
@@ -88,7 +89,7 @@ def run() -> list[dict]:
 
 if __name__ == "__main__":
     from paretoswarm.sweep.machine import machine
+    from report import report
     from rich.console import Console
-    from run import report
 
     report("pareto", run(), Console(width=160), machine())

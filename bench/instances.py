@@ -11,7 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 
 from paretoswarm import load_map
-from paretoswarm.scenario import PlannerOptions, Robot, Scenario, check_robots, scenario_from_movingai
+from paretoswarm.formats import scenario_from_movingai
+from paretoswarm.request import Request
+from paretoswarm.scenario import Robot, Scenario, make_scenario
 
 # The repository's own copy of the benchmark data (tests/data/README.md: source, licence).
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
@@ -53,9 +55,10 @@ def nearest_free(world, cell, taken):
     raise ValueError(f"no free cell near {cell}")
 
 
-def thesis(map_name: str, n: int, paths: int) -> Scenario:
+def thesis(map_name: str, n: int, paths: int, **fleet) -> Scenario:
     """Drones 0..n-1 of THESIS_DRONES on a thesis map, m = ``paths`` candidates each
-    (added drones moved to the nearest free cell where the map blocks them)."""
+    (added drones moved to the nearest free cell where the map blocks them); the fleet as a
+    user gets it (drones under the envelope model), or as ``fleet`` chooses."""
     world = load_map(THESIS_MAPS / f"{map_name}.map")
     robots, starts, goals = [], set(), set()
     for k, (s, g) in enumerate(THESIS_DRONES[:n]):
@@ -63,12 +66,12 @@ def thesis(map_name: str, n: int, paths: int) -> Scenario:
         starts.add(s)
         goals.add(g)
         robots.append(Robot(f"d{k}", s, g))
-    check_robots(world, robots, f"{map_name} drones")
-    return Scenario(world, robots, PlannerOptions(paths=paths), source=str(THESIS_MAPS / f"{map_name}.map"))
+    source = str(THESIS_MAPS / f"{map_name}.map")
+    return make_scenario(world, robots, request=Request(paths=paths), source=source, **fleet)
 
 
 def movingai(map_name: str, agents: int, paths: int = 1) -> Scenario:
     """The first ``agents`` rows of ``MAP-random-1.scen``."""
     return scenario_from_movingai(
-        MOVINGAI / f"{map_name}.map", MOVINGAI / f"{map_name}-random-1.scen", agents, PlannerOptions(paths=paths)
+        MOVINGAI / f"{map_name}.map", MOVINGAI / f"{map_name}-random-1.scen", agents, Request(paths=paths)
     )

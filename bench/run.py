@@ -11,7 +11,6 @@ coordination, force, compare, scale, ...).
 
 from __future__ import annotations
 
-import csv
 import inspect
 import shutil
 import subprocess
@@ -19,7 +18,6 @@ import sys
 from pathlib import Path
 
 from rich.console import Console
-from rich.table import Table
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -35,6 +33,7 @@ import bench_seed  # noqa: E402
 import readme_tables  # noqa: E402
 from paretoswarm.sweep.machine import machine  # noqa: E402
 from paretoswarm.sweep.table import read_table  # noqa: E402
+from report import report  # noqa: E402
 
 BENCH = Path(__file__).parent
 RESULTS = BENCH / "results"
@@ -76,25 +75,6 @@ BENCHMARKS = {
     "mapf": bench_mapf.run,
     "flight_envelope": bench_flight.run_envelope,
 }
-
-
-def report(name: str, rows: list[dict], console: Console, host: str) -> None:
-    if not rows:
-        return
-    table = Table(title=f"{name} — {host}")
-    for key in rows[0]:
-        table.add_column(key, justify="right")
-    for row in rows:
-        table.add_row(*(str(v) for v in row.values()))
-    console.print(table)
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"{name}.csv"
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=["machine", *rows[0]])
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({"machine": host, **row})
-    console.print(f"wrote {path}")
 
 
 def main(selected: list[str]) -> None:
