@@ -6,7 +6,8 @@ table per benchmark, writes CSV files under bench/results/ naming the machine, a
 the README's generated tables (between ``<!-- bench:NAME -->`` markers).
 
 ``python bench/run.py NAME...`` runs some of them (the names of ``BENCHMARKS``: seed, astar,
-coordination, force, compare, scale, ...).
+coordination, force, compare, scale, ...). ``lacam3`` (the MAPF planner beside LaCAM3) needs
+the environment variables of bench/bench_lacam3.py.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
+import bench_lacam3  # noqa: E402
 import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
 import bench_reliability  # noqa: E402
@@ -74,6 +76,7 @@ BENCHMARKS = {
     "scale": scale,
     "pareto": bench_pareto.run,
     "mapf": bench_mapf.run,
+    "lacam3": bench_lacam3.run,
     "flight_envelope": bench_flight.run_envelope,
 }
 
