@@ -318,3 +318,17 @@ fn a_deadline_or_a_cancel_stops_the_search() {
         other => panic!("a cancelled search returns LimitReached, got {:?}", other.map(|r| r.stats)),
     }
 }
+
+#[test]
+fn a_dense_warehouse_gets_a_plan_from_a_small_configuration_search() {
+    // 500 robots on warehouse-10-20-10-2-1: robots meet head-on in the aisles, and PIBT
+    // must let a robot give way when a neighbour would be trapped (LaCAM3's swap, also
+    // when that neighbour has chosen its cell already); without it the search wanders
+    // through ever new configurations.
+    let (grid, starts, goals) =
+        common::movingai("warehouse-10-20-10-2-1.map", "warehouse-10-20-10-2-1-random-1.scen", 500);
+    let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), CollisionModel::Cell).unwrap();
+    let options = MapfOptions { refine: false, memory_limit: 24 << 20, ..MapfOptions::default() };
+    let result = solve(&instance, &options).expect("a plan before the configuration search holds 24 MB");
+    check(&grid, Rule::Cell, &starts, &goals, &result.solution.cells);
+}

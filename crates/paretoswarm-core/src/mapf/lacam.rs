@@ -145,9 +145,11 @@ impl<'a> Search<'a> {
             Objective::SumOfCosts => d.iter().map(|&x| x as u64).sum(),
         };
         // Dynamic priorities as in PIBT: robots away from their goal gain one per step,
-        // robots at their goal keep only the fraction (LaCAM3's initialisation by distance).
+        // robots at their goal keep only the fraction; it starts as the distance scaled
+        // below one (LaCAM3's initialisation), so that it only breaks ties.
         let priorities: Box<[f32]> = if parent == NONE {
-            d.iter().map(|&x| x as f32 / n as f32).collect()
+            let scale = d.iter().copied().max().unwrap_or(0) as f32 + 1.0;
+            d.iter().map(|&x| x as f32 / scale).collect()
         } else {
             let p = &self.nodes[parent as usize].priorities;
             (0..n).map(|i| if d[i] != 0 { p[i] + 1.0 } else { p[i] - p[i].floor() }).collect()

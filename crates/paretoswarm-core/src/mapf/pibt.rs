@@ -313,6 +313,9 @@ impl<'a> Pibt<'a> {
     /// A robot r should swap with, pushing it back along a corridor and pulling it past
     /// (LaCAM3's `is_swap_required_and_possible`): the robot in r's preferred cell when
     /// the two face each other in a corridor, or a neighbour that r's move would trap.
+    /// The neighbour counts even when it has chosen its cell already: r then gives way
+    /// (its preferences reversed) though it cannot pull it; in dense aisles this is what
+    /// keeps robots from pushing each other into dead ends (LaCAM3 does the same).
     fn swap_partner(&mut self, dist: &mut DistTables, r: usize, best: CellIndex) -> Option<usize> {
         let u = self.from[r];
         let j = self.occ_now[best as usize];
@@ -328,7 +331,6 @@ impl<'a> Pibt<'a> {
             for &w in &out[..n] {
                 let k = self.occ_now[w as usize];
                 if k != NONE
-                    && self.next[k as usize] == NONE
                     && best != self.from[k as usize]
                     && self.swap_required(dist, k as usize, r, u, best)
                     && self.swap_possible(best, u)

@@ -103,3 +103,33 @@ pub fn hole_instance(rng: &mut Rng, n: usize) -> Paths {
         }
     }
 }
+
+/// A MovingAI map of the repository's tests/data/movingai as a grid, and the first
+/// `agents` rows of a scenario as (starts, goals) in flat cell indices.
+pub fn movingai(map: &str, scen: &str, agents: usize) -> (paretoswarm_core::Grid, Vec<u32>, Vec<u32>) {
+    let folder = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/movingai");
+    let text = std::fs::read_to_string(folder.join(map)).expect("a map of tests/data/movingai");
+    let mut lines = text.lines();
+    let (mut width, mut height) = (0u32, 0u32);
+    for line in lines.by_ref() {
+        let mut words = line.split_whitespace();
+        match (words.next(), words.next()) {
+            (Some("width"), Some(w)) => width = w.parse().unwrap(),
+            (Some("height"), Some(h)) => height = h.parse().unwrap(),
+            (Some("map"), None) => break,
+            _ => {}
+        }
+    }
+    let blocked: Vec<bool> =
+        lines.take(height as usize).flat_map(|row| row.chars().map(|c| !matches!(c, '.' | 'G' | 'S'))).collect();
+    let grid = paretoswarm_core::Grid::new([width, height, 1], blocked).unwrap();
+    let text = std::fs::read_to_string(folder.join(scen)).expect("a scenario of tests/data/movingai");
+    let (mut starts, mut goals) = (Vec::new(), Vec::new());
+    for row in text.lines().skip(1).take(agents) {
+        let f: Vec<u32> = row.split('\t').skip(4).take(4).map(|v| v.trim().parse().unwrap()).collect();
+        starts.push(grid.index([f[0], f[1], 0]));
+        goals.push(grid.index([f[2], f[3], 0]));
+    }
+    assert_eq!(starts.len(), agents, "{scen} has fewer than {agents} rows");
+    (grid, starts, goals)
+}
