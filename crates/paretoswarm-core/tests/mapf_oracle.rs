@@ -332,3 +332,39 @@ fn a_dense_warehouse_gets_a_plan_from_a_small_configuration_search() {
     let result = solve(&instance, &options).expect("a plan before the configuration search holds 24 MB");
     check(&grid, Rule::Cell, &starts, &goals, &result.solution.cells);
 }
+
+#[test]
+fn the_parallel_refinement_gives_a_seed_the_same_plan_whatever_the_threads() {
+    // Rounds of groups replanned in parallel and merged in the order they were drawn:
+    // with a fixed number of rounds the plan depends on the seed alone.
+    let open = common::movingai("random-32-32-20.map", "random-32-32-20-random-1.scen", 20);
+    for (model, rule, (grid, starts, goals)) in
+        [(CollisionModel::Cell, Rule::Cell, large_instance(150)), (CollisionModel::Strict, Rule::Strict, open)]
+    {
+        let instance = Instance::new(grid.clone(), starts.clone(), goals.clone(), model).unwrap();
+        let run = |threads: usize, refine: bool| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let options = MapfOptions {
+                seed: 5,
+                refine,
+                refine_rounds: Some(40),
+                objective: Objective::SumOfCosts,
+                memory_limit: 1 << 26,
+                ..MapfOptions::default()
+            };
+            pool.install(|| solve(&instance, &options).unwrap_or_else(|e| panic!("{}: {e}", instance.collision.name())))
+        };
+        let (a, b, one) = (run(2, true), run(2, true), run(1, true));
+        assert_eq!(a.solution, b.solution);
+        assert_eq!(a.solution, one.solution, "one thread or two: the same rounds");
+        check(&grid, rule, &starts, &goals, &a.solution.cells);
+        let unrefined = run(2, false);
+        assert!(a.stats.refinements_accepted > 0);
+        assert!(
+            a.solution.costs.sum_of_costs < unrefined.solution.costs.sum_of_costs,
+            "refined {} against {}",
+            a.solution.costs.sum_of_costs,
+            unrefined.solution.costs.sum_of_costs
+        );
+    }
+}

@@ -7,26 +7,31 @@
 //! - [`refine`]: large-neighbourhood search after the first plan.
 //! - distances to goals: [`crate::search::dist_table`].
 //!
-//! [`solve`] runs LaCAM* to its first plan and lets it go on for as long again, 0.05 to
-//! 0.2 s (on a small instance it empties its open list: the plan is then optimal for its
-//! edge cost); with `refine`, large-neighbourhood search then improves the plan until the
-//! deadline.
+//! [`solve`] runs LaCAM* to its first plan and lets it go on for as many iterations again
+//! (with a deadline: for as long again at most, 0.05 to 0.2 s; on a small instance it
+//! empties its open list: the plan is then optimal for its edge cost); with `refine`,
+//! large-neighbourhood search then improves the plan until the deadline.
 //! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
 //!
 //! Known limits (measured in bench/bench_mapf.py): under the envelope model on a 3D map
 //! with 200 robots or more, PIBT falls into a livelock (most robots at their goals, a few
 //! dozen circling) and LaCAM* wanders through ever new configurations: the envelope
 //! forbids right-angle follows and z-neighbours, so two robots facing each other can only
-//! pass by a detour that PIBT's greedy choice does not take; refinement's
-//! space-time A* is slow on long, crowded paths (no safe-interval search yet). With a
-//! deadline the plan depends on how far the search got: the same seed gives the same
-//! plan only for the same amount of work (no deadline, or a search that finishes).
+//! pass by a detour that PIBT's greedy choice does not take. The strict model (no
+//! following) hampers PIBT likewise: priority inheritance moves a robot out of a cell the
+//! next one may not enter in the same step, so beyond a few dozen robots on a 32 x 32 map
+//! the first plan is long or missing. With a deadline the plan depends on how far the
+//! search got: the same seed gives the same plan only for the same amount of work (no
+//! deadline and a fixed number of refinement rounds, or a search that finishes).
 
 pub(crate) mod lacam;
+pub(crate) mod neighbourhood;
 pub(crate) mod pibt;
 pub(crate) mod reach;
 pub(crate) mod refine;
+pub(crate) mod reservations;
 pub(crate) mod rng;
+pub(crate) mod sipp;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -99,6 +104,9 @@ pub struct MapfOptions {
     pub progress: Option<ProgressFn>,
     /// Improve the first plan by large-neighbourhood search.
     pub refine: bool,
+    /// Rounds of large-neighbourhood search at most (`None`: until the deadline or an
+    /// optimal plan); a fixed amount of work, for plans that depend only on the seed.
+    pub refine_rounds: Option<u64>,
     /// Bytes the configuration search may hold; beyond, it stops with what it has.
     pub memory_limit: usize,
 }
@@ -112,6 +120,7 @@ impl Default for MapfOptions {
             guidance: None,
             progress: None,
             refine: true,
+            refine_rounds: None,
             memory_limit: 1 << 30,
         }
     }
@@ -226,7 +235,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
     let mut best: Option<Solution> = None;
-    let mut lacam_until: Option<f64> = None;
+    // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
+    // and with a deadline for as long again at most (0.05 to 0.2 s).
+    let mut lacam_until: Option<(u64, f64)> = None;
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -240,8 +251,8 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
                 best = Some(candidate);
             }
             if lacam_until.is_none() {
-                let first = stats.first_solution_s;
-                lacam_until = Some(first + first.clamp(0.05, 0.2));
+                let (first, at) = (stats.first_solution_s, search.iterations);
+                lacam_until = Some(((2 * at).max(at + 1_000), first + first.clamp(0.05, 0.2)));
             }
         }
         match step {
@@ -258,7 +269,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
         }
-        if options.refine && lacam_until.is_some_and(|t| clock.elapsed() >= t) {
+        let timed = options.stop.deadline().is_some();
+        if options.refine && lacam_until.is_some_and(|(i, t)| search.iterations >= i || (timed && clock.elapsed() >= t))
+        {
             break;
         }
     }

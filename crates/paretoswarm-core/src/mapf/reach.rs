@@ -15,8 +15,7 @@ use crate::world::grid::{CellIndex, Grid};
 #[derive(Debug, Clone)]
 pub(crate) struct ConflictReach {
     dims: [u32; 3],
-    offsets: Vec<[i32; 3]>,
-    /// The same, for a step of a known direction: by move (wait, +x, -x, +y, -y, +z, -z).
+    /// For a step of each direction: by move (wait, +x, -x, +y, -y, +z, -z).
     by_move: Vec<Vec<[i32; 3]>>,
 }
 
@@ -47,7 +46,6 @@ impl ConflictReach {
         };
         let sub = |a: [i32; 3], b: [i32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let add = |a: [i32; 3], b: [i32; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
-        let mut offsets = Vec::new();
         let mut by_move = vec![Vec::new(); 7];
         let all_moves: [[i32; 3]; 7] = [[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
         for dz in -half[2]..=half[2] {
@@ -67,35 +65,23 @@ impl ConflictReach {
                             }
                         })
                     };
-                    let mut any = false;
                     for (k, &mi) in all_moves.iter().enumerate() {
                         if (0..3).all(|a| mi[a] == 0 || dims[a] > 1) && conflicts_after(mi) {
                             by_move[k].push(w);
-                            any = true;
                         }
-                    }
-                    if any {
-                        offsets.push(w);
                     }
                 }
             }
         }
-        offsets.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
         for list in &mut by_move {
             list.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
         }
-        ConflictReach { dims, offsets, by_move }
+        ConflictReach { dims, by_move }
     }
 
-    /// Calls `f` with every in-grid cell at a conflict offset from `v` (`v` first), until
-    /// `f` returns false; returns false then.
-    #[inline]
-    pub(crate) fn around(&self, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
-        self.visit(&self.offsets, v, f)
-    }
-
-    /// As [`Self::around`], for the step u -> v (u and v equal or neighbours): only the
-    /// offsets at which a robot can conflict with a step of this direction.
+    /// Calls `f` with every in-grid cell at which another robot's next cell can conflict
+    /// with the step u -> v (u and v equal or neighbours), `v` first, until `f` returns
+    /// false; returns false then.
     #[inline]
     pub(crate) fn around_step(&self, u: CellIndex, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
         let [nx, ny, _] = self.dims;
@@ -133,10 +119,13 @@ impl ConflictReach {
         true
     }
 
-    /// Number of offsets.
+    /// Every offset, of any step.
     #[cfg(test)]
-    pub(crate) fn len(&self) -> usize {
-        self.offsets.len()
+    fn offsets(&self) -> Vec<[i32; 3]> {
+        let mut all: Vec<[i32; 3]> = self.by_move.iter().flatten().copied().collect();
+        all.sort();
+        all.dedup();
+        all
     }
 }
 
@@ -149,8 +138,8 @@ mod tests {
     fn the_cell_models_reach_the_cell_and_its_neighbours() {
         let grid = Grid::empty([9, 9, 1]).unwrap();
         let cell = ConflictReach::new(&CollisionModel::Cell, &grid);
-        assert_eq!(cell.len(), 5);
-        assert_eq!(ConflictReach::new(&CollisionModel::Strict, &grid).len(), 5);
+        assert_eq!(cell.offsets().len(), 5);
+        assert_eq!(ConflictReach::new(&CollisionModel::Strict, &grid).offsets().len(), 5);
         assert_eq!(cell.by_move[0], vec![[0, 0, 0]], "a wait conflicts only in its cell");
         assert_eq!(cell.by_move[1], vec![[0, 0, 0], [-1, 0, 0]], "a move: its cell, and a swap");
         let mut seen = Vec::new();
@@ -166,8 +155,8 @@ mod tests {
         let grid = Grid::empty([9, 9, 9]).unwrap();
         let e = Envelope::new([9, 9, 9], [0.2; 3], [0.15, 0.15, 0.3]).unwrap();
         let reach = ConflictReach::new(&CollisionModel::Envelope(e), &grid);
-        assert!(reach.offsets.contains(&[1, 1, 0]), "a right-angle follow comes close at mid-step");
-        assert!(reach.offsets.contains(&[0, 0, 2]), "two robots closing in vertically");
-        assert!(!reach.offsets.contains(&[3, 0, 0]));
+        assert!(reach.offsets().contains(&[1, 1, 0]), "a right-angle follow comes close at mid-step");
+        assert!(reach.offsets().contains(&[0, 0, 2]), "two robots closing in vertically");
+        assert!(!reach.offsets().contains(&[3, 0, 0]));
     }
 }

@@ -235,6 +235,31 @@ impl DistTables {
         Some(out)
     }
 
+    /// How the grid is cut into bricks, for a table taken out with [`Self::take`].
+    pub fn bricks(&self) -> &Bricks {
+        &self.bricks
+    }
+
+    /// Robot r's table, taken out so that a task of its own can extend it (an empty
+    /// placeholder stays, which must not be asked); give it back with [`Self::put_back`].
+    pub fn take(&mut self, r: usize) -> DistTable {
+        let goal = self.tables[r].goal;
+        let placeholder = DistTable {
+            goal,
+            directory: Vec::new(),
+            storage: Vec::new(),
+            wide: FxHashMap::default(),
+            queue: VecDeque::new(),
+        };
+        std::mem::replace(&mut self.tables[r], placeholder)
+    }
+
+    /// Puts back robot r's table taken by [`Self::take`].
+    pub fn put_back(&mut self, r: usize, table: DistTable) {
+        debug_assert_eq!(table.goal, self.tables[r].goal);
+        self.tables[r] = table;
+    }
+
     /// Number of robots.
     pub fn len(&self) -> usize {
         self.tables.len()

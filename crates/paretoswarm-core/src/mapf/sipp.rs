@@ -1,0 +1,471 @@
+//! Safe-interval path planning (Phillips & Likhachev, "SIPP: Safe interval path planning
+//! for dynamic environments", ICRA 2011) for one robot among robots whose paths are fixed:
+//! the refinement's single-robot replanner (as in the anytime large-neighbourhood search of
+//! Li et al., IJCAI-21, and LaCAM3's refiner, Okumura AAMAS-24).
+//!
+//! A cell's time line splits into safe intervals, maximal runs of steps at which the robot
+//! may be there and wait: no other robot's step conflicts with a wait in the cell. A search
+//! state is a cell and one of its safe intervals, reached at the earliest step possible;
+//! arriving later in the same interval is never better, since the robot can wait. So the
+//! search needs one state per interval, not one per step, and long waits cost nothing.
+//!
+//! Which steps of the other robots conflict is the collision model's answer, never a
+//! special case here: the unsafe steps of cell c are those at which some robot's step
+//! conflicts with a wait at c, found through [`ConflictReach`] (the cells at which another
+//! robot's step can conflict with a given one); a move is checked against every robot
+//! found there, at the step it would take. A robot may arrive in a cell only at a safe
+//! step, which loses no path as long as a step that conflicts with a wait in c conflicts
+//! with every move into c too: `a_step_against_a_wait_is_against_every_arrival` checks
+//! that every model has this property, and the search is checked against a plain
+//! breadth-first search over (cell, step) under every model.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use rustc_hash::FxHashMap;
+
+use crate::collision::CollisionModel;
+use crate::mapf::reach::ConflictReach;
+use crate::mapf::reservations::{Occupancy, FOREVER};
+use crate::search::dist_table::{Bricks, DistTable, UNREACHABLE};
+use crate::stop::Poll;
+use crate::world::grid::{CellIndex, Grid};
+
+/// What the planner of one robot needs of the world.
+pub(crate) struct World<'a> {
+    pub(crate) grid: &'a Grid,
+    pub(crate) model: &'a CollisionModel,
+    pub(crate) reach: &'a ConflictReach,
+    pub(crate) bricks: &'a Bricks,
+}
+
+/// The result of one search.
+#[derive(Debug, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// The robot's cell at every step from 0 to its arrival at its goal, where it can
+    /// then rest for ever.
+    Found(Vec<CellIndex>),
+    /// No path arrives by the bound (or the search met its expansion cap).
+    NotFound,
+    /// The stop said stop.
+    Stopped,
+}
+
+/// A safe interval of a cell: steps `start..=end`, `end == FOREVER` for the last.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Interval {
+    cell: CellIndex,
+    start: u32,
+    end: u32,
+}
+
+/// The order of the open list: least arrival plus distance first, then the latest
+/// arrival (the deepest state), then the first queued.
+type Key = (u32, Reverse<u32>, u32);
+
+/// Scratch state, reused from search to search.
+#[derive(Default)]
+pub(crate) struct Sipp {
+    /// Per cell reached, its intervals: `intervals[first..first + count]`.
+    of_cell: FxHashMap<CellIndex, (u32, u32)>,
+    intervals: Vec<Interval>,
+    /// Per interval (a state): earliest arrival, parent state.
+    arrival: Vec<u32>,
+    parent: Vec<u32>,
+    open: BinaryHeap<(Reverse<Key>, u32)>,
+    unsafe_steps: Vec<(u32, u32)>,
+    /// Expansions of the last search.
+    pub(crate) expansions: usize,
+}
+
+const NO_STATE: u32 = u32::MAX;
+
+/// True when robot a stepping `a` conflicts with no robot at the cells the model reaches.
+pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex, CellIndex), t: u32) -> bool {
+    world.reach.around_step(u, v, |w| match occ.occupant(t + 1, w) {
+        Some(s) => {
+            let from = if s.from <= t { w } else { occ.position_of(s.robot, t) };
+            !world.model.steps_conflict((u, v), (from, w))
+        }
+        None => true,
+    })
+}
+
+impl Sipp {
+    /// Safe intervals of cell c, computed once per search.
+    fn intervals_of(&mut self, world: &World, occ: &impl Occupancy, c: CellIndex) -> (u32, u32) {
+        if let Some(&range) = self.of_cell.get(&c) {
+            return range;
+        }
+        let unsafe_steps = &mut self.unsafe_steps;
+        unsafe_steps.clear();
+        world.reach.around_step(c, c, |w| {
+            occ.for_each_stay(w, |s| {
+                // The robot's step into w (a wait at step 0), then its waits in w.
+                let from = if s.from == 0 { w } else { occ.position_of(s.robot, s.from - 1) };
+                if world.model.steps_conflict((c, c), (from, w)) {
+                    unsafe_steps.push((s.from, s.from));
+                }
+                if s.to > s.from && world.model.steps_conflict((c, c), (w, w)) {
+                    unsafe_steps.push((s.from + 1, s.to));
+                }
+            });
+            true
+        });
+        unsafe_steps.sort_unstable();
+        let first = self.intervals.len() as u32;
+        let mut start = 0u32;
+        let mut open_ended = true;
+        for &(a, b) in unsafe_steps.iter() {
+            if a > start {
+                self.intervals.push(Interval { cell: c, start, end: a - 1 });
+            }
+            if b == FOREVER {
+                open_ended = false;
+                break;
+            }
+            start = start.max(b + 1);
+        }
+        if open_ended {
+            self.intervals.push(Interval { cell: c, start, end: FOREVER });
+        }
+        let count = self.intervals.len() as u32 - first;
+        self.arrival.resize(self.intervals.len(), u32::MAX);
+        self.parent.resize(self.intervals.len(), NO_STATE);
+        self.of_cell.insert(c, (first, count));
+        (first, count)
+    }
+
+    fn clear(&mut self) {
+        self.of_cell.clear();
+        self.intervals.clear();
+        self.arrival.clear();
+        self.parent.clear();
+        self.open.clear();
+        self.expansions = 0;
+    }
+
+    /// The earliest arrival at `goal` from `start` at step 0, by step `max_arrival` at the
+    /// latest, among the robots of `occ`; `dist` measures to `goal`. `quiet_from` is a
+    /// step from which no robot of `occ` moves any more. At most `cap` expansions.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn plan(
+        &mut self,
+        world: &World,
+        occ: &impl Occupancy,
+        dist: &mut DistTable,
+        (start, goal): (CellIndex, CellIndex),
+        max_arrival: u32,
+        quiet_from: u32,
+        cap: usize,
+        poll: &mut Poll,
+    ) -> Outcome {
+        self.clear();
+        let h0 = dist.get(world.grid, world.bricks, start);
+        if h0 == UNREACHABLE || h0 > max_arrival {
+            return Outcome::NotFound;
+        }
+        let (first, count) = self.intervals_of(world, occ, start);
+        if count == 0 || self.intervals[first as usize].start > 0 {
+            return Outcome::NotFound;
+        }
+        self.arrival[first as usize] = 0;
+        let mut seq = 0u32;
+        self.open.push((Reverse((h0, Reverse(0), seq)), first));
+        let mut out = [0; 6];
+        while let Some((Reverse((_, Reverse(t), _)), s)) = self.open.pop() {
+            if t > self.arrival[s as usize] {
+                continue;
+            }
+            if poll.expired() {
+                return Outcome::Stopped;
+            }
+            let here = self.intervals[s as usize];
+            if here.cell == goal && here.end == FOREVER {
+                return Outcome::Found(self.path_to(s));
+            }
+            self.expansions += 1;
+            if self.expansions > cap {
+                return Outcome::NotFound;
+            }
+            let n = world.grid.free_neighbours(here.cell, &mut out);
+            for &v in &out[..n] {
+                let h = dist.get(world.grid, world.bricks, v);
+                if h == UNREACHABLE {
+                    continue;
+                }
+                let (first, count) = self.intervals_of(world, occ, v);
+                for k in first..first + count {
+                    let there = self.intervals[k as usize];
+                    if there.start > here.end.saturating_add(1) {
+                        break;
+                    }
+                    if there.end != FOREVER && there.end < t + 1 {
+                        continue;
+                    }
+                    // Leave at the first step, from the earliest possible, at which the
+                    // move conflicts with no one; after `quiet_from` nothing changes.
+                    let lo = t.max(there.start.saturating_sub(1));
+                    let hi = here.end.min(there.end.saturating_sub(1)).min(quiet_from.max(lo));
+                    let Some(leave) = (lo..=hi).find(|&d| step_free(world, occ, (here.cell, v), d)) else {
+                        continue;
+                    };
+                    let arrive = leave + 1;
+                    if arrive + h > max_arrival || arrive >= self.arrival[k as usize] {
+                        continue;
+                    }
+                    self.arrival[k as usize] = arrive;
+                    self.parent[k as usize] = s;
+                    seq += 1;
+                    self.open.push((Reverse((arrive + h, Reverse(arrive), seq)), k));
+                }
+            }
+        }
+        Outcome::NotFound
+    }
+
+    /// True when `path` (from step 0) conflicts with no robot of `occ`, its resting at its
+    /// last cell for ever included.
+    pub(crate) fn path_free(&mut self, world: &World, occ: &impl Occupancy, path: &[CellIndex]) -> bool {
+        self.clear();
+        if !path.windows(2).enumerate().all(|(t, w)| step_free(world, occ, (w[0], w[1]), t as u32)) {
+            return false;
+        }
+        let (first, count) = self.intervals_of(world, occ, path[path.len() - 1]);
+        let last = (count > 0).then(|| self.intervals[(first + count - 1) as usize]);
+        last.is_some_and(|i| i.end == FOREVER && (i.start as usize) < path.len())
+    }
+
+    /// Cells from step 0 to the arrival in state s: each state entered at its arrival,
+    /// waited in until the next state's arrival less one.
+    fn path_to(&self, s: u32) -> Vec<CellIndex> {
+        let mut chain = vec![s];
+        while self.parent[*chain.last().unwrap() as usize] != NO_STATE {
+            chain.push(self.parent[*chain.last().unwrap() as usize]);
+        }
+        chain.reverse();
+        let last = self.arrival[s as usize] as usize;
+        let mut path = Vec::with_capacity(last + 1);
+        for pair in chain.windows(2) {
+            let cell = self.intervals[pair[0] as usize].cell;
+            path.resize(self.arrival[pair[1] as usize] as usize, cell);
+        }
+        path.push(self.intervals[s as usize].cell);
+        debug_assert_eq!(path.len(), last + 1);
+        path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::collision::envelope::Envelope;
+    use crate::mapf::reservations::{Overlay, Reservations, View};
+    use crate::stop::Stop;
+    use crate::testutil::XorShift;
+    use std::collections::{HashMap, VecDeque};
+
+    fn models(dims: [u32; 3]) -> Vec<CollisionModel> {
+        let drone = Envelope::new(dims, [0.2; 3], [0.15, 0.15, 0.3]).unwrap();
+        let wide = Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap();
+        vec![
+            CollisionModel::Cell,
+            CollisionModel::Strict,
+            CollisionModel::Envelope(drone),
+            CollisionModel::Envelope(wide),
+        ]
+    }
+
+    /// True when the step (u, v) of one robot and (a, b) of another conflict, the reference
+    /// check: every pair of robots, no reach.
+    fn conflicts(model: &CollisionModel, paths: &[Vec<CellIndex>], (u, v): (CellIndex, CellIndex), t: usize) -> bool {
+        let at = |p: &Vec<CellIndex>, t: usize| p[t.min(p.len() - 1)];
+        paths.iter().any(|p| model.steps_conflict((u, v), (at(p, t), at(p, t + 1))))
+    }
+
+    /// Earliest arrival by breadth-first search over (cell, step) up to a horizon, the
+    /// reference: every step checked against every fixed path.
+    fn brute_force(
+        grid: &Grid,
+        model: &CollisionModel,
+        paths: &[Vec<CellIndex>],
+        s: CellIndex,
+        g: CellIndex,
+    ) -> Option<usize> {
+        let horizon = paths.iter().map(Vec::len).max().unwrap_or(1) + grid.len() + 2;
+        let quiet = paths.iter().map(Vec::len).max().unwrap_or(1);
+        let mut seen: HashMap<(CellIndex, usize), ()> = HashMap::new();
+        let mut queue = VecDeque::from([(s, 0usize)]);
+        seen.insert((s, 0), ());
+        let mut out = [0; 6];
+        while let Some((c, t)) = queue.pop_front() {
+            // Arrived when resting at g conflicts with no one from now on.
+            if c == g && (t..quiet.max(t) + 1).all(|k| !conflicts(model, paths, (g, g), k)) {
+                return Some(t);
+            }
+            if t >= horizon {
+                continue;
+            }
+            let n = grid.free_neighbours(c, &mut out);
+            for &v in out[..n].iter().chain(std::iter::once(&c)) {
+                if !conflicts(model, paths, (c, v), t) && seen.insert((v, t + 1), ()).is_none() {
+                    queue.push_back((v, t + 1));
+                }
+            }
+        }
+        None
+    }
+
+    /// Random fixed paths that conflict with nobody: each robot walks at random, a step
+    /// kept only when it conflicts with no robot placed before it.
+    fn random_fleet(rng: &mut XorShift, grid: &Grid, model: &CollisionModel, robots: usize) -> Vec<Vec<CellIndex>> {
+        let free: Vec<CellIndex> = (0..grid.len() as u32).filter(|&c| !grid.is_blocked(c)).collect();
+        let mut paths: Vec<Vec<CellIndex>> = Vec::new();
+        let steps = 3 + rng.below(8) as usize;
+        for _ in 0..robots {
+            let Some(&s) = (0..20).map(|_| &free[rng.below(free.len() as u64) as usize]).find(|&&s| {
+                paths.iter().all(|p| !model.cells_conflict(s, p[0])) && !conflicts(model, &paths, (s, s), 0)
+            }) else {
+                continue;
+            };
+            let mut p = vec![s];
+            let mut out = [0; 6];
+            for t in 0..steps {
+                let c = *p.last().unwrap();
+                let n = grid.free_neighbours(c, &mut out);
+                let options: Vec<CellIndex> = out[..n].iter().copied().chain(std::iter::once(c)).collect();
+                let v = options[rng.below(options.len() as u64) as usize];
+                let v = if conflicts(model, &paths, (c, v), t) { c } else { v };
+                if conflicts(model, &paths, (c, v), t) {
+                    break;
+                }
+                p.push(v);
+            }
+            // Keep it only if it can rest at its end for ever.
+            let quiet = paths.iter().map(Vec::len).max().unwrap_or(1) + p.len();
+            let end = *p.last().unwrap();
+            if (p.len() - 1..quiet).all(|k| !conflicts(model, &paths, (end, end), k)) {
+                paths.push(p);
+            }
+        }
+        paths
+    }
+
+    #[test]
+    fn safe_intervals_agree_with_a_space_time_search_under_every_model() {
+        let mut rng = XorShift(17);
+        let (mut found, mut delayed, mut none) = (0, 0, 0);
+        for dims in [[5, 4, 1], [4, 4, 2], [6, 3, 1], [3, 3, 3]] {
+            for model in models(dims) {
+                let reach = ConflictReach::new(&model, &Grid::empty(dims).unwrap());
+                for _ in 0..60 {
+                    let cells = (dims[0] * dims[1] * dims[2]) as usize;
+                    let blocked: Vec<bool> = (0..cells).map(|_| rng.below(100) < 15).collect();
+                    let grid = Grid::new(dims, blocked).unwrap();
+                    let robots = 1 + rng.below(4) as usize;
+                    let fleet = random_fleet(&mut rng, &grid, &model, robots);
+                    let free: Vec<CellIndex> = (0..cells as u32).filter(|&c| !grid.is_blocked(c)).collect();
+                    let s = free[rng.below(free.len() as u64) as usize];
+                    let g = free[rng.below(free.len() as u64) as usize];
+                    if fleet.iter().any(|p| model.cells_conflict(s, p[0])) {
+                        continue;
+                    }
+                    let truth = brute_force(&grid, &model, &fleet, s, g);
+                    let bricks = Bricks::new(dims, 1);
+                    let mut dist = DistTable::new(&bricks, g);
+                    let table = Reservations::new(cells, fleet.clone());
+                    let in_group = vec![false; fleet.len()];
+                    let overlay = Overlay::default();
+                    let view = View { base: &table, in_group: &in_group, overlay: &overlay };
+                    let world = World { grid: &grid, model: &model, reach: &reach, bricks: &bricks };
+                    let quiet = fleet.iter().map(Vec::len).max().unwrap_or(1) as u32;
+                    let stop = Stop::never();
+                    let mut poll = Poll::new(&stop, 64);
+                    let got = Sipp::default().plan(&world, &view, &mut dist, (s, g), 10_000, quiet, 1 << 20, &mut poll);
+                    match (got, truth) {
+                        (Outcome::Found(path), Some(t)) => {
+                            assert_eq!(
+                                path.len() - 1,
+                                t,
+                                "{} model: earliest arrival {s}->{g} among {fleet:?}",
+                                model.name()
+                            );
+                            assert_eq!((path[0], path[path.len() - 1]), (s, g));
+                            for k in 0..path.len() - 1 {
+                                assert!(
+                                    path[k] == path[k + 1] || {
+                                        let mut out = [0; 6];
+                                        let n = grid.free_neighbours(path[k], &mut out);
+                                        out[..n].contains(&path[k + 1])
+                                    }
+                                );
+                                assert!(!conflicts(&model, &fleet, (path[k], path[k + 1]), k), "{path:?} at {k}");
+                            }
+                            found += 1;
+                            delayed += (t > dist.get(&grid, &bricks, s) as usize) as usize;
+                        }
+                        (Outcome::NotFound, None) => none += 1,
+                        (got, truth) => {
+                            panic!("{} model, {s}->{g} among {fleet:?}: {got:?} vs {truth:?}", model.name())
+                        }
+                    }
+                }
+            }
+        }
+        // Enough of each: paths, paths that must wait or detour, and no path at all.
+        assert!(found > 400 && delayed > 60 && none > 20, "{found} found, {delayed} delayed, {none} none");
+    }
+
+    #[test]
+    fn a_step_against_a_wait_is_against_every_arrival() {
+        for dims in [[4, 4, 1], [3, 3, 3]] {
+            let cells = dims[0] * dims[1] * dims[2];
+            let grid = Grid::empty(dims).unwrap();
+            let moves = |c: CellIndex| {
+                let mut out = [0; 6];
+                let n = grid.free_neighbours(c, &mut out);
+                out[..n].iter().copied().chain(std::iter::once(c)).collect::<Vec<_>>()
+            };
+            for model in models(dims) {
+                let mut waits_in_conflict = 0;
+                for c in 0..cells {
+                    for a in 0..cells {
+                        for b in moves(a).into_iter().filter(|&b| model.steps_conflict((c, c), (a, b))) {
+                            waits_in_conflict += 1;
+                            for u in moves(c) {
+                                assert!(
+                                    model.steps_conflict((u, c), (a, b)),
+                                    "{}: {u}->{c} against {a}->{b}",
+                                    model.name()
+                                );
+                            }
+                        }
+                    }
+                }
+                assert!(waits_in_conflict > cells as usize, "{}", model.name());
+            }
+        }
+    }
+
+    #[test]
+    fn the_bound_and_the_stop_end_a_search() {
+        let grid = Grid::empty([8, 1, 1]).unwrap();
+        let model = CollisionModel::Cell;
+        let reach = ConflictReach::new(&model, &grid);
+        let bricks = Bricks::new(grid.dims(), 1);
+        let table = Reservations::new(8, vec![]);
+        let overlay = Overlay::default();
+        let view = View { base: &table, in_group: &[], overlay: &overlay };
+        let world = World { grid: &grid, model: &model, reach: &reach, bricks: &bricks };
+        let mut dist = DistTable::new(&bricks, 7);
+        let never = Stop::never();
+        let mut sipp = Sipp::default();
+        let mut poll = Poll::new(&never, 1);
+        assert_eq!(sipp.plan(&world, &view, &mut dist, (0, 7), 6, 0, 100, &mut poll), Outcome::NotFound);
+        assert_eq!(sipp.plan(&world, &view, &mut dist, (0, 7), 7, 0, 100, &mut poll), Outcome::Found((0..8).collect()));
+        let stopped = Stop::never();
+        stopped.cancel();
+        let mut poll = Poll::new(&stopped, 1);
+        assert_eq!(sipp.plan(&world, &view, &mut dist, (0, 7), 7, 0, 100, &mut poll), Outcome::Stopped);
+    }
+}
