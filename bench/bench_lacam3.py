@@ -51,6 +51,8 @@ ROWS = [
     *[("Berlin_1_256.map", "Berlin_1_256-random-1.scen", n, LIMIT) for n in (200, 500, 1000)],
     *[("warehouse-20-40-10-2-2.map", WH2040_10K, n, LIMIT) for n in (1000, 2000, 4000)],
     ("warehouse-20-40-10-2-2.map", WH2040_10K, 10_000, 60),
+    # 3D (LaCAM3 plans on 2D maps only): the deadline on a 1.46 M-cell voxel map.
+    *[("3d/Simple.3dmap", "3d/Simple-mapf-1.3dscen", n, LIMIT) for n in (500, 1000)],
 ]
 
 
@@ -141,6 +143,9 @@ def measure(map_name: str, scen_name: str, agents: int, limit: int, solvers: lis
     for name, solver in runs:
         load = round(os.getloadavg()[0], 2)
         if solver is None:
+            if map_name.endswith(".3dmap"):
+                rows.append({**base, "planner": name, "solved": False, "note": "skipped: LaCAM3 plans on 2D maps"})
+                continue
             if not binary:
                 rows.append({**base, "planner": name, "solved": False, "note": "skipped: LACAM3 is not set"})
                 continue

@@ -32,16 +32,21 @@ pub(crate) mod refine;
 pub(crate) mod reservations;
 pub(crate) mod rng;
 pub(crate) mod sipp;
+pub(crate) mod spread;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::error::{invalid, Error, Result};
 use crate::instance::Instance;
-use crate::search::dist_table::{DistTables, UNREACHABLE};
+use crate::search::dist_table::{DistTables, Layout, UNREACHABLE};
 use crate::solution::{LowerBounds, Solution};
 use crate::stop::Stop;
 use crate::world::grid::CellIndex;
+
+/// Share of the time left that spreading the preferred paths may take (LaCAM3 gives its
+/// space utilisation optimisation half).
+const SPREAD_SHARE: f64 = 0.3;
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -209,7 +214,8 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         }
     }
     let grid = &instance.grid;
-    let mut dist = DistTables::new(grid, &instance.goals);
+    let layout = Layout::new(grid, n).with_stop(options.stop.clone());
+    let mut dist = DistTables::with_layout(layout, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
     // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
     let Some(to_start) = dist.get_all(grid, &instance.starts, || clock.expired(|t| progress("tables", t, 0, 0, None)))
@@ -228,7 +234,15 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         lower_bounds.makespan = lower_bounds.makespan.max(d as usize);
     }
     let reach = reach::ConflictReach::new(&instance.collision, grid);
-    let guidance = options.guidance.as_ref().map(|g| pibt::Guidance::new(g));
+    // The caller's preferred paths, else paths spread over the map (at most a share of
+    // the time left; without them PIBT follows the distances alone).
+    let guidance = match &options.guidance {
+        Some(g) => Some(pibt::Guidance::new(g)),
+        None => {
+            let paths = spread::spread(instance, &reach, &mut dist, options.seed, &options.stop.share(SPREAD_SHARE));
+            Some(pibt::Guidance::new(&paths))
+        }
+    };
     let generator =
         pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =

@@ -3,8 +3,9 @@
 //! search", IJCAI-21), chosen by adaptive weights as there.
 //!
 //! - Random walk: the most delayed robot (one not drawn since the last time every robot
-//!   was), and the robots whose steps conflict with random walks that could bring it to
-//!   its goal sooner: the robots in its way.
+//!   was), the robots that pass its goal after it could have arrived, and the robots whose
+//!   steps conflict with random walks that could bring it to its goal sooner: the robots
+//!   in its way.
 //! - Intersection: the robots that pass a random junction, then junctions nearby (breadth
 //!   first) until the group is full: robots that compete for the same crossings.
 //! - Random: robots drawn at random.
@@ -145,6 +146,7 @@ impl Destroy {
         group.push(a);
         let path = &plan.table.paths[a];
         let arrival = (path.len() - 1) as u32;
+        self.goal_blockers(plan, a, size, taken, group);
         for walk in 0..WALKS {
             if group.len() >= size {
                 break;
@@ -152,6 +154,27 @@ impl Destroy {
             let t0 = if walk == 0 { 0 } else { rng.below(path.len()) as u32 };
             self.walk(plan, dist, rng, a, (position(path, t0), t0), arrival, size, taken, group);
         }
+    }
+
+    /// The robots in robot a's goal, or close enough to conflict with its resting there,
+    /// after a could have arrived: replanned first, a arrives sooner, and the robots that
+    /// passed through its goal go around it (under the sum of arrivals a robot that leaves
+    /// its goal to let another pass pays for all the steps in between).
+    fn goal_blockers(&self, plan: &Plan, a: usize, size: usize, taken: &[bool], group: &mut Vec<usize>) {
+        let path = &plan.table.paths[a];
+        let goal = path[path.len() - 1];
+        let (earliest, arrival) = (plan.shortest[a], (path.len() - 1) as u32);
+        plan.reach.around_step(goal, goal, |w| {
+            for s in plan.table.stays(w) {
+                let j = s.robot as usize;
+                let overlaps = s.from < arrival && s.to >= earliest;
+                if overlaps && j != a && !taken[j] && !group.contains(&j) && plan.model.cells_conflict(goal, w) {
+                    group.push(j);
+                }
+            }
+            group.len() < size
+        });
+        group.truncate(size);
     }
 
     /// A random walk of robot a from `at` that could still arrive before `arrival`; adds

@@ -14,8 +14,6 @@
 //! whole; LaCAM stays complete whatever this generator returns, as long as no invalid
 //! configuration passes (see lacam.rs).
 
-use rustc_hash::FxHashMap;
-
 use crate::collision::CollisionModel;
 use crate::mapf::reach::ConflictReach;
 use crate::mapf::rng::Rng;
@@ -24,31 +22,32 @@ use crate::world::grid::{CellIndex, Grid};
 
 pub(crate) const NONE: u32 = u32::MAX;
 
-/// Per robot, where each cell of its guidance path lies on it.
+/// Per robot, the cell its guidance path goes to from each of its cells (from the cell's
+/// first visit), sorted by cell: 8 bytes a cell, so that preferred paths for 10,000
+/// robots fit in tens of megabytes.
 pub(crate) struct Guidance {
-    paths: Vec<Vec<CellIndex>>,
-    position: Vec<FxHashMap<CellIndex, u32>>,
+    next: Vec<Box<[(CellIndex, CellIndex)]>>,
 }
 
 impl Guidance {
     pub(crate) fn new(paths: &[Vec<CellIndex>]) -> Guidance {
-        let position = paths
+        let next = paths
             .iter()
             .map(|p| {
-                let mut m = FxHashMap::default();
-                for (k, &c) in p.iter().enumerate() {
-                    m.entry(c).or_insert(k as u32);
-                }
-                m
+                let mut steps: Vec<(CellIndex, CellIndex)> = p.windows(2).map(|w| (w[0], w[1])).collect();
+                // A stable sort keeps each cell's first visit first; dedup keeps it alone.
+                steps.sort_by_key(|s| s.0);
+                steps.dedup_by_key(|s| s.0);
+                steps.into_boxed_slice()
             })
             .collect();
-        Guidance { paths: paths.to_vec(), position }
+        Guidance { next }
     }
 
     /// Robot r's preferred next cell from `at`, when `at` lies on its path before its end.
     fn next(&self, r: usize, at: CellIndex) -> Option<CellIndex> {
-        let k = *self.position.get(r)?.get(&at)? as usize;
-        self.paths[r].get(k + 1).copied()
+        let steps = self.next.get(r)?;
+        steps.binary_search_by_key(&at, |s| s.0).ok().map(|k| steps[k].1)
     }
 }
 
@@ -429,5 +428,22 @@ impl<'a> Pibt<'a> {
                     || !self.model.steps_conflict((u, v), (self.from[j as usize], self.next[j as usize]))
             })
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn guidance_goes_on_from_a_cells_first_visit_and_ends_at_the_goal() {
+        let g = Guidance::new(&[vec![5, 6, 7, 6, 9], vec![3]]);
+        assert_eq!(g.next(0, 5), Some(6));
+        assert_eq!(g.next(0, 6), Some(7), "the first visit of 6 goes on to 7");
+        assert_eq!(g.next(0, 7), Some(6));
+        assert_eq!(g.next(0, 9), None, "the goal has no next cell");
+        assert_eq!(g.next(0, 4), None, "off the path");
+        assert_eq!(g.next(1, 3), None);
+        assert_eq!(g.next(2, 5), None, "no such robot");
     }
 }

@@ -35,8 +35,12 @@ use crate::world::grid::CellIndex;
 const MIN_BATCH: usize = 8;
 /// Robots per group (MAPF-LNS's default neighbourhood size).
 const GROUP: usize = 8;
-/// Safe-interval expansions allowed per replanned robot.
-const EXPANSIONS: usize = 200_000;
+/// Safe-interval expansions allowed per replanned robot: this many, plus
+/// [`EXPANSIONS_PER_STEP`] per step of its distance. A robot delayed by a hundred steps in
+/// a crowd can need a million; past the cap it keeps its old path, and the robots around
+/// it are replanned instead, which is cheaper for the same gain.
+const EXPANSIONS: usize = 4_000;
+const EXPANSIONS_PER_STEP: usize = 40;
 
 /// One group of a round, with what its replanning needs and what it found.
 struct Task {
@@ -124,7 +128,7 @@ impl Task {
                 ends,
                 max_arrival,
                 quiet,
-                EXPANSIONS,
+                EXPANSIONS + EXPANSIONS_PER_STEP * shared.shortest[r] as usize,
                 &mut poll,
             );
             let path = match outcome {
@@ -210,7 +214,7 @@ pub(crate) fn improve(
         }
         let shared = Shared {
             instance,
-            world: World { grid, model: &instance.collision, reach, bricks: dist.bricks() },
+            world: World { grid, model: &instance.collision, reach, layout: dist.layout() },
             table: &table,
             shortest: &shortest,
             objective: options.objective,
@@ -295,7 +299,7 @@ fn merge(
     objective: Objective,
     stats: &mut MapfStats,
 ) {
-    let world = World { grid: &instance.grid, model: &instance.collision, reach, bricks: dist.bricks() };
+    let world = World { grid: &instance.grid, model: &instance.collision, reach, layout: dist.layout() };
     for task in tasks {
         let gain = match objective {
             Objective::SumOfCosts => task.old_cost.0.saturating_sub(task.new_cost.0),

@@ -27,7 +27,7 @@ use rustc_hash::FxHashMap;
 use crate::collision::CollisionModel;
 use crate::mapf::reach::ConflictReach;
 use crate::mapf::reservations::{Occupancy, FOREVER};
-use crate::search::dist_table::{Bricks, DistTable, UNREACHABLE};
+use crate::search::dist_table::{DistTable, Layout, UNREACHABLE};
 use crate::stop::Poll;
 use crate::world::grid::{CellIndex, Grid};
 
@@ -36,7 +36,7 @@ pub(crate) struct World<'a> {
     pub(crate) grid: &'a Grid,
     pub(crate) model: &'a CollisionModel,
     pub(crate) reach: &'a ConflictReach,
-    pub(crate) bricks: &'a Bricks,
+    pub(crate) layout: &'a Layout,
 }
 
 /// The result of one search.
@@ -161,7 +161,7 @@ impl Sipp {
         poll: &mut Poll,
     ) -> Outcome {
         self.clear();
-        let h0 = dist.get(world.grid, world.bricks, start);
+        let h0 = dist.get(world.grid, world.layout, start);
         if h0 == UNREACHABLE || h0 > max_arrival {
             return Outcome::NotFound;
         }
@@ -190,7 +190,7 @@ impl Sipp {
             }
             let n = world.grid.free_neighbours(here.cell, &mut out);
             for &v in &out[..n] {
-                let h = dist.get(world.grid, world.bricks, v);
+                let h = dist.get(world.grid, world.layout, v);
                 if h == UNREACHABLE {
                     continue;
                 }
@@ -371,13 +371,13 @@ mod tests {
                         continue;
                     }
                     let truth = brute_force(&grid, &model, &fleet, s, g);
-                    let bricks = Bricks::new(dims, 1);
-                    let mut dist = DistTable::new(&bricks, g);
+                    let layout = Layout::new(&grid, 1);
+                    let mut dist = DistTable::new(&layout, g);
                     let table = Reservations::new(cells, fleet.clone());
                     let in_group = vec![false; fleet.len()];
                     let overlay = Overlay::default();
                     let view = View { base: &table, in_group: &in_group, overlay: &overlay };
-                    let world = World { grid: &grid, model: &model, reach: &reach, bricks: &bricks };
+                    let world = World { grid: &grid, model: &model, reach: &reach, layout: &layout };
                     let quiet = fleet.iter().map(Vec::len).max().unwrap_or(1) as u32;
                     let stop = Stop::never();
                     let mut poll = Poll::new(&stop, 64);
@@ -402,7 +402,7 @@ mod tests {
                                 assert!(!conflicts(&model, &fleet, (path[k], path[k + 1]), k), "{path:?} at {k}");
                             }
                             found += 1;
-                            delayed += (t > dist.get(&grid, &bricks, s) as usize) as usize;
+                            delayed += (t > dist.get(&grid, &layout, s) as usize) as usize;
                         }
                         (Outcome::NotFound, None) => none += 1,
                         (got, truth) => {
@@ -452,12 +452,12 @@ mod tests {
         let grid = Grid::empty([8, 1, 1]).unwrap();
         let model = CollisionModel::Cell;
         let reach = ConflictReach::new(&model, &grid);
-        let bricks = Bricks::new(grid.dims(), 1);
+        let layout = Layout::new(&grid, 1);
         let table = Reservations::new(8, vec![]);
         let overlay = Overlay::default();
         let view = View { base: &table, in_group: &[], overlay: &overlay };
-        let world = World { grid: &grid, model: &model, reach: &reach, bricks: &bricks };
-        let mut dist = DistTable::new(&bricks, 7);
+        let world = World { grid: &grid, model: &model, reach: &reach, layout: &layout };
+        let mut dist = DistTable::new(&layout, 7);
         let never = Stop::never();
         let mut sipp = Sipp::default();
         let mut poll = Poll::new(&never, 1);

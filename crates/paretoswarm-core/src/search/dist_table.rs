@@ -1,16 +1,27 @@
 //! Distances to one goal, computed lazily: a breadth-first search from the goal that is
 //! resumed only as far as a query needs (as LaCAM3's distance table does, Okumura AAMAS-24).
 //!
-//! Memory is the point. A 3D map of 1.46 M cells with 1,000 robots would need 5.8 GB as one
-//! u32 table per robot; here each robot stores only the bricks (8 x 8 x 8 cells, 8 x 8 on a
-//! plane) its search has reached, as u16. The rare distance of 65,535 or more goes to a
-//! side table. A query costs O(1) once its cell is reached; the search behind it costs each
-//! cell once over the table's life.
+//! Two layouts, chosen by the memory every robot's full table would take:
+//! - dense: one u16 per free cell, the search running over the free cells' adjacency
+//!   listed once for all tables of the grid (a flat array per table, no arithmetic per
+//!   step). warehouse-20-40-10-2-2 (38,756 free cells) with 10,000 robots takes 775 MB.
+//! - bricks, for grids where that is too much: a 3D map of 1.46 M cells with 1,000 robots
+//!   would need 2.9 GB, so each table stores only the bricks (8 x 8 x 8 cells, 8 x 8 on a
+//!   plane) its search has reached.
+//!
+//! The rare distance of 65,534 or more goes to a side table. A query costs O(1) once its
+//! cell is reached; the search behind it costs each cell once over the table's life.
+//!
+//! The layout carries the command's [`Stop`]; a search polls it every few thousand cells,
+//! and once it has said stop a query of a cell not reached yet answers at once with a
+//! lower bound (the search frontier's distance) instead of searching on: every caller is
+//! then on its way out, and none may hold the command past its deadline.
 
 use std::collections::VecDeque;
 
 use rustc_hash::FxHashMap;
 
+use crate::stop::Stop;
 use crate::world::grid::{CellIndex, Grid};
 
 /// The distance of a cell the goal cannot reach.
@@ -22,62 +33,103 @@ const UNSET: u16 = u16::MAX;
 const WIDE: u16 = u16::MAX - 1;
 /// No brick allocated.
 const NO_BRICK: u32 = u32::MAX;
+/// No free cell (a blocked one).
+const BLOCKED: u32 = u32::MAX;
 
-/// How the grid is cut into bricks; shared by every table of one grid.
+/// Bytes that full dense tables of every robot may take before bricks are used instead.
+const DENSE_BUDGET: u64 = 1 << 30;
+/// Cells a search expands between two looks at the stop.
+const POLL_CELLS: u32 = 4096;
+
+/// How the tables of one grid are stored; shared by every table of the grid.
 #[derive(Debug, Clone)]
-pub struct Bricks {
+pub struct Layout {
     dims: [u32; 3],
-    side: [u32; 3],
-    count: [u32; 3],
-    /// One brick: the whole grid, when every robot's full table fits the budget.
-    whole: bool,
+    kind: Kind,
+    stop: Stop,
 }
 
-/// Bytes that full tables of every robot may take before bricks are used instead.
-const DENSE_BUDGET: u64 = 512 << 20;
+#[derive(Debug, Clone)]
+enum Kind {
+    /// Free cells numbered 0.. (`id` per cell, BLOCKED for obstacles), and their free
+    /// neighbours as `next[first[k]..first[k + 1]]`.
+    Dense { id: Vec<u32>, cell: Vec<CellIndex>, first: Vec<u32>, next: Vec<u32> },
+    /// Bricks of `side` cells, `count` of them along each axis.
+    Bricks { side: [u32; 3], count: [u32; 3] },
+}
 
-impl Bricks {
-    /// Bricks of 8 cells a side (one cell deep on a single plane), or one brick for the
-    /// whole grid when `robots` full u16 tables take at most [`DENSE_BUDGET`] bytes.
-    pub fn new(dims: [u32; 3], robots: usize) -> Bricks {
-        let cells = dims.iter().map(|&d| d as u64).product::<u64>();
-        if cells * 2 * robots as u64 <= DENSE_BUDGET {
-            return Bricks { dims, side: dims, count: [1, 1, 1], whole: true };
+impl Layout {
+    /// Dense when `robots` full tables take at most [`DENSE_BUDGET`] bytes, else bricks of
+    /// 8 cells a side (one cell deep on a single plane). No stop.
+    pub fn new(grid: &Grid, robots: usize) -> Layout {
+        let dims = grid.dims();
+        let free = grid.free_count() as u64;
+        let kind = if free * 2 * robots as u64 <= DENSE_BUDGET { Layout::dense(grid) } else { Layout::bricks(dims) };
+        Layout { dims, kind, stop: Stop::never() }
+    }
+
+    /// The same layout polling `stop` (see the module's doc).
+    pub fn with_stop(mut self, stop: Stop) -> Layout {
+        self.stop = stop;
+        self
+    }
+
+    fn dense(grid: &Grid) -> Kind {
+        let mut id = vec![BLOCKED; grid.len()];
+        let cell: Vec<CellIndex> = (0..grid.len() as u32).filter(|&c| !grid.is_blocked(c)).collect();
+        for (k, &c) in cell.iter().enumerate() {
+            id[c as usize] = k as u32;
         }
+        let (mut first, mut next) = (Vec::with_capacity(cell.len() + 1), Vec::new());
+        let mut out = [0; 6];
+        for &c in &cell {
+            first.push(next.len() as u32);
+            let n = grid.free_neighbours(c, &mut out);
+            next.extend(out[..n].iter().map(|&v| id[v as usize]));
+        }
+        first.push(next.len() as u32);
+        Kind::Dense { id, cell, first, next }
+    }
+
+    fn bricks(dims: [u32; 3]) -> Kind {
         let side = [8, 8, if dims[2] > 1 { 8 } else { 1 }];
         let count = [0, 1, 2].map(|k| dims[k].div_ceil(side[k]));
-        Bricks { dims, side, count, whole: false }
+        Kind::Bricks { side, count }
+    }
+
+    /// True for the dense layout.
+    pub fn is_dense(&self) -> bool {
+        matches!(self.kind, Kind::Dense { .. })
+    }
+
+    fn bricks_count(&self) -> usize {
+        match &self.kind {
+            Kind::Bricks { count, .. } => (count[0] * count[1] * count[2]) as usize,
+            Kind::Dense { .. } => 0,
+        }
     }
 
     fn cells_per_brick(&self) -> usize {
-        (self.side[0] * self.side[1] * self.side[2]) as usize
-    }
-
-    fn bricks(&self) -> usize {
-        (self.count[0] * self.count[1] * self.count[2]) as usize
-    }
-
-    /// (brick, offset inside the brick) of a flat cell index.
-    #[inline]
-    fn locate(&self, c: CellIndex) -> (usize, usize) {
-        if self.whole {
-            return (0, c as usize);
+        match &self.kind {
+            Kind::Bricks { side, .. } => (side[0] * side[1] * side[2]) as usize,
+            Kind::Dense { .. } => 0,
         }
-        let [nx, ny, _] = self.dims;
-        self.locate_xyz([c % nx, (c / nx) % ny, c / (nx * ny)])
     }
 
     /// (brick, offset inside the brick) of cell coordinates: shifts and products only,
     /// bricks being 8 (or 1) cells a side.
     #[inline]
     fn locate_xyz(&self, [x, y, z]: [u32; 3]) -> (usize, usize) {
-        if self.whole {
-            return (0, (x + self.dims[0] * (y + self.dims[1] * z)) as usize);
-        }
-        let zs = if self.side[2] == 8 { 3 } else { 0 };
-        let brick = (x >> 3) + self.count[0] * ((y >> 3) + self.count[1] * (z >> zs));
+        let Kind::Bricks { side, count } = &self.kind else { unreachable!("bricks only") };
+        let zs = if side[2] == 8 { 3 } else { 0 };
+        let brick = (x >> 3) + count[0] * ((y >> 3) + count[1] * (z >> zs));
         let offset = (x & 7) + 8 * ((y & 7) + 8 * (z & ((1 << zs) - 1)));
         (brick as usize, offset as usize)
+    }
+
+    fn xyz(&self, c: CellIndex) -> [u32; 3] {
+        let [nx, ny, _] = self.dims;
+        [c % nx, (c / nx) % ny, c / (nx * ny)]
     }
 }
 
@@ -85,26 +137,43 @@ impl Bricks {
 #[derive(Debug, Clone)]
 pub struct DistTable {
     goal: CellIndex,
-    directory: Vec<u32>,
-    storage: Vec<u16>,
+    body: Body,
     wide: FxHashMap<CellIndex, u32>,
-    /// The search's frontier, as cell coordinates (no division per expansion).
-    queue: VecDeque<[u32; 3]>,
+    /// Cells expanded since the stop was last looked at.
+    unpolled: u32,
+}
+
+#[derive(Debug, Clone)]
+enum Body {
+    /// Per free cell (by its number); the frontier as free-cell numbers.
+    Dense { dist: Vec<u16>, queue: VecDeque<u32> },
+    /// Per brick its start in `storage`; the frontier as coordinates (no division per
+    /// expansion).
+    Bricks { directory: Vec<u32>, storage: Vec<u16>, queue: VecDeque<[u32; 3]> },
+    /// A table lent out (see [`DistTables::take`]): must not be asked.
+    Lent,
 }
 
 impl DistTable {
-    /// A table for `goal`, nothing searched yet but the goal itself.
-    pub fn new(bricks: &Bricks, goal: CellIndex) -> DistTable {
-        let mut table = DistTable {
-            goal,
-            directory: vec![NO_BRICK; bricks.bricks()],
-            storage: Vec::new(),
-            wide: FxHashMap::default(),
-            queue: VecDeque::new(),
+    /// A table for `goal` (a free cell), nothing searched yet but the goal itself.
+    pub fn new(layout: &Layout, goal: CellIndex) -> DistTable {
+        let body = match &layout.kind {
+            Kind::Dense { id, cell, .. } => {
+                let mut dist = vec![UNSET; cell.len()];
+                let g = id[goal as usize];
+                dist[g as usize] = 0;
+                Body::Dense { dist, queue: VecDeque::from([g]) }
+            }
+            Kind::Bricks { .. } => Body::Bricks {
+                directory: vec![NO_BRICK; layout.bricks_count()],
+                storage: Vec::new(),
+                queue: VecDeque::from([layout.xyz(goal)]),
+            },
         };
-        table.set(bricks, goal, 0);
-        let [nx, ny, _] = bricks.dims;
-        table.queue.push_back([goal % nx, (goal / nx) % ny, goal / (nx * ny)]);
+        let mut table = DistTable { goal, body, wide: FxHashMap::default(), unpolled: 0 };
+        if let Body::Bricks { .. } = table.body {
+            table.set_brick(layout, layout.xyz(goal), goal, 0);
+        }
         table
     }
 
@@ -113,55 +182,125 @@ impl DistTable {
         self.goal
     }
 
-    fn stored(&self, bricks: &Bricks, c: CellIndex) -> u32 {
-        self.stored_at(bricks.locate(c), c)
+    /// Shortest number of steps from `c` to the goal, or [`UNREACHABLE`]; resumes the
+    /// search until `c` is reached or the goal's component is exhausted. Once the
+    /// layout's stop has said stop, a lower bound for a cell not reached yet.
+    pub fn get(&mut self, grid: &Grid, layout: &Layout, c: CellIndex) -> u32 {
+        if grid.is_blocked(c) {
+            return UNREACHABLE;
+        }
+        match &layout.kind {
+            Kind::Dense { id, first, next, cell } => self.get_dense(layout, id[c as usize], (first, next, cell)),
+            Kind::Bricks { .. } => self.get_bricks(grid, layout, c),
+        }
+    }
+
+    /// True when the search should stop (polled every [`POLL_CELLS`] expansions).
+    #[inline]
+    fn stopped(&mut self, layout: &Layout) -> bool {
+        self.unpolled += 1;
+        if self.unpolled < POLL_CELLS {
+            return false;
+        }
+        self.unpolled = 0;
+        layout.stop.expired()
+    }
+
+    fn get_dense(&mut self, layout: &Layout, k: u32, (first, next, cell): (&[u32], &[u32], &[CellIndex])) -> u32 {
+        let mut stopped = false;
+        let wide = &mut self.wide;
+        let unpolled = &mut self.unpolled;
+        let Body::Dense { dist, queue } = &mut self.body else { panic!("a lent distance table was asked") };
+        let read = |dist: &[u16], wide: &FxHashMap<CellIndex, u32>, k: u32| match dist[k as usize] {
+            UNSET => UNREACHABLE,
+            WIDE => wide[&cell[k as usize]],
+            d => d as u32,
+        };
+        while dist[k as usize] == UNSET {
+            let Some(&u) = queue.front() else { break };
+            *unpolled += 1;
+            if *unpolled >= POLL_CELLS {
+                *unpolled = 0;
+                if layout.stop.expired() {
+                    stopped = true;
+                    break;
+                }
+            }
+            queue.pop_front();
+            let du = read(dist, wide, u) + 1;
+            for &v in &next[first[u as usize] as usize..first[u as usize + 1] as usize] {
+                if dist[v as usize] == UNSET {
+                    if du >= WIDE as u32 {
+                        dist[v as usize] = WIDE;
+                        wide.insert(cell[v as usize], du);
+                    } else {
+                        dist[v as usize] = du as u16;
+                    }
+                    queue.push_back(v);
+                }
+            }
+        }
+        if stopped && dist[k as usize] == UNSET {
+            // Every cell not reached yet is at least as far as the frontier.
+            return queue.front().map_or(UNREACHABLE, |&u| read(dist, wide, u));
+        }
+        if queue.is_empty() {
+            queue.shrink_to_fit();
+        }
+        read(dist, wide, k)
     }
 
     #[inline]
-    fn stored_at(&self, (b, o): (usize, usize), c: CellIndex) -> u32 {
-        let start = self.directory[b];
+    fn stored_brick(&self, (b, o): (usize, usize), c: CellIndex) -> u32 {
+        let Body::Bricks { directory, storage, .. } = &self.body else { panic!("a lent distance table was asked") };
+        let start = directory[b];
         if start == NO_BRICK {
             return UNREACHABLE;
         }
-        match self.storage[start as usize + o] {
+        match storage[start as usize + o] {
             UNSET => UNREACHABLE,
             WIDE => self.wide[&c],
             d => d as u32,
         }
     }
 
-    fn set(&mut self, bricks: &Bricks, c: CellIndex, d: u32) {
-        self.set_at(bricks, bricks.locate(c), c, d)
-    }
-
-    fn set_at(&mut self, bricks: &Bricks, (b, o): (usize, usize), c: CellIndex, d: u32) {
-        if self.directory[b] == NO_BRICK {
-            self.directory[b] = self.storage.len() as u32;
-            self.storage.resize(self.storage.len() + bricks.cells_per_brick(), UNSET);
+    fn set_brick(&mut self, layout: &Layout, p: [u32; 3], c: CellIndex, d: u32) {
+        let (b, o) = layout.locate_xyz(p);
+        let per_brick = layout.cells_per_brick();
+        let Body::Bricks { directory, storage, .. } = &mut self.body else { panic!("a lent distance table was asked") };
+        if directory[b] == NO_BRICK {
+            directory[b] = storage.len() as u32;
+            storage.resize(storage.len() + per_brick, UNSET);
         }
-        let slot = self.directory[b] as usize + o;
+        let slot = directory[b] as usize + o;
         if d >= WIDE as u32 {
-            self.storage[slot] = WIDE;
+            storage[slot] = WIDE;
             self.wide.insert(c, d);
         } else {
-            self.storage[slot] = d as u16;
+            storage[slot] = d as u16;
         }
     }
 
-    /// Shortest number of steps from `c` to the goal, or [`UNREACHABLE`]; resumes the
-    /// search until `c` is reached or the goal's component is exhausted.
-    pub fn get(&mut self, grid: &Grid, bricks: &Bricks, c: CellIndex) -> u32 {
-        let known = self.stored(bricks, c);
-        if known != UNREACHABLE || grid.is_blocked(c) {
+    fn get_bricks(&mut self, grid: &Grid, layout: &Layout, c: CellIndex) -> u32 {
+        let target = layout.locate_xyz(layout.xyz(c));
+        let known = self.stored_brick(target, c);
+        if known != UNREACHABLE {
             return known;
         }
-        let [nx, ny, nz] = bricks.dims;
+        let [nx, ny, nz] = layout.dims;
         let blocked = grid.blocked_flags();
-        let target = bricks.locate(c);
-        while let Some(p) = self.queue.pop_front() {
+        loop {
+            let Body::Bricks { queue, .. } = &mut self.body else { unreachable!() };
+            let Some(&p) = queue.front() else { break };
+            if self.stopped(layout) {
+                let u = p[0] + nx * (p[1] + ny * p[2]);
+                return self.stored_brick(layout.locate_xyz(p), u);
+            }
+            let Body::Bricks { queue, .. } = &mut self.body else { unreachable!() };
+            queue.pop_front();
             let [x, y, z] = p;
             let u = x + nx * (y + ny * z);
-            let du = self.stored_at(bricks.locate_xyz(p), u);
+            let du = self.stored_brick(layout.locate_xyz(p), u);
             let steps: [(bool, [u32; 3]); 6] = [
                 (x + 1 < nx, [x.wrapping_add(1), y, z]),
                 (x > 0, [x.wrapping_sub(1), y, z]),
@@ -175,82 +314,88 @@ impl DistTable {
                     continue;
                 }
                 let v = q[0] + nx * (q[1] + ny * q[2]);
-                if blocked[v as usize] {
+                if blocked[v as usize] || self.stored_brick(layout.locate_xyz(q), v) != UNREACHABLE {
                     continue;
                 }
-                let at = bricks.locate_xyz(q);
-                if self.stored_at(at, v) == UNREACHABLE {
-                    self.set_at(bricks, at, v, du + 1);
-                    self.queue.push_back(q);
-                }
+                self.set_brick(layout, q, v, du + 1);
+                let Body::Bricks { queue, .. } = &mut self.body else { unreachable!() };
+                queue.push_back(q);
             }
-            if self.stored_at(target, c) != UNREACHABLE {
+            if self.stored_brick(target, c) != UNREACHABLE {
                 break;
             }
         }
-        self.stored_at(target, c)
+        self.stored_brick(target, c)
     }
 
     /// Bytes held by this table.
     pub fn bytes(&self) -> usize {
-        self.directory.len() * 4 + self.storage.capacity() * 2 + self.queue.capacity() * 12 + self.wide.len() * 16
+        let body = match &self.body {
+            Body::Dense { dist, queue } => dist.capacity() * 2 + queue.capacity() * 4,
+            Body::Bricks { directory, storage, queue } => {
+                directory.len() * 4 + storage.capacity() * 2 + queue.capacity() * 12
+            }
+            Body::Lent => 0,
+        };
+        body + self.wide.len() * 16
     }
 }
 
 /// One lazy table per robot, over one grid.
 #[derive(Debug, Clone)]
 pub struct DistTables {
-    bricks: Bricks,
+    layout: Layout,
     tables: Vec<DistTable>,
 }
 
 impl DistTables {
-    /// A table for each goal of `goals`.
+    /// A table for each goal of `goals`, in the layout [`Layout::new`] picks.
     pub fn new(grid: &Grid, goals: &[CellIndex]) -> DistTables {
-        let bricks = Bricks::new(grid.dims(), goals.len());
-        let tables = goals.iter().map(|&g| DistTable::new(&bricks, g)).collect();
-        DistTables { bricks, tables }
+        DistTables::with_layout(Layout::new(grid, goals.len()), goals)
     }
 
-    /// Steps from `c` to robot r's goal, or [`UNREACHABLE`].
+    /// A table for each goal of `goals` in `layout`.
+    pub fn with_layout(layout: Layout, goals: &[CellIndex]) -> DistTables {
+        let tables = goals.iter().map(|&g| DistTable::new(&layout, g)).collect();
+        DistTables { layout, tables }
+    }
+
+    /// Steps from `c` to robot r's goal, or [`UNREACHABLE`] (see [`DistTable::get`]).
     pub fn get(&mut self, grid: &Grid, r: usize, c: CellIndex) -> u32 {
-        self.tables[r].get(grid, &self.bricks, c)
+        self.tables[r].get(grid, &self.layout, c)
     }
 
     /// Steps from each robot's `cells[r]` to its goal, the searches run in parallel (each
     /// table is its own, so the result does not depend on the threads).
-    /// `stop` is asked between chunks of robots; None when it said stop.
+    /// `stop` is asked between chunks of robots; None when it (or the layout's stop) said
+    /// stop.
     pub fn get_all(&mut self, grid: &Grid, cells: &[CellIndex], mut stop: impl FnMut() -> bool) -> Option<Vec<u32>> {
         use rayon::prelude::*;
-        let bricks = &self.bricks;
+        let layout = &self.layout;
+        let chunk = 4 * rayon::current_num_threads();
         let mut out = Vec::with_capacity(cells.len());
-        for (tables, cells) in self.tables.chunks_mut(32).zip(cells.chunks(32)) {
-            if stop() {
+        for (tables, cells) in self.tables.chunks_mut(chunk).zip(cells.chunks(chunk)) {
+            if stop() || layout.stop.expired() {
                 return None;
             }
             let part: Vec<u32> =
-                tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, bricks, c)).collect();
+                tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, layout, c)).collect();
             out.extend(part);
         }
-        Some(out)
+        // A search the stop cut short answered a bound only.
+        (!layout.stop.expired()).then_some(out)
     }
 
-    /// How the grid is cut into bricks, for a table taken out with [`Self::take`].
-    pub fn bricks(&self) -> &Bricks {
-        &self.bricks
+    /// How the tables are stored, for a table taken out with [`Self::take`].
+    pub fn layout(&self) -> &Layout {
+        &self.layout
     }
 
-    /// Robot r's table, taken out so that a task of its own can extend it (an empty
-    /// placeholder stays, which must not be asked); give it back with [`Self::put_back`].
+    /// Robot r's table, taken out so that a task of its own can extend it (a placeholder
+    /// stays, which must not be asked); give it back with [`Self::put_back`].
     pub fn take(&mut self, r: usize) -> DistTable {
         let goal = self.tables[r].goal;
-        let placeholder = DistTable {
-            goal,
-            directory: Vec::new(),
-            storage: Vec::new(),
-            wide: FxHashMap::default(),
-            queue: VecDeque::new(),
-        };
+        let placeholder = DistTable { goal, body: Body::Lent, wide: FxHashMap::default(), unpolled: 0 };
         std::mem::replace(&mut self.tables[r], placeholder)
     }
 
@@ -270,9 +415,13 @@ impl DistTables {
         self.tables.is_empty()
     }
 
-    /// Bytes held by all tables.
+    /// Bytes held by all tables and the layout.
     pub fn bytes(&self) -> usize {
-        self.tables.iter().map(DistTable::bytes).sum()
+        let layout = match &self.layout.kind {
+            Kind::Dense { id, cell, first, next } => 4 * (id.len() + cell.len() + first.len() + next.len()),
+            Kind::Bricks { .. } => 0,
+        };
+        layout + self.tables.iter().map(DistTable::bytes).sum::<usize>()
     }
 }
 
@@ -299,21 +448,29 @@ mod tests {
         d
     }
 
+    fn both_layouts(grid: &Grid) -> [Layout; 2] {
+        let dims = grid.dims();
+        [
+            Layout { dims, kind: Layout::dense(grid), stop: Stop::never() },
+            Layout { dims, kind: Layout::bricks(dims), stop: Stop::never() },
+        ]
+    }
+
     #[test]
     fn lazy_distances_equal_a_full_search_in_any_query_order() {
         let mut rng = XorShift(7);
-        for dims in [[9, 7, 1], [5, 6, 4], [20, 3, 1]] {
+        for dims in [[9, 7, 1], [5, 6, 4], [20, 3, 1], [17, 9, 10]] {
             let cells = (dims[0] * dims[1] * dims[2]) as usize;
             let blocked: Vec<bool> = (0..cells).map(|_| rng.below(4) == 0).collect();
             let grid = Grid::new(dims, blocked).unwrap();
-            for bricks in [Bricks::new(dims, 1), Bricks::new(dims, usize::MAX)] {
+            for layout in both_layouts(&grid) {
                 for goal in (0..cells as u32).filter(|&c| !grid.is_blocked(c)).take(6) {
                     let reference = full_bfs(&grid, goal);
-                    let mut table = DistTable::new(&bricks, goal);
+                    let mut table = DistTable::new(&layout, goal);
                     for _ in 0..3 * cells {
                         let c = rng.below(cells as u64);
                         let expected = if grid.is_blocked(c) { UNREACHABLE } else { reference[c as usize] };
-                        assert_eq!(table.get(&grid, &bricks, c), expected, "goal {goal} cell {c}");
+                        assert_eq!(table.get(&grid, &layout, c), expected, "goal {goal} cell {c}");
                     }
                 }
             }
@@ -321,20 +478,57 @@ mod tests {
     }
 
     #[test]
+    fn the_layout_is_dense_while_full_tables_fit_the_budget() {
+        let grid = Grid::empty([100, 100, 1]).unwrap();
+        assert!(Layout::new(&grid, 1000).is_dense());
+        assert!(!Layout::new(&grid, 100_000).is_dense());
+    }
+
+    #[test]
     fn a_short_query_on_a_big_grid_touches_few_bricks() {
         let grid = Grid::empty([105, 132, 105]).unwrap();
-        let mut tables = DistTables { bricks: Bricks::new(grid.dims(), 1000), tables: Vec::new() };
-        tables.tables.push(DistTable::new(&tables.bricks, grid.index([50, 50, 50])));
+        let layout = Layout::new(&grid, 1000);
+        assert!(!layout.is_dense());
+        let mut tables = DistTables::with_layout(layout, &[grid.index([50, 50, 50])]);
         assert_eq!(tables.get(&grid, 0, grid.index([55, 52, 47])), 10);
         assert!(tables.bytes() < 200_000, "{} bytes for a distance of 10", tables.bytes());
     }
 
     #[test]
     fn far_distances_go_to_the_side_table() {
-        let bricks = Bricks::new([4, 4, 1], usize::MAX);
-        let mut t = DistTable::new(&bricks, 0);
-        t.set(&bricks, 5, 70_000);
-        assert_eq!(t.stored(&bricks, 5), 70_000);
-        assert_eq!(t.stored(&bricks, 6), UNREACHABLE);
+        // A snake 70,000 cells long: the far end is 69,999 steps away.
+        let (w, h) = (350u32, 400u32);
+        let blocked: Vec<bool> =
+            (0..w * h).map(|c| (c / w) % 2 == 1 && (c % w != if (c / w) % 4 == 1 { w - 1 } else { 0 })).collect();
+        let grid = Grid::new([w, h, 1], blocked).unwrap();
+        let reference = full_bfs(&grid, 0);
+        let far = (0..grid.len() as u32)
+            .filter(|&c| reference[c as usize] != UNREACHABLE)
+            .max_by_key(|&c| reference[c as usize])
+            .unwrap();
+        assert!(reference[far as usize] > WIDE as u32);
+        for layout in both_layouts(&grid) {
+            let mut t = DistTable::new(&layout, 0);
+            assert_eq!(t.get(&grid, &layout, far), reference[far as usize]);
+            assert_eq!(t.get(&grid, &layout, 1), 1);
+            assert!(!t.wide.is_empty());
+        }
+    }
+
+    #[test]
+    fn a_stopped_search_answers_a_lower_bound_at_once() {
+        let grid = Grid::empty([300, 300, 1]).unwrap();
+        let reference = full_bfs(&grid, 0);
+        for layout in both_layouts(&grid) {
+            let stop = Stop::never();
+            stop.cancel();
+            let layout = layout.with_stop(stop);
+            let mut t = DistTable::new(&layout, 0);
+            let far = grid.index([299, 299, 0]);
+            let bound = t.get(&grid, &layout, far);
+            assert!(bound < reference[far as usize] / 4, "{bound}: the search stopped near the goal");
+            let mut tables = DistTables::with_layout(layout, &[0]);
+            assert_eq!(tables.get_all(&grid, &[far], || false), None);
+        }
     }
 }
