@@ -17,6 +17,10 @@ pub(crate) struct ConflictReach {
     dims: [u32; 3],
     /// For a step of each direction: by move (wait, +x, -x, +y, -y, +z, -z).
     by_move: Vec<Vec<[i32; 3]>>,
+    /// The same offsets as steps of the flat cell index, valid in the interior.
+    by_move_flat: Vec<Vec<i64>>,
+    /// Per cell: every offset stays inside the grid (no coordinates needed then).
+    interior: Vec<bool>,
 }
 
 impl ConflictReach {
@@ -76,16 +80,41 @@ impl ConflictReach {
         for list in &mut by_move {
             list.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
         }
-        ConflictReach { dims, by_move }
+        let flat = |o: &[i32; 3]| o[0] as i64 + dims[0] as i64 * (o[1] as i64 + dims[1] as i64 * o[2] as i64);
+        let by_move_flat = by_move.iter().map(|list| list.iter().map(flat).collect()).collect();
+        let mut reach = [0u32; 3];
+        for o in by_move.iter().flatten() {
+            for k in 0..3 {
+                reach[k] = reach[k].max(o[k].unsigned_abs());
+            }
+        }
+        let inside = |x: u32, k: usize| x >= reach[k] && x + reach[k] < dims[k];
+        let interior = (0..grid.len() as u32)
+            .map(|c| {
+                let [x, y, z] = grid.cell(c);
+                inside(x, 0) && inside(y, 1) && inside(z, 2)
+            })
+            .collect();
+        ConflictReach { dims, by_move, by_move_flat, interior }
     }
 
     /// Calls `f` with every in-grid cell at which another robot's next cell can conflict
     /// with the step u -> v (u and v equal or neighbours), `v` first, until `f` returns
     /// false; returns false then.
     #[inline]
-    pub(crate) fn around_step(&self, u: CellIndex, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
+    pub(crate) fn around_step(&self, u: CellIndex, v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
+        let k = self.direction(u, v);
+        if self.interior[v as usize] {
+            return self.by_move_flat[k].iter().all(|&d| f((v as i64 + d) as CellIndex));
+        }
+        self.visit(&self.by_move[k], v, f)
+    }
+
+    /// The move's index in `by_move`: wait, +x, -x, +y, -y, +z, -z.
+    #[inline]
+    fn direction(&self, u: CellIndex, v: CellIndex) -> usize {
         let [nx, ny, _] = self.dims;
-        let k = if u == v {
+        if u == v {
             0
         } else if v == u + 1 {
             1
@@ -99,11 +128,10 @@ impl ConflictReach {
             5
         } else {
             6
-        };
-        self.visit(&self.by_move[k], v, f)
+        }
     }
 
-    #[inline]
+    /// The cells at `offsets` from v inside the grid, found through coordinates.
     fn visit(&self, offsets: &[[i32; 3]], v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
         let [nx, ny, nz] = self.dims;
         let p = [(v % nx) as i32, ((v / nx) % ny) as i32, (v / (nx * ny)) as i32];
@@ -148,6 +176,32 @@ mod tests {
             true
         });
         assert_eq!(seen, vec![41, 40]);
+    }
+
+    #[test]
+    fn the_interior_shortcut_visits_what_the_coordinates_visit() {
+        let grid = Grid::empty([9, 8, 9]).unwrap();
+        let e = Envelope::new([9, 8, 9], [0.2; 3], [0.25, 0.25, 0.3]).unwrap();
+        for model in [CollisionModel::Cell, CollisionModel::Strict, CollisionModel::Envelope(e)] {
+            let reach = ConflictReach::new(&model, &grid);
+            assert!(reach.interior.iter().any(|&i| i) && reach.interior.iter().any(|&i| !i));
+            for v in 0..grid.len() as u32 {
+                let mut out = [0; 6];
+                let n = grid.free_neighbours(v, &mut out);
+                for &u in out[..n].iter().chain(std::iter::once(&v)) {
+                    let (mut fast, mut slow) = (Vec::new(), Vec::new());
+                    reach.around_step(u, v, |w| {
+                        fast.push(w);
+                        true
+                    });
+                    reach.visit(&reach.by_move[reach.direction(u, v)], v, |w| {
+                        slow.push(w);
+                        true
+                    });
+                    assert_eq!(fast, slow, "{} step {u}->{v}", model.name());
+                }
+            }
+        }
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! Each robot in turn, in a random order (in batches planned in parallel), takes the path
 //! from its start to its goal that meets the fewest other robots' paths (then the
 //! shortest), among the simple paths at most [`MARGIN`] steps longer than its distance;
-//! rounds go on while the number of meetings goes down. PIBT then prefers, in a cell of a robot's path, the path's next cell: robots
+//! rounds go on, replanning the robots that still meet others, while the number of
+//! meetings goes down. PIBT then prefers, in a cell of a robot's path, the path's next cell: robots
 //! spread over parallel corridors instead of all taking the same shortest one, and on
 //! large maps the first plan is then close to the sum of the distances.
 //!
@@ -114,9 +115,10 @@ impl Crowd {
     }
 }
 
-/// A frontier entry: (meetings, steps + distance, cell) least first, with its steps and
-/// the cell it is reached from.
-type Entry = (Reverse<(u32, u32, CellIndex)>, u32, CellIndex);
+/// A frontier entry: (meetings, steps + distance, cell) least first, then the most steps
+/// (on a plateau of equal length the search heads for the goal instead of widening),
+/// with its steps and the cell it is reached from.
+type Entry = (Reverse<(u32, u32, Reverse<u32>, CellIndex)>, CellIndex);
 
 /// Scratch of [`least_crowded`]: per cell the cell it was first reached from.
 struct Parents {
@@ -141,10 +143,10 @@ fn least_crowded(
     let grid = &instance.grid;
     let (start, goal) = (instance.starts[r], instance.goals[r]);
     let mut open: BinaryHeap<Entry> = BinaryHeap::new();
-    open.push((Reverse((0, dist.get(grid, layout, start), start)), 0, start));
+    open.push((Reverse((0, dist.get(grid, layout, start), Reverse(0), start)), start));
     let mut found = None;
     let mut out = [0; 6];
-    while let Some((Reverse((meetings, _, c)), steps, from)) = open.pop() {
+    while let Some((Reverse((meetings, _, Reverse(steps), c)), from)) = open.pop() {
         if poll.expired() {
             break;
         }
@@ -164,7 +166,7 @@ fn least_crowded(
                 continue;
             }
             let m = meetings + crowd.meetings(instance, reach, r, (c, v), steps);
-            open.push((Reverse((m, steps + 1 + d, v)), steps + 1, c));
+            open.push((Reverse((m, steps + 1 + d, Reverse(steps + 1), v)), c));
         }
     }
     let path = found.map(|meetings| {
@@ -270,7 +272,8 @@ pub(crate) fn spread(
                 return finished(crowd.paths, instance);
             }
         }
-        let meetings: u64 = (0..n).map(|r| crowd.meetings_of(instance, reach, r)).sum();
+        let per_robot: Vec<u64> = (0..n).map(|r| crowd.meetings_of(instance, reach, r)).collect();
+        let meetings: u64 = per_robot.iter().sum();
         if round + 1 >= MIN_ROUNDS && meetings >= last {
             break;
         }
@@ -279,6 +282,9 @@ pub(crate) fn spread(
         if meetings == 0 {
             break;
         }
+        // A robot that meets no one keeps its path: its search would put meetings first
+        // and find none to remove (LaCAM3 replans every robot every round).
+        order = (0..n).filter(|&r| per_robot[r] > 0).collect();
     }
     finished(kept.unwrap_or(crowd.paths), instance)
 }
@@ -359,12 +365,20 @@ mod tests {
     }
 
     #[test]
-    fn a_stopped_spread_leaves_robots_without_preference() {
-        let grid = Grid::empty([20, 20, 1]).unwrap();
-        let inst = instance(grid, vec![0, 1, 2], vec![399, 398, 397], CollisionModel::Cell);
+    fn a_stopped_spread_returns_after_one_batch() {
+        // 100 robots from the left column to the right one of a 40 x 40 grid; the stop has
+        // said stop already, so only the first batch is planned.
+        let grid = Grid::empty([40, 40, 1]).unwrap();
+        let starts: Vec<CellIndex> = (0..40).chain(40 * 10..40 * 10 + 40).chain(40 * 20..40 * 20 + 20).collect();
+        let goals: Vec<CellIndex> = starts.iter().map(|&c| 1599 - c).collect();
+        let inst = instance(grid, starts.clone(), goals.clone(), CollisionModel::Cell);
         let stop = Stop::never();
         stop.cancel();
         let paths = spread_of(&inst, 1, &stop);
-        assert_eq!(paths, vec![vec![0], vec![1], vec![2]]);
+        let planned = paths.iter().filter(|p| p.len() > 1).count();
+        assert!(planned > 0 && planned <= BATCH, "{planned} robots planned");
+        for (r, p) in paths.iter().enumerate() {
+            assert!(p == &vec![starts[r]] || (p[0] == starts[r] && p[p.len() - 1] == goals[r]));
+        }
     }
 }
