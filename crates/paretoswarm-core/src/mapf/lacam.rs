@@ -293,6 +293,17 @@ impl<'a> Search<'a> {
         }
     }
 
+    /// Frees the node store on a thread of its own: hundreds of thousands of nodes take
+    /// a tenth of a second to free, which must not hold the caller past its deadline.
+    pub(crate) fn release(self) {
+        let nodes = self.nodes;
+        let explored = self.explored;
+        if nodes.len() < 10_000 {
+            return;
+        }
+        std::thread::spawn(move || drop((nodes, explored)));
+    }
+
     /// The best plan found, as cells per robot per step, and its edge cost.
     pub(crate) fn best(&self) -> Option<(Vec<Vec<CellIndex>>, u64)> {
         let goal = self.goal?;

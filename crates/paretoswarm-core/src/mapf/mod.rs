@@ -292,7 +292,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();
-    drop(search);
+    search.release();
     let Some(mut solution) = best else {
         return Err(if stats.exhausted {
             Error::NoSolution("no plan exists: the configuration search is exhausted".into())

@@ -33,8 +33,11 @@ use crate::world::grid::CellIndex;
 
 /// Groups per round at least (more on machines with many threads: two per thread).
 const MIN_BATCH: usize = 8;
-/// Robots per group (MAPF-LNS's default neighbourhood size).
-const GROUP: usize = 8;
+/// Robots per group. MAPF-LNS's default is 8; measured here (10 s, maze-32-32-2 with 200
+/// robots, random-32-32-20 with 400, den520d and warehouse-10-20-10-2-1 with 1,000),
+/// 3 or 4 do best on every map, 16 or more replan dense maps in vain (a group rarely
+/// fits in its old cost when each robot is planned around the others).
+const GROUP: usize = 4;
 /// Safe-interval expansions allowed per replanned robot: this many, plus
 /// [`EXPANSIONS_PER_STEP`] per step of its distance. A robot delayed by a hundred steps in
 /// a crowd can need a million; past the cap it keeps its old path, and the robots around
