@@ -90,8 +90,8 @@ pub struct MapfProgress {
     pub sum_of_costs: Option<usize>,
 }
 
-/// Called with each progress report on the calling thread; returning true stops the
-/// search as the deadline would.
+/// Called with each progress report on the calling thread; returning true cancels the
+/// options' stop: the search ends as at its deadline.
 pub type ProgressFn = Arc<dyn Fn(&MapfProgress) -> bool + Send + Sync>;
 
 /// Options of [`solve`].
@@ -192,6 +192,8 @@ impl<'o> Clock<'o> {
             self.next_report = now + Duration::from_millis(100);
             if let Some(progress) = &self.options.progress {
                 if progress(&report(self.elapsed())) {
+                    // Every part polling the stop ends too.
+                    self.options.stop.cancel();
                     self.stopped = true;
                 }
             }
@@ -218,10 +220,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     let mut dist = DistTables::with_layout(layout, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
     // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
-    let Some(to_start) = dist.get_all(grid, &instance.starts, || clock.expired(|t| progress("tables", t, 0, 0, None)))
-    else {
-        return Err(Error::LimitReached("stopped before the distance tables were computed".into()));
-    };
+    let to_start = dist.get_all(grid, &instance.starts, &options.stop, || {
+        clock.expired(|t| progress("tables", t, 0, 0, None));
+    })?;
     for (r, &d) in to_start.iter().enumerate() {
         if d == UNREACHABLE {
             return Err(Error::NoSolution(format!(

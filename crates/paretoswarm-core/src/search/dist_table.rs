@@ -21,6 +21,7 @@ use std::collections::VecDeque;
 
 use rustc_hash::FxHashMap;
 
+use crate::error::Result;
 use crate::stop::Stop;
 use crate::world::grid::{CellIndex, Grid};
 
@@ -366,24 +367,32 @@ impl DistTables {
     }
 
     /// Steps from each robot's `cells[r]` to its goal, the searches run in parallel (each
-    /// table is its own, so the result does not depend on the threads).
-    /// `stop` is asked between chunks of robots; None when it (or the layout's stop) said
-    /// stop.
-    pub fn get_all(&mut self, grid: &Grid, cells: &[CellIndex], mut stop: impl FnMut() -> bool) -> Option<Vec<u32>> {
+    /// table is its own, so the result does not depend on the threads). `stop` (with the
+    /// layout's, polled inside every search) is asked between chunks of robots, and
+    /// `between` called there (progress reports). `LimitReached` when it said stop; the
+    /// tables keep what they searched.
+    pub fn get_all(
+        &mut self,
+        grid: &Grid,
+        cells: &[CellIndex],
+        stop: &Stop,
+        mut between: impl FnMut(),
+    ) -> Result<Vec<u32>> {
         use rayon::prelude::*;
         let layout = &self.layout;
         let chunk = 4 * rayon::current_num_threads();
         let mut out = Vec::with_capacity(cells.len());
         for (tables, cells) in self.tables.chunks_mut(chunk).zip(cells.chunks(chunk)) {
-            if stop() || layout.stop.expired() {
-                return None;
-            }
+            between();
+            stop.check("the distance search")?;
+            layout.stop.check("the distance search")?;
             let part: Vec<u32> =
                 tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, layout, c)).collect();
             out.extend(part);
         }
         // A search the stop cut short answered a bound only.
-        (!layout.stop.expired()).then_some(out)
+        layout.stop.check("the distance search")?;
+        Ok(out)
     }
 
     /// How the tables are stored, for a table taken out with [`Self::take`].
@@ -528,7 +537,7 @@ mod tests {
             let bound = t.get(&grid, &layout, far);
             assert!(bound < reference[far as usize] / 4, "{bound}: the search stopped near the goal");
             let mut tables = DistTables::with_layout(layout, &[0]);
-            assert_eq!(tables.get_all(&grid, &[far], || false), None);
+            assert!(tables.get_all(&grid, &[far], &Stop::never(), || {}).is_err());
         }
     }
 }
