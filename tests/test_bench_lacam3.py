@@ -1,0 +1,64 @@
+"""bench/bench_lacam3.py without LaCAM3 itself: rows whose files are missing are skipped
+with a note, LaCAM3's runs are skipped when LACAM3 is unset, and a LaCAM3 result file is
+read into the columns (a stand-in binary writes one as LaCAM3 does)."""
+
+from __future__ import annotations
+
+import importlib
+import stat
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "bench"
+
+
+@pytest.fixture
+def bench(monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCH))
+    module = importlib.import_module("bench_lacam3")
+    yield module
+    sys.modules.pop("bench_lacam3", None)
+
+
+def test_a_row_without_its_files_is_skipped_with_a_note(bench, monkeypatch, tmp_path):
+    monkeypatch.setenv("PARETOSWARM_BENCH_DATA", str(tmp_path))
+    rows = bench.measure("no-such-map.map", "no-such.scen", 10, 1, ["auto"], tmp_path)
+    assert rows == [
+        {"map": "no-such-map", "N": 10, "limit_s": 1, "planner": "-", "solved": False, "note": rows[0]["note"]}
+    ]
+    assert "no-such-map.map not found" in rows[0]["note"]
+
+
+def test_lacam3_is_skipped_when_unset_and_read_from_its_result_file(bench, monkeypatch, tmp_path):
+    monkeypatch.delenv("LACAM3", raising=False)
+    monkeypatch.setattr(bench, "paretoswarm", lambda *a: {"solved": False, "wall_s": 0.1, "peak_mb": 1})
+    rows = bench.measure("random-32-32-20.map", "random-32-32-20-random-1.scen", 5, 1, ["auto"], tmp_path)
+    assert rows[0]["planner"] == "lacam3" and "LACAM3 is not set" in rows[0]["note"]
+    # A stand-in for LaCAM3's binary: writes the result file named by -o, as LaCAM3 does.
+    fake = tmp_path / "lacam3"
+    fake.write_text(
+        "#!/bin/sh\n"
+        'while [ "$1" != "-o" ]; do shift; done\n'
+        'printf "agents=5\\nsolved=1\\nsoc=60\\nsoc_lb=50\\nmakespan=14\\n'
+        'comp_time_initial_solution=12\\n" > "$2"\n'
+    )
+    fake.chmod(fake.stat().st_mode | stat.S_IEXEC)
+    monkeypatch.setenv("LACAM3", str(fake))
+    rows = bench.measure("random-32-32-20.map", "random-32-32-20-random-1.scen", 5, 1, ["auto"], tmp_path)
+    lacam3 = rows[0]
+    assert lacam3["solved"] and lacam3["soc"] == 60 and lacam3["makespan"] == 14
+    assert lacam3["first_s"] == pytest.approx(0.012) and lacam3["soc_lb"] == pytest.approx(1.2)
+    assert rows[1]["planner"] == "paretoswarm auto" and not rows[1]["solved"]
+
+
+def test_medians_count_solved_runs_for_quality_and_every_run_for_time(bench):
+    runs = [
+        {"planner": "p", "solved": True, "soc_lb": 1.5, "wall_s": 10.0, "peak_mb": 100},
+        {"planner": "p", "solved": False, "wall_s": 12.0, "peak_mb": 300},
+        {"planner": "p", "solved": True, "soc_lb": 1.1, "wall_s": 11.0, "peak_mb": 200},
+    ]
+    row = bench.median_row(runs)
+    assert row["solved"] and row["runs"] == 3
+    assert row["soc_lb"] == pytest.approx(1.3) and row["wall_s"] == 11.0 and row["peak_mb"] == 200
