@@ -1,28 +1,37 @@
 //! The MAPF planner: paths and timing planned together on the full grid graph (moves to
 //! the 4- or 6-neighbours and waits), for fleets of thousands.
 //!
-//! - [`lacam`]: LaCAM*, the complete and eventually optimal search over configurations.
-//! - [`pibt`]: PIBT, its configuration generator, for any collision model.
-//! - [`reach`]: where two robots' steps can conflict, derived from the collision model.
-//! - [`refine`]: large-neighbourhood search after the first plan.
-//! - distances to goals: [`crate::search::dist_table`].
+//! [`solve`] runs, under the one [`Stop`] of its options (every phase polls it):
+//! 1. distance tables to every goal, as far as every start ([`crate::search::dist_table`]);
+//! 2. preferred paths spread over the map ([`spread`], LaCAM3's space utilisation
+//!    optimisation), at most [`SPREAD_SHARE`] of the time left, unless the caller gives
+//!    its own guidance;
+//! 3. LaCAM* ([`lacam`], with PIBT as its configuration generator, [`pibt`]) to its first
+//!    plan, and on for as many iterations again (with a deadline: for as long again at
+//!    most, 0.05 to 0.2 s; on a small instance it empties its open list: the plan is then
+//!    optimal for its edge cost); without `refine`, until the deadline or an empty open
+//!    list;
+//! 4. with `refine`, large-neighbourhood search ([`refine`]: groups from [`neighbourhood`]
+//!    replanned by safe-interval search, [`sipp`], against the table of stays of the
+//!    others, [`reservations`], on both cores) until the deadline or an optimal plan.
 //!
-//! [`solve`] runs LaCAM* to its first plan and lets it go on for as many iterations again
-//! (with a deadline: for as long again at most, 0.05 to 0.2 s; on a small instance it
-//! empties its open list: the plan is then optimal for its edge cost); with `refine`,
-//! large-neighbourhood search then improves the plan until the deadline.
-//! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
+//! Where two robots' steps can conflict comes from the collision model once ([`reach`]);
+//! every phase then asks the model about the robots found there, never the model's kind.
 //!
-//! Known limits (measured in bench/bench_mapf.py): under the envelope model on a 3D map
-//! with 200 robots or more, PIBT falls into a livelock (most robots at their goals, a few
-//! dozen circling) and LaCAM* wanders through ever new configurations: the envelope
-//! forbids right-angle follows and z-neighbours, so two robots facing each other can only
-//! pass by a detour that PIBT's greedy choice does not take. The strict model (no
-//! following) hampers PIBT likewise: priority inheritance moves a robot out of a cell the
+//! Determinism: a seed fixes every draw, and the parallel phases are cut into batches that
+//! do not depend on the threads, so without a deadline (and with `refine_rounds`) the same
+//! seed gives the same plan on one thread or many. A deadline stops each phase where it
+//! falls: the plan then depends on how far the search got.
+//!
+//! Known limits (measured in bench/bench_mapf.py and bench/bench_lacam3.py): the strict
+//! model (no following) hampers PIBT: priority inheritance moves a robot out of a cell the
 //! next one may not enter in the same step, so beyond a few dozen robots on a 32 x 32 map
-//! the first plan is long or missing. With a deadline the plan depends on how far the
-//! search got: the same seed gives the same plan only for the same amount of work (no
-//! deadline and a fixed number of refinement rounds, or a search that finishes).
+//! the first plan is long or missing. Under the envelope model on a 3D map, PIBT alone
+//! falls into a livelock from 200 robots (two robots facing each other can pass only by a
+//! detour its greedy choice does not take); the spread paths lead them past (500 robots on
+//! Simple.3dmap are planned), but denser 3D fleets are untested. 10,000 robots on
+//! warehouse-20-40-10-2-2 are planned in 60 s, far from the lower bound (about 2x): the
+//! spread gets through one round, and the search's first plan comes late.
 
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
