@@ -20,12 +20,28 @@ use crate::world::grid::CellIndex;
 /// The last step of a stay that never ends (a robot resting at its goal).
 pub(crate) const FOREVER: u32 = u32::MAX;
 
-/// Robot `robot` is in a cell from step `from` to step `to`, both included.
+/// Robot `robot` is in a cell from step `from` to step `to`, both included, having come
+/// from cell `came` (the cell itself for a stay from step 0): the step into the cell is
+/// known without a look at the robot's path, which would be a cache miss per stay.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) struct Stay {
     pub(crate) from: u32,
     pub(crate) to: u32,
     pub(crate) robot: u32,
+    pub(crate) came: CellIndex,
+}
+
+impl Stay {
+    /// Where the robot of this stay is at step t - 1 when it is in the cell `at` at
+    /// step t (t within the stay).
+    #[inline]
+    pub(crate) fn before(&self, t: u32, at: CellIndex) -> CellIndex {
+        if t > self.from {
+            at
+        } else {
+            self.came
+        }
+    }
 }
 
 /// The stays of a path, one per run of equal cells, the last without end.
@@ -36,11 +52,12 @@ pub(crate) fn stays_of(robot: usize, path: &[CellIndex]) -> impl Iterator<Item =
             return None;
         }
         let (cell, from) = (path[t], t);
+        let came = if t == 0 { cell } else { path[t - 1] };
         while t < path.len() && path[t] == cell {
             t += 1;
         }
         let to = if t == path.len() { FOREVER } else { (t - 1) as u32 };
-        Some((cell, Stay { from: from as u32, to, robot: robot as u32 }))
+        Some((cell, Stay { from: from as u32, to, robot: robot as u32, came }))
     })
 }
 
@@ -56,8 +73,6 @@ pub(crate) trait Occupancy {
     fn for_each_stay(&self, c: CellIndex, f: impl FnMut(Stay));
     /// The robot that counts in cell `c` at step t, with its stay.
     fn occupant(&self, t: u32, c: CellIndex) -> Option<Stay>;
-    /// Robot j's cell at step t.
-    fn position_of(&self, j: u32, t: u32) -> CellIndex;
 }
 
 /// Every robot's path and the stays in every cell.
@@ -143,15 +158,6 @@ impl Occupancy for View<'_> {
         }
         self.overlay.cells.get(&c)?.iter().find(|s| s.from <= t && t <= s.to).copied()
     }
-
-    fn position_of(&self, j: u32, t: u32) -> CellIndex {
-        if self.in_group[j as usize] {
-            let path = &self.overlay.paths.iter().find(|(r, _)| *r == j).expect("a planned robot of the group").1;
-            position(path, t)
-        } else {
-            position(&self.base.paths[j as usize], t)
-        }
-    }
 }
 
 /// The new paths of a group, planned one robot after the other.
@@ -183,8 +189,8 @@ mod tests {
     fn a_path_becomes_stays_and_comes_out_whole() {
         let path = vec![3, 3, 4, 5, 5, 4];
         let stays: Vec<_> = stays_of(7, &path).collect();
-        let stay = |from, to| Stay { from, to, robot: 7 };
-        assert_eq!(stays, vec![(3, stay(0, 1)), (4, stay(2, 2)), (5, stay(3, 4)), (4, stay(5, FOREVER))]);
+        let stay = |from, to, came| Stay { from, to, robot: 7, came };
+        assert_eq!(stays, vec![(3, stay(0, 1, 3)), (4, stay(2, 2, 3)), (5, stay(3, 4, 4)), (4, stay(5, FOREVER, 5))]);
         let mut table = Reservations::new(8, vec![vec![0, 1], path.clone()]);
         assert_eq!(table.stay_at(2, 4).map(|s| s.robot), Some(1));
         assert_eq!(table.stay_at(3, 4), None);
@@ -204,9 +210,8 @@ mod tests {
         assert_eq!(view.occupant(1, 1), None, "the old path is ignored");
         assert_eq!(view.occupant(1, 0).map(|s| s.robot), Some(0), "the new one is seen");
         assert_eq!(view.occupant(9, 4).map(|s| s.robot), Some(1));
-        assert_eq!((view.position_of(0, 1), view.position_of(0, 50), view.position_of(1, 0)), (0, 1, 5));
         let mut seen = Vec::new();
         view.for_each_stay(1, |s| seen.push(s));
-        assert_eq!(seen, vec![Stay { from: 2, to: FOREVER, robot: 0 }]);
+        assert_eq!(seen, vec![Stay { from: 2, to: FOREVER, robot: 0, came: 0 }]);
     }
 }

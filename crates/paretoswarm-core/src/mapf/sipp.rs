@@ -84,7 +84,7 @@ const NO_STATE: u32 = u32::MAX;
 pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex, CellIndex), t: u32) -> bool {
     world.reach.around_step(u, v, |w| match occ.occupant(t + 1, w) {
         Some(s) => {
-            let from = if s.from <= t { w } else { occ.position_of(s.robot, t) };
+            let from = s.before(t + 1, w);
             !world.model.steps_conflict((u, v), (from, w))
         }
         None => true,
@@ -102,7 +102,7 @@ impl Sipp {
         world.reach.around_step(c, c, |w| {
             occ.for_each_stay(w, |s| {
                 // The robot's step into w (a wait at step 0), then its waits in w.
-                let from = if s.from == 0 { w } else { occ.position_of(s.robot, s.from - 1) };
+                let from = s.came;
                 if world.model.steps_conflict((c, c), (from, w)) {
                     unsafe_steps.push((s.from, s.from));
                 }
