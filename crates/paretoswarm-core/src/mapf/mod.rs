@@ -1,42 +1,61 @@
 //! The MAPF planner: paths and timing planned together on the full grid graph (moves to
 //! the 4- or 6-neighbours and waits), for fleets of thousands.
 //!
-//! - [`lacam`]: LaCAM*, the complete and eventually optimal search over configurations.
-//! - [`pibt`]: PIBT, its configuration generator, for any collision model.
-//! - [`reach`]: where two robots' steps can conflict, derived from the collision model.
-//! - [`refine`]: large-neighbourhood search after the first plan.
-//! - distances to goals: [`crate::search::dist_table`].
+//! [`solve`] runs, under the one [`Stop`] of its options (every phase polls it):
+//! 1. distance tables to every goal, as far as every start ([`crate::search::dist_table`]);
+//! 2. preferred paths spread over the map ([`spread`], LaCAM3's space utilisation
+//!    optimisation), at most [`SPREAD_SHARE`] of the time left, unless the caller gives
+//!    its own guidance;
+//! 3. LaCAM* ([`lacam`], with PIBT as its configuration generator, [`pibt`]) to its first
+//!    plan, and on for as many iterations again (with a deadline: for as long again at
+//!    most, 0.05 to 0.2 s; on a small instance it empties its open list: the plan is then
+//!    optimal for its edge cost); without `refine`, until the deadline or an empty open
+//!    list;
+//! 4. with `refine`, large-neighbourhood search ([`refine`]: groups from [`neighbourhood`]
+//!    replanned by safe-interval search, [`sipp`], against the table of stays of the
+//!    others, [`reservations`], on both cores) until the deadline or an optimal plan.
 //!
-//! [`solve`] runs LaCAM* to its first plan and lets it go on for as long again, 0.05 to
-//! 0.2 s (on a small instance it empties its open list: the plan is then optimal for its
-//! edge cost); with `refine`, large-neighbourhood search then improves the plan until the
-//! deadline.
-//! Without `refine`, LaCAM* goes on until the deadline or its open list is empty.
+//! Where two robots' steps can conflict comes from the collision model once ([`reach`]);
+//! every phase then asks the model about the robots found there, never the model's kind.
 //!
-//! Known limits (measured in bench/bench_mapf.py): under the envelope model on a 3D map
-//! with 200 robots or more, PIBT falls into a livelock (most robots at their goals, a few
-//! dozen circling) and LaCAM* wanders through ever new configurations: the envelope
-//! forbids right-angle follows and z-neighbours, so two robots facing each other can only
-//! pass by a detour that PIBT's greedy choice does not take; refinement's
-//! space-time A* is slow on long, crowded paths (no safe-interval search yet). With a
-//! deadline the plan depends on how far the search got: the same seed gives the same
-//! plan only for the same amount of work (no deadline, or a search that finishes).
+//! Determinism: a seed fixes every draw, and the parallel phases are cut into batches that
+//! do not depend on the threads, so without a deadline (and with `refine_rounds`) the same
+//! seed gives the same plan on one thread or many. A deadline stops each phase where it
+//! falls: the plan then depends on how far the search got.
+//!
+//! Known limits (measured in bench/bench_mapf.py and bench/bench_lacam3.py): the strict
+//! model (no following) hampers PIBT: priority inheritance moves a robot out of a cell the
+//! next one may not enter in the same step, so beyond a few dozen robots on a 32 x 32 map
+//! the first plan is long or missing. Under the envelope model on a 3D map, PIBT alone
+//! falls into a livelock from 200 robots (two robots facing each other can pass only by a
+//! detour its greedy choice does not take); the spread paths lead them past (500 robots on
+//! Simple.3dmap are planned), but denser 3D fleets are untested. 10,000 robots on
+//! warehouse-20-40-10-2-2 are planned in 60 s, far from the lower bound (about 2x): the
+//! spread gets through one round, and the search's first plan comes late.
 
 pub(crate) mod lacam;
+pub(crate) mod neighbourhood;
 pub(crate) mod pibt;
 pub(crate) mod reach;
 pub(crate) mod refine;
+pub(crate) mod reservations;
 pub(crate) mod rng;
+pub(crate) mod sipp;
+pub(crate) mod spread;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::error::{invalid, Error, Result};
 use crate::instance::Instance;
-use crate::search::dist_table::{DistTables, UNREACHABLE};
+use crate::search::dist_table::{DistTables, Layout, UNREACHABLE};
 use crate::solution::{LowerBounds, Solution};
 use crate::stop::Stop;
 use crate::world::grid::CellIndex;
+
+/// Share of the time left that spreading the preferred paths may take (LaCAM3 gives its
+/// space utilisation optimisation half).
+const SPREAD_SHARE: f64 = 0.3;
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -99,6 +118,9 @@ pub struct MapfOptions {
     pub progress: Option<ProgressFn>,
     /// Improve the first plan by large-neighbourhood search.
     pub refine: bool,
+    /// Rounds of large-neighbourhood search at most (`None`: until the deadline or an
+    /// optimal plan); a fixed amount of work, for plans that depend only on the seed.
+    pub refine_rounds: Option<u64>,
     /// Bytes the configuration search may hold; beyond, it stops with what it has.
     pub memory_limit: usize,
 }
@@ -112,6 +134,7 @@ impl Default for MapfOptions {
             guidance: None,
             progress: None,
             refine: true,
+            refine_rounds: None,
             memory_limit: 1 << 30,
         }
     }
@@ -148,8 +171,7 @@ pub struct MapfResult {
     pub stats: MapfStats,
 }
 
-/// Watches the stop and calls the progress callback; a callback that asks to stop cancels
-/// the stop, so that every part polling it stops too.
+/// Watches the deadline, the cancel flag and the progress callback.
 pub(crate) struct Clock<'o> {
     start: Instant,
     options: &'o MapfOptions,
@@ -179,6 +201,7 @@ impl<'o> Clock<'o> {
             self.next_report = now + Duration::from_millis(100);
             if let Some(progress) = &self.options.progress {
                 if progress(&report(self.elapsed())) {
+                    // Every part polling the stop ends too.
                     self.options.stop.cancel();
                     self.stopped = true;
                 }
@@ -202,7 +225,8 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         }
     }
     let grid = &instance.grid;
-    let mut dist = DistTables::new(grid, &instance.goals);
+    let layout = Layout::polled(grid, n, options.stop.clone())?;
+    let mut dist = DistTables::with_layout(layout, &instance.goals);
     let mut lower_bounds = LowerBounds::default();
     // Every robot's table up to its start: the lower bounds, and most of what PIBT asks.
     let to_start = dist.get_all(grid, &instance.starts, &options.stop, || {
@@ -220,15 +244,24 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         lower_bounds.makespan = lower_bounds.makespan.max(d as usize);
     }
     let reach = reach::ConflictReach::new(&instance.collision, grid);
-    let guidance = options.guidance.as_ref().map(|g| pibt::Guidance::new(g));
+    // The caller's preferred paths, else paths spread over the map (at most a share of
+    // the time left; without them PIBT follows the distances alone).
+    let guidance = match &options.guidance {
+        Some(g) => Some(pibt::Guidance::new(g)),
+        None => {
+            let paths = spread::spread(instance, &reach, &mut dist, options.seed, &options.stop.share(SPREAD_SHARE));
+            Some(pibt::Guidance::new(&paths))
+        }
+    };
     let generator =
         pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
     let mut best: Option<Solution> = None;
-    // After its first plan LaCAM* goes on for as long again (0.05 to 0.2 s), then refinement.
-    let mut lacam_stop: Option<Stop> = None;
+    // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
+    // and with a deadline for as long again at most (0.05 to 0.2 s).
+    let mut lacam_until: Option<(u64, f64)> = None;
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -241,9 +274,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             if best.as_ref().is_none_or(|b| options.objective.of(&candidate) < options.objective.of(b)) {
                 best = Some(candidate);
             }
-            if lacam_stop.is_none() {
-                let again = Duration::from_secs_f64(stats.first_solution_s.clamp(0.05, 0.2));
-                lacam_stop = Some(options.stop.until(Instant::now() + again));
+            if lacam_until.is_none() {
+                let (first, at) = (stats.first_solution_s, search.iterations);
+                lacam_until = Some(((2 * at).max(at + 1_000), first + first.clamp(0.05, 0.2)));
             }
         }
         match step {
@@ -260,14 +293,16 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
         }
-        if options.refine && lacam_stop.as_ref().is_some_and(Stop::expired) {
+        let timed = options.stop.deadline().is_some();
+        if options.refine && lacam_until.is_some_and(|(i, t)| search.iterations >= i || (timed && clock.elapsed() >= t))
+        {
             break;
         }
     }
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();
-    drop(search);
+    search.release();
     let Some(mut solution) = best else {
         return Err(if stats.exhausted {
             Error::NoSolution("no plan exists: the configuration search is exhausted".into())

@@ -15,9 +15,12 @@ use crate::world::grid::{CellIndex, Grid};
 #[derive(Debug, Clone)]
 pub(crate) struct ConflictReach {
     dims: [u32; 3],
-    offsets: Vec<[i32; 3]>,
-    /// The same, for a step of a known direction: by move (wait, +x, -x, +y, -y, +z, -z).
+    /// For a step of each direction: by move (wait, +x, -x, +y, -y, +z, -z).
     by_move: Vec<Vec<[i32; 3]>>,
+    /// The same offsets as steps of the flat cell index, valid in the interior.
+    by_move_flat: Vec<Vec<i64>>,
+    /// Per cell: every offset stays inside the grid (no coordinates needed then).
+    interior: Vec<bool>,
 }
 
 impl ConflictReach {
@@ -47,7 +50,6 @@ impl ConflictReach {
         };
         let sub = |a: [i32; 3], b: [i32; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
         let add = |a: [i32; 3], b: [i32; 3]| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
-        let mut offsets = Vec::new();
         let mut by_move = vec![Vec::new(); 7];
         let all_moves: [[i32; 3]; 7] = [[0, 0, 0], [1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]];
         for dz in -half[2]..=half[2] {
@@ -67,39 +69,52 @@ impl ConflictReach {
                             }
                         })
                     };
-                    let mut any = false;
                     for (k, &mi) in all_moves.iter().enumerate() {
                         if (0..3).all(|a| mi[a] == 0 || dims[a] > 1) && conflicts_after(mi) {
                             by_move[k].push(w);
-                            any = true;
                         }
-                    }
-                    if any {
-                        offsets.push(w);
                     }
                 }
             }
         }
-        offsets.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
         for list in &mut by_move {
             list.sort_by_key(|o| (o != &[0, 0, 0], o[2], o[1], o[0]));
         }
-        ConflictReach { dims, offsets, by_move }
+        let flat = |o: &[i32; 3]| o[0] as i64 + dims[0] as i64 * (o[1] as i64 + dims[1] as i64 * o[2] as i64);
+        let by_move_flat = by_move.iter().map(|list| list.iter().map(flat).collect()).collect();
+        let mut reach = [0u32; 3];
+        for o in by_move.iter().flatten() {
+            for k in 0..3 {
+                reach[k] = reach[k].max(o[k].unsigned_abs());
+            }
+        }
+        let inside = |x: u32, k: usize| x >= reach[k] && x + reach[k] < dims[k];
+        let interior = (0..grid.len() as u32)
+            .map(|c| {
+                let [x, y, z] = grid.cell(c);
+                inside(x, 0) && inside(y, 1) && inside(z, 2)
+            })
+            .collect();
+        ConflictReach { dims, by_move, by_move_flat, interior }
     }
 
-    /// Calls `f` with every in-grid cell at a conflict offset from `v` (`v` first), until
-    /// `f` returns false; returns false then.
+    /// Calls `f` with every in-grid cell at which another robot's next cell can conflict
+    /// with the step u -> v (u and v equal or neighbours), `v` first, until `f` returns
+    /// false; returns false then.
     #[inline]
-    pub(crate) fn around(&self, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
-        self.visit(&self.offsets, v, f)
+    pub(crate) fn around_step(&self, u: CellIndex, v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
+        let k = self.direction(u, v);
+        if self.interior[v as usize] {
+            return self.by_move_flat[k].iter().all(|&d| f((v as i64 + d) as CellIndex));
+        }
+        self.visit(&self.by_move[k], v, f)
     }
 
-    /// As [`Self::around`], for the step u -> v (u and v equal or neighbours): only the
-    /// offsets at which a robot can conflict with a step of this direction.
+    /// The move's index in `by_move`: wait, +x, -x, +y, -y, +z, -z.
     #[inline]
-    pub(crate) fn around_step(&self, u: CellIndex, v: CellIndex, f: impl FnMut(CellIndex) -> bool) -> bool {
+    fn direction(&self, u: CellIndex, v: CellIndex) -> usize {
         let [nx, ny, _] = self.dims;
-        let k = if u == v {
+        if u == v {
             0
         } else if v == u + 1 {
             1
@@ -113,11 +128,10 @@ impl ConflictReach {
             5
         } else {
             6
-        };
-        self.visit(&self.by_move[k], v, f)
+        }
     }
 
-    #[inline]
+    /// The cells at `offsets` from v inside the grid, found through coordinates.
     fn visit(&self, offsets: &[[i32; 3]], v: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
         let [nx, ny, nz] = self.dims;
         let p = [(v % nx) as i32, ((v / nx) % ny) as i32, (v / (nx * ny)) as i32];
@@ -133,10 +147,13 @@ impl ConflictReach {
         true
     }
 
-    /// Number of offsets.
+    /// Every offset, of any step.
     #[cfg(test)]
-    pub(crate) fn len(&self) -> usize {
-        self.offsets.len()
+    fn offsets(&self) -> Vec<[i32; 3]> {
+        let mut all: Vec<[i32; 3]> = self.by_move.iter().flatten().copied().collect();
+        all.sort();
+        all.dedup();
+        all
     }
 }
 
@@ -149,8 +166,8 @@ mod tests {
     fn the_cell_models_reach_the_cell_and_its_neighbours() {
         let grid = Grid::empty([9, 9, 1]).unwrap();
         let cell = ConflictReach::new(&CollisionModel::Cell, &grid);
-        assert_eq!(cell.len(), 5);
-        assert_eq!(ConflictReach::new(&CollisionModel::Strict, &grid).len(), 5);
+        assert_eq!(cell.offsets().len(), 5);
+        assert_eq!(ConflictReach::new(&CollisionModel::Strict, &grid).offsets().len(), 5);
         assert_eq!(cell.by_move[0], vec![[0, 0, 0]], "a wait conflicts only in its cell");
         assert_eq!(cell.by_move[1], vec![[0, 0, 0], [-1, 0, 0]], "a move: its cell, and a swap");
         let mut seen = Vec::new();
@@ -162,12 +179,38 @@ mod tests {
     }
 
     #[test]
+    fn the_interior_shortcut_visits_what_the_coordinates_visit() {
+        let grid = Grid::empty([9, 8, 9]).unwrap();
+        let e = Envelope::new([9, 8, 9], [0.2; 3], [0.25, 0.25, 0.3]).unwrap();
+        for model in [CollisionModel::Cell, CollisionModel::Strict, CollisionModel::Envelope(e)] {
+            let reach = ConflictReach::new(&model, &grid);
+            assert!(reach.interior.iter().any(|&i| i) && reach.interior.iter().any(|&i| !i));
+            for v in 0..grid.len() as u32 {
+                let mut out = [0; 6];
+                let n = grid.free_neighbours(v, &mut out);
+                for &u in out[..n].iter().chain(std::iter::once(&v)) {
+                    let (mut fast, mut slow) = (Vec::new(), Vec::new());
+                    reach.around_step(u, v, |w| {
+                        fast.push(w);
+                        true
+                    });
+                    reach.visit(&reach.by_move[reach.direction(u, v)], v, |w| {
+                        slow.push(w);
+                        true
+                    });
+                    assert_eq!(fast, slow, "{} step {u}->{v}", model.name());
+                }
+            }
+        }
+    }
+
+    #[test]
     fn the_envelope_reaches_further_than_its_resting_cells() {
         let grid = Grid::empty([9, 9, 9]).unwrap();
         let e = Envelope::new([9, 9, 9], [0.2; 3], [0.15, 0.15, 0.3]).unwrap();
         let reach = ConflictReach::new(&CollisionModel::Envelope(e), &grid);
-        assert!(reach.offsets.contains(&[1, 1, 0]), "a right-angle follow comes close at mid-step");
-        assert!(reach.offsets.contains(&[0, 0, 2]), "two robots closing in vertically");
-        assert!(!reach.offsets.contains(&[3, 0, 0]));
+        assert!(reach.offsets().contains(&[1, 1, 0]), "a right-angle follow comes close at mid-step");
+        assert!(reach.offsets().contains(&[0, 0, 2]), "two robots closing in vertically");
+        assert!(!reach.offsets().contains(&[3, 0, 0]));
     }
 }
