@@ -379,9 +379,10 @@ impl DistTables {
 
     /// Steps from each robot's `cells[r]` to its goal, the searches run in parallel (each
     /// table is its own, so the result does not depend on the threads). The searches poll
-    /// `stop` during this call (in place of the layout's own), and `between` is called
-    /// between chunks of robots (progress reports). `LimitReached` when it said stop; the
-    /// tables keep what they searched, and resume from there.
+    /// `stop` during this call, ended at the layout's deadline too; the layout's own stop
+    /// is asked between chunks of robots, where `between` is called (progress reports).
+    /// `LimitReached` when either said stop; the tables keep what they searched, and
+    /// resume from there.
     pub fn get_all(
         &mut self,
         grid: &Grid,
@@ -389,19 +390,30 @@ impl DistTables {
         stop: &Stop,
         between: impl FnMut(),
     ) -> Result<Vec<u32>> {
-        let own = std::mem::replace(&mut self.layout.stop, stop.clone());
-        let out = self.get_all_polled(grid, cells, between);
+        let call = match self.layout.stop.deadline() {
+            Some(deadline) => stop.until(deadline),
+            None => stop.clone(),
+        };
+        let own = std::mem::replace(&mut self.layout.stop, call);
+        let out = self.get_all_polled(grid, cells, &own, between);
         self.layout.stop = own;
         out
     }
 
-    fn get_all_polled(&mut self, grid: &Grid, cells: &[CellIndex], mut between: impl FnMut()) -> Result<Vec<u32>> {
+    fn get_all_polled(
+        &mut self,
+        grid: &Grid,
+        cells: &[CellIndex],
+        own: &Stop,
+        mut between: impl FnMut(),
+    ) -> Result<Vec<u32>> {
         use rayon::prelude::*;
         let layout = &self.layout;
         let chunk = 4 * rayon::current_num_threads();
         let mut out = Vec::with_capacity(cells.len());
         for (tables, cells) in self.tables.chunks_mut(chunk).zip(cells.chunks(chunk)) {
             between();
+            own.check("the distance search")?;
             layout.stop.check("the distance search")?;
             let part: Vec<u32> =
                 tables.par_iter_mut().zip(cells.par_iter()).map(|(t, &c)| t.get(grid, layout, c)).collect();
