@@ -8,7 +8,7 @@ ifeq ($(UV),)
 UV := .tools/bin/uv
 endif
 
-.PHONY: demo test test-rust test-python bench fuzz fuzz-cli develop lint format sync clean
+.PHONY: demo test test-rust test-python bench fuzz fuzz-cli develop lint format sync clean docs
 
 demo: sync
 	$(UV) run --locked paretoswarm demo
@@ -60,6 +60,10 @@ format: sync
 	cargo fmt --all
 	$(UV) run --locked ruff format python tests bench
 	$(UV) run --locked ruff check --fix python tests bench
+
+# The documentation site (docs/*.md, mkdocs.yml) into target/site/; --strict fails on a broken link.
+docs: sync
+	$(UV) run --locked mkdocs build --strict
 
 # Rebuild the extension in place (release); maturin's --uv needs uv on PATH.
 develop: sync
