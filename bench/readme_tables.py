@@ -1,20 +1,44 @@
-"""The README's benchmark tables, generated from bench/results/*.csv: each lives between
-``<!-- bench:NAME -->`` and ``<!-- /bench:NAME -->`` and names the machine it ran on."""
+"""The generated tables of the README and of docs/*.md, rendered from bench/results/*.csv.
+
+Each table lives between ``<!-- bench:NAME -->`` and ``<!-- /bench:NAME -->`` and names the
+machine it ran on (the CSV's ``machine`` column, or the ``# machine`` first line that
+bench_mapf.py writes). ``headline`` is the README's one table of headline numbers, drawn from
+several CSVs; every other NAME is one CSV. `render` is pure (text in, text out) so that a test
+can check that a page's tables are what its CSVs give; `update` rewrites the files.
+
+Run: ``uv run --locked python bench/readme_tables.py`` (``make bench`` does it after measuring).
+"""
 
 from __future__ import annotations
 
 import csv
+import io
 import re
+import sys
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 
+BENCH = Path(__file__).resolve().parent
+RESULTS = BENCH / "results"
 
-def _rows(results: Path, name: str) -> list[dict]:
+
+def read_rows(results: Path, name: str) -> list[dict]:
+    """The rows of results/NAME.csv, each with its ``machine`` (empty list when missing)."""
     path = results / f"{name}.csv"
     if not path.exists():
         return []
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))
+    text = path.read_text(encoding="utf-8")
+    machine = None
+    if text.startswith("#"):
+        first, _, text = text.partition("\n")
+        # "# MACHINE, time limit 10.0 s": the machine, without the benchmark's settings
+        machine = re.sub(r", time limit .*$", "", first.lstrip("# ").strip())
+    rows = list(csv.DictReader(io.StringIO(text)))
+    if machine is not None:
+        for row in rows:
+            row.setdefault("machine", machine)
+    return rows
 
 
 def _time(value: str) -> str:
@@ -30,8 +54,18 @@ def _table(header: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
-def _machine(rows: list[dict]) -> str:
-    return f"Measured on {rows[0]['machine']}.\n\n" if rows else ""
+def _machines(rows: list[dict]) -> str:
+    """The "Measured on M." line: each machine once, in order of appearance."""
+    seen = list(dict.fromkeys(r["machine"] for r in rows if r.get("machine")))
+    if not seen:
+        return ""
+    return "Measured on " + "; ".join(seen) + ".\n\n"
+
+
+def csv_table(rows: list[dict]) -> str:
+    """Every column of the CSV but the machine, as it stands."""
+    header = [k for k in rows[0] if k != "machine"]
+    return _table(header, [[r[k] for k in header] for r in rows])
 
 
 def astar(rows: list[dict]) -> str:
@@ -114,7 +148,158 @@ def pareto(rows: list[dict]) -> str:
     return _table(header, body)
 
 
-GENERATORS = {
+def mapf(rows: list[dict]) -> str:
+    """The scale planner: first plan, makespan over its bound, SoC over its bound, memory."""
+    body = []
+    for r in rows:
+        if r["solved"] != "True":
+            body.append(
+                [r["map"], r["N"], r["collision"], "—", "no plan within the limit", "—", f"{r['peak_rss_mb']} MB"]
+            )
+            continue
+        makespan = f"{r['makespan']} ({r['lb_max']})"
+        body.append(
+            [r["map"], r["N"], r["collision"], _time(r["first_s"]), makespan, r["soc_ratio"], f"{r['peak_rss_mb']} MB"]
+        )
+    return _table(["map", "N", "model", "first plan", "makespan (bound)", "SoC / bound", "peak memory"], body)
+
+
+# ---- the README's headline table: a few rows, each drawn from one CSV -----------------------
+
+
+def _find(rows: list[dict], **match) -> dict | None:
+    for r in rows:
+        if all(r.get(k) == v for k, v in match.items()):
+            return r
+    return None
+
+
+def _seed_rows(results: Path) -> list[list]:
+    rows = read_rows(results, "seed")
+    out = []
+    for instance, n in (("oval20", "4"), ("oval20", "6"), ("random20", "16")):
+        r = _find(rows, instance=instance, n=n)
+        if r is None:
+            continue
+        proven = "proven minimal" if r["proven"] == "True" else f"bound {r['bound']}"
+        original = f" (the thesis's code: {r['original']})" if r["original"] else ""
+        out.append(
+            [
+                "coordination",
+                f"{instance}, {n} drones, m = {r['m']}",
+                f"makespan {r['makespan']}, {proven}",
+                _time(r["solver_s"]) + original,
+                "seed.csv",
+            ]
+        )
+    return out
+
+
+def _pareto_rows(results: Path) -> list[list]:
+    r = _find(read_rows(results, "pareto"), instance="oval20 n=6 m=4", front="the plan's paths", backing_up="False")
+    if r is None:
+        return []
+    exact = "exact" if r["exact"] == "True" else "not exact"
+    return [
+        [
+            "pareto",
+            "oval20, 6 drones, the plan's paths",
+            f"{r['points']} points, {exact}",
+            _time(r["time_s"]),
+            "pareto.csv",
+        ]
+    ]
+
+
+def _mapf_rows(results: Path) -> list[list]:
+    """Per map, the largest fleet solved under the cell model."""
+    best: dict[str, dict] = {}
+    for r in read_rows(results, "mapf"):
+        if r["solved"] == "True" and r["collision"] == "cell":
+            if r["map"] not in best or int(r["N"]) > int(best[r["map"]]["N"]):
+                best[r["map"]] = r
+    return [
+        [
+            "mapf",
+            f"{m}, {r['N']} robots",
+            f"first plan; SoC {r['soc_ratio']} × its bound",
+            _time(r["first_s"]),
+            "mapf.csv",
+        ]
+        for m, r in best.items()
+    ]
+
+
+def _astar_rows(results: Path) -> list[list]:
+    r = _find(read_rows(results, "astar"), map="Simple.3dmap")
+    if r is None:
+        return []
+    return [
+        [
+            "search",
+            f"A* on Simple.3dmap ({r['dims']})",
+            f"{int(r['q_per_s_1thr']):,} queries/s, one thread",
+            "",
+            "astar.csv",
+        ]
+    ]
+
+
+def _flight_rows(results: Path) -> list[list]:
+    r = _find(read_rows(results, "flight_delays"), plan="doughnut 4", mode="adg")
+    if r is None:
+        return []
+    result = f"{r['runs']} runs: {r['runs_with_collision']} with a collision, {r['deadlocks']} deadlocks"
+    return [
+        [
+            "execution",
+            "doughnut, ADG under random delays",
+            result,
+            f"mean {r['executed_mean_s']} s flown",
+            "flight_delays.csv",
+        ]
+    ]
+
+
+def _compare_rows(results: Path) -> list[list]:
+    rows = read_rows(results, "compare")
+    out = []
+    for method in ("plan", "force"):
+        mine = [r for r in rows if r["method"] == method]
+        if not mine:
+            continue
+        share = sum(float(r["runs_with_collision"]) for r in mine) / len(mine)
+        what = "the planner, flown" if method == "plan" else "the seed's force method"
+        out.append(
+            ["comparison", f"{what}, {len(mine)} scenarios", f"{share:.0%} of runs with a contact", "", "compare.csv"]
+        )
+    return out
+
+
+HEADLINE_PARTS = (
+    ("seed", _seed_rows),
+    ("pareto", _pareto_rows),
+    ("mapf", _mapf_rows),
+    ("astar", _astar_rows),
+    ("flight_delays", _flight_rows),
+    ("compare", _compare_rows),
+)
+
+
+def headline(results: Path) -> str:
+    body, sources = [], []
+    for name, part in HEADLINE_PARTS:
+        rows = part(results)
+        body += rows
+        if rows:
+            sources += read_rows(results, name)
+    if not body:
+        return ""
+    return _machines(sources) + _table(["area", "instance", "result", "time", "CSV"], body)
+
+
+#: NAME → how its table is drawn from bench/results/NAME.csv
+GENERATORS: dict[str, Callable[[list[dict]], str]] = {
     "seed": seed,
     "pareto": pareto,
     "astar": astar,
@@ -122,19 +307,64 @@ GENERATORS = {
     "force": force,
     "compare": compare,
     "scale": scale,
+    "mapf": mapf,
 }
+#: the CSVs shown column for column
+PLAIN = (
+    "flight_uploads",
+    "flight_delays",
+    "flight_delays_envelope",
+    "flight_delays_100",
+    "flight_noise",
+    "flight_doughnut",
+    "flight_build",
+    "reliability",
+)
+_BLOCK = re.compile(r"<!-- bench:([a-z0-9_]+) -->.*?<!-- /bench:\1 -->", re.S)
+
+
+def table(name: str, results: Path) -> str | None:
+    """The block body of NAME (machine line and table), None when its CSV is missing."""
+    if name == "headline":
+        return headline(results) or None
+    rows = read_rows(results, name)
+    if not rows:
+        return None
+    draw = GENERATORS.get(name) or (csv_table if name in PLAIN else None)
+    if draw is None:
+        raise KeyError(f"no generated table is called {name!r}")
+    return _machines(rows) + draw(rows)
+
+
+def render(text: str, results: Path) -> str:
+    """``text`` with every generated block redrawn from ``results`` (blocks whose CSV is
+    missing are left as they are)."""
+
+    def redraw(match: re.Match) -> str:
+        body = table(match.group(1), results)
+        if body is None:
+            return match.group(0)
+        return f"<!-- bench:{match.group(1)} -->\n{body}\n<!-- /bench:{match.group(1)} -->"
+
+    return _BLOCK.sub(redraw, text)
+
+
+def pages(readme: Path) -> list[Path]:
+    """The README and the docs pages beside it."""
+    return [readme, *sorted((readme.parent / "docs").glob("*.md"))]
 
 
 def update(readme: Path, results: Path) -> None:
-    """Rewrite every generated block of ``readme`` whose CSV exists."""
-    text = readme.read_text(encoding="utf-8")
-    for name, generate in GENERATORS.items():
-        rows = _rows(results, name)
-        if not rows:
-            continue
-        block = f"<!-- bench:{name} -->\n{_machine(rows)}{generate(rows)}\n<!-- /bench:{name} -->"
-        pattern = re.compile(rf"<!-- bench:{name} -->.*?<!-- /bench:{name} -->", re.S)
-        text = pattern.sub(lambda _m, b=block: b, text)
-    tmp = readme.with_suffix(".md.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(readme)
+    """Rewrite the generated blocks of the README and of every docs/*.md beside it."""
+    for page in pages(readme):
+        text = page.read_text(encoding="utf-8")
+        new = render(text, results)
+        if new != text:
+            tmp = page.with_suffix(".md.tmp")
+            tmp.write_text(new, encoding="utf-8")
+            tmp.replace(page)
+
+
+if __name__ == "__main__":
+    update(BENCH.parent / "README.md", RESULTS)
+    sys.exit(0)
