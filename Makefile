@@ -63,7 +63,7 @@ format: sync
 
 # The documentation site (docs/*.md, mkdocs.yml) into target/site/; --strict fails on a broken link.
 docs: sync
-	$(UV) run --locked mkdocs build --strict
+	NO_MKDOCS_2_WARNING=1 $(UV) run --locked mkdocs build --strict
 
 # Rebuild the extension in place (release); maturin's --uv needs uv on PATH.
 develop: sync
