@@ -64,8 +64,9 @@ def check(
     quiet: Quiet = False,
 ) -> None:
     """Continuous-time safety of a plan flown with synchronized steps, under its own fleet:
-    the closest approach of every pair against the body grown by the plan's margin (what
-    the plan keeps clear); exit code 1 on any intrusion."""
+    the closest approach of every pair against the body grown by twice the plan's margin
+    (each of two robots may be off by it: what the plan keeps clear); exit code 1 on any
+    intrusion."""
     from rich.table import Table
 
     from ..execution.check import check_plan

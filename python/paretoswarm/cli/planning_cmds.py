@@ -444,7 +444,11 @@ def pareto(
     plot: Annotated[Path | None, typer.Option(help="Draw the front (PNG) into this image.")] = None,
     time_limit: Annotated[
         float | None,
-        typer.Option(callback=time_limit_option, help="Seconds for the whole command (then approximate; inf: none)."),
+        typer.Option(
+            callback=time_limit_option,
+            help="Seconds for the whole command (then approximate; inf: none).",
+            show_default="the plan's or the scenario's, else 60",
+        ),
     ] = None,
     max_points: Annotated[int, typer.Option(min=1, help="Stop at this many points (then approximate).")] = 1000,
     over_combinations: Annotated[
