@@ -188,7 +188,7 @@ def _seed_rows(results: Path) -> list[list]:
                 "coordination",
                 f"{instance}, {n} drones, m = {r['m']}",
                 f"makespan {r['makespan']}, {proven}",
-                _time(r["solver_s"]) + original,
+                "search " + _time(r["solver_s"]) + original,
                 "seed.csv",
             ]
         )
@@ -222,8 +222,8 @@ def _mapf_rows(results: Path) -> list[list]:
         [
             "mapf",
             f"{m}, {r['N']} robots",
-            f"first plan; SoC {r['soc_ratio']} × its bound",
-            _time(r["first_s"]),
+            f"SoC {r['soc_ratio']} × its bound after {float(r['total_s']):.3g} s",
+            "first plan " + _time(r["first_s"]),
             "mapf.csv",
         ]
         for m, r in best.items()
