@@ -61,6 +61,45 @@ def read_lines(path: str | Path, limit: int = MAX_MAP_BYTES, what: str = "file")
     return read_text(path, limit, what).splitlines()
 
 
+def stream_lines(path: str | Path, limit: int, what: str = "file"):
+    """The file's lines without line endings, one at a time, as (line number, text): a
+    reader that needs only the first rows of a large file (``--agents 1`` of a 60 MB
+    ``.scen``) stops there instead of reading and splitting it all. The same checks as
+    `read_bytes` (a regular file of at most ``limit`` bytes, refused before it is read) and
+    `read_text` (UTF-8, the line named)."""
+    try:
+        f = open(path, "rb")  # noqa: SIM115 - closed by the generator's finally
+    except IsADirectoryError:
+        raise FormatError(path, None, f"cannot read the {what}: it is a folder") from None
+    except OSError as e:
+        raise FormatError(path, None, f"cannot read the {what} ({e.strerror or e})") from None
+    try:
+        info = os.fstat(f.fileno())
+        if not stat.S_ISREG(info.st_mode):
+            raise FormatError(path, None, f"cannot read the {what}: not a regular file")
+        if info.st_size > limit:
+            raise FormatError(path, None, f"the {what} is {_mb(info.st_size)}, more than the limit of {_mb(limit)}")
+        total = 0
+        for line_no, raw in enumerate(_raw_lines(f, path, what), start=1):
+            total += len(raw)
+            if total > limit:  # it grew while it was read
+                raise FormatError(path, None, f"the {what} is more than the limit of {_mb(limit)}")
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError as e:
+                raise FormatError(path, line_no, f"not a UTF-8 text file ({e.reason} at byte {e.start})") from None
+            yield line_no, text.rstrip("\n").removesuffix("\r")
+    finally:
+        f.close()
+
+
+def _raw_lines(f, path, what: str):
+    try:
+        yield from f
+    except OSError as e:
+        raise FormatError(path, None, f"cannot read the {what} ({e.strerror or e})") from None
+
+
 def _mb(n: int) -> str:
     return f"{n / (1 << 20):.1f} MB" if n >= 1 << 20 else f"{n} bytes"
 
@@ -90,9 +129,9 @@ def parse_float(path, line_no: int, token: str, what: str) -> float:
 SCENARIO_VERSIONS = ("1", "1.0")
 
 
-def check_scenario_version(path, lines: list[str]) -> None:
+def check_scenario_version(path, first_line: str | None) -> None:
     """Refuse a MovingAI scenario whose first line is not ``version 1`` (or ``1.0``)."""
-    first = lines[0].split() if lines else []
+    first = first_line.split() if first_line is not None else []
     if first[:1] != ["version"]:
         raise FormatError(path, 1, "expected a 'version 1' first line")
     if len(first) != 2 or first[1] not in SCENARIO_VERSIONS:

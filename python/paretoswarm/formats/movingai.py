@@ -25,7 +25,7 @@ from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
 from ..names import describe_token, terminal_text
 from ..output import atomic_write
 from ..world import World
-from ._text import check_scenario_version, parse_float, parse_int, read_lines
+from ._text import check_scenario_version, parse_float, parse_int, read_lines, stream_lines
 
 PASSABLE = frozenset(".GS")
 IMPASSABLE = frozenset("@OTW")
@@ -106,31 +106,36 @@ class ScenRow:
     optimal: float
 
 
-def read_movingai_scen(path: str | Path, world: World | None = None) -> list[ScenRow]:
-    """Read a MovingAI 2D ``.scen``; with ``world``, check the map size and the cells."""
-    lines = read_lines(path, MAX_SCENARIO_BYTES, "scenario")
-    check_scenario_version(path, lines)
+def read_movingai_scen(path: str | Path, world: World | None = None, queries: int | None = None) -> list[ScenRow]:
+    """Read a MovingAI 2D ``.scen``; with ``world``, check the map size and the cells; with
+    ``queries``, stop after that many (the rest of the file is not read)."""
+    lines = stream_lines(path, MAX_SCENARIO_BYTES, "scenario")
+    check_scenario_version(path, next(lines, (1, None))[1])
     rows = []
-    for line_no, raw in enumerate(lines[1:], start=2):
-        if not raw.strip():
-            continue
-        parts = raw.split("\t") if "\t" in raw else raw.split()
-        parts = [p.strip() for p in parts]
-        if len(parts) != 9:
-            raise FormatError(path, line_no, f"expected 9 tab-separated fields, got {len(parts)}")
-        bucket, name = parse_int(path, line_no, parts[0], "bucket"), parts[1]
-        width, height, sx, sy, gx, gy = (
-            parse_int(path, line_no, v, w)
-            for v, w in zip(
-                parts[2:8], ("map width", "map height", "start x", "start y", "goal x", "goal y"), strict=True
-            )
-        )
-        optimal = parse_float(path, line_no, parts[8], "optimal length")
-        if world is not None:
-            _check_against_world(path, line_no, world, width, height, (sx, sy), (gx, gy))
-            _check_map_name(path, line_no, name, world)
-        rows.append(ScenRow(line_no, bucket, name, (sx, sy, 0), (gx, gy, 0), optimal))
+    for line_no, raw in lines:
+        if queries is not None and len(rows) >= queries:
+            break
+        if raw.strip():
+            rows.append(_scen_row(path, line_no, raw, world))
+    lines.close()
     return rows
+
+
+def _scen_row(path, line_no: int, raw: str, world: World | None) -> ScenRow:
+    parts = raw.split("\t") if "\t" in raw else raw.split()
+    parts = [p.strip() for p in parts]
+    if len(parts) != 9:
+        raise FormatError(path, line_no, f"expected 9 tab-separated fields, got {len(parts)}")
+    bucket, name = parse_int(path, line_no, parts[0], "bucket"), parts[1]
+    width, height, sx, sy, gx, gy = (
+        parse_int(path, line_no, v, w)
+        for v, w in zip(parts[2:8], ("map width", "map height", "start x", "start y", "goal x", "goal y"), strict=True)
+    )
+    optimal = parse_float(path, line_no, parts[8], "optimal length")
+    if world is not None:
+        _check_against_world(path, line_no, world, width, height, (sx, sy), (gx, gy))
+        _check_map_name(path, line_no, name, world)
+    return ScenRow(line_no, bucket, name, (sx, sy, 0), (gx, gy, 0), optimal)
 
 
 def _check_map_name(path, line_no, name: str, world: World) -> None:

@@ -266,9 +266,9 @@ def scenario_from_movingai(
     if not 1 <= agents <= MAX_ROBOTS:
         raise InvalidInputError(f"--agents must be between 1 and {MAX_ROBOTS}, got {agents}")
     if Path(scen_path).suffix.lower() == ".3dscen":
-        _, rows = read_3dscen(scen_path, world)
+        _, rows = read_3dscen(scen_path, world, agents)
     else:
-        rows = read_movingai_scen(scen_path, world)
+        rows = read_movingai_scen(scen_path, world, agents)
     if len(rows) < agents:
         raise FormatError(scen_path, None, f"has {len(rows)} queries, fewer than the {agents} agents asked for")
     robots = [Robot(f"a{i}", tuple(r.start), tuple(r.goal), r.line) for i, r in enumerate(rows[:agents])]

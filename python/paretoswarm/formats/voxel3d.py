@@ -19,7 +19,7 @@ from ..limits import MAX_MAP_CELLS, MAX_SCENARIO_BYTES
 from ..names import describe_token, terminal_text
 from ..output import atomic_write
 from ..world import World
-from ._text import check_scenario_version, parse_float, parse_int, read_lines
+from ._text import check_scenario_version, parse_float, parse_int, read_lines, stream_lines
 
 
 def read_3dmap(path: str | Path) -> World:
@@ -69,13 +69,17 @@ class Scen3dRow:
     cost: float
 
 
-def read_3dscen(path: str | Path, world: World | None = None) -> tuple[str, list[Scen3dRow]]:
-    """Read a ``.3dscen``: (map file name, queries); with ``world``, check cells are in bounds."""
-    lines = read_lines(path, MAX_SCENARIO_BYTES, "scenario")
-    check_scenario_version(path, lines)
-    if len(lines) < 2 or not lines[1].strip():
+def read_3dscen(
+    path: str | Path, world: World | None = None, queries: int | None = None
+) -> tuple[str, list[Scen3dRow]]:
+    """Read a ``.3dscen``: (map file name, queries); with ``world``, check cells are in
+    bounds; with ``queries``, stop after that many (the rest of the file is not read)."""
+    lines = stream_lines(path, MAX_SCENARIO_BYTES, "scenario")
+    check_scenario_version(path, next(lines, (1, None))[1])
+    map_line = next(lines, (2, ""))[1]
+    if not map_line.strip():
         raise FormatError(path, 2, "expected the map's file name on line 2")
-    map_name = lines[1].strip()
+    map_name = map_line.strip()
     if world is not None and world.source is not None and Path(map_name).name != Path(world.source).name:
         raise FormatError(
             path,
@@ -84,19 +88,25 @@ def read_3dscen(path: str | Path, world: World | None = None) -> tuple[str, list
             f"not '{terminal_text(Path(world.source).name, 60)}'",
         )
     rows = []
-    for line_no, raw in enumerate(lines[2:], start=3):
-        parts = raw.split()
-        if not parts:
-            continue
-        if len(parts) != 8:
-            raise FormatError(path, line_no, f"expected 8 values 'sx sy sz gx gy gz cost ratio', got {len(parts)}")
-        coords = [parse_int(path, line_no, v, "coordinate") for v in parts[:6]]
-        cost = parse_float(path, line_no, parts[6], "cost")
-        parse_float(path, line_no, parts[7], "ratio")
-        start, goal = tuple(coords[:3]), tuple(coords[3:])
-        if world is not None:
-            for what, cell in (("start", start), ("goal", goal)):
-                if not world.in_bounds(cell):
-                    raise FormatError(path, line_no, f"{what} {cell} is outside the map {world.dims}")
-        rows.append(Scen3dRow(line_no, start, goal, cost))
+    for line_no, raw in lines:
+        if queries is not None and len(rows) >= queries:
+            break
+        if raw.split():
+            rows.append(_3dscen_row(path, line_no, raw, world))
+    lines.close()
     return map_name, rows
+
+
+def _3dscen_row(path, line_no: int, raw: str, world: World | None) -> Scen3dRow:
+    parts = raw.split()
+    if len(parts) != 8:
+        raise FormatError(path, line_no, f"expected 8 values 'sx sy sz gx gy gz cost ratio', got {len(parts)}")
+    coords = [parse_int(path, line_no, v, "coordinate") for v in parts[:6]]
+    cost = parse_float(path, line_no, parts[6], "cost")
+    parse_float(path, line_no, parts[7], "ratio")
+    start, goal = tuple(coords[:3]), tuple(coords[3:])
+    if world is not None:
+        for what, cell in (("start", start), ("goal", goal)):
+            if not world.in_bounds(cell):
+                raise FormatError(path, line_no, f"{what} {cell} is outside the map {world.dims}")
+    return Scen3dRow(line_no, start, goal, cost)
