@@ -61,3 +61,97 @@ def test_a_scen_that_is_not_utf8_names_its_line(tmp_path):
     path.write_bytes(b"version 1\n\xff\xfe\n")
     with pytest.raises(FormatError, match=r"a.scen:2: not a UTF-8 text file"):
         read_movingai_scen(path)
+
+
+# --- option bounds: refused in one line before anything runs ---------------------------------
+
+BEYOND_SEED = str(1 << 64)
+SEEDED = [
+    ("plan", "s.yaml", "--seed"),
+    ("simulate", "p.json", "--seed"),
+    ("generate", "room", "--seed"),
+]
+
+
+@pytest.mark.parametrize("command, first, option", SEEDED)
+@pytest.mark.parametrize("value", [BEYOND_SEED, "-1"])
+def test_every_seed_has_one_rule(capsys, tmp_path, command, first, option, value):
+    out = ["--out", tmp_path] if command == "generate" else []
+    code, _, err = run_cli(capsys, command, first, option, value, *out, "-q")
+    assert code == 2 and one_line(err) and "--seed" in err
+
+
+# Every float option of the command line: (command, its first argument, option).
+FLOATS = [
+    ("plan", "s.yaml", "--time-limit"),
+    ("plan", "s.yaml", "--margin"),
+    ("plan", "s.yaml", "--penalty"),
+    ("plan", "s.yaml", "--cell-size"),
+    ("paths", "s.yaml", "--penalty"),
+    ("pareto", "p.json", "--time-limit"),
+    ("simulate", "p.json", "--noise"),
+    ("simulate", "p.json", "--tolerance"),
+    ("compare", "s.yaml", "--noise"),
+    ("ros2", "p.json", "--tolerance"),
+]
+
+
+def _odd(option: str) -> list[str]:
+    """The odd values ``option`` refuses: inf is "no time limit" and 1e308 a penalty
+    honoured (every reuse avoided at any cost)."""
+    values = ["nan", "-inf", "-1"]
+    values += [] if option == "--time-limit" else ["inf"]
+    values += [] if option == "--penalty" else ["1e308"]
+    return values
+
+
+@pytest.mark.parametrize(
+    "command, first, option, value",
+    [(*case, v) for case in [*FLOATS, ("export", "crazyswarm2", "--height")] for v in _odd(case[2])],
+)
+def test_odd_floats_are_refused_in_one_line(capsys, command, first, option, value):
+    args = [command, first, "p.json"] if command == "export" else [command, first]
+    code, _, err = run_cli(capsys, *args, option, value, "-q")
+    assert code == 2 and one_line(err) and option in err, err
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["pareto", "p.json", "--max-points", str(10**20)],
+        ["pareto", "p.json", "--paths", str(10**20)],
+        ["compare", "s.yaml", "--seeds", str(10**20)],
+        ["compare", "s.yaml", "--seeds", "100000"],
+        ["compare", "s.yaml", "--seeds", "-1"],
+        ["compare", "--random-rooms", "1000"],
+        ["compare", "--random-rooms", "-1"],
+        ["sweep", "s.yaml", "--workers", "-1"],
+        ["sweep", "s.yaml", "--workers", "0"],
+        ["sweep", "s.yaml", "--workers", "1000"],
+        ["sweep", "s.yaml", "--workers", str(10**20)],
+    ],
+)
+def test_counts_beyond_reason_are_refused_in_one_line(capsys, args):
+    code, _, err = run_cli(capsys, *args, "-q")
+    option = next(a for a in args if a.startswith("--"))
+    assert code == 2 and one_line(err) and option in err, err
+
+
+def test_lengths_in_a_scenario_are_bounded(tmp_path):
+    from paretoswarm.formats import load_scenario
+
+    examples = Path(__file__).parents[1] / "python" / "paretoswarm" / "examples"
+    text = (examples / "doughnut.yaml").read_text()
+    (tmp_path / "doughnut.map").write_text((examples / "doughnut.map").read_text())
+    for extra in ("cell_size: 1.0e+308\n", "fleet:\n  margin: 1.0e+300\n", "fleet:\n  speed: 1.0e+300\n"):
+        (tmp_path / "s.yaml").write_text(text + extra)
+        with pytest.raises(FormatError, match="less than or equal"):
+            load_scenario(tmp_path / "s.yaml")
+
+
+def test_a_plan_file_with_an_enormous_margin_is_refused():
+    from paretoswarm.errors import InvalidInputError
+    from paretoswarm.fleet import Margin
+
+    with pytest.raises(InvalidInputError, match="from 0 to 10000"):
+        Margin(given=1e308)

@@ -31,6 +31,13 @@ from dataclasses import dataclass, field, replace
 from .errors import InvalidInputError
 
 COLLISION_MODELS = ("cell", "strict", "envelope")
+#: The longest length, metres, a scenario, a plan or a flag may give (cell sizes, radii,
+#: margins, noise, heights, origins): ten kilometres, beyond any site these fleets fly in,
+#: and small enough that the squares and sums of such lengths in the validator and the
+#: simulator stay finite (1e308 m overflowed into inf and NaN warnings).
+MAX_METRES = 1e4
+#: The largest speed (m/s), acceleration (m/s²) or jerk (m/s³) limit, for the same reason.
+MAX_DYNAMICS = 1e6
 
 
 def _number(value) -> bool:
@@ -77,8 +84,10 @@ class Body:
 
     def __post_init__(self) -> None:
         for what, value in (("radius_xy", self.radius_xy), ("radius_z", self.radius_z)):
-            if not (_number(value) and math.isfinite(value) and value > 0):
-                raise InvalidInputError(f"the body's {what} must be a positive number of metres, got {value}")
+            if not (_number(value) and math.isfinite(value) and 0 < value <= MAX_METRES):
+                raise InvalidInputError(
+                    f"the body's {what} must be a positive number of metres up to {MAX_METRES:g}, got {value}"
+                )
 
 
 CRAZYFLIE = Body("crazyflie", 0.15, 0.30)
@@ -105,8 +114,8 @@ class Margin:
                 f"unknown localization system {self.localization!r} (expected {', '.join(LOCALIZATION)})"
             )
         for what, value in (("tracking", self.tracking), ("margin", self.given)):
-            if value is not None and not (_number(value) and math.isfinite(value) and value >= 0):
-                raise InvalidInputError(f"the {what} must be a finite number of metres >= 0, got {value}")
+            if value is not None and not (_number(value) and math.isfinite(value) and 0 <= value <= MAX_METRES):
+                raise InvalidInputError(f"the {what} must be a number of metres from 0 to {MAX_METRES:g}, got {value}")
 
     @property
     def localization_margin(self) -> float:
@@ -143,8 +152,10 @@ class Dynamics:
     def __post_init__(self) -> None:
         for what in ("speed", "acceleration", "jerk"):
             value = getattr(self, what)
-            if not (_number(value) and math.isfinite(value) and value > 0):
-                raise InvalidInputError(f"the {what} limit must be a positive finite number, got {value}")
+            if not (_number(value) and math.isfinite(value) and 0 < value <= MAX_DYNAMICS):
+                raise InvalidInputError(
+                    f"the {what} limit must be a positive number up to {MAX_DYNAMICS:g}, got {value}"
+                )
 
 
 @dataclass(frozen=True)

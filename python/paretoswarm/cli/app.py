@@ -17,6 +17,7 @@ from typing import Annotated
 import typer
 
 from ..errors import ParetoswarmError
+from ..fleet import MAX_METRES
 
 app = typer.Typer(
     name="paretoswarm",
@@ -152,6 +153,21 @@ def finite(low: float | None = None, high: float | None = None, above: bool = Fa
         return value
 
     return check
+
+
+def metres(above: bool = False):
+    """A typer callback for a length in metres: finite, at least (or above) 0 and at most
+    `paretoswarm.fleet.MAX_METRES`."""
+    return finite(0, MAX_METRES, above=above)
+
+
+#: A seed on every command that takes one: what numpy's and the planner's generators take.
+MAX_SEED = (1 << 64) - 1
+
+
+def seed_option(help_text: str, **kw):
+    """``--seed`` of a command whose randomness is seeded: one rule everywhere."""
+    return typer.Option(min=0, max=MAX_SEED, help=help_text, **kw)
 
 
 def time_limit_option(value):

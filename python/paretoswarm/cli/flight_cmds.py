@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .app import LocalizationSystem, Quiet, app, complain, finite, say
+from .app import LocalizationSystem, Quiet, app, complain, metres, say, seed_option
 from .plan_tools import PlanArgument, load_plan
 
 
@@ -30,7 +30,7 @@ def simulate(
     source: Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON, or a scenario YAML to plan first.")],
     noise: Annotated[
         float | None,
-        typer.Option(callback=finite(0), help="Position noise sigma, metres.", show_default="the plan's localization"),
+        typer.Option(callback=metres(), help="Position noise sigma, metres.", show_default="the plan's localization"),
     ] = None,
     localization: Annotated[
         LocalizationSystem | None,
@@ -39,14 +39,14 @@ def simulate(
             show_default="the plan's",
         ),
     ] = None,
-    seed: Annotated[int, typer.Option(min=0, help="Random seed of the noise.")] = 1,
+    seed: Annotated[int, seed_option("Random seed of the noise.")] = 1,
     mode: Annotated[
         SimMode, typer.Option(help="Seed's waypoint protocol, trajectory following, or the dependency graph.")
     ] = SimMode.protocol,
     tolerance: Annotated[
         float | None,
         typer.Option(
-            callback=finite(0, above=True),
+            callback=metres(above=True),
             help="Metres from a waypoint that count as reached.",
             show_default="the plan's margin, at least 0.05",
         ),
@@ -127,12 +127,21 @@ def _simulate_force(source: Path, sc, noise: float, seed: int, render_to: Path |
         raise typer.Exit(1)
 
 
+#: compare's counts at most: each seed flies every scenario twice (about a second a flight
+#: for the seed's scenarios), so a thousand seeds is already hours; a larger count would
+#: only look like a hang. A random room is planned first (seconds each).
+MAX_COMPARE_SEEDS = 1000
+MAX_COMPARE_ROOMS = 100
+
+
 @app.command(name="compare")
 def compare_methods(
     scenarios: Annotated[list[Path] | None, typer.Argument(metavar="SCENARIO...", help="Scenario YAML files.")] = None,
-    random_rooms: Annotated[int, typer.Option(min=0, help="Also this many random 3D rooms (5 drones each).")] = 0,
-    seeds: Annotated[int, typer.Option(min=1, help="Noise seeds per scenario and method.")] = 20,
-    noise: Annotated[float, typer.Option(callback=finite(0), help="Position noise sigma, metres.")] = 0.10,
+    random_rooms: Annotated[
+        int, typer.Option(min=0, max=MAX_COMPARE_ROOMS, help="Also this many random 3D rooms (5 drones each).")
+    ] = 0,
+    seeds: Annotated[int, typer.Option(min=1, max=MAX_COMPARE_SEEDS, help="Noise seeds per scenario and method.")] = 20,
+    noise: Annotated[float, typer.Option(callback=metres(), help="Position noise sigma, metres.")] = 0.10,
     output: Annotated[Path, typer.Option("-o", "--output", help="Plot to write.")] = Path("compare.png"),
     csv_file: Annotated[Path | None, typer.Option("--csv", help="Also write the table as CSV.")] = None,
     quiet: Quiet = False,
@@ -167,7 +176,7 @@ def compare_methods(
 def ros2(
     plan_file: PlanArgument,
     tolerance: Annotated[
-        float, typer.Option(callback=finite(0, above=True), help="Metres from a waypoint that count as reached.")
+        float, typer.Option(callback=metres(above=True), help="Metres from a waypoint that count as reached.")
     ] = 0.15,
     frame: Annotated[str, typer.Option(help="frame_id of the published goals.")] = "world",
     adg: Annotated[bool, typer.Option("--adg", help="Run the action dependency graph instead.")] = False,
@@ -208,7 +217,7 @@ def export(
     ] = None,
     height: Annotated[
         float | None,
-        typer.Option(callback=finite(0, above=True), help="cflib/crazyswarm2/rosbag: metres a 2D plan is flown at."),
+        typer.Option(callback=metres(above=True), help="cflib/crazyswarm2/rosbag: metres a 2D plan is flown at."),
     ] = None,
     quiet: Quiet = False,
 ) -> None:

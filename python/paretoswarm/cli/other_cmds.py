@@ -9,7 +9,7 @@ from typing import Annotated
 
 import typer
 
-from .app import Quiet, app, plain, say, state
+from .app import Quiet, app, plain, say, seed_option, state
 
 
 class MapFormat(StrEnum):
@@ -98,7 +98,7 @@ class GeneratedKind(StrEnum):
 def generate(
     kind: Annotated[GeneratedKind, typer.Argument(metavar="KIND", help="room: a cluttered flight room.")],
     robots: Annotated[int, typer.Option(min=2, max=1000, help="Drones swapping formations.")] = 50,
-    seed: Annotated[int, typer.Option(min=0, help="Seed of the room.")] = 0,
+    seed: Annotated[int, seed_option("Seed of the room.")] = 0,
     pillars: Annotated[int, typer.Option(min=0, max=1000, help="Pillars in the room.")] = 24,
     out_dir: Annotated[Path, typer.Option("--out", help="Folder for room.3dmap and room.yaml.")] = Path("."),
     quiet: Quiet = False,
@@ -158,6 +158,7 @@ def sweep(
     from ..sweep.progress import sweep_display
     from ..sweep.runner import sweep as run_sweep
 
+    check_workers(workers)
     with sweep_display(state.err) as (on_start, on_done):
         outcome = run_sweep(spec, output, scheduler, workers, serial, on_start, on_done)
     counts = ", ".join(f"{n} {status}" for status, n in sorted(outcome.statuses.items())) or "nothing to do"
@@ -165,6 +166,22 @@ def sweep(
         f"{spec}: {outcome.total} runs, {outcome.skipped} already done, {len(outcome.rows)} run in "
         f"{outcome.wall_s:.1f} s ({counts}); wrote {output / 'table.parquet'}"
     )
+
+
+#: Local worker processes per core at most: each run is a process of its own with a
+#: memory limit, so more than a few per core only thrashes (1,024 on two cores leaked
+#: semaphores and ran out of memory).
+WORKERS_PER_CORE = 4
+
+
+def check_workers(workers: int | None) -> None:
+    import os
+
+    cores = os.cpu_count() or 1
+    if workers is not None and workers > WORKERS_PER_CORE * cores:
+        raise typer.BadParameter(
+            f"--workers {workers} is more than {WORKERS_PER_CORE} per core (this machine has {cores})"
+        )
 
 
 @app.command(name="sweep-report")

@@ -25,8 +25,10 @@ from .app import (
     app,
     count,
     finite,
+    metres,
     plain,
     say,
+    seed_option,
     state,
     time_limit_option,
 )
@@ -34,6 +36,11 @@ from .app import (
 if TYPE_CHECKING:
     from ..plan import Plan
     from ..planning import CandidatePaths
+
+
+#: --max-points at most: the core counts points in 64 bits; a front that large is never
+#: reached (the combination search is itself capped), so this only names the option.
+MAX_FRONT_POINTS = (1 << 64) - 1
 
 
 class HeuristicName(StrEnum):
@@ -254,7 +261,7 @@ LocalizationOption = Annotated[
 ]
 MarginOption = Annotated[
     float | None,
-    typer.Option(callback=finite(0), help="Metres the envelope grows by (instead of localization + tracking)."),
+    typer.Option(callback=metres(), help="Metres the envelope grows by (instead of localization + tracking)."),
 ]
 
 
@@ -302,9 +309,7 @@ def plan(
     ] = None,
     cell_size: Annotated[
         float | None,
-        typer.Option(
-            callback=finite(0, above=True), help="Metres between cell centres, all axes.", show_default="map's"
-        ),
+        typer.Option(callback=metres(above=True), help="Metres between cell centres, all axes.", show_default="map's"),
     ] = None,
     objective: Annotated[
         ObjectiveName | None,
@@ -324,7 +329,7 @@ def plan(
     ] = None,
     seed: Annotated[
         int | None,
-        typer.Option(min=0, help="Seed of the MAPF planner: same input and seed, same plan.", show_default="0"),
+        seed_option("Seed of the MAPF planner: same input and seed, same plan.", show_default="0"),
     ] = None,
     quiet: Quiet = False,
 ) -> None:
@@ -446,7 +451,9 @@ def pareto(
         float | None,
         typer.Option(callback=time_limit_option, help="Seconds for the whole command (then approximate; inf: none)."),
     ] = None,
-    max_points: Annotated[int, typer.Option(min=1, help="Stop at this many points (then approximate).")] = 1000,
+    max_points: Annotated[
+        int, typer.Option(min=1, max=MAX_FRONT_POINTS, help="Stop at this many points (then approximate).")
+    ] = 1000,
     over_combinations: Annotated[
         bool, typer.Option("--over-combinations", help="The front over all combinations of candidate paths.")
     ] = False,

@@ -17,7 +17,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import FormatError, InvalidInputError
-from ..fleet import COLLISION_MODELS, LOCALIZATION, ROBOT_KINDS
+from ..fleet import COLLISION_MODELS, LOCALIZATION, MAX_DYNAMICS, MAX_METRES, ROBOT_KINDS
 from ..limits import MAX_ROBOTS, MAX_SCENARIO_BYTES, MAX_TIME_LIMIT
 from ..names import name_problem
 from ..request import HEURISTICS, OBJECTIVES, SOLVERS, Request
@@ -30,7 +30,14 @@ from .yaml_bounded import load_yaml
 #: finite (not .nan, not .inf).
 Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Coordinate = Annotated[list[Number], Field(min_length=2, max_length=3)]
-Positive = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+#: Metres of the world's placement (cell sizes, origin, room): within `MAX_METRES`.
+Metres = Annotated[float, Field(strict=True, ge=-MAX_METRES, le=MAX_METRES, allow_inf_nan=False)]
+#: A length of the fleet (radii), above 0 and at most `MAX_METRES`.
+Positive = Annotated[float, Field(strict=True, gt=0, le=MAX_METRES, allow_inf_nan=False)]
+#: A motion limit (speed, acceleration, jerk), above 0 and at most `MAX_DYNAMICS`.
+Limit = Annotated[float, Field(strict=True, gt=0, le=MAX_DYNAMICS, allow_inf_nan=False)]
+#: Metres a margin adds, from 0 to `MAX_METRES`.
+Extra = Annotated[float, Field(ge=0, le=MAX_METRES, allow_inf_nan=False)]
 
 
 class RobotSpec(BaseModel):
@@ -88,15 +95,11 @@ class FleetSpec(BaseModel):
     localization: Literal[tuple(LOCALIZATION)] | None = Field(
         None, description="localization system; its 3-sigma error grows the envelope [drones: lighthouse]"
     )
-    margin: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = Field(
-        None, description="metres the envelope grows by, replacing localization + tracking"
-    )
-    tracking: Annotated[float, Field(ge=0, allow_inf_nan=False)] | None = Field(
-        None, description="the controller's tracking error, m [drones: 0.02]"
-    )
-    speed: Positive | None = Field(None, description="speed limit, m/s [1.0]")
-    acceleration: Positive | None = Field(None, description="acceleration limit, m/s^2 [2.0]")
-    jerk: Positive | None = Field(None, description="jerk limit, m/s^3 [10.0]")
+    margin: Extra | None = Field(None, description="metres the envelope grows by, replacing localization + tracking")
+    tracking: Extra | None = Field(None, description="the controller's tracking error, m [drones: 0.02]")
+    speed: Limit | None = Field(None, description="speed limit, m/s [1.0]")
+    acceleration: Limit | None = Field(None, description="acceleration limit, m/s^2 [2.0]")
+    jerk: Limit | None = Field(None, description="jerk limit, m/s^3 [10.0]")
 
     def choices(self) -> dict:
         """The fleet choices of `paretoswarm.scenario.resolve_fleet`."""
@@ -112,16 +115,16 @@ class ScenarioSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
     map: str = Field(description="map file, relative to the scenario file or absolute")
     units: Literal["cells", "m"] = Field("cells", description="units of robot starts and goals")
-    cell_size: Number | Annotated[list[Number], Field(min_length=3, max_length=3)] | None = Field(
+    cell_size: Metres | Annotated[list[Metres], Field(min_length=3, max_length=3)] | None = Field(
         None, description="metres between cell centres, one number or [x, y, z]; default by map format"
     )
-    origin: Annotated[list[Number], Field(min_length=3, max_length=3)] | None = Field(
+    origin: Annotated[list[Metres], Field(min_length=3, max_length=3)] | None = Field(
         None, description="world position (m) of the centre of cell (0, 0, 0)"
     )
-    room: Annotated[list[Number], Field(min_length=2, max_length=2)] | None = Field(
+    room: Annotated[list[Metres], Field(min_length=2, max_length=2)] | None = Field(
         None, description="place the map the seed's way: x/y extent in metres, centred on the origin"
     )
-    z_range: Annotated[list[Number], Field(min_length=2, max_length=2)] = Field(
+    z_range: Annotated[list[Metres], Field(min_length=2, max_length=2)] = Field(
         list(THESIS_Z_RANGE), description="with room: metres spanned by the z-planes"
     )
     robots: list[RobotSpec] = Field(min_length=1, max_length=MAX_ROBOTS)
