@@ -18,6 +18,11 @@ default, `paretoswarm.fleet.LOCALIZATION`), one fresh measurement per control ti
   when more of the run is released; a move is done when the setpoint has passed its end
   cell and the measured position is within the tolerance of it along the run.
 
+A run completes when every robot has reported its goal reached: in ``trajectory`` and
+``adg`` once its setpoint is at its goal (the trajectory's end, its last move done) and a
+fresh measurement is within the tolerance of it, each robot on its own, as the protocol
+takes each report.
+
 
 Separation and intrusions are measured on the true positions at every tick.
 """
@@ -121,6 +126,12 @@ def simulate(
     best_sep, best_pair, best_clear = np.inf, ("", ""), np.inf
     intrusions: dict[tuple[int, int], tuple[float, float]] = {}
     t, completed = 0.0, False
+    # Robots whose goal has been reported reached (trajectory, adg): latched per robot, as
+    # the protocol latches each report. Asking for every robot's fresh measurement within
+    # the tolerance at one and the same tick never happened for 30 robots under noise
+    # (at σ 0.05 m and a 0.05 m tolerance a measurement is inside one tick in five, all 30
+    # together one tick in 10^21), so runs that had flown their plans "did not complete".
+    arrived = np.zeros(n, dtype=bool)
     contacts: dict[int, float] = {}
     flown = np.zeros(n)
     cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
@@ -138,14 +149,14 @@ def simulate(
             target, feed, accel = goto.state(t)
         elif mode == "adg":
             target, feed, accel = online.tick(t, measured)
-            completed = online.executor.done and bool(
-                np.all(np.linalg.norm(measured - online.goals, axis=1) <= tolerance)
-            )
+            ex = online.executor
+            arrived |= (ex.at == ex.count) & _near(measured, online.goals, tolerance)
+            completed = bool(arrived.all())
         else:
             target, feed, accel = traj.state(min(t, traj.duration))
-            completed = t >= traj.duration and bool(
-                np.all(np.linalg.norm(measured - traj.waypoints[:, -1, :], axis=1) <= tolerance)
-            )
+            if t >= traj.duration:
+                arrived |= _near(measured, traj.waypoints[:, -1, :], tolerance)
+            completed = bool(arrived.all())
         if completed:
             break
         a = accel + gain * (target - measured) + damping * (feed - v)
@@ -181,6 +192,11 @@ def simulate(
         obstacle_contacts=[(names[r], tt) for r, tt in sorted(contacts.items(), key=lambda x: x[1])],
         distance={names[r]: float(flown[r]) for r in range(n)},
     )
+
+
+def _near(measured: np.ndarray, goals: np.ndarray, tolerance: float) -> np.ndarray:
+    """Per robot: is the measurement within ``tolerance`` metres of its goal?"""
+    return np.linalg.norm(measured - goals, axis=1) <= tolerance
 
 
 class _GoTo:
