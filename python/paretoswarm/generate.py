@@ -12,6 +12,7 @@ every command can read it (``paretoswarm generate room``).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -29,26 +30,30 @@ def cluttered_room(
     cell: float = 0.2,
     pillars: int = 24,
     pillar_cells: tuple[int, int] = (1, 3),
-    spacing: int = 2,
+    spacing: tuple[int, int] | None = None,
     time_limit: float = 30.0,
 ) -> Scenario:
     """``robots`` Crazyflies swapping two formations across a room of pillars.
 
-    The formations are lattices ``spacing`` cells apart (0.4 m: outside a Crazyflie's
-    envelope grown by its margin, 0.23 m × 0.38 m) in slabs along the walls x = 0 and
-    x = max; half the drones start in each slab and each goes to a place of the other one,
-    chosen at random. Pillars (``pillar_cells`` wide, floor to ceiling) stand between the
-    slabs, never closing the room. Deterministic for a seed."""
+    The formations are lattices ``spacing`` = (cells in x and y, cells in z) apart; by
+    default the fewest cells that keep neighbours outside the envelope a default drone
+    fleet plans with (the Crazyflie's grown by twice its margin, `Fleet.grown`: 0.31 m ×
+    0.46 m, so 0.4 m across and 0.6 m up at 0.2 m cells) — closer starts conflict before
+    anything flies. The lattices fill slabs along the walls x = 0 and x = max; half the
+    drones start in each slab and each goes to a place of the other one, chosen at random.
+    Pillars (``pillar_cells`` wide, floor to ceiling) stand between the slabs, never
+    closing the room. Deterministic for a seed."""
     if robots < 2:
         raise InvalidInputError(f"a formation swap needs at least 2 drones, got {robots}")
     rng = np.random.default_rng(seed)
     dims = tuple(int(round(s / cell)) for s in size_m)
+    spacing = spacing or formation_spacing(cell)
     left, right = _slab_places(dims, spacing, side=0), _slab_places(dims, spacing, side=1)
     half = (robots + 1) // 2
     if min(len(left), len(right)) < half:
         raise InvalidInputError(f"{robots} drones do not fit the formations of a {size_m} m room at {cell} m cells")
     blocked = np.zeros(dims, dtype=bool)
-    depth = _slab_depth(dims, spacing)
+    depth = _slab_depth(spacing[0])
     _place_pillars(blocked, rng, pillars, pillar_cells, x_range=(depth + 1, dims[0] - depth - 1))
     world = World(blocked, cell_size=(cell,) * 3, origin=(0.0, 0.0, cell / 2), source=None, format="generated")
     starts = [left[k] for k in rng.choice(len(left), half, replace=False)]
@@ -60,17 +65,27 @@ def cluttered_room(
     return scenario.with_request(time_limit=time_limit)
 
 
-def _slab_depth(dims, spacing: int) -> int:
-    """Cells of x each formation's slab spans (enough lattice layers for 250 drones)."""
-    return 1 + 2 * spacing
+def formation_spacing(cell: float) -> tuple[int, int]:
+    """(cells across, cells up) between formation places: the fewest whose distance is
+    beyond the default drone fleet's grown envelope (`paretoswarm.fleet.drone_fleet`)."""
+    from .fleet import drone_fleet
+
+    rxy, rz = drone_fleet().grown
+    return (math.floor(rxy / cell) + 1, math.floor(rz / cell) + 1)
 
 
-def _slab_places(dims, spacing: int, side: int) -> list[tuple[int, int, int]]:
+def _slab_depth(spacing_xy: int) -> int:
+    """Cells of x each formation's slab spans (three lattice layers)."""
+    return 1 + 2 * spacing_xy
+
+
+def _slab_places(dims, spacing: tuple[int, int], side: int) -> list[tuple[int, int, int]]:
     """Lattice cells of the slab at x = 0 (side 0) or x = max (side 1), off the walls."""
     nx, ny, nz = dims
-    xs = range(0, _slab_depth(dims, spacing), spacing)
+    across, up = spacing
+    xs = range(0, _slab_depth(across), across)
     xs = [x if side == 0 else nx - 1 - x for x in xs]
-    return [(x, y, z) for x in xs for y in range(1, ny - 1, spacing) for z in range(1, nz - 1, spacing)]
+    return [(x, y, z) for x in xs for y in range(1, ny - 1, across) for z in range(1, nz - 1, up)]
 
 
 def _place_pillars(blocked: np.ndarray, rng, count: int, width: tuple[int, int], x_range: tuple[int, int]) -> None:
