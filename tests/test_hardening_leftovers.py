@@ -155,3 +155,30 @@ def test_a_plan_file_with_an_enormous_margin_is_refused():
 
     with pytest.raises(InvalidInputError, match="from 0 to 10000"):
         Margin(given=1e308)
+
+
+# --- messages of errors raised once planning started -----------------------------------------
+
+
+def test_an_error_after_planning_started_is_one_line_without_a_blank_one(capsys, monkeypatch, tmp_path):
+    import paretoswarm.planning
+    from paretoswarm.errors import NoSolutionError
+    from paretoswarm.examples import example_path
+
+    def no_plan(*args, **kwargs):
+        raise NoSolutionError("no plan found within the time limit")
+
+    monkeypatch.setattr(paretoswarm.planning, "plan", no_plan)
+    code, _, err = run_cli(capsys, "plan", example_path("doughnut.yaml"), "-o", tmp_path / "p.json")
+    assert code == 3
+    assert err.startswith("paretoswarm: error: no plan found") and one_line(err), repr(err)
+
+
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_quiet_goes_before_or_after_the_command(capsys, tmp_path, where):
+    from paretoswarm.examples import example_path
+
+    args = ["plan", example_path("doughnut.yaml"), "-o", tmp_path / "p.json"]
+    args = ["-q", *args] if where == "before" else [*args, "-q"]
+    code, out, err = run_cli(capsys, *args)
+    assert (code, out, err) == (0, "", "")

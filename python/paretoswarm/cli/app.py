@@ -67,6 +67,12 @@ def _console(stream, stderr: bool):
 state = _State()
 
 
+def live_display() -> bool:
+    """Whether to show a spinner on stderr: not when quiet, and only on a terminal (piped
+    into a log, the finished display left a blank line before the error that followed)."""
+    return not state.quiet and state.err.is_terminal
+
+
 def say(*items, **kwargs) -> None:
     """Print a result line or table unless quiet. An item may be a function that makes it
     (a table), so that quiet does not even import rich. A line is never read as markup and

@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from ..errors import FormatError
-from .app import Quiet, app, complain, plain, say, state
+from .app import Quiet, app, complain, live_display, plain, say, state
 
 PlanArgument = Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON.")]
 
@@ -119,7 +119,7 @@ def render(
     p, world = load_plan(plan_file, "to draw")
     from ..viz import render_plan
 
-    if state.quiet:
+    if not live_display():
         report = render_plan(p, world.blocked, output, frames_per_step, fps)
     else:
         from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn

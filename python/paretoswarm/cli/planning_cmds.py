@@ -25,6 +25,7 @@ from .app import (
     app,
     count,
     finite,
+    live_display,
     metres,
     plain,
     say,
@@ -217,7 +218,7 @@ def planning_display(stop: _Interrupt):
     """A spinner with the elapsed time on stderr (none when quiet); yields the progress
     callback of `paretoswarm.planning.plan`, which shows the search's phase, combinations
     and best makespan, and returns True (stop) once the user pressed Ctrl-C."""
-    if state.quiet:
+    if not live_display():
         yield lambda *args: stop.requested
         return
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
