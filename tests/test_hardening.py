@@ -974,7 +974,9 @@ def test_a_plan_without_robots_is_refused(tmp_path):
     del data["lower_bound_sum"], data["lower_bound_makespan"]
     nothing = ["the plan has no robots: there is nothing to validate"]
     assert validate_file(write_plan(tmp_path, data)).problems == nothing
-    assert validate_plan(Plan.from_json(data), np.zeros((6, 5, 1), dtype=bool)) == nothing
+    assert validate_plan(Plan.from_json(data, header_only=True), np.zeros((6, 5, 1), dtype=bool)) == nothing
+    with pytest.raises(InvalidPlanError, match="has no robots"):
+        Plan.from_json(data)  # nor does any command read it
 
 
 def test_a_plan_2_whose_digest_was_deleted_is_refused_and_a_plan_1_is_noted(tmp_path):

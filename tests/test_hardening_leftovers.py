@@ -182,3 +182,44 @@ def test_quiet_goes_before_or_after_the_command(capsys, tmp_path, where):
     args = ["-q", *args] if where == "before" else [*args, "-q"]
     code, out, err = run_cli(capsys, *args)
     assert (code, out, err) == (0, "", "")
+
+
+# --- garbage plans are refused by every command, not only by validate -------------------------
+
+
+@pytest.fixture(scope="module")
+def doughnut_plan_file(tmp_path_factory):
+    import paretoswarm as ps
+    from paretoswarm.examples import example_path
+
+    folder = tmp_path_factory.mktemp("plan")
+    path = folder / "plan.json"
+    ps.plan(ps.load_scenario(example_path("doughnut.yaml"))).save(path)
+    return path
+
+
+def _edited(plan_file: Path, folder: Path, edit) -> Path:
+    import json
+
+    data = json.loads(plan_file.read_text())
+    edit(data)
+    out = folder / "edited.json"
+    out.write_text(json.dumps(data))
+    return out
+
+
+@pytest.mark.parametrize("command", [["check"], ["simulate"], ["export", "crazyswarm2"], ["view"], ["validate"]])
+@pytest.mark.parametrize(
+    "edit, words",
+    [
+        (lambda d: d.update(robots=[]), "has no robots"),
+        (lambda d: d.pop("map_sha256"), "map_sha256 is missing"),
+    ],
+)
+def test_every_command_refuses_a_plan_without_robots_or_digest(
+    capsys, tmp_path, monkeypatch, doughnut_plan_file, command, edit, words
+):
+    monkeypatch.chdir(tmp_path)  # a command that wrongly accepted it writes here, not into the repository
+    plan = _edited(doughnut_plan_file, tmp_path, edit)
+    code, _, err = run_cli(capsys, *command, plan, "-q")
+    assert code in (1, 2) and one_line(err) and words in err, err

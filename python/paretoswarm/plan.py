@@ -39,6 +39,8 @@ from .limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, 
 
 PLAN_FORMAT = "paretoswarm.plan/3"
 READABLE_FORMATS = ("paretoswarm.plan/1", "paretoswarm.plan/2", PLAN_FORMAT)
+#: Formats that record the map's digest whenever they name a map.
+DIGEST_FORMATS = ("paretoswarm.plan/2", PLAN_FORMAT)
 COLLISION_MODELS = ("cell", "strict", "envelope")
 OBJECTIVES = ("makespan", "sum_of_costs")
 
@@ -204,15 +206,31 @@ class Plan:
         return atomic_write(path, self.dumps(path.parent))
 
     @staticmethod
-    def from_json(data, source: str = "<plan>", folder: str | Path | None = None) -> Plan:
+    def from_json(data, source: str = "<plan>", folder: str | Path | None = None, header_only: bool = False) -> Plan:
         """The plan of a parsed JSON document; a relative map is resolved against ``folder``
-        (the plan file's folder). Raises `FormatError` naming the first bad field."""
+        (the plan file's folder). Raises `FormatError` naming the first bad field.
+
+        A plan without robots, or a plan/2 or /3 that names a map but whose ``map_sha256``
+        was deleted, is refused: every command would fly, export or check nothing, or a map
+        never checked to be the plan's (``header_only``: the fields but the robots, which the
+        file validator reads itself and reports on)."""
         found = data.get("format") if isinstance(data, dict) else None
         if found not in READABLE_FORMATS:
             raise FormatError(
                 source, None, f"not a paretoswarm plan: format field is {str(found)[:40]!r}, expected {PLAN_FORMAT}"
             )
-        return _Reader(source).plan(data, folder)
+        plan = _Reader(source).plan(data, folder)
+        if not header_only:
+            if not plan.robots:
+                raise InvalidPlanError(source, None, "the plan has no robots: there is nothing to fly or check")
+            if plan.map is not None and plan.map_sha256 is None and found in DIGEST_FORMATS:
+                raise InvalidPlanError(
+                    source,
+                    None,
+                    f"map_sha256 is missing: a {found} plan that names a map records its SHA-256 "
+                    "(this one was edited, or not written by paretoswarm)",
+                )
+        return plan
 
     @staticmethod
     def loads(text: str | bytes, source: str = "<plan>", folder: str | Path | None = None) -> Plan:

@@ -7,12 +7,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import FormatError
-from ..plan import map_digest
+from ..plan import DIGEST_FORMATS, map_digest
 from ..validate import validate_rows
 from .plan_compact import read_compact_plan
-
-#: Formats that record the map's digest whenever they name a map.
-DIGEST_FORMATS = ("paretoswarm.plan/2", "paretoswarm.plan/3")
 
 
 @dataclass(frozen=True)

@@ -291,7 +291,7 @@ def read_compact_plan(path: str | Path) -> CompactPlan:
     count = header.pop("robots")
     if not isinstance(count, int) or isinstance(count, bool):
         raise InvalidPlanError(source, None, f"robots must be a list, got {_shown(count)}")
-    plan = Plan.from_json({**header, "robots": []}, source, path.parent)  # the plan reader's own checks
+    plan = Plan.from_json({**header, "robots": []}, source, path.parent, header_only=True)  # its own checks
     if constants:
         raise InvalidPlanError(source, None, f"the file holds {constants[0]}, which is not a number JSON allows")
     return CompactPlan(str(found), plan, robots)
