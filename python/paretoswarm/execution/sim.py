@@ -62,6 +62,10 @@ class SimulationResult:
     obstacle_contacts: list[tuple[str, float]] = ()
     #: metres flown per robot
     distance: dict | None = None
+    #: metres between a robot's true position and its setpoint (the controller's tracking
+    #: error), over every tick and robot until completion: the 99.9th percentile and the most
+    tracking_p999: float = 0.0
+    tracking_max: float = 0.0
 
 
 def noise_of(fleet, localization: str | None = None, noise: float | None = None) -> float:
@@ -132,6 +136,7 @@ def simulate(
     # (at σ 0.05 m and a 0.05 m tolerance a measurement is inside one tick in five, all 30
     # together one tick in 10^21), so runs that had flown their plans "did not complete".
     arrived = np.zeros(n, dtype=bool)
+    deviations: list[np.ndarray] = []
     contacts: dict[int, float] = {}
     flown = np.zeros(n)
     cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
@@ -159,6 +164,7 @@ def simulate(
             completed = bool(arrived.all())
         if completed:
             break
+        deviations.append(np.linalg.norm(p - target, axis=1))
         a = accel + gain * (target - measured) + damping * (feed - v)
         a *= np.minimum(1.0, a_limit / np.maximum(np.linalg.norm(a, axis=1), 1e-12))[:, None]
         v = v + a * dt
@@ -180,6 +186,7 @@ def simulate(
             for k in np.flatnonzero(clear < 1.0):
                 pair = (int(tri[0][k]), int(tri[1][k]))
                 intrusions.setdefault(pair, (t, float(clear[k])))
+    tracking = np.concatenate(deviations) if deviations else np.zeros(1)
     return SimulationResult(
         completed=completed,
         completion_time=t,
@@ -191,6 +198,8 @@ def simulate(
         mode=mode,
         obstacle_contacts=[(names[r], tt) for r, tt in sorted(contacts.items(), key=lambda x: x[1])],
         distance={names[r]: float(flown[r]) for r in range(n)},
+        tracking_p999=float(np.percentile(tracking, 99.9)),
+        tracking_max=float(tracking.max()),
     )
 
 
