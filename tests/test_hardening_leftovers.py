@@ -223,3 +223,34 @@ def test_every_command_refuses_a_plan_without_robots_or_digest(
     plan = _edited(doughnut_plan_file, tmp_path, edit)
     code, _, err = run_cli(capsys, *command, plan, "-q")
     assert code in (1, 2) and one_line(err) and words in err, err
+
+
+# --- a YAML scenario's bounds are counted over the parser's events, before composing ----------
+
+
+def _laughs(levels: int) -> str:
+    """Nested aliases, each level four times the one before ("billion laughs")."""
+    names = [f"l{k}" for k in range(levels + 1)]
+    lines = [f"{names[0]}: &{names[0]} [1, 2, 3, 4]"]
+    lines += [f"{b}: &{b} [*{a}, *{a}, *{a}, *{a}]" for a, b in zip(names, names[1:], strict=False)]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize(
+    "text, line, words",
+    [
+        ("robots:\n" + "  - 1\n" * 10_001, 10_002, "more than 10,000 items"),
+        (_laughs(12), 10, "more than 1,000,000 values"),
+        ("a: &a [1, *a]\n", 1, "inside what it names"),
+        ("a: " + "[" * 40 + "]" * 40 + "\n", 1, "nested more than 32"),
+    ],
+)
+def test_yaml_bounds_are_refused_before_anything_is_composed(monkeypatch, text, line, words):
+    from paretoswarm.formats import yaml_bounded
+
+    def never(*args):
+        raise AssertionError("composed a node")
+
+    monkeypatch.setattr(yaml_bounded.BoundedComposer, "compose_node", never)
+    with pytest.raises(FormatError, match=rf"s.yaml:{line}: not a scenario YAML: .*{words}"):
+        yaml_bounded.load_yaml(text, "s.yaml")

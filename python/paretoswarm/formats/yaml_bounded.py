@@ -13,6 +13,11 @@ installed, PyYAML's own otherwise) and counts, as each node is composed:
 
 An alias to a node that contains it (a recursive structure) is refused too. Every problem
 is one `FormatError` naming the file and the line.
+
+The same counts are first taken over the parser's events alone (`prescan`), before any node
+is composed: composing and constructing cost a hundred times more per value than parsing,
+so a 5 MB file of 100,000 robots took seconds to reach its 10,001st robot; the events get
+there in a fraction of that.
 """
 
 from __future__ import annotations
@@ -22,7 +27,13 @@ from pathlib import Path
 import yaml
 from yaml.composer import Composer
 from yaml.constructor import SafeConstructor
-from yaml.events import AliasEvent
+from yaml.events import (
+    AliasEvent,
+    CollectionEndEvent,
+    CollectionStartEvent,
+    NodeEvent,
+    SequenceStartEvent,
+)
 from yaml.nodes import SequenceNode
 from yaml.resolver import Resolver
 
@@ -126,6 +137,73 @@ else:  # pragma: no cover - depends on how PyYAML was built
             Resolver.__init__(self)
 
 
+def prescan(text: str, max_nodes: int, max_items: int, max_depth: int) -> None:
+    """Raise `_YamlLimit` at the first event that passes a bound (the counts of
+    `BoundedComposer`, over the parser's events, nothing composed). A document the parser
+    rejects is left to the composer, whose message names the problem."""
+    parser = _event_parser(text)
+    nodes = 0
+    sizes: dict[str, int] = {}  # anchor -> nodes it stands for, once complete
+    open_: list[list] = []  # per open collection: [is a list, items, nodes before, anchor]
+    try:
+        while parser.check_event():
+            event = parser.get_event()
+            if isinstance(event, CollectionEndEvent):
+                is_list, _, before, anchor = open_.pop()
+                if anchor is not None:
+                    sizes[anchor] = nodes - before
+                continue
+            if not isinstance(event, NodeEvent):
+                continue
+            line = event.start_mark.line + 1
+            if open_ and open_[-1][0]:
+                open_[-1][1] += 1
+                if open_[-1][1] > max_items:
+                    raise _YamlLimit(
+                        line, f"a list holds more than {max_items:,} items, the limit (of robots in a scenario)"
+                    )
+            if isinstance(event, AliasEvent):
+                if event.anchor not in sizes and any(frame[3] == event.anchor for frame in open_):
+                    raise _YamlLimit(line, f"the alias *{event.anchor} is inside what it names")
+                nodes += sizes.get(event.anchor, 1)
+            else:
+                nodes += 1
+                if isinstance(event, CollectionStartEvent):
+                    open_.append([isinstance(event, SequenceStartEvent), 0, nodes - 1, event.anchor])
+                    if len(open_) > max_depth:
+                        raise _YamlLimit(line, f"nested more than {max_depth} levels deep")
+                elif event.anchor is not None:
+                    sizes[event.anchor] = 1
+            if nodes > max_nodes:
+                raise _YamlLimit(
+                    line,
+                    f"the document holds more than {max_nodes:,} values (aliases count as what they "
+                    "repeat); no scenario needs that many",
+                )
+    except _YamlLimit:
+        raise
+    except yaml.YAMLError:
+        return  # the composer's message names it
+    finally:
+        parser.dispose()
+
+
+def _event_parser(text: str):
+    if _HAS_LIBYAML:
+        return _Parser(text)
+
+    class EventParser(Reader, Scanner, _Parser):  # pragma: no cover - depends on the build
+        def __init__(self, stream):
+            Reader.__init__(self, stream)
+            Scanner.__init__(self)
+            _Parser.__init__(self)
+
+        def dispose(self):
+            pass
+
+    return EventParser(text)
+
+
 def load_yaml(
     text: str,
     source: str | Path,
@@ -139,6 +217,7 @@ def load_yaml(
     line, what is wrong) for invalid YAML and as soon as a bound is passed."""
     loader = BoundedLoader(text, max_nodes, max_items, max_depth)
     try:
+        prescan(text, max_nodes, max_items, max_depth)
         root = loader.get_single_node()
         data = None if root is None else loader.construct_document(root)
     except _YamlLimit as e:
