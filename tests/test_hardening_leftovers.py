@@ -254,3 +254,23 @@ def test_yaml_bounds_are_refused_before_anything_is_composed(monkeypatch, text, 
     monkeypatch.setattr(yaml_bounded.BoundedComposer, "compose_node", never)
     with pytest.raises(FormatError, match=rf"s.yaml:{line}: not a scenario YAML: .*{words}"):
         yaml_bounded.load_yaml(text, "s.yaml")
+
+
+@pytest.mark.parametrize(
+    "bad, words",
+    [
+        ([1, 2, True], "must be a cell"),
+        ([1, 2.0, 3], "must be a cell"),
+        ([1, 2], "must be a cell"),
+        ([1, 2, 1 << 40], "beyond any map"),
+        ([1, 2, 1 << 70], "beyond any map"),
+        ((1, 2, 3), "must be a cell"),
+    ],
+)
+def test_the_fast_cell_check_names_the_bad_cell(bad, words):
+    from paretoswarm.plan import InvalidPlanError, _Reader
+
+    cells = [[0, 0, 0]] * 5 + [bad] + [[1, 1, 1]]
+    with pytest.raises(InvalidPlanError, match=rf"schedule\[5\] .*{words}|schedule\[5\] {words}"):
+        _Reader("p.json").cells(cells, "schedule")
+    assert _Reader("p.json").cells([[0, 0, 0], [1, -2, 3]], "schedule") == [(0, 0, 0), (1, -2, 3)]

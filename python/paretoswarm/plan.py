@@ -243,6 +243,18 @@ class Plan:
         return Plan.loads(read_plan_bytes(path), str(path), path.parent)
 
 
+def _all_cells(value: list) -> bool:
+    """Whether every item is a list of 3 ints (not bools) within the cell range: the check
+    of `_Reader.cell` made by C loops (a plan of 2,000 robots holds a million cells, and a
+    call and a label for each took seconds)."""
+    import itertools
+
+    if set(map(type, value)) != {list} or set(map(len, value)) != {3}:
+        return False
+    flat = list(itertools.chain.from_iterable(value))
+    return set(map(type, flat)) == {int} and min(flat) >= -_CELL_RANGE and max(flat) < _CELL_RANGE
+
+
 def read_document(text: str | bytes, source: str, read, error: type[FormatError] = FormatError):
     """``read(data)`` of the parsed JSON ``text``. NaN or Infinity is refused after ``read``
     ran, so that a field it checks is the one named; one it never looked at (e.g. a plan's
@@ -428,7 +440,11 @@ class _Reader:
             self.fail(f"{what} must be a non-empty list of cells, got {_shown(value)}")
         if len(value) > MAX_STEPS:
             self.fail(f"{what} has {len(value)} cells, more than the limit of {MAX_STEPS}")
-        return [self.cell(c, f"{what}[{k}]") for k, c in enumerate(value)]
+        if _all_cells(value):
+            return list(map(tuple, value))
+        for k, c in enumerate(value):  # the first bad cell, named
+            self.cell(c, f"{what}[{k}]")
+        raise AssertionError("unreachable: _all_cells and cell disagree")  # pragma: no cover
 
     def choice(self, value, allowed: tuple, what: str) -> str:
         if value not in allowed:
