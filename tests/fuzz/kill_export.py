@@ -1,0 +1,109 @@
+"""``kill -9`` of ``paretoswarm export crazyswarm2`` at random moments, into a folder that
+holds another plan's export: after every kill the folder must be the old export or the new
+one, whole (`paretoswarm.output.atomic_folder` swaps it as a unit), and the next export
+must leave no temporary file of the killed one behind.
+
+Usage (``make fuzz`` runs it through ``fuzz_cli.py``)::
+
+    python tests/fuzz/kill_export.py [--tries 50] [--seed 0] [--report FILE]
+
+Exits 1 when a folder was neither (or mixed), or a temporary file survived the next run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import random
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "python" / "paretoswarm" / "examples"
+SCENARIOS = Path(__file__).resolve().parents[2] / "bench" / "scenarios"
+
+
+def cli(*args) -> list[str]:
+    return [sys.executable, "-m", "paretoswarm.cli", *map(str, args)]
+
+
+def tree(folder: Path) -> dict[str, str] | None:
+    """Every file below ``folder``: its digest (None for a missing folder)."""
+    if not folder.is_dir():
+        return None
+    return {
+        p.relative_to(folder).as_posix(): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file()
+    }
+
+
+def prepare(root: Path) -> tuple[Path, dict, dict, float]:
+    """Two plans' exports: (the new plan, the old export's tree, the new one's, seconds an
+    export takes)."""
+    for scenario, name in ((EXAMPLES / "doughnut.yaml", "new"), (SCENARIOS / "oval20-4-drones.yaml", "old")):
+        subprocess.run(cli("plan", scenario, "-o", root / f"{name}.json", "-q"), check=True)
+    subprocess.run(cli("export", "crazyswarm2", root / "old.json", "--out", root / "old-export", "-q"), check=True)
+    started = time.perf_counter()
+    subprocess.run(cli("export", "crazyswarm2", root / "new.json", "--out", root / "new-export", "-q"), check=True)
+    took = time.perf_counter() - started
+    return root / "new.json", tree(root / "old-export"), tree(root / "new-export"), took
+
+
+def one_try(root: Path, plan: Path, old: dict, new: dict, delay: float) -> str:
+    """Kill an export of ``plan`` into a folder holding ``old`` after ``delay`` seconds;
+    what the folder then is: old, new or mixed."""
+    target = root / "target" / "out"
+    shutil.rmtree(target.parent, ignore_errors=True)
+    target.parent.mkdir()
+    shutil.copytree(root / "old-export", target)
+    proc = subprocess.Popen(cli("export", "crazyswarm2", plan, "--out", target, "-q"))
+    time.sleep(delay)
+    proc.kill()
+    proc.wait()
+    found = tree(target)
+    return "old" if found == old else "new" if found == new else "mixed"
+
+
+def leftovers_after_next_run(root: Path, plan: Path) -> list[str]:
+    """After the last kill, another export into the same folder; what else is beside it."""
+    target = root / "target" / "out"
+    subprocess.run(cli("export", "crazyswarm2", plan, "--out", target, "-q"), check=True)
+    return sorted(p.name for p in target.parent.iterdir() if p.name != "out")
+
+
+def run(tries: int, seed: int) -> dict:
+    rng = random.Random(seed)
+    with tempfile.TemporaryDirectory(prefix="paretoswarm-kill-export-") as tmp:
+        root = Path(tmp)
+        plan, old, new, took = prepare(root)
+        outcomes = Counter()
+        stray = []
+        for _ in range(tries):
+            outcomes[one_try(root, plan, old, new, rng.uniform(0.0, 1.2 * took))] += 1
+            stray += leftovers_after_next_run(root, plan)
+    return {"tries": tries, "export_s": round(took, 2), **{k: outcomes[k] for k in ("old", "new", "mixed")},
+            "leftovers_after_next_run": len(stray)}  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tries", type=int, default=50)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--report", type=Path)
+    options = parser.parse_args(argv)
+    result = run(options.tries, options.seed)
+    print(f"kill -9 export: {result}")
+    if options.report:
+        options.report.parent.mkdir(parents=True, exist_ok=True)
+        options.report.write_text(json.dumps(result, indent=1) + "\n")
+    return 1 if result["mixed"] or result["leftovers_after_next_run"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
