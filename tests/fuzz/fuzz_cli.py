@@ -15,10 +15,13 @@ Each run is judged by what a user would see:
 
 Usage (``make fuzz`` runs the full set; ``--fast`` is the sample a pytest test runs)::
 
-    python tests/fuzz/fuzz_cli.py [--fast] [--jobs N] [--timeout S] [--report FILE]
+    python tests/fuzz/fuzz_cli.py [--fast] [--jobs N] [--timeout S] [--report FILE] [--results FILE]
 
-It exits 1 when a failure lies outside the files being restructured (`RESTRUCTURED`: their
-own are listed, and expected until that work lands), 0 otherwise.
+The full set also runs `kill_export` (``kill -9`` of ``export`` at random moments, 50 tries);
+``--results`` writes the counts (bench/results/fuzz_cli.json in ``make fuzz``'s run).
+
+It exits 1 on any failure (the report still tells the files being restructured,
+`RESTRUCTURED`, from the others), 0 otherwise.
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 FIXTURES = Path(__file__).resolve().parents[1] / "fixtures"
+#: Where the full set's counts go, for the docs to quote.
+RESULTS = Path(__file__).resolve().parents[2] / "bench" / "results" / "fuzz_cli.json"
 
 NAMES = {
     "markup": "[/]",
@@ -449,6 +454,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--report", type=Path, help="write the outcomes and the summary as JSON here")
     parser.add_argument("--seed", type=int, default=0, help="order of the runs (the cases are fixed)")
     parser.add_argument("--family", default="", help="only the cases whose family holds this text, e.g. output:")
+    parser.add_argument("--kill-tries", type=int, default=50, help="kill -9 tries of export (the full set only)")
+    parser.add_argument(
+        "--results", type=Path, help="write the counts the docs quote here (the full set: bench/results/fuzz_cli.json)"
+    )
     options = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="paretoswarm-fuzz-cli-") as tmp:
         ws = Workspace(Path(tmp))
@@ -466,7 +475,41 @@ def main(argv: list[str] | None = None) -> int:
           f"{result['outside_restructured']} outside the files being restructured")  # fmt: skip
     for row in result["by_command_and_cause"]:
         print(f"  {row['runs']:4d} x {row['command']}: {row['kinds']} at {row['where'] or '-'}: {row['cause']}")
-    return 1 if result["outside_restructured"] else 0
+    killed = None
+    if not options.fast and not options.family:  # the full set: also kill -9 of exports
+        import kill_export
+
+        killed = kill_export.run(options.kill_tries, options.seed)
+        print(f"kill -9 export: {killed}")
+        options.results = options.results or RESULTS
+    if options.results:
+        write_results(options.results, result, killed)
+    failed = killed is not None and (killed["mixed"] or killed["leftovers_after_next_run"])
+    # The restructure has landed: a failure anywhere fails the run (the split by file stays
+    # in the report, to say where to look).
+    return 1 if result["failed"] or failed else 0
+
+
+def write_results(path: Path, result: dict, killed: dict | None) -> None:
+    """The counts the docs quote (runs, tracebacks, hangs, invalid plans, ... and the kill
+    -9 tries), as a small JSON file naming the machine."""
+    from paretoswarm.sweep.machine import machine
+
+    kinds = result["kinds"]
+    counts = {
+        "machine": machine(),
+        "runs": result["runs"],
+        "failed": result["failed"],
+        "tracebacks": kinds.get("traceback", 0),
+        "hangs": kinds.get("hang", 0),
+        "invalid_plans": kinds.get("invalid plan", 0),
+        "raw_control": kinds.get("raw control", 0),
+        "through_a_link": kinds.get("through a link", 0),
+        "kill_export": killed,
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(counts, indent=1) + "\n")
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":
