@@ -154,6 +154,7 @@ def run(seeds: int = 20, room_seeds: int | None = None):
     safety, cost, tracking = [], [], []
     for name, sc in cases().items():
         n = room_seeds if (room_seeds is not None and name.startswith("room")) else seeds
+        print(f"defaults: {name}, {n} seeds per mode", file=sys.stderr, flush=True)  # runs take minutes
         rows, errors = verify(name, sc, n)
         safety += rows
         tracking += errors
