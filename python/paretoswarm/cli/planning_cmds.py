@@ -25,8 +25,11 @@ from .app import (
     app,
     count,
     finite,
+    live_display,
+    metres,
     plain,
     say,
+    seed_option,
     state,
     time_limit_option,
 )
@@ -34,6 +37,11 @@ from .app import (
 if TYPE_CHECKING:
     from ..plan import Plan
     from ..planning import CandidatePaths
+
+
+#: --max-points at most: the core counts points in 64 bits; a front that large is never
+#: reached (the combination search is itself capped), so this only names the option.
+MAX_FRONT_POINTS = (1 << 64) - 1
 
 
 class HeuristicName(StrEnum):
@@ -210,7 +218,7 @@ def planning_display(stop: _Interrupt):
     """A spinner with the elapsed time on stderr (none when quiet); yields the progress
     callback of `paretoswarm.planning.plan`, which shows the search's phase, combinations
     and best makespan, and returns True (stop) once the user pressed Ctrl-C."""
-    if state.quiet:
+    if not live_display():
         yield lambda *args: stop.requested
         return
     from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
@@ -254,7 +262,7 @@ LocalizationOption = Annotated[
 ]
 MarginOption = Annotated[
     float | None,
-    typer.Option(callback=finite(0), help="Metres the envelope grows by (instead of localization + tracking)."),
+    typer.Option(callback=metres(), help="Metres the envelope grows by (instead of localization + tracking)."),
 ]
 
 
@@ -302,9 +310,7 @@ def plan(
     ] = None,
     cell_size: Annotated[
         float | None,
-        typer.Option(
-            callback=finite(0, above=True), help="Metres between cell centres, all axes.", show_default="map's"
-        ),
+        typer.Option(callback=metres(above=True), help="Metres between cell centres, all axes.", show_default="map's"),
     ] = None,
     objective: Annotated[
         ObjectiveName | None,
@@ -324,7 +330,7 @@ def plan(
     ] = None,
     seed: Annotated[
         int | None,
-        typer.Option(min=0, help="Seed of the MAPF planner: same input and seed, same plan.", show_default="0"),
+        seed_option("Seed of the MAPF planner: same input and seed, same plan.", show_default="0"),
     ] = None,
     quiet: Quiet = False,
 ) -> None:
@@ -450,7 +456,9 @@ def pareto(
             show_default="the plan's or the scenario's, else 60",
         ),
     ] = None,
-    max_points: Annotated[int, typer.Option(min=1, help="Stop at this many points (then approximate).")] = 1000,
+    max_points: Annotated[
+        int, typer.Option(min=1, max=MAX_FRONT_POINTS, help="Stop at this many points (then approximate).")
+    ] = 1000,
     over_combinations: Annotated[
         bool, typer.Option("--over-combinations", help="The front over all combinations of candidate paths.")
     ] = False,

@@ -18,6 +18,11 @@ default, `paretoswarm.fleet.LOCALIZATION`), one fresh measurement per control ti
   when more of the run is released; a move is done when the setpoint has passed its end
   cell and the measured position is within the tolerance of it along the run.
 
+A run completes when every robot has reported its goal reached: in ``trajectory`` and
+``adg`` once its setpoint is at its goal (the trajectory's end, its last move done) and a
+fresh measurement is within the tolerance of it, each robot on its own, as the protocol
+takes each report.
+
 
 Separation and intrusions are measured on the true positions at every tick.
 """
@@ -57,6 +62,10 @@ class SimulationResult:
     obstacle_contacts: list[tuple[str, float]] = ()
     #: metres flown per robot
     distance: dict | None = None
+    #: metres between a robot's true position and its setpoint (the controller's tracking
+    #: error), over every tick and robot until completion: the 99.9th percentile and the most
+    tracking_p999: float = 0.0
+    tracking_max: float = 0.0
 
 
 def noise_of(fleet, localization: str | None = None, noise: float | None = None) -> float:
@@ -121,6 +130,13 @@ def simulate(
     best_sep, best_pair, best_clear = np.inf, ("", ""), np.inf
     intrusions: dict[tuple[int, int], tuple[float, float]] = {}
     t, completed = 0.0, False
+    # Robots whose goal has been reported reached (trajectory, adg): latched per robot, as
+    # the protocol latches each report. Asking for every robot's fresh measurement within
+    # the tolerance at one and the same tick never happened for 30 robots under noise
+    # (at σ 0.05 m and a 0.05 m tolerance a measurement is inside one tick in five, all 30
+    # together one tick in 10^21), so runs that had flown their plans "did not complete".
+    arrived = np.zeros(n, dtype=bool)
+    deviations: list[np.ndarray] = []
     contacts: dict[int, float] = {}
     flown = np.zeros(n)
     cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
@@ -138,16 +154,17 @@ def simulate(
             target, feed, accel = goto.state(t)
         elif mode == "adg":
             target, feed, accel = online.tick(t, measured)
-            completed = online.executor.done and bool(
-                np.all(np.linalg.norm(measured - online.goals, axis=1) <= tolerance)
-            )
+            ex = online.executor
+            arrived |= (ex.at == ex.count) & _near(measured, online.goals, tolerance)
+            completed = bool(arrived.all())
         else:
             target, feed, accel = traj.state(min(t, traj.duration))
-            completed = t >= traj.duration and bool(
-                np.all(np.linalg.norm(measured - traj.waypoints[:, -1, :], axis=1) <= tolerance)
-            )
+            if t >= traj.duration:
+                arrived |= _near(measured, traj.waypoints[:, -1, :], tolerance)
+            completed = bool(arrived.all())
         if completed:
             break
+        deviations.append(np.linalg.norm(p - target, axis=1))
         a = accel + gain * (target - measured) + damping * (feed - v)
         a *= np.minimum(1.0, a_limit / np.maximum(np.linalg.norm(a, axis=1), 1e-12))[:, None]
         v = v + a * dt
@@ -169,6 +186,7 @@ def simulate(
             for k in np.flatnonzero(clear < 1.0):
                 pair = (int(tri[0][k]), int(tri[1][k]))
                 intrusions.setdefault(pair, (t, float(clear[k])))
+    tracking = np.concatenate(deviations) if deviations else np.zeros(1)
     return SimulationResult(
         completed=completed,
         completion_time=t,
@@ -180,7 +198,14 @@ def simulate(
         mode=mode,
         obstacle_contacts=[(names[r], tt) for r, tt in sorted(contacts.items(), key=lambda x: x[1])],
         distance={names[r]: float(flown[r]) for r in range(n)},
+        tracking_p999=float(np.percentile(tracking, 99.9)),
+        tracking_max=float(tracking.max()),
     )
+
+
+def _near(measured: np.ndarray, goals: np.ndarray, tolerance: float) -> np.ndarray:
+    """Per robot: is the measurement within ``tolerance`` metres of its goal?"""
+    return np.linalg.norm(measured - goals, axis=1) <= tolerance
 
 
 class _GoTo:
