@@ -40,6 +40,12 @@ pub const MAX_QUEUE: usize = 8;
 /// states, 4 MB, a few tenths of a second at most).
 pub const MAX_LONG_QUEUE: usize = 16;
 
+/// States (set served, last served) one [`queue_bound`] visits at most over all the
+/// makespans it tries (a few tenths of a second): past it, a makespan not yet decided
+/// counts as met, which only lowers the bound. Work, not time, so that the bound, and the
+/// search it steers, is the same on every machine.
+pub const MAX_QUEUE_WORK: u64 = 1 << 22;
+
 /// Breadth-first levels searched for a change-over before its level so far is returned (a
 /// lower bound: every state nearer was searched).
 const MAX_LEVELS: u32 = 64;
@@ -184,8 +190,14 @@ pub fn queue_potential(jobs: &[Job], gap: &[u32], scratch: &mut QueueScratch) ->
 /// t_next ≥ t_prev + `gap[prev][next]` (row-major k×k). With a finite `cap`, only whether it
 /// reaches `cap` is asked (one search, as a branch and bound needs no more): `cap` when it
 /// does, otherwise the unit queue's value, a lower bound still. Only the first
-/// [`MAX_LONG_QUEUE`] jobs count (callers that run it often keep [`MAX_QUEUE`]).
+/// [`MAX_LONG_QUEUE`] jobs count (callers that run it often keep [`MAX_QUEUE`]). After
+/// [`MAX_QUEUE_WORK`] states the makespans left undecided count as met: a lower bound still.
 pub fn queue_bound(jobs: &[Job], gap: &[u32], cap: u32, scratch: &mut QueueScratch) -> u32 {
+    queue_bound_within(jobs, gap, cap, MAX_QUEUE_WORK, scratch)
+}
+
+/// [`queue_bound`] with `work` states at most.
+fn queue_bound_within(jobs: &[Job], gap: &[u32], cap: u32, work: u64, scratch: &mut QueueScratch) -> u32 {
     let k = jobs.len().min(MAX_LONG_QUEUE);
     let stride = jobs.len();
     scratch.unit.clear();
@@ -194,7 +206,8 @@ pub fn queue_bound(jobs: &[Job], gap: &[u32], cap: u32, scratch: &mut QueueScrat
     if k < 2 || lo >= cap {
         return lo;
     }
-    let mut feasible = |t: u32| meets_due_dates(&jobs[..k], gap, stride, t, &mut scratch.reached);
+    let left = std::cell::Cell::new(work);
+    let mut feasible = |t: u32| meets_due_dates(&jobs[..k], gap, stride, t, &mut scratch.reached, &left);
     if cap != u32::MAX {
         return if feasible(cap - 1) { lo } else { cap };
     }
@@ -229,8 +242,17 @@ pub fn queue_bound(jobs: &[Job], gap: &[u32], cap: u32, scratch: &mut QueueScrat
 /// search over orders, most urgent next first, that remembers the earliest time each (set
 /// served, last served) was reached and drops a later arrival there (a later time never
 /// helps, every constraint being a lower limit on the next time): the dynamic programme
-/// over subsets, explored only where the due dates let it go.
-fn meets_due_dates(jobs: &[Job], gap: &[u32], stride: usize, makespan: u32, reached: &mut Vec<u32>) -> bool {
+/// over subsets, explored only where the due dates let it go. Each state visited takes one
+/// of `left`; once none is left the answer is true (not decided: the caller's bound stays a
+/// lower bound).
+fn meets_due_dates(
+    jobs: &[Job],
+    gap: &[u32],
+    stride: usize,
+    makespan: u32,
+    reached: &mut Vec<u32>,
+    left: &std::cell::Cell<u64>,
+) -> bool {
     let k = jobs.len();
     let mut due = [0u32; MAX_LONG_QUEUE];
     for (d, j) in due.iter_mut().zip(jobs) {
@@ -244,7 +266,7 @@ fn meets_due_dates(jobs: &[Job], gap: &[u32], stride: usize, makespan: u32, reac
     urgent[..k].sort_by_key(|&j| (due[j], jobs[j].release));
     reached.clear();
     reached.resize((1 << k) * k, u32::MAX);
-    let order = Order { jobs, gap, stride, due: &due[..k], urgent: &urgent[..k], full: (1 << k) - 1 };
+    let order = Order { jobs, gap, stride, due: &due[..k], urgent: &urgent[..k], full: (1 << k) - 1, left };
     urgent[..k].iter().any(|&j| order.extend(1 << j, j, jobs[j].release, reached))
 }
 
@@ -257,14 +279,17 @@ struct Order<'a> {
     /// Jobs by due date.
     urgent: &'a [usize],
     full: usize,
+    /// States the search may still visit.
+    left: &'a std::cell::Cell<u64>,
 }
 
 impl Order<'_> {
     /// Can the jobs outside `set` follow `last`, served at `t`?
     fn extend(&self, set: usize, last: usize, t: u32, reached: &mut [u32]) -> bool {
-        if set == self.full {
+        if set == self.full || self.left.get() == 0 {
             return true;
         }
+        self.left.set(self.left.get() - 1);
         let slot = &mut reached[set * self.jobs.len() + last];
         if *slot <= t {
             return false;
@@ -314,6 +339,27 @@ mod tests {
         let mut best = u32::MAX;
         go(jobs, gap, &mut Vec::new(), &mut best);
         best
+    }
+
+    #[test]
+    fn a_queue_cut_short_stays_a_lower_bound() {
+        let mut rng = crate::testutil::XorShift(0x2545_F491_4F6C_DD1D);
+        let mut scratch = QueueScratch::default();
+        let mut cut_below = 0;
+        for _ in 0..2000 {
+            let k = 2 + rng.below(6) as usize;
+            let jobs: Vec<Job> = (0..k).map(|_| Job { release: rng.below(6), tail: rng.below(8) }).collect();
+            let gap: Vec<u32> = (0..k * k).map(|_| if rng.below(9) == 0 { NEVER } else { 1 + rng.below(4) }).collect();
+            let want = brute(&jobs, &gap);
+            if want == u32::MAX {
+                continue;
+            }
+            let work = rng.below(40) as u64;
+            let cut = queue_bound_within(&jobs, &gap, u32::MAX, work, &mut scratch);
+            assert!(cut <= want, "{cut} above the value {want} with {work} states: {jobs:?} {gap:?}");
+            cut_below += usize::from(cut < want);
+        }
+        assert!(cut_below > 0, "no queue was cut short: the test tests nothing");
     }
 
     #[test]

@@ -27,7 +27,7 @@ use crate::coordination::changeover::{
 };
 use crate::coordination::pair_distance::pair_distances;
 use crate::coordination::pair_distance::PairDistance;
-use crate::coordination::projection::{PairSpace, Projections};
+use crate::coordination::projection::{Near, PairSpace, Projections};
 use crate::error::Result;
 use crate::search::astar::Path;
 use crate::stop::Stop;
@@ -67,8 +67,11 @@ fn meeting_candidates(candidates: &[Vec<Path>], collision: &CollisionModel) -> V
             Ordering::Equal => false,
         };
     };
+    let reach = Near::new(collision);
+    let mut cells = Vec::new();
     for (&cell, list) in &visits {
-        for near in collision.conflicting_cells(cell) {
+        reach.cells(cell, &mut cells);
+        for &near in &cells {
             if !collision.cells_conflict(cell, near) {
                 continue;
             }

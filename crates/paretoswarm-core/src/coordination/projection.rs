@@ -120,6 +120,37 @@ impl Geometry {
     }
 }
 
+/// [`CollisionModel::conflicting_cells`] with the model's reach computed once: building the
+/// projections asks it for every cell of every path, and the envelope's reach is a few
+/// hundred offsets made and sorted anew at each call.
+pub(crate) struct Near {
+    /// The envelope's grid, or `None` for the cell models (a robot blocks its own cell).
+    dims: Option<[u32; 3]>,
+    reach: Vec<[i32; 3]>,
+}
+
+impl Near {
+    pub(crate) fn new(collision: &CollisionModel) -> Near {
+        Near { dims: collision.envelope().map(|e| e.dims), reach: collision.reach() }
+    }
+
+    /// The cells in conflict with a robot resting at `c`, `c` first, into `out`.
+    pub(crate) fn cells(&self, c: u32, out: &mut Vec<u32>) {
+        out.clear();
+        let Some([nx, ny, nz]) = self.dims else {
+            out.push(c);
+            return;
+        };
+        let at = [(c % nx) as i32, ((c / nx) % ny) as i32, (c / (nx * ny)) as i32];
+        for o in &self.reach {
+            let p = [at[0] + o[0], at[1] + o[1], at[2] + o[2]];
+            if (0..3).all(|k| p[k] >= 0 && p[k] < [nx, ny, nz][k] as i32) {
+                out.push(p[0] as u32 + nx * (p[1] as u32 + ny * p[2] as u32));
+            }
+        }
+    }
+}
+
 /// All projections of an instance: one [`PairSpace`] per conflicting pair.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Projections {
@@ -146,9 +177,12 @@ impl Projections {
             }
         }
         let mut conflicts: Vec<(u32, u32, u32, u32)> = Vec::new();
+        let near = Near::new(collision);
+        let mut cells = Vec::new();
         for (a, path) in paths.iter().enumerate() {
             for (i, &cell) in path.iter().enumerate() {
-                for c in collision.conflicting_cells(cell) {
+                near.cells(cell, &mut cells);
+                for &c in &cells {
                     for &(b, j) in visits.get(&c).into_iter().flatten() {
                         if (a as u32) < b && collision.cells_conflict(cell, c) {
                             conflicts.push((a as u32, b, i as u32, j));
@@ -309,6 +343,25 @@ impl Projections {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn near_cells_are_the_models_conflicting_cells() {
+        use crate::collision::envelope::Envelope;
+        let dims = [6, 5, 7];
+        let models = [
+            CollisionModel::Cell,
+            CollisionModel::Strict,
+            CollisionModel::Envelope(Envelope::new(dims, [0.2, 0.23, 0.17], [0.31, 0.31, 0.46]).unwrap()),
+        ];
+        let mut out = Vec::new();
+        for model in &models {
+            let near = Near::new(model);
+            for c in 0..dims.iter().product::<u32>() {
+                near.cells(c, &mut out);
+                assert_eq!(out, model.conflicting_cells(c), "cell {c} under {}", model.name());
+            }
+        }
+    }
 
     #[test]
     fn intervals_answer_point_queries() {
