@@ -7,9 +7,12 @@
 //! phase ends when no remaining combination's bound is below the best makespan found, or
 //! when the bound of all combinations at once (the queues every candidate passes) reaches
 //! it.
+//! Before the pair tables (a second for 16 drones under the envelope), every robot's first
+//! candidate, its shortest path, is coordinated by the greedy solver: the quick plan, the
+//! first answer within milliseconds, kept should the search stop before it finds better.
 //! `exact` evaluates each combination with a cutoff at the best makespan so far, so a
-//! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first
-//! (a good plan within milliseconds), then an exact phase that tries to beat or prove it.
+//! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first,
+//! bounded in time once it has a plan, then an exact phase that tries to beat or prove it.
 //! The lower bound reported is the least makespan any combination may still have: the
 //! open heap's best bound, and for evaluated combinations their exact makespan, the
 //! cutoff they were proven not to beat, or only their bound when a greedy solved them.
@@ -204,10 +207,23 @@ const PROOF_FACTOR: u32 = 20;
 /// ... and at least this long (see [`Search::proof_stop`]).
 const PROOF_FLOOR: Duration = Duration::from_millis(100);
 
+/// `auto`'s greedy phase, when it starts with a plan, gets this many times the time to it...
+const IMPROVE_FACTOR: u32 = 20;
+/// ... and at least this long (see [`Search::improve_stop`]).
+const IMPROVE_FLOOR: Duration = Duration::from_millis(300);
+
 /// A greedy phase goes depth first until it has a plan (the fastest way to one), then
 /// best bound first, for fleets up to this size; larger ones stay depth first, whose open
 /// list stays short (a best-first list of partial choices can grow by m per choice).
 const BEST_FIRST_MAX_ROBOTS: usize = 32;
+
+/// Work `lg2` may take per cell of a combination's paths in a `Greedy` phase, before `pp`
+/// takes over. Advancing without backtracking takes at most one step per cell (Σ len_r
+/// steps, fewer when robots move together); measured on drones swapping through oval20's
+/// hole under the envelope, the greedy solves a combination in about its makespan in steps
+/// or backtracks through its pockets until any budget is spent (a second at 100,000 steps),
+/// and the rare late successes are long plans.
+const GREEDY_WORK_PER_CELL: u64 = 4;
 
 /// Combinations evaluated together, in parallel: a constant, so that the plan does not
 /// depend on the machine's core count.
@@ -269,7 +285,28 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     }
     let started = Instant::now();
     let stop = &options.solve.stop;
-    let tables = pair_tables(candidates, &options.collision, stop)?;
+    let greedy = |solver| Phase {
+        solver,
+        budget: options.solve.max_work.min(options.auto_budget / 10),
+        patience: Some(options.greedy_patience),
+        total_budget: None,
+        stop: stop.clone(),
+    };
+    let first_phase = greedy(match options.solver {
+        SolverKind::Lg => PhaseSolver::Lg,
+        SolverKind::Lg2 => PhaseSolver::Lg2,
+        SolverKind::Pp => PhaseSolver::Pp,
+        SolverKind::Exact | SolverKind::Auto => PhaseSolver::Greedy,
+    });
+    let quick = quick_plan(candidates, &first_phase, options).map(|c| (c, started.elapsed()));
+    if let Some((c, at)) = &quick {
+        report_first(options, &first_phase, c.makespan(), *at);
+    }
+    let tables = match pair_tables(candidates, &options.collision, stop) {
+        Ok(tables) => tables,
+        // Stopped (the deadline, a cancel): the quick plan is the best so far.
+        Err(e) => return quick.map(|(c, at)| quick_result(candidates, c, at)).ok_or(e),
+    };
     let bounds = ChoiceBounds::new(candidates, &tables, &options.collision);
     let mut search = Search {
         candidates,
@@ -289,13 +326,11 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         first_error: None,
         last_report: Mutex::new(started),
     };
-    let greedy = |solver| Phase {
-        solver,
-        budget: options.solve.max_work.min(options.auto_budget / 10),
-        patience: Some(options.greedy_patience),
-        total_budget: None,
-        stop: stop.clone(),
-    };
+    if let Some((c, at)) = quick {
+        search.stats.evaluated += 1;
+        search.offer(vec![0; candidates.len()], c);
+        search.stats.first_plan_s = at.as_secs_f64();
+    }
     let exact = || Phase {
         solver: PhaseSolver::Exact,
         budget: options.solve.max_work,
@@ -318,7 +353,11 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
         SolverKind::Pp => search.run(greedy(PhaseSolver::Pp)),
         SolverKind::Auto => {
-            let floor = search.run(greedy(PhaseSolver::Greedy));
+            let phase = greedy(PhaseSolver::Greedy);
+            let floor = match search.improve_stop() {
+                Some(stop) => search.run(Phase { stop, ..phase }),
+                None => search.run(phase),
+            };
             let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
             if proven || search.out_of_time() {
                 floor
@@ -359,6 +398,20 @@ impl Search<'_> {
         self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget)
     }
 
+    /// When `auto`'s greedy phase ends, if it starts with a plan (the quick plan): after
+    /// `IMPROVE_FACTOR` times the time that plan took, at least `IMPROVE_FLOOR`, and at most
+    /// `proof_share` of the time left. Its patience (evaluations without a better plan) is
+    /// work and the same on every machine, but each evaluation of a large fleet's
+    /// combination costs tens of milliseconds and best-first choices can multiply where the
+    /// bounds are flat (16 drones swapping through oval20's hole): the time is what a user
+    /// waits for. `None` without a plan: the phase then runs until it has one.
+    fn improve_stop(&self) -> Option<Stop> {
+        self.best.as_ref()?;
+        let first = Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
+        let budget = (first * IMPROVE_FACTOR).max(IMPROVE_FLOOR);
+        Some(self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget))
+    }
+
     /// Tell the progress sink, at most every 0.1 s unless `now`.
     fn report(&self, phase: &Phase, now: bool) {
         let Some(sink) = &self.options.progress else { return };
@@ -368,14 +421,7 @@ impl Search<'_> {
         }
         *last = Instant::now();
         let progress = Progress {
-            phase: match phase.solver {
-                PhaseSolver::Lg => "lg",
-                PhaseSolver::Lg2 => "lg2",
-                PhaseSolver::Pp => "pp",
-                PhaseSolver::Greedy => "lg2/pp",
-                PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
-                PhaseSolver::Exact => "exact",
-            },
+            phase: phase_name(phase),
             evaluated: self.stats.evaluated,
             best: self.best.as_ref().map(|b| b.makespan),
             elapsed_s: self.started.elapsed().as_secs_f64(),
@@ -400,7 +446,10 @@ impl Search<'_> {
                 break; // proven: no combination is below the bound of them all
             }
             let cutoff = self.best.as_ref().map(|b| b.makespan);
-            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, stop, &mut floor);
+            // With a plan in hand the phase's own stop ends the choosing too: where the bounds
+            // are flat, best-first choosing alone can take longer than the phase may.
+            let choosing = if self.best.is_some() { &phase.stop } else { stop };
+            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, choosing, &mut floor);
             spent += popped;
             if batch.is_empty() || (self.best.is_some() && phase.stop.expired()) {
                 heap.extend(batch);
@@ -523,18 +572,7 @@ impl Search<'_> {
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
         let proj = Projections::build(&paths, &self.options.collision);
         let solve = SolveOptions { max_work: phase.budget, stop: phase.stop.clone(), ..self.options.solve.clone() };
-        // One robot at a time, pp's work grows with the fleet, not exponentially: it gets
-        // the whole budget (the time limit still holds).
-        let unbudgeted = SolveOptions { max_work: self.options.solve.max_work, ..solve.clone() };
-        let result = if phase.solver == PhaseSolver::Lg2 {
-            solve_greedy(&proj, &solve).map(Bounded::Found)
-        } else if phase.solver == PhaseSolver::Lg {
-            solve_left_greedy(&proj, &solve).map(Bounded::Found)
-        } else if phase.solver == PhaseSolver::Pp {
-            solve_prioritized(&proj, &unbudgeted).map(Bounded::Found)
-        } else if phase.solver == PhaseSolver::Greedy {
-            solve_greedy(&proj, &solve).or_else(|_| solve_prioritized(&proj, &unbudgeted)).map(Bounded::Found)
-        } else {
+        let result = if phase.solver == PhaseSolver::Exact {
             let tables = self.tables;
             let bounds = Bounds {
                 pairs: proj
@@ -545,6 +583,8 @@ impl Search<'_> {
                 cells: Bottlenecks::new(&paths),
             };
             solve_exact_below(&proj, &bounds, &solve, cutoff.map(|c| c as u32))
+        } else {
+            solve_greedily(phase.solver, &proj, &solve, self.options.solve.max_work).map(Bounded::Found)
         };
         match result {
             Ok(Bounded::Found(c)) => {
@@ -652,6 +692,82 @@ fn next_batch(
     (batch, popped)
 }
 
+/// The quick plan as the search's result, when the search stopped before its pair tables:
+/// its bound only the longest shortest path.
+fn quick_result(candidates: &[Vec<Path>], coordination: Coordination, at: Duration) -> CombinationResult {
+    let longest = candidates.iter().map(|c| c.iter().map(|p| p.len() - 1).min().unwrap_or(0)).max().unwrap_or(0);
+    let total: f64 = candidates.iter().map(|c| c.len() as f64).product();
+    let makespan = coordination.makespan();
+    let stats = CombinationStats {
+        total,
+        evaluated: 1,
+        pruned: total - 1.0,
+        lower_bound: longest.min(makespan),
+        proven_optimal: longest >= makespan,
+        solvers_used: vec![coordination.stats.solver],
+        first_plan_s: at.as_secs_f64(),
+        ..CombinationStats::default()
+    };
+    CombinationResult { choice: vec![0; candidates.len()], coordination, stats }
+}
+
+/// Tell the progress sink of the first plan, found `at` after the start.
+fn report_first(options: &PlanOptions, phase: &Phase, makespan: usize, at: Duration) {
+    let Some(sink) = &options.progress else { return };
+    let progress =
+        Progress { phase: phase_name(phase), evaluated: 1, best: Some(makespan), elapsed_s: at.as_secs_f64() };
+    if (sink.0)(&progress) {
+        options.solve.stop.cancel();
+    }
+}
+
+/// The phase's name in progress reports.
+fn phase_name(phase: &Phase) -> &'static str {
+    match phase.solver {
+        PhaseSolver::Lg => "lg",
+        PhaseSolver::Lg2 => "lg2",
+        PhaseSolver::Pp => "pp",
+        PhaseSolver::Greedy => "lg2/pp",
+        PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
+        PhaseSolver::Exact => "exact",
+    }
+}
+
+/// Coordinate `proj` with a greedy phase's `solver` under `solve`; `pp`, one robot at a
+/// time, whose work grows with the fleet and not exponentially, gets `unbudgeted` work (the
+/// stop still holds). `Greedy` gives `lg2` at most [`GREEDY_WORK_PER_CELL`] per cell of
+/// the paths before it turns to `pp`. (The exact phase does not come here; it would be
+/// served as `Greedy`.)
+fn solve_greedily(
+    solver: PhaseSolver,
+    proj: &Projections,
+    solve: &SolveOptions,
+    unbudgeted: u64,
+) -> Result<Coordination> {
+    let pp = SolveOptions { max_work: unbudgeted, ..solve.clone() };
+    match solver {
+        PhaseSolver::Lg2 => solve_greedy(proj, solve),
+        PhaseSolver::Lg => solve_left_greedy(proj, solve),
+        PhaseSolver::Pp => solve_prioritized(proj, &pp),
+        PhaseSolver::Greedy | PhaseSolver::Exact => {
+            let cells: u64 = proj.lens.iter().map(|&l| u64::from(l)).sum();
+            let lg2 = SolveOptions { max_work: solve.max_work.min(GREEDY_WORK_PER_CELL * cells), ..solve.clone() };
+            solve_greedy(proj, &lg2).or_else(|_| solve_prioritized(proj, &pp))
+        }
+    }
+}
+
+/// A plan of every robot's first candidate (its shortest path) by the greedy of `phase`,
+/// made before the pair tables: the first plan within milliseconds, where the tables of a
+/// large fleet take a second (the 1,920 meeting pairs of 16 drones' candidates swapping
+/// through oval20's hole under the envelope). `None` when the greedy finds none.
+fn quick_plan(candidates: &[Vec<Path>], phase: &Phase, options: &PlanOptions) -> Option<Coordination> {
+    let paths: Vec<Path> = candidates.iter().map(|c| c[0].clone()).collect();
+    let proj = Projections::build(&paths, &options.collision);
+    let solve = SolveOptions { max_work: phase.budget, stop: phase.stop.clone(), ..options.solve.clone() };
+    solve_greedily(phase.solver, &proj, &solve, options.solve.max_work).ok()
+}
+
 fn robot_name(names: &[String], r: usize) -> String {
     names.get(r).cloned().unwrap_or_else(|| format!("#{r}"))
 }
@@ -690,6 +806,37 @@ fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[St
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_first_plan_is_of_the_first_candidates_and_comes_before_the_pair_tables() {
+        // The first candidates cross at cell 2; robot 0's second detours round it.
+        let r0 = vec![vec![0, 1, 2, 3, 4], vec![0, 1, 5, 6, 7, 3, 4]];
+        let r1 = vec![vec![10, 11, 2, 12, 13]];
+        let reports = Arc::new(Mutex::new(Vec::new()));
+        let seen = reports.clone();
+        let sink = ProgressSink(Arc::new(move |p: &Progress| {
+            seen.lock().unwrap().push((p.evaluated, p.best));
+            true // stop at the first report
+        }));
+        for solver in [SolverKind::Auto, SolverKind::Exact, SolverKind::Lg2, SolverKind::Pp] {
+            reports.lock().unwrap().clear();
+            let stop = Stop::never();
+            let solve = SolveOptions { stop: stop.clone(), ..SolveOptions::default() };
+            let options = PlanOptions { solver, solve, progress: Some(sink.clone()), ..PlanOptions::default() };
+            let result = plan_combinations(&[r0.clone(), r1.clone()], &options).unwrap();
+            assert!(stop.is_cancelled());
+            assert_eq!(result.choice, vec![0, 0], "{solver:?}");
+            assert_eq!(result.stats.pair_searches, 0, "{solver:?}: stopped before the pair tables");
+            assert_eq!(result.stats.evaluated, 1);
+            assert_eq!(*reports.lock().unwrap(), vec![(1, Some(result.coordination.makespan()))]);
+            assert!(result.stats.lower_bound <= result.coordination.makespan());
+            // Without a stop the search goes on from it and never ends worse.
+            let options = PlanOptions { solver, ..PlanOptions::default() };
+            let full = plan_combinations(&[r0.clone(), r1.clone()], &options).unwrap();
+            assert!(full.coordination.makespan() <= result.coordination.makespan(), "{solver:?}");
+            assert!(full.stats.pair_searches > 0);
+        }
+    }
 
     #[test]
     fn a_detour_beats_a_head_on_corridor() {
