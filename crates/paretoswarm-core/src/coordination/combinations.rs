@@ -200,17 +200,28 @@ struct Phase {
     /// The phase's share of the search's stop: the solvers of the phase stop at it, and the
     /// phase ends at it once a plan is known.
     stop: Stop,
+    /// `auto`'s greedy phase: once a plan is known, its stop becomes
+    /// [`Search::improve_stop`].
+    improve: bool,
 }
 
 /// `auto`'s proof attempt gets this many times the time to the first plan...
 const PROOF_FACTOR: u32 = 20;
-/// ... and at least this long (see [`Search::proof_stop`]).
+/// ... and at least this long, at most that (see [`Search::proof_stop`]).
 const PROOF_FLOOR: Duration = Duration::from_millis(100);
+const PROOF_CEILING: Duration = Duration::from_millis(500);
 
 /// `auto`'s greedy phase, when it starts with a plan, gets this many times the time to it...
 const IMPROVE_FACTOR: u32 = 20;
-/// ... and at least this long (see [`Search::improve_stop`]).
+/// ... and at least this long, at most that (see [`Search::improve_stop`]).
 const IMPROVE_FLOOR: Duration = Duration::from_millis(300);
+const IMPROVE_CEILING: Duration = Duration::from_millis(600);
+
+/// Combinations the quick plan tries (each a few milliseconds, failures fewer): the first
+/// candidates, then pseudo-random ones (a fixed
+/// mix of robot and try, the same on every run), for the fleets whose shortest paths
+/// deadlock (two drones on one path in opposite directions, as in the seed's benchmark).
+const QUICK_TRIES: usize = 16;
 
 /// A greedy phase goes depth first until it has a plan (the fastest way to one), then
 /// best bound first, for fleets up to this size; larger ones stay depth first, whose open
@@ -291,6 +302,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         patience: Some(options.greedy_patience),
         total_budget: None,
         stop: stop.clone(),
+        improve: false,
     };
     let first_phase = greedy(match options.solver {
         SolverKind::Lg => PhaseSolver::Lg,
@@ -298,14 +310,14 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         SolverKind::Pp => PhaseSolver::Pp,
         SolverKind::Exact | SolverKind::Auto => PhaseSolver::Greedy,
     });
-    let quick = quick_plan(candidates, &first_phase, options).map(|c| (c, started.elapsed()));
-    if let Some((c, at)) = &quick {
+    let quick = quick_plan(candidates, &first_phase, options).map(|(choice, c)| (choice, c, started.elapsed()));
+    if let Some((_, c, at)) = &quick {
         report_first(options, &first_phase, c.makespan(), *at);
     }
     let tables = match pair_tables(candidates, &options.collision, stop) {
         Ok(tables) => tables,
         // Stopped (the deadline, a cancel): the quick plan is the best so far.
-        Err(e) => return quick.map(|(c, at)| quick_result(candidates, c, at)).ok_or(e),
+        Err(e) => return quick.map(|(choice, c, at)| quick_result(candidates, choice, c, at)).ok_or(e),
     };
     let bounds = ChoiceBounds::new(candidates, &tables, &options.collision);
     let mut search = Search {
@@ -326,9 +338,9 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         first_error: None,
         last_report: Mutex::new(started),
     };
-    if let Some((c, at)) = quick {
+    if let Some((choice, c, at)) = quick {
         search.stats.evaluated += 1;
-        search.offer(vec![0; candidates.len()], c);
+        search.offer(choice, c);
         search.stats.first_plan_s = at.as_secs_f64();
     }
     let exact = || Phase {
@@ -337,6 +349,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         patience: None,
         total_budget: None,
         stop: stop.clone(),
+        improve: false,
     };
     let floor = match options.solver {
         SolverKind::Exact => {
@@ -353,11 +366,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
         SolverKind::Pp => search.run(greedy(PhaseSolver::Pp)),
         SolverKind::Auto => {
-            let phase = greedy(PhaseSolver::Greedy);
-            let floor = match search.improve_stop() {
-                Some(stop) => search.run(Phase { stop, ..phase }),
-                None => search.run(phase),
-            };
+            let floor = search.run(Phase { improve: true, ..greedy(PhaseSolver::Greedy) });
             let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
             if proven || search.out_of_time() {
                 floor
@@ -389,27 +398,26 @@ impl Search<'_> {
 
     /// When `auto`'s proof attempt ends, once a greedy plan is known: a proof that has not
     /// come within `proof_share` of the time left, nor within `PROOF_FACTOR` times the time
-    /// the first plan took (at least `PROOF_FLOOR`), is not converging and stops, the plan
-    /// then reporting its bound as not proven. Proofs that close do so far sooner on the
-    /// seed's rooms (README, "auto, measured").
+    /// the first plan took (between `PROOF_FLOOR` and `PROOF_CEILING`), is not converging
+    /// and stops, the plan then reporting its bound as not proven. Proofs that close do so
+    /// far sooner on the seed's rooms (README, "auto, measured").
     fn proof_stop(&self) -> Stop {
         let first = Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
-        let budget = (first * PROOF_FACTOR).max(PROOF_FLOOR);
+        let budget = (first * PROOF_FACTOR).clamp(PROOF_FLOOR, PROOF_CEILING);
         self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget)
     }
 
-    /// When `auto`'s greedy phase ends, if it starts with a plan (the quick plan): after
-    /// `IMPROVE_FACTOR` times the time that plan took, at least `IMPROVE_FLOOR`, and at most
+    /// When `auto`'s greedy phase ends once it has a plan: `IMPROVE_FACTOR` times the time
+    /// that plan took (between `IMPROVE_FLOOR` and `IMPROVE_CEILING`) from now, and at most
     /// `proof_share` of the time left. Its patience (evaluations without a better plan) is
     /// work and the same on every machine, but each evaluation of a large fleet's
     /// combination costs tens of milliseconds and best-first choices can multiply where the
     /// bounds are flat (16 drones swapping through oval20's hole): the time is what a user
-    /// waits for. `None` without a plan: the phase then runs until it has one.
-    fn improve_stop(&self) -> Option<Stop> {
-        self.best.as_ref()?;
+    /// waits for.
+    fn improve_stop(&self) -> Stop {
         let first = Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
-        let budget = (first * IMPROVE_FACTOR).max(IMPROVE_FLOOR);
-        Some(self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget))
+        let budget = (first * IMPROVE_FACTOR).clamp(IMPROVE_FLOOR, IMPROVE_CEILING);
+        self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget)
     }
 
     /// Tell the progress sink, at most every 0.1 s unless `now`.
@@ -432,7 +440,7 @@ impl Search<'_> {
     }
 
     /// Run one phase; returns the least makespan any combination may still have.
-    fn run(&mut self, phase: Phase) -> usize {
+    fn run(&mut self, mut phase: Phase) -> usize {
         let options = self.options;
         let stop = &options.solve.stop;
         let n = self.candidates.len();
@@ -444,6 +452,10 @@ impl Search<'_> {
         loop {
             if self.best.as_ref().is_some_and(|b| self.root_bound >= b.makespan) {
                 break; // proven: no combination is below the bound of them all
+            }
+            if phase.improve && self.best.is_some() {
+                phase.stop = self.improve_stop();
+                phase.improve = false;
             }
             let cutoff = self.best.as_ref().map(|b| b.makespan);
             // With a plan in hand the phase's own stop ends the choosing too: where the bounds
@@ -694,7 +706,12 @@ fn next_batch(
 
 /// The quick plan as the search's result, when the search stopped before its pair tables:
 /// its bound only the longest shortest path.
-fn quick_result(candidates: &[Vec<Path>], coordination: Coordination, at: Duration) -> CombinationResult {
+fn quick_result(
+    candidates: &[Vec<Path>],
+    choice: Vec<u8>,
+    coordination: Coordination,
+    at: Duration,
+) -> CombinationResult {
     let longest = candidates.iter().map(|c| c.iter().map(|p| p.len() - 1).min().unwrap_or(0)).max().unwrap_or(0);
     let total: f64 = candidates.iter().map(|c| c.len() as f64).product();
     let makespan = coordination.makespan();
@@ -708,7 +725,8 @@ fn quick_result(candidates: &[Vec<Path>], coordination: Coordination, at: Durati
         first_plan_s: at.as_secs_f64(),
         ..CombinationStats::default()
     };
-    CombinationResult { choice: vec![0; candidates.len()], coordination, stats }
+    let choice = choice.into_iter().map(usize::from).collect();
+    CombinationResult { choice, coordination, stats }
 }
 
 /// Tell the progress sink of the first plan, found `at` after the start.
@@ -757,15 +775,43 @@ fn solve_greedily(
     }
 }
 
-/// A plan of every robot's first candidate (its shortest path) by the greedy of `phase`,
-/// made before the pair tables: the first plan within milliseconds, where the tables of a
-/// large fleet take a second (the 1,920 meeting pairs of 16 drones' candidates swapping
-/// through oval20's hole under the envelope). `None` when the greedy finds none.
-fn quick_plan(candidates: &[Vec<Path>], phase: &Phase, options: &PlanOptions) -> Option<Coordination> {
-    let paths: Vec<Path> = candidates.iter().map(|c| c[0].clone()).collect();
-    let proj = Projections::build(&paths, &options.collision);
+/// A plan by the greedy of `phase`, made before the pair tables: the first plan within
+/// milliseconds, where the tables of a large fleet take a second (the 1,920 meeting pairs
+/// of 16 drones' candidates swapping through oval20's hole under the envelope). It tries
+/// every robot's first candidate (its shortest path), then up to [`QUICK_TRIES`] in all of
+/// [`quick_choice`]; the first that the greedy coordinates, or `None`.
+fn quick_plan(candidates: &[Vec<Path>], phase: &Phase, options: &PlanOptions) -> Option<(Vec<u8>, Coordination)> {
     let solve = SolveOptions { max_work: phase.budget, stop: phase.stop.clone(), ..options.solve.clone() };
-    solve_greedily(phase.solver, &proj, &solve, options.solve.max_work).ok()
+    let mut tried: Vec<Vec<u8>> = Vec::new();
+    for k in 0..QUICK_TRIES {
+        let choice = quick_choice(candidates, k);
+        if tried.contains(&choice) {
+            continue;
+        }
+        let paths: Vec<Path> = choice.iter().enumerate().map(|(r, &c)| candidates[r][c as usize].clone()).collect();
+        let proj = Projections::build(&paths, &options.collision);
+        if let Ok(c) = solve_greedily(phase.solver, &proj, &solve, options.solve.max_work) {
+            return Some((choice, c));
+        }
+        if solve.stop.expired() {
+            return None;
+        }
+        tried.push(choice);
+    }
+    None
+}
+
+/// The `k`-th combination the quick plan tries: the first candidates for k = 0, else for
+/// each robot a candidate picked by a fixed mix of (robot, k) (SplitMix64's finaliser).
+fn quick_choice(candidates: &[Vec<Path>], k: usize) -> Vec<u8> {
+    let mix = |r: usize| {
+        let mut z = ((r as u64) << 32 | k as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    let pick = |(r, c): (usize, &Vec<Path>)| if k == 0 { 0 } else { (mix(r) % c.len() as u64) as u8 };
+    candidates.iter().enumerate().map(pick).collect()
 }
 
 fn robot_name(names: &[String], r: usize) -> String {
@@ -836,6 +882,24 @@ mod tests {
             assert!(full.coordination.makespan() <= result.coordination.makespan(), "{solver:?}");
             assert!(full.stats.pair_searches > 0);
         }
+    }
+
+    #[test]
+    fn quick_choices_start_at_the_first_candidates_and_then_vary() {
+        let candidates: Vec<Vec<Path>> = (0..16).map(|r| vec![vec![r]; 1 + r as usize % 4]).collect();
+        assert_eq!(quick_choice(&candidates, 0), vec![0; 16]);
+        let tries: Vec<Vec<u8>> = (1..QUICK_TRIES).map(|k| quick_choice(&candidates, k)).collect();
+        for choice in &tries {
+            assert!(choice.iter().zip(&candidates).all(|(&c, cands)| (c as usize) < cands.len()));
+        }
+        // Every pair of robots with four candidates each gets different ones in some try
+        // (two drones on one path in opposite directions need that).
+        for a in (3..16).step_by(4) {
+            for b in (a + 4..16).step_by(4) {
+                assert!(tries.iter().any(|t| t[a] != t[b]), "robots {a} and {b} always share a choice");
+            }
+        }
+        assert_eq!(tries, (1..QUICK_TRIES).map(|k| quick_choice(&candidates, k)).collect::<Vec<_>>());
     }
 
     #[test]
