@@ -218,9 +218,9 @@ const IMPROVE_FLOOR: Duration = Duration::from_millis(300);
 const IMPROVE_CEILING: Duration = Duration::from_millis(600);
 
 /// Combinations the quick plan tries (each a few milliseconds, failures fewer): the first
-/// candidates, then pseudo-random ones (a fixed
-/// mix of robot and try, the same on every run), for the fleets whose shortest paths
-/// deadlock (two drones on one path in opposite directions, as in the seed's benchmark).
+/// candidates, then pseudo-random ones (a fixed mix of robot and try, the same on every
+/// run), for the fleets whose shortest paths deadlock (two drones on one path in opposite
+/// directions, as in the seed's benchmark).
 const QUICK_TRIES: usize = 16;
 
 /// A greedy phase goes depth first until it has a plan (the fastest way to one), then
