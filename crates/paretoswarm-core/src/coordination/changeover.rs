@@ -41,10 +41,11 @@ pub const MAX_QUEUE: usize = 8;
 pub const MAX_LONG_QUEUE: usize = 16;
 
 /// States (set served, last served) one [`queue_bound`] visits at most over all the
-/// makespans it tries (a few tenths of a second): past it, a makespan not yet decided
+/// makespans it tries (about a tenth of a second; the queues that prove the seed's oval20
+/// instances take a few thousand): past it, a makespan not yet decided
 /// counts as met, which only lowers the bound. Work, not time, so that the bound, and the
 /// search it steers, is the same on every machine.
-pub const MAX_QUEUE_WORK: u64 = 1 << 22;
+pub const MAX_QUEUE_WORK: u64 = 1 << 20;
 
 /// Breadth-first levels searched for a change-over before its level so far is returned (a
 /// lower bound: every state nearer was searched).

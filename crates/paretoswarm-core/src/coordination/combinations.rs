@@ -319,6 +319,11 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         // Stopped (the deadline, a cancel): the quick plan is the best so far.
         Err(e) => return quick.map(|(choice, c, at)| quick_result(candidates, choice, c, at)).ok_or(e),
     };
+    if quick.is_none() {
+        if let Some(e) = hopeless_pair(candidates, &tables, &options.names) {
+            return Err(e);
+        }
+    }
     let bounds = ChoiceBounds::new(candidates, &tables, &options.collision);
     let mut search = Search {
         candidates,
@@ -819,8 +824,18 @@ fn robot_name(names: &[String], r: usize) -> String {
 }
 
 /// Why no combination can be coordinated: a pair of robots that fails on every pair of
-/// their candidates, with the facts that hold for all of those candidates.
+/// their candidates ([`hopeless_pair`]), or no more than that.
 fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[String]) -> Error {
+    hopeless_pair(candidates, tables, names)
+        .unwrap_or_else(|| Error::NoSolution("no combination of candidate paths can be coordinated".into()))
+}
+
+/// A pair of robots that fails on every pair of their candidates, as an error with the facts
+/// that hold for all of those candidates; `None` when there is none. Found before the
+/// search, it saves it: the branch and bound would learn it only at the later robot's
+/// depth, after m^depth partial choices (two of the seed's 16 benchmark drones start too
+/// close for the envelope, and the search ran out its time limit).
+fn hopeless_pair(candidates: &[Vec<Path>], tables: &PairTables, names: &[String]) -> Option<Error> {
     let n = candidates.len();
     for a in 0..n {
         for b in a + 1..n {
@@ -841,12 +856,12 @@ fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[St
                 }
             }
             let why = if facts.is_empty() { String::new() } else { format!(": {}", facts.join("; ")) };
-            return Error::NoSolution(format!(
+            return Some(Error::NoSolution(format!(
                 "{na} and {nb} cannot be coordinated on any of their candidate paths{why}"
-            ));
+            )));
         }
     }
-    Error::NoSolution("no combination of candidate paths can be coordinated".into())
+    None
 }
 
 #[cfg(test)]
@@ -900,6 +915,23 @@ mod tests {
             }
         }
         assert_eq!(tries, (1..QUICK_TRIES).map(|k| quick_choice(&candidates, k)).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_pair_hopeless_on_every_candidate_is_named_before_the_search() {
+        // Robots 1..=8 have four candidates each on their own cells; robots 0 and 9 meet
+        // head on in one corridor on both of theirs. The first candidates fail, and the
+        // search would meet the pair only at depth 9, after 4^8 partial choices.
+        let corridor: Path = vec![0, 1, 2, 3, 4];
+        let mut candidates = vec![vec![corridor.clone(), corridor.clone()]];
+        for r in 1..=8u32 {
+            candidates.push((0..4).map(|c| vec![100 * r + 10 * c, 100 * r + 10 * c + 1]).collect());
+        }
+        candidates.push(vec![corridor.iter().rev().copied().collect(); 2]);
+        let names: Vec<String> = (0..10).map(|r| format!("r{r}")).collect();
+        let options = PlanOptions { solver: SolverKind::Auto, names, ..PlanOptions::default() };
+        let err = plan_combinations(&candidates, &options).unwrap_err();
+        assert!(err.to_string().starts_with("r0 and r9 cannot be coordinated"), "{err}");
     }
 
     #[test]
