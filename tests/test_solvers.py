@@ -99,6 +99,38 @@ def test_a_progress_callback_that_stops_ends_the_search():
     assert calls and calls[0][0] in ("lg2/pp", "exact")
 
 
+def swapping_through_the_hole(n: int, **fleet) -> Scenario:
+    """n drones on both faces of oval20 (y = 1 and y = 25), each to the mirror cell on the
+    other face: every path passes the wall's one hole (bench/bench_seed_hard.py's cases)."""
+    low = [(1, 0), (13, 6), (13, 0), (1, 6), (5, 0), (9, 6), (9, 0), (5, 6)]
+    high = [(3, 0), (11, 6), (11, 0), (3, 6), (7, 0), (7, 6), (1, 3), (13, 3)]
+    robots = []
+    for k in range(n):
+        (x, z), y, other = (low[k // 2], 1, 25) if k % 2 == 0 else (high[k // 2], 25, 1)
+        robots.append(Robot(f"d{k}", (x, y, z), (14 - x, other, 6 - z)))
+    world = ps.load_map(data_file("thesis-maps", "oval20.map"))
+    return make_scenario(world, robots, request=Request(paths=4), **fleet)
+
+
+@pytest.mark.parametrize("fleet", [{}, {"collision": "cell"}])
+def test_stopping_at_the_first_report_keeps_the_quick_plan(fleet):
+    # The first plan, of the first candidates, comes before the pair tables (a second of
+    # work for these twelve drones under the envelope): stopping there keeps it.
+    sc = swapping_through_the_hole(12, **fleet)
+    calls = []
+
+    def stop(*report):
+        calls.append(report)
+        return True
+
+    p = ps.plan(sc, progress=stop)
+    assert validate_plan(p, sc.world.blocked) == []
+    assert len(calls) == 1 and calls[0][1] == 1 and calls[0][2] >= p.makespan  # one evaluated, its makespan
+    assert p.solver["combinations_evaluated"] == 1 and p.solver["pair_searches"] == 0
+    assert not p.solver["proven_optimal"] and p.solver["lower_bound_all_combinations"] <= p.makespan
+    assert p.planner["ran"].startswith("coordination")
+
+
 def test_an_exception_in_the_progress_callback_propagates():
     def boom(*_):
         raise KeyError("stop here")
