@@ -5,7 +5,7 @@ one process, which a run of the product in its own process would not measure). P
 table per benchmark, writes CSV files under bench/results/ naming the machine, and rewrites
 the README's generated tables (between ``<!-- bench:NAME -->`` markers).
 
-``python bench/run.py NAME...`` runs some of them (the names of ``BENCHMARKS``: seed, astar,
+``python bench/run.py NAME...`` runs some of them (the names of ``BENCHMARKS``: seed, seed_hard, astar,
 coordination, force, compare, scale, ...). ``lacam3`` (the MAPF planner beside LaCAM3) needs
 the environment variables of bench/bench_lacam3.py.
 """
@@ -32,6 +32,7 @@ import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
 import bench_reliability  # noqa: E402
 import bench_seed  # noqa: E402
+import bench_seed_hard  # noqa: E402
 import readme_tables  # noqa: E402
 from paretoswarm.sweep.machine import machine  # noqa: E402
 from paretoswarm.sweep.table import read_table  # noqa: E402
@@ -66,6 +67,7 @@ def scale() -> list[dict]:
 
 BENCHMARKS = {
     "seed": bench_seed.run,
+    "seed_hard": bench_seed_hard.run,
     "astar": bench_astar.run,
     "coordination": coordination,
     "force": bench_force.run,
