@@ -7,9 +7,12 @@
 //! phase ends when no remaining combination's bound is below the best makespan found, or
 //! when the bound of all combinations at once (the queues every candidate passes) reaches
 //! it.
+//! Before the pair tables (a second for 16 drones under the envelope), every robot's first
+//! candidate, its shortest path, is coordinated by the greedy solver: the quick plan, the
+//! first answer within milliseconds, kept should the search stop before it finds better.
 //! `exact` evaluates each combination with a cutoff at the best makespan so far, so a
-//! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first
-//! (a good plan within milliseconds), then an exact phase that tries to beat or prove it.
+//! combination that cannot beat it costs only the proof. `auto` runs a greedy phase first,
+//! bounded in time once it has a plan, then an exact phase that tries to beat or prove it.
 //! The lower bound reported is the least makespan any combination may still have: the
 //! open heap's best bound, and for evaluated combinations their exact makespan, the
 //! cutoff they were proven not to beat, or only their bound when a greedy solved them.
@@ -197,17 +200,41 @@ struct Phase {
     /// The phase's share of the search's stop: the solvers of the phase stop at it, and the
     /// phase ends at it once a plan is known.
     stop: Stop,
+    /// `auto`'s greedy phase: once a plan is known, its stop becomes
+    /// [`Search::improve_stop`].
+    improve: bool,
 }
 
 /// `auto`'s proof attempt gets this many times the time to the first plan...
 const PROOF_FACTOR: u32 = 20;
-/// ... and at least this long (see [`Search::proof_stop`]).
+/// ... and at least this long, at most that (see [`Search::proof_stop`]).
 const PROOF_FLOOR: Duration = Duration::from_millis(100);
+const PROOF_CEILING: Duration = Duration::from_millis(500);
+
+/// `auto`'s greedy phase, when it starts with a plan, gets this many times the time to it...
+const IMPROVE_FACTOR: u32 = 20;
+/// ... and at least this long, at most that (see [`Search::improve_stop`]).
+const IMPROVE_FLOOR: Duration = Duration::from_millis(300);
+const IMPROVE_CEILING: Duration = Duration::from_millis(600);
+
+/// Combinations the quick plan tries (each a few milliseconds, failures fewer): the first
+/// candidates, then pseudo-random ones (a fixed mix of robot and try, the same on every
+/// run), for the fleets whose shortest paths deadlock (two drones on one path in opposite
+/// directions, as in the seed's benchmark).
+const QUICK_TRIES: usize = 16;
 
 /// A greedy phase goes depth first until it has a plan (the fastest way to one), then
 /// best bound first, for fleets up to this size; larger ones stay depth first, whose open
 /// list stays short (a best-first list of partial choices can grow by m per choice).
 const BEST_FIRST_MAX_ROBOTS: usize = 32;
+
+/// Work `lg2` may take per cell of a combination's paths in a `Greedy` phase, before `pp`
+/// takes over. Advancing without backtracking takes at most one step per cell (Σ len_r
+/// steps, fewer when robots move together); measured on drones swapping through oval20's
+/// hole under the envelope, the greedy solves a combination in about its makespan in steps
+/// or backtracks through its pockets until any budget is spent (a second at 100,000 steps),
+/// and the rare late successes are long plans.
+const GREEDY_WORK_PER_CELL: u64 = 4;
 
 /// Combinations evaluated together, in parallel: a constant, so that the plan does not
 /// depend on the machine's core count.
@@ -269,7 +296,34 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     }
     let started = Instant::now();
     let stop = &options.solve.stop;
-    let tables = pair_tables(candidates, &options.collision, stop)?;
+    let greedy = |solver| Phase {
+        solver,
+        budget: options.solve.max_work.min(options.auto_budget / 10),
+        patience: Some(options.greedy_patience),
+        total_budget: None,
+        stop: stop.clone(),
+        improve: false,
+    };
+    let first_phase = greedy(match options.solver {
+        SolverKind::Lg => PhaseSolver::Lg,
+        SolverKind::Lg2 => PhaseSolver::Lg2,
+        SolverKind::Pp => PhaseSolver::Pp,
+        SolverKind::Exact | SolverKind::Auto => PhaseSolver::Greedy,
+    });
+    let quick = quick_plan(candidates, &first_phase, options).map(|(choice, c)| (choice, c, started.elapsed()));
+    if let Some((_, c, at)) = &quick {
+        report_first(options, &first_phase, c.makespan(), *at);
+    }
+    let tables = match pair_tables(candidates, &options.collision, stop) {
+        Ok(tables) => tables,
+        // Stopped (the deadline, a cancel): the quick plan is the best so far.
+        Err(e) => return quick.map(|(choice, c, at)| quick_result(candidates, choice, c, at)).ok_or(e),
+    };
+    if quick.is_none() {
+        if let Some(e) = hopeless_pair(candidates, &tables, &options.names) {
+            return Err(e);
+        }
+    }
     let bounds = ChoiceBounds::new(candidates, &tables, &options.collision);
     let mut search = Search {
         candidates,
@@ -289,19 +343,18 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         first_error: None,
         last_report: Mutex::new(started),
     };
-    let greedy = |solver| Phase {
-        solver,
-        budget: options.solve.max_work.min(options.auto_budget / 10),
-        patience: Some(options.greedy_patience),
-        total_budget: None,
-        stop: stop.clone(),
-    };
+    if let Some((choice, c, at)) = quick {
+        search.stats.evaluated += 1;
+        search.offer(choice, c);
+        search.stats.first_plan_s = at.as_secs_f64();
+    }
     let exact = || Phase {
         solver: PhaseSolver::Exact,
         budget: options.solve.max_work,
         patience: None,
         total_budget: None,
         stop: stop.clone(),
+        improve: false,
     };
     let floor = match options.solver {
         SolverKind::Exact => {
@@ -318,7 +371,7 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
         SolverKind::Lg2 => search.run(greedy(PhaseSolver::Lg2)),
         SolverKind::Pp => search.run(greedy(PhaseSolver::Pp)),
         SolverKind::Auto => {
-            let floor = search.run(greedy(PhaseSolver::Greedy));
+            let floor = search.run(Phase { improve: true, ..greedy(PhaseSolver::Greedy) });
             let proven = search.best.as_ref().is_some_and(|b| floor >= b.makespan);
             if proven || search.out_of_time() {
                 floor
@@ -350,12 +403,25 @@ impl Search<'_> {
 
     /// When `auto`'s proof attempt ends, once a greedy plan is known: a proof that has not
     /// come within `proof_share` of the time left, nor within `PROOF_FACTOR` times the time
-    /// the first plan took (at least `PROOF_FLOOR`), is not converging and stops, the plan
-    /// then reporting its bound as not proven. Proofs that close do so far sooner on the
-    /// seed's rooms (README, "auto, measured").
+    /// the first plan took (between `PROOF_FLOOR` and `PROOF_CEILING`), is not converging
+    /// and stops, the plan then reporting its bound as not proven. Proofs that close do so
+    /// far sooner on the seed's rooms (README, "auto, measured").
     fn proof_stop(&self) -> Stop {
         let first = Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
-        let budget = (first * PROOF_FACTOR).max(PROOF_FLOOR);
+        let budget = (first * PROOF_FACTOR).clamp(PROOF_FLOOR, PROOF_CEILING);
+        self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget)
+    }
+
+    /// When `auto`'s greedy phase ends once it has a plan: `IMPROVE_FACTOR` times the time
+    /// that plan took (between `IMPROVE_FLOOR` and `IMPROVE_CEILING`) from now, and at most
+    /// `proof_share` of the time left. Its patience (evaluations without a better plan) is
+    /// work and the same on every machine, but each evaluation of a large fleet's
+    /// combination costs tens of milliseconds and best-first choices can multiply where the
+    /// bounds are flat (16 drones swapping through oval20's hole): the time is what a user
+    /// waits for.
+    fn improve_stop(&self) -> Stop {
+        let first = Duration::from_secs_f64(self.stats.first_plan_s.max(0.0));
+        let budget = (first * IMPROVE_FACTOR).clamp(IMPROVE_FLOOR, IMPROVE_CEILING);
         self.options.solve.stop.share(self.options.proof_share).until(Instant::now() + budget)
     }
 
@@ -368,14 +434,7 @@ impl Search<'_> {
         }
         *last = Instant::now();
         let progress = Progress {
-            phase: match phase.solver {
-                PhaseSolver::Lg => "lg",
-                PhaseSolver::Lg2 => "lg2",
-                PhaseSolver::Pp => "pp",
-                PhaseSolver::Greedy => "lg2/pp",
-                PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
-                PhaseSolver::Exact => "exact",
-            },
+            phase: phase_name(phase),
             evaluated: self.stats.evaluated,
             best: self.best.as_ref().map(|b| b.makespan),
             elapsed_s: self.started.elapsed().as_secs_f64(),
@@ -386,7 +445,7 @@ impl Search<'_> {
     }
 
     /// Run one phase; returns the least makespan any combination may still have.
-    fn run(&mut self, phase: Phase) -> usize {
+    fn run(&mut self, mut phase: Phase) -> usize {
         let options = self.options;
         let stop = &options.solve.stop;
         let n = self.candidates.len();
@@ -399,8 +458,15 @@ impl Search<'_> {
             if self.best.as_ref().is_some_and(|b| self.root_bound >= b.makespan) {
                 break; // proven: no combination is below the bound of them all
             }
+            if phase.improve && self.best.is_some() {
+                phase.stop = self.improve_stop();
+                phase.improve = false;
+            }
             let cutoff = self.best.as_ref().map(|b| b.makespan);
-            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, stop, &mut floor);
+            // With a plan in hand the phase's own stop ends the choosing too: where the bounds
+            // are flat, best-first choosing alone can take longer than the phase may.
+            let choosing = if self.best.is_some() { &phase.stop } else { stop };
+            let (batch, popped) = next_batch(&mut heap, &self.bounds, cutoff, depth_first, choosing, &mut floor);
             spent += popped;
             if batch.is_empty() || (self.best.is_some() && phase.stop.expired()) {
                 heap.extend(batch);
@@ -523,18 +589,7 @@ impl Search<'_> {
             choice.iter().enumerate().map(|(r, &c)| self.candidates[r][c as usize].clone()).collect();
         let proj = Projections::build(&paths, &self.options.collision);
         let solve = SolveOptions { max_work: phase.budget, stop: phase.stop.clone(), ..self.options.solve.clone() };
-        // One robot at a time, pp's work grows with the fleet, not exponentially: it gets
-        // the whole budget (the time limit still holds).
-        let unbudgeted = SolveOptions { max_work: self.options.solve.max_work, ..solve.clone() };
-        let result = if phase.solver == PhaseSolver::Lg2 {
-            solve_greedy(&proj, &solve).map(Bounded::Found)
-        } else if phase.solver == PhaseSolver::Lg {
-            solve_left_greedy(&proj, &solve).map(Bounded::Found)
-        } else if phase.solver == PhaseSolver::Pp {
-            solve_prioritized(&proj, &unbudgeted).map(Bounded::Found)
-        } else if phase.solver == PhaseSolver::Greedy {
-            solve_greedy(&proj, &solve).or_else(|_| solve_prioritized(&proj, &unbudgeted)).map(Bounded::Found)
-        } else {
+        let result = if phase.solver == PhaseSolver::Exact {
             let tables = self.tables;
             let bounds = Bounds {
                 pairs: proj
@@ -545,6 +600,8 @@ impl Search<'_> {
                 cells: Bottlenecks::new(&paths),
             };
             solve_exact_below(&proj, &bounds, &solve, cutoff.map(|c| c as u32))
+        } else {
+            solve_greedily(phase.solver, &proj, &solve, self.options.solve.max_work).map(Bounded::Found)
         };
         match result {
             Ok(Bounded::Found(c)) => {
@@ -652,13 +709,133 @@ fn next_batch(
     (batch, popped)
 }
 
+/// The quick plan as the search's result, when the search stopped before its pair tables:
+/// its bound only the longest shortest path.
+fn quick_result(
+    candidates: &[Vec<Path>],
+    choice: Vec<u8>,
+    coordination: Coordination,
+    at: Duration,
+) -> CombinationResult {
+    let longest = candidates.iter().map(|c| c.iter().map(|p| p.len() - 1).min().unwrap_or(0)).max().unwrap_or(0);
+    let total: f64 = candidates.iter().map(|c| c.len() as f64).product();
+    let makespan = coordination.makespan();
+    let stats = CombinationStats {
+        total,
+        evaluated: 1,
+        pruned: total - 1.0,
+        lower_bound: longest.min(makespan),
+        proven_optimal: longest >= makespan,
+        solvers_used: vec![coordination.stats.solver],
+        first_plan_s: at.as_secs_f64(),
+        ..CombinationStats::default()
+    };
+    let choice = choice.into_iter().map(usize::from).collect();
+    CombinationResult { choice, coordination, stats }
+}
+
+/// Tell the progress sink of the first plan, found `at` after the start.
+fn report_first(options: &PlanOptions, phase: &Phase, makespan: usize, at: Duration) {
+    let Some(sink) = &options.progress else { return };
+    let progress =
+        Progress { phase: phase_name(phase), evaluated: 1, best: Some(makespan), elapsed_s: at.as_secs_f64() };
+    if (sink.0)(&progress) {
+        options.solve.stop.cancel();
+    }
+}
+
+/// The phase's name in progress reports.
+fn phase_name(phase: &Phase) -> &'static str {
+    match phase.solver {
+        PhaseSolver::Lg => "lg",
+        PhaseSolver::Lg2 => "lg2",
+        PhaseSolver::Pp => "pp",
+        PhaseSolver::Greedy => "lg2/pp",
+        PhaseSolver::Exact if phase.total_budget.is_some() => "exact (budget)",
+        PhaseSolver::Exact => "exact",
+    }
+}
+
+/// Coordinate `proj` with a greedy phase's `solver` under `solve`; `pp`, one robot at a
+/// time, whose work grows with the fleet and not exponentially, gets `unbudgeted` work (the
+/// stop still holds). `Greedy` gives `lg2` at most [`GREEDY_WORK_PER_CELL`] per cell of
+/// the paths before it turns to `pp`. (The exact phase does not come here; it would be
+/// served as `Greedy`.)
+fn solve_greedily(
+    solver: PhaseSolver,
+    proj: &Projections,
+    solve: &SolveOptions,
+    unbudgeted: u64,
+) -> Result<Coordination> {
+    let pp = SolveOptions { max_work: unbudgeted, ..solve.clone() };
+    match solver {
+        PhaseSolver::Lg2 => solve_greedy(proj, solve),
+        PhaseSolver::Lg => solve_left_greedy(proj, solve),
+        PhaseSolver::Pp => solve_prioritized(proj, &pp),
+        PhaseSolver::Greedy | PhaseSolver::Exact => {
+            let cells: u64 = proj.lens.iter().map(|&l| u64::from(l)).sum();
+            let lg2 = SolveOptions { max_work: solve.max_work.min(GREEDY_WORK_PER_CELL * cells), ..solve.clone() };
+            solve_greedy(proj, &lg2).or_else(|_| solve_prioritized(proj, &pp))
+        }
+    }
+}
+
+/// A plan by the greedy of `phase`, made before the pair tables: the first plan within
+/// milliseconds, where the tables of a large fleet take a second (the 1,920 meeting pairs
+/// of 16 drones' candidates swapping through oval20's hole under the envelope). It tries
+/// every robot's first candidate (its shortest path), then up to [`QUICK_TRIES`] in all of
+/// [`quick_choice`]; the first that the greedy coordinates, or `None`.
+fn quick_plan(candidates: &[Vec<Path>], phase: &Phase, options: &PlanOptions) -> Option<(Vec<u8>, Coordination)> {
+    let solve = SolveOptions { max_work: phase.budget, stop: phase.stop.clone(), ..options.solve.clone() };
+    let mut tried: Vec<Vec<u8>> = Vec::new();
+    for k in 0..QUICK_TRIES {
+        let choice = quick_choice(candidates, k);
+        if tried.contains(&choice) {
+            continue;
+        }
+        let paths: Vec<Path> = choice.iter().enumerate().map(|(r, &c)| candidates[r][c as usize].clone()).collect();
+        let proj = Projections::build(&paths, &options.collision);
+        if let Ok(c) = solve_greedily(phase.solver, &proj, &solve, options.solve.max_work) {
+            return Some((choice, c));
+        }
+        if solve.stop.expired() {
+            return None;
+        }
+        tried.push(choice);
+    }
+    None
+}
+
+/// The `k`-th combination the quick plan tries: the first candidates for k = 0, else for
+/// each robot a candidate picked by a fixed mix of (robot, k) (SplitMix64's finaliser).
+fn quick_choice(candidates: &[Vec<Path>], k: usize) -> Vec<u8> {
+    let mix = |r: usize| {
+        let mut z = ((r as u64) << 32 | k as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    };
+    let pick = |(r, c): (usize, &Vec<Path>)| if k == 0 { 0 } else { (mix(r) % c.len() as u64) as u8 };
+    candidates.iter().enumerate().map(pick).collect()
+}
+
 fn robot_name(names: &[String], r: usize) -> String {
     names.get(r).cloned().unwrap_or_else(|| format!("#{r}"))
 }
 
 /// Why no combination can be coordinated: a pair of robots that fails on every pair of
-/// their candidates, with the facts that hold for all of those candidates.
+/// their candidates ([`hopeless_pair`]), or no more than that.
 fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[String]) -> Error {
+    hopeless_pair(candidates, tables, names)
+        .unwrap_or_else(|| Error::NoSolution("no combination of candidate paths can be coordinated".into()))
+}
+
+/// A pair of robots that fails on every pair of their candidates, as an error with the facts
+/// that hold for all of those candidates; `None` when there is none. Found before the
+/// search, it saves it: the branch and bound would learn it only at the later robot's
+/// depth, after m^depth partial choices (two of the seed's 16 benchmark drones start too
+/// close for the envelope, and the search ran out its time limit).
+fn hopeless_pair(candidates: &[Vec<Path>], tables: &PairTables, names: &[String]) -> Option<Error> {
     let n = candidates.len();
     for a in 0..n {
         for b in a + 1..n {
@@ -679,17 +856,83 @@ fn explain_infeasible(candidates: &[Vec<Path>], tables: &PairTables, names: &[St
                 }
             }
             let why = if facts.is_empty() { String::new() } else { format!(": {}", facts.join("; ")) };
-            return Error::NoSolution(format!(
+            return Some(Error::NoSolution(format!(
                 "{na} and {nb} cannot be coordinated on any of their candidate paths{why}"
-            ));
+            )));
         }
     }
-    Error::NoSolution("no combination of candidate paths can be coordinated".into())
+    None
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_first_plan_is_of_the_first_candidates_and_comes_before_the_pair_tables() {
+        // The first candidates cross at cell 2; robot 0's second detours round it.
+        let r0 = vec![vec![0, 1, 2, 3, 4], vec![0, 1, 5, 6, 7, 3, 4]];
+        let r1 = vec![vec![10, 11, 2, 12, 13]];
+        let reports = Arc::new(Mutex::new(Vec::new()));
+        let seen = reports.clone();
+        let sink = ProgressSink(Arc::new(move |p: &Progress| {
+            seen.lock().unwrap().push((p.evaluated, p.best));
+            true // stop at the first report
+        }));
+        for solver in [SolverKind::Auto, SolverKind::Exact, SolverKind::Lg2, SolverKind::Pp] {
+            reports.lock().unwrap().clear();
+            let stop = Stop::never();
+            let solve = SolveOptions { stop: stop.clone(), ..SolveOptions::default() };
+            let options = PlanOptions { solver, solve, progress: Some(sink.clone()), ..PlanOptions::default() };
+            let result = plan_combinations(&[r0.clone(), r1.clone()], &options).unwrap();
+            assert!(stop.is_cancelled());
+            assert_eq!(result.choice, vec![0, 0], "{solver:?}");
+            assert_eq!(result.stats.pair_searches, 0, "{solver:?}: stopped before the pair tables");
+            assert_eq!(result.stats.evaluated, 1);
+            assert_eq!(*reports.lock().unwrap(), vec![(1, Some(result.coordination.makespan()))]);
+            assert!(result.stats.lower_bound <= result.coordination.makespan());
+            // Without a stop the search goes on from it and never ends worse.
+            let options = PlanOptions { solver, ..PlanOptions::default() };
+            let full = plan_combinations(&[r0.clone(), r1.clone()], &options).unwrap();
+            assert!(full.coordination.makespan() <= result.coordination.makespan(), "{solver:?}");
+            assert!(full.stats.pair_searches > 0);
+        }
+    }
+
+    #[test]
+    fn quick_choices_start_at_the_first_candidates_and_then_vary() {
+        let candidates: Vec<Vec<Path>> = (0..16).map(|r| vec![vec![r]; 1 + r as usize % 4]).collect();
+        assert_eq!(quick_choice(&candidates, 0), vec![0; 16]);
+        let tries: Vec<Vec<u8>> = (1..QUICK_TRIES).map(|k| quick_choice(&candidates, k)).collect();
+        for choice in &tries {
+            assert!(choice.iter().zip(&candidates).all(|(&c, cands)| (c as usize) < cands.len()));
+        }
+        // Every pair of robots with four candidates each gets different ones in some try
+        // (two drones on one path in opposite directions need that).
+        for a in (3..16).step_by(4) {
+            for b in (a + 4..16).step_by(4) {
+                assert!(tries.iter().any(|t| t[a] != t[b]), "robots {a} and {b} always share a choice");
+            }
+        }
+        assert_eq!(tries, (1..QUICK_TRIES).map(|k| quick_choice(&candidates, k)).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn a_pair_hopeless_on_every_candidate_is_named_before_the_search() {
+        // Robots 1..=8 have four candidates each on their own cells; robots 0 and 9 meet
+        // head on in one corridor on both of theirs. The first candidates fail, and the
+        // search would meet the pair only at depth 9, after 4^8 partial choices.
+        let corridor: Path = vec![0, 1, 2, 3, 4];
+        let mut candidates = vec![vec![corridor.clone(), corridor.clone()]];
+        for r in 1..=8u32 {
+            candidates.push((0..4).map(|c| vec![100 * r + 10 * c, 100 * r + 10 * c + 1]).collect());
+        }
+        candidates.push(vec![corridor.iter().rev().copied().collect(); 2]);
+        let names: Vec<String> = (0..10).map(|r| format!("r{r}")).collect();
+        let options = PlanOptions { solver: SolverKind::Auto, names, ..PlanOptions::default() };
+        let err = plan_combinations(&candidates, &options).unwrap_err();
+        assert!(err.to_string().starts_with("r0 and r9 cannot be coordinated"), "{err}");
+    }
 
     #[test]
     fn a_detour_beats_a_head_on_corridor() {
