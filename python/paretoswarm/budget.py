@@ -10,7 +10,9 @@ of the time takes `share`, which keeps the same cancel flag, so one Ctrl-C stops
 from __future__ import annotations
 
 import math
+import os
 import time
+from pathlib import Path
 
 from . import _core
 from .errors import InvalidInputError
@@ -97,3 +99,18 @@ def check_time_limit(value: float, what: str = "time limit") -> float:
             f"{what} must be a number of seconds above 0 and at most {MAX_TIME_LIMIT:g}, or inf, got {value}"
         )
     return float(value)
+
+
+def process_started() -> float:
+    """The ``time.perf_counter()`` reading at which this process started, where the system
+    says (Linux: /proc/self/stat), else now: a command's time limit counts from its start,
+    so that the interpreter's start-up and the imports before the command runs (a second
+    and more on a loaded machine) are inside it."""
+    now = time.perf_counter()
+    try:
+        fields = Path("/proc/self/stat").read_text().rpartition(")")[2].split()
+        ticks = int(fields[19])  # field 22 of proc(5), counted from the third
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return now
+    return now - min(max(age, 0.0), 60.0)

@@ -12,11 +12,13 @@ every command can read it (``paretoswarm generate room``).
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InvalidInputError
+from .fleet import drone_fleet
 from .output import atomic_write
 from .scenario import Robot, Scenario, make_scenario
 from .world import World
@@ -29,20 +31,22 @@ def cluttered_room(
     cell: float = 0.2,
     pillars: int = 24,
     pillar_cells: tuple[int, int] = (1, 3),
-    spacing: int = 2,
+    spacing: tuple[int, int, int] | None = None,
     time_limit: float = 30.0,
 ) -> Scenario:
     """``robots`` Crazyflies swapping two formations across a room of pillars.
 
-    The formations are lattices ``spacing`` cells apart (0.4 m: outside a Crazyflie's
-    envelope grown by its margin, 0.23 m × 0.38 m) in slabs along the walls x = 0 and
-    x = max; half the drones start in each slab and each goes to a place of the other one,
-    chosen at random. Pillars (``pillar_cells`` wide, floor to ceiling) stand between the
-    slabs, never closing the room. Deterministic for a seed."""
+    The formations are lattices ``spacing`` cells apart per axis (by default the fewest
+    cells outside the envelope of the drone fleet a user gets, grown by its margin: 2 x 2
+    x 3 cells for 0.31 m x 0.46 m at 0.2 m) in slabs along the walls x = 0 and x = max;
+    half the drones start in each slab and each goes to a place of the other one, chosen
+    at random. Pillars (``pillar_cells`` wide, floor to ceiling) stand between the slabs,
+    never closing the room. Deterministic for a seed."""
     if robots < 2:
         raise InvalidInputError(f"a formation swap needs at least 2 drones, got {robots}")
     rng = np.random.default_rng(seed)
     dims = tuple(int(round(s / cell)) for s in size_m)
+    spacing = spacing or _outside_envelope(cell)
     left, right = _slab_places(dims, spacing, side=0), _slab_places(dims, spacing, side=1)
     half = (robots + 1) // 2
     if min(len(left), len(right)) < half:
@@ -60,17 +64,25 @@ def cluttered_room(
     return scenario.with_request(time_limit=time_limit)
 
 
-def _slab_depth(dims, spacing: int) -> int:
-    """Cells of x each formation's slab spans (enough lattice layers for 250 drones)."""
-    return 1 + 2 * spacing
+def _outside_envelope(cell: float) -> tuple[int, int, int]:
+    """Per axis the fewest cells between two drones of the default fleet that keep each
+    outside the other's grown envelope (a lattice of such steps keeps every pair apart)."""
+    rxy, rz = drone_fleet().grown
+    return tuple(math.floor(r / cell + 1e-9) + 1 for r in (rxy, rxy, rz))
 
 
-def _slab_places(dims, spacing: int, side: int) -> list[tuple[int, int, int]]:
+def _slab_depth(dims, spacing: tuple[int, int, int]) -> int:
+    """Cells of x each formation's slab spans (three lattice layers: 250 drones and more)."""
+    return 1 + 2 * spacing[0]
+
+
+def _slab_places(dims, spacing: tuple[int, int, int], side: int) -> list[tuple[int, int, int]]:
     """Lattice cells of the slab at x = 0 (side 0) or x = max (side 1), off the walls."""
     nx, ny, nz = dims
-    xs = range(0, _slab_depth(dims, spacing), spacing)
+    sx, sy, sz = spacing
+    xs = range(0, _slab_depth(dims, spacing), sx)
     xs = [x if side == 0 else nx - 1 - x for x in xs]
-    return [(x, y, z) for x in xs for y in range(1, ny - 1, spacing) for z in range(1, nz - 1, spacing)]
+    return [(x, y, z) for x in xs for y in range(1, ny - 1, sy) for z in range(1, nz - 1, sz)]
 
 
 def _place_pillars(blocked: np.ndarray, rng, count: int, width: tuple[int, int], x_range: tuple[int, int]) -> None:

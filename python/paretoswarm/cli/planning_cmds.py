@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import signal
 import threading
-import time
 from contextlib import contextmanager
 from enum import StrEnum
 from pathlib import Path
@@ -160,9 +159,9 @@ def plan_table(p: Plan):
             str(r.waits),
             "—" if r.backs is None else str(r.backs),
         )
-        for r in p.robots
+        for r in p.robots[:TABLE_ROWS]  # the rows shown only: each one walks its schedule
     ]
-    robot_rows(table, rows, len(rows))
+    robot_rows(table, rows, len(p.robots))
     return table
 
 
@@ -340,8 +339,10 @@ def plan(
     plan is found. Ctrl-C stops the search and saves the best plan so far, marked
     interrupted (exit code 130); a second Ctrl-C quits at once.
     """
-    started = time.perf_counter()  # the time limit counts from here: reading the input is part of it
+    from ..budget import process_started
     from ..output import check_output_file
+
+    started = process_started()  # the time limit counts from the start: start-up and reading are part of it
 
     check_output_file(output)  # before planning: a bad location must not cost the search
     choices = fleet_choices(collision, strict, robot, localization, margin)
@@ -461,8 +462,9 @@ def pareto(
     Of a plan: the front of its paths (or, with --over-combinations, of all combinations of
     candidate paths) under the plan's own fleet and request; the plan's model cannot be
     changed here. Of a scenario: the planner chooses the paths first, with the flags."""
-    started = time.perf_counter()
-    from ..budget import Deadline
+    from ..budget import Deadline, process_started
+
+    started = process_started()
     from ..formats import scenario_of_plan
     from ..output import check_output_file
     from ..planning import pareto_front

@@ -1,7 +1,19 @@
 """The MAPF planner: paths and timing together on the whole grid (LaCAM* with PIBT, then
-large-neighbourhood refinement), in the core."""
+large-neighbourhood refinement), in the core.
+
+The core's search stops early enough for what follows it within the command's deadline:
+turning the plan into Python data, the independent validator and writing the file, all
+in proportion to the plan's cells (robots x steps). How long a cell takes is measured when
+the planner starts (`seconds_per_cell`: a few milliseconds of the same kinds of work), so
+that on a loaded machine the search leaves more time; once the search knows its plan's
+makespan (its progress reports), it stops when the time left would not cover that plan."""
 
 from __future__ import annotations
+
+import json
+import time
+
+import numpy as np
 
 from .._core import solve_mapf
 from ..budget import Deadline
@@ -9,15 +21,47 @@ from ..plan import Plan
 from ..scenario import Scenario
 from .document import plan_document
 
+#: Robot-steps of the measuring workload (about 2 ms on an idle core).
+PROBE_CELLS = 2_000
+#: What the work after the search costs per robot-step, as a multiple of the measuring
+#: workload's cost per cell (measured: conversion, document, validator, file and table of
+#: a warehouse-10-20-10-2-1 plan of 1,000 robots took 14 times the probe's time per cell,
+#: on a loaded machine).
+FINISHING_FACTOR = 15.0
+
+
+def seconds_per_cell() -> float:
+    """Seconds one robot-step of a plan takes now through a conversion, an array and JSON
+    text, the kinds of work after the search (the best of three tries)."""
+    cells = [(k % 97, k % 89, k % 7) for k in range(PROBE_CELLS)]
+    best = float("inf")
+    for _ in range(3):
+        t = time.perf_counter()
+        rows = [tuple(c) for c in cells]
+        np.asarray(rows, dtype=np.int64)
+        json.dumps([list(c) for c in rows], separators=(",", ":"))
+        best = min(best, time.perf_counter() - t)
+    return best / PROBE_CELLS
+
+
+def finishing_seconds(robots: int, makespan: int, per_cell: float) -> float:
+    """Seconds the work after the search is expected to take for a plan of ``robots``
+    schedules of ``makespan`` + 1 steps."""
+    return FINISHING_FACTOR * per_cell * robots * (makespan + 1)
+
 
 def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str) -> Plan:
     """Plan every robot on the whole grid under the fleet's collision model, seeded by the
     request's seed, its improvement minimising the request's objective, within ``deadline``."""
     fleet = scenario.fleet
     request = scenario.request
+    robots = len(scenario.robots)
+    per_cell = seconds_per_cell() if deadline.limited else 0.0
 
     def show(phase: str, elapsed: float, nodes: int, makespan: int | None, _soc: int | None) -> bool:
-        return bool(progress(f"mapf: {phase}", nodes, makespan, deadline.elapsed()))
+        if makespan is not None and deadline.left() < finishing_seconds(robots, makespan, per_cell):
+            return True  # the rest of the time is the plan's: stop with the best so far
+        return progress is not None and bool(progress(f"mapf: {phase}", nodes, makespan, deadline.elapsed()))
 
     started = deadline.elapsed()
     out = solve_mapf(
@@ -29,7 +73,7 @@ def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str) -> Pla
         stop=deadline.stop,
         seed=request.seed,
         objective="soc" if request.objective == "sum_of_costs" else "makespan",
-        progress=show if progress is not None else None,
+        progress=show if progress is not None or deadline.limited else None,
     )
     elapsed = deadline.elapsed() - started
     robots = [
