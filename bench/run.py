@@ -7,7 +7,8 @@ the README's generated tables (between ``<!-- bench:NAME -->`` markers).
 
 ``python bench/run.py NAME...`` runs some of them (the names of ``BENCHMARKS``: seed, astar,
 coordination, force, compare, scale, ...). ``lacam3`` (the MAPF planner beside LaCAM3) needs
-the environment variables of bench/bench_lacam3.py.
+the environment variables of bench/bench_lacam3.py; ``deadline`` (every phase under the
+time limit, per map) the same data folders.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
+import bench_deadline  # noqa: E402
 import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
 import bench_lacam3  # noqa: E402
@@ -76,6 +78,7 @@ BENCHMARKS = {
     "pareto": bench_pareto.run,
     "mapf": bench_mapf.run,
     "lacam3": bench_lacam3.run,
+    "deadline": bench_deadline.run,
     "flight_envelope": bench_flight.run_envelope,
 }
 
