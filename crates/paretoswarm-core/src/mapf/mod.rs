@@ -10,7 +10,10 @@
 //!    plan, and on for as many iterations again (with a deadline: for as long again at
 //!    most, 0.05 to 0.2 s; on a small instance it empties its open list: the plan is then
 //!    optimal for its edge cost); without `refine`, until the deadline or an empty open
-//!    list;
+//!    list. With a deadline, when it has no plan after a quarter of the time left,
+//!    prioritized planning by safe-interval search ([`prioritized`]) is tried once in its
+//!    place (PIBT stalls where robots pass only by detours, as drones under a large
+//!    envelope do);
 //! 4. with `refine`, large-neighbourhood search ([`refine`]: groups from [`neighbourhood`]
 //!    replanned by safe-interval search, [`sipp`], against the table of stays of the
 //!    others, [`reservations`], on both cores) until the deadline or an optimal plan.
@@ -36,6 +39,7 @@
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
 pub(crate) mod pibt;
+pub(crate) mod prioritized;
 pub(crate) mod reach;
 pub(crate) mod refine;
 pub(crate) mod reservations;
@@ -56,6 +60,9 @@ use crate::world::grid::CellIndex;
 /// Share of the time left that spreading the preferred paths may take (LaCAM3 gives its
 /// space utilisation optimisation half).
 const SPREAD_SHARE: f64 = 0.3;
+/// Share of the time left when the configuration search starts after which, without a
+/// first plan, prioritized planning is tried instead ([`prioritized`]).
+const FALLBACK_AFTER: f64 = 0.25;
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -262,6 +269,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
     // and with a deadline for as long again at most (0.05 to 0.2 s).
     let mut lacam_until: Option<(u64, f64)> = None;
+    let mut fallback_at = options.stop.remaining().map(|left| clock.elapsed() + FALLBACK_AFTER * left.as_secs_f64());
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -292,6 +300,15 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         let phase = if best.is_some() { "improve" } else { "search" };
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
+        }
+        if best.is_none() && fallback_at.is_some_and(|t| clock.elapsed() >= t) {
+            fallback_at = None;
+            let order = prioritized::longest_first(&mut dist, instance);
+            if let Some(paths) = prioritized::plan(instance, &mut dist, &reach, order, &options.stop) {
+                stats.first_solution_s = clock.elapsed();
+                best = Some(Solution::from_cells(paths));
+                break;
+            }
         }
         let timed = options.stop.deadline().is_some();
         if options.refine && lacam_until.is_some_and(|(i, t)| search.iterations >= i || (timed && clock.elapsed() >= t))

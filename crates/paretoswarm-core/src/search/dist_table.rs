@@ -28,10 +28,19 @@ use crate::world::grid::{CellIndex, Grid};
 /// The distance of a cell the goal cannot reach.
 pub const UNREACHABLE: u32 = u32::MAX;
 
-/// Stored for a cell not reached yet.
-const UNSET: u16 = u16::MAX;
-/// Stored for a distance that lives in the side table.
-const WIDE: u16 = u16::MAX - 1;
+/// Stored for a cell not reached yet. A distance d is stored as d + 1, so that a table
+/// starts as zeroed memory: the allocator hands out untouched pages, and a table of
+/// 38,756 cells for each of 10,000 robots costs only the pages its search reaches, and no
+/// time before (filling 775 MB with a marker took a second, before any deadline check).
+const UNSET: u16 = 0;
+/// Stored for a distance that lives in the side table (d + 1 >= WIDE).
+const WIDE: u16 = u16::MAX;
+
+/// The stored form of distance d, or None when it goes to the side table.
+#[inline]
+fn stored(d: u32) -> Option<u16> {
+    (d + 1 < WIDE as u32).then_some((d + 1) as u16)
+}
 /// No brick allocated.
 const NO_BRICK: u32 = u32::MAX;
 /// No free cell (a blocked one).
@@ -84,10 +93,17 @@ impl Layout {
     }
 
     fn dense(grid: &Grid, stop: &Stop) -> Result<Kind> {
+        // Every pass over the cells polls: a grid of millions of cells takes seconds here.
         let mut id = vec![BLOCKED; grid.len()];
-        let cell: Vec<CellIndex> = (0..grid.len() as u32).filter(|&c| !grid.is_blocked(c)).collect();
-        for (k, &c) in cell.iter().enumerate() {
-            id[c as usize] = k as u32;
+        let mut cell: Vec<CellIndex> = Vec::with_capacity(grid.free_count());
+        for c in 0..grid.len() as u32 {
+            if c % (16 * POLL_CELLS) == 0 {
+                stop.check("the distance tables' layout")?;
+            }
+            if !grid.is_blocked(c) {
+                id[c as usize] = cell.len() as u32;
+                cell.push(c);
+            }
         }
         let (mut first, mut next) = (Vec::with_capacity(cell.len() + 1), Vec::new());
         let mut out = [0; 6];
@@ -173,7 +189,7 @@ impl DistTable {
             Kind::Dense { id, cell, .. } => {
                 let mut dist = vec![UNSET; cell.len()];
                 let g = id[goal as usize];
-                dist[g as usize] = 0;
+                dist[g as usize] = 1;
                 Body::Dense { dist, queue: VecDeque::from([g]) }
             }
             Kind::Bricks { .. } => Body::Bricks {
@@ -226,7 +242,7 @@ impl DistTable {
         let read = |dist: &[u16], wide: &FxHashMap<CellIndex, u32>, k: u32| match dist[k as usize] {
             UNSET => UNREACHABLE,
             WIDE => wide[&cell[k as usize]],
-            d => d as u32,
+            d => d as u32 - 1,
         };
         while dist[k as usize] == UNSET {
             let Some(&u) = queue.front() else { break };
@@ -242,11 +258,12 @@ impl DistTable {
             let du = read(dist, wide, u) + 1;
             for &v in &next[first[u as usize] as usize..first[u as usize + 1] as usize] {
                 if dist[v as usize] == UNSET {
-                    if du >= WIDE as u32 {
-                        dist[v as usize] = WIDE;
-                        wide.insert(cell[v as usize], du);
-                    } else {
-                        dist[v as usize] = du as u16;
+                    match stored(du) {
+                        Some(d) => dist[v as usize] = d,
+                        None => {
+                            dist[v as usize] = WIDE;
+                            wide.insert(cell[v as usize], du);
+                        }
                     }
                     queue.push_back(v);
                 }
@@ -272,7 +289,7 @@ impl DistTable {
         match storage[start as usize + o] {
             UNSET => UNREACHABLE,
             WIDE => self.wide[&c],
-            d => d as u32,
+            d => d as u32 - 1,
         }
     }
 
@@ -285,11 +302,12 @@ impl DistTable {
             storage.resize(storage.len() + per_brick, UNSET);
         }
         let slot = directory[b] as usize + o;
-        if d >= WIDE as u32 {
-            storage[slot] = WIDE;
-            self.wide.insert(c, d);
-        } else {
-            storage[slot] = d as u16;
+        match stored(d) {
+            Some(v) => storage[slot] = v,
+            None => {
+                storage[slot] = WIDE;
+                self.wide.insert(c, d);
+            }
         }
     }
 
@@ -565,8 +583,12 @@ mod tests {
             let far = grid.index([299, 299, 0]);
             let bound = t.get(&grid, &layout, far);
             assert!(bound < reference[far as usize] / 4, "{bound}: the search stopped near the goal");
+            // get_all polls the stop it is given in place of the layout's.
             let mut tables = DistTables::with_layout(layout, &[0]);
-            assert!(tables.get_all(&grid, &[far], &Stop::never(), || {}).is_err());
+            let stopped = Stop::never();
+            stopped.cancel();
+            assert!(tables.get_all(&grid, &[far], &stopped, || {}).is_err());
+            assert_eq!(tables.get_all(&grid, &[far], &Stop::never(), || {}).unwrap(), vec![reference[far as usize]]);
         }
     }
 }
