@@ -26,15 +26,15 @@
 //! seed gives the same plan on one thread or many. A deadline stops each phase where it
 //! falls: the plan then depends on how far the search got.
 //!
-//! Known limits (measured in bench/bench_mapf.py and bench/bench_lacam3.py): the strict
-//! model (no following) hampers PIBT: priority inheritance moves a robot out of a cell the
-//! next one may not enter in the same step, so beyond a few dozen robots on a 32 x 32 map
-//! the first plan is long or missing. Under the envelope model on a 3D map, PIBT alone
-//! falls into a livelock from 200 robots (two robots facing each other can pass only by a
-//! detour its greedy choice does not take); the spread paths lead them past (500 robots on
-//! Simple.3dmap are planned), but denser 3D fleets are untested. 10,000 robots on
-//! warehouse-20-40-10-2-2 are planned in 60 s, far from the lower bound (about 2x): the
-//! spread gets through one round, and the search's first plan comes late.
+//! Known limits (measured in bench/bench_mapf.py, bench/bench_lacam3.py and
+//! bench/bench_deadline.py): the strict model (no following) hampers PIBT: priority
+//! inheritance moves a robot out of a cell the next one may not enter in the same step,
+//! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
+//! the envelope model PIBT stalls where robots pass only by detours: prioritized planning
+//! then gives the first plan (200 drones of a generated room); 500 drones of a room are
+//! not planned in 30 s (its orders are tried from scratch, each one a search per robot).
+//! 10,000 robots on warehouse-20-40-10-2-2 are planned in 60 s, far from the lower bound
+//! (about 2x): the spread gets through one round, and the search's first plan comes late.
 
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
