@@ -33,8 +33,9 @@
 //! the envelope model PIBT stalls where robots pass only by detours: prioritized planning
 //! then gives the first plan (200 drones of a generated room); 500 drones of a room are
 //! not planned in 30 s (its orders are tried from scratch, each one a search per robot).
-//! 10,000 robots on warehouse-20-40-10-2-2 are planned in 60 s, far from the lower bound
-//! (about 2x): the spread gets through one round, and the search's first plan comes late.
+//! 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s on an idle machine, far from
+//! the lower bound (about 2x: the spread gets through one round, and the search's first
+//! plan comes late); on a machine loaded by other work, no first plan in 60 s.
 
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
