@@ -10,7 +10,10 @@
 //!    plan, and on for as many iterations again (with a deadline: for as long again at
 //!    most, 0.05 to 0.2 s; on a small instance it empties its open list: the plan is then
 //!    optimal for its edge cost); without `refine`, until the deadline or an empty open
-//!    list;
+//!    list. With a deadline, when it has no plan after a quarter of the time left,
+//!    prioritized planning by safe-interval search ([`prioritized`]) is tried once in its
+//!    place (PIBT stalls where robots pass only by detours, as drones under a large
+//!    envelope do);
 //! 4. with `refine`, large-neighbourhood search ([`refine`]: groups from [`neighbourhood`]
 //!    replanned by safe-interval search, [`sipp`], against the table of stays of the
 //!    others, [`reservations`], on both cores) until the deadline or an optimal plan.
@@ -23,19 +26,21 @@
 //! seed gives the same plan on one thread or many. A deadline stops each phase where it
 //! falls: the plan then depends on how far the search got.
 //!
-//! Known limits (measured in bench/bench_mapf.py and bench/bench_lacam3.py): the strict
-//! model (no following) hampers PIBT: priority inheritance moves a robot out of a cell the
-//! next one may not enter in the same step, so beyond a few dozen robots on a 32 x 32 map
-//! the first plan is long or missing. Under the envelope model on a 3D map, PIBT alone
-//! falls into a livelock from 200 robots (two robots facing each other can pass only by a
-//! detour its greedy choice does not take); the spread paths lead them past (500 robots on
-//! Simple.3dmap are planned), but denser 3D fleets are untested. 10,000 robots on
-//! warehouse-20-40-10-2-2 are planned in 60 s, far from the lower bound (about 2x): the
-//! spread gets through one round, and the search's first plan comes late.
+//! Known limits (measured in bench/bench_mapf.py, bench/bench_lacam3.py and
+//! bench/bench_deadline.py): the strict model (no following) hampers PIBT: priority
+//! inheritance moves a robot out of a cell the next one may not enter in the same step,
+//! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
+//! the envelope model PIBT stalls where robots pass only by detours: prioritized planning
+//! then gives the first plan (200 drones of a generated room); 500 drones of a room are
+//! not planned in 30 s (its orders are tried from scratch, each one a search per robot).
+//! 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s on an idle machine, far from
+//! the lower bound (about 2x: the spread gets through one round, and the search's first
+//! plan comes late); on a machine loaded by other work, no first plan in 60 s.
 
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
 pub(crate) mod pibt;
+pub(crate) mod prioritized;
 pub(crate) mod reach;
 pub(crate) mod refine;
 pub(crate) mod reservations;
@@ -56,6 +61,9 @@ use crate::world::grid::CellIndex;
 /// Share of the time left that spreading the preferred paths may take (LaCAM3 gives its
 /// space utilisation optimisation half).
 const SPREAD_SHARE: f64 = 0.3;
+/// Share of the time left when the configuration search starts after which, without a
+/// first plan, prioritized planning is tried instead ([`prioritized`]).
+const FALLBACK_AFTER: f64 = 0.25;
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -262,6 +270,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
     // and with a deadline for as long again at most (0.05 to 0.2 s).
     let mut lacam_until: Option<(u64, f64)> = None;
+    let mut fallback_at = options.stop.remaining().map(|left| clock.elapsed() + FALLBACK_AFTER * left.as_secs_f64());
     loop {
         let step = search.step(&mut dist);
         if search.improved {
@@ -292,6 +301,15 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         let phase = if best.is_some() { "improve" } else { "search" };
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
+        }
+        if best.is_none() && fallback_at.is_some_and(|t| clock.elapsed() >= t) {
+            fallback_at = None;
+            let order = prioritized::longest_first(&mut dist, instance);
+            if let Some(paths) = prioritized::plan(instance, &mut dist, &reach, order, &options.stop) {
+                stats.first_solution_s = clock.elapsed();
+                best = Some(Solution::from_cells(paths));
+                break;
+            }
         }
         let timed = options.stop.deadline().is_some();
         if options.refine && lacam_until.is_some_and(|(i, t)| search.iterations >= i || (timed && clock.elapsed() >= t))
