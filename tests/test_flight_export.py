@@ -16,7 +16,7 @@ from paretoswarm.execution.safety import Envelope
 from paretoswarm.execution.trajectory import time_parametrize
 from paretoswarm.export import write_cflib, write_crazyswarm2
 from paretoswarm.export.flight import ADG_RUNNER
-from paretoswarm.export.pieces import FIRMWARE_PIECES, evaluate, flight_segments
+from paretoswarm.export.pieces import FIRMWARE_PIECES, MAX_RUN, evaluate, flight_segments
 from paretoswarm.plan import Plan, RobotPlan
 
 
@@ -57,7 +57,9 @@ def test_a_straight_run_is_one_piece_and_a_zigzag_is_cut_into_uploads_that_fit(t
             assert end == pytest.approx(traj.waypoints[traj.index(name), seg["last_step"]], abs=1e-6)
             start += seg["duration"]
         assert start == pytest.approx(traj.duration)
-    assert sum(len(csv_pieces(p)) for p in (tmp_path / "trajectories").glob("run_*.csv")) <= 1 + len(flight["segments"])
+    # the 40-move run: pieces of at most MAX_RUN moves, plus a cut and the wait per upload
+    runs = sum(len(csv_pieces(p)) for p in (tmp_path / "trajectories").glob("run_*.csv"))
+    assert runs <= -(-40 // MAX_RUN) + 2 * len(flight["segments"])
 
 
 def test_merged_pieces_keep_the_doughnut_out_of_the_envelope_and_within_the_limits(doughnut_plan):

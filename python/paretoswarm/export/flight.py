@@ -22,7 +22,7 @@ from ..execution.safety import Envelope
 from ..execution.trajectory import Limits, Trajectories, time_parametrize
 from ..output import atomic_write, file_names, inside
 from ..plan import Plan
-from .pieces import FIRMWARE_PIECES, Segment, flight_segments
+from .pieces import FIRMWARE_PIECES, Segment, evaluate, flight_segments
 from .takeoff import FLOOR, Ground, plan_ground
 
 #: metres: where 2D plans fly unless told otherwise (above a person's reach of a table,
@@ -34,13 +34,33 @@ CSV_HEADER = ",".join(["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", 
 
 @dataclass(frozen=True)
 class Flight:
-    traj: Trajectories  #: the synchronized trajectories, lifted for 2D plans
+    """What every export of a plan flies: the uploads (``segments``) and, for replay, the
+    same pieces back to back (`pieces`, `positions`)."""
+
+    traj: Trajectories  #: the plan's synchronized trajectories (the reference), lifted for 2D plans
     segments: list[Segment]
     ground: Ground
     lift: float  #: metres added to z (2D plans)
     #: the dependency graph (format paretoswarm.adg/1, cells' positions included), or why
     #: the plan has none (a rotation: robots that each wait for the next)
     adg: dict | str
+
+    @property
+    def names(self) -> list[str]:
+        return self.traj.names
+
+    @property
+    def duration(self) -> float:
+        """Seconds of trajectory, the uploads back to back (the hovers between not counted)."""
+        return sum(s.duration(self.traj.step) for s in self.segments)
+
+    def pieces(self, r: int) -> list[tuple[float, np.ndarray]]:
+        """Robot r's pieces, every upload's back to back, from time 0."""
+        return [p for s in self.segments for p in s.pieces[r]]
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """Every robot's position (robots, len(t), 3) at times ``t`` of `pieces`."""
+        return np.stack([evaluate(self.pieces(r), t) for r in range(len(self.names))])
 
 
 def is_2d(plan: Plan) -> bool:
@@ -52,7 +72,10 @@ def is_2d(plan: Plan) -> bool:
 def make_flight(
     plan: Plan, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
 ) -> Flight:
-    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m)."""
+    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m).
+
+    Every export that flies a plan (crazyswarm2, cflib, rosbag) reads it from here, and
+    only here: the one place the pieces they carry are made."""
     if height is not None and not height > 0:
         raise InvalidInputError(f"the flight height must be positive, got {height} m")
     envelope = envelope or Envelope.kept(plan.fleet)

@@ -1,17 +1,29 @@
-"""Trajectory pieces that fit a Crazyflie's trajectory memory.
+"""Trajectory pieces that fit a Crazyflie's trajectory memory, keep the plan's timing and
+never bring two drones closer than the plan does.
 
 The firmware keeps 4096 bytes of trajectory (crazyflie-firmware,
 ``crtp_commander_high_level.c``), and a ``poly4d`` piece takes 132 bytes (a duration and
-4 × 8 float32 coefficients), so one upload holds at most 31 pieces. A piece per plan step
-does not fit a real flight, so:
+4 × 8 float32 coefficients), so one upload holds at most 31 pieces. The reference is the
+plan's synchronized trajectory (`paretoswarm.execution.trajectory`: one rest-to-rest piece
+per move, at rest at every step). The pieces are:
 
-- a straight run of moves is one rest-to-rest piece over the run's steps, and a wait just
-  before a run is folded into it (the run starts at the wait and goes slower) — when the
-  timing change brings no pair closer than the envelope (checked on samples, 40 per step;
-  a robot whose merging does is kept step by step);
-- when a drone still needs more than 31 pieces, the flight is cut into *segments* at plan
-  steps where every piece ends (all drones rest at cell centres, a state of the plan): each
-  segment is uploaded and started in turn while the fleet hovers.
+- a wait of any length: one constant piece (exactly the reference);
+- a single move: the reference's piece;
+- a straight run of at most `MAX_RUN` moves: one rest-to-rest piece over the run's steps.
+  It follows the same straight cells as the reference, at most `timing_offset_bound`
+  (run) < 1 step earlier or later than the reference (`MAX_LEAD`). A wait is never folded
+  into the move after it: that moved a drone many steps early.
+
+Every window of a plan step on which a drone flies a merged piece is then checked against
+every drone near it with the conservative continuous bound of `clearance`: the pair must
+keep min(1, the reference's clearance on that window) envelope units. A run that does not
+is flown step by step (the reference), and the check repeats until none is left.
+
+When a drone still needs more than 31 pieces, the flight is cut into *segments* at plan
+steps (every drone rests at a cell centre then, a state of the plan): each segment is
+uploaded and started in turn while the fleet hovers. A segment of one piece is written as
+two (the same polynomial cut in half): Crazyswarm2's CSV loader reads a one-row file as a
+vector and fails.
 """
 
 from __future__ import annotations
@@ -21,157 +33,224 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..execution.safety import Envelope, pair_clearances
-from ..execution.trajectory import PROFILE, Trajectories
+from ..execution.safety import Envelope
+from ..execution.trajectory import PROFILE, Trajectories, profile
+from .clearance import keeps, near_pairs, on_grid, shifted
 
 FIRMWARE_BYTES = 4096
 PIECE_BYTES = 132
 FIRMWARE_PIECES = FIRMWARE_BYTES // PIECE_BYTES  # 31
+#: steps: the most a merged run may lead or lag the reference (`timing_offset_bound`)
+MAX_LEAD = 1.0
+#: the longest straight run flown as one piece: timing_offset_bound(5) = 0.974 steps,
+#: timing_offset_bound(6) = 1.19 (tests/test_export_fit.py checks both)
+MAX_RUN = 5
+
+Piece = tuple[float, np.ndarray]  # (duration s, coefficients (3, 8), lowest degree first)
 
 
 @dataclass(frozen=True)
 class Segment:
-    """Plan steps [first, last] flown as one upload; ``pieces[r]``: robot r's (duration s,
-    coefficients (3, 8), lowest degree first) pieces."""
+    """Plan steps [first, last] flown as one upload; ``pieces[r]``: robot r's pieces."""
 
     first: int
     last: int
-    pieces: list[list[tuple[float, np.ndarray]]]
+    pieces: list[list[Piece]]
 
     def duration(self, step: float) -> float:
         return (self.last - self.first) * step
 
 
-def _intervals(w: np.ndarray, breaks: set[int], merge: bool = True) -> list[tuple[int, int]]:
-    """Step intervals [k0, k1] of one robot's pieces: waits, single moves, or (``merge``) a
-    wait and the straight run after it; never across a step in ``breaks``."""
-    moves = [w[k + 1] - w[k] for k in range(len(w) - 1)]
-    still = [not np.any(m) for m in moves]
-    out, k = [], 0
-    while k < len(moves):
-        end = k + 1
-        if still[k]:
-            while end < len(moves) and still[end] and end not in breaks:
-                end += 1
-            if merge and end < len(moves) and end not in breaks:  # fold the wait into the run after it
-                direction = moves[end]
-                end += 1
-                while end < len(moves) and end not in breaks and np.array_equal(moves[end], direction):
-                    end += 1
-        elif merge:
-            while end < len(moves) and end not in breaks and np.array_equal(moves[end], moves[k]):
-                end += 1
-        out.append((k, end))
-        k = end
+def timing_offset_bound(run: int, resolution: int = 10_000) -> float:
+    """An upper bound, in steps, of how much earlier or later than the reference a run of
+    ``run`` equal moves flown as one rest-to-rest piece passes each point of it.
+
+    Along the run (x in cells from its start) the reference passes x at t_r(x) = j + τ with
+    x = j + s(τ), the merged piece at t_m(x) = run · s⁻¹(x / run); both increase with x.
+    On a grid x_i (from a uniform grid of τ, where t_r is exact) monotonicity bounds the
+    offset between grid points: |t_m(x) − t_r(x)| ≤ max(t_m(x_{i+1}) − t_r(x_i),
+    t_r(x_{i+1}) − t_m(x_i)) on [x_i, x_{i+1}], with s⁻¹ bracketed by bisection."""
+    tau = np.linspace(0.0, 1.0, resolution + 1)
+    cell = np.repeat(np.arange(run), len(tau))
+    t_ref = cell + np.tile(tau, run)
+    x = np.clip(cell + profile(np.tile(tau, run)), 0.0, run)
+    lo, hi = np.zeros_like(x), np.ones_like(x)
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        below = profile(mid) < x / run
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return float(max((run * hi[1:] - t_ref[:-1]).max(), (t_ref[1:] - run * lo[:-1]).max()))
+
+
+def natural_boundaries(w: np.ndarray) -> np.ndarray:
+    """(robots, steps + 1): True at the plan steps where a piece of the robot ends — where
+    it starts or stops moving or turns, every `MAX_RUN` moves of a straight run, and at
+    both ends."""
+    robots, points, _ = w.shape
+    bounds = np.zeros((robots, points), dtype=bool)
+    bounds[:, [0, -1]] = True
+    if points < 3:
+        return bounds
+    moves = np.diff(w, axis=1)
+    bounds[:, 1:-1] = np.any(moves[:, 1:] != moves[:, :-1], axis=2)
+    moving = np.any(moves != 0, axis=2)
+    for r in range(robots):
+        edges = np.flatnonzero(bounds[r])
+        for k0, k1 in zip(edges[:-1], edges[1:], strict=True):
+            if moving[r, k0] and k1 - k0 > MAX_RUN:
+                parts = -(-(k1 - k0) // MAX_RUN)  # as even as they can be
+                bounds[r, k0 + np.round(np.arange(1, parts) * (k1 - k0) / parts).astype(int)] = True
+    return bounds
+
+
+def _spans(bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per robot and step window k: the first and last step of the piece flying it."""
+    points = bounds.shape[1]
+    steps = np.arange(points)
+    start = np.maximum.accumulate(np.where(bounds, steps, 0), axis=1)[:, :-1]
+    end = np.flip(np.minimum.accumulate(np.flip(np.where(bounds, steps, points - 1), axis=1), axis=1), axis=1)
+    return start, end[:, 1:]
+
+
+def _coefficients(a: np.ndarray, b: np.ndarray, duration: np.ndarray) -> np.ndarray:
+    """Rest-to-rest degree-7 pieces (n, 3, 8) from a to b (n, 3) in ``duration`` (n,) s; a
+    constant piece where a = b."""
+    scale = np.power(duration[:, None], -np.arange(8.0))  # (n, 8)
+    out = (b - a)[:, :, None] * (PROFILE[None, :] * scale)[:, None, :]
+    out[:, :, 0] += a
     return out
 
 
-def _coeffs(a: np.ndarray, b: np.ndarray, duration: float) -> np.ndarray:
-    """Rest-to-rest degree-7 piece from a to b (metres) in ``duration`` seconds."""
-    scale = duration ** -np.arange(8)
-    return a[:, None] * np.eye(1, 8)[0] + (b - a)[:, None] * (PROFILE * scale)[None, :]
+def robot_pieces(w: np.ndarray, step: float, bounds: np.ndarray, first: int = 0, last: int | None = None) -> list:
+    """One robot's pieces between its ``bounds`` (steps + 1,), over steps [first, last]."""
+    last = len(w) - 1 if last is None else last
+    edges = np.flatnonzero(bounds[first : last + 1]) + first
+    edges = np.unique(np.concatenate([[first, last], edges]))
+    k0, k1 = edges[:-1], edges[1:]
+    coeffs = _coefficients(w[k0], w[k1], (k1 - k0) * step)
+    return [(float((b - a) * step), c) for a, b, c in zip(k0, k1, coeffs, strict=True)]
 
 
-def _pieces(traj: Trajectories, r: int, intervals) -> list[tuple[float, np.ndarray]]:
-    w = traj.waypoints[r]
-    return [((k1 - k0) * traj.step, _coeffs(w[k0], w[k1], (k1 - k0) * traj.step)) for k0, k1 in intervals]
+def _reference_clearance(w: np.ndarray, radii: np.ndarray, a, b, k) -> np.ndarray:
+    """Exact least scaled distance of robots a and b over step k of the reference (both
+    follow the same profile there, so the difference is D0 + s·ΔD, s ∈ [0, 1])."""
+    d0 = (w[a, k] - w[b, k]) / radii
+    dd = ((w[a, k + 1] - w[a, k]) - (w[b, k + 1] - w[b, k])) / radii
+    denominator = (dd * dd).sum(axis=1)
+    s = np.clip(-(d0 * dd).sum(axis=1) / np.where(denominator > 0, denominator, 1.0), 0.0, 1.0)
+    return np.linalg.norm(d0 + s[:, None] * dd, axis=1)
 
 
-def evaluate(pieces: list[tuple[float, np.ndarray]], t: np.ndarray) -> np.ndarray:
-    """Positions (len(t), 3) of consecutive pieces from time 0 (held after the end)."""
-    t = np.asarray(t, dtype=float)
-    ends = np.cumsum([d for d, _ in pieces])
-    out = np.empty((len(t), 3))
-    idx = np.minimum(np.searchsorted(ends, t, side="right"), len(pieces) - 1)
-    starts = ends - np.array([d for d, _ in pieces])
-    for i in np.unique(idx):
-        sel = idx == i
-        tau = np.clip(t[sel] - starts[i], 0, pieces[i][0])
-        out[sel] = np.stack([np.polynomial.polynomial.polyval(tau, c) for c in pieces[i][1]], axis=1)
-    return out
+def too_close(traj: Trajectories, bounds: np.ndarray, envelope: Envelope, unchecked: np.ndarray) -> np.ndarray:
+    """(a, b, window) of pairs whose exported pieces come closer, on a step window, than
+    min(1, the reference there) — among windows where a robot's piece is ``unchecked``
+    (robots, steps) and not both fly the reference."""
+    w, radii = traj.waypoints, envelope.radii
+    steps = w.shape[1] - 1
+    if steps == 0 or len(w) < 2:
+        return np.zeros((0, 3), dtype=int)
+    start, end = _spans(bounds)
+    moving = np.any(w[np.arange(len(w))[:, None], end] != w[np.arange(len(w))[:, None], start], axis=2)
+    merged = moving & (end - start > 1)
+    pieces = [robot_pieces(w[r], traj.step, bounds[r]) for r in range(len(w))]
+    control = on_grid(pieces, traj.step * np.arange(steps + 1))
+    candidates = near_pairs(control, radii, mask=unchecked)
+    a, b, k = candidates.T
+    keep = merged[a, k] | merged[b, k]
+    a, b, k = a[keep], b[keep], k[keep]
+    required = np.minimum(1.0, _reference_clearance(w, radii, a, b, k))
+    difference = (control[a, k] - control[b, k]) / radii[None, :, None]
+    bad = ~keeps(difference, required)
+    return np.stack([a[bad], b[bad], k[bad]], axis=1)
 
 
-def _new_intrusions(traj: Trajectories, merged: list, envelope: Envelope) -> list[tuple[int, float]]:
-    """(robot, time) of pairs that come inside the envelope with the merged pieces but not
-    with the synchronized trajectories (40 samples per step), first time per pair."""
-    before = {(c.a, c.b) for c in pair_clearances(traj, envelope) if c.intrudes}
-    t = np.linspace(0, traj.duration, max(2, 40 * (traj.waypoints.shape[1] - 1) + 1))
-    p = np.stack([evaluate(m, t) if m else np.repeat(traj.waypoints[r, :1], len(t), 0) for r, m in enumerate(merged)])
-    out = []
-    for a in range(len(p) - 1):
-        d = (p[a + 1 :] - p[a][None]) / envelope.radii
-        inside = (d * d).sum(axis=2) < 1.0 - 1e-9
-        for j in np.flatnonzero(inside.any(axis=1)):
-            b = a + 1 + int(j)
-            if (traj.names[a], traj.names[b]) not in before:
-                when = float(t[np.argmax(inside[j])])
-                out += [(a, when), (b, when)]
-    return out
+def _split_merged(w: np.ndarray, bounds: np.ndarray, culprits: np.ndarray) -> bool:
+    """Fly the merged pieces of the (a, b, window) ``culprits`` step by step; True when
+    anything changed."""
+    start, end = _spans(bounds)
+    changed = False
+    for a, b, k in culprits:
+        for r in (a, b):
+            k0, k1 = start[r, k], end[r, k]
+            if k1 - k0 > 1 and np.any(w[r, k1] != w[r, k0]) and not bounds[r, k0:k1].all():
+                bounds[r, k0:k1] = True
+                changed = True
+    return changed
 
 
-def _split(w: np.ndarray, k0: int, k1: int) -> set[int]:
-    """Breaks that undo a merged piece [k0, k1]: first only the fold of a wait into the run
-    after it (the wait stays one piece), and every step when that was done already."""
-    first_move = next((k for k in range(k0, k1) if np.any(w[k + 1] != w[k])), k0)
-    if k0 < first_move < k1:
-        return {first_move}
-    return set(range(k0 + 1, k1))
-
-
-def _segment_breaks(traj: Trajectories, own: list[set[int]], limit: int) -> set[int]:
-    """Steps to cut the flight at so that no drone needs more than ``limit`` pieces in any
-    segment (greedy: each segment as long as it can be); ``own[r]``: robot r's own breaks."""
-    steps = traj.waypoints.shape[1] - 1
-    breaks: set[int] = set()
-    first = 0
+def _segment_breaks(bounds: np.ndarray, waiting: np.ndarray, limit: int) -> list[int]:
+    """Steps to cut the flight at so that no drone has more than ``limit`` pieces in a
+    segment: greedily as long as it fits, preferring the latest step in its second half
+    where no drone is inside a merged move (cutting a wait changes nothing)."""
+    points = bounds.shape[1]
+    interior = np.cumsum(bounds, axis=1)  # boundaries at steps 0..k
+    calm = np.all(bounds | waiting, axis=0)
+    cuts, first = [], 0
     while True:
-        lo, hi = first + 1, steps
-        if _fits(traj, own, breaks, first, hi, limit):
-            return breaks
-        while lo < hi:  # the last step that still fits
-            mid = (lo + hi + 1) // 2
-            if _fits(traj, own, breaks, first, mid, limit):
-                lo = mid
-            else:
-                hi = mid - 1
-        breaks.add(lo)
-        first = lo
+        # pieces in [first, l] = boundaries strictly inside, plus one
+        count = (interior[:, first : points - 1] - interior[:, first : first + 1]).max(axis=0) + 1
+        fits = np.flatnonzero(count <= limit)  # index j: l = first + 1 + j
+        last = first + 1 + int(fits[-1]) if fits.size else first + 1
+        if last >= points - 1:
+            return cuts
+        quiet = np.flatnonzero(calm[first + 1 + (last - first) // 2 : last + 1])
+        if quiet.size:
+            last = first + 1 + (last - first) // 2 + int(quiet[-1])
+        cuts.append(last)
+        first = last
 
 
-def _fits(traj, own, breaks, first: int, last: int, limit: int) -> bool:
-    cut = breaks | {first, last}
-    for r in range(len(traj.names)):
-        count = sum(1 for k0, k1 in _intervals(traj.waypoints[r], cut | own[r]) if k0 >= first and k1 <= last)
-        if count > limit:
-            return False
-    return True
+def fit_bounds(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIECES) -> tuple[np.ndarray, list]:
+    """The piece boundaries (robots, steps + 1) of the checked flight, segment cuts included,
+    and the cuts. A pair's windows are checked again only when a piece of it changed."""
+    w = traj.waypoints
+    own = natural_boundaries(w)
+    if w.shape[1] < 2:
+        return own, []
+    steps = w.shape[1] - 1
+    waiting = np.zeros_like(own)
+    waiting[:, 1:-1] = np.all(w[:, 1:-1] == w[:, :-2], axis=2) & np.all(w[:, 1:-1] == w[:, 2:], axis=2)
+    checked = np.full(own.shape[:1] + (steps, 2), -1)
+    while True:
+        bounds, cuts = own.copy(), _segment_breaks(own, waiting, limit)
+        bounds[:, cuts] = True
+        start, end = _spans(bounds)
+        spans = np.stack([start, end], axis=2)
+        unchecked = np.any(spans != checked, axis=2)
+        culprits = too_close(traj, bounds, envelope, unchecked)
+        checked = spans
+        if not len(culprits):
+            return bounds, cuts
+        if not _split_merged(w, own, culprits):  # cannot happen: the reference keeps its own clearance
+            a, b, k = culprits[0]
+            raise InvalidInputError(
+                f"{traj.names[a]} and {traj.names[b]}: trajectory pieces at step {k} come closer than the plan"
+            )
+
+
+def split_piece(piece: Piece) -> list[Piece]:
+    """The same polynomial as two pieces of half the duration each."""
+    duration, coeffs = piece
+    half = duration / 2
+    return [(half, shifted(coeffs, 0.0, half)), (duration - half, shifted(coeffs, half, duration - half))]
 
 
 def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIECES) -> list[Segment]:
-    """The flight in uploads of at most ``limit`` pieces per drone; see the module text. A
-    merged piece during which a pair comes inside the envelope is split back into steps."""
-    n = len(traj.names)
-    own: list[set[int]] = [set() for _ in range(n)]
-    while True:
-        breaks = _segment_breaks(traj, own, limit)
-        intervals = [_intervals(traj.waypoints[r], breaks | own[r]) for r in range(n)]
-        changed = False
-        for r, when in _new_intrusions(traj, [_pieces(traj, r, iv) for r, iv in enumerate(intervals)], envelope):
-            k = when / traj.step
-            for k0, k1 in intervals[r]:
-                if k0 <= k <= k1 and k1 - k0 > 1 and not set(range(k0 + 1, k1)) <= own[r]:
-                    own[r] |= _split(traj.waypoints[r], k0, k1)
-                    changed = True
-        if not changed:
-            break
-    left = _new_intrusions(traj, [_pieces(traj, r, iv) for r, iv in enumerate(intervals)], envelope)
-    if left:  # cannot happen: unmerged pieces are the synchronized trajectories
-        raise InvalidInputError(f"{traj.names[left[0][0]]}: merged trajectory pieces come inside the envelope")
-    bounds = [0, *sorted(breaks), traj.waypoints.shape[1] - 1]
+    """The flight in uploads of at most ``limit`` (≥ 2) pieces per drone; see the module."""
+    if limit < 2:
+        raise InvalidInputError(f"an upload must hold at least 2 pieces (Crazyswarm2 reads no fewer), got {limit}")
+    w = traj.waypoints
+    bounds, cuts = fit_bounds(traj, envelope, limit)
+    edges = [0, *cuts, w.shape[1] - 1]
     segments = []
-    for first, last in zip(bounds, bounds[1:], strict=False):
-        pieces = [_pieces(traj, r, [iv for iv in intervals[r] if iv[0] >= first and iv[1] <= last]) for r in range(n)]
-        segments.append(Segment(first, last, pieces))
+    if w.shape[1] < 2:
+        raise InvalidInputError("the plan has no step (every robot starts at its goal): there is nothing to fly")
+    for first, last in zip(edges[:-1], edges[1:], strict=True):
+        pieces = []
+        for r in range(len(w)):
+            own = robot_pieces(w[r], traj.step, bounds[r], first, last)
+            pieces.append(split_piece(own[0]) if len(own) == 1 else own)
+        segments.append(Segment(int(first), int(last), pieces))
     for seg in segments:
         for r, p in enumerate(seg.pieces):
             if len(p) * PIECE_BYTES > FIRMWARE_BYTES:
@@ -180,3 +259,18 @@ def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = FIRMWAR
                     f"{FIRMWARE_BYTES} bytes hold ({FIRMWARE_PIECES} pieces)"
                 )
     return segments
+
+
+def evaluate(pieces: list[Piece], t: np.ndarray) -> np.ndarray:
+    """Positions (len(t), 3) of consecutive pieces from time 0 (held after the end)."""
+    t = np.asarray(t, dtype=float)
+    durations = np.array([d for d, _ in pieces])
+    ends = np.cumsum(durations)
+    out = np.empty((len(t), 3))
+    idx = np.minimum(np.searchsorted(ends, t, side="right"), len(pieces) - 1)
+    starts = ends - durations
+    for i in np.unique(idx):
+        sel = idx == i
+        tau = np.clip(t[sel] - starts[i], 0, pieces[i][0])
+        out[sel] = np.stack([np.polynomial.polynomial.polyval(tau, c) for c in pieces[i][1]], axis=1)
+    return out
