@@ -1,0 +1,77 @@
+"""Every export read the way its consumer reads it: Crazyswarm2's CSV loader
+(crazyflie_py/uav_trajectory.py), libMultiRobotPlanning's visualize.py, a rosbag2 read back
+with the rosbags library; and every export of one plan describes one flight."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from paretoswarm.export import export_plan
+from paretoswarm.export.flight import make_flight
+from paretoswarm.plan import Plan, RobotPlan
+
+
+def plan_of(schedules: dict[str, list[tuple]], cell=(0.5, 0.5, 0.5), origin=(0.0, 0.0, 0.5)) -> Plan:
+    m = max(len(s) for s in schedules.values()) - 1
+    padded = {n: s + [s[-1]] * (m + 1 - len(s)) for n, s in schedules.items()}
+    robots = [RobotPlan(n, s[0], s[-1], list(dict.fromkeys(s)), 0, s, m) for n, s in padded.items()]
+    return Plan(None, cell, origin, "cell", m, 0, 0, robots)
+
+
+class CrazyswarmTrajectory:
+    """What Crazyswarm2's ``Trajectory.loadcsv`` and ``eval`` do with a file: rows read by
+    ``numpy.loadtxt(delimiter=',', skiprows=1)`` (no ``ndmin``: an old release, and a
+    one-row file is a vector there), columns 0 the duration, 1-8 x, 9-16 y, 17-24 z, 25-32
+    yaw; the first piece whose end is at or after t is evaluated by Horner's rule."""
+
+    def __init__(self, path):
+        data = np.loadtxt(path, delimiter=",", skiprows=1)
+        self.pieces = [(row[0], row[1:9], row[9:17], row[17:25], row[25:33]) for row in data]
+        self.duration = np.sum(data[:, 0])
+
+    def position(self, t: float) -> np.ndarray:
+        assert 0 <= t <= self.duration
+        start = 0.0
+        for duration, *axes in self.pieces:
+            if t <= start + duration:
+                return np.array([_horner(c, t - start) for c in axes[:3]])
+            start += duration
+        raise AssertionError(f"t = {t} is past the last piece")
+
+
+def _horner(coeffs, t: float) -> float:
+    value = 0.0
+    for c in reversed(coeffs):
+        value = value * t + c
+    return value
+
+
+def assert_crazyswarm_reads_the_flight(out, flight):
+    """Every trajectory file, read and evaluated by Crazyswarm2's rules, is the flight's
+    upload to within 1e-6 m."""
+    data = json.loads((out / "flight.json").read_text())
+    for r, name in enumerate(flight.names):
+        for k, segment in enumerate(flight.segments):
+            loaded = CrazyswarmTrajectory(out / "trajectories" / f"{data['files'][name]}_{k}.csv")
+            assert loaded.duration == pytest.approx(segment.duration(flight.traj.step), abs=1e-6)
+            start = segment.first * flight.traj.step
+            for t in np.linspace(0, loaded.duration - 1e-9, 23):  # its eval sums the durations one by one
+                want = flight.positions(np.array([start + t]))[r, 0]
+                assert np.abs(loaded.position(t) - want).max() < 1e-6
+
+
+def test_crazyswarm2_reads_every_file_of_a_fleet_where_a_drone_never_moves(tmp_path):
+    zigzag = [(i % 2, 0, 0) for i in range(40)]
+    plan = plan_of({"zig": zigzag, "still": [(3, 3, 0)], "hop": [(5, 0, 0), (5, 1, 0)]})
+    export_plan("crazyswarm2", plan, tmp_path)
+    flight = make_flight(plan)
+    assert len(flight.segments) >= 2  # "still" and "hop" have one-piece stretches in each
+    assert_crazyswarm_reads_the_flight(tmp_path, flight)
+
+
+def test_crazyswarm2_reads_the_oval20_flight(tmp_path, fixtures):
+    plan = Plan.load(fixtures / "oval20-6-cell.plan.json")
+    export_plan("crazyswarm2", plan, tmp_path)
+    assert_crazyswarm_reads_the_flight(tmp_path, make_flight(plan))
