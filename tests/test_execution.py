@@ -466,12 +466,14 @@ def test_ros2_command_without_rclpy_is_a_one_line_error(tmp_path, doughnut_plan)
 def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
     pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
     from paretoswarm.export import write_rosbag
+    from paretoswarm.export.flight import make_flight
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
     (bag,) = write_rosbag(doughnut_plan, tmp_path, rate=10.0)
     store = get_typestore(Stores.ROS2_HUMBLE)
     traj = time_parametrize(doughnut_plan)
+    flight = make_flight(doughnut_plan)  # the poses are what the Crazyflies fly
     seen = {}
     with Reader(bag) as reader:
         topics = {c.topic for c in reader.connections}
@@ -482,10 +484,11 @@ def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
             t = timestamp * 1e-9
             assert msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 == pytest.approx(t, abs=1e-6)
             p = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
-            assert p == pytest.approx(traj.positions(t)[traj.index(name), 0], abs=1e-6)
+            want = flight.positions(np.array([t])) if kind == "pose" else traj.positions(t)
+            assert p == pytest.approx(want[traj.index(name), 0], abs=1e-6)
             seen[kind] = seen.get(kind, 0) + 1
     assert seen["goal"] == len(traj.names) * traj.waypoints.shape[1]
-    assert seen["pose"] >= len(traj.names) * int(traj.duration * 10)
+    assert seen["pose"] >= len(traj.names) * int(flight.duration * 10)
 
 
 def test_rosbag_metadata_is_what_ros2_humble_reads(tmp_path, doughnut_plan):

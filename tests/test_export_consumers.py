@@ -75,3 +75,51 @@ def test_crazyswarm2_reads_the_oval20_flight(tmp_path, fixtures):
     plan = Plan.load(fixtures / "oval20-6-cell.plan.json")
     export_plan("crazyswarm2", plan, tmp_path)
     assert_crazyswarm_reads_the_flight(tmp_path, make_flight(plan))
+
+
+def read_bag(bag) -> dict[str, list[tuple[float, np.ndarray]]]:
+    """(stamp s, position) per topic, read back with the rosbags library."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    out: dict[str, list] = {}
+    with Reader(bag) as reader:
+        for connection, _, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, connection.msgtype)
+            p = msg.pose.position
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            out.setdefault(connection.topic, []).append((stamp, np.array([p.x, p.y, p.z])))
+    return out
+
+
+@pytest.mark.parametrize("height", [None, 1.3])
+def test_the_rosbag_replays_what_the_crazyflies_fly_at_their_height(tmp_path, height):
+    pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
+    # a ground plan (plane 0 on the floor): straight runs (merged pieces), a turn, a drone
+    # that waits throughout, more steps than one upload holds
+    run = [(0, min(i, 9), 0) for i in range(12)] + [(min(i, 6), 9, 0) for i in range(1, 30)]
+    plan = plan_of({"run": run, "zig": [(4 + i % 2, 0, 0) for i in range(41)], "still": [(8, 4, 0)]}, origin=(0, 0, 0))
+    export_plan("crazyswarm2", plan, tmp_path / "cs", height)
+    export_plan("rosbag", plan, tmp_path, height)
+    flight = make_flight(plan, height=height)
+    files = json.loads((tmp_path / "cs" / "flight.json").read_text())["files"]
+    starts = np.cumsum([0.0] + [s.duration(flight.traj.step) for s in flight.segments])
+    poses = read_bag(tmp_path / "rosbag")
+    assert len(flight.segments) >= 2
+    for name in (r.name for r in plan.robots):
+        folder = tmp_path / "cs" / "trajectories"
+        uploads = [CrazyswarmTrajectory(folder / f"{files[name]}_{k}.csv") for k in range(len(starts) - 1)]
+        for t, p in poses[f"/{name}/pose"]:
+            assert p[2] == pytest.approx(height or 1.0)
+            k = min(int(np.searchsorted(starts, t, side="right")) - 1, len(uploads) - 1)
+            assert np.abs(p - uploads[k].position(min(t - starts[k], uploads[k].duration - 1e-9))).max() < 1e-6
+
+
+def test_a_height_for_a_3d_plan_is_refused_not_ignored(tmp_path):
+    from paretoswarm.errors import InvalidInputError
+
+    plan = plan_of({"a": [(0, 0, 0), (0, 0, 1)], "b": [(2, 2, 1)]})
+    for fmt in ("crazyswarm2", "cflib", "rosbag"):
+        with pytest.raises(InvalidInputError, match="--height is where a 2D plan flies"):
+            export_plan(fmt, plan, tmp_path / fmt, 1.0)

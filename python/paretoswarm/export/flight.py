@@ -78,6 +78,11 @@ def make_flight(
     only here: the one place the pieces they carry are made."""
     if height is not None and not height > 0:
         raise InvalidInputError(f"the flight height must be positive, got {height} m")
+    if height is not None and not is_2d(plan):
+        raise InvalidInputError(
+            f"--height is where a 2D plan flies; this plan is 3D (its cells are {plan.origin[2]:.2f} m and up) "
+            "and flies where its cells are"
+        )
     envelope = envelope or Envelope.kept(plan.fleet)
     lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
     traj = time_parametrize(plan, limits)

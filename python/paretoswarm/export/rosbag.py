@@ -1,19 +1,19 @@
-"""A rosbag2 of a plan's trajectories, for replay in RViz or Foxglove: every
-robot's pose (geometry_msgs/msg/PoseStamped on ``/<name>/pose``) at ``rate`` Hz over the
-synchronized trajectory, and its waypoints (on ``/<name>/goal``) at the step times.
+"""A rosbag2 of a plan's flight, for replay in RViz or Foxglove: every robot's pose
+(geometry_msgs/msg/PoseStamped on ``/<name>/pose``) at ``rate`` Hz, sampled from the very
+pieces the Crazyflie exports upload (`flight.make_flight`, at the same height), the uploads
+back to back; and its plan waypoints (on ``/<name>/goal``) at the step times.
 Written with the ``rosbags`` library (metadata version 8) (the optional extra ``paretoswarm[ros]``), no ROS
 installation needed.
 """
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..execution.trajectory import Limits, time_parametrize
+from ..execution.trajectory import Limits
 from ..output import atomic_folder
 from ..plan import Plan
 
@@ -33,7 +33,7 @@ def write_rosbag(
 ):
     """``out/rosbag/`` (a rosbag2 directory, sqlite3 storage); a 2D plan's poses at
     ``height`` metres (default 1.0 m), as the Crazyflie exports fly it."""
-    from .flight import DEFAULT_HEIGHT, is_2d
+    from .flight import make_flight
 
     try:
         from rosbags.rosbag2 import Writer
@@ -55,12 +55,11 @@ def write_rosbag(
         )
         return store.serialize_cdr(pose_type(header=header, pose=pose), pose_type.__msgtype__)
 
-    traj = time_parametrize(plan, limits)
-    lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
-    traj = dataclasses.replace(traj, waypoints=traj.waypoints + np.array([0.0, 0.0, lift]))
+    flight = make_flight(plan, limits, height)
+    traj = flight.traj
     bag = out / "rosbag"
-    times = np.arange(0.0, traj.duration + 1e-9, 1.0 / rate)
-    positions = traj.positions(times)
+    times = np.arange(0.0, flight.duration + 1e-9, 1.0 / rate)
+    positions = flight.positions(times)
     with atomic_folder(bag, create=False) as work, Writer(work, version=BAG_VERSION) as writer:
         for r, name in enumerate(traj.names):
             poses = writer.add_connection(f"/{name}/pose", pose_type.__msgtype__, typestore=store)
