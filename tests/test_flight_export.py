@@ -11,12 +11,14 @@ import numpy as np
 import paretoswarm as ps
 import pytest
 import yaml
+from paretoswarm.errors import InvalidInputError
 from paretoswarm.examples import example_path
 from paretoswarm.execution.safety import Envelope
 from paretoswarm.execution.trajectory import time_parametrize
 from paretoswarm.export import write_cflib, write_crazyswarm2
-from paretoswarm.export.flight import ADG_RUNNER
+from paretoswarm.export.flight import ADG_RUNNER, make_flight
 from paretoswarm.export.pieces import FIRMWARE_PIECES, MAX_RUN, evaluate, flight_segments
+from paretoswarm.export.takeoff import SPOT_SPACING, plan_ground
 from paretoswarm.plan import Plan, RobotPlan
 
 
@@ -91,6 +93,36 @@ def test_stacked_drones_take_off_from_distinct_spots(tmp_path, doughnut_plan):
         assert up[0] == pytest.approx(spots[k]) and up[-1] == pytest.approx(traj.waypoints[k, 0])
         assert down[0] == pytest.approx(traj.waypoints[k, -1]) and down[-1][2] == 0
         assert np.all(np.abs(np.diff(up, axis=0)).astype(bool).sum(axis=1) == 1)  # axis-aligned legs
+
+
+def test_take_off_and_landing_spots_are_at_least_0_3_m_apart_whatever_the_envelope(tmp_path):
+    # the seed's point robots on 0.2 m cells: their envelope would allow spots a cell apart;
+    # three stacked drones and a neighbour take off, and land stacked elsewhere
+    schedules = {
+        "low": [(2, 2, 0), (2, 3, 0), (2, 4, 0), (2, 4, 0), (2, 4, 0)],
+        "mid": [(2, 2, 1), (2, 2, 1), (2, 3, 1), (2, 4, 1), (2, 4, 1)],
+        "top": [(2, 2, 2), (2, 2, 2), (2, 2, 2), (2, 3, 2), (2, 4, 2)],
+        "side": [(3, 2, 0), (4, 2, 0), (4, 3, 0), (4, 3, 0), (4, 3, 0)],
+    }
+    plan = plan_of(schedules, cell=(0.2, 0.2, 0.2), origin=(0.0, 0.0, 0.4))
+    flight = make_flight(plan)
+    assert Envelope.kept(plan.fleet).radius_xy < 0.3
+    for spots in (flight.ground.spots, flight.ground.landing):
+        gaps = np.linalg.norm(spots[:, None] - spots[None], axis=2) + np.diag(np.full(len(spots), np.inf))
+        assert gaps.min() >= SPOT_SPACING - 1e-9
+    write_crazyswarm2(plan, tmp_path)
+    config = yaml.safe_load((tmp_path / "crazyflies.yaml").read_text())
+    written = np.array([r["initial_position"] for r in config["robots"].values()])
+    assert written == pytest.approx(flight.ground.spots, abs=1e-4)
+
+
+def test_a_room_too_small_for_the_spots_is_refused_in_one_line():
+    # a 1 x 2 column of 0.2 m cells holds one spot 0.3 m from any other, not two
+    blocked = np.zeros((1, 2, 2), dtype=bool)
+    plan = plan_of({"a": [(0, 0, 1)], "b": [(0, 1, 1)]}, cell=(0.2, 0.2, 0.2), origin=(0.0, 0.0, 0.4))
+    with pytest.raises(InvalidInputError, match="room cannot hold") as e:
+        plan_ground(plan, blocked, Envelope.kept(plan.fleet))
+    assert "\n" not in str(e.value)
 
 
 def test_a_2d_plan_flies_at_a_height_not_on_the_floor(tmp_path, fixtures):

@@ -1,8 +1,9 @@
 """Take-off spots, the flight to the start cells and the landing, planned and checked.
 
 Every drone gets its own spot on the floor (z = 0): the floor below its start cell when
-the cells below are free and no other drone's spot is within the envelope, otherwise the
-nearest cell of the lowest plane (by breadth-first search) that is. Drones then take off
+the cells below are free and no other drone's spot is within the envelope or closer than
+`SPOT_SPACING`, otherwise the nearest cell of the lowest plane (by breadth-first search)
+that is. Drones then take off
 one at a time, in plan order: straight up to the lowest plane (or to the start, when the
 spot is below it), then along free cells to the start. Landing is the same in reverse, from
 the goal cells. One drone moves at a time, so every leg is checked exactly against the
@@ -21,6 +22,10 @@ from ..errors import InvalidInputError
 from ..execution.safety import Envelope
 
 FLOOR = 0.0  # metres: the floor's height in the plan's frame
+#: metres between any two take-off (or landing) spots, whatever the envelope: a Crazyflie
+#: taking off or landing beside another on the ground disturbs it (propeller wash near the
+#: ground, and the 92 mm frames of two drones side by side)
+SPOT_SPACING = 0.3
 
 
 @dataclass(frozen=True)
@@ -39,12 +44,23 @@ def _centre(cell, cell_size, origin) -> np.ndarray:
     return np.asarray(origin, dtype=float) + np.asarray(cell, dtype=float) * np.asarray(cell_size, dtype=float)
 
 
-def _segment_clearance(a: np.ndarray, b: np.ndarray, p: np.ndarray, radii: np.ndarray) -> float:
-    """Least scaled distance between the segment ab and the point p."""
-    a, b, p = a / radii, b / radii, p / radii
+def _segment_clearance(a: np.ndarray, b: np.ndarray, p: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """Least scaled distance between the segment ab and each of the points p (n, 3)."""
+    a, b, p = a / radii, b / radii, np.asarray(p, dtype=float).reshape(-1, 3) / radii
     d = b - a
-    s = 0.0 if not d.any() else float(np.clip((p - a) @ d / (d @ d), 0.0, 1.0))
-    return float(np.linalg.norm(a + s * d - p))
+    s = np.zeros(len(p)) if not d.any() else np.clip((p - a) @ d / (d @ d), 0.0, 1.0)
+    return np.linalg.norm(a + s[:, None] * d - p, axis=1)
+
+
+def _spaced(spot: np.ndarray, spots: np.ndarray, radii: np.ndarray) -> bool:
+    """``spot`` outside every other spot's envelope and at least `SPOT_SPACING` from it."""
+    if not len(spots):
+        return True
+    offsets = spots - spot
+    return bool(
+        np.all(np.linalg.norm(offsets / radii, axis=1) >= 1.0)
+        and np.all(np.linalg.norm(offsets, axis=1) >= SPOT_SPACING - 1e-9)
+    )
 
 
 def _spot_and_path(
@@ -63,19 +79,21 @@ def _spot_and_path(
     ``target``, the path to that spot."""
     x, y, z = cell
 
+    placed = np.asarray(spots, dtype=float).reshape(-1, 3)
+
     def free_spot(c) -> bool:
         p = _centre(c, cell_size, origin)
         floor = np.array([p[0], p[1], FLOOR])
         if target is not None:
             return bool(np.allclose(floor, target))
-        return all(np.linalg.norm((floor - s) / radii) >= 1.0 for s in spots)
+        return _spaced(floor, placed, radii)
 
     def safe_cell(c) -> bool:
         p = _centre(c, cell_size, origin)
-        return not blocked[c] and all(np.linalg.norm((p - o) / radii) >= 1.0 for o in others)
+        return not blocked[c] and bool(np.all(np.linalg.norm((others - p) / radii, axis=1) >= 1.0))
 
     def clear(a, b) -> bool:
-        return all(_segment_clearance(a, b, o, radii) >= 1.0 for o in others)
+        return bool(np.all(_segment_clearance(a, b, others, radii) >= 1.0))
 
     def floor_of(c) -> np.ndarray:
         p = _centre(c, cell_size, origin)
@@ -107,7 +125,10 @@ def _spot_and_path(
                 if 0 <= n[0] < nx and 0 <= n[1] < ny and 0 <= n[2] < nz and n not in parent and safe_cell(n):
                     parent[n] = c
                     queue.append(n)
-    raise InvalidInputError(f"drone {r}: no free take-off or landing spot can be reached from its cell {cell}")
+    raise InvalidInputError(
+        f"drone {r}: no take-off or landing spot on free floor, {SPOT_SPACING} m from the others' and out of their "
+        f"envelopes, can be reached from its cell {cell}: the room cannot hold the fleet's spots"
+    )
 
 
 def plan_ground(plan, blocked: np.ndarray, envelope: Envelope, lift: float = 0.0) -> Ground:
@@ -157,18 +178,25 @@ def check_ground(ground: Ground, starts: np.ndarray, goals: np.ndarray, envelope
     """Exact check of the one-at-a-time legs against the resting drones; raises on contact."""
     radii = envelope.radii
     n = len(names)
-    if len({tuple(np.round(s, 9)) for s in ground.spots}) < n:
-        raise InvalidInputError("two drones were given the same take-off spot")
+    for kind, spots in (("take-off", ground.spots), ("landing", ground.landing)):
+        gaps = np.linalg.norm(spots[:, None, :] - spots[None, :, :], axis=2) + np.diag(np.full(n, np.inf))
+        if n > 1 and gaps.min() < SPOT_SPACING - 1e-9:
+            a, b = np.unravel_index(np.argmin(gaps), gaps.shape)
+            raise InvalidInputError(
+                f"{names[a]} and {names[b]} were given {kind} spots {gaps[a, b]:.2f} m apart, under {SPOT_SPACING} m"
+            )
     for phase, paths, before, after in (
         ("take-off", ground.up, ground.spots, starts),
         ("landing", ground.down, goals, ground.landing),
     ):
         for r in range(n):
-            rest = [after[o] if o < r else before[o] for o in range(n) if o != r]
+            rest = np.array([after[o] if o < r else before[o] for o in range(n) if o != r]).reshape(-1, 3)
+            other = [o for o in range(n) if o != r]
             for a, b in zip(paths[r][:-1], paths[r][1:], strict=True):
-                for o, p in zip([o for o in range(n) if o != r], rest, strict=True):
-                    if _segment_clearance(a, b, p, radii) < 1.0 - 1e-9:
-                        raise InvalidInputError(
-                            f"{phase}: {names[r]} would come inside the envelope of {names[o]} resting at "
-                            f"{np.round(p, 3).tolist()}"
-                        )
+                gaps = _segment_clearance(a, b, rest, radii)
+                if len(gaps) and gaps.min() < 1.0 - 1e-9:
+                    o = int(np.argmin(gaps))
+                    raise InvalidInputError(
+                        f"{phase}: {names[r]} would come inside the envelope of {names[other[o]]} resting at "
+                        f"{np.round(rest[o], 3).tolist()}"
+                    )
