@@ -187,17 +187,19 @@ def test_libmrp_export_reads_back_as_the_schedules(tmp_path, fixtures, doughnut_
     from paretoswarm.export import write_libmrp
 
     for plan, width in ((plan_2d(fixtures), None), (doughnut_plan, 10)):
-        path, instance = write_libmrp(plan, tmp_path)
+        path, instance, names = write_libmrp(plan, tmp_path)
         data = yaml.safe_load(path.read_text())
         assert data["statistics"] == {"cost": plan.sum_of_costs, "makespan": plan.makespan}
-        for r in plan.robots:
-            states = data["schedule"][r.name]
+        ours = yaml.safe_load(names.read_text())  # libMRP's names (agent0, ...) to the plan's
+        assert list(ours.values()) == [r.name for r in plan.robots]
+        for k, r in enumerate(plan.robots):
+            states = data["schedule"][f"agent{k}"]
             assert [s["t"] for s in states] == list(range(r.arrival + 1))
             # a 3D plan's z-planes lie side by side, x' = x + z * (nx + 1)
             want = [(c[0] + (c[2] * width if width else 0), c[1]) for c in r.schedule[: r.arrival + 1]]
             assert [(s["x"], s["y"]) for s in states] == want
         setup = yaml.safe_load(instance.read_text())
-        assert [a["name"] for a in setup["agents"]] == [r.name for r in plan.robots]
+        assert [a["name"] for a in setup["agents"]] == list(ours)
         obstacles = {tuple(o) for o in setup["map"]["obstacles"]}
         for t in range(plan.makespan + 1):  # libMRP's own reading: no two robots on one 2D cell, none on a wall
             cells = [(s[min(t, len(s) - 1)]["x"], s[min(t, len(s) - 1)]["y"]) for s in data["schedule"].values()]

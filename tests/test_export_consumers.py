@@ -123,3 +123,41 @@ def test_a_height_for_a_3d_plan_is_refused_not_ignored(tmp_path):
     for fmt in ("crazyswarm2", "cflib", "rosbag"):
         with pytest.raises(InvalidInputError, match="--height is where a 2D plan flies"):
             export_plan(fmt, plan, tmp_path / fmt, 1.0)
+
+
+def visualize_reads(instance: dict, schedule: dict) -> int:
+    """What libMultiRobotPlanning's example/visualize.py does with an instance and a
+    schedule before it draws: every instance agent's name is looked up in the schedule (its
+    last state's t gives the length), and every schedule entry in the agents it drew. Returns
+    the frames' horizon; a name it cannot find raises KeyError, as there."""
+    drawn = {}
+    horizon = 0
+    for agent in instance["agents"]:
+        drawn[agent["name"]] = agent["start"]
+        horizon = max(horizon, schedule["schedule"][agent["name"]][-1]["t"])
+    for name in schedule["schedule"]:
+        drawn[name]  # noqa: B018 - the animation's lookup
+    return horizon
+
+
+def solver_output(instance: dict, paths: list[list[tuple[int, int]]]) -> dict:
+    """A schedule as libMultiRobotPlanning's solvers write one: agents named ``agent`` and
+    their index in the instance."""
+    return {
+        "schedule": {f"agent{a}": [{"x": x, "y": y, "t": t} for t, (x, y) in enumerate(p)] for a, p in enumerate(paths)}
+    }
+
+
+def test_libmrp_visualize_reads_our_instance_with_our_schedule_and_with_its_solvers_output(tmp_path):
+    import yaml
+
+    plan = plan_of({"d0": [(0, 0, 0), (1, 0, 0)], "a0": [(2, 2, 0), (2, 1, 0), (2, 0, 0)], "cf 3": [(3, 3, 0)]})
+    export_plan("libmrp", plan, tmp_path)
+    instance = yaml.safe_load((tmp_path / "instance.yaml").read_text())
+    ours = yaml.safe_load((tmp_path / "schedule.yaml").read_text())
+    assert visualize_reads(instance, ours) == plan.makespan
+    # a solver run on our instance names its agents by their index
+    paths = [[(a["start"][0], a["start"][1])] for a in instance["agents"]]
+    assert visualize_reads(instance, solver_output(instance, paths)) == 0
+    names = yaml.safe_load((tmp_path / "names.yaml").read_text())
+    assert names == {f"agent{k}": r.name for k, r in enumerate(plan.robots)}

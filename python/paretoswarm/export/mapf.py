@@ -5,13 +5,16 @@
   ``t:(x,y),(x,y),...,`` with every robot's cell in plan order. It is 2D: a plan whose
   robots change z cannot be written.
 - ``libmrp``: libMultiRobotPlanning's output YAML: ``statistics`` (cost = sum of costs,
-  makespan) and ``schedule``: per robot (by name) its states ``{x, y, t}`` from t = 0 to its
-  arrival, one per time step; beside it ``instance.yaml``, the input its ``visualize.py``
-  opens with the schedule (``map``: ``dimensions`` [x, y] and ``obstacles``; ``agents``
-  with ``name``, ``start``, ``goal``). Its tools are 2D and read x and y only, so a 3D
-  plan is laid out flat: z-plane k is drawn beside the others, x' = x + k·(nx + 1) (a
-  column of free cells between planes). Distinct 3D cells stay distinct, so robots passing
-  above one another do not show as collisions; a change of plane shows as a jump.
+  makespan) and ``schedule``: per robot its states ``{x, y, t}`` from t = 0 to its arrival,
+  one per time step; beside it ``instance.yaml``, the input its ``visualize.py`` opens with
+  the schedule (``map``: ``dimensions`` [x, y] and ``obstacles``; ``agents`` with ``name``,
+  ``start``, ``goal``). Robots are named as its solvers name them in their output,
+  ``agent0``, ``agent1``, … in plan order (``visualize.py`` looks the schedule's names up
+  among the instance's), and ``names.yaml`` maps those names to the plan's. Its tools are
+  2D and read x and y only, so a 3D plan is laid out flat: z-plane k is drawn beside the
+  others, x' = x + k·(nx + 1) (a column of free cells between planes). Distinct 3D cells
+  stay distinct, so robots passing above one another do not show as collisions; a change
+  of plane shows as a jump.
 """
 
 from __future__ import annotations
@@ -66,15 +69,25 @@ def write_libmrp(plan: Plan, out: Path) -> list[Path]:
         return int(c[0]) if flat else int(c[0]) + int(c[2]) * width
 
     schedule = {}
-    for r in plan.robots:
-        schedule[r.name] = [{"x": x_of(c), "y": int(c[1]), "t": t} for t, c in enumerate(r.schedule[: r.arrival + 1])]
+    for k, r in enumerate(plan.robots):
+        states = r.schedule[: r.arrival + 1]
+        schedule[libmrp_name(k)] = [{"x": x_of(c), "y": int(c[1]), "t": t} for t, c in enumerate(states)]
     data = {"statistics": {"cost": plan.sum_of_costs, "makespan": plan.makespan}, "schedule": schedule}
+    names = {libmrp_name(k): r.name for k, r in enumerate(plan.robots)}
     with atomic_folder(out) as work:
         path = work / "schedule.yaml"
         atomic_write(path, yaml.safe_dump(data, sort_keys=False))
         instance = work / "instance.yaml"
         atomic_write(instance, yaml.safe_dump(libmrp_instance(plan, blocked, flat, x_of), sort_keys=False))
-    return relocate([path, instance], work, out)
+        mapping = work / "names.yaml"
+        atomic_write(mapping, yaml.safe_dump(names, sort_keys=False, allow_unicode=True))
+    return relocate([path, instance, mapping], work, out)
+
+
+def libmrp_name(k: int) -> str:
+    """The name libMultiRobotPlanning's solvers give agent ``k`` of an instance in their
+    output (``"agent" << a`` in its examples' writers)."""
+    return f"agent{k}"
 
 
 def _blocked(plan: Plan) -> np.ndarray:
@@ -95,7 +108,7 @@ def libmrp_instance(plan: Plan, blocked: np.ndarray, flat: bool, x_of) -> dict:
     obstacles = [[x_of((x, y, z)), int(y)] for z in planes for x, y in np.argwhere(blocked[:, :, z])]
     width = nx if flat else nz * (nx + 1) - 1
     agents = [
-        {"name": r.name, "start": [x_of(r.start), int(r.start[1])], "goal": [x_of(r.goal), int(r.goal[1])]}
-        for r in plan.robots
+        {"name": libmrp_name(k), "start": [x_of(r.start), int(r.start[1])], "goal": [x_of(r.goal), int(r.goal[1])]}
+        for k, r in enumerate(plan.robots)
     ]
     return {"map": {"dimensions": [int(width), int(ny)], "obstacles": obstacles}, "agents": agents}
