@@ -76,12 +76,19 @@ def write_libmrp(plan: Plan, out: Path) -> list[Path]:
     names = {libmrp_name(k): r.name for k, r in enumerate(plan.robots)}
     with atomic_folder(out) as work:
         path = work / "schedule.yaml"
-        atomic_write(path, yaml.safe_dump(data, sort_keys=False))
+        atomic_write(path, _yaml(data))
         instance = work / "instance.yaml"
-        atomic_write(instance, yaml.safe_dump(libmrp_instance(plan, blocked, flat, x_of), sort_keys=False))
+        atomic_write(instance, _yaml(libmrp_instance(plan, blocked, flat, x_of)))
         mapping = work / "names.yaml"
         atomic_write(mapping, yaml.safe_dump(names, sort_keys=False, allow_unicode=True))
     return relocate([path, instance, mapping], work, out)
+
+
+def _yaml(data) -> str:
+    """YAML text through libyaml where PyYAML has it (a 200-robot schedule is 10^5 states:
+    the pure-Python emitter takes seconds)."""
+    dumper = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
+    return yaml.dump(data, Dumper=dumper, sort_keys=False)
 
 
 def libmrp_name(k: int) -> str:

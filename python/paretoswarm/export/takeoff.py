@@ -3,17 +3,17 @@
 Every drone gets its own spot on the floor (z = 0): the floor below its start cell when
 the cells below are free and no other drone's spot is within the envelope or closer than
 `SPOT_SPACING`, otherwise the nearest cell of the lowest plane (by breadth-first search)
-that is. Drones then take off
-one at a time, in plan order: straight up to the lowest plane (or to the start, when the
-spot is below it), then along free cells to the start. Landing is the same in reverse, from
-the goal cells. One drone moves at a time, so every leg is checked exactly against the
-other drones' resting positions (a segment against points, in the envelope's metric); a
-leg that cannot be kept out of their envelopes is refused.
+that is. Drones then take off one at a time, in plan order: straight up to the lowest
+plane (or to the start, when the spot is below it), then along free cells to the start.
+Landing is the same in reverse, from the goal cells. One drone moves at a time, so every
+leg is checked exactly against the other drones' resting positions (a segment against
+points, in the envelope's metric); a leg that cannot be kept out of their envelopes — or,
+where the plan's own start or goal state has a pair inside, no closer than there — is
+refused.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,6 +63,14 @@ def _spaced(spot: np.ndarray, spots: np.ndarray, radii: np.ndarray) -> bool:
     )
 
 
+def _needs(cell: np.ndarray, others: np.ndarray, radii: np.ndarray) -> np.ndarray:
+    """The scaled clearance a leg ending (or starting) at the plan cell ``cell`` keeps from
+    each resting point of ``others``: the envelope, or less where the plan itself puts the
+    drone closer there (the cell model's formations two cells apart in z are inside the
+    downwash envelope): a leg never brings a pair closer than the plan's state it joins."""
+    return np.minimum(1.0, np.linalg.norm((others - cell) / radii, axis=1)) - 1e-9
+
+
 def _spot_and_path(
     r: int,
     cell: tuple,
@@ -75,60 +83,131 @@ def _spot_and_path(
     target: np.ndarray | None = None,
 ) -> tuple[np.ndarray, list[np.ndarray]]:
     """A floor spot for a drone whose flight starts (or ends) at ``cell``, and the path from
-    the spot up to the cell, keeping out of the envelopes of the resting ``others``; with
-    ``target``, the path to that spot."""
-    x, y, z = cell
-
+    the spot up to the cell, keeping out of the envelopes of the resting ``others`` (or, for
+    one the plan itself has inside the envelope at ``cell``, no closer than there: `_needs`);
+    with ``target``, the path to that spot. The spot is below the cell when it can be, else
+    on the nearest cell of plane 0 (fewest moves, breadth first; ties to the lowest index)."""
+    cell_size, origin = np.asarray(cell_size, dtype=float), np.asarray(origin, dtype=float)
     placed = np.asarray(spots, dtype=float).reshape(-1, 3)
-
-    def free_spot(c) -> bool:
-        p = _centre(c, cell_size, origin)
-        floor = np.array([p[0], p[1], FLOOR])
-        if target is not None:
-            return bool(np.allclose(floor, target))
-        return _spaced(floor, placed, radii)
-
-    def safe_cell(c) -> bool:
-        p = _centre(c, cell_size, origin)
-        return not blocked[c] and bool(np.all(np.linalg.norm((others - p) / radii, axis=1) >= 1.0))
-
-    def clear(a, b) -> bool:
-        return bool(np.all(_segment_clearance(a, b, others, radii) >= 1.0))
-
-    def floor_of(c) -> np.ndarray:
-        p = _centre(c, cell_size, origin)
-        return np.array([p[0], p[1], FLOOR])
-
     p = _centre(cell, cell_size, origin)
-    if not blocked[x, y, : z + 1].any() and free_spot((x, y, 0)) and clear(floor_of(cell), p):
-        return floor_of(cell), [floor_of(cell), p]
-    # breadth-first search from the cell over safe cells, for the nearest safe plane-0 cell
-    # whose spot is free; the path runs back from it
-    start = (x, y, z)
-    parent = {start: None}
-    queue = deque([start])
-    nx, ny, nz = blocked.shape
-    while queue:
-        c = queue.popleft()
-        if c[2] == 0 and free_spot(c) and c != start and clear(floor_of(c), _centre(c, cell_size, origin)):
-            chain = []
-            while c is not None:
-                chain.append(_centre(c, cell_size, origin))
-                c = parent[c]
-            floor = np.array([chain[0][0], chain[0][1], FLOOR])
-            return floor, [floor, *chain]
+    needs = _needs(p, others, radii)
+    x, y, z = cell
+    below = np.array([p[0], p[1], FLOOR])
+    if not blocked[x, y, : z + 1].any() and _spot_ok(below[None], placed, radii, target)[0]:
+        if np.all(_segment_clearance(below, p, others, radii) >= needs):
+            return below, [below, p]
+    safe = ~blocked & ~_near(others, needs, blocked.shape, cell_size, origin, radii)
+
+    def landing(mask: np.ndarray) -> np.ndarray:
+        return _landing_cells(mask, cell_size, origin, others, needs, placed, radii, target)
+
+    distance = _distances(safe, cell, landing)
+    found = np.argwhere(landing(distance > 0))
+    if not len(found):
+        raise InvalidInputError(
+            f"drone {r}: no take-off or landing spot on free floor, {SPOT_SPACING} m from the others' and out of their "
+            f"envelopes, can be reached from its cell {cell}: the room cannot hold the fleet's spots"
+        )
+    steps = distance[tuple(found.T)]
+    end = tuple(int(v) for v in found[np.lexsort((*found.T[::-1], steps))[0]])
+    chain = [_centre(c, cell_size, origin) for c in _walk_back(distance, end)]
+    floor = np.array([chain[0][0], chain[0][1], FLOOR])
+    return floor, [floor, *chain]
+
+
+def _spot_ok(floors: np.ndarray, placed: np.ndarray, radii: np.ndarray, target) -> np.ndarray:
+    """For floor points (m, 3): the spot is the fixed ``target``, or (without one) spaced
+    from every spot ``placed`` already (`_spaced`)."""
+    if target is not None:
+        return np.all(np.isclose(floors, target), axis=1)
+    if not len(placed):
+        return np.ones(len(floors), dtype=bool)
+    offsets = floors[:, None, :] - placed[None, :, :]
+    return np.all(np.linalg.norm(offsets / radii, axis=2) >= 1.0, axis=1) & np.all(
+        np.linalg.norm(offsets, axis=2) >= SPOT_SPACING - 1e-9, axis=1
+    )
+
+
+def _landing_cells(mask, cell_size, origin, others, needs, placed, radii, target) -> np.ndarray:
+    """The cells of plane 0 among ``mask`` whose floor is a good spot and whose leg from the
+    floor up to them keeps clear of ``others``."""
+    out = np.zeros_like(mask)
+    cells = np.argwhere(mask[:, :, :1])
+    if not len(cells):
+        return out
+    tops = origin + cells * cell_size
+    floors = tops.copy()
+    floors[:, 2] = FLOOR
+    ok = _spot_ok(floors, placed, radii, target)
+    if len(others) and ok.any():
+        # the vertical leg from the floor to the cell's centre against every resting drone
+        a, b, q = floors[ok] / radii, tops[ok] / radii, others / radii
+        d = b - a
+        along = np.einsum("mnk,mk->mn", q[None] - a[:, None], d) / np.maximum((d * d).sum(axis=1), 1e-300)[:, None]
+        s = np.clip(along, 0.0, 1.0)
+        gaps = np.linalg.norm(a[:, None] + s[:, :, None] * d[:, None] - q[None], axis=2)
+        ok[ok] = np.all(gaps >= needs[None], axis=1)
+    out[tuple(cells[ok].T)] = True
+    return out
+
+
+def _near(others: np.ndarray, needs: np.ndarray, shape, cell_size, origin, radii) -> np.ndarray:
+    """Cells whose centre is closer to one of the resting ``others`` than it ``needs``."""
+    near = np.zeros(shape, dtype=bool)
+    if not len(others):
+        return near
+    reach = np.ceil(radii / cell_size).astype(int) + 1
+    offsets = np.stack(np.meshgrid(*(np.arange(-k, k + 1) for k in reach), indexing="ij"), axis=-1).reshape(-1, 3)
+    nearest = np.rint((others - origin) / cell_size).astype(int)
+    cells = nearest[:, None, :] + offsets[None, :, :]  # (others, offsets, 3)
+    inside = np.all((cells >= 0) & (cells < np.array(shape)), axis=2)
+    gaps = np.linalg.norm((origin + cells * cell_size - others[:, None, :]) / radii, axis=2)
+    hit = inside & (gaps < needs[:, None])
+    near[tuple(cells[hit].T)] = True
+    return near
+
+
+def _distances(safe: np.ndarray, start: tuple, goal) -> np.ndarray:
+    """Moves from ``start`` to every cell through ``safe`` cells (-1: not reached), grown a
+    layer at a time until ``goal(layer)`` has a cell of the newest layer (breadth first)."""
+    distance = np.full(safe.shape, -1, dtype=np.int64)
+    distance[start] = 0
+    layer = np.zeros(safe.shape, dtype=bool)
+    layer[start] = True
+    step = 0
+    while layer.any():
+        step += 1
+        grown = np.zeros_like(layer)
+        for axis in range(3):
+            lo = [slice(None)] * 3
+            hi = [slice(None)] * 3
+            lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+            grown[tuple(hi)] |= layer[tuple(lo)]
+            grown[tuple(lo)] |= layer[tuple(hi)]
+        layer = grown & safe & (distance < 0)
+        distance[layer] = step
+        if goal(layer).any():
+            break
+    return distance
+
+
+def _walk_back(distance: np.ndarray, end: tuple) -> list[tuple]:
+    """The cells from ``end`` back to the start (distance 0), one move at a time."""
+    chain, c = [end], end
+    while distance[c] > 0:
         for axis in range(3):
             for step in (-1, 1):
                 n = list(c)
                 n[axis] += step
                 n = tuple(n)
-                if 0 <= n[0] < nx and 0 <= n[1] < ny and 0 <= n[2] < nz and n not in parent and safe_cell(n):
-                    parent[n] = c
-                    queue.append(n)
-    raise InvalidInputError(
-        f"drone {r}: no take-off or landing spot on free floor, {SPOT_SPACING} m from the others' and out of their "
-        f"envelopes, can be reached from its cell {cell}: the room cannot hold the fleet's spots"
-    )
+                if 0 <= n[axis] < distance.shape[axis] and distance[n] == distance[c] - 1:
+                    break
+            else:
+                continue
+            break
+        chain.append(n)
+        c = n
+    return chain
 
 
 def plan_ground(plan, blocked: np.ndarray, envelope: Envelope, lift: float = 0.0) -> Ground:
@@ -185,16 +264,17 @@ def check_ground(ground: Ground, starts: np.ndarray, goals: np.ndarray, envelope
             raise InvalidInputError(
                 f"{names[a]} and {names[b]} were given {kind} spots {gaps[a, b]:.2f} m apart, under {SPOT_SPACING} m"
             )
-    for phase, paths, before, after in (
-        ("take-off", ground.up, ground.spots, starts),
-        ("landing", ground.down, goals, ground.landing),
+    for phase, paths, before, after, cells in (
+        ("take-off", ground.up, ground.spots, starts, starts),
+        ("landing", ground.down, goals, ground.landing, goals),
     ):
         for r in range(n):
             rest = np.array([after[o] if o < r else before[o] for o in range(n) if o != r]).reshape(-1, 3)
             other = [o for o in range(n) if o != r]
+            needs = _needs(cells[r], rest, radii)
             for a, b in zip(paths[r][:-1], paths[r][1:], strict=True):
-                gaps = _segment_clearance(a, b, rest, radii)
-                if len(gaps) and gaps.min() < 1.0 - 1e-9:
+                gaps = _segment_clearance(a, b, rest, radii) - needs
+                if len(gaps) and gaps.min() < -1e-9:
                     o = int(np.argmin(gaps))
                     raise InvalidInputError(
                         f"{phase}: {names[r]} would come inside the envelope of {names[other[o]]} resting at "
