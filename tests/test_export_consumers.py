@@ -161,3 +161,19 @@ def test_libmrp_visualize_reads_our_instance_with_our_schedule_and_with_its_solv
     assert visualize_reads(instance, solver_output(instance, paths)) == 0
     names = yaml.safe_load((tmp_path / "names.yaml").read_text())
     assert names == {f"agent{k}": r.name for k, r in enumerate(plan.robots)}
+
+
+def test_the_bags_messages_are_what_rosbags_serializes():
+    pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
+    from paretoswarm.export.rosbag import TYPESTORE, _serialized, pose_messages
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(getattr(Stores, TYPESTORE))
+    rng = np.random.default_rng(5)
+    times = np.sort(rng.uniform(0, 3000, 50))
+    positions = rng.normal(size=(50, 3)) * 10
+    for frame in ("world", "a much longer frame name"):
+        got = pose_messages(store, frame, times, positions)
+        for t, p, raw in zip(times, positions, got, strict=True):
+            ns = int(np.rint(t * 1e9))
+            assert raw == _serialized(store, frame, ns // 10**9, ns % 10**9, *map(float, p))

@@ -41,20 +41,7 @@ def write_rosbag(
     except ImportError:
         raise InvalidInputError("rosbags is not installed: pip install 'paretoswarm[ros]'") from None
     store = get_typestore(getattr(Stores, TYPESTORE))
-    types = store.types
-    pose_type = types["geometry_msgs/msg/PoseStamped"]
-
-    def message(t: float, position) -> bytes:
-        sec = int(t)
-        header = types["std_msgs/msg/Header"](
-            stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=int(round((t - sec) * 1e9))), frame_id=frame
-        )
-        pose = types["geometry_msgs/msg/Pose"](
-            position=types["geometry_msgs/msg/Point"](x=float(position[0]), y=float(position[1]), z=float(position[2])),
-            orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
-        )
-        return store.serialize_cdr(pose_type(header=header, pose=pose), pose_type.__msgtype__)
-
+    msgtype = store.types["geometry_msgs/msg/PoseStamped"].__msgtype__
     flight = make_flight(plan, limits, height)
     traj = flight.traj
     bag = out / "rosbag"
@@ -62,10 +49,63 @@ def write_rosbag(
     positions = flight.positions(times)
     with atomic_folder(bag, create=False) as work, Writer(work, version=BAG_VERSION) as writer:
         for r, name in enumerate(traj.names):
-            poses = writer.add_connection(f"/{name}/pose", pose_type.__msgtype__, typestore=store)
-            goals = writer.add_connection(f"/{name}/goal", pose_type.__msgtype__, typestore=store)
-            for t, p in zip(times, positions[r], strict=True):
-                writer.write(poses, int(round(t * 1e9)), message(t, p))
-            for t, p in zip(traj.times, traj.waypoints[r], strict=True):
-                writer.write(goals, int(round(t * 1e9)), message(t, p))
+            poses = writer.add_connection(f"/{name}/pose", msgtype, typestore=store)
+            goals = writer.add_connection(f"/{name}/goal", msgtype, typestore=store)
+            for connection, stamps, points in ((poses, times, positions[r]), (goals, traj.times, traj.waypoints[r])):
+                for stamp, raw in zip(_nanoseconds(stamps), pose_messages(store, frame, stamps, points), strict=True):
+                    writer.write(connection, stamp, raw)
     return [bag]
+
+
+#: values no message carries, to find where the serializer puts each field
+_MARKS = {"sec": 0x5EC0DE01, "nanosec": 0x0A05EC02, "x": 1234.56789012345, "y": -2345.6789012345, "z": 3456.7890123456}
+
+
+def _nanoseconds(times: np.ndarray) -> list[int]:
+    return [int(v) for v in np.rint(np.asarray(times) * 1e9).astype(np.int64)]
+
+
+def pose_messages(store, frame: str, times: np.ndarray, positions: np.ndarray) -> list[bytes]:
+    """CDR-serialized PoseStamped messages (identity orientation) at ``times`` (s) and
+    ``positions`` (n, 3): rosbags serializes one message, with marker values, and the
+    markers' bytes show where each field lies; every message is that one with its own
+    stamp and position written there (hundreds of thousands of messages per bag)."""
+    template = _serialized(store, frame, **_MARKS)
+    where = {key: _offset(template, np.array(value, dtype=_FIELD[key]).tobytes(), key) for key, value in _MARKS.items()}
+    count = len(times)
+    rows = np.tile(np.frombuffer(template, dtype=np.uint8), (count, 1))
+    stamps = np.rint(np.asarray(times, dtype=float) * 1e9).astype(np.int64)
+    values = {
+        "sec": stamps // 1_000_000_000,
+        "nanosec": stamps % 1_000_000_000,
+        "x": positions[:, 0],
+        "y": positions[:, 1],
+        "z": positions[:, 2],
+    }
+    for key, column in values.items():
+        raw = np.ascontiguousarray(column, dtype=_FIELD[key]).view(np.uint8).reshape(count, -1)
+        rows[:, where[key] : where[key] + raw.shape[1]] = raw
+    return [row.tobytes() for row in rows]
+
+
+_FIELD = {"sec": "<i4", "nanosec": "<u4", "x": "<f8", "y": "<f8", "z": "<f8"}
+
+
+def _serialized(store, frame: str, sec: int, nanosec: int, x: float, y: float, z: float) -> bytes:
+    types = store.types
+    header = types["std_msgs/msg/Header"](
+        stamp=types["builtin_interfaces/msg/Time"](sec=sec, nanosec=nanosec), frame_id=frame
+    )
+    pose = types["geometry_msgs/msg/Pose"](
+        position=types["geometry_msgs/msg/Point"](x=x, y=y, z=z),
+        orientation=types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+    )
+    msgtype = types["geometry_msgs/msg/PoseStamped"]
+    return bytes(store.serialize_cdr(msgtype(header=header, pose=pose), msgtype.__msgtype__))
+
+
+def _offset(template: bytes, mark: bytes, key: str) -> int:
+    at = template.find(mark)
+    if at < 0 or template.find(mark, at + 1) >= 0:  # cannot happen: the marks are unique
+        raise InvalidInputError(f"the rosbags serializer's PoseStamped layout is unexpected (field {key})")
+    return at

@@ -86,7 +86,8 @@ def _spot_and_path(
     the spot up to the cell, keeping out of the envelopes of the resting ``others`` (or, for
     one the plan itself has inside the envelope at ``cell``, no closer than there: `_needs`);
     with ``target``, the path to that spot. The spot is below the cell when it can be, else
-    on the nearest cell of plane 0 (fewest moves, breadth first; ties to the lowest index)."""
+    on the nearest cell of plane 0 (fewest moves, breadth first; ties to the lowest index)
+    of the smallest box around the cell that has one."""
     cell_size, origin = np.asarray(cell_size, dtype=float), np.asarray(origin, dtype=float)
     placed = np.asarray(spots, dtype=float).reshape(-1, 3)
     p = _centre(cell, cell_size, origin)
@@ -96,23 +97,48 @@ def _spot_and_path(
     if not blocked[x, y, : z + 1].any() and _spot_ok(below[None], placed, radii, target)[0]:
         if np.all(_segment_clearance(below, p, others, radii) >= needs):
             return below, [below, p]
-    safe = ~blocked & ~_near(others, needs, blocked.shape, cell_size, origin, radii)
+    # the search runs in a box around the cell (down to the floor), doubled until it finds a
+    # spot or holds the whole map: only the drones near the box matter to it
+    half, shape = 8, np.array(blocked.shape)
+    while True:
+        lo = np.maximum(np.array(cell) - half, 0)
+        lo[2] = 0
+        hi = np.minimum(np.array(cell) + half + 1, shape)
+        chain = _search_box(cell, blocked, lo, hi, cell_size, origin, others, needs, placed, radii, target)
+        if chain is not None:
+            floor = np.array([chain[0][0], chain[0][1], FLOOR])
+            return floor, [floor, *chain]
+        if np.all(lo == 0) and np.all(hi == shape):
+            raise InvalidInputError(
+                f"drone {r}: no take-off or landing spot on free floor, {SPOT_SPACING} m from the others' and out "
+                f"of their envelopes, can be reached from its cell {cell}: the room cannot hold the fleet's spots"
+            )
+        half *= 2
+
+
+def _search_box(cell, blocked, lo, hi, cell_size, origin, others, needs, placed, radii, target):
+    """The centres (metres) from the nearest good plane-0 cell of the box [lo, hi) back to
+    ``cell``, through cells clear of ``others``; None when the box has none."""
+    box = tuple(slice(a, b) for a, b in zip(lo, hi, strict=True))
+    corner = origin + lo * cell_size
+    margin = np.maximum(radii, SPOT_SPACING) + cell_size
+    low, high = corner - margin, origin + (hi - 1) * cell_size + margin
+    near = np.all((others >= low) & (others <= high), axis=1)
+    others, needs = others[near], needs[near]
+    placed = placed[np.all((placed[:, :2] >= low[:2]) & (placed[:, :2] <= high[:2]), axis=1)]
+    safe = ~blocked[box] & ~_near(others, needs, blocked[box].shape, cell_size, corner, radii)
+    start = tuple(int(v) for v in np.array(cell) - lo)
 
     def landing(mask: np.ndarray) -> np.ndarray:
-        return _landing_cells(mask, cell_size, origin, others, needs, placed, radii, target)
+        return _landing_cells(mask, cell_size, corner, others, needs, placed, radii, target)
 
-    distance = _distances(safe, cell, landing)
+    distance = _distances(safe, start, landing)
     found = np.argwhere(landing(distance > 0))
     if not len(found):
-        raise InvalidInputError(
-            f"drone {r}: no take-off or landing spot on free floor, {SPOT_SPACING} m from the others' and out of their "
-            f"envelopes, can be reached from its cell {cell}: the room cannot hold the fleet's spots"
-        )
+        return None
     steps = distance[tuple(found.T)]
     end = tuple(int(v) for v in found[np.lexsort((*found.T[::-1], steps))[0]])
-    chain = [_centre(c, cell_size, origin) for c in _walk_back(distance, end)]
-    floor = np.array([chain[0][0], chain[0][1], FLOOR])
-    return floor, [floor, *chain]
+    return [_centre(c, cell_size, corner) for c in _walk_back(distance, end)]
 
 
 def _spot_ok(floors: np.ndarray, placed: np.ndarray, radii: np.ndarray, target) -> np.ndarray:
