@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 import bench_astar  # noqa: E402
 import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
+import bench_exports  # noqa: E402
 import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
 import bench_lacam3  # noqa: E402
@@ -77,6 +78,7 @@ BENCHMARKS = {
     "mapf": bench_mapf.run,
     "lacam3": bench_lacam3.run,
     "flight_envelope": bench_flight.run_envelope,
+    "exports": bench_exports.run,
 }
 
 

@@ -24,8 +24,6 @@ DEGREE = 7
 TOLERANCE = 1e-6
 #: halvings of a window before an undecided pair counts as too close (2^-40 of a window)
 MAX_DEPTH = 40
-#: candidate pairs per batch, to bound memory on big plans
-BATCH = 200_000
 
 _N = DEGREE + 1
 # Bernstein coefficients from power coefficients on [0, 1]: b_k = Σ_{j≤k} C(k,j)/C(n,j) q_j
@@ -88,50 +86,19 @@ def keeps(difference: np.ndarray, required: np.ndarray) -> np.ndarray:
     return ok
 
 
-def on_grid(pieces: list[list[tuple[float, np.ndarray]]], grid: np.ndarray) -> np.ndarray:
-    """Bernstein control points (robots, windows, 3, 8) of every robot on every window of
-    ``grid`` (seconds, increasing, holding every piece boundary); a robot whose pieces end
-    early holds its last position."""
-    grid = np.asarray(grid, dtype=float)
-    mids, h = (grid[:-1] + grid[1:]) / 2, np.diff(grid)
-    out = np.empty((len(pieces), len(mids), 3, _N))
-    for r, robot in enumerate(pieces):
-        durations = np.array([d for d, _ in robot])
-        coeffs = np.stack([c for _, c in robot])
-        ends = np.cumsum(durations)
-        k = np.minimum(np.searchsorted(ends, mids), len(robot) - 1)
-        t0 = grid[:-1] - (ends[k] - durations[k])
-        late = mids > ends[-1]  # after the robot's last piece: it holds where that ends
-        local = shifted(coeffs[k], t0, h)
-        if late.any():
-            hold = np.zeros((3, _N))
-            hold[:, 0] = evaluate_one(robot[-1], robot[-1][0])
-            local[late] = hold
-        out[r] = bernstein(local)
-    return out
-
-
-def evaluate_one(piece: tuple[float, np.ndarray], tau: float) -> np.ndarray:
-    duration, coeffs = piece
-    return np.polynomial.polynomial.polyval(min(max(tau, 0.0), duration), coeffs.T)
-
-
-def near_pairs(control: np.ndarray, radii: np.ndarray, within: float = 1.0, mask: np.ndarray | None = None):
-    """(a, b, window) with a < b whose control-point boxes come within ``within`` envelope
-    units of each other on that window (only they can come closer); ``mask`` (robots,
-    windows) limits them to windows where a or b is marked."""
+def near_pairs(control: np.ndarray, radii: np.ndarray, rows: np.ndarray, columns: np.ndarray, within: float = 1.0):
+    """(a, b, window), a < b, of robots a marked in ``rows`` (robots, windows) and b marked
+    in ``columns`` on that window (or the other way round) whose control-point boxes come
+    within ``within`` envelope units of each other there: only they can come closer."""
     lo = control.min(axis=-1) / radii  # (robots, windows, 3)
     hi = control.max(axis=-1) / radii
-    robots = control.shape[0]
-    a_idx, b_idx = np.triu_indices(robots, k=1)
-    chunk = max(1, BATCH // max(1, control.shape[1]))
     found = [np.zeros((0, 3), dtype=int)]
-    for start in range(0, len(a_idx), chunk):
-        a, b = a_idx[start : start + chunk], b_idx[start : start + chunk]
-        gap = np.maximum(0.0, np.maximum(lo[a] - hi[b], lo[b] - hi[a]))
-        close = (gap * gap).sum(axis=-1) < within * within
-        if mask is not None:
-            close &= mask[a] | mask[b]
-        pair, window = np.nonzero(close)
-        found.append(np.stack([a[pair], b[pair], window], axis=1))
-    return np.concatenate(found)
+    for window in np.flatnonzero(rows.any(axis=0) & columns.any(axis=0)):
+        a, b = np.flatnonzero(rows[:, window]), np.flatnonzero(columns[:, window])
+        gap = np.maximum(
+            0.0, np.maximum(lo[a, window][:, None] - hi[b, window][None], lo[b, window][None] - hi[a, window][:, None])
+        )
+        i, j = np.nonzero(((gap * gap).sum(axis=-1) < within * within) & (a[:, None] != b[None, :]))
+        pairs = np.sort(np.stack([a[i], b[j]], axis=1), axis=1)
+        found.append(np.column_stack([pairs, np.full(len(pairs), window)]))
+    return np.unique(np.concatenate(found), axis=0)

@@ -29,7 +29,9 @@ from .takeoff import FLOOR, Ground, plan_ground
 #: below most lab ceilings' motion-capture volume)
 DEFAULT_HEIGHT = 1.0
 
-CSV_HEADER = ",".join(["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)])
+CSV_COLUMNS = ["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)]
+CSV_HEADER = ",".join(CSV_COLUMNS)
+CSV_ROW = ",".join(["%.10g"] * len(CSV_COLUMNS))
 
 
 @dataclass(frozen=True)
@@ -125,9 +127,11 @@ def write_flight(flight: Flight, out: Path) -> list[Path]:
         for name, pieces in zip(flight.traj.names, seg.pieces, strict=True):
             if len(pieces) > FIRMWARE_PIECES:  # flight_segments guarantees it; never write more
                 raise InvalidInputError(f"{name}: {len(pieces)} pieces in segment {k}, over {FIRMWARE_PIECES}")
-            rows = [np.concatenate([[d], c.reshape(-1), np.zeros(8)]) for d, c in pieces]
+            rows = np.zeros((len(pieces), len(CSV_COLUMNS)))
+            rows[:, 0] = [d for d, _ in pieces]
+            rows[:, 1:25] = np.reshape([c for _, c in pieces], (len(pieces), 24))
             path = inside(folder, f"{stems[name]}_{k}.csv")
-            lines = [CSV_HEADER] + [",".join(f"{v:.10g}" for v in row) for row in rows]
+            lines = [CSV_HEADER] + [CSV_ROW % tuple(row) for row in rows.tolist()]
             atomic_write(path, "\n".join(lines) + "\n")
             written.append(path)
     g = flight.ground

@@ -68,15 +68,17 @@ def write_libmrp(plan: Plan, out: Path) -> list[Path]:
     def x_of(c) -> int:
         return int(c[0]) if flat else int(c[0]) + int(c[2]) * width
 
-    schedule = {}
+    # the lines libMultiRobotPlanning's solvers write ("  agent" << a << ":" and a
+    # "- x: / y: / t:" block per state): 10^5 states of a big plan are text in no time
+    lines = ["statistics:", f"  cost: {plan.sum_of_costs}", f"  makespan: {plan.makespan}", "schedule:"]
     for k, r in enumerate(plan.robots):
-        states = r.schedule[: r.arrival + 1]
-        schedule[libmrp_name(k)] = [{"x": x_of(c), "y": int(c[1]), "t": t} for t, c in enumerate(states)]
-    data = {"statistics": {"cost": plan.sum_of_costs, "makespan": plan.makespan}, "schedule": schedule}
+        lines.append(f"  {libmrp_name(k)}:")
+        for t, c in enumerate(r.schedule[: r.arrival + 1]):
+            lines += [f"    - x: {x_of(c)}", f"      y: {int(c[1])}", f"      t: {t}"]
     names = {libmrp_name(k): r.name for k, r in enumerate(plan.robots)}
     with atomic_folder(out) as work:
         path = work / "schedule.yaml"
-        atomic_write(path, _yaml(data))
+        atomic_write(path, "\n".join(lines) + "\n")
         instance = work / "instance.yaml"
         atomic_write(instance, _yaml(libmrp_instance(plan, blocked, flat, x_of)))
         mapping = work / "names.yaml"

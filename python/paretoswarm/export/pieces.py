@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..execution.safety import Envelope
 from ..execution.trajectory import PROFILE, Trajectories, profile
-from .clearance import keeps, near_pairs, on_grid, shifted
+from .clearance import bernstein, keeps, near_pairs, shifted
 
 FIRMWARE_BYTES = 4096
 PIECE_BYTES = 132
@@ -141,6 +141,18 @@ def _reference_clearance(w: np.ndarray, radii: np.ndarray, a, b, k) -> np.ndarra
     return np.linalg.norm(d0 + s[:, None] * dd, axis=1)
 
 
+def window_control(w: np.ndarray, step: float, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+    """Bernstein control points (robots, steps, 3, 8) of every robot on every step window,
+    the window flown by its piece from step ``start`` to ``end`` (`_spans`)."""
+    robots = np.arange(len(w))[:, None]
+    a, b = w[robots, start], w[robots, end]  # (robots, steps, 3)
+    duration = (end - start) * step
+    coeffs = _coefficients(a.reshape(-1, 3), b.reshape(-1, 3), duration.reshape(-1).astype(float))
+    t0 = ((np.arange(start.shape[1])[None, :] - start) * step).reshape(-1)
+    local = shifted(coeffs, t0, np.full(len(t0), step))
+    return bernstein(local).reshape(*start.shape, 3, 8)
+
+
 def too_close(traj: Trajectories, bounds: np.ndarray, envelope: Envelope, unchecked: np.ndarray) -> np.ndarray:
     """(a, b, window) of pairs whose exported pieces come closer, on a step window, than
     min(1, the reference there) — among windows where a robot's piece is ``unchecked``
@@ -150,14 +162,17 @@ def too_close(traj: Trajectories, bounds: np.ndarray, envelope: Envelope, unchec
     if steps == 0 or len(w) < 2:
         return np.zeros((0, 3), dtype=int)
     start, end = _spans(bounds)
-    moving = np.any(w[np.arange(len(w))[:, None], end] != w[np.arange(len(w))[:, None], start], axis=2)
-    merged = moving & (end - start > 1)
-    pieces = [robot_pieces(w[r], traj.step, bounds[r]) for r in range(len(w))]
-    control = on_grid(pieces, traj.step * np.arange(steps + 1))
-    candidates = near_pairs(control, radii, mask=unchecked)
-    a, b, k = candidates.T
-    keep = merged[a, k] | merged[b, k]
-    a, b, k = a[keep], b[keep], k[keep]
+    robots = np.arange(len(w))[:, None]
+    merged = np.any(w[robots, end] != w[robots, start], axis=2) & (end - start > 1)
+    control = window_control(w, traj.step, start, end)
+    # a pair is checked where one of them flies a merged piece and one of them changed
+    candidates = np.concatenate(
+        [
+            near_pairs(control, radii, unchecked & merged, np.ones_like(merged)),
+            near_pairs(control, radii, unchecked & ~merged, merged),
+        ]
+    )
+    a, b, k = np.unique(candidates, axis=0).T if len(candidates) else candidates.T
     required = np.minimum(1.0, _reference_clearance(w, radii, a, b, k))
     difference = (control[a, k] - control[b, k]) / radii[None, :, None]
     bad = ~keeps(difference, required)
