@@ -177,3 +177,31 @@ def test_the_bags_messages_are_what_rosbags_serializes():
         for t, p, raw in zip(times, positions, got, strict=True):
             ns = int(np.rint(t * 1e9))
             assert raw == _serialized(store, frame, ns // 10**9, ns % 10**9, *map(float, p))
+
+
+def test_the_firmware_flies_the_uploads_in_float32_within_0_1_mm(tmp_path, fixtures):
+    # the Crazyflie keeps cflib's packed poly4d pieces (33 little-endian float32 each) and
+    # evaluates them in single precision
+    pytest.importorskip("cflib", reason="cflib (the crazyflie extra) is not installed")
+    import struct
+
+    from paretoswarm.export.cflib_script import poly4d_pieces
+
+    flight = make_flight(Plan.load(fixtures / "oval20-6-cell.plan.json"))
+    offset = 0.0
+    for segment in flight.segments:
+        for r in range(len(flight.names)):
+            times, got, start = [], [], 0.0
+            for piece in poly4d_pieces(segment.pieces[r]):
+                values = np.array(struct.unpack("<33f", bytes(piece.pack())), dtype=np.float32)
+                coeffs, duration = values[:24].reshape(3, 8), values[32]
+                tau = np.linspace(0, duration, 9, dtype=np.float32)
+                position = np.zeros((len(tau), 3), dtype=np.float32)
+                for c in coeffs.T[::-1]:  # Horner's rule in float32
+                    position = position * tau[:, None] + c
+                times.append(offset + start + tau.astype(float))
+                got.append(position)
+                start += float(duration)
+            want = flight.positions(np.concatenate(times))[r]
+            assert np.abs(np.concatenate(got) - want).max() < 1e-4
+        offset += segment.duration(flight.traj.step)
