@@ -8,7 +8,8 @@ the files written and, for the Crazyflie formats, the uploads and the most piece
 Run: ``uv run --locked python bench/run.py exports`` (writes bench/results/exports.csv).
 The plans are made in a temporary folder first (planning is not what is measured;
 ``EXPORT_PLAN_SECONDS``, default 20, is the planner's time limit; the makespan is in the
-table).
+table). ``EXPORT_REPEATS`` (default 3) is how many times each export runs,
+``EXPORT_SIZES`` (default 50,100,200) the fleets; the last is also flown there and back.
 """
 
 from __future__ import annotations
@@ -27,8 +28,8 @@ from paretoswarm.export.flight import make_flight
 from paretoswarm.generate import cluttered_room, write_scenario
 from paretoswarm.plan import Plan
 
-SIZES = (50, 100, 200)
-REPEATS = 3
+SIZES = tuple(int(n) for n in os.environ.get("EXPORT_SIZES", "50,100,200").split(","))
+REPEATS = int(os.environ.get("EXPORT_REPEATS", "3"))
 TIME_LIMIT = float(os.environ.get("EXPORT_PLAN_SECONDS", "20"))
 
 
@@ -42,22 +43,24 @@ def room_plan(robots: int, folder: Path) -> Plan:
     return plan
 
 
-def time_export(fmt: str, plan: Plan) -> tuple[float, str]:
-    """Median seconds of ``REPEATS`` exports into fresh folders, and the files written (or
-    why the format refuses the plan: lacam is 2D)."""
-    times, files = [], ""
+def time_export(fmt: str, plan: Plan) -> tuple[float, float, str]:
+    """Median wall and CPU seconds of ``REPEATS`` exports into fresh folders (CPU time is
+    what a loaded machine changes least), and the files written (or why the format refuses
+    the plan: lacam is 2D)."""
+    wall, cpu, files = [], [], ""
     for _ in range(REPEATS):
         out = Path(tempfile.mkdtemp(prefix=f"bench-{fmt}-"))
         try:
-            started = time.perf_counter()
+            started, started_cpu = time.perf_counter(), time.process_time()
             export_plan(fmt, plan, out)
-            times.append(time.perf_counter() - started)
+            wall.append(time.perf_counter() - started)
+            cpu.append(time.process_time() - started_cpu)
             files = str(sum(1 for p in out.rglob("*") if p.is_file()))
         except ps.ParetoswarmError as e:
-            return time.perf_counter() - started, f"refused: {str(e)[:60]}"
+            return time.perf_counter() - started, time.process_time() - started_cpu, f"refused: {str(e)[:40]}"
         finally:
             shutil.rmtree(out, ignore_errors=True)
-    return statistics.median(times), files
+    return statistics.median(wall), statistics.median(cpu), files
 
 
 def there_and_back(plan: Plan, times: int = 2) -> Plan:
@@ -85,7 +88,7 @@ def rows_for(plan: Plan) -> list[dict]:
     most = max(len(p) for s in flight.segments for p in s.pieces)
     rows = []
     for fmt in EXPORTERS:
-        seconds, files = time_export(fmt, plan)
+        seconds, cpu, files = time_export(fmt, plan)
         flies = fmt in ("crazyswarm2", "cflib")
         rows.append(
             {
@@ -93,6 +96,7 @@ def rows_for(plan: Plan) -> list[dict]:
                 "makespan": plan.makespan,
                 "format": fmt,
                 "median_s": round(seconds, 2),
+                "median_cpu_s": round(cpu, 2),
                 "files": files,
                 "uploads": uploads if flies else "",
                 "most_pieces_in_an_upload": most if flies else "",
