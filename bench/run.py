@@ -28,6 +28,7 @@ import bench_compare  # noqa: E402
 import bench_coordination  # noqa: E402
 import bench_deadline  # noqa: E402
 import bench_defaults  # noqa: E402
+import bench_exports  # noqa: E402
 import bench_flight  # noqa: E402
 import bench_force  # noqa: E402
 import bench_lacam3  # noqa: E402
@@ -84,6 +85,7 @@ BENCHMARKS = {
     "deadline": bench_deadline.run,
     "flight_envelope": bench_flight.run_envelope,
     "defaults": bench_defaults.run,
+    "exports": bench_exports.run,
 }
 
 

@@ -187,17 +187,19 @@ def test_libmrp_export_reads_back_as_the_schedules(tmp_path, fixtures, doughnut_
     from paretoswarm.export import write_libmrp
 
     for plan, width in ((plan_2d(fixtures), None), (doughnut_plan, 10)):
-        path, instance = write_libmrp(plan, tmp_path)
+        path, instance, names = write_libmrp(plan, tmp_path)
         data = yaml.safe_load(path.read_text())
         assert data["statistics"] == {"cost": plan.sum_of_costs, "makespan": plan.makespan}
-        for r in plan.robots:
-            states = data["schedule"][r.name]
+        ours = yaml.safe_load(names.read_text())  # libMRP's names (agent0, ...) to the plan's
+        assert list(ours.values()) == [r.name for r in plan.robots]
+        for k, r in enumerate(plan.robots):
+            states = data["schedule"][f"agent{k}"]
             assert [s["t"] for s in states] == list(range(r.arrival + 1))
             # a 3D plan's z-planes lie side by side, x' = x + z * (nx + 1)
             want = [(c[0] + (c[2] * width if width else 0), c[1]) for c in r.schedule[: r.arrival + 1]]
             assert [(s["x"], s["y"]) for s in states] == want
         setup = yaml.safe_load(instance.read_text())
-        assert [a["name"] for a in setup["agents"]] == [r.name for r in plan.robots]
+        assert [a["name"] for a in setup["agents"]] == list(ours)
         obstacles = {tuple(o) for o in setup["map"]["obstacles"]}
         for t in range(plan.makespan + 1):  # libMRP's own reading: no two robots on one 2D cell, none on a wall
             cells = [(s[min(t, len(s) - 1)]["x"], s[min(t, len(s) - 1)]["y"]) for s in data["schedule"].values()]
@@ -466,12 +468,14 @@ def test_ros2_command_without_rclpy_is_a_one_line_error(tmp_path, doughnut_plan)
 def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
     pytest.importorskip("rosbags", reason="rosbags (the ros extra) is not installed")
     from paretoswarm.export import write_rosbag
+    from paretoswarm.export.flight import make_flight
     from rosbags.rosbag2 import Reader
     from rosbags.typesys import Stores, get_typestore
 
     (bag,) = write_rosbag(doughnut_plan, tmp_path, rate=10.0)
     store = get_typestore(Stores.ROS2_HUMBLE)
     traj = time_parametrize(doughnut_plan)
+    flight = make_flight(doughnut_plan)  # the poses are what the Crazyflies fly
     seen = {}
     with Reader(bag) as reader:
         topics = {c.topic for c in reader.connections}
@@ -482,10 +486,11 @@ def test_rosbag_export_reads_back_as_the_trajectory(tmp_path, doughnut_plan):
             t = timestamp * 1e-9
             assert msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 == pytest.approx(t, abs=1e-6)
             p = np.array([msg.pose.position.x, msg.pose.position.y, msg.pose.position.z])
-            assert p == pytest.approx(traj.positions(t)[traj.index(name), 0], abs=1e-6)
+            want = flight.positions(np.array([t])) if kind == "pose" else traj.positions(t)
+            assert p == pytest.approx(want[traj.index(name), 0], abs=1e-6)
             seen[kind] = seen.get(kind, 0) + 1
     assert seen["goal"] == len(traj.names) * traj.waypoints.shape[1]
-    assert seen["pose"] >= len(traj.names) * int(traj.duration * 10)
+    assert seen["pose"] >= len(traj.names) * int(flight.duration * 10)
 
 
 def test_rosbag_metadata_is_what_ros2_humble_reads(tmp_path, doughnut_plan):

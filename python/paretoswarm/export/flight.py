@@ -22,25 +22,47 @@ from ..execution.safety import Envelope
 from ..execution.trajectory import Limits, Trajectories, time_parametrize
 from ..output import atomic_write, file_names, inside
 from ..plan import Plan
-from .pieces import FIRMWARE_PIECES, Segment, flight_segments
+from .pieces import FIRMWARE_PIECES, Segment, evaluate, flight_segments
 from .takeoff import FLOOR, Ground, plan_ground
 
 #: metres: where 2D plans fly unless told otherwise (above a person's reach of a table,
 #: below most lab ceilings' motion-capture volume)
 DEFAULT_HEIGHT = 1.0
 
-CSV_HEADER = ",".join(["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)])
+CSV_COLUMNS = ["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)]
+CSV_HEADER = ",".join(CSV_COLUMNS)
+CSV_ROW = ",".join(["%.10g"] * len(CSV_COLUMNS))
 
 
 @dataclass(frozen=True)
 class Flight:
-    traj: Trajectories  #: the synchronized trajectories, lifted for 2D plans
+    """What every export of a plan flies: the uploads (``segments``) and, for replay, the
+    same pieces back to back (`pieces`, `positions`)."""
+
+    traj: Trajectories  #: the plan's synchronized trajectories (the reference), lifted for 2D plans
     segments: list[Segment]
     ground: Ground
     lift: float  #: metres added to z (2D plans)
     #: the dependency graph (format paretoswarm.adg/1, cells' positions included), or why
     #: the plan has none (a rotation: robots that each wait for the next)
     adg: dict | str
+
+    @property
+    def names(self) -> list[str]:
+        return self.traj.names
+
+    @property
+    def duration(self) -> float:
+        """Seconds of trajectory, the uploads back to back (the hovers between not counted)."""
+        return sum(s.duration(self.traj.step) for s in self.segments)
+
+    def pieces(self, r: int) -> list[tuple[float, np.ndarray]]:
+        """Robot r's pieces, every upload's back to back, from time 0."""
+        return [p for s in self.segments for p in s.pieces[r]]
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """Every robot's position (robots, len(t), 3) at times ``t`` of `pieces`."""
+        return np.stack([evaluate(self.pieces(r), t) for r in range(len(self.names))])
 
 
 def is_2d(plan: Plan) -> bool:
@@ -52,9 +74,17 @@ def is_2d(plan: Plan) -> bool:
 def make_flight(
     plan: Plan, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
 ) -> Flight:
-    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m)."""
+    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m).
+
+    Every export that flies a plan (crazyswarm2, cflib, rosbag) reads it from here, and
+    only here: the one place the pieces they carry are made."""
     if height is not None and not height > 0:
         raise InvalidInputError(f"the flight height must be positive, got {height} m")
+    if height is not None and not is_2d(plan):
+        raise InvalidInputError(
+            f"--height is where a 2D plan flies; this plan is 3D (its cells are {plan.origin[2]:.2f} m and up) "
+            "and flies where its cells are"
+        )
     envelope = envelope or Envelope.kept(plan.fleet)
     lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
     traj = time_parametrize(plan, limits)
@@ -97,9 +127,11 @@ def write_flight(flight: Flight, out: Path) -> list[Path]:
         for name, pieces in zip(flight.traj.names, seg.pieces, strict=True):
             if len(pieces) > FIRMWARE_PIECES:  # flight_segments guarantees it; never write more
                 raise InvalidInputError(f"{name}: {len(pieces)} pieces in segment {k}, over {FIRMWARE_PIECES}")
-            rows = [np.concatenate([[d], c.reshape(-1), np.zeros(8)]) for d, c in pieces]
+            rows = np.zeros((len(pieces), len(CSV_COLUMNS)))
+            rows[:, 0] = [d for d, _ in pieces]
+            rows[:, 1:25] = np.reshape([c for _, c in pieces], (len(pieces), 24))
             path = inside(folder, f"{stems[name]}_{k}.csv")
-            lines = [CSV_HEADER] + [",".join(f"{v:.10g}" for v in row) for row in rows]
+            lines = [CSV_HEADER] + [CSV_ROW % tuple(row) for row in rows.tolist()]
             atomic_write(path, "\n".join(lines) + "\n")
             written.append(path)
     g = flight.ground
