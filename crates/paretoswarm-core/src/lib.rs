@@ -16,11 +16,14 @@
 //! - [`mapf`]: the MAPF planner (LaCAM* with PIBT) on the full grid graph.
 //! - [`pareto`]: Pareto fronts of arrival vectors on fixed paths and over combinations.
 //! - [`planner`]: the list of planner names.
+//! - [`flight`]: smooth certified trajectories from a plan (corridors, timing, smoothing,
+//!   certificates; docs/flight.md).
 //! - [`stop`]: the one budget type (a deadline and a cancel flag) every long loop polls.
 
 pub mod collision;
 pub mod coordination;
 pub mod error;
+pub mod flight;
 pub mod instance;
 pub mod mapf;
 pub mod pareto;

@@ -8,6 +8,7 @@
 mod conversion;
 mod coordination;
 mod error;
+mod flight;
 mod grid;
 mod mapf;
 mod pareto;
@@ -48,6 +49,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mapf::solve_mapf, m)?)?;
     m.add_function(wrap_pyfunction!(pareto::pareto_front, m)?)?;
     m.add_function(wrap_pyfunction!(pareto::min_sum_at_makespan, m)?)?;
+    flight::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,0 +1,469 @@
+//! Flight at hardware speed: smooth, certified trajectories from any valid plan
+//! (docs/flight.md).
+//!
+//! 1. [`route`]: each robot's schedule becomes a chain of nodes — holds at cell centres and
+//!    moves inside box corridors grown into free space — and every pair of conflicting nodes
+//!    of two robots is ordered as the plan orders them.
+//! 2. [`timing`]: a linear program gives every node its start, keeping the order.
+//! 3. [`smooth`]: per robot (in parallel: given the times, robots decouple), a cone program
+//!    gives degree-7 pieces inside the corridors within the speed, acceleration and jerk
+//!    limits; a robot without a solution is retried slower, then flown rest to rest along
+//!    its cells (its fallback), always possible.
+//! 4. [`certify`]: the result is checked independently — least clearance by branch and
+//!    bound on Bernstein bounds, corridors and limits by control points.
+//!
+//! A delayed robot makes others wait, never collide: a robot may enter a node only once
+//! every node ordered before it has ended (`refine/execute.py` flies it that way).
+
+// Loops over parallel per-visit and per-axis arrays read better indexed.
+#![allow(clippy::needless_range_loop)]
+
+pub mod bezier;
+pub mod certify;
+pub mod route;
+pub mod smooth;
+pub mod timing;
+
+use rayon::prelude::*;
+
+use self::bezier::{bernstein_to_monomial, COEFFS};
+use self::certify::{clearance, derivative_bounds, Aabb, Clearance, DerivativeBounds, Piece, Trajectory};
+use self::route::{corridor, order, plan_clearance, Frame, NodeId, NodeKind, OrderInput, Route};
+use crate::error::{invalid, Error, Result};
+use crate::stop::Stop;
+use crate::world::grid::Grid;
+
+/// Per move of a robot, its Bézier control points (x, y, z × 8).
+type Controls = Vec<[[f64; COEFFS]; 3]>;
+
+/// Speed (m/s), acceleration (m/s²) and jerk (m/s³) limits, on the norms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub v_max: f64,
+    pub a_max: f64,
+    pub j_max: f64,
+}
+
+/// What to refine and how.
+pub struct Request<'a> {
+    pub grid: &'a Grid,
+    /// Metres between cell centres, and the centre of cell (0, 0, 0).
+    pub cell: [f64; 3],
+    pub origin: [f64; 3],
+    /// Per robot its cell at every plan step.
+    pub schedules: Vec<Vec<[i64; 3]>>,
+    /// Envelope radii (x/y, z) in metres, already grown by the margin: the clearance unit.
+    pub radii: [f64; 2],
+    /// Metres the robots' centres keep from walls.
+    pub wall: f64,
+    pub limits: Limits,
+    /// Highest corridor level (see [`route::LEVELS`]).
+    pub max_level: u8,
+    /// See [`route::OrderInput::tight_trains`].
+    pub tight_trains: bool,
+}
+
+/// A node of a robot's flight with its times (seconds) and region.
+#[derive(Debug, Clone)]
+pub struct TimedNode {
+    pub kind: NodeKind,
+    pub start: f64,
+    /// `f64::INFINITY` for the goal hold.
+    pub end: f64,
+    pub region: Aabb,
+}
+
+/// One robot's refined flight.
+#[derive(Debug, Clone)]
+pub struct RobotFlight {
+    pub trajectory: Trajectory,
+    pub nodes: Vec<TimedNode>,
+    /// False: flown rest to rest along its cells (the fallback).
+    pub smoothed: bool,
+}
+
+/// How the refinement went.
+#[derive(Debug, Clone, Default)]
+pub struct Stats {
+    pub rounds: u32,
+    pub timing_solves: u32,
+    pub smoothing_solves: u32,
+    pub smoothed: usize,
+    pub fallback: usize,
+    /// Why the refinement stopped early ("time_limit", "cancelled"), if it did.
+    pub stopped: Option<&'static str>,
+}
+
+/// The refined flight of every robot with its certificates.
+#[derive(Debug, Clone)]
+pub struct Flight {
+    pub robots: Vec<RobotFlight>,
+    /// (before, after): node `after` may start only once node `before` has ended.
+    pub order: Vec<(NodeId, NodeId)>,
+    pub clearance: Clearance,
+    /// Clearance the refinement had to keep: 1, or the plan's own where that is less.
+    pub required: f64,
+    /// The plan's own least clearance, flown straight on one clock (capped at 2).
+    pub plan_clearance: f64,
+    pub bounds: DerivativeBounds,
+    pub stats: Stats,
+}
+
+/// Rounds of timing and smoothing before every robot still without a smooth flight falls
+/// back; a robot is retried this many times, each time this much slower.
+const MAX_ROUNDS: u32 = 5;
+const RETRIES: u32 = 2;
+const SLOWER: f64 = 1.5;
+/// Solo durations are stretched by this much (room for the corridor and the jerk limit).
+const SLACK: f64 = 1.1;
+/// A stop of more than this (seconds) at a visit makes it a resting visit.
+const STOP_SECONDS: f64 = 1e-3;
+
+/// Refines `request` into a certified flight within `stop` (see the module text).
+pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
+    check(request)?;
+    let routes: Vec<Route> =
+        request.schedules.iter().enumerate().map(|(r, s)| Route::of(s, r)).collect::<Result<_>>()?;
+    let frame = Frame { cell: request.cell, origin: request.origin };
+    let radii = [request.radii[0], request.radii[0], request.radii[1]];
+    let plan_cl = plan_clearance(&request.schedules, &frame, radii, 2.0);
+    if plan_cl <= 1e-9 {
+        return invalid("the plan brings two robots to the same place at the same time");
+    }
+    let required = plan_cl.min(1.0);
+    let input = OrderInput {
+        routes: &routes,
+        frame,
+        grid: request.grid,
+        wall: request.wall,
+        radii,
+        required,
+        max_level: request.max_level.min(route::LEVELS - 1),
+        tight_trains: request.tight_trains,
+    };
+    let ordering = order(&input)?;
+    let mut state = State::new(&routes, &ordering, &frame, request);
+    let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25)));
+    let mut stats = Stats::default();
+    let mut smooth_pieces: Vec<Option<Vec<[[f64; COEFFS]; 3]>>> = vec![None; routes.len()];
+    loop {
+        stats.rounds += 1;
+        let out_of_time = main.reason().map(|r| r.name());
+        if out_of_time.is_some() || stats.rounds > MAX_ROUNDS {
+            stats.stopped = stats.stopped.or(out_of_time);
+            state.fallback.iter_mut().for_each(|f| *f = true);
+        }
+        let timing = state.time(&ordering.edges, stop, &mut stats)?;
+        let todo: Vec<usize> = (0..routes.len()).filter(|&r| !state.fallback[r] && routes[r].moves() > 0).collect();
+        stats.smoothing_solves += todo.len() as u32;
+        let solved: Vec<(usize, Result<Controls>)> =
+            todo.par_iter().map(|&r| (r, state.smooth(r, &timing, &main))).collect();
+        let mut failed = false;
+        for (r, result) in solved {
+            match result {
+                Ok(points) => smooth_pieces[r] = Some(points),
+                Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
+                Err(e) => {
+                    if std::env::var("PS_DEBUG").is_ok() {
+                        eprintln!("round {} robot {r}: {e}", stats.rounds);
+                    }
+                    failed = true;
+                    smooth_pieces[r] = None;
+                    state.retries[r] += 1;
+                    state.slower[r] *= SLOWER;
+                    if state.retries[r] > RETRIES {
+                        state.fallback[r] = true;
+                    }
+                }
+            }
+        }
+        if !failed {
+            return finish(
+                request,
+                &routes,
+                &ordering,
+                &state,
+                &timing,
+                &smooth_pieces,
+                required,
+                plan_cl,
+                stats,
+                stop,
+            );
+        }
+    }
+}
+
+fn check(request: &Request) -> Result<()> {
+    let l = request.limits;
+    if ![l.v_max, l.a_max, l.j_max].iter().all(|x| x.is_finite() && *x > 0.0) {
+        return invalid(format!(
+            "speed, acceleration and jerk limits must be positive, got {}, {}, {}",
+            l.v_max, l.a_max, l.j_max
+        ));
+    }
+    if !request.radii.iter().all(|r| r.is_finite() && *r > 0.0) {
+        return invalid(format!("envelope radii must be positive, got {:?}", request.radii));
+    }
+    if !request.cell.iter().all(|c| c.is_finite() && *c > 0.0) || !request.origin.iter().all(|c| c.is_finite()) {
+        return invalid("cell sizes must be positive and the origin finite");
+    }
+    if !(request.wall.is_finite() && request.wall >= 0.0) {
+        return invalid(format!("the wall clearance must be at least 0 m, got {}", request.wall));
+    }
+    let steps = request.schedules.first().map_or(0, Vec::len);
+    for (r, s) in request.schedules.iter().enumerate() {
+        if s.len() != steps {
+            return invalid(format!("robot {r}: its schedule has {} steps, robot 0's {steps}", s.len()));
+        }
+        for (t, c) in s.iter().enumerate() {
+            if !request.grid.contains(*c)
+                || request.grid.is_blocked(request.grid.index([c[0] as u32, c[1] as u32, c[2] as u32]))
+            {
+                return invalid(format!("robot {r}: cell {c:?} at step {t} is blocked or off the map"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the rounds change: which visits rest, which robots are slower or fall back.
+struct State<'a> {
+    routes: &'a [Route],
+    regions: &'a [Vec<Aabb>],
+    points: Vec<Vec<[f64; 3]>>,
+    lengths: Vec<Vec<f64>>,
+    radius: Vec<Vec<f64>>,
+    rest: Vec<Vec<bool>>,
+    slower: Vec<f64>,
+    retries: Vec<u32>,
+    fallback: Vec<bool>,
+    limits: Limits,
+}
+
+impl<'a> State<'a> {
+    fn new(routes: &'a [Route], ordering: &'a route::Ordering, frame: &Frame, request: &Request) -> State<'a> {
+        let points: Vec<Vec<[f64; 3]>> =
+            routes.iter().map(|r| r.cells.iter().map(|&c| frame.centre(c)).collect()).collect();
+        let lengths = points
+            .iter()
+            .map(|p| p.windows(2).map(|w| (0..3).map(|a| (w[1][a] - w[0][a]).powi(2)).sum::<f64>().sqrt()).collect())
+            .collect();
+        let radius = routes
+            .iter()
+            .enumerate()
+            .map(|(r, route)| {
+                (0..route.cells.len())
+                    .map(|k| {
+                        if k == 0 || k == route.moves() {
+                            return 0.0;
+                        }
+                        let c = points[r][k];
+                        let (b0, b1) = (&ordering.regions[r][2 * k - 1], &ordering.regions[r][2 * k + 1]);
+                        // The corner may be cut as far as both corridors reach from the centre.
+                        let reach = (0..3)
+                            .filter(|&a| {
+                                route.cells[k - 1][a] != route.cells[k + 1][a]
+                                    || route.cells[k][a] != route.cells[k - 1][a]
+                            })
+                            .map(|a| (b0.hi[a] - c[a]).min(c[a] - b0.lo[a]).min(b1.hi[a] - c[a]).min(c[a] - b1.lo[a]))
+                            .fold(f64::INFINITY, f64::min);
+                        2.5 * reach.max(0.0)
+                    })
+                    .collect()
+            })
+            .collect();
+        let rest = routes.iter().map(|r| (0..r.cells.len()).map(|k| k == 0 || k == r.moves()).collect()).collect();
+        State {
+            routes,
+            regions: &ordering.regions,
+            points,
+            lengths,
+            radius,
+            rest,
+            slower: vec![1.0; routes.len()],
+            retries: vec![0; routes.len()],
+            fallback: vec![false; routes.len()],
+            limits: request.limits,
+        }
+    }
+
+    /// Shortest move durations: flying (solo profile) or, for a fallback, rest to rest.
+    fn min_moves(&self) -> Vec<Vec<f64>> {
+        (0..self.routes.len())
+            .map(|r| {
+                if self.fallback[r] {
+                    self.lengths[r].iter().map(|&l| rest_to_rest(l, &self.limits)).collect()
+                } else {
+                    timing::solo_durations(
+                        &self.routes[r],
+                        &self.lengths[r],
+                        &self.radius[r],
+                        &self.rest[r],
+                        &self.limits,
+                        SLACK * self.slower[r],
+                    )
+                }
+            })
+            .collect()
+    }
+
+    /// The timing, with visits where it stops turned into resting visits until none is left.
+    fn time(&mut self, edges: &[(NodeId, NodeId)], stop: &Stop, stats: &mut Stats) -> Result<timing::Timing> {
+        loop {
+            for r in 0..self.routes.len() {
+                if self.fallback[r] {
+                    self.rest[r].iter_mut().for_each(|x| *x = true);
+                }
+            }
+            stats.timing_solves += 1;
+            let t = timing::solve(self.routes, &self.min_moves(), &self.rest, edges, stop)?;
+            let mut changed = false;
+            for (r, route) in self.routes.iter().enumerate() {
+                for k in 1..route.moves() {
+                    if !self.rest[r][k] && t.duration((r, 2 * k)) > STOP_SECONDS {
+                        self.rest[r][k] = true;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                return Ok(t);
+            }
+        }
+    }
+
+    fn smooth(&self, r: usize, timing: &timing::Timing, stop: &Stop) -> Result<Vec<[[f64; COEFFS]; 3]>> {
+        let route = &self.routes[r];
+        let durations: Vec<f64> = (0..route.moves()).map(|k| timing.duration((r, 2 * k + 1))).collect();
+        let boxes: Vec<Aabb> = (0..route.moves()).map(|k| self.regions[r][2 * k + 1]).collect();
+        let input = smooth::SmoothInput {
+            points: &self.points[r],
+            durations: &durations,
+            boxes: &boxes,
+            rest: &self.rest[r],
+            limits: &self.limits,
+        };
+        let mut points = smooth::smooth(&input, stop)?;
+        // Pieces meet exactly and lie inside their boxes exactly (the solver holds its
+        // constraints to its tolerance only): clamp, joints into both boxes.
+        for (p, b) in points.iter_mut().zip(&boxes) {
+            for a in 0..3 {
+                for v in p[a].iter_mut() {
+                    *v = v.clamp(b.lo[a], b.hi[a]);
+                }
+            }
+        }
+        for k in 1..points.len() {
+            for a in 0..3 {
+                let (lo, hi) = (boxes[k - 1].lo[a].max(boxes[k].lo[a]), boxes[k - 1].hi[a].min(boxes[k].hi[a]));
+                let joint = (0.5 * (points[k - 1][a][COEFFS - 1] + points[k][a][0])).clamp(lo, hi.max(lo));
+                points[k - 1][a][COEFFS - 1] = joint;
+                points[k][a][0] = joint;
+            }
+        }
+        let inside = points.iter().zip(&boxes).all(|(p, b)| b.holds(p, 1e-9));
+        let pieces: Vec<Trajectory> = vec![Trajectory { start: 0.0, pieces: to_pieces(&points, &durations) }];
+        let bounds = derivative_bounds(&pieces)?;
+        let within = bounds.max[0].0 <= self.limits.v_max * (1.0 + 1e-6)
+            && bounds.max[1].0 <= self.limits.a_max * (1.0 + 1e-6)
+            && bounds.max[2].0 <= self.limits.j_max * (1.0 + 1e-6);
+        if inside && within {
+            Ok(points)
+        } else {
+            Err(Error::NoSolution(format!(
+                "robot {r}: the smooth flight left its corridor or limits by more than the tolerance"
+            )))
+        }
+    }
+}
+
+/// Seconds of the rest-to-rest degree-7 step (`execution/trajectory.py`) over `length`
+/// metres within the limits: peak speed 35/16·L/T, acceleration 84/(5√5)·L/T², jerk
+/// 52.5·L/T³ (at the middle).
+pub fn rest_to_rest(length: f64, limits: &Limits) -> f64 {
+    if length <= 0.0 {
+        return 0.0;
+    }
+    let v = 35.0 / 16.0 * length / limits.v_max;
+    let a = (84.0 / (5.0 * 5f64.sqrt()) * length / limits.a_max).sqrt();
+    let j = (52.5 * length / limits.j_max).cbrt();
+    // 5 % above the peaks: what the certificate's halvings bound them by, with room.
+    v.max(a).max(j) * 1.05
+}
+
+fn to_pieces(points: &[[[f64; COEFFS]; 3]], durations: &[f64]) -> Vec<Piece> {
+    points
+        .iter()
+        .zip(durations)
+        .map(|(p, &d)| Piece { duration: d, coeffs: std::array::from_fn(|a| bernstein_to_monomial(&p[a], d)) })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    request: &Request,
+    routes: &[Route],
+    ordering: &route::Ordering,
+    state: &State,
+    timing: &timing::Timing,
+    smooth_pieces: &[Option<Vec<[[f64; COEFFS]; 3]>>],
+    required: f64,
+    plan_cl: f64,
+    mut stats: Stats,
+    stop: &Stop,
+) -> Result<Flight> {
+    let mut robots = Vec::with_capacity(routes.len());
+    for (r, route) in routes.iter().enumerate() {
+        let smoothed = !state.fallback[r] && route.moves() > 0;
+        let mut pieces = Vec::new();
+        let mut nodes = Vec::new();
+        for n in 0..route.nodes() {
+            let (start, end) = (timing.start((r, n)), timing.end((r, n)));
+            let kind = route.kind(n);
+            nodes.push(TimedNode { kind, start, end, region: ordering.regions[r][n] });
+            match kind {
+                NodeKind::Hold(k) => {
+                    if end.is_finite() && end - start > 0.0 {
+                        pieces.push(Piece::hold(state.points[r][k], end - start));
+                    }
+                }
+                NodeKind::Move(k) => {
+                    let control = match (&smooth_pieces[r], smoothed) {
+                        (Some(p), true) => p[k],
+                        _ => {
+                            let (a, b) = (state.points[r][k], state.points[r][k + 1]);
+                            std::array::from_fn(|x| std::array::from_fn(|i| if i < 4 { a[x] } else { b[x] }))
+                        }
+                    };
+                    pieces.push(to_pieces(&[control], &[end - start]).remove(0));
+                }
+            }
+        }
+        if pieces.is_empty() {
+            pieces.push(Piece::hold(state.points[r][0], 0.0));
+        }
+        robots.push(RobotFlight { trajectory: Trajectory { start: 0.0, pieces }, nodes, smoothed });
+    }
+    stats.smoothed = robots.iter().filter(|r| r.smoothed).count();
+    stats.fallback = robots.iter().filter(|r| !r.smoothed && r.nodes.len() > 1).count();
+    let trajectories: Vec<Trajectory> = robots.iter().map(|r| r.trajectory.clone()).collect();
+    let cl = clearance(&trajectories, request.radii, 1e-4, 2.0, stop)?;
+    if cl.lower < required - 1e-6 {
+        return Err(Error::NoSolution(format!(
+            "internal: the refined flight brings robots {} and {} to {:.4} envelope units at {:.3} s, below the {:.4} required",
+            cl.pair.0, cl.pair.1, cl.lower, cl.time, required
+        )));
+    }
+    let bounds = derivative_bounds(&trajectories)?;
+    let _ = corridor; // corridors are recomputed by `route::order`; kept for the binding's check
+    Ok(Flight {
+        robots,
+        order: ordering.edges.clone(),
+        clearance: cl,
+        required,
+        plan_clearance: plan_cl,
+        bounds,
+        stats,
+    })
+}

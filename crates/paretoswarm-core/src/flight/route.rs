@@ -1,0 +1,528 @@
+//! From a plan's schedules to the nodes a flight is made of, their regions and the order
+//! between them (docs/flight.md, "Regions and orders").
+//!
+//! Per robot the schedule, waits dropped, is a chain of visits joined by moves (as in the
+//! action dependency graph of `execution/adg.py`). Its flight is a chain of *nodes*: a hold
+//! at the start cell, then alternately a move and a hold at the next visit, ending with the
+//! hold at the goal. A hold rests at its cell's centre (a point; it may last no time at
+//! all); a move flies inside a box around its two cells (a corridor). Two nodes of
+//! different robots *conflict* when their regions come within the required clearance; every
+//! conflicting pair is ordered — the earlier one in the plan first — and a node may start
+//! only once every node ordered before it has ended. Time only ever orders regions, so any
+//! timing that respects the order is safe, delays included (Hönig et al., "Persistent and
+//! Robust Execution of MAPF Schedules in Warehouses", RA-L 2019, with regions instead of
+//! cells).
+
+use rustc_hash::FxHashMap;
+
+use super::certify::Aabb;
+use crate::error::{invalid, Result};
+use crate::world::grid::Grid;
+
+/// What a node of a robot's chain is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NodeKind {
+    /// Rest at visit `k`'s cell centre.
+    Hold(usize),
+    /// Fly from visit `k` to visit `k + 1`.
+    Move(usize),
+}
+
+/// A robot's route: visited cells (waits dropped) with the plan steps it arrives at and
+/// leaves each.
+#[derive(Debug, Clone)]
+pub struct Route {
+    pub cells: Vec<[i64; 3]>,
+    pub arrive: Vec<usize>,
+    pub leave: Vec<usize>,
+}
+
+impl Route {
+    /// The route of a schedule (one cell per step, moves of one cell along one axis).
+    pub fn of(schedule: &[[i64; 3]], robot: usize) -> Result<Route> {
+        if schedule.is_empty() {
+            return invalid(format!("robot {robot}: empty schedule"));
+        }
+        let (mut cells, mut arrive, mut leave) = (vec![schedule[0]], vec![0], vec![]);
+        for (t, w) in schedule.windows(2).enumerate() {
+            if w[0] != w[1] {
+                let step: i64 = (0..3).map(|a| (w[1][a] - w[0][a]).abs()).sum();
+                if step != 1 {
+                    return invalid(format!("robot {robot}: its schedule moves by more than one cell at step {t}"));
+                }
+                leave.push(t);
+                cells.push(w[1]);
+                arrive.push(t + 1);
+            }
+        }
+        leave.push(usize::MAX);
+        Ok(Route { cells, arrive, leave })
+    }
+
+    /// Moves of the route.
+    pub fn moves(&self) -> usize {
+        self.cells.len() - 1
+    }
+
+    /// Nodes of the chain: 2 · moves + 1.
+    pub fn nodes(&self) -> usize {
+        2 * self.moves() + 1
+    }
+
+    pub fn kind(&self, node: usize) -> NodeKind {
+        if node % 2 == 0 {
+            NodeKind::Hold(node / 2)
+        } else {
+            NodeKind::Move(node / 2)
+        }
+    }
+
+    /// The plan-time interval of a node, in steps: a hold from arrival to departure (the
+    /// goal's hold never ends), a move over its step.
+    pub fn plan_interval(&self, node: usize) -> (f64, f64) {
+        match self.kind(node) {
+            NodeKind::Hold(k) => {
+                let end = if self.leave[k] == usize::MAX { f64::INFINITY } else { self.leave[k] as f64 };
+                (self.arrive[k] as f64, end)
+            }
+            NodeKind::Move(k) => (self.leave[k] as f64, self.leave[k] as f64 + 1.0),
+        }
+    }
+}
+
+/// Metres of the cell centres: `origin + index · cell`.
+#[derive(Debug, Clone, Copy)]
+pub struct Frame {
+    pub cell: [f64; 3],
+    pub origin: [f64; 3],
+}
+
+impl Frame {
+    pub fn centre(&self, c: [i64; 3]) -> [f64; 3] {
+        std::array::from_fn(|a| self.origin[a] + c[a] as f64 * self.cell[a])
+    }
+}
+
+/// How far a move's corridor reaches: 0 is the segment between the two centres, 1 to 3 a
+/// quarter, a half and all of the way to the faces of its two cells (less the wall
+/// clearance), 4 also one free cell on either side across the move where the map has one
+/// (corners are cut wider). Corridors shrink a level at a time where they conflict.
+pub const LEVELS: u8 = 5;
+
+/// The corridor of move `k` of `route` at `level`.
+pub fn corridor(route: &Route, k: usize, level: u8, frame: &Frame, grid: &Grid, wall: f64) -> Aabb {
+    let (a, b) = (route.cells[k], route.cells[k + 1]);
+    let flat = grid.dims()[2] == 1;
+    let mut lo = [0.0; 3];
+    let mut hi = [0.0; 3];
+    for axis in 0..3 {
+        let (c0, c1) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
+        let share = [0.0, 0.25, 0.5, 1.0, 1.0][level.min(LEVELS - 1) as usize];
+        let half = if flat && axis == 2 { 0.0 } else { share * (0.5 * frame.cell[axis] - wall).max(0.0) };
+        let mut lo_cells = c0 as f64;
+        let mut hi_cells = c1 as f64;
+        if level >= 4 && c0 == c1 && !(flat && axis == 2) {
+            // Across the move: one more cell where both cells beside the move are free.
+            let free_side = |offset: i64| {
+                [a, b].iter().all(|c| {
+                    let mut n = *c;
+                    n[axis] += offset;
+                    grid.contains(n) && !grid.is_blocked(grid.index([n[0] as u32, n[1] as u32, n[2] as u32]))
+                })
+            };
+            if free_side(-1) {
+                lo_cells -= 1.0;
+            }
+            if free_side(1) {
+                hi_cells += 1.0;
+            }
+        }
+        lo[axis] = frame.origin[axis] + lo_cells * frame.cell[axis] - half;
+        hi[axis] = frame.origin[axis] + hi_cells * frame.cell[axis] + half;
+    }
+    Aabb { lo, hi }
+}
+
+/// Scaled least distance between two boxes (envelope units of `radii`, x/y/z).
+pub fn gap(a: &Aabb, b: &Aabb, radii: [f64; 3]) -> f64 {
+    (0..3)
+        .map(|k| {
+            let g = (a.lo[k] - b.hi[k]).max(b.lo[k] - a.hi[k]).max(0.0) / radii[k];
+            g * g
+        })
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// A point as a box.
+pub fn point(p: [f64; 3]) -> Aabb {
+    Aabb { lo: p, hi: p }
+}
+
+/// Node `n` of robot `r`: (robot, node).
+pub type NodeId = (usize, usize);
+
+/// Every node's region and the ordered conflicting pairs.
+#[derive(Debug, Clone)]
+pub struct Ordering {
+    /// Per robot, per node, its region.
+    pub regions: Vec<Vec<Aabb>>,
+    /// Per robot, per move, the corridor level used.
+    pub levels: Vec<Vec<u8>>,
+    /// (before, after): `after` starts only once `before` has ended. Only the latest
+    /// conflicting node of each other robot is kept per node (the rest is implied by the
+    /// chains).
+    pub edges: Vec<(NodeId, NodeId)>,
+}
+
+/// Spatial buckets of boxes, for conflict queries.
+struct Buckets {
+    size: [f64; 3],
+    map: FxHashMap<[i64; 3], Vec<NodeId>>,
+}
+
+impl Buckets {
+    fn new(size: [f64; 3]) -> Buckets {
+        Buckets { size, map: FxHashMap::default() }
+    }
+
+    fn range(&self, b: &Aabb, grow: [f64; 3]) -> [(i64, i64); 3] {
+        std::array::from_fn(|a| {
+            (((b.lo[a] - grow[a]) / self.size[a]).floor() as i64, ((b.hi[a] + grow[a]) / self.size[a]).floor() as i64)
+        })
+    }
+
+    fn insert(&mut self, b: &Aabb, id: NodeId) {
+        let r = self.range(b, [0.0; 3]);
+        for x in r[0].0..=r[0].1 {
+            for y in r[1].0..=r[1].1 {
+                for z in r[2].0..=r[2].1 {
+                    self.map.entry([x, y, z]).or_default().push(id);
+                }
+            }
+        }
+    }
+
+    /// Ids whose boxes may lie within `grow` of `b` (sorted, deduplicated).
+    fn near(&self, b: &Aabb, grow: [f64; 3]) -> Vec<NodeId> {
+        let r = self.range(b, grow);
+        let mut out = Vec::new();
+        for x in r[0].0..=r[0].1 {
+            for y in r[1].0..=r[1].1 {
+                for z in r[2].0..=r[2].1 {
+                    if let Some(v) = self.map.get(&[x, y, z]) {
+                        out.extend_from_slice(v);
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out.dedup();
+        out
+    }
+}
+
+/// Inputs of the ordering.
+pub struct OrderInput<'a> {
+    pub routes: &'a [Route],
+    pub frame: Frame,
+    pub grid: &'a Grid,
+    /// Metres kept from the faces of cells (walls).
+    pub wall: f64,
+    /// Envelope radii x/y/z (metres, grown by the margin).
+    pub radii: [f64; 3],
+    /// Required clearance in envelope units (1, or the plan's own where it is less).
+    pub required: f64,
+    /// Highest corridor level to try (0..LEVELS).
+    pub max_level: u8,
+    /// Shrink corridors whose growth makes two moves of the same step conflict (keeps
+    /// trains of robots as tight as the plan has them, at the cost of cut corners).
+    pub tight_trains: bool,
+}
+
+fn overlaps(a: (f64, f64), b: (f64, f64)) -> bool {
+    a.0 < b.1 && b.0 < a.1
+}
+
+/// Regions, levels and ordered conflicts (see the module text).
+pub fn order(input: &OrderInput) -> Result<Ordering> {
+    let OrderInput { routes, frame, grid, wall, radii, required, .. } = *input;
+    let mut levels: Vec<Vec<u8>> = routes.iter().map(|r| vec![input.max_level; r.moves()]).collect();
+    let holds: Vec<Vec<Aabb>> =
+        routes.iter().map(|r| r.cells.iter().map(|&c| point(frame.centre(c))).collect()).collect();
+    let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
+    let bucket = [0, 1, 2].map(|a| (2.0 * frame.cell[a]).max(reach[a]).max(1e-6));
+    // Positive-length holds (waits, starts, goals) indexed for the shrinking rule.
+    let mut hold_buckets = Buckets::new(bucket);
+    for (r, route) in routes.iter().enumerate() {
+        for k in 0..route.cells.len() {
+            let (s, e) = route.plan_interval(2 * k);
+            if e > s {
+                hold_buckets.insert(&holds[r][k], (r, 2 * k));
+            }
+        }
+    }
+    // Shrink to a fixpoint: a corridor may not come near a robot resting, in the plan, while
+    // it flies (no order could then be kept), nor (with tight trains) near a move of the
+    // same step that its segment keeps clear of.
+    loop {
+        let boxes: Vec<Vec<Aabb>> = routes
+            .iter()
+            .enumerate()
+            .map(|(r, route)| {
+                (0..route.moves()).map(|k| corridor(route, k, levels[r][k], &frame, grid, wall)).collect()
+            })
+            .collect();
+        let mut shrink: Vec<(usize, usize)> = Vec::new();
+        for (r, route) in routes.iter().enumerate() {
+            for k in 0..route.moves() {
+                if levels[r][k] == 0 {
+                    continue;
+                }
+                let when = route.plan_interval(2 * k + 1);
+                let hit = hold_buckets.near(&boxes[r][k], reach).into_iter().any(|(o, n)| {
+                    o != r
+                        && overlaps(when, routes[o].plan_interval(n))
+                        && gap(&boxes[r][k], &holds[o][n / 2], radii) < required
+                });
+                if hit {
+                    if std::env::var("PS_DEBUG_SHRINK").is_ok() {
+                        eprintln!("hold-rule robot {r} move {k} level {}", levels[r][k]);
+                    }
+                    shrink.push((r, k));
+                }
+            }
+        }
+        // Two moves of one step whose corridors conflict are flown one after the other: one
+        // of them must keep clear of where the other waits before and after; where neither
+        // order does, both corridors shrink (and, with tight trains, wherever only the
+        // growth makes them conflict).
+        let mut moves = Buckets::new(bucket);
+        for (r, route) in routes.iter().enumerate() {
+            for k in 0..route.moves() {
+                moves.insert(&boxes[r][k], (r, k));
+            }
+        }
+        for (r, route) in routes.iter().enumerate() {
+            for k in 0..route.moves() {
+                for (o, l) in moves.near(&boxes[r][k], reach) {
+                    if o <= r || routes[o].leave[l] != route.leave[k] || (levels[r][k] == 0 && levels[o][l] == 0) {
+                        continue;
+                    }
+                    if gap(&boxes[r][k], &boxes[o][l], radii) >= required {
+                        continue;
+                    }
+                    let seg = |rr: usize, kk: usize| corridor(&routes[rr], kk, 0, &frame, grid, wall);
+                    let growth_only = gap(&seg(r, k), &seg(o, l), radii) >= required;
+                    let fits = |(x, kx): (usize, usize), (y, ky): (usize, usize)| {
+                        gap(&boxes[x][kx], &holds[y][ky], radii) >= required
+                            && gap(&boxes[y][ky], &holds[x][kx + 1], radii) >= required
+                    };
+                    if (input.tight_trains && growth_only) || !(fits((r, k), (o, l)) || fits((o, l), (r, k))) {
+                        if std::env::var("PS_DEBUG_SHRINK").is_ok() {
+                            eprintln!(
+                                "pair-rule robots {r}/{o} moves {k}/{l} levels {}/{} growth_only {growth_only}",
+                                levels[r][k], levels[o][l]
+                            );
+                        }
+                        shrink.push((r, k));
+                        shrink.push((o, l));
+                    }
+                }
+            }
+        }
+        shrink.retain(|&(r, k)| levels[r][k] > 0);
+        if shrink.is_empty() {
+            let regions: Vec<Vec<Aabb>> = routes
+                .iter()
+                .enumerate()
+                .map(|(r, route)| {
+                    (0..route.nodes())
+                        .map(|n| match route.kind(n) {
+                            NodeKind::Hold(k) => holds[r][k],
+                            NodeKind::Move(k) => boxes[r][k],
+                        })
+                        .collect()
+                })
+                .collect();
+            let edges = ordered_edges(input, &regions)?;
+            return Ok(Ordering { regions, levels, edges });
+        }
+        shrink.sort_unstable();
+        shrink.dedup();
+        for (r, k) in shrink {
+            levels[r][k] -= 1;
+        }
+    }
+}
+
+/// The order key of a node: twice the middle of its plan interval (the goal hold last),
+/// then for moves of one step a rank that lets the one whose flight keeps clear of the
+/// other's resting points go first.
+fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(NodeId, NodeId)>> {
+    let OrderInput { routes, radii, required, frame, .. } = *input;
+    let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
+    let bucket = [0, 1, 2].map(|a| (2.0 * frame.cell[a]).max(reach[a]).max(1e-6));
+    let mut all = Buckets::new(bucket);
+    for (r, nodes) in regions.iter().enumerate() {
+        for (n, b) in nodes.iter().enumerate() {
+            all.insert(b, (r, n));
+        }
+    }
+    let rank = same_step_ranks(input, regions, &all, reach);
+    let key = |(r, n): NodeId| {
+        let (s, e) = routes[r].plan_interval(n);
+        let middle = if e.is_infinite() { f64::INFINITY } else { s + e };
+        (middle, rank.get(&(r, n)).copied().unwrap_or(0), r)
+    };
+    // For each node, per other robot, the latest conflicting node ordered before it.
+    let mut latest: FxHashMap<(NodeId, usize), usize> = FxHashMap::default();
+    for (r, nodes) in regions.iter().enumerate() {
+        for (n, b) in nodes.iter().enumerate() {
+            for (o, m) in all.near(b, reach) {
+                if o <= r || gap(b, &regions[o][m], radii) >= required {
+                    continue;
+                }
+                let (ka, kb) = (key((r, n)), key((o, m)));
+                let (before, after) =
+                    if (ka.0, ka.1, ka.2) < (kb.0, kb.1, kb.2) { ((r, n), (o, m)) } else { ((o, m), (r, n)) };
+                if routes[before.0].plan_interval(before.1).1.is_infinite() {
+                    return invalid(format!(
+                        "robot {} would pass robot {} resting at its goal too closely (node {} of robot {})",
+                        after.0, before.0, after.1, after.0
+                    ));
+                }
+                let slot = latest.entry((after, before.0)).or_insert(before.1);
+                *slot = (*slot).max(before.1);
+            }
+        }
+    }
+    let mut edges: Vec<(NodeId, NodeId)> = latest.into_iter().map(|((after, o), n)| ((o, n), after)).collect();
+    edges.sort_unstable();
+    Ok(edges)
+}
+
+/// Ranks of the moves of each step: where one of two conflicting moves may go first and
+/// the other not (its flight would pass the other's resting start or end point), that one
+/// first; the rest by robot number. Kahn's algorithm per step, smallest robot first.
+fn same_step_ranks(
+    input: &OrderInput,
+    regions: &[Vec<Aabb>],
+    all: &Buckets,
+    reach: [f64; 3],
+) -> FxHashMap<NodeId, usize> {
+    let OrderInput { routes, radii, required, .. } = *input;
+    let mut before: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
+    let mut members: std::collections::BTreeMap<usize, Vec<NodeId>> = std::collections::BTreeMap::new();
+    for (r, route) in routes.iter().enumerate() {
+        for k in 0..route.moves() {
+            members.entry(route.leave[k]).or_default().push((r, 2 * k + 1));
+        }
+    }
+    for (r, route) in routes.iter().enumerate() {
+        for k in 0..route.moves() {
+            let a = (r, 2 * k + 1);
+            for (o, m) in all.near(&regions[r][a.1], reach) {
+                if o <= r || m % 2 == 0 || routes[o].leave[m / 2] != route.leave[k] {
+                    continue;
+                }
+                let b = (o, m);
+                if gap(&regions[r][a.1], &regions[o][m], radii) >= required {
+                    continue;
+                }
+                // `x` first: the other waits at its start while x flies, then x rests at its
+                // end while the other flies.
+                let fits = |x: NodeId, y: NodeId| {
+                    gap(&regions[x.0][x.1], &regions[y.0][y.1 - 1], radii) >= required
+                        && gap(&regions[y.0][y.1], &regions[x.0][x.1 + 1], radii) >= required
+                };
+                match (fits(a, b), fits(b, a)) {
+                    (true, false) => before.entry(b).or_default().push(a),
+                    (false, true) => before.entry(a).or_default().push(b),
+                    _ => {}
+                }
+            }
+        }
+    }
+    let mut rank = FxHashMap::default();
+    for nodes in members.values() {
+        let mut indegree: FxHashMap<NodeId, usize> = nodes.iter().map(|&n| (n, 0)).collect();
+        let mut after: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
+        for &n in nodes {
+            for &p in before.get(&n).into_iter().flatten() {
+                *indegree.get_mut(&n).unwrap() += 1;
+                after.entry(p).or_default().push(n);
+            }
+        }
+        let mut ready: std::collections::BTreeSet<NodeId> =
+            nodes.iter().copied().filter(|n| indegree[n] == 0).collect();
+        let mut next = 0;
+        while let Some(n) = ready.pop_first() {
+            rank.insert(n, next);
+            next += 1;
+            for &s in after.get(&n).into_iter().flatten() {
+                let d = indegree.get_mut(&s).unwrap();
+                *d -= 1;
+                if *d == 0 {
+                    ready.insert(s);
+                }
+            }
+        }
+        // A cycle (robots each wanting the next first): the rest by robot number.
+        let mut left: Vec<NodeId> = nodes.iter().copied().filter(|n| !rank.contains_key(n)).collect();
+        left.sort_unstable();
+        for n in left {
+            rank.insert(n, next);
+            next += 1;
+        }
+    }
+    rank
+}
+
+/// The least clearance (envelope units) of the plan flown the way `execution/trajectory.py`
+/// flies it — every robot along straight segments between cell centres, all on one clock —
+/// over pairs within `cap`; exact (the closest point of two linear motions in closed form).
+pub fn plan_clearance(schedules: &[Vec<[i64; 3]>], frame: &Frame, radii: [f64; 3], cap: f64) -> f64 {
+    let steps = schedules.iter().map(Vec::len).max().unwrap_or(0);
+    let at = |r: usize, t: usize| frame.centre(schedules[r][t.min(schedules[r].len() - 1)]);
+    let mut best = cap;
+    let bucket = [0, 1, 2].map(|a| (radii[a] * cap + 2.0 * frame.cell[a]).max(1e-6));
+    for t in 0..steps.max(1) {
+        let mut buckets: FxHashMap<[i64; 3], Vec<usize>> = FxHashMap::default();
+        for r in 0..schedules.len() {
+            let p = at(r, t);
+            buckets.entry(std::array::from_fn(|a| (p[a] / bucket[a]).floor() as i64)).or_default().push(r);
+        }
+        for (key, members) in &buckets {
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let other = [key[0] + dx, key[1] + dy, key[2] + dz];
+                        let Some(others) = buckets.get(&other) else { continue };
+                        for &a in members {
+                            for &b in others {
+                                if a >= b {
+                                    continue;
+                                }
+                                let next = (t + 1).min(steps.saturating_sub(1));
+                                let d0: [f64; 3] = std::array::from_fn(|k| (at(a, t)[k] - at(b, t)[k]) / radii[k]);
+                                let d1: [f64; 3] =
+                                    std::array::from_fn(|k| (at(a, next)[k] - at(b, next)[k]) / radii[k]);
+                                best = best.min(segment_origin_distance(d0, d1));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+/// Distance from the origin to the segment [d0, d1].
+fn segment_origin_distance(d0: [f64; 3], d1: [f64; 3]) -> f64 {
+    let dd: [f64; 3] = std::array::from_fn(|k| d1[k] - d0[k]);
+    let den: f64 = dd.iter().map(|x| x * x).sum();
+    let s = if den == 0.0 { 0.0 } else { (-(0..3).map(|k| d0[k] * dd[k]).sum::<f64>() / den).clamp(0.0, 1.0) };
+    (0..3).map(|k| (d0[k] + s * dd[k]).powi(2)).sum::<f64>().sqrt()
+}
