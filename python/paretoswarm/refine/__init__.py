@@ -1,0 +1,19 @@
+"""Flight at hardware speed: a plan refined into smooth, certified degree-7 trajectories
+(docs/flight.md).
+
+    flight = refine(plan, world.blocked, margin=0.06, time_limit=10)
+    flight.certificate        # least clearance (envelope units), the pair and when, method
+    flight.sample(2.5)        # every robot's position at 2.5 s
+    flight.uploads()          # uploads of at most 31 pieces per drone
+    fly(flight, seed=1)       # the PD simulator, delays and Lighthouse noise
+
+The core (``paretoswarm._core.refine_flight``) orders the regions every robot flies
+through as the plan orders them, times them by a linear program and smooths each robot by
+a cone program (Clarabel), then certifies the result by Bernstein bounds.
+"""
+
+from __future__ import annotations
+
+from .flight import FLIGHT_FORMAT, Certificate, Flight, Upload, check_flight, refine
+
+__all__ = ["FLIGHT_FORMAT", "Certificate", "Flight", "Upload", "check_flight", "refine"]
