@@ -261,3 +261,33 @@ def solve_mapf(
     ``progress(phase, elapsed_s, nodes, makespan, soc)`` is called about every 0.1 s; a
     true return cancels ``stop``. Raises NoSolutionError when no plan exists,
     LimitReachedError when stopped before a first plan."""
+
+# --- flight refinement (paretoswarm_core::flight; docs/flight.md) ---
+# A piece: (duration s, [[8 x], [8 y], [8 z]] monomial coefficients, lowest degree first).
+# A trajectory: (start s, pieces).
+
+def refine_flight(
+    grid: Grid,
+    cell_size: list[float],
+    origin: list[float],
+    schedules: list[list[list[int]]],
+    radii: list[float],
+    wall: float,
+    v_max: float,
+    a_max: float,
+    j_max: float,
+    max_level: int = 2,
+    tight_trains: bool = True,
+    time_limit: float | None = None,
+) -> dict: ...
+def flight_clearance(
+    trajectories: list[tuple[float, list[tuple[float, list[list[float]]]]]],
+    radii: list[float],
+    tolerance: float = 1e-4,
+    cap: float = 2.0,
+    time_limit: float | None = None,
+) -> dict: ...
+def flight_bounds(trajectories: list) -> list[tuple[float, int, int]]: ...
+def flight_obstacle_contact(
+    grid: Grid, cell_size: list[float], origin: list[float], trajectories: list, clearance: float, depth: int = 12
+) -> tuple[int, int, float] | None: ...

@@ -144,9 +144,18 @@ class Flight:
                 {
                     "name": name,
                     "smoothed": self.smoothed[r],
-                    "pieces": [{"duration": d, "x": list(c[0]), "y": list(c[1]), "z": list(c[2])} for d, c in self.pieces[r]],
+                    "pieces": [
+                        {"duration": d, "x": list(c[0]), "y": list(c[1]), "z": list(c[2])} for d, c in self.pieces[r]
+                    ],
                     "nodes": [
-                        {"kind": k, "visit": v, "start": s, "end": None if math.isinf(e) else e, "lo": list(lo), "hi": list(hi)}
+                        {
+                            "kind": k,
+                            "visit": v,
+                            "start": s,
+                            "end": None if math.isinf(e) else e,
+                            "lo": list(lo),
+                            "hi": list(hi),
+                        }
                         for k, v, s, e, (lo, hi) in self.nodes[r]
                     ],
                 }
@@ -247,7 +256,12 @@ def refine(
     names = [r.name for r in plan.robots]
     c = out["clearance"]
     certificate = Certificate(
-        c["lower"], c["upper"], (names[c["pair"][0]], names[c["pair"][1]]), c["time"], out["required"], out["plan_clearance"]
+        c["lower"],
+        c["upper"],
+        (names[c["pair"][0]], names[c["pair"][1]]),
+        c["time"],
+        out["required"],
+        out["plan_clearance"],
     )
     robots = out["robots"]
     stats = dict(out["stats"])
@@ -356,7 +370,9 @@ class _Reader:
             self.fail("radii must be positive")
         margin = self.number(self.get(data, "margin"), "margin", low=0.0)
         lim = self.get(data, "limits")
-        limits = tuple(self.number(self.get(lim, k, "limits: "), f"limits.{k}", positive=True) for k in ("v_max", "a_max", "j_max"))
+        limits = tuple(
+            self.number(self.get(lim, k, "limits: "), f"limits.{k}", positive=True) for k in ("v_max", "a_max", "j_max")
+        )
         robots = self.get(data, "robots")
         if not isinstance(robots, list) or not robots:
             self.fail("robots must be a non-empty list")
@@ -420,5 +436,8 @@ class _Reader:
         end = math.inf if end is None else self.number(end, f"{what}.end")
         if end < start:
             self.fail(f"{what} ends before it starts")
-        lo, hi = self.numbers(self.get(n, "lo", f"{what}: "), 3, f"{what}.lo"), self.numbers(self.get(n, "hi", f"{what}: "), 3, f"{what}.hi")
+        lo, hi = (
+            self.numbers(self.get(n, "lo", f"{what}: "), 3, f"{what}.lo"),
+            self.numbers(self.get(n, "hi", f"{what}: "), 3, f"{what}.hi"),
+        )
         return (kind, visit, start, end, (tuple(lo), tuple(hi)))

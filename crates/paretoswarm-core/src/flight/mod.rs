@@ -116,8 +116,10 @@ const RETRIES: u32 = 2;
 const SLOWER: f64 = 1.5;
 /// Solo durations are stretched by this much (room for the corridor and the jerk limit).
 const SLACK: f64 = 1.1;
-/// A stop of more than this (seconds) at a visit makes it a resting visit.
-const STOP_SECONDS: f64 = 1e-3;
+/// A stop of more than this (seconds) at a visit makes it a resting visit (the flight then
+/// rests at the cell centre, the hold's region); shorter ones are the timing program's
+/// rounding, flown at the junction as it is.
+const STOP_SECONDS: f64 = 1e-9;
 
 /// Refines `request` into a certified flight within `stop` (see the module text).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
@@ -416,7 +418,7 @@ fn finish(
     let mut robots = Vec::with_capacity(routes.len());
     for (r, route) in routes.iter().enumerate() {
         let smoothed = !state.fallback[r] && route.moves() > 0;
-        let mut pieces = Vec::new();
+        let mut pieces: Vec<Piece> = Vec::new();
         let mut nodes = Vec::new();
         for n in 0..route.nodes() {
             let (start, end) = (timing.start((r, n)), timing.end((r, n)));
@@ -425,7 +427,13 @@ fn finish(
             match kind {
                 NodeKind::Hold(k) => {
                     if end.is_finite() && end - start > 0.0 {
-                        pieces.push(Piece::hold(state.points[r][k], end - start));
+                        // At a visit that does not rest the hold is rounding (≤ STOP_SECONDS):
+                        // flown where the pieces meet, so the flight stays continuous.
+                        let at = match pieces.last() {
+                            Some(p) if !state.rest[r][k] => p.at(p.duration),
+                            _ => state.points[r][k],
+                        };
+                        pieces.push(Piece::hold(at, end - start));
                     }
                 }
                 NodeKind::Move(k) => {

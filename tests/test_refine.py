@@ -1,0 +1,151 @@
+"""The refined flight (paretoswarm.refine): its certificate against dense sampling, its
+corridors against the map, its limits, the plan's passing orders, the file format."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import paretoswarm as ps
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from paretoswarm import _core
+from paretoswarm.errors import FormatError
+from paretoswarm.examples import example_path
+from paretoswarm.execution.adg import build_adg
+from paretoswarm.refine import Flight, check_flight, refine
+from paretoswarm.scenario import Robot, Scenario
+from paretoswarm.world import World
+
+
+def sampled_clearance(flight: Flight, radii, steps: int = 4000) -> float:
+    t = np.linspace(0, flight.duration, steps)
+    p = flight.sample(t)
+    unit = np.array([radii[0], radii[0], radii[1]])
+    best = np.inf
+    for a in range(len(p)):
+        for b in range(a + 1, len(p)):
+            best = min(best, float(np.sqrt((((p[a] - p[b]) / unit) ** 2).sum(axis=1)).min()))
+    return best
+
+
+def assert_flight_is_sound(plan, world, flight: Flight) -> None:
+    c = flight.certificate
+    assert c.holds, c
+    assert c.lower <= sampled_clearance(flight, flight.radii) + 1e-9
+    v, a, j = flight.limits
+    b = flight.stats["bounds"]
+    assert b["v"] <= v * (1 + 1e-6) and b["a"] <= a * (1 + 1e-6) and b["j"] <= j * (1 + 1e-6)
+    # sampled derivatives stay within the certified bounds
+    from paretoswarm.refine.flight import evaluate
+
+    t = np.linspace(0, flight.duration, 2000)
+    for pieces in flight.pieces:
+        assert np.linalg.norm(evaluate(pieces, t, 1), axis=1).max() <= b["v"] + 1e-9
+    # every move inside its region, every hold at its point — a hold of at most 1e-9 s at a
+    # visit the flight does not rest at is the timing's rounding, flown where the moves
+    # meet (inside both moves' regions, which the move checks cover)
+    for r, nodes in enumerate(flight.nodes):
+        for kind, _visit, s, e, (lo, hi) in nodes:
+            if np.isfinite(e) and e > s and (kind == "move" or e - s > 1e-9):
+                tt = np.linspace(s, e, 50)
+                q = flight.sample(tt)[r]
+                assert np.all(q >= np.array(lo) - 1e-9) and np.all(q <= np.array(hi) + 1e-9)
+    # free space: certified by the core's own check on the map
+    grid = world.grid
+    args = [(0.0, [(d, c.tolist()) for d, c in p]) for p in flight.pieces]
+    assert _core.flight_obstacle_contact(grid, list(plan.cell_size), list(plan.origin), args, 0.0) is None
+    # the plan's passing orders: every edge of its action dependency graph holds in time
+    adg = build_adg(plan)
+    for before, after in adg.edges:
+        i, j = int(adg.robot_of(before)), int(adg.robot_of(after))
+        k, m = int(before - adg.move_offset[i]), int(after - adg.move_offset[j])
+        assert flight.nodes[i][2 * k + 1][3] <= flight.nodes[j][2 * m + 1][2] + 1e-9
+    # and every order the flight keeps holds in its own times
+    for (a, na), (bb, nb) in flight.order:
+        assert flight.nodes[a][na][3] <= flight.nodes[bb][nb][2] + 1e-9
+
+
+@pytest.fixture(scope="module")
+def doughnut():
+    scenario = ps.load_scenario(example_path("doughnut.yaml"))
+    plan = ps.plan(scenario)
+    return scenario, plan, refine(plan, scenario.world.blocked, margin=0.06, time_limit=60)
+
+
+def test_the_doughnut_is_refined_smoothly_and_soundly(doughnut):
+    scenario, plan, flight = doughnut
+    assert all(flight.smoothed)
+    assert_flight_is_sound(plan, scenario.world, flight)
+
+
+def test_a_flight_reads_back_as_written_and_bad_fields_are_named(doughnut):
+    _, _, flight = doughnut
+    data = json.loads(json.dumps(flight.to_json()))
+    back = Flight.from_json(data)
+    t = np.linspace(0, flight.duration, 64)
+    assert np.array_equal(back.sample(t), flight.sample(t))
+    assert back.order == flight.order and back.certificate == flight.certificate
+    data["robots"][1]["pieces"][0]["x"] = [0.0] * 7
+    with pytest.raises(FormatError, match=r"robot 'cf2': pieces\[0\]\.x must be a list of 8 numbers"):
+        Flight.from_json(data)
+    with pytest.raises(FormatError, match="not a paretoswarm flight"):
+        Flight.from_json({"format": "x"})
+
+
+def test_uploads_hold_at_most_the_limit_and_fly_the_same_flight(doughnut):
+    from paretoswarm.refine.flight import evaluate
+
+    _, _, flight = doughnut
+    uploads = flight.uploads(8)
+    assert len(uploads) > 1 and all(max(len(p) for p in u.pieces) <= 8 for u in uploads)
+    for u in uploads:
+        t = np.linspace(u.start, u.end, 40)
+        got = np.stack([evaluate(p, t - u.start) for p in u.pieces])
+        assert np.abs(got - flight.sample(t)).max() < 1e-9
+
+
+def test_the_certificate_finds_a_collision_that_sampling_confirms():
+    line = lambda x0, vx: (4.0, np.array([[x0, vx, 0, 0, 0, 0, 0, 0], [0.0] * 8, [1.0] + [0.0] * 7]))  # noqa: E731
+    c = check_flight([[line(0.0, 0.5)], [line(2.0, -0.5)]], (0.15, 0.30))
+    assert c["lower"] <= 1e-6 and abs(c["time"] - 2.0) < 1e-3
+
+
+def test_the_executor_flies_the_doughnut_without_intrusion_under_delays(doughnut):
+    from paretoswarm.refine.execute import fly
+
+    scenario, plan, flight = doughnut
+    run = fly(flight, seed=3, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
+    assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0
+
+
+@st.composite
+def small_scenarios(draw):
+    nx, ny, nz = draw(st.integers(4, 6)), draw(st.integers(4, 6)), draw(st.sampled_from([1, 2]))
+    blocked = np.zeros((nx, ny, nz), dtype=bool)
+    cells = [(x, y, z) for x in range(nx) for y in range(ny) for z in range(nz)]
+    for c in draw(st.lists(st.sampled_from(cells), max_size=4, unique=True)):
+        blocked[c] = True
+    free = [c for c in cells if not blocked[c]]
+    n = draw(st.integers(2, 3))
+    starts = draw(st.lists(st.sampled_from(free), min_size=n, max_size=n, unique=True))
+    goals = draw(st.lists(st.sampled_from(free), min_size=n, max_size=n, unique=True))
+    size = draw(st.sampled_from([0.3, 0.5]))
+    world = World(blocked, cell_size=(size, size, size))
+    model = draw(st.sampled_from(["cell", "strict", "envelope"]))
+    from paretoswarm.scenario import CollisionOptions
+
+    robots = [Robot(f"r{k}", s, g) for k, (s, g) in enumerate(zip(starts, goals, strict=True))]
+    return Scenario(world, robots, collision=CollisionOptions(model=model))
+
+
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(small_scenarios(), st.sampled_from([0.0, 0.03]))
+def test_random_small_plans_refine_soundly(scenario, margin):
+    try:
+        plan = ps.plan(scenario, time_limit=5)
+    except ps.ParetoswarmError:
+        return  # no plan for this scenario: nothing to refine
+    flight = refine(plan, scenario.world.blocked, margin=margin, time_limit=20)
+    assert_flight_is_sound(plan, scenario.world, flight)
