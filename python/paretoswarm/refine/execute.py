@@ -24,6 +24,7 @@ from .flight import Flight, evaluate
 
 #: How fast (1/s) a robot's clock rate may change: braking from full speed takes 1/RATE_CHANGE s.
 RATE_CHANGE = 1.5
+_DEFAULT_DELAYS = Delays()
 
 
 @dataclass(frozen=True)
@@ -64,7 +65,7 @@ class _Clocks:
 
 def fly(
     flight: Flight,
-    delays: Delays | None = Delays(),
+    delays: Delays | None = _DEFAULT_DELAYS,
     noise: float = 0.02,
     seed: int = 1,
     dt: float = 0.01,

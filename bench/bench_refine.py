@@ -1,0 +1,136 @@
+"""Refined flight against the plan's per-step and ADG flights: per instance the refined
+nominal time, the slowest drone's solo time-optimal time through its own cells (ruckig legs,
+stopping at corners), refinement time, certified closest pair, pieces per upload, and
+executed time under delays (speed 0.5-1.5x per node, stalls) with Lighthouse noise in the PD
+simulator (`refine/execute.py`), next to the ADG's executed time under the same delay model
+(`execution/delays.py`, kinematic).
+
+Rooms: a minimal generator (12 x 12 x 3 m, 0.2 m cells, pillars, a formation swap), used
+until `paretoswarm.generate` lands. Run: ``uv run --locked python bench/bench_refine.py
+[RUNS]`` (writes bench/results/refine.csv).
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import paretoswarm as ps
+from paretoswarm.examples import example_path
+from paretoswarm.execution.adg import build_adg
+from paretoswarm.execution.delays import _nominal_adg_time, run_delayed
+from paretoswarm.execution.timeoptimal import leg_profile
+from paretoswarm.execution.trajectory import Limits
+from paretoswarm.refine import refine
+from paretoswarm.refine.execute import fly
+from paretoswarm.scenario import CollisionOptions, PlannerOptions, Robot, Scenario
+
+sys.path.insert(0, str(Path(__file__).parent))
+from instances import thesis  # noqa: E402
+from paretoswarm.sweep.machine import machine  # noqa: E402
+
+MARGIN = 0.06  # Lighthouse
+
+
+def room(drones: int, seed: int) -> Scenario:
+    """12 x 12 x 3 m of 0.2 m cells with 0.4 m pillars; drones swap two grid formations."""
+    rng = np.random.default_rng(seed)
+    blocked = np.zeros((60, 60, 15), dtype=bool)
+    for _ in range(25):
+        x, y = rng.integers(5, 53, size=2)
+        blocked[x : x + 2, y : y + 2, :] = True
+    side = int(np.ceil(np.sqrt(drones / 3)))
+    spots = [(4 + 3 * i, 4 + 3 * j, 3 + 4 * k) for k in range(3) for i in range(side) for j in range(side)]
+    starts = [s for s in spots if not blocked[s]][:drones]
+    goals = [(59 - x, 59 - y, z) for x, y, z in starts]
+    world = ps.World(blocked, cell_size=(0.2, 0.2, 0.2))
+    robots = [Robot(f"cf{k}", s, g) for k, (s, g) in enumerate(zip(starts, goals, strict=True)) if not blocked[g]]
+    return Scenario(world, robots, PlannerOptions(), CollisionOptions(model="envelope", localization="lighthouse"))
+
+
+def solo_time(plan) -> float:
+    """The slowest drone's time-optimal flight through its own cells: straight legs, ruckig."""
+    cell = np.asarray(plan.cell_size)
+    worst = 0.0
+    for r in plan.robots:
+        cells = [c for k, c in enumerate(r.schedule) if k == 0 or c != r.schedule[k - 1]]
+        total, k = 0.0, 0
+        while k < len(cells) - 1:
+            d = np.subtract(cells[k + 1], cells[k])
+            end = k + 1
+            while end < len(cells) - 1 and np.array_equal(np.subtract(cells[end + 1], cells[end]), d):
+                end += 1
+            total += leg_profile(float(np.abs(d * cell).sum() * (end - k)), 1.0, 2.0, 10.0).duration
+            k = end
+        worst = max(worst, total)
+    return worst
+
+
+def instances():
+    yield "doughnut", ps.load_scenario(example_path("doughnut.yaml"))
+    oval = thesis("oval20", 6, 4)
+    yield (
+        "oval20 6 envelope",
+        Scenario(oval.world, oval.robots, oval.planner, CollisionOptions(model="envelope", localization="lighthouse")),
+    )
+    for n in [int(x) for x in os.environ.get("REFINE_ROOMS", "50").split(",") if x]:
+        yield f"room {n}", room(n, seed=n)
+
+
+def main() -> None:
+    runs = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+    rows = []
+    for name, scenario in instances():
+        plan = ps.plan(scenario, time_limit=60)
+        started = time.perf_counter()
+        flight = refine(
+            plan, scenario.world.blocked, margin=MARGIN if plan.collision != "envelope" else 0.0, time_limit=60
+        )
+        refine_s = time.perf_counter() - started
+        executed, intrusions, contacts = [], 0, 0
+        for seed in range(runs):
+            r = fly(flight, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
+            executed.append(r.completion_time if r.completed else np.inf)
+            intrusions += r.intrusions > 0
+            contacts += r.obstacle_contacts > 0
+        adg = build_adg(plan)
+        rng = np.random.default_rng(7)
+        adg_runs = [run_delayed(plan, "adg", rng, adg=adg).executed for _ in range(runs)]
+        rows.append(
+            {
+                "machine": machine(),
+                "load_1min": round(os.getloadavg()[0], 2),
+                "instance": name,
+                "robots": len(plan.robots),
+                "collision": plan.collision,
+                "refined_s": round(flight.duration, 2),
+                "solo_timeoptimal_s": round(solo_time(plan), 2),
+                "adg_nominal_s": round(_nominal_adg_time(adg, Limits(), 10.0), 2),
+                "refine_s": round(refine_s, 2),
+                "closest_envelope_units": round(flight.certificate.lower, 4),
+                "required": round(flight.certificate.required, 4),
+                "smoothed": sum(flight.smoothed),
+                "pieces_per_upload_max": max(max(len(p) for p in u.pieces) for u in flight.uploads()),
+                "uploads": len(flight.uploads()),
+                "runs": runs,
+                "executed_median_s": round(float(np.median(executed)), 2),
+                "runs_with_intrusion": intrusions,
+                "runs_with_contact": contacts,
+                "adg_delayed_median_s": round(float(np.median(adg_runs)), 2),
+            }
+        )
+        print(rows[-1], flush=True)
+    out = Path(__file__).parent / "results" / "refine.csv"
+    with out.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
