@@ -5,8 +5,8 @@ executed time under delays (speed 0.5-1.5x per node, stalls) with Lighthouse noi
 simulator (`refine/execute.py`), next to the ADG's executed time under the same delay model
 (`execution/delays.py`, kinematic).
 
-Rooms: a minimal generator (12 x 12 x 3 m, 0.2 m cells, pillars, a formation swap), used
-until `paretoswarm.generate` lands. Run: ``uv run --locked python bench/bench_refine.py
+Rooms: `paretoswarm.generate.cluttered_room` (12 x 12 x 3 m, 0.2 m cells, pillars, a
+formation swap). Run: ``uv run --locked python bench/bench_refine.py
 [RUNS]`` (writes bench/results/refine.csv).
 """
 
@@ -20,36 +20,19 @@ from pathlib import Path
 
 import numpy as np
 import paretoswarm as ps
+from paretoswarm.budget import Deadline
 from paretoswarm.examples import example_path
 from paretoswarm.execution.adg import build_adg
 from paretoswarm.execution.delays import _nominal_adg_time, run_delayed
 from paretoswarm.execution.timeoptimal import leg_profile
 from paretoswarm.execution.trajectory import Limits
+from paretoswarm.generate import cluttered_room
 from paretoswarm.refine import refine
 from paretoswarm.refine.execute import fly
-from paretoswarm.scenario import CollisionOptions, PlannerOptions, Robot, Scenario
 
 sys.path.insert(0, str(Path(__file__).parent))
 from instances import thesis  # noqa: E402
 from paretoswarm.sweep.machine import machine  # noqa: E402
-
-MARGIN = 0.06  # Lighthouse
-
-
-def room(drones: int, seed: int) -> Scenario:
-    """12 x 12 x 3 m of 0.2 m cells with 0.4 m pillars; drones swap two grid formations."""
-    rng = np.random.default_rng(seed)
-    blocked = np.zeros((60, 60, 15), dtype=bool)
-    for _ in range(25):
-        x, y = rng.integers(5, 53, size=2)
-        blocked[x : x + 2, y : y + 2, :] = True
-    side = int(np.ceil(np.sqrt(drones / 3)))
-    spots = [(4 + 3 * i, 4 + 3 * j, 3 + 4 * k) for k in range(3) for i in range(side) for j in range(side)]
-    starts = [s for s in spots if not blocked[s]][:drones]
-    goals = [(59 - x, 59 - y, z) for x, y, z in starts]
-    world = ps.World(blocked, cell_size=(0.2, 0.2, 0.2))
-    robots = [Robot(f"cf{k}", s, g) for k, (s, g) in enumerate(zip(starts, goals, strict=True)) if not blocked[g]]
-    return Scenario(world, robots, PlannerOptions(), CollisionOptions(model="envelope", localization="lighthouse"))
 
 
 def solo_time(plan) -> float:
@@ -72,24 +55,18 @@ def solo_time(plan) -> float:
 
 def instances():
     yield "doughnut", ps.load_scenario(example_path("doughnut.yaml"))
-    oval = thesis("oval20", 6, 4)
-    yield (
-        "oval20 6 envelope",
-        Scenario(oval.world, oval.robots, oval.planner, CollisionOptions(model="envelope", localization="lighthouse")),
-    )
+    yield "oval20 6 envelope", thesis("oval20", 6, 4)
     for n in [int(x) for x in os.environ.get("REFINE_ROOMS", "50").split(",") if x]:
-        yield f"room {n}", room(n, seed=n)
+        yield f"room {n}", cluttered_room(n, seed=n)
 
 
 def main() -> None:
     runs = int(sys.argv[1]) if len(sys.argv) > 1 else 10
     rows = []
     for name, scenario in instances():
-        plan = ps.plan(scenario, time_limit=60)
+        plan = ps.plan(scenario, Deadline(60))
         started = time.perf_counter()
-        flight = refine(
-            plan, scenario.world.blocked, margin=MARGIN if plan.collision != "envelope" else 0.0, time_limit=60
-        )
+        flight = refine(plan, scenario.world.blocked, deadline=Deadline(60))
         refine_s = time.perf_counter() - started
         executed, intrusions, contacts = [], 0, 0
         for seed in range(runs):

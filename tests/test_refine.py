@@ -11,11 +11,12 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from paretoswarm import _core
+from paretoswarm.budget import Deadline
 from paretoswarm.errors import FormatError
 from paretoswarm.examples import example_path
 from paretoswarm.execution.adg import build_adg
 from paretoswarm.refine import Flight, check_flight, refine
-from paretoswarm.scenario import Robot, Scenario
+from paretoswarm.scenario import Robot, make_scenario
 from paretoswarm.world import World
 
 
@@ -71,7 +72,7 @@ def assert_flight_is_sound(plan, world, flight: Flight) -> None:
 def doughnut():
     scenario = ps.load_scenario(example_path("doughnut.yaml"))
     plan = ps.plan(scenario)
-    return scenario, plan, refine(plan, scenario.world.blocked, margin=0.06, time_limit=60)
+    return scenario, plan, refine(plan, scenario.world.blocked, deadline=Deadline(60))
 
 
 def test_the_doughnut_is_refined_smoothly_and_soundly(doughnut):
@@ -134,18 +135,18 @@ def small_scenarios(draw):
     size = draw(st.sampled_from([0.3, 0.5]))
     world = World(blocked, cell_size=(size, size, size))
     model = draw(st.sampled_from(["cell", "strict", "envelope"]))
-    from paretoswarm.scenario import CollisionOptions
-
+    robot = draw(st.sampled_from(["crazyflie", "point"]))
+    margin = draw(st.sampled_from([None, 0.0, 0.03]))
     robots = [Robot(f"r{k}", s, g) for k, (s, g) in enumerate(zip(starts, goals, strict=True))]
-    return Scenario(world, robots, collision=CollisionOptions(model=model))
+    return make_scenario(world, robots, robot=robot, collision=model, margin=margin, metric=True)
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_scenarios(), st.sampled_from([0.0, 0.03]))
-def test_random_small_plans_refine_soundly(scenario, margin):
+@given(small_scenarios())
+def test_random_small_plans_refine_soundly(scenario):
     try:
-        plan = ps.plan(scenario, time_limit=5)
+        plan = ps.plan(scenario, Deadline(5))
     except ps.ParetoswarmError:
         return  # no plan for this scenario: nothing to refine
-    flight = refine(plan, scenario.world.blocked, margin=margin, time_limit=20)
+    flight = refine(plan, scenario.world.blocked, deadline=Deadline(20))
     assert_flight_is_sound(plan, scenario.world, flight)

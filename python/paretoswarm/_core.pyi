@@ -278,14 +278,14 @@ def refine_flight(
     j_max: float,
     max_level: int = 2,
     tight_trains: bool = True,
-    time_limit: float | None = None,
+    stop: Stop | None = None,
 ) -> dict: ...
 def flight_clearance(
     trajectories: list[tuple[float, list[tuple[float, list[list[float]]]]]],
     radii: list[float],
     tolerance: float = 1e-4,
     cap: float = 2.0,
-    time_limit: float | None = None,
+    stop: Stop | None = None,
 ) -> dict: ...
 def flight_bounds(trajectories: list) -> list[tuple[float, int, int]]: ...
 def flight_obstacle_contact(

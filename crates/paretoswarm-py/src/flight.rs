@@ -1,16 +1,17 @@
 //! Binding of the core's flight refinement and certificates (`paretoswarm_core::flight`):
 //! module functions on plain data (metres, seconds), returning dicts.
 //!
-//! The budget is a `time_limit` in seconds turned into a core `Stop` here; a `_core.Stop`
-//! class shared by every command is being added separately and will replace it.
+//! The budget is the command's `_core.Stop` (None: no limit).
 
-use paretoswarm_core as core;
 use paretoswarm_core::flight::certify::{self, Piece, Trajectory};
 use paretoswarm_core::flight::route::NodeKind;
 use paretoswarm_core::flight::{self, Limits, Request};
 use pyo3::prelude::*;
 
-use crate::{detached, to_py_err, PyGrid};
+use crate::conversion;
+use crate::error::{enter, BindingResult};
+use crate::grid::PyGrid;
+use crate::stop::PyStop;
 
 /// Add the module's functions to `m`.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -105,9 +106,9 @@ fn pieces_out(t: &Trajectory) -> Vec<PieceArg> {
 /// Refines a plan's schedules (per robot an (x, y, z) cell per step on `grid`) into
 /// certified piecewise degree-7 trajectories: see `paretoswarm.refine.refine`. `radii`
 /// (x/y, z) metres already grown by the margin; `wall` metres kept from walls; limits in
-/// m/s, m/s², m/s³; `time_limit` seconds (None: no limit).
+/// m/s, m/s², m/s³; `stop` the command's budget (None: no limit).
 #[pyfunction]
-#[pyo3(signature = (grid, cell_size, origin, schedules, radii, wall, v_max, a_max, j_max, max_level=2, tight_trains=true, time_limit=None))]
+#[pyo3(signature = (grid, cell_size, origin, schedules, radii, wall, v_max, a_max, j_max, max_level=2, tight_trains=true, stop=None))]
 #[allow(clippy::too_many_arguments)]
 fn refine_flight(
     py: Python<'_>,
@@ -122,9 +123,9 @@ fn refine_flight(
     j_max: f64,
     max_level: u8,
     tight_trains: bool,
-    time_limit: Option<f64>,
-) -> PyResult<FlightOutput> {
-    let stop = core::Stop::after_seconds(time_limit).map_err(|e| to_py_err(py, e))?;
+    stop: Option<PyRef<'_, PyStop>>,
+) -> BindingResult<FlightOutput> {
+    let stop = conversion::stop(stop.as_deref());
     let request = Request {
         grid: &grid.inner,
         cell: cell_size,
@@ -136,7 +137,7 @@ fn refine_flight(
         max_level,
         tight_trains,
     };
-    let f = detached(py, || flight::refine(&request, &stop))?.map_err(|e| to_py_err(py, e))?;
+    let f = enter(py, || flight::refine(&request, &stop))?;
     let robots = f
         .robots
         .iter()
@@ -181,27 +182,26 @@ fn refine_flight(
 /// within `cap` are skipped. A dict: lower (certified), upper (attained), pair, time,
 /// windows, converged.
 #[pyfunction]
-#[pyo3(signature = (trajectories, radii, tolerance=1e-4, cap=2.0, time_limit=None))]
+#[pyo3(signature = (trajectories, radii, tolerance=1e-4, cap=2.0, stop=None))]
 fn flight_clearance(
     py: Python<'_>,
     trajectories: Vec<TrajectoryArg>,
     radii: [f64; 2],
     tolerance: f64,
     cap: f64,
-    time_limit: Option<f64>,
-) -> PyResult<ClearanceOutput> {
-    let stop = core::Stop::after_seconds(time_limit).map_err(|e| to_py_err(py, e))?;
+    stop: Option<PyRef<'_, PyStop>>,
+) -> BindingResult<ClearanceOutput> {
+    let stop = conversion::stop(stop.as_deref());
     let flights = self::trajectories(trajectories);
-    let c =
-        detached(py, || certify::clearance(&flights, radii, tolerance, cap, &stop))?.map_err(|e| to_py_err(py, e))?;
+    let c = enter(py, || certify::clearance(&flights, radii, tolerance, cap, &stop))?;
     Ok(clearance_output(&c))
 }
 
 /// Certified upper bounds of speed, acceleration and jerk: [(bound, robot, piece)] × 3.
 #[pyfunction]
-fn flight_bounds(py: Python<'_>, trajectories: Vec<TrajectoryArg>) -> PyResult<Vec<(f64, usize, usize)>> {
+fn flight_bounds(py: Python<'_>, trajectories: Vec<TrajectoryArg>) -> BindingResult<Vec<(f64, usize, usize)>> {
     let flights = self::trajectories(trajectories);
-    let b = detached(py, || certify::derivative_bounds(&flights))?.map_err(|e| to_py_err(py, e))?;
+    let b = enter(py, || certify::derivative_bounds(&flights))?;
     Ok(b.max.to_vec())
 }
 
@@ -217,10 +217,9 @@ fn flight_obstacle_contact(
     trajectories: Vec<TrajectoryArg>,
     clearance: f64,
     depth: u32,
-) -> PyResult<Option<(usize, usize, f64)>> {
+) -> BindingResult<Option<(usize, usize, f64)>> {
     let flights = self::trajectories(trajectories);
     let g = &grid.inner;
     let blocked = |c: [i64; 3]| !g.contains(c) || g.is_blocked(g.index([c[0] as u32, c[1] as u32, c[2] as u32]));
-    detached(py, || certify::obstacle_contact(&flights, &blocked, cell_size, origin, clearance, depth))?
-        .map_err(|e| to_py_err(py, e))
+    enter(py, || certify::obstacle_contact(&flights, &blocked, cell_size, origin, clearance, depth))
 }

@@ -1,7 +1,7 @@
 """Flight at hardware speed: a plan refined into smooth, certified degree-7 trajectories
 (docs/flight.md).
 
-    flight = refine(plan, world.blocked, margin=0.06, time_limit=10)
+    flight = refine(plan, world.blocked, deadline=Deadline(10))
     flight.certificate        # least clearance (envelope units), the pair and when, method
     flight.sample(2.5)        # every robot's position at 2.5 s
     flight.uploads()          # uploads of at most 31 pieces per drone

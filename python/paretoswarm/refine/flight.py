@@ -17,14 +17,13 @@ from pathlib import Path
 import numpy as np
 
 from .. import _core
+from ..budget import Deadline
 from ..errors import FormatError, InvalidInputError
 from ..plan import Plan, parse_json
 
 FLIGHT_FORMAT = "paretoswarm.flight/1"
 #: Pieces one Crazyflie upload holds (4096 bytes of trajectory memory, 132 per piece).
 FIRMWARE_PIECES = 31
-#: Default limits (Crazyflie, as `execution/trajectory.py` and `timeoptimal.py` use them).
-V_MAX, A_MAX, J_MAX = 1.0, 2.0, 10.0
 
 
 @dataclass(frozen=True)
@@ -69,7 +68,9 @@ class Flight:
     nodes: list[list[tuple]]
     order: list[tuple[tuple[int, int], tuple[int, int]]]
     certificate: Certificate
+    #: the envelope kept (the body grown by twice the margin), metres x/y and z
     radii: tuple[float, float]
+    #: metres each robot may be off its trajectory (the fleet's margin)
     margin: float
     limits: tuple[float, float, float]
     smoothed: list[bool]
@@ -207,36 +208,27 @@ def refine(
     plan: Plan,
     blocked: np.ndarray,
     *,
-    radii: tuple[float, float] | None = None,
-    margin: float = 0.0,
-    v_max: float = V_MAX,
-    a_max: float = A_MAX,
-    j_max: float = J_MAX,
-    time_limit: float | None = None,
+    deadline: Deadline | None = None,
     max_level: int = 2,
     tight_trains: bool = True,
 ) -> Flight:
-    """The certified smooth flight of ``plan`` on the map ``blocked`` (bool array [x, y, z]).
+    """The certified smooth flight of ``plan`` on the map ``blocked`` (bool array [x, y, z]),
+    for the plan's own fleet: every pair keeps at least 1 unit of the body grown by twice
+    the margin (`paretoswarm.fleet.Fleet.grown`) at every instant, or the plan's own
+    clearance where the plan comes closer; centres keep the margin from walls; the fleet's
+    speed, acceleration and jerk limits hold everywhere.
 
-    ``radii`` (x/y, z metres): the envelope, by default the plan's (an envelope plan's is
-    already grown by its margin) or the Crazyflie's (0.15, 0.30); ``margin`` metres grow it
-    further and are kept from walls too. Every pair keeps at least 1 envelope unit at every
-    instant, or the plan's own clearance where the plan comes closer. Limits in m/s, m/s²,
-    m/s³; ``time_limit`` seconds for the whole refinement (None: none); at the limit robots
-    not yet smoothed fly their cells rest to rest. ``max_level`` bounds how far corridors
-    reach into free space (0 segments .. 4 a free cell more); ``tight_trains`` keeps robots
-    that follow each other as close as the plan has them.
-
-    The budget is a time limit here; the commands' shared stop (a ``_core.Stop``) will be
-    taken instead when it lands."""
+    ``deadline``: the command's (`paretoswarm.budget.Deadline`; None: no limit); at the limit
+    robots not yet refined fly their cells rest to rest. ``max_level`` bounds how far
+    corridors reach into free space (0 segments .. 4 a free cell more); ``tight_trains``
+    keeps robots that follow each other as close as the plan has them."""
     blocked = np.asarray(blocked, dtype=bool)
     if blocked.ndim == 2:
         blocked = blocked[:, :, None]
-    if radii is None:
-        radii = tuple(plan.envelope) if plan.envelope else (0.15, 0.30)
-    if not (margin >= 0 and math.isfinite(margin)):
-        raise InvalidInputError(f"the margin must be at least 0 m, got {margin}")
-    grown = (float(radii[0]) + margin, float(radii[1]) + margin)
+    fleet = plan.fleet
+    grown = fleet.grown
+    margin = fleet.margin.total
+    limits = (fleet.dynamics.speed, fleet.dynamics.acceleration, fleet.dynamics.jerk)
     grid = _core.Grid(tuple(int(d) for d in blocked.shape), np.asfortranarray(blocked).tobytes(order="F"))
     wall = max(margin, 0.02 * min(plan.cell_size))
     out = _core.refine_flight(
@@ -246,12 +238,10 @@ def refine(
         [[list(c) for c in r.schedule] for r in plan.robots],
         list(grown),
         wall,
-        v_max,
-        a_max,
-        j_max,
+        *limits,
         max_level=max_level,
         tight_trains=tight_trains,
-        time_limit=time_limit,
+        stop=None if deadline is None else deadline.stop,
     )
     names = [r.name for r in plan.robots]
     c = out["clearance"]
@@ -274,7 +264,7 @@ def refine(
         certificate,
         grown,
         margin,
-        (v_max, a_max, j_max),
+        limits,
         [r["smoothed"] for r in robots],
         stats,
     )
