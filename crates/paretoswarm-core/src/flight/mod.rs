@@ -4,11 +4,14 @@
 //! 1. [`route`]: each robot's schedule becomes a chain of nodes — holds at cell centres and
 //!    moves inside box corridors grown into free space — and every pair of conflicting nodes
 //!    of two robots is ordered as the plan orders them.
-//! 2. [`timing`]: a linear program gives every node its start, keeping the order.
-//! 3. [`smooth`]: per robot (in parallel: given the times, robots decouple), a cone program
-//!    gives degree-7 pieces inside the corridors within the speed, acceleration and jerk
-//!    limits; a robot without a solution is retried slower, then flown rest to rest along
-//!    its cells (its fallback), always possible.
+//! 2. [`smooth`]: per robot, in parallel (a robot's smoothing depends only on its own
+//!    route and where it rests), a cone program gives degree-7 pieces inside the corridors
+//!    within the speed, acceleration and jerk limits, for its solo time-optimal durations
+//!    (stretched until a solution exists); a robot without one flies rest to rest along its
+//!    cells (its fallback), always possible. It rests only at its start and goal at first.
+//! 3. [`timing`]: the earliest start of every stretch between rests by longest paths over
+//!    the order (a simple temporal network); the flight waits only where it rests. Where
+//!    rigid stretches cannot be timed, visits become rests and those robots go back to 2.
 //! 4. [`certify`]: the result is checked independently — least clearance by branch and
 //!    bound on Bernstein bounds, corridors and limits by control points.
 //!
@@ -28,7 +31,7 @@ use rayon::prelude::*;
 
 use self::bezier::{bernstein_to_monomial, COEFFS};
 use self::certify::{clearance, derivative_bounds, Aabb, Clearance, DerivativeBounds, Piece, Trajectory};
-use self::route::{corridor, order, plan_clearance, Frame, NodeId, NodeKind, OrderInput, Route};
+use self::route::{order, plan_clearance, Frame, NodeId, NodeKind, OrderInput, Route};
 use crate::error::{invalid, Error, Result};
 use crate::stop::Stop;
 use crate::world::grid::Grid;
@@ -109,17 +112,24 @@ pub struct Flight {
     pub stats: Stats,
 }
 
-/// Rounds of timing and smoothing before every robot still without a smooth flight falls
-/// back; a robot is retried this many times, each time this much slower.
-const MAX_ROUNDS: u32 = 5;
-const RETRIES: u32 = 2;
-const SLOWER: f64 = 1.5;
-/// Solo durations are stretched by this much (room for the corridor and the jerk limit).
-const SLACK: f64 = 1.1;
-/// A stop of more than this (seconds) at a visit makes it a resting visit (the flight then
-/// rests at the cell centre, the hold's region); shorter ones are the timing program's
-/// rounding, flown at the junction as it is.
-const STOP_SECONDS: f64 = 1e-9;
+/// A robot's smoothing is tried at its solo durations stretched by 1, then each time this
+/// much more, this many times; then it flies rest to rest along its cells (its fallback).
+const TRIES: u32 = 6;
+const SLOWER: f64 = 1.15;
+/// Share of the acceleration limit the solo speed profile uses (its ramps are
+/// instantaneous: the rest is room for the jerk limit and the corridors' corners).
+const ACCEL_SHARE: f64 = 0.8;
+
+/// One robot's smoothing: the resting visits it was made for, its move durations and its
+/// control points (None: the fallback, rest to rest along its cells).
+#[derive(Debug, Clone)]
+struct Smoothed {
+    rest: Vec<bool>,
+    /// How much its solo durations were stretched.
+    factor: f64,
+    durations: Vec<f64>,
+    controls: Option<Controls>,
+}
 
 /// Refines `request` into a certified flight within `stop` (see the module text).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
@@ -145,53 +155,42 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     };
     let ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
+    // The certificate gets a quarter of what is left; smoothing stops at the rest.
     let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25)));
+    let key = |(r, n): NodeId| {
+        let (s, e) = routes[r].plan_interval(n);
+        (if e.is_infinite() { f64::INFINITY } else { s + e }, n, r)
+    };
     let mut stats = Stats::default();
-    let mut smooth_pieces: Vec<Option<Vec<[[f64; COEFFS]; 3]>>> = vec![None; routes.len()];
+    let mut smoothed: Vec<Option<Smoothed>> = vec![None; routes.len()];
     loop {
         stats.rounds += 1;
-        let out_of_time = main.reason().map(|r| r.name());
-        if out_of_time.is_some() || stats.rounds > MAX_ROUNDS {
-            stats.stopped = stats.stopped.or(out_of_time);
-            state.fallback.iter_mut().for_each(|f| *f = true);
+        let todo: Vec<usize> =
+            (0..routes.len()).filter(|&r| smoothed[r].as_ref().is_none_or(|s| s.rest != state.rest[r])).collect();
+        let expired = main.reason().map(|r| r.name());
+        stats.stopped = stats.stopped.or(expired);
+        let results: Vec<(usize, Result<(Smoothed, u32)>)> =
+            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, expired.is_some()))).collect();
+        for (r, result) in results {
+            let (done, solves) = result?;
+            stats.smoothing_solves += solves;
+            state.slower[r] = done.factor;
+            state.rest[r].clone_from(&done.rest);
+            smoothed[r] = Some(done);
         }
-        let timing = state.time(&ordering.edges, stop, &mut stats)?;
-        let todo: Vec<usize> = (0..routes.len()).filter(|&r| !state.fallback[r] && routes[r].moves() > 0).collect();
-        stats.smoothing_solves += todo.len() as u32;
-        let solved: Vec<(usize, Result<Controls>)> =
-            todo.par_iter().map(|&r| (r, state.smooth(r, &timing, &main))).collect();
-        let mut failed = false;
-        for (r, result) in solved {
-            match result {
-                Ok(points) => smooth_pieces[r] = Some(points),
-                Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
-                Err(e) => {
-                    if std::env::var("PS_DEBUG").is_ok() {
-                        eprintln!("round {} robot {r}: {e}", stats.rounds);
-                    }
-                    failed = true;
-                    smooth_pieces[r] = None;
-                    state.retries[r] += 1;
-                    state.slower[r] *= SLOWER;
-                    if state.retries[r] > RETRIES {
-                        state.fallback[r] = true;
-                    }
+        let moves: Vec<Vec<f64>> =
+            smoothed.iter().map(|s| s.as_ref().map_or(vec![], |s| s.durations.clone())).collect();
+        stats.timing_solves += 1;
+        match timing::earliest(&routes, &moves, &state.rest, &ordering.edges, &key, stop)? {
+            timing::Outcome::Timed(t) => {
+                let smooth: Vec<Smoothed> = smoothed.into_iter().map(|s| s.expect("every robot smoothed")).collect();
+                return finish(request, &routes, &ordering, &state, &t, &smooth, required, plan_cl, stats, stop);
+            }
+            timing::Outcome::Split(visits) => {
+                for (r, k) in visits {
+                    state.rest[r][k] = true;
                 }
             }
-        }
-        if !failed {
-            return finish(
-                request,
-                &routes,
-                &ordering,
-                &state,
-                &timing,
-                &smooth_pieces,
-                required,
-                plan_cl,
-                stats,
-                stop,
-            );
         }
     }
 }
@@ -229,7 +228,7 @@ fn check(request: &Request) -> Result<()> {
     Ok(())
 }
 
-/// What the rounds change: which visits rest, which robots are slower or fall back.
+/// What the rounds change: which visits rest, how much slower than solo each robot flies.
 struct State<'a> {
     routes: &'a [Route],
     regions: &'a [Vec<Aabb>],
@@ -238,8 +237,6 @@ struct State<'a> {
     radius: Vec<Vec<f64>>,
     rest: Vec<Vec<bool>>,
     slower: Vec<f64>,
-    retries: Vec<u32>,
-    fallback: Vec<bool>,
     limits: Limits,
 }
 
@@ -284,64 +281,55 @@ impl<'a> State<'a> {
             radius,
             rest,
             slower: vec![1.0; routes.len()],
-            retries: vec![0; routes.len()],
-            fallback: vec![false; routes.len()],
             limits: request.limits,
         }
     }
 
-    /// Shortest move durations: flying (solo profile) or, for a fallback, rest to rest.
-    fn min_moves(&self) -> Vec<Vec<f64>> {
-        (0..self.routes.len())
-            .map(|r| {
-                if self.fallback[r] {
-                    self.lengths[r].iter().map(|&l| rest_to_rest(l, &self.limits)).collect()
-                } else {
-                    timing::solo_durations(
-                        &self.routes[r],
-                        &self.lengths[r],
-                        &self.radius[r],
-                        &self.rest[r],
-                        &self.limits,
-                        SLACK * self.slower[r],
-                    )
-                }
-            })
-            .collect()
-    }
-
-    /// The timing, with visits where it stops turned into resting visits until none is left.
-    fn time(&mut self, edges: &[(NodeId, NodeId)], stop: &Stop, stats: &mut Stats) -> Result<timing::Timing> {
-        loop {
-            for r in 0..self.routes.len() {
-                if self.fallback[r] {
-                    self.rest[r].iter_mut().for_each(|x| *x = true);
-                }
-            }
-            stats.timing_solves += 1;
-            let t = timing::solve(self.routes, &self.min_moves(), &self.rest, edges, stop)?;
-            let mut changed = false;
-            for (r, route) in self.routes.iter().enumerate() {
-                for k in 1..route.moves() {
-                    if !self.rest[r][k] && t.duration((r, 2 * k)) > STOP_SECONDS {
-                        self.rest[r][k] = true;
-                        changed = true;
+    /// Robot `r`'s smooth flight for its resting visits: its solo durations stretched
+    /// until the cone program has a solution (the solves it took), or its fallback —
+    /// at once when `fallback`, or after [`TRIES`] stretches.
+    fn smooth_robot(&self, r: usize, stop: &Stop, fallback: bool) -> Result<(Smoothed, u32)> {
+        let route = &self.routes[r];
+        let mut factor = self.slower[r];
+        let mut solves = 0;
+        if !fallback && route.moves() > 0 {
+            for _ in 0..TRIES {
+                let durations = timing::solo_durations(
+                    route,
+                    &self.lengths[r],
+                    &self.radius[r],
+                    &self.rest[r],
+                    &self.limits,
+                    ACCEL_SHARE,
+                    factor,
+                );
+                solves += 1;
+                match self.smooth(r, &durations, stop) {
+                    Ok(controls) => {
+                        let rest = self.rest[r].clone();
+                        return Ok((Smoothed { rest, factor, durations, controls: Some(controls) }, solves));
+                    }
+                    Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
+                    Err(Error::LimitReached(_)) => break,
+                    Err(Error::NoSolution(e)) => {
+                        if std::env::var("PS_DEBUG").is_ok() {
+                            eprintln!("robot {r} at {factor:.3}: {e}");
+                        }
+                        factor *= SLOWER;
                     }
                 }
             }
-            if !changed {
-                return Ok(t);
-            }
         }
+        let durations = self.lengths[r].iter().map(|&l| rest_to_rest(l, &self.limits)).collect();
+        Ok((Smoothed { rest: vec![true; route.cells.len()], factor, durations, controls: None }, solves))
     }
 
-    fn smooth(&self, r: usize, timing: &timing::Timing, stop: &Stop) -> Result<Vec<[[f64; COEFFS]; 3]>> {
+    fn smooth(&self, r: usize, durations: &[f64], stop: &Stop) -> Result<Controls> {
         let route = &self.routes[r];
-        let durations: Vec<f64> = (0..route.moves()).map(|k| timing.duration((r, 2 * k + 1))).collect();
         let boxes: Vec<Aabb> = (0..route.moves()).map(|k| self.regions[r][2 * k + 1]).collect();
         let input = smooth::SmoothInput {
             points: &self.points[r],
-            durations: &durations,
+            durations,
             boxes: &boxes,
             rest: &self.rest[r],
             limits: &self.limits,
@@ -365,7 +353,7 @@ impl<'a> State<'a> {
             }
         }
         let inside = points.iter().zip(&boxes).all(|(p, b)| b.holds(p, 1e-9));
-        let pieces: Vec<Trajectory> = vec![Trajectory { start: 0.0, pieces: to_pieces(&points, &durations) }];
+        let pieces: Vec<Trajectory> = vec![Trajectory { start: 0.0, pieces: to_pieces(&points, durations) }];
         let bounds = derivative_bounds(&pieces)?;
         let within = bounds.max[0].0 <= self.limits.v_max * (1.0 + 1e-6)
             && bounds.max[1].0 <= self.limits.a_max * (1.0 + 1e-6)
@@ -409,7 +397,7 @@ fn finish(
     ordering: &route::Ordering,
     state: &State,
     timing: &timing::Timing,
-    smooth_pieces: &[Option<Vec<[[f64; COEFFS]; 3]>>],
+    smoothed: &[Smoothed],
     required: f64,
     plan_cl: f64,
     mut stats: Stats,
@@ -417,7 +405,6 @@ fn finish(
 ) -> Result<Flight> {
     let mut robots = Vec::with_capacity(routes.len());
     for (r, route) in routes.iter().enumerate() {
-        let smoothed = !state.fallback[r] && route.moves() > 0;
         let mut pieces: Vec<Piece> = Vec::new();
         let mut nodes = Vec::new();
         for n in 0..route.nodes() {
@@ -425,21 +412,15 @@ fn finish(
             let kind = route.kind(n);
             nodes.push(TimedNode { kind, start, end, region: ordering.regions[r][n] });
             match kind {
-                NodeKind::Hold(k) => {
-                    if end.is_finite() && end - start > 0.0 {
-                        // At a visit that does not rest the hold is rounding (≤ STOP_SECONDS):
-                        // flown where the pieces meet, so the flight stays continuous.
-                        let at = match pieces.last() {
-                            Some(p) if !state.rest[r][k] => p.at(p.duration),
-                            _ => state.points[r][k],
-                        };
-                        pieces.push(Piece::hold(at, end - start));
-                    }
+                // Only resting visits last (a stretch is rigid): the robot rests at the centre.
+                NodeKind::Hold(k) if end.is_finite() && end > start => {
+                    pieces.push(Piece::hold(state.points[r][k], end - start));
                 }
+                NodeKind::Hold(_) => {}
                 NodeKind::Move(k) => {
-                    let control = match (&smooth_pieces[r], smoothed) {
-                        (Some(p), true) => p[k],
-                        _ => {
+                    let control = match &smoothed[r].controls {
+                        Some(p) => p[k],
+                        None => {
                             let (a, b) = (state.points[r][k], state.points[r][k + 1]);
                             std::array::from_fn(|x| std::array::from_fn(|i| if i < 4 { a[x] } else { b[x] }))
                         }
@@ -451,7 +432,8 @@ fn finish(
         if pieces.is_empty() {
             pieces.push(Piece::hold(state.points[r][0], 0.0));
         }
-        robots.push(RobotFlight { trajectory: Trajectory { start: 0.0, pieces }, nodes, smoothed });
+        let smooth = smoothed[r].controls.is_some() && route.moves() > 0;
+        robots.push(RobotFlight { trajectory: Trajectory { start: 0.0, pieces }, nodes, smoothed: smooth });
     }
     stats.smoothed = robots.iter().filter(|r| r.smoothed).count();
     stats.fallback = robots.iter().filter(|r| !r.smoothed && r.nodes.len() > 1).count();
@@ -464,7 +446,6 @@ fn finish(
         )));
     }
     let bounds = derivative_bounds(&trajectories)?;
-    let _ = corridor; // corridors are recomputed by `route::order`; kept for the binding's check
     Ok(Flight {
         robots,
         order: ordering.edges.clone(),

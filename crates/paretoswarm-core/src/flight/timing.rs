@@ -1,21 +1,27 @@
-//! When each node of each robot starts: a linear program over the nodes' boundary times
-//! (solved by Clarabel), MAPF-POST's simple temporal network (Hönig et al., "Multi-Agent
-//! Path Finding with Kinematic Constraints", ICAPS 2016) with the regions' order as its
-//! precedence constraints. Moves last at least their solo flying time (a speed profile along
-//! the route under the limits, stopping where the route rests or turns back); holds at
-//! least nothing. The program minimises the sum of arrivals and the makespan, and — so that
-//! smooth pieces exist for the times it returns — changes of duration between neighbouring
-//! moves and stops where the route was not going to rest.
-
-use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, SupportedConeT,
-};
+//! When each node of each robot starts: a simple temporal network solved by longest paths,
+//! as MAPF-POST does (Hönig et al., "Multi-Agent Path Finding with Kinematic Constraints",
+//! ICAPS 2016, §4: a precedence graph, earliest times by a longest-path pass), with the
+//! regions' order as the precedence constraints.
+//!
+//! A robot's flight between two resting visits is a *stretch*: its moves keep the
+//! durations the smoothing gave them (the smooth pieces are made for those durations and
+//! the flight does not stop inside a stretch), so a stretch is rigid and only its start is
+//! free. A robot waits only where it rests. The variables are the stretches' starts; every
+//! ordered pair of nodes and every robot's chain is a difference constraint
+//! `start_j ≥ start_i + w`, and the earliest starts are the longest paths from time 0
+//! (Bellman–Ford sweeps in the nodes' order key, which is a topological order of the
+//! nodes: one or two sweeps in practice).
+//!
+//! Rigid stretches can ask for a cycle of positive length (robot a's stretch must start
+//! after a node late in robot b's stretch, and b's after a node late in a's): then the
+//! nodes whose constraints still pushed in the last sweep get a rest before them (their
+//! stretch splits, the robot may wait there) and the caller smooths those robots again.
+//! With every visit a rest the network is the nodes' own order, which has no cycle.
 
 use super::route::{NodeId, Route};
 use super::Limits;
 use crate::error::{Error, Result};
-use crate::stop::Stop;
+use crate::stop::{Poll, Stop};
 
 /// Seconds a piece between junction speeds `v0`, `v1` over `length` metres takes at
 /// acceleration `a` and speed `v`, accelerating first (a trapezoid).
@@ -25,24 +31,26 @@ fn piece_time(length: f64, v0: f64, v1: f64, v: f64, a: f64) -> f64 {
     (peak - v0) / a + (peak - v1) / a + (length - ramps).max(0.0) / peak
 }
 
-/// Shortest durations of a route's moves flown alone: junction speeds are the limit on a
-/// straight run, what a turn of radius `turn_radius[k]` allows at the acceleration limit at
-/// a turn, 0 at a rest (`rest[k]`, visits) or where the route turns back; then forward and
-/// backward passes at a reduced acceleration leave room for the jerk limit and the corridor.
+/// Shortest durations of a route's moves flown alone, times `stretch`: junction speeds are
+/// the limit on a straight run, what a turn of radius `turn_radius[k]` allows at the
+/// acceleration at a turn, 0 at a rest (`rest[k]`) or where the route turns back; forward
+/// and backward passes at `accel_share` of the acceleration limit bound them by what the
+/// robot can reach (the time-optimal profile of a point with bounded speed and
+/// acceleration along the route; the share leaves room for the jerk limit).
 pub fn solo_durations(
     route: &Route,
     lengths: &[f64],
     turn_radius: &[f64],
     rest: &[bool],
     limits: &Limits,
-    slack: f64,
+    accel_share: f64,
+    stretch: f64,
 ) -> Vec<f64> {
     let m = route.moves();
     if m == 0 {
         return vec![];
     }
-    // Room for the jerk limit (the profile's ramps are instantaneous) and the corridors.
-    let a = 0.4 * limits.a_max;
+    let a = accel_share * limits.a_max;
     let mut v = vec![0.0; m + 1];
     for k in 1..m {
         let d0: [i64; 3] = std::array::from_fn(|x| route.cells[k][x] - route.cells[k - 1][x]);
@@ -63,7 +71,7 @@ pub fn solo_durations(
         v[k] = v[k].min((v[k + 1] * v[k + 1] + 2.0 * a * lengths[k]).sqrt());
     }
     // One factor for all: the profile stays consistent (a slower copy of itself).
-    (0..m).map(|k| slack * piece_time(lengths[k], v[k], v[k + 1], limits.v_max, a)).collect()
+    (0..m).map(|k| stretch * piece_time(lengths[k], v[k], v[k + 1], limits.v_max, a)).collect()
 }
 
 /// The timing of every node: `times[r][n]` is when node n of robot r starts (node n ends
@@ -85,174 +93,237 @@ impl Timing {
     }
 }
 
-/// Weights of the timing program's objective (per second).
-const MAKESPAN_WEIGHT: f64 = 1.0;
-const SMOOTH_WEIGHT: f64 = 0.2;
-const STOP_WEIGHT: f64 = 0.5;
-/// Largest ratio of the stretches of two neighbouring moves where the flight does not rest.
-const STRETCH: f64 = 1.25;
+/// What the longest-path pass found: the timing, or the visits that must rest before it
+/// can be had.
+pub enum Outcome {
+    Timed(Timing),
+    Split(Vec<(usize, usize)>),
+}
 
-/// The timing program (see the module text). `min_move[r][k]`: shortest duration of move
-/// k; `rest[r][k]`: visit k is a resting visit (a stop there costs nothing extra).
-pub fn solve(
+/// Sweeps before a network that still changes is taken to hold a positive cycle.
+const SWEEPS: usize = 64;
+
+/// A node's start or end as `stretch start + offset` (`stretch` None: the constant
+/// `offset`, the start hold's start at 0; offset +∞: the goal hold's end).
+#[derive(Debug, Clone, Copy)]
+struct Anchor {
+    stretch: Option<usize>,
+    offset: f64,
+}
+
+/// One robot's chain as stretches: per node its start anchor (stretches numbered over all
+/// robots from `first`); node n ends where node n + 1 starts, the goal hold never.
+struct Chain {
+    starts: Vec<Anchor>,
+    /// Per stretch of this robot, its global number and duration.
+    stretches: Vec<(usize, f64)>,
+}
+
+impl Chain {
+    fn end(&self, n: usize) -> Anchor {
+        self.starts.get(n + 1).copied().unwrap_or(Anchor { stretch: None, offset: f64::INFINITY })
+    }
+}
+
+fn chain(route: &Route, moves: &[f64], rest: &[bool], first: usize) -> Chain {
+    let mut starts = Vec::with_capacity(route.nodes());
+    let mut stretches: Vec<(usize, f64)> = Vec::new();
+    starts.push(Anchor { stretch: None, offset: 0.0 });
+    let mut offset = 0.0;
+    for k in 0..route.moves() {
+        if k == 0 || rest[k] {
+            // A stretch departs from this resting visit.
+            if let Some(last) = stretches.last_mut() {
+                last.1 = offset;
+            }
+            stretches.push((first + stretches.len(), 0.0));
+            offset = 0.0;
+        }
+        let stretch = Some(stretches.last().map_or(first, |s| s.0));
+        starts.push(Anchor { stretch, offset }); // move k
+        offset += moves[k];
+        starts.push(Anchor { stretch, offset }); // the hold at visit k + 1 (its arrival)
+    }
+    if let Some(last) = stretches.last_mut() {
+        last.1 = offset;
+    }
+    Chain { starts, stretches }
+}
+
+/// Earliest starts of every node (see the module text). `moves[r][k]`: the duration of move
+/// k of robot r; `rest[r][k]`: visit k rests (the first and last always do).
+pub fn earliest(
     routes: &[Route],
-    min_move: &[Vec<f64>],
+    moves: &[Vec<f64>],
     rest: &[Vec<bool>],
     edges: &[(NodeId, NodeId)],
+    key: &dyn Fn(NodeId) -> (f64, usize, usize),
     stop: &Stop,
-) -> Result<Timing> {
-    // Variables: per robot its boundary times t_1 ..= t_{2m} (t_0 = 0), then one absolute
-    // value per junction between moves, then the makespan.
-    let mut offset = vec![0usize; routes.len() + 1];
+) -> Result<Outcome> {
+    let mut chains: Vec<Chain> = Vec::with_capacity(routes.len());
+    let mut stretches = 0;
     for (r, route) in routes.iter().enumerate() {
-        offset[r + 1] = offset[r] + route.nodes() - 1;
+        let c = chain(route, &moves[r], &rest[r], stretches);
+        stretches += c.stretches.len();
+        chains.push(c);
     }
-    let times = offset[routes.len()];
-    let junctions: Vec<(usize, usize)> =
-        routes.iter().enumerate().flat_map(|(r, route)| (1..route.moves()).map(move |k| (r, k))).collect();
-    let makespan = times + junctions.len();
-    let n = makespan + 1;
-    let var = |r: usize, boundary: usize| -> Option<usize> { (boundary > 0).then(|| offset[r] + boundary - 1) };
-    let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
-    let mut rhs: Vec<f64> = Vec::new();
-    // a·x ≤ b, as Clarabel's A x + s = b, s ≥ 0.
-    let mut le = |terms: Vec<(Option<usize>, f64)>, b: f64| {
-        rows.push(terms.into_iter().filter_map(|(v, c)| v.map(|v| (v, c))).collect());
-        rhs.push(b);
-    };
-    for (r, route) in routes.iter().enumerate() {
-        for node in 0..route.nodes() - 1 {
-            let least = if node % 2 == 1 { min_move[r][node / 2] } else { 0.0 };
-            // t_node − t_{node+1} ≤ −least
-            le(vec![(var(r, node), 1.0), (var(r, node + 1), -1.0)], -least);
+    // Constraints start[to] ≥ start[from] + weight (from None: ≥ weight), with the node
+    // each comes from (for splitting), processed in the order key of the node constrained.
+    struct Constraint {
+        from: Option<usize>,
+        to: usize,
+        weight: f64,
+        node: Option<NodeId>,
+        key: (f64, usize, usize),
+    }
+    let mut constraints: Vec<Constraint> = Vec::new();
+    for (r, c) in chains.iter().enumerate() {
+        // Each stretch departs once the one before it has arrived (the robot may rest).
+        for w in c.stretches.windows(2) {
+            let (prev, length) = w[0];
+            let node = c.starts.iter().position(|a| a.stretch == Some(w[1].0)).unwrap_or(0);
+            constraints.push(Constraint {
+                from: Some(prev),
+                to: w[1].0,
+                weight: length,
+                node: None,
+                key: key((r, node)),
+            });
         }
-        le(vec![(var(r, route.nodes() - 1), 1.0), (Some(makespan), -1.0)], 0.0);
     }
-    if std::env::var("PS_DEBUG_EDGES").is_ok() {
-        for &((a, na), (b, nb)) in edges {
-            eprintln!("edge {a}:{na} {:?} -> {b}:{nb} {:?}", routes[a].plan_interval(na), routes[b].plan_interval(nb));
+    for &(before, after) in edges {
+        let end = chains[before.0].end(before.1);
+        let start = chains[after.0].starts[after.1];
+        if end.offset.is_infinite() {
+            return Err(Error::NoSolution(format!(
+                "robot {} would pass robot {} resting at its goal too closely",
+                after.0, before.0
+            )));
         }
-    }
-    for &((a, na), (b, nb)) in edges {
-        // end of (a, na) = t_{na+1} ≤ start of (b, nb) = t_nb
-        le(vec![(var(a, na + 1), 1.0), (var(b, nb), -1.0)], 0.0);
-    }
-    // Where the flight does not rest, neighbouring moves are stretched alike: their
-    // durations over their least differ by at most STRETCH (the flight stays a slowly
-    // time-scaled copy of the solo profile, which smooth pieces can follow). Holds keep the
-    // program feasible whatever the order asks.
-    for &(r, k) in &junctions {
-        if rest[r][k] {
-            continue;
-        }
-        let (m0, m1) = (min_move[r][k - 1], min_move[r][k]);
-        let (d1, d0) =
-            ([(var(r, 2 * k + 2), 1.0), (var(r, 2 * k + 1), -1.0)], [(var(r, 2 * k), 1.0), (var(r, 2 * k - 1), -1.0)]);
-        // d_k · m0 ≤ STRETCH · d_{k−1} · m1, and the other way round
-        let scaled = |terms: [(Option<usize>, f64); 2], c: f64| terms.map(|(v, x)| (v, x * c));
-        le([scaled(d1, m0), scaled(d0, -STRETCH * m1)].concat(), 0.0);
-        le([scaled(d0, m1), scaled(d1, -STRETCH * m0)].concat(), 0.0);
-    }
-    for (j, &(r, k)) in junctions.iter().enumerate() {
-        // |d_k − d_{k−1}| ≤ u_j with d_k = t_{2k+2} − t_{2k+1}, d_{k−1} = t_{2k} − t_{2k−1}
-        let u = Some(times + j);
-        let diff =
-            [(var(r, 2 * k + 2), 1.0), (var(r, 2 * k + 1), -1.0), (var(r, 2 * k), -1.0), (var(r, 2 * k - 1), 1.0)];
-        le(diff.iter().copied().chain([(u, -1.0)]).collect(), 0.0);
-        le(diff.iter().map(|&(v, c)| (v, -c)).chain([(u, -1.0)]).collect(), 0.0);
-    }
-    let mut q = vec![0.0; n];
-    for (r, route) in routes.iter().enumerate() {
-        if let Some(v) = var(r, route.nodes() - 1) {
-            q[v] += 1.0;
-        }
-        for k in 1..route.moves() {
-            if !rest[r][k] {
-                // a stop at a visit that was not going to rest: t_{2k+1} − t_{2k}
-                if let Some(v) = var(r, 2 * k + 1) {
-                    q[v] += STOP_WEIGHT;
-                }
-                if let Some(v) = var(r, 2 * k) {
-                    q[v] -= STOP_WEIGHT;
-                }
+        match (start.stretch, end.stretch) {
+            (Some(to), from) => constraints.push(Constraint {
+                from,
+                to,
+                weight: end.offset - start.offset,
+                node: Some(after),
+                key: key(after),
+            }),
+            (None, None) if end.offset <= 0.0 => {}
+            (None, _) => {
+                return Err(Error::NoSolution(format!(
+                    "internal: robot {} would have to wait for robot {} before its flight starts",
+                    after.0, before.0
+                )))
             }
         }
     }
-    for j in 0..junctions.len() {
-        q[times + j] = SMOOTH_WEIGHT;
+    constraints.sort_by(|a, b| a.key.partial_cmp(&b.key).unwrap_or(std::cmp::Ordering::Equal));
+    let mut start = vec![0.0f64; stretches];
+    let mut poll = Poll::new(stop, 16);
+    let mut pushed: Vec<usize> = Vec::new();
+    for _ in 0..SWEEPS {
+        if let Some(reason) = poll.reason() {
+            return Err(reason.error("the flight's timing"));
+        }
+        pushed.clear();
+        for (i, c) in constraints.iter().enumerate() {
+            let least = c.from.map_or(0.0, |f| start[f]) + c.weight;
+            // Relative slack: rounding of long sums must not count as a push.
+            if least > start[c.to] + 1e-12 * (1.0 + least.abs()) {
+                start[c.to] = least;
+                pushed.push(i);
+            }
+        }
+        if pushed.is_empty() {
+            return Ok(Outcome::Timed(times(&chains, &start)));
+        }
     }
-    q[makespan] = MAKESPAN_WEIGHT * routes.len().max(1) as f64;
-    let x = solve_lp(n, &rows, &rhs, &q, stop)?;
-    let mut out: Vec<Vec<f64>> = routes
+    // A positive cycle: rest before every node whose order still pushed.
+    let mut splits: Vec<(usize, usize)> = pushed
         .iter()
-        .enumerate()
-        .map(|(r, route)| (0..route.nodes()).map(|b| var(r, b).map_or(0.0, |v| x[v].max(0.0))).collect())
+        .filter_map(|&i| constraints[i].node)
+        // Rest before the move that starts the node: a move's own first visit, for a hold
+        // (whose start is its arrival) the visit the move into it departs from.
+        .map(|(r, n)| (r, (n - 1) / 2))
+        .filter(|&(r, k)| !rest[r][k])
         .collect();
-    repair(&mut out, routes, min_move, edges)?;
-    Ok(Timing { times: out })
+    splits.sort_unstable();
+    splits.dedup();
+    if splits.is_empty() {
+        return Err(Error::NoSolution("internal: the order of the flight's regions has a cycle".into()));
+    }
+    Ok(Outcome::Split(splits))
 }
 
-fn solve_lp(n: usize, rows: &[Vec<(usize, f64)>], rhs: &[f64], q: &[f64], stop: &Stop) -> Result<Vec<f64>> {
-    let (mut ri, mut ci, mut vi) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, row) in rows.iter().enumerate() {
-        for &(c, v) in row {
-            ri.push(i);
-            ci.push(c);
-            vi.push(v);
-        }
-    }
-    let a = CscMatrix::new_from_triplets(rows.len(), n, ri, ci, vi);
-    let p = CscMatrix::<f64>::zeros((n, n));
-    let cones: Vec<SupportedConeT<f64>> = vec![NonnegativeConeT(rows.len())];
-    let mut settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(200)
-        .build()
-        .map_err(|e| Error::InvalidInput(format!("{e:?}")))?;
-    if let Some(left) = stop.remaining() {
-        settings.time_limit = left.as_secs_f64().max(1e-3);
-    }
-    let mut solver = DefaultSolver::new(&p, q, &a, rhs, &cones, settings)
-        .map_err(|e| Error::InvalidInput(format!("the timing program could not be set up: {e:?}")))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(solver.solution.x.clone()),
-        SolverStatus::MaxTime => Err(Error::LimitReached("the timing of the flight reached the time limit".into())),
-        other => Err(Error::NoSolution(format!("the flight's timing program has no solution ({other:?})"))),
-    }
+fn times(chains: &[Chain], start: &[f64]) -> Timing {
+    let at = |a: &Anchor| a.stretch.map_or(0.0, |s| start[s]) + a.offset;
+    Timing { times: chains.iter().map(|c| c.starts.iter().map(at).collect()).collect() }
 }
 
-/// Makes the program's times satisfy every constraint exactly (an interior-point solution
-/// holds them to about 1e-8): boundaries are pushed later, never earlier, until each chain
-/// keeps its least durations and every ordered pair its order (a few passes in practice).
-fn repair(times: &mut [Vec<f64>], routes: &[Route], min_move: &[Vec<f64>], edges: &[(NodeId, NodeId)]) -> Result<()> {
-    let mut by_after: Vec<Vec<(usize, usize, usize)>> = routes.iter().map(|r| Vec::with_capacity(r.nodes())).collect();
-    for &((a, na), (b, nb)) in edges {
-        by_after[b].push((nb, a, na));
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(cells: &[[i64; 3]]) -> Route {
+        let mut schedule = cells.to_vec();
+        schedule.push(*cells.last().unwrap());
+        Route::of(&schedule, 0).unwrap()
     }
-    for _ in 0..=times.iter().map(Vec::len).sum::<usize>() {
-        let mut changed = false;
-        for r in 0..routes.len() {
-            for node in 0..routes[r].nodes() {
-                let mut t = times[r][node];
-                if node > 0 {
-                    let least = if (node - 1) % 2 == 1 { min_move[r][(node - 1) / 2] } else { 0.0 };
-                    t = t.max(times[r][node - 1] + least);
-                }
-                for &(nb, a, na) in &by_after[r] {
-                    if nb == node {
-                        t = t.max(times[a][na + 1]);
-                    }
-                }
-                if t > times[r][node] {
-                    times[r][node] = t;
-                    changed = true;
-                }
-            }
-        }
-        if !changed {
-            return Ok(());
+
+    fn key_of(routes: &[Route]) -> impl Fn(NodeId) -> (f64, usize, usize) + '_ {
+        move |(r, n)| {
+            let (s, e) = routes[r].plan_interval(n);
+            (if e.is_infinite() { f64::INFINITY } else { s + e }, 0, r)
         }
     }
-    Err(Error::NoSolution("the order of the flight's regions has a cycle".into()))
+
+    #[test]
+    fn a_robot_alone_flies_its_moves_back_to_back() {
+        let routes = vec![line(&[[0, 0, 0], [1, 0, 0], [2, 0, 0]])];
+        let moves = vec![vec![1.0, 2.0]];
+        let rest = vec![vec![true, false, true]];
+        let Outcome::Timed(t) = earliest(&routes, &moves, &rest, &[], &key_of(&routes), &Stop::never()).unwrap() else {
+            panic!("split")
+        };
+        assert_eq!(t.times[0], vec![0.0, 0.0, 1.0, 1.0, 3.0]);
+    }
+
+    #[test]
+    fn an_order_into_the_middle_of_a_stretch_delays_its_start_not_a_stop() {
+        // Robot 1's second move (node 3) may start only once robot 0's first move (node 1)
+        // has ended at 5 s: robot 1 leaves later and flies through its middle visit.
+        let routes = vec![line(&[[0, 0, 0], [1, 0, 0]]), line(&[[0, 5, 0], [1, 5, 0], [2, 5, 0]])];
+        let moves = vec![vec![5.0], vec![1.0, 1.0]];
+        let rest = vec![vec![true, true], vec![true, false, true]];
+        let edges = vec![((0, 1), (1, 3))];
+        let Outcome::Timed(t) = earliest(&routes, &moves, &rest, &edges, &key_of(&routes), &Stop::never()).unwrap()
+        else {
+            panic!("split")
+        };
+        assert_eq!(t.times[1], vec![0.0, 4.0, 5.0, 5.0, 6.0]);
+        assert!(t.end((0, 1)) <= t.start((1, 3)));
+    }
+
+    #[test]
+    fn a_cycle_of_rigid_stretches_asks_for_a_rest() {
+        // Robot 0's second move waits for robot 1's first, robot 1's second for robot 0's
+        // second (the nodes' order b0, a0, a1, b1 has no cycle): rigid stretches cannot be
+        // timed, both robots must rest at their middle visit, and then can.
+        let routes = vec![line(&[[0, 0, 0], [1, 0, 0], [2, 0, 0]]), line(&[[0, 5, 0], [1, 5, 0], [2, 5, 0]])];
+        let moves = vec![vec![3.0, 1.0], vec![3.0, 1.0]];
+        let mut rest = vec![vec![true, false, true], vec![true, false, true]];
+        let edges = vec![((1, 1), (0, 3)), ((0, 3), (1, 3))];
+        let key = key_of(&routes);
+        let got = earliest(&routes, &moves, &rest, &edges, &key, &Stop::never()).unwrap();
+        let Outcome::Split(splits) = got else { panic!("timed a positive cycle") };
+        assert_eq!(splits, vec![(0, 1), (1, 1)]);
+        for (r, k) in splits {
+            rest[r][k] = true;
+        }
+        let Outcome::Timed(t) = earliest(&routes, &moves, &rest, &edges, &key, &Stop::never()).unwrap() else {
+            panic!("split again")
+        };
+        assert_eq!(t.times[0], vec![0.0, 0.0, 3.0, 3.0, 4.0]);
+        assert_eq!(t.times[1], vec![0.0, 0.0, 3.0, 4.0, 5.0]);
+    }
 }
