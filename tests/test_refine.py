@@ -77,8 +77,50 @@ def doughnut():
 
 def test_the_doughnut_is_refined_smoothly_and_soundly(doughnut):
     scenario, plan, flight = doughnut
-    assert all(flight.smoothed)
+    assert any(flight.smoothed)  # short routes whose smooth flight is quicker than legs
     assert_flight_is_sound(plan, scenario.world, flight)
+    # no robot waits where the order does not make it: a wait is at a resting visit, and
+    # the flight as a whole is no slower than its robots' legs flown one after the other
+    assert flight.duration < sum(legs_time(r.route, plan.cell_size) for r in plan.robots)
+
+
+def legs_time(route, cell_size) -> float:
+    """The oracle: ruckig's time-optimal rest-to-rest legs along ``route``'s straight runs."""
+    from paretoswarm.execution.timeoptimal import leg_profile
+
+    cell, total, k = np.asarray(cell_size, dtype=float), 0.0, 0
+    while k < len(route) - 1:
+        d = np.subtract(route[k + 1], route[k])
+        end = k + 1
+        while end < len(route) - 1 and np.array_equal(np.subtract(route[end + 1], route[end]), d):
+            end += 1
+        total += leg_profile(float(np.abs(d * cell).sum() * (end - k)), 1.0, 2.0, 10.0).duration
+        k = end
+    return total
+
+
+@pytest.mark.parametrize("turns", [0, 3, 30])
+def test_a_drone_alone_flies_its_legs_in_ruckigs_time_or_quicker(turns):
+    # A staircase of `turns` turns (then a straight run) in an empty room of 0.2 m cells:
+    # with more than 40 moves it flies legs, exactly ruckig's time-optimal legs; a shorter
+    # route may be smoothed, and then only where that is quicker.
+    cells = [(0, 0, 1)]
+    for k in range(turns):
+        x, y, z = cells[-1]
+        cells.append((x + 1, y, z) if k % 2 == 0 else (x, y + 1, z))
+    x, y, z = cells[-1]
+    cells += [(x + i, y, z) for i in range(1, 12)]
+    dims = (max(c[0] for c in cells) + 2, max(c[1] for c in cells) + 2, 3)
+    world = World(np.zeros(dims, dtype=bool), cell_size=(0.2, 0.2, 0.2))
+    scenario = make_scenario(world, [Robot("cf", cells[0], cells[-1])], robot="crazyflie", metric=True)
+    plan = ps.plan(scenario, Deadline(10))
+    flight = refine(plan, world.blocked, deadline=Deadline(20))
+    assert_flight_is_sound(plan, world, flight)
+    oracle = legs_time(plan.robots[0].route, plan.cell_size)
+    if len(plan.robots[0].route) - 1 > 40:
+        assert not flight.smoothed[0] and flight.duration == pytest.approx(oracle, abs=1e-6)
+    else:
+        assert flight.duration <= oracle + 1e-6
 
 
 def test_a_flight_reads_back_as_written_and_bad_fields_are_named(doughnut):

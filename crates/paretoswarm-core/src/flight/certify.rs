@@ -17,7 +17,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use super::bezier::{bounds, derivative_points, monomial_to_bernstein, restrict_monomial, split_half, COEFFS};
+use super::bezier::{bounds, monomial_to_bernstein, restrict_monomial, split_half, COEFFS};
 use crate::error::{invalid, Result};
 use crate::stop::{Poll, Stop};
 
@@ -333,23 +333,25 @@ pub fn derivative_bounds(flights: &[Trajectory]) -> Result<DerivativeBounds> {
             if p.duration <= 0.0 {
                 continue;
             }
-            let mut parts = vec![p.bernstein()];
-            for _ in 0..HALVINGS {
-                parts = parts
-                    .iter()
-                    .flat_map(|b| {
-                        let h: [([f64; COEFFS], [f64; COEFFS]); 3] = std::array::from_fn(|a| split_half(&b[a]));
-                        [std::array::from_fn(|a| h[a].0), std::array::from_fn(|a| h[a].1)]
-                    })
-                    .collect();
-            }
-            let part_duration = p.duration / parts.len() as f64;
-            for b in &parts {
-                for order in 1..=3 {
-                    let pts: Vec<([f64; COEFFS], usize)> =
-                        (0..3).map(|a| derivative_points(&b[a], part_duration, order)).collect();
-                    for i in 0..pts[0].1 {
-                        let norm = (0..3).map(|a| pts[a].0[i] * pts[a].0[i]).sum::<f64>().sqrt() * (1.0 + ROUNDING);
+            for order in 1..=3 {
+                // The derivative differentiated as a polynomial first, then bounded by its own
+                // control points: differencing the position's control points and dividing by
+                // the duration cubed would turn their rounding into noise on short pieces.
+                let mut parts = vec![std::array::from_fn::<_, 3, _>(|a| {
+                    monomial_to_bernstein(&differentiate(&p.coeffs[a], order), p.duration)
+                })];
+                for _ in 0..HALVINGS {
+                    parts = parts
+                        .iter()
+                        .flat_map(|b: &[[f64; COEFFS]; 3]| {
+                            let h: [([f64; COEFFS], [f64; COEFFS]); 3] = std::array::from_fn(|a| split_half(&b[a]));
+                            [std::array::from_fn(|a| h[a].0), std::array::from_fn(|a| h[a].1)]
+                        })
+                        .collect();
+                }
+                for b in &parts {
+                    for i in 0..COEFFS {
+                        let norm = (0..3).map(|a| b[a][i] * b[a][i]).sum::<f64>().sqrt() * (1.0 + ROUNDING);
                         if norm > max[order - 1].0 {
                             max[order - 1] = (norm, r, k);
                         }
@@ -359,6 +361,15 @@ pub fn derivative_bounds(flights: &[Trajectory]) -> Result<DerivativeBounds> {
         }
     }
     Ok(DerivativeBounds { max })
+}
+
+/// Monomial coefficients of the `order`-th derivative (the top ones 0).
+fn differentiate(c: &[f64; COEFFS], order: usize) -> [f64; COEFFS] {
+    let mut out = *c;
+    for _ in 0..order {
+        out = std::array::from_fn(|k| if k + 1 < COEFFS { (k + 1) as f64 * out[k + 1] } else { 0.0 });
+    }
+    out
 }
 
 /// An axis-aligned box in metres, `lo` ≤ `hi` per axis.

@@ -23,6 +23,7 @@
 
 pub mod bezier;
 pub mod certify;
+pub mod legs;
 pub mod route;
 pub mod smooth;
 pub mod timing;
@@ -120,8 +121,13 @@ const SLOWER: f64 = 1.15;
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
 
-/// One robot's smoothing: the resting visits it was made for, its move durations and its
-/// control points (None: the fallback, rest to rest along its cells).
+/// Robots of at most this many moves are smoothed by the cone program (corners cut);
+/// longer routes fly their legs (a cone program of hundreds of pieces takes seconds, and
+/// a fleet of them more than a command may wait).
+const SMOOTH_MOVES: usize = 40;
+
+/// One robot's flight before timing: the resting visits it was made for, its move
+/// durations, and either its smooth control points (per move) or its legs.
 #[derive(Debug, Clone)]
 struct Smoothed {
     rest: Vec<bool>,
@@ -129,6 +135,8 @@ struct Smoothed {
     factor: f64,
     durations: Vec<f64>,
     controls: Option<Controls>,
+    /// (first visit, last visit, profile) of each leg, when it flies legs.
+    legs: Vec<(usize, usize, legs::Profile)>,
 }
 
 /// Refines `request` into a certified flight within `stop` (see the module text).
@@ -170,7 +178,7 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
         let expired = main.reason().map(|r| r.name());
         stats.stopped = stats.stopped.or(expired);
         let results: Vec<(usize, Result<(Smoothed, u32)>)> =
-            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, expired.is_some()))).collect();
+            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, expired.is_none()))).collect();
         for (r, result) in results {
             let (done, solves) = result?;
             stats.smoothing_solves += solves;
@@ -285,14 +293,18 @@ impl<'a> State<'a> {
         }
     }
 
-    /// Robot `r`'s smooth flight for its resting visits: its solo durations stretched
-    /// until the cone program has a solution (the solves it took), or its fallback —
-    /// at once when `fallback`, or after [`TRIES`] stretches.
-    fn smooth_robot(&self, r: usize, stop: &Stop, fallback: bool) -> Result<(Smoothed, u32)> {
+    /// Robot `r`'s flight for its resting visits: its legs (straight runs between turns
+    /// and rests, each flown rest to rest in the least time), or — for a route of at most
+    /// [`SMOOTH_MOVES`] moves while `smooth` — the cone program's smooth flight at its solo
+    /// durations stretched until it has a solution, where that is quicker than the legs.
+    /// Returns the flight and the cone programs solved.
+    fn smooth_robot(&self, r: usize, stop: &Stop, smooth: bool) -> Result<(Smoothed, u32)> {
         let route = &self.routes[r];
+        let legs = self.legs(r);
         let mut factor = self.slower[r];
         let mut solves = 0;
-        if !fallback && route.moves() > 0 {
+        if smooth && route.moves() > 0 && route.moves() <= SMOOTH_MOVES {
+            let quickest: f64 = legs.durations.iter().sum();
             for _ in 0..TRIES {
                 let durations = timing::solo_durations(
                     route,
@@ -303,11 +315,15 @@ impl<'a> State<'a> {
                     ACCEL_SHARE,
                     factor,
                 );
+                if durations.iter().sum::<f64>() >= quickest {
+                    break; // the legs are quicker than any smooth flight still to try
+                }
                 solves += 1;
                 match self.smooth(r, &durations, stop) {
                     Ok(controls) => {
                         let rest = self.rest[r].clone();
-                        return Ok((Smoothed { rest, factor, durations, controls: Some(controls) }, solves));
+                        let flight = Smoothed { rest, factor, durations, controls: Some(controls), legs: vec![] };
+                        return Ok((flight, solves));
                     }
                     Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
                     Err(Error::LimitReached(_)) => break,
@@ -320,8 +336,42 @@ impl<'a> State<'a> {
                 }
             }
         }
-        let durations = self.lengths[r].iter().map(|&l| rest_to_rest(l, &self.limits)).collect();
-        Ok((Smoothed { rest: vec![true; route.cells.len()], factor, durations, controls: None }, solves))
+        Ok((legs, solves))
+    }
+
+    /// Robot `r` flying legs: it rests where it rests and wherever its route turns.
+    fn legs(&self, r: usize) -> Smoothed {
+        let route = &self.routes[r];
+        let m = route.moves();
+        let rest: Vec<bool> = (0..=m)
+            .map(|k| {
+                self.rest[r][k] || k == 0 || k == m || {
+                    let d =
+                        |i: usize| -> [i64; 3] { std::array::from_fn(|x| route.cells[i + 1][x] - route.cells[i][x]) };
+                    d(k - 1) != d(k)
+                }
+            })
+            .collect();
+        let mut durations = Vec::with_capacity(m);
+        let mut legs = Vec::new();
+        let mut first = 0;
+        for k in 1..=m {
+            if !rest[k] {
+                continue;
+            }
+            let along: Vec<f64> = std::iter::once(0.0)
+                .chain(self.lengths[r][first..k].iter().scan(0.0, |sum, l| {
+                    *sum += l;
+                    Some(*sum)
+                }))
+                .collect();
+            let profile = legs::Profile::new(along[along.len() - 1], &self.limits);
+            let times: Vec<f64> = along.iter().map(|&d| profile.time_at(d)).collect();
+            durations.extend(times.windows(2).map(|w| w[1] - w[0]));
+            legs.push((first, k, profile));
+            first = k;
+        }
+        Smoothed { rest, factor: self.slower[r], durations, controls: None, legs }
     }
 
     fn smooth(&self, r: usize, durations: &[f64], stop: &Stop) -> Result<Controls> {
@@ -368,20 +418,6 @@ impl<'a> State<'a> {
     }
 }
 
-/// Seconds of the rest-to-rest degree-7 step (`execution/trajectory.py`) over `length`
-/// metres within the limits: peak speed 35/16·L/T, acceleration 84/(5√5)·L/T², jerk
-/// 52.5·L/T³ (at the middle).
-pub fn rest_to_rest(length: f64, limits: &Limits) -> f64 {
-    if length <= 0.0 {
-        return 0.0;
-    }
-    let v = 35.0 / 16.0 * length / limits.v_max;
-    let a = (84.0 / (5.0 * 5f64.sqrt()) * length / limits.a_max).sqrt();
-    let j = (52.5 * length / limits.j_max).cbrt();
-    // 5 % above the peaks: what the certificate's halvings bound them by, with room.
-    v.max(a).max(j) * 1.05
-}
-
 fn to_pieces(points: &[[[f64; COEFFS]; 3]], durations: &[f64]) -> Vec<Piece> {
     points
         .iter()
@@ -417,16 +453,15 @@ fn finish(
                     pieces.push(Piece::hold(state.points[r][k], end - start));
                 }
                 NodeKind::Hold(_) => {}
-                NodeKind::Move(k) => {
-                    let control = match &smoothed[r].controls {
-                        Some(p) => p[k],
-                        None => {
-                            let (a, b) = (state.points[r][k], state.points[r][k + 1]);
-                            std::array::from_fn(|x| std::array::from_fn(|i| if i < 4 { a[x] } else { b[x] }))
+                NodeKind::Move(k) => match &smoothed[r].controls {
+                    Some(p) => pieces.push(to_pieces(&[p[k]], &[end - start]).remove(0)),
+                    None => {
+                        // A leg's pieces, at its first move (the leg is one rigid stretch).
+                        if let Some((a, b, profile)) = smoothed[r].legs.iter().find(|l| l.0 == k) {
+                            pieces.extend(profile.pieces(state.points[r][*a], state.points[r][*b]));
                         }
-                    };
-                    pieces.push(to_pieces(&[control], &[end - start]).remove(0));
-                }
+                    }
+                },
             }
         }
         if pieces.is_empty() {
