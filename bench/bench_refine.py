@@ -56,8 +56,9 @@ def solo_time(plan) -> float:
 def instances():
     yield "doughnut", ps.load_scenario(example_path("doughnut.yaml"))
     yield "oval20 6 envelope", thesis("oval20", 6, 4)
-    for n in [int(x) for x in os.environ.get("REFINE_ROOMS", "50").split(",") if x]:
-        yield f"room {n}", cluttered_room(n, seed=n)
+    for n in [int(x) for x in os.environ.get("REFINE_ROOMS", "50,100,200").split(",") if x]:
+        # formations 3 cells (0.6 m) apart: 2 cells are inside the grown envelope (0.46 m in z)
+        yield f"room {n}", cluttered_room(n, seed=n, spacing=3)
 
 
 def main() -> None:

@@ -3,6 +3,7 @@ corridors against the map, its limits, the plan's passing orders, the file forma
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -192,3 +193,52 @@ def test_random_small_plans_refine_soundly(scenario):
         return  # no plan for this scenario: nothing to refine
     flight = refine(plan, scenario.world.blocked, deadline=Deadline(20))
     assert_flight_is_sound(plan, scenario.world, flight)
+
+
+def test_a_plan_carries_its_flight_through_its_file_and_check_certifies_it_again(doughnut, tmp_path):
+    from paretoswarm.plan import Plan
+    from paretoswarm.refine import certify, flight_of
+
+    scenario, plan, flight = doughnut
+    carried = dataclasses.replace(plan, flight=flight.to_json())
+    path = carried.save(tmp_path / "plan.json")
+    back = Plan.load(path)
+    read = flight_of(back)
+    assert read.order == flight.order and np.array_equal(read.sample([1.0, 5.0]), flight.sample([1.0, 5.0]))
+    assert certify(back, read, scenario.world.blocked).holds
+    # a flight moved off its robot's start, or brought into another robot, is refused
+    data = json.loads(json.dumps(flight.to_json()))
+    data["robots"][0]["pieces"][0]["x"][0] += 0.5
+    moved = flight_of(dataclasses.replace(plan, flight=data))
+    check = certify(plan, moved, scenario.world.blocked)
+    assert not check.holds and check.misplaced == ["cf1"]
+    data = json.loads(json.dumps(flight.to_json()))
+    data["robots"][1]["pieces"] = data["robots"][0]["pieces"]
+    twin = flight_of(dataclasses.replace(plan, flight=data))
+    assert certify(plan, twin, scenario.world.blocked).clearance < 1e-6
+    data["robots"][1]["name"] = "someone"
+    with pytest.raises(FormatError, match="not the plan's"):
+        flight_of(dataclasses.replace(plan, flight=data))
+
+
+def test_plan_writes_the_flight_that_check_certifies_and_simulate_flies(tmp_path):
+    import subprocess
+    import sys
+
+    def run(*args):
+        cli = [sys.executable, "-m", "paretoswarm.cli", *args]
+        return subprocess.run(cli, capture_output=True, text=True, timeout=300)
+
+    out = tmp_path / "plan.json"
+    made = run("plan", str(example_path("doughnut.yaml")), "-o", str(out), "--time-limit", "30")
+    assert made.returncode == 0, made.stderr
+    assert json.loads(out.read_text())["flight"]["format"] == "paretoswarm.flight/1"
+    checked = run("check", str(out))
+    assert checked.returncode == 0 and "certified clearance" in checked.stdout, checked.stdout + checked.stderr
+    flown = run("simulate", str(out), "--mode", "flight", "--seed", "2")
+    assert flown.returncode == 0 and "flight under delays" in flown.stdout, flown.stdout + flown.stderr
+    bare = tmp_path / "bare.json"
+    assert run("plan", str(example_path("doughnut.yaml")), "-o", str(bare), "--no-smooth").returncode == 0
+    assert "flight" not in json.loads(bare.read_text())
+    refused = run("simulate", str(bare), "--mode", "flight")
+    assert refused.returncode == 2 and "carries no refined flight" in refused.stderr

@@ -21,6 +21,11 @@ seed, time limit) the plan was made for; every later command reads them from her
 ``collision`` and ``envelope`` are the fleet's, no longer fields of their own. A version 1
 or 2 plan gets the fleet its fields describe (its ``envelope`` is the body grown by
 ``solver.margin``: a per-robot margin of half that) and no request.
+
+A version 3 plan of a drone fleet may carry its ``flight``: the refined, certified smooth
+trajectories (a ``paretoswarm.flight/1`` document, `paretoswarm.refine`, docs/flight.md)
+that every later command flies instead of the synchronized steps; kept here as read, and
+read field by field by `paretoswarm.refine.flight_of`.
 """
 
 from __future__ import annotations
@@ -140,6 +145,8 @@ class Plan:
     interrupted: bool = False
     #: what was asked (`paretoswarm.request.Request`), None for plans of format 1 and 2
     request: object = None
+    #: the refined flight (a ``paretoswarm.flight/1`` document), or None
+    flight: dict | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.fleet, str):
@@ -172,7 +179,7 @@ class Plan:
         # Field by field, not dataclasses.asdict: that deep-copies every cell of every robot.
         data = {"format": PLAN_FORMAT}
         for f in fields(self):
-            if f.name not in ("robots", "fleet", "request"):
+            if f.name not in ("robots", "fleet", "request", "flight"):
                 value = getattr(self, f.name)
                 data[f.name] = dict(value) if isinstance(value, dict) else value
         data["fleet"] = self.fleet.to_json()
@@ -186,15 +193,19 @@ class Plan:
             if self.map_sha256 is None and Path(self.map).is_file():
                 data["map_sha256"] = map_digest(self.map)
         data["robots"] = [_robot_json(r) for r in self.robots]
+        if self.flight is not None:
+            data["flight"] = self.flight
         return data
 
     def dumps(self, folder: str | Path | None = None) -> str:
         """The plan as JSON text: one robot per line, so big plans stay compact."""
         data = self.to_json(folder)
         robots = data.pop("robots")
+        flight = data.pop("flight", None)
         head = json.dumps(data, indent=1, allow_nan=False)
         lines = ",\n".join("  " + json.dumps(r, separators=(",", ":"), allow_nan=False) for r in robots)
-        return head[:-2] + ',\n "robots": [\n' + lines + "\n ]\n}\n"
+        tail = "" if flight is None else ',\n "flight": ' + json.dumps(flight, separators=(",", ":"), allow_nan=False)
+        return head[:-2] + ',\n "robots": [\n' + lines + "\n ]" + tail + "\n}\n"
 
     def save(self, path: str | Path) -> Path:
         """Write the plan atomically (the old file survives any failure)."""
@@ -475,6 +486,9 @@ class _Reader:
         interrupted = data.get("interrupted", False)
         if not isinstance(interrupted, bool):
             self.fail(f"interrupted must be true or false, got {_shown(interrupted)}")
+        flight = data.get("flight")
+        if flight is not None and not isinstance(flight, dict):
+            self.fail(f"flight must be an object, got {_shown(flight)}")
         return Plan(
             map_name,
             cell_size,
@@ -491,6 +505,7 @@ class _Reader:
             planner,
             interrupted,
             request,
+            flight,
         )
 
     def fleet(self, data: dict, cell_size) -> Fleet:

@@ -23,6 +23,7 @@ class SimMode(StrEnum):
     protocol = "protocol"
     trajectory = "trajectory"
     adg = "adg"
+    flight = "flight"
 
 
 @app.command()
@@ -41,7 +42,11 @@ def simulate(
     ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Random seed of the noise.")] = 1,
     mode: Annotated[
-        SimMode, typer.Option(help="Seed's waypoint protocol, trajectory following, or the dependency graph.")
+        SimMode,
+        typer.Option(
+            help="Seed's waypoint protocol, trajectory following, the dependency graph, or the plan's refined "
+            "flight under delays (speed 0.5-1.5x per node, stalls)."
+        ),
     ] = SimMode.protocol,
     tolerance: Annotated[
         float | None,
@@ -85,6 +90,9 @@ def simulate(
         p, _ = load_plan(source)
         blocked = plan_world(p, source).blocked if p.map else None
     sigma = noise_of(p.fleet, system, noise)
+    if mode is SimMode.flight:
+        _simulate_flight(source, p, sigma, seed, blocked)
+        return
     result = run_simulation(p, mode=mode.value, noise=sigma, seed=seed, tolerance=tolerance, blocked=blocked)
     state_text = f"completed in {result.completion_time:.2f} s" if result.completed else "did not complete"
     say(
@@ -99,6 +107,30 @@ def simulate(
     for r, t in result.obstacle_contacts:
         complain(f"wall contact: {r} at t = {t:.2f} s")
     if result.intrusions or result.obstacle_contacts or not result.completed:
+        raise typer.Exit(1)
+
+
+def _simulate_flight(source: Path, p, sigma: float, seed: int, blocked) -> None:
+    """Fly the plan's refined flight under delays with the PD controller (`refine.execute`)."""
+    from ..refine import flight_of
+    from ..refine.execute import fly
+
+    flight = flight_of(p, str(source))
+    if flight is None:
+        complain(f"{source}: the plan carries no refined flight (plan it again without --no-smooth)")
+        raise typer.Exit(2)
+    run = fly(flight, noise=sigma, seed=seed, blocked=blocked, cell_size=p.cell_size, origin=p.origin)
+    state_text = f"completed in {run.completion_time:.2f} s" if run.completed else "did not complete"
+    say(
+        f"{source}: flight under delays, noise {sigma:g} m: {state_text} (planned {flight.duration:.2f} s, "
+        f"{run.waits} ticks waiting for the order); clearance of the bodies {run.min_clearance:.2f} "
+        f"({' and '.join(run.min_pair)})"
+    )
+    if run.intrusions:
+        complain(f"intrusion: {run.intrusions} pairs came inside their bodies")
+    if run.obstacle_contacts:
+        complain(f"wall contact: {run.obstacle_contacts} robots")
+    if run.intrusions or run.obstacle_contacts or not run.completed:
         raise typer.Exit(1)
 
 

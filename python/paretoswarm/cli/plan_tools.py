@@ -97,6 +97,26 @@ def check(
         raise typer.Exit(1)
     least = f"least clearance of the bodies {report.body_clearance:.2f}"
     say(f"{plan_file}: no pair comes inside the envelope {envelope}; {least}")
+    if p.flight is not None:
+        _check_flight(plan_file, p)
+
+
+def _check_flight(plan_file: Path, p) -> None:
+    """The refined flight the plan carries, certified again (`paretoswarm.refine.certify`)."""
+    from ..formats import plan_world
+    from ..refine import certify, flight_of
+
+    flight = flight_of(p, str(plan_file))
+    c = certify(p, flight, plan_world(p, plan_file).blocked if p.map else None)
+    peaks = ", ".join(f"{x:.3g}/{lim:g}" for x, lim in zip(c.peaks, c.limits, strict=True))
+    text = f"flight {flight.duration:.2f} s: certified clearance {c.clearance:.3f} (required {c.required:.3f}, "
+    text += f"{' and '.join(c.pair)}), speed/acceleration/jerk peaks {peaks}"
+    say(plain(f"{plan_file}: {text}"))
+    if not c.holds:
+        where = f"; wall contact: {c.wall[0]} at {c.wall[1]:.2f} s" if c.wall else ""
+        where += f"; off their start or goal: {', '.join(c.misplaced)}" if c.misplaced else ""
+        complain(f"{plan_file}: the refined flight is not certified{where}")
+        raise typer.Exit(1)
 
 
 @app.command()

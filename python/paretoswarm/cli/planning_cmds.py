@@ -23,6 +23,7 @@ from .app import (
     Quiet,
     RobotKind,
     app,
+    complain,
     count,
     finite,
     plain,
@@ -326,6 +327,12 @@ def plan(
         int | None,
         typer.Option(min=0, help="Seed of the MAPF planner: same input and seed, same plan.", show_default="0"),
     ] = None,
+    smooth: Annotated[
+        bool,
+        typer.Option(
+            help="Drone fleets: refine the plan into smooth certified trajectories (its flight), within the time limit."
+        ),
+    ] = True,
     quiet: Quiet = False,
 ) -> None:
     """Plan paths and timing: a validated plan JSON that carries its fleet and request.
@@ -357,17 +364,43 @@ def plan(
         seed=seed,
         time_limit=time_limit,
     )
-    p = run_planner(sc, started)
+    refining = smooth and sc.fleet.drones
+    p = run_planner(sc, started, keep=FLIGHT_SHARE if refining else 0.0)
     say(fleet_line(p.fleet))
     say(lambda: plan_table(p))
+    if refining and not p.interrupted:
+        p = with_flight(p, sc, started)
     p.save(output)
     say(f"wrote {output} (validated{', interrupted: the best plan found until then' if p.interrupted else ''})")
     if p.interrupted:
         raise typer.Exit(130)
 
 
-def run_planner(sc, started: float):
-    """Plan ``sc`` with the display and Ctrl-C handling; the deadline counts from ``started``."""
+#: Share of the time limit `plan` keeps for refining a drone fleet's flight.
+FLIGHT_SHARE = 0.15
+
+
+def with_flight(p, sc, started: float):
+    """``p`` with its refined flight within what is left of the time limit, or — when the
+    refinement fails — without one, said in one line."""
+    from ..budget import Deadline
+    from ..errors import ParetoswarmError
+    from ..refine import attach
+
+    try:
+        p = attach(p, sc.world.blocked, Deadline(sc.request.time_limit, started))
+    except ParetoswarmError as e:
+        complain(f"no refined flight: {e}; later commands fly the plan's steps")
+        return p
+    c = p.flight["certificate"]
+    duration = max(sum(x["duration"] for x in r["pieces"]) for r in p.flight["robots"])
+    say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f})")
+    return p
+
+
+def run_planner(sc, started: float, keep: float = 0.0):
+    """Plan ``sc`` with the display and Ctrl-C handling; the deadline counts from ``started``,
+    less ``keep`` of it for what follows."""
     import dataclasses
 
     from ..budget import Deadline
@@ -376,6 +409,8 @@ def run_planner(sc, started: float):
 
     stop = _Interrupt()
     deadline = Deadline(sc.request.time_limit, started)
+    if keep and deadline.limited:
+        deadline = deadline.keeping(keep * deadline.seconds)
     stop.deadline = deadline
     with stop.catching(), planning_display(stop) as show:
         try:

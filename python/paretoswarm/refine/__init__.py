@@ -14,6 +14,18 @@ a cone program (Clarabel), then certifies the result by Bernstein bounds.
 
 from __future__ import annotations
 
+from .carried import FlightCheck, attach, certify, flight_of
 from .flight import FLIGHT_FORMAT, Certificate, Flight, Upload, check_flight, refine
 
-__all__ = ["FLIGHT_FORMAT", "Certificate", "Flight", "Upload", "check_flight", "refine"]
+__all__ = [
+    "FLIGHT_FORMAT",
+    "Certificate",
+    "Flight",
+    "FlightCheck",
+    "Upload",
+    "attach",
+    "certify",
+    "check_flight",
+    "flight_of",
+    "refine",
+]

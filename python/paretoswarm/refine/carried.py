@@ -1,0 +1,106 @@
+"""The flight a plan carries: what ``plan`` refines and writes into the plan file (its
+``flight`` field), and what ``check`` certifies again, ``simulate --mode flight`` flies and
+every export uploads (docs/flight.md, "What the plan carries").
+
+- `attach` refines a plan within the command's deadline and returns it with its flight;
+- `flight_of` reads the flight a plan carries, checked against the plan's robots;
+- `certify` checks it independently of how it was made: the least clearance of every pair
+  (branch and bound on Bernstein bounds), the fleet's limits, free space, and that each
+  robot starts and ends where the plan has it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..budget import Deadline
+from ..errors import FormatError
+from ..plan import Plan
+from .flight import Flight, check_flight, evaluate, refine
+
+#: Metres a flight may end off its goal's centre (rounding of its pieces' sums).
+ARRIVAL_TOLERANCE = 1e-6
+
+
+def attach(plan: Plan, blocked: np.ndarray, deadline: Deadline | None = None) -> Plan:
+    """``plan`` with its refined flight (see `refine`)."""
+    flight = refine(plan, blocked, deadline=deadline)
+    return dataclasses.replace(plan, flight=flight.to_json())
+
+
+def flight_of(plan: Plan, source: str = "<plan>") -> Flight | None:
+    """The flight ``plan`` carries (None when it carries none), read field by field; one
+    `FormatError` line when it does not belong to the plan's robots."""
+    if plan.flight is None:
+        return None
+    flight = Flight.from_json(plan.flight, f"{source}: flight")
+    if flight.names != [r.name for r in plan.robots]:
+        raise FormatError(source, None, "flight: its robots are not the plan's, in the plan's order")
+    return flight
+
+
+@dataclass(frozen=True)
+class FlightCheck:
+    """``clearance``: certified least clearance (units of the grown envelope) and its pair;
+    ``required`` what the flight had to keep; ``limits``: certified peaks of speed,
+    acceleration and jerk against the fleet's; ``wall``: (robot, time) of a first possible
+    wall contact or None; ``misplaced``: robots that do not start or end where the plan has
+    them."""
+
+    clearance: float
+    pair: tuple[str, str]
+    required: float
+    peaks: tuple[float, float, float]
+    limits: tuple[float, float, float]
+    wall: tuple[str, float] | None
+    misplaced: list[str]
+
+    @property
+    def holds(self) -> bool:
+        within = all(p <= lim * (1 + 1e-6) for p, lim in zip(self.peaks, self.limits, strict=True))
+        return self.clearance >= self.required - 1e-6 and within and self.wall is None and not self.misplaced
+
+
+def certify(plan: Plan, flight: Flight, blocked: np.ndarray | None) -> FlightCheck:
+    """The independent certificate of ``flight`` for ``plan`` (see the module text);
+    ``blocked`` None skips free space (a plan without its map). The clearance required is
+    the plan's own: 1, or what its synchronized steps keep where that is less (`check`)."""
+    from ..execution.check import check_plan
+
+    pairs = check_plan(plan).pairs
+    required = min(1.0, pairs[0].clearance) if pairs else 1.0
+    c = check_flight(flight.pieces, plan.fleet.grown)
+    args = [(0.0, [(float(d), np.asarray(cf, dtype=float).tolist()) for d, cf in p]) for p in flight.pieces]
+    peaks = tuple(b[0] for b in _core.flight_bounds(args))
+    fleet = plan.fleet.dynamics
+    wall = None
+    if blocked is not None:
+        grid_blocked = np.asarray(blocked, dtype=bool)
+        if grid_blocked.ndim == 2:
+            grid_blocked = grid_blocked[:, :, None]
+        grid = _core.Grid(tuple(int(d) for d in grid_blocked.shape), np.asfortranarray(grid_blocked).tobytes(order="F"))
+        contact = _core.flight_obstacle_contact(
+            grid, list(plan.cell_size), list(plan.origin), args, float(plan.fleet.margin.total)
+        )
+        if contact is not None:
+            wall = (flight.names[contact[0]], float(contact[2]))
+    misplaced = []
+    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    for r, robot in enumerate(plan.robots):
+        ends = evaluate(flight.pieces[r], np.array([0.0, flight.arrival(r)]))
+        start, goal = origin + np.asarray(robot.schedule[0]) * cell, origin + np.asarray(robot.schedule[-1]) * cell
+        if np.abs(ends[0] - start).max() > ARRIVAL_TOLERANCE or np.abs(ends[1] - goal).max() > ARRIVAL_TOLERANCE:
+            misplaced.append(robot.name)
+    return FlightCheck(
+        float(c["lower"]),
+        (flight.names[c["pair"][0]], flight.names[c["pair"][1]]),
+        required,
+        peaks,
+        (fleet.speed, fleet.acceleration, fleet.jerk),
+        wall,
+        misplaced,
+    )
