@@ -7,12 +7,11 @@ simulator (`refine/execute.py`), next to the ADG's executed time under the same 
 
 Rooms: `paretoswarm.generate.cluttered_room` (12 x 12 x 3 m, 0.2 m cells, pillars, a
 formation swap). Run: ``uv run --locked python bench/bench_refine.py
-[RUNS]`` (writes bench/results/refine.csv).
+[RUNS]`` (writes bench/results/refine.csv; `make bench` runs it too).
 """
 
 from __future__ import annotations
 
-import csv
 import os
 import sys
 import time
@@ -61,53 +60,64 @@ def instances():
         yield f"room {n}", cluttered_room(n, seed=n, spacing=3)
 
 
-def main() -> None:
-    runs = int(sys.argv[1]) if len(sys.argv) > 1 else 10
+def measure(name: str, scenario, runs: int) -> dict:
+    """One instance: plan, refine within 60 s, fly ``runs`` noisy delayed runs of each."""
+    plan = ps.plan(scenario, Deadline(60))
+    started = time.perf_counter()
+    flight = refine(plan, scenario.world.blocked, deadline=Deadline(60))
+    refine_s = time.perf_counter() - started
+    executed, intrusions, contacts = [], 0, 0
+    for seed in range(runs):
+        r = fly(flight, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
+        executed.append(r.completion_time if r.completed else np.inf)
+        intrusions += r.intrusions > 0
+        contacts += r.obstacle_contacts > 0
+    adg = build_adg(plan)
+    rng = np.random.default_rng(7)
+    adg_runs = [run_delayed(plan, "adg", rng, adg=adg).executed for _ in range(runs)]
+    solo = solo_time(plan)
+    uploads = flight.uploads()
+    return {
+        "load_1min": round(os.getloadavg()[0], 2),
+        "instance": name,
+        "robots": len(plan.robots),
+        "refined_s": round(flight.duration, 2),
+        "solo_timeoptimal_s": round(solo, 2),
+        "refined_over_solo": round(flight.duration / solo, 3) if solo else None,
+        "adg_nominal_s": round(_nominal_adg_time(adg, Limits(), 10.0), 2),
+        "refine_s": round(refine_s, 2),
+        "closest_envelope_units": round(flight.certificate.lower, 4),
+        "required": round(flight.certificate.required, 4),
+        "smoothed": sum(flight.smoothed),
+        "pieces_per_upload_max": max(max(len(p) for p in u.pieces) for u in uploads),
+        "uploads": len(uploads),
+        "runs": runs,
+        "executed_median_s": round(float(np.median(executed)), 2),
+        "runs_with_intrusion": intrusions,
+        "runs_with_contact": contacts,
+        "adg_delayed_median_s": round(float(np.median(adg_runs)), 2),
+        "executed_over_adg": round(float(np.median(executed)) / float(np.median(adg_runs)), 3),
+    }
+
+
+def run(runs: int | None = None):
+    """The table for `bench/run.py` (``make bench``): REFINE_RUNS noisy delayed runs per
+    instance (default 10; rooms REFINE_ROOM_RUNS, default 2: the executor is numpy per tick)."""
+    runs = runs or int(os.environ.get("REFINE_RUNS", "10"))
+    room_runs = int(os.environ.get("REFINE_ROOM_RUNS", "2"))
     rows = []
     for name, scenario in instances():
-        plan = ps.plan(scenario, Deadline(60))
-        started = time.perf_counter()
-        flight = refine(plan, scenario.world.blocked, deadline=Deadline(60))
-        refine_s = time.perf_counter() - started
-        executed, intrusions, contacts = [], 0, 0
-        for seed in range(runs):
-            r = fly(flight, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
-            executed.append(r.completion_time if r.completed else np.inf)
-            intrusions += r.intrusions > 0
-            contacts += r.obstacle_contacts > 0
-        adg = build_adg(plan)
-        rng = np.random.default_rng(7)
-        adg_runs = [run_delayed(plan, "adg", rng, adg=adg).executed for _ in range(runs)]
-        rows.append(
-            {
-                "machine": machine(),
-                "load_1min": round(os.getloadavg()[0], 2),
-                "instance": name,
-                "robots": len(plan.robots),
-                "collision": plan.collision,
-                "refined_s": round(flight.duration, 2),
-                "solo_timeoptimal_s": round(solo_time(plan), 2),
-                "adg_nominal_s": round(_nominal_adg_time(adg, Limits(), 10.0), 2),
-                "refine_s": round(refine_s, 2),
-                "closest_envelope_units": round(flight.certificate.lower, 4),
-                "required": round(flight.certificate.required, 4),
-                "smoothed": sum(flight.smoothed),
-                "pieces_per_upload_max": max(max(len(p) for p in u.pieces) for u in flight.uploads()),
-                "uploads": len(flight.uploads()),
-                "runs": runs,
-                "executed_median_s": round(float(np.median(executed)), 2),
-                "runs_with_intrusion": intrusions,
-                "runs_with_contact": contacts,
-                "adg_delayed_median_s": round(float(np.median(adg_runs)), 2),
-            }
-        )
+        rows.append(measure(name, scenario, room_runs if name.startswith("room") else runs))
         print(rows[-1], flush=True)
-    out = Path(__file__).parent / "results" / "refine.csv"
-    with out.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    print(f"wrote {out}")
+    return rows
+
+
+def main() -> None:
+    from report import report
+    from rich.console import Console
+
+    runs = int(sys.argv[1]) if len(sys.argv) > 1 else None
+    report("refine", run(runs), Console(width=200), machine())
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ import bench_force  # noqa: E402
 import bench_lacam3  # noqa: E402
 import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
+import bench_refine  # noqa: E402
 import bench_reliability  # noqa: E402
 import bench_seed  # noqa: E402
 import readme_tables  # noqa: E402
@@ -77,6 +78,7 @@ BENCHMARKS = {
     "mapf": bench_mapf.run,
     "lacam3": bench_lacam3.run,
     "flight_envelope": bench_flight.run_envelope,
+    "refine": bench_refine.run,
 }
 
 

@@ -216,7 +216,7 @@ def test_a_plan_carries_its_flight_through_its_file_and_check_certifies_it_again
     data["robots"][1]["pieces"] = data["robots"][0]["pieces"]
     twin = flight_of(dataclasses.replace(plan, flight=data))
     assert certify(plan, twin, scenario.world.blocked).clearance < 1e-6
-    data["robots"][1]["name"] = "someone"
+    data["robots"].reverse()
     with pytest.raises(FormatError, match="not the plan's"):
         flight_of(dataclasses.replace(plan, flight=data))
 

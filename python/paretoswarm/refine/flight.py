@@ -209,7 +209,7 @@ def refine(
     blocked: np.ndarray,
     *,
     deadline: Deadline | None = None,
-    max_level: int = 2,
+    max_level: int = 1,
     tight_trains: bool = True,
 ) -> Flight:
     """The certified smooth flight of ``plan`` on the map ``blocked`` (bool array [x, y, z]),

@@ -151,17 +151,20 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
         return invalid("the plan brings two robots to the same place at the same time");
     }
     let required = plan_cl.min(1.0);
-    let input = OrderInput {
+    // A robot that flies legs flies on the segments between cell centres: its regions are
+    // those (level 0), which keeps others' orders with it as tight as the plan's. Long
+    // routes always fly legs; the others until their smoothing says otherwise.
+    let mut input = OrderInput {
         routes: &routes,
         frame,
         grid: request.grid,
         wall: request.wall,
         radii,
         required,
-        max_level: request.max_level.min(route::LEVELS - 1),
+        max_level: routes.iter().map(|r| if r.moves() > SMOOTH_MOVES { 0 } else { request.max_level }).collect(),
         tight_trains: request.tight_trains,
     };
-    let ordering = order(&input)?;
+    let mut ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
     // The certificate gets a quarter of what is left; smoothing stops at the rest.
     let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25)));
@@ -171,6 +174,7 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     };
     let mut stats = Stats::default();
     let mut smoothed: Vec<Option<Smoothed>> = vec![None; routes.len()];
+    let mut reorder = false;
     loop {
         stats.rounds += 1;
         let todo: Vec<usize> =
@@ -184,7 +188,32 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
             stats.smoothing_solves += solves;
             state.slower[r] = done.factor;
             state.rest[r].clone_from(&done.rest);
+            if done.controls.is_none() && input.max_level[r] > 0 {
+                input.max_level[r] = 0;
+                reorder = true;
+            }
             smoothed[r] = Some(done);
+        }
+        if std::mem::take(&mut reorder) {
+            // Smaller regions of robots flying legs: others' corridors shrink no more than
+            // before (their smooth pieces stay inside), and the order is made again.
+            ordering = order(&input)?;
+            state.regions.clone_from(&ordering.regions);
+            // Should a corridor have shrunk after all, that robot is smoothed again.
+            let mut outside = false;
+            for (r, s) in smoothed.iter_mut().enumerate() {
+                let leaves = s
+                    .as_ref()
+                    .and_then(|s| s.controls.as_ref())
+                    .is_some_and(|c| c.iter().enumerate().any(|(k, p)| !state.regions[r][2 * k + 1].holds(p, 1e-9)));
+                if leaves {
+                    *s = None;
+                    outside = true;
+                }
+            }
+            if outside {
+                continue;
+            }
         }
         let moves: Vec<Vec<f64>> =
             smoothed.iter().map(|s| s.as_ref().map_or(vec![], |s| s.durations.clone())).collect();
@@ -239,7 +268,7 @@ fn check(request: &Request) -> Result<()> {
 /// What the rounds change: which visits rest, how much slower than solo each robot flies.
 struct State<'a> {
     routes: &'a [Route],
-    regions: &'a [Vec<Aabb>],
+    regions: Vec<Vec<Aabb>>,
     points: Vec<Vec<[f64; 3]>>,
     lengths: Vec<Vec<f64>>,
     radius: Vec<Vec<f64>>,
@@ -249,7 +278,7 @@ struct State<'a> {
 }
 
 impl<'a> State<'a> {
-    fn new(routes: &'a [Route], ordering: &'a route::Ordering, frame: &Frame, request: &Request) -> State<'a> {
+    fn new(routes: &'a [Route], ordering: &route::Ordering, frame: &Frame, request: &Request) -> State<'a> {
         let points: Vec<Vec<[f64; 3]>> =
             routes.iter().map(|r| r.cells.iter().map(|&c| frame.centre(c)).collect()).collect();
         let lengths = points
@@ -283,7 +312,7 @@ impl<'a> State<'a> {
         let rest = routes.iter().map(|r| (0..r.cells.len()).map(|k| k == 0 || k == r.moves()).collect()).collect();
         State {
             routes,
-            regions: &ordering.regions,
+            regions: ordering.regions.clone(),
             points,
             lengths,
             radius,

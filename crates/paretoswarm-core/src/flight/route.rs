@@ -233,8 +233,8 @@ pub struct OrderInput<'a> {
     pub radii: [f64; 3],
     /// Required clearance in envelope units (1, or the plan's own where it is less).
     pub required: f64,
-    /// Highest corridor level to try (0..LEVELS).
-    pub max_level: u8,
+    /// Highest corridor level to try (0..LEVELS), per robot.
+    pub max_level: Vec<u8>,
     /// Shrink corridors whose growth makes two moves of the same step conflict (keeps
     /// trains of robots as tight as the plan has them, at the cost of cut corners).
     pub tight_trains: bool,
@@ -247,7 +247,8 @@ fn overlaps(a: (f64, f64), b: (f64, f64)) -> bool {
 /// Regions, levels and ordered conflicts (see the module text).
 pub fn order(input: &OrderInput) -> Result<Ordering> {
     let OrderInput { routes, frame, grid, wall, radii, required, .. } = *input;
-    let mut levels: Vec<Vec<u8>> = routes.iter().map(|r| vec![input.max_level; r.moves()]).collect();
+    let mut levels: Vec<Vec<u8>> =
+        routes.iter().enumerate().map(|(r, route)| vec![input.max_level[r].min(LEVELS - 1); route.moves()]).collect();
     let holds: Vec<Vec<Aabb>> =
         routes.iter().map(|r| r.cells.iter().map(|&c| point(frame.centre(c))).collect()).collect();
     let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
