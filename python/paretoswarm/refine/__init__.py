@@ -8,8 +8,10 @@
     fly(flight, seed=1)       # the PD simulator, delays and Lighthouse noise
 
 The core (``paretoswarm._core.refine_flight``) orders the regions every robot flies
-through as the plan orders them, times them by a linear program and smooths each robot by
-a cone program (Clarabel), then certifies the result by Bernstein bounds.
+through as the plan orders them, flies each robot its time-optimal legs or, where quicker,
+a smooth flight of a cone program (Clarabel), times them by longest paths over the order,
+and certifies the result by Bernstein bounds. A plan carries its flight (`attach`,
+`flight_of`, `certify`): docs/flight.md.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import _core
+from .._core import Grid, flight_bounds, flight_obstacle_contact
 from ..budget import Deadline
 from ..errors import FormatError
 from ..plan import Plan
@@ -75,15 +75,15 @@ def certify(plan: Plan, flight: Flight, blocked: np.ndarray | None) -> FlightChe
     required = min(1.0, pairs[0].clearance) if pairs else 1.0
     c = check_flight(flight.pieces, plan.fleet.grown)
     args = [(0.0, [(float(d), np.asarray(cf, dtype=float).tolist()) for d, cf in p]) for p in flight.pieces]
-    peaks = tuple(b[0] for b in _core.flight_bounds(args))
+    peaks = tuple(b[0] for b in flight_bounds(args))
     fleet = plan.fleet.dynamics
     wall = None
     if blocked is not None:
         grid_blocked = np.asarray(blocked, dtype=bool)
         if grid_blocked.ndim == 2:
             grid_blocked = grid_blocked[:, :, None]
-        grid = _core.Grid(tuple(int(d) for d in grid_blocked.shape), np.asfortranarray(grid_blocked).tobytes(order="F"))
-        contact = _core.flight_obstacle_contact(
+        grid = Grid(tuple(int(d) for d in grid_blocked.shape), np.asfortranarray(grid_blocked).tobytes(order="F"))
+        contact = flight_obstacle_contact(
             grid, list(plan.cell_size), list(plan.origin), args, float(plan.fleet.margin.total)
         )
         if contact is not None:

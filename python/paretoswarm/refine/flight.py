@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import _core
+from .._core import Grid, flight_clearance, refine_flight
 from ..budget import Deadline
 from ..errors import FormatError, InvalidInputError
 from ..plan import Plan, parse_json
@@ -229,9 +229,9 @@ def refine(
     grown = fleet.grown
     margin = fleet.margin.total
     limits = (fleet.dynamics.speed, fleet.dynamics.acceleration, fleet.dynamics.jerk)
-    grid = _core.Grid(tuple(int(d) for d in blocked.shape), np.asfortranarray(blocked).tobytes(order="F"))
+    grid = Grid(tuple(int(d) for d in blocked.shape), np.asfortranarray(blocked).tobytes(order="F"))
     wall = max(margin, 0.02 * min(plan.cell_size))
-    out = _core.refine_flight(
+    out = refine_flight(
         grid,
         list(map(float, plan.cell_size)),
         list(map(float, plan.origin)),
@@ -274,7 +274,7 @@ def check_flight(pieces: list[list[tuple[float, np.ndarray]]], radii: tuple[floa
     """Certified least clearance of any trajectories (robots' pieces from time 0), envelope
     units of ``radii``: a dict with lower (certified), upper (attained), pair, time."""
     args = [(0.0, [(float(d), np.asarray(c, dtype=float).tolist()) for d, c in p]) for p in pieces]
-    return _core.flight_clearance(args, list(radii), tolerance)
+    return flight_clearance(args, list(radii), tolerance)
 
 
 def _latest_end(bounds: list[float], start: float, limit: int) -> float:
