@@ -34,6 +34,7 @@ import bench_force  # noqa: E402
 import bench_lacam3  # noqa: E402
 import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
+import bench_refine  # noqa: E402
 import bench_reliability  # noqa: E402
 import bench_seed  # noqa: E402
 import bench_seed_hard  # noqa: E402
@@ -86,6 +87,7 @@ BENCHMARKS = {
     "flight_envelope": bench_flight.run_envelope,
     "defaults": bench_defaults.run,
     "exports": bench_exports.run,
+    "refine": bench_refine.run,
 }
 
 
