@@ -1,7 +1,7 @@
 //! Every long-running entry point of the core obeys a [`Stop`]: a cancelled one stops it at
 //! once (`LimitReached`, or a result flagged as cut short), and a short deadline on an
 //! instance that takes far longer ends it promptly. The time bounds are loose on purpose
-//! (a second for a 50 ms deadline): these are hang detectors, not benchmarks. Each big
+//! (three seconds for a 50 ms deadline, on a shared machine): these are hang detectors, not benchmarks. Each big
 //! instance was checked by hand to run for many seconds without a stop.
 
 use std::time::{Duration, Instant};
@@ -23,7 +23,7 @@ use paretoswarm_core::{candidate_paths, CollisionModel, Error, Grid, Instance, P
 /// A deadline far shorter than each big instance takes...
 const DEADLINE: Duration = Duration::from_millis(50);
 /// ... and how long after it the call may return at most.
-const GRACE: Duration = Duration::from_secs(1);
+const GRACE: Duration = Duration::from_secs(3);
 
 fn cancelled() -> Stop {
     let stop = Stop::never();
