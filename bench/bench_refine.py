@@ -75,6 +75,7 @@ def measure(name: str, scenario, runs: int) -> dict:
     adg = build_adg(plan)
     rng = np.random.default_rng(7)
     adg_runs = [run_delayed(plan, "adg", rng, adg=adg).executed for _ in range(runs)]
+    median = (lambda xs: round(float(np.median(xs)), 2)) if runs else (lambda xs: None)
     solo = solo_time(plan)
     uploads = flight.uploads()
     return {
@@ -92,17 +93,18 @@ def measure(name: str, scenario, runs: int) -> dict:
         "pieces_per_upload_max": max(max(len(p) for p in u.pieces) for u in uploads),
         "uploads": len(uploads),
         "runs": runs,
-        "executed_median_s": round(float(np.median(executed)), 2),
+        "executed_median_s": median(executed),
         "runs_with_intrusion": intrusions,
         "runs_with_contact": contacts,
-        "adg_delayed_median_s": round(float(np.median(adg_runs)), 2),
-        "executed_over_adg": round(float(np.median(executed)) / float(np.median(adg_runs)), 3),
+        "adg_delayed_median_s": median(adg_runs),
+        "executed_over_adg": round(float(np.median(executed) / np.median(adg_runs)), 3) if runs else None,
     }
 
 
 def run(runs: int | None = None):
     """The table for `bench/run.py` (``make bench``): REFINE_RUNS noisy delayed runs per
-    instance (default 10; rooms REFINE_ROOM_RUNS, default 2: the executor is numpy per tick)."""
+    instance (default 10; rooms REFINE_ROOM_RUNS, default 2, 0 for none: the executor is numpy
+    per tick, minutes a run for 200 drones)."""
     runs = runs or int(os.environ.get("REFINE_RUNS", "10"))
     room_runs = int(os.environ.get("REFINE_ROOM_RUNS", "2"))
     rows = []

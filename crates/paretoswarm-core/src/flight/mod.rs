@@ -218,7 +218,9 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
         let moves: Vec<Vec<f64>> =
             smoothed.iter().map(|s| s.as_ref().map_or(vec![], |s| s.durations.clone())).collect();
         stats.timing_solves += 1;
-        match timing::earliest(&routes, &moves, &state.rest, &ordering.edges, &key, stop)? {
+        // The timing is not stopped: it takes milliseconds and a bounded number of sweeps,
+        // and without it there is no flight at all (the smoothing has stopped by now).
+        match timing::earliest(&routes, &moves, &state.rest, &ordering.edges, &key, &Stop::never())? {
             timing::Outcome::Timed(t) => {
                 let smooth: Vec<Smoothed> = smoothed.into_iter().map(|s| s.expect("every robot smoothed")).collect();
                 return finish(request, &routes, &ordering, &state, &t, &smooth, required, plan_cl, stats, stop);
