@@ -14,7 +14,7 @@ import os
 import time
 from pathlib import Path
 
-from . import _core
+from ._core import Stop
 from .errors import InvalidInputError
 from .limits import MAX_TIME_LIMIT
 
@@ -36,7 +36,7 @@ class Deadline:
         self.seconds = seconds
         if _stop is None:
             left = None if seconds is None else max(1e-6, seconds - (time.perf_counter() - self.started))
-            _stop = _core.Stop(left)
+            _stop = Stop(left)
         self.stop = _stop
 
     @classmethod

@@ -12,7 +12,7 @@ from functools import cached_property
 
 import numpy as np
 
-from . import _core
+from ._core import Grid, WorldTransform
 from .errors import InvalidInputError
 
 Cell = tuple[int, int, int]
@@ -45,7 +45,7 @@ class World:
         if blocked.ndim != 3 or min(blocked.shape) == 0:
             raise InvalidInputError(f"a world needs a non-empty (nx, ny, nz) grid, got shape {blocked.shape}")
         object.__setattr__(self, "blocked", blocked)
-        transform = _core.WorldTransform(tuple(map(float, self.cell_size)), tuple(map(float, self.origin)))
+        transform = WorldTransform(tuple(map(float, self.cell_size)), tuple(map(float, self.origin)))
         object.__setattr__(self, "cell_size", tuple(transform.cell_size))
         object.__setattr__(self, "origin", tuple(transform.origin))
 
@@ -59,13 +59,13 @@ class World:
         return self.dims[2] == 1
 
     @cached_property
-    def grid(self) -> _core.Grid:
+    def grid(self) -> Grid:
         """The core's copy of the occupancy grid (built once)."""
-        return _core.Grid(self.dims, np.asfortranarray(self.blocked).tobytes(order="F"))
+        return Grid(self.dims, np.asfortranarray(self.blocked).tobytes(order="F"))
 
     @cached_property
-    def transform(self) -> _core.WorldTransform:
-        return _core.WorldTransform(self.cell_size, self.origin)
+    def transform(self) -> WorldTransform:
+        return WorldTransform(self.cell_size, self.origin)
 
     def with_transform(self, cell_size=None, origin=None) -> World:
         """A copy with another cell size (a number or one per axis, metres) and/or origin."""
@@ -80,7 +80,7 @@ class World:
     def with_room(self, room_xy=THESIS_ROOM_XY, z_range=THESIS_Z_RANGE) -> World:
         """A copy placed in a room the seed's way: x/y extent ``room_xy`` (metres) centred on
         the origin, z-planes spanning ``z_range`` (metres)."""
-        t = _core.WorldTransform.from_room(self.dims, tuple(room_xy), tuple(z_range))
+        t = WorldTransform.from_room(self.dims, tuple(room_xy), tuple(z_range))
         return replace(self, cell_size=tuple(t.cell_size), origin=tuple(t.origin))
 
     def in_bounds(self, cell) -> bool:
