@@ -18,15 +18,17 @@ from paretoswarm.validate import validate_plan
 from paretoswarm.world import World
 
 
-def test_process_started_is_before_now_and_counts_the_time_before_it():
-    assert time.perf_counter() - 60 <= process_started() <= time.perf_counter()
-    # A child that sleeps before asking sees that sleep in its age (10 ms ticks).
+def test_process_started_counts_a_commands_start_up_and_not_a_test_process_age():
+    # Inside this test process (not the command line) the time counts from now.
+    before = time.perf_counter()
+    assert before <= process_started() <= time.perf_counter()
+    # The command line's process that slept before asking sees that sleep (10 ms ticks).
     code = (
-        "import time; time.sleep(0.3); from paretoswarm.budget import process_started as p; "
-        "print(time.perf_counter() - p())"
+        "import sys, time; sys.argv = ['/usr/bin/paretoswarm']; time.sleep(0.3); "
+        "from paretoswarm.budget import process_started as p; print(time.perf_counter() - p())"
     )
     age = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
-    assert age >= 0.29
+    assert 0.29 <= age < 60
 
 
 def test_finishing_time_grows_with_the_plan_and_the_measured_cost():

@@ -102,11 +102,15 @@ def check_time_limit(value: float, what: str = "time limit") -> float:
 
 
 def process_started() -> float:
-    """The ``time.perf_counter()`` reading at which this process started, where the system
-    says (Linux: /proc/self/stat), else now: a command's time limit counts from its start,
-    so that the interpreter's start-up and the imports before the command runs (a second
-    and more on a loaded machine) are inside it."""
+    """The ``time.perf_counter()`` reading at which this process started, when it was
+    started as the ``paretoswarm`` command and the system says when (Linux:
+    /proc/self/stat), else now: a command's time limit counts from its start, so that the
+    interpreter's start-up and the imports before the command runs (a second and more on
+    a loaded machine) are inside it. A command run inside a longer-lived process (a test,
+    a notebook) counts from now."""
     now = time.perf_counter()
+    if not _started_as_command():
+        return now
     try:
         fields = Path("/proc/self/stat").read_text().rpartition(")")[2].split()
         ticks = int(fields[19])  # field 22 of proc(5), counted from the third
@@ -114,3 +118,12 @@ def process_started() -> float:
     except (OSError, ValueError, IndexError, AttributeError):
         return now
     return now - min(max(age, 0.0), 60.0)
+
+
+def _started_as_command() -> bool:
+    """True when this process runs the command line: the ``paretoswarm`` script, or
+    ``python -m paretoswarm.cli``."""
+    import sys
+
+    script = Path(sys.argv[0]) if sys.argv and sys.argv[0] else Path()
+    return script.name == "paretoswarm" or script.parts[-3:] == ("paretoswarm", "cli", "__main__.py")
