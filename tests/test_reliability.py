@@ -21,6 +21,7 @@ from hypothesis import strategies as st
 from paretoswarm import cli
 from paretoswarm.errors import OutputError
 from paretoswarm.fleet import Body, Fleet
+from paretoswarm.names import name_problem
 from paretoswarm.output import atomic_path, atomic_write, file_names, inside, safe_filename
 from paretoswarm.plan import Plan
 
@@ -415,7 +416,11 @@ def test_export_writes_nothing_outside_its_folder_whatever_the_names(tmp_path, c
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=list(HealthCheck))
-@given(st.lists(st.text(min_size=1, max_size=40).filter(str.isprintable), min_size=2, max_size=2, unique=True))
+@given(
+    st.lists(
+        st.text(min_size=1, max_size=40).filter(lambda n: name_problem(n) is None), min_size=2, max_size=2, unique=True
+    )
+)
 def test_no_robot_name_makes_an_export_write_outside_its_folder(names):
     import tempfile
 
