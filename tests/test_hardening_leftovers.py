@@ -274,3 +274,20 @@ def test_the_fast_cell_check_names_the_bad_cell(bad, words):
     with pytest.raises(InvalidPlanError, match=rf"schedule\[5\] .*{words}|schedule\[5\] {words}"):
         _Reader("p.json").cells(cells, "schedule")
     assert _Reader("p.json").cells([[0, 0, 0], [1, -2, 3]], "schedule") == [(0, 0, 0), (1, -2, 3)]
+
+
+# --- check's summary speaks of what it measured -----------------------------------------
+
+
+def test_check_never_prints_an_infinite_clearance(capsys, tmp_path):
+    # Pairs are measured only within twice the envelope: the doughnut's default plan keeps
+    # every pair farther from the bodies than that, which check said as "inf".
+    from paretoswarm.examples import example_path
+
+    plan = tmp_path / "plan.json"
+    assert run_cli(capsys, "-q", "plan", example_path("doughnut.yaml"), "--no-smooth", "-o", plan)[0] == 0
+    code, out, err = run_cli(capsys, "check", plan)
+    assert code == 0, err
+    summary = out.strip().splitlines()[-1]
+    assert "no pair comes inside the envelope" in summary, out
+    assert not summary.rstrip().endswith("inf") and "bodies inf" not in summary, summary

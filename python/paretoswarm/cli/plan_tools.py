@@ -96,7 +96,9 @@ def check(
             f"(clearance {c.clearance:.2f} of the envelope {envelope}){more}"
         )
         raise typer.Exit(1)
-    least = f"least clearance of the bodies {report.body_clearance:.2f}"
+    # Pairs are measured only within twice the envelope (`safety.pair_clearances`).
+    body = report.body_clearance
+    least = f"least clearance of the bodies {body:.2f}" if body < 2 else "no pair within twice the bodies"
     say(f"{plan_file}: no pair comes inside the envelope {envelope}; {least}")
     if p.flight is not None:
         _check_flight(plan_file, p)
