@@ -15,7 +15,8 @@ import time
 from pathlib import Path
 
 import pytest
-from paretoswarm import cli, output
+from cli_run import one_line, run_cli
+from paretoswarm import output
 from paretoswarm.errors import OutputError
 from paretoswarm.output import (
     MANIFEST,
@@ -29,19 +30,6 @@ from paretoswarm.output import (
 )
 
 FIXTURES = Path(__file__).parent / "fixtures"
-
-
-def run_cli(capsys, *args) -> tuple[int, str, str]:
-    """The command line in this process: (exit code, stdout, stderr)."""
-    with pytest.raises(SystemExit) as done:
-        cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    code = done.value.code
-    return (0 if code is None else code), out, err
-
-
-def one_line(err: str) -> bool:
-    return "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def tree(folder: Path) -> dict[str, str]:

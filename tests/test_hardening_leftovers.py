@@ -6,24 +6,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from paretoswarm import cli
+from cli_run import one_line, run_cli
 from paretoswarm.errors import FormatError
 from paretoswarm.formats import read_3dscen, read_movingai_map, read_movingai_scen, scenario_from_movingai
 
 DATA = Path(__file__).parent / "data" / "movingai"
-
-
-def run_cli(capsys, *args) -> tuple[int, str, str]:
-    """The command line in this process: (exit code, stdout, stderr)."""
-    with pytest.raises(SystemExit) as done:
-        cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    code = done.value.code
-    return (0 if code is None else code), out, err
-
-
-def one_line(err: str) -> bool:
-    return "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 # --- a scenario file is read only as far as the agents asked for ----------------------------

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_run import one_line, run_cli
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from paretoswarm import cli
@@ -70,19 +71,6 @@ def base_plan() -> dict:
         "solver": {"name": "exact", "paths_per_robot": 4},
         "robots": robots,
     }
-
-
-def run_cli(capsys, *args) -> tuple[int, str, str]:
-    """The command line in this process: (exit code, stdout, stderr)."""
-    with pytest.raises(SystemExit) as done:
-        cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    code = done.value.code
-    return (0 if code is None else code), out, err
-
-
-def one_line(err: str) -> bool:
-    return "Traceback" not in err and len(err.strip().splitlines()) == 1
 
 
 def write_plan(folder: Path, data, name="p.json", map_text=OPEN_MAP) -> Path:
