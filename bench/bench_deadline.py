@@ -25,7 +25,6 @@ bench/results/deadline.csv and deadline.md; ``run()`` returns the rows for bench
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import subprocess
@@ -159,18 +158,10 @@ def run(only: tuple[str, ...] = ()) -> list[dict]:
 def write(rows: list[dict]) -> None:
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
+    from report import write_csv_and_markdown
 
-    host = machine()
-    RESULTS.mkdir(exist_ok=True)
-    with (RESULTS / "deadline.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["machine", *COLUMNS], extrasaction="ignore")
-        w.writeheader()
-        w.writerows({"machine": host, **r} for r in rows)
-    lines = [f"{host}; one run per row, one at a time; target: wall <= limit + {SLACK_S} s.", ""]
-    lines += ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
-    lines += ["| " + " | ".join("" if r.get(k) is None else str(r.get(k)) for k in COLUMNS) + " |" for r in rows]
-    (RESULTS / "deadline.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {RESULTS / 'deadline.csv'} and {RESULTS / 'deadline.md'}")
+    caption = f"one run per row, one at a time; target: wall <= limit + {SLACK_S} s."
+    write_csv_and_markdown("deadline", rows, COLUMNS, machine(), caption)
 
 
 if __name__ == "__main__":

@@ -27,7 +27,6 @@ table and writes bench/results/lacam3.csv and lacam3.md (medians over the K runs
 
 from __future__ import annotations
 
-import csv
 import json
 import os
 import statistics
@@ -218,19 +217,11 @@ def write(rows: list[dict], repeat: int) -> None:
     lacam3.md, the table with the machine and the number of runs above it."""
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
+    from report import write_csv_and_markdown
 
-    host = machine()
     keys = [*COLUMNS, "load_1m", "runs", "note"]
-    RESULTS.mkdir(exist_ok=True)
-    with (RESULTS / "lacam3.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["machine", *keys], extrasaction="ignore")
-        w.writeheader()
-        w.writerows({"machine": host, **r} for r in rows)
-    lines = [f"{host}; medians of {repeat} run(s) per row, one run at a time.", ""]
-    lines += ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
-    lines += ["| " + " | ".join("" if r.get(k) is None else str(r.get(k)) for k in keys) + " |" for r in rows]
-    (RESULTS / "lacam3.md").write_text("\n".join(lines) + "\n")
-    print(f"wrote {RESULTS / 'lacam3.csv'} and {RESULTS / 'lacam3.md'}")
+    caption = f"medians of {repeat} run(s) per row, one run at a time."
+    write_csv_and_markdown("lacam3", rows, keys, machine(), caption)
 
 
 def main(argv: list[str]) -> None:

@@ -29,3 +29,18 @@ def report(name: str, rows: list[dict], console: Console, host: str) -> None:
         for row in rows:
             writer.writerow({"machine": host, **row})
     console.print(f"wrote {path}")
+
+
+def write_csv_and_markdown(name: str, rows: list[dict], keys: list[str], host: str, caption: str) -> None:
+    """bench/results/NAME.csv (the machine in every row) and NAME.md: the table of ``keys``
+    under ``host``; ``caption`` (how the rows were measured)."""
+    RESULTS.mkdir(exist_ok=True)
+    with (RESULTS / f"{name}.csv").open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=["machine", *keys], extrasaction="ignore")
+        w.writeheader()
+        w.writerows({"machine": host, **r} for r in rows)
+    lines = [f"{host}; {caption}", ""]
+    lines += ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+    lines += ["| " + " | ".join("" if r.get(k) is None else str(r.get(k)) for k in keys) + " |" for r in rows]
+    (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
+    print(f"wrote {RESULTS / f'{name}.csv'} and {RESULTS / f'{name}.md'}")
