@@ -31,8 +31,11 @@ FRONT_PLAN_SHARE = 0.3
 AUTO_COORDINATION_SHARE = 0.5
 #: Share of the time left that the Pareto step after a fixed-path plan may take, and at
 #: most this many seconds: it refines a plan already found, it must not dominate the run.
+#: Measured on the seed's maps (bench/bench_seed_hard.py, 4–16 drones, both collision
+#: models): every retime that proved or improved anything did so within 0.15 s; those
+#: still searching at 0.3 s ran to any cap (1 s tried) without a better plan.
 PARETO_SHARE = 0.2
-PARETO_MAX_S = 1.0
+PARETO_MAX_S = 0.3
 
 #: progress(phase, evaluated, best_makespan_or_None, elapsed_s) -> stop?
 ProgressFn = Callable[[str, int, int | None, float], bool]
