@@ -85,7 +85,7 @@ def test_mapf_plans_validate_under_every_collision_model(collision):
 
 def test_mapf_is_deterministic_for_a_seed():
     # Without a deadline the search runs to exhaustion: the same work, so the same plan.
-    # (Under a deadline an anytime search returns what it reached; see the README.)
+    # (Under a deadline an anytime search returns what it reached; docs/mapf.md, `--seed`.)
     from paretoswarm import _core
 
     sc = solvable_random_scenario(8, 6, 0.1, 5)

@@ -2,7 +2,7 @@
 
 Cells are the map file's own 0-based indices ``(x, y, z)``; a 2D map is one plane, ``z = 0``.
 ``World.blocked`` is a numpy bool array of shape ``(nx, ny, nz)`` indexed ``[x, y, z]``.
-A cell's centre in metres is ``origin + index * cell_size`` (see the README, "Axes and units").
+A cell's centre in metres is ``origin + index * cell_size`` (docs/formats.md, "Axes and units").
 """
 
 from __future__ import annotations

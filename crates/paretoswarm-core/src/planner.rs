@@ -4,7 +4,7 @@
 /// Which family a planner belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Family {
-    /// Chooses between the others by the instance (see the README's rule).
+    /// Chooses between the others by the instance (the rule in docs/mapf.md, "Which planner, when").
     Auto,
     /// The seed's method: candidate paths, timing in the coordination space.
     Coordination,
