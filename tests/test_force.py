@@ -90,6 +90,22 @@ def test_random_rooms_are_reproducible_and_valid():
     assert a.world.dims[2] > 1 and len(a.robots) == 5
 
 
+def test_random_rooms_place_no_two_drones_inside_each_others_grown_envelope():
+    # Random distinct cells 0.3 m apart are inside the default fleet's grown envelope
+    # (0.47 m across): such a room had no plan, and the comparison counted it as failed.
+    from paretoswarm.execution.safety import Envelope
+    from paretoswarm.generate import random_room
+
+    for seed in range(30):
+        sc = random_room(seed)
+        radii = Envelope.kept(sc.fleet).radii
+        for cells in ([r.start for r in sc.robots], [r.goal for r in sc.robots]):
+            at = np.array(cells) * np.array(sc.world.cell_size)
+            gaps = np.abs(at[:, None] - at[None]) / radii
+            apart = np.linalg.norm(gaps, axis=2) + np.eye(len(at)) * 9
+            assert apart.min() > 1.0, (seed, cells)
+
+
 def test_compare_measures_both_methods_the_same_way(tmp_path):
     from paretoswarm.formats import save_map
     from paretoswarm.sweep.compare import compare, plot_summary, scenario_instance, summary
@@ -107,6 +123,20 @@ def test_compare_measures_both_methods_the_same_way(tmp_path):
     assert plan_row["success"] == 1 and plan_row["runs_with_collision"] == 0
     out = plot_summary(rows, tmp_path / "cmp.png")
     assert out.stat().st_size > 1000
+
+
+def test_a_comparison_without_noise_flies_both_methods_at_the_fleets_localization_noise():
+    # The safe defaults plan a drone fleet for Lighthouse (sigma 0.02 m); a comparison that
+    # flew them at another noise would measure a fleet the plan was not made for.
+    from paretoswarm.fleet import LOCALIZATION
+    from paretoswarm.sweep.kinds import run_compare
+
+    run = {"source": "scenario", "scenario": str(example_path("doughnut.yaml")), "seed": 0, "noise": None,
+           "solver": None, "options": "{}", "time_limit": 30.0, "threads": 1}  # fmt: skip
+    lighthouse = LOCALIZATION["lighthouse"].noise
+    assert run_compare(run | {"method": "force"}, 30.0)["noise_m"] == lighthouse
+    assert run_compare(run | {"method": "plan"}, 30.0)["noise_m"] == lighthouse
+    assert run_compare(run | {"method": "force", "noise": 0.1}, 30.0)["noise_m"] == 0.1
 
 
 def test_cli_compare_writes_a_table_a_plot_and_csv(tmp_path):

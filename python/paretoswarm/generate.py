@@ -107,18 +107,22 @@ def _connected(blocked: np.ndarray) -> bool:
 
 def random_room(seed: int, robots: int = 5, dims=(10, 10, 4), density: float = 0.12) -> Scenario:
     """A random 3D room (0.3 m cells, obstacles at ``density``) with ``robots`` drones
-    between random distinct free cells of its largest component."""
+    between random distinct free cells of its largest component, the starts (and the goals)
+    spaced so that no two drones of the default fleet are inside each other's grown
+    envelope there (a random pair of cells often is: such a room has no plan)."""
     rng = np.random.default_rng(seed)
+    spacing = np.array(_outside_envelope(0.3))
     for _ in range(100):
         world = World(rng.random(dims) < density, cell_size=(0.3, 0.3, 0.3), source=None, format="generated")
         labels, sizes = world.components
         if not sizes:
             continue
         cells = np.argwhere(labels == int(np.argmax(sizes)))
-        if len(cells) < 2 * robots:
+        pick = cells[rng.permutation(len(cells))]
+        starts = _spaced(pick, robots, spacing)
+        goals = _spaced([c for c in pick if not any((c == s).all() for s in starts)], robots, spacing)
+        if len(starts) < robots or len(goals) < robots:
             continue
-        pick = rng.permutation(len(cells))
-        starts, goals = cells[pick[:robots]], cells[pick[robots : 2 * robots]]
         crew = [
             Robot(f"d{k}", tuple(map(int, s)), tuple(map(int, g)))
             for k, (s, g) in enumerate(zip(starts, goals, strict=True))
@@ -126,6 +130,19 @@ def random_room(seed: int, robots: int = 5, dims=(10, 10, 4), density: float = 0
         scenario = make_scenario(world, crew, metric=True, robot="crazyflie", source=f"random room {seed}")
         return scenario.with_request(paths=4, time_limit=20.0)
     raise InvalidInputError(f"could not draw a random room with seed {seed}")
+
+
+def _spaced(cells, count: int, spacing: np.ndarray) -> list[np.ndarray]:
+    """The first ``count`` of ``cells`` (in their order) each at least ``spacing`` cells
+    from every one taken before on some axis (`_outside_envelope`), or fewer if the cells
+    run out."""
+    taken: list[np.ndarray] = []
+    for c in cells:
+        if len(taken) == count:
+            break
+        if all((np.abs(c - t) >= spacing).any() for t in taken):
+            taken.append(c)
+    return taken
 
 
 def write_scenario(scenario: Scenario, folder: str | Path, stem: str = "room") -> tuple[Path, Path]:
