@@ -1,6 +1,7 @@
 """The planner against the force method: the seed's drone instances on its two
 maps (4 drones, where both methods apply) and five random 3D rooms, 20 noise seeds each,
-σ = 0.10 m. Same table as `paretoswarm compare`."""
+at the noise of each fleet's localization system (Lighthouse, σ = 0.02 m: what the safe
+defaults plan for). Same table as `paretoswarm compare`."""
 
 from __future__ import annotations
 
@@ -17,4 +18,4 @@ def run() -> list[dict]:
     # The seed's drones 0-3 on its maps, as bench/instances.py places them (written out as YAML).
     cases = {f"{m} 4 drones": scenario_instance(SCENARIOS / f"{m}-4-drones.yaml") for m in ("random20", "oval20")}
     cases |= {f"room {k}": room_instance(k) for k in range(5)}
-    return summary(compare(cases, seeds=SEEDS, noise=0.10))
+    return summary(compare(cases, seeds=SEEDS))

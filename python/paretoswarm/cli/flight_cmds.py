@@ -173,7 +173,12 @@ def compare_methods(
         int, typer.Option(min=0, max=MAX_COMPARE_ROOMS, help="Also this many random 3D rooms (5 drones each).")
     ] = 0,
     seeds: Annotated[int, typer.Option(min=1, max=MAX_COMPARE_SEEDS, help="Noise seeds per scenario and method.")] = 20,
-    noise: Annotated[float, typer.Option(callback=metres(), help="Position noise sigma, metres.")] = 0.10,
+    noise: Annotated[
+        float | None,
+        typer.Option(
+            callback=metres(), help="Position noise sigma, metres (default: each scenario fleet's localization's)."
+        ),
+    ] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="Plot to write.")] = Path("compare.png"),
     csv_file: Annotated[Path | None, typer.Option("--csv", help="Also write the table as CSV.")] = None,
     quiet: Quiet = False,
@@ -193,7 +198,8 @@ def compare_methods(
     if not cases:
         raise typer.BadParameter("give scenarios or --random-rooms")
     rows = summary(compare(cases, seeds=seeds, noise=noise))
-    table = Table(title=f"plan vs force, {seeds} seeds, noise {noise} m")
+    sigma = f"noise {noise:g} m" if noise is not None else "each fleet's localization noise"
+    table = Table(title=f"plan vs force, {seeds} seeds, {sigma}")
     for key in rows[0]:
         table.add_column(key, justify="right")
     for row in rows:

@@ -48,10 +48,11 @@ def room_instance(seed: int) -> dict:
 
 
 def compare(
-    instances: dict[str, dict], seeds: int = 20, noise: float = 0.1, time_limit: float = 60.0, workers=None
+    instances: dict[str, dict], seeds: int = 20, noise: float | None = None, time_limit: float = 60.0, workers=None
 ) -> list[Run]:
     """Fly every instance (`scenario_instance`, `room_instance`) with both methods, ``seeds``
-    noise seeds each. Every flight is one run of the sweep engine (``compare`` kind: its own
+    noise seeds each, at σ = ``noise`` metres (None: what each scenario's fleet flies with,
+    Lighthouse for drones). Every flight is one run of the sweep engine (``compare`` kind: its own
     process, in parallel on a local Dask cluster); the plan is the same for every seed."""
     from .runner import execute
     from .spec import run_id

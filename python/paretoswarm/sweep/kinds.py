@@ -113,11 +113,12 @@ def _flight_metrics(result, success: bool, prefix: str = "sim_") -> dict:
 
 def run_simulate(run: dict, deadline: float) -> dict:
     """Plan, then fly the plan in the simulator with the run's seed as the noise seed."""
-    from ..execution.sim import simulate
+    from ..execution.sim import noise_of, simulate
 
     sc = build_scenario(run)
     plan, planning_s = _plan(sc, run, deadline)
-    r = simulate(plan, mode=run["mode"], noise=run["noise"], seed=run["seed"], blocked=sc.world.blocked)
+    noise = noise_of(plan.fleet, None, run["noise"])  # none given: the fleet's localization
+    r = simulate(plan, mode=run["mode"], noise=noise, seed=run["seed"], blocked=sc.world.blocked)
     return {"robots": len(sc.robots), **plan_metrics(sc, plan, planning_s), **_flight_metrics(r, r.completed)}
 
 
@@ -128,16 +129,19 @@ def run_compare(run: dict, deadline: float) -> dict:
     from ..baselines.force import simulate_force
     from ..errors import ParetoswarmError
     from ..execution.safety import Envelope
-    from ..execution.sim import simulate
+    from ..execution.sim import noise_of, simulate
 
     sc = build_scenario(run)
     envelope = Envelope.body(sc.fleet)
-    out: dict = {"robots": len(sc.robots)}
+    # No noise given: the scenario fleet's localization system (what its margin assumes),
+    # the same for both methods.
+    noise = noise_of(sc.fleet, None, run["noise"])
+    out: dict = {"robots": len(sc.robots), "noise_m": noise}
     if run["method"] == "force":
         started = time.perf_counter()
         candidate_paths(sc, paths=1)
         out["planning_s"] = time.perf_counter() - started
-        f = simulate_force(sc, noise=run["noise"], seed=run["seed"], envelope=envelope)
+        f = simulate_force(sc, noise=noise, seed=run["seed"], envelope=envelope)
         return {**out, "success": True, **_flight_metrics(f, f.success)}
     safe = sc.with_fleet(collision="envelope")
     started = time.perf_counter()
@@ -148,7 +152,7 @@ def run_compare(run: dict, deadline: float) -> dict:
         return {**out, "success": False, "planning_s": time.perf_counter() - started, "sim_success": False,
                 "message": f"{type(e).__name__}: {e}"}  # fmt: skip
     out |= plan_metrics(safe, plan, time.perf_counter() - started)
-    r = simulate(plan, noise=run["noise"], seed=run["seed"], blocked=sc.world.blocked)
+    r = simulate(plan, noise=noise, seed=run["seed"], blocked=sc.world.blocked)
     return {**out, **_flight_metrics(r, r.completed)}
 
 

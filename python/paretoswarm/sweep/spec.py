@@ -69,7 +69,9 @@ class AgentRange(BaseModel):
 
 class SimulationOptions(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    noise: float = Field(0.10, ge=0, description="position noise sigma, metres")
+    noise: float | None = Field(
+        None, ge=0, le=10, description="position noise sigma, metres (default: the fleet's localization system's)"
+    )
     mode: Literal["protocol", "trajectory"] = "protocol"
 
 
