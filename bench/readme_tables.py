@@ -212,21 +212,25 @@ def _pareto_rows(results: Path) -> list[list]:
 
 
 def _mapf_rows(results: Path) -> list[list]:
-    """Per map, the largest fleet solved under the cell model."""
-    best: dict[str, dict] = {}
-    for r in read_rows(results, "mapf"):
-        if r["solved"] == "True" and r["collision"] == "cell":
-            if r["map"] not in best or int(r["N"]) > int(best[r["map"]]["N"]):
-                best[r["map"]] = r
+    """Per map, the largest fleet both planners solved in the side-by-side run with LaCAM3
+    (lacam3.csv: the same rows, the same limit, one after the other)."""
+    rows = read_rows(results, "lacam3")
+    best: dict[str, tuple[dict, dict]] = {}
+    for mine in rows:
+        if mine["planner"] != "paretoswarm mapf" or mine["solved"] != "True":
+            continue
+        theirs = _find(rows, map=mine["map"], N=mine["N"], planner="lacam3", solved="True")
+        if theirs is not None and (mine["map"] not in best or int(mine["N"]) > int(best[mine["map"]][0]["N"])):
+            best[mine["map"]] = (mine, theirs)
     return [
         [
             "mapf",
-            f"{m}, {r['N']} robots",
-            f"SoC {r['soc_ratio']} × its bound after {float(r['total_s']):.3g} s",
-            "first plan " + _time(r["first_s"]),
-            "mapf.csv",
+            f"{m}, {mine['N']} robots",
+            f"SoC {mine['soc_lb']} × the bound at {float(mine['limit_s']):g} s (LaCAM3: {theirs['soc_lb']})",
+            f"first plan {_time(mine['first_s'])} (LaCAM3: {_time(theirs['first_s'])})",
+            "lacam3.csv",
         ]
-        for m, r in best.items()
+        for m, (mine, theirs) in best.items()
     ]
 
 
@@ -279,7 +283,7 @@ def _compare_rows(results: Path) -> list[list]:
 HEADLINE_PARTS = (
     ("seed", _seed_rows),
     ("pareto", _pareto_rows),
-    ("mapf", _mapf_rows),
+    ("lacam3", _mapf_rows),
     ("astar", _astar_rows),
     ("flight_delays", _flight_rows),
     ("compare", _compare_rows),
