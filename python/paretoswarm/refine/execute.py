@@ -20,7 +20,7 @@ import numpy as np
 
 from ..execution.delays import Delays
 from ..execution.safety import inside_obstacles
-from .flight import Flight, evaluate
+from .flight import Flight
 
 #: How fast (1/s) a robot's clock rate may change: braking from full speed takes 1/RATE_CHANGE s.
 RATE_CHANGE = 1.5
@@ -41,26 +41,73 @@ class FlightRun:
 
 class _Clocks:
     """The order as clock limits: robot b may not pass the start of node nb until robot a's
-    clock has reached the end of node na."""
+    clock has reached the end of node na (arrays over every ordered pair, one pass a tick)."""
 
     def __init__(self, flight: Flight) -> None:
-        self.flight = flight
-        n = len(flight.names)
-        self.into: list[list[tuple[float, int, float]]] = [[] for _ in range(n)]
-        for (a, na), (b, nb) in flight.order:
-            end = flight.nodes[a][na][3]
-            self.into[b].append((flight.nodes[b][nb][2], a, end))
-        for lst in self.into:
-            lst.sort()
+        edges = [(b, flight.nodes[b][nb][2], a, flight.nodes[a][na][3]) for (a, na), (b, nb) in flight.order]
+        table = np.array(edges, dtype=float).reshape(-1, 4)
+        self.after = table[:, 0].astype(int)
+        self.start = table[:, 1]
+        self.before = table[:, 2].astype(int)
+        self.end = table[:, 3]
+        self.robots = len(flight.names)
 
     def limits(self, tau: np.ndarray) -> np.ndarray:
-        out = np.full(len(tau), np.inf)
-        for b, lst in enumerate(self.into):
-            for start, a, end in lst:
-                if tau[a] < end - 1e-9:
-                    out[b] = start
-                    break
+        """Per robot the earliest node start it may not pass yet (inf: none)."""
+        out = np.full(self.robots, np.inf)
+        unmet = tau[self.before] < self.end - 1e-9
+        np.minimum.at(out, self.after[unmet], self.start[unmet])
         return out
+
+
+class _Stacked:
+    """Every robot's pieces in padded arrays, evaluated for all robots at once (what
+    `flight.evaluate` gives robot by robot: clamped to the flight's ends)."""
+
+    def __init__(self, flight: Flight) -> None:
+        count = max(len(p) for p in flight.pieces)
+        n = len(flight.names)
+        self.ends = np.full((n, count), np.inf)
+        self.starts = np.zeros((n, count))
+        self.durations = np.zeros((n, count))
+        self.coeffs = np.zeros((n, count, 3, 8))
+        self.last = np.array([len(p) - 1 for p in flight.pieces])
+        for r, pieces in enumerate(flight.pieces):
+            d = np.array([x for x, _ in pieces])
+            self.durations[r, : len(d)] = d
+            self.ends[r, : len(d)] = np.cumsum(d)
+            self.starts[r, : len(d)] = np.cumsum(d) - d
+            self.coeffs[r, : len(d)] = np.stack([c for _, c in pieces])
+        self.rows = np.arange(n)
+
+    def at(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions, velocities and accelerations (robots, 3) at clocks ``tau``."""
+        idx = np.minimum((self.ends <= tau[:, None]).sum(axis=1), self.last)
+        local = np.clip(tau - self.starts[self.rows, idx], 0.0, self.durations[self.rows, idx])
+        c = self.coeffs[self.rows, idx]
+        powers = local[:, None] ** np.arange(8)[None, :]
+        k = np.arange(8)
+        pos = np.einsum("rak,rk->ra", c, powers)
+        vel = np.einsum("rak,rk->ra", c[:, :, 1:] * k[1:], powers[:, :7])
+        acc = np.einsum("rak,rk->ra", c[:, :, 2:] * (k[2:] * (k[2:] - 1)), powers[:, :6])
+        return pos, vel, acc
+
+
+def leg_starts(flight: Flight, r: int) -> np.ndarray:
+    """Clock times where robot r begins a straight run of its cells (its first move, a move
+    after a rest, a move that turns): where the delay model draws, as the dependency
+    graph's executor draws once per leg it flies."""
+    nodes = flight.nodes[r]
+    out = [0.0]
+    previous = None
+    for n in range(1, len(nodes), 2):
+        before, after = nodes[n - 1], nodes[n + 1]
+        direction = np.sign(np.round(np.subtract(after[4][0], before[4][0]), 9))
+        rested = before[3] - before[2] > 1e-9
+        if n > 1 and (rested or previous is None or not np.array_equal(direction, previous)):
+            out.append(nodes[n][2])
+        previous = direction
+    return np.array(out)
 
 
 def fly(
@@ -86,16 +133,20 @@ def fly(
     high = delays.high if delays else 1.0
     vehicle = vehicle or (v_lim * high, a_lim * high**2)
     clocks = _Clocks(flight)
+    stacked = _Stacked(flight)
     arrival = np.array([flight.arrival(r) for r in range(n)])
-    bounds = [np.array([s for _k, _v, s, _e, _b in nodes]) for nodes in flight.nodes]
-    node_of = np.zeros(n, dtype=int)
+    legs = [leg_starts(flight, r) for r in range(n)]
+    leg_table = np.full((n, max(len(x) for x in legs)), np.inf)
+    for r, x in enumerate(legs):
+        leg_table[r, : len(x)] = x
+    leg_of = np.zeros(n, dtype=int)
     factor = np.ones(n)
     stall_until = np.zeros(n)
     tau = np.zeros(n)
     rate = np.zeros(n)
-    p = np.stack([evaluate(flight.pieces[r], np.array([0.0]))[0] for r in range(n)])
+    p = stacked.at(tau)[0]
     v = np.zeros_like(p)
-    goals = np.stack([evaluate(flight.pieces[r], np.array([arrival[r]]))[0] for r in range(n)])
+    goals = stacked.at(arrival)[0]
     body = (flight.radii[0] - 2 * flight.margin, flight.radii[1] - 2 * flight.margin)
     unit = np.array([body[0], body[0], body[1]])
     tri = np.triu_indices(n, 1)
@@ -107,13 +158,13 @@ def fly(
             factor[r], stall = delays.draw(rng)
             stall_until[r] = stall
     while t <= horizon:
-        # Node changes draw new delays.
-        for r in range(n):
-            k = int(np.searchsorted(bounds[r], tau[r], side="right")) - 1
-            if k > node_of[r] and delays:
-                node_of[r] = k
+        # A robot beginning its next straight run draws new delays (in robot order).
+        leg = (leg_table <= tau[:, None]).sum(axis=1) - 1
+        if delays:
+            for r in np.flatnonzero(leg > leg_of):
                 factor[r], stall = delays.draw(rng)
                 stall_until[r] = t + stall
+        leg_of = np.maximum(leg_of, leg)
         limit = clocks.limits(tau)
         target = np.where(t < stall_until, 0.0, factor)
         # Brake to stop at the limit: rate² / (2 RATE_CHANGE) of clock left at most.
@@ -125,12 +176,10 @@ def fly(
         rate = np.clip(target, rate - RATE_CHANGE * dt, rate + RATE_CHANGE * dt)
         rate = np.maximum(rate, 0.0)
         step = np.minimum(rate * dt, room)
-        accel_rate = (step / dt - rate) / dt if dt > 0 else 0.0
         tau = np.minimum(tau + step, arrival)
-        pos = np.stack([evaluate(flight.pieces[r], tau[r : r + 1])[0] for r in range(n)])
-        vel = np.stack([evaluate(flight.pieces[r], tau[r : r + 1], 1)[0] for r in range(n)]) * rate[:, None]
-        acc = np.stack([evaluate(flight.pieces[r], tau[r : r + 1], 2)[0] for r in range(n)]) * (rate**2)[:, None]
-        del accel_rate
+        pos, vel, acc = stacked.at(tau)
+        vel = vel * rate[:, None]
+        acc = acc * (rate**2)[:, None]
         measured = p + rng.normal(0.0, noise, p.shape) if noise > 0 else p
         if np.all(tau >= arrival) and np.all(np.linalg.norm(measured - goals, axis=1) <= tolerance):
             break

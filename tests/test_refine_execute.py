@@ -1,0 +1,81 @@
+"""The flight executor (paretoswarm.refine.execute): its all-robots-at-once evaluation and
+order against robot-by-robot oracles, where the delay model draws, a flight on time."""
+
+from __future__ import annotations
+
+import numpy as np
+import paretoswarm as ps
+import pytest
+from paretoswarm.budget import Deadline
+from paretoswarm.refine import refine
+from paretoswarm.refine.execute import _Clocks, _Stacked, fly, leg_starts
+from paretoswarm.refine.flight import evaluate
+from paretoswarm.scenario import Robot, make_scenario
+from paretoswarm.world import World
+
+
+@pytest.fixture(scope="module")
+def crossing():
+    """Three drones crossing a small room with a pillar: turns, waits and orders."""
+    blocked = np.zeros((6, 6, 1), dtype=bool)
+    blocked[2, 2, 0] = True
+    world = World(blocked, cell_size=(0.5, 0.5, 0.5))
+    robots = [Robot("a", (0, 0, 0), (5, 5, 0)), Robot("b", (5, 5, 0), (0, 1, 0)), Robot("c", (0, 5, 0), (5, 0, 0))]
+    scenario = make_scenario(world, robots, robot="crazyflie", metric=True)
+    plan = ps.plan(scenario, Deadline(10))
+    return scenario, plan, refine(plan, scenario.world.blocked, deadline=Deadline(20))
+
+
+def test_all_robots_at_once_evaluate_as_each_alone(crossing):
+    _, _, flight = crossing
+    stacked = _Stacked(flight)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        tau = rng.uniform(-0.5, flight.duration + 1.0, len(flight.names))
+        got = stacked.at(tau)
+        for derivative in range(3):
+            want = np.stack([evaluate(flight.pieces[r], tau[r : r + 1], derivative)[0] for r in range(len(tau))])
+            inside = (tau >= 0) & (tau <= [flight.arrival(r) for r in range(len(tau))])
+            # outside the flight the robots rest: the positions are its ends, the
+            # derivatives of the end pieces are 0 there up to rounding
+            assert np.abs(got[derivative][inside] - want[inside]).max(initial=0) < 1e-9
+            if derivative == 0:
+                assert np.abs(got[0] - want).max() < 1e-9
+
+
+def test_the_order_as_clock_limits_matches_edge_by_edge(crossing):
+    _, _, flight = crossing
+    assert flight.order, "the crossing must order some regions"
+    clocks = _Clocks(flight)
+    rng = np.random.default_rng(1)
+    for _ in range(200):
+        tau = rng.uniform(0, flight.duration, len(flight.names))
+        want = np.full(len(tau), np.inf)
+        for (a, na), (b, nb) in flight.order:
+            if tau[a] < flight.nodes[a][na][3] - 1e-9:
+                want[b] = min(want[b], flight.nodes[b][nb][2])
+        assert np.array_equal(clocks.limits(tau), want)
+
+
+def test_delays_are_drawn_once_per_straight_run(crossing):
+    _, plan, flight = crossing
+    for r, robot in enumerate(plan.robots):
+        route = robot.route
+        turns = sum(
+            1
+            for k in range(1, len(route) - 1)
+            if not np.array_equal(np.subtract(route[k + 1], route[k]), np.subtract(route[k], route[k - 1]))
+        )
+        rests = sum(1 for kind, _v, s, e, _b in flight.nodes[r][2:-1:2] if kind == "hold" and e - s > 1e-9)
+        starts = leg_starts(flight, r)
+        assert len(starts) >= turns + 1 and len(starts) <= turns + rests + 1
+        assert np.all(np.diff(starts) > 0)
+
+
+def test_on_time_without_noise_the_flight_takes_its_nominal_time(crossing):
+    scenario, plan, flight = crossing
+    run = fly(
+        flight, delays=None, noise=0.0, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin
+    )
+    assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0
+    assert flight.duration - 0.05 <= run.completion_time <= flight.duration + 1.0
