@@ -121,6 +121,12 @@ const SLOWER: f64 = 1.15;
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
 
+/// Re-timings of a smooth flight (`State::retime`), the least share of its time a move is
+/// shortened to in one, and the least gain of the whole flight's time worth another one.
+const RETIMES: u32 = 8;
+const SHORTEST_SCALE: f64 = 0.5;
+const RETIME_GAIN: f64 = 0.01;
+
 /// Robots of at most this many moves are smoothed by the cone program (corners cut);
 /// longer routes fly their legs (a cone program of hundreds of pieces takes seconds, and
 /// a fleet of them more than a command may wait).
@@ -352,6 +358,8 @@ impl<'a> State<'a> {
                 solves += 1;
                 match self.smooth(r, &durations, stop) {
                     Ok(controls) => {
+                        let (durations, controls, more) = self.retime(r, durations, controls, stop);
+                        solves += more;
                         let rest = self.rest[r].clone();
                         let flight = Smoothed { rest, factor, durations, controls: Some(controls), legs: vec![] };
                         return Ok((flight, solves));
@@ -368,6 +376,46 @@ impl<'a> State<'a> {
             }
         }
         Ok((legs, solves))
+    }
+
+    /// Time scaling per move: each piece of a smooth flight is given the time its own
+    /// limits need (`smooth::usage`: a piece with time to spare is shortened as far as its
+    /// speed, acceleration and jerk allow at its present shape) and the program is solved
+    /// again for those durations, which reshapes the flight; kept while it has a solution,
+    /// the step halved where it has none. The uniform stretch before it only finds a first
+    /// solution; the moves it slowed that did not need it get their time back here.
+    /// Returns the durations, their control points and the programs solved.
+    fn retime(
+        &self,
+        r: usize,
+        mut durations: Vec<f64>,
+        mut controls: Controls,
+        stop: &Stop,
+    ) -> (Vec<f64>, Controls, u32) {
+        let mut solves = 0;
+        let mut step = 1.0;
+        for _ in 0..RETIMES {
+            let used = smooth::usage(&controls, &durations, &self.limits);
+            let next: Vec<f64> = durations
+                .iter()
+                .zip(&used)
+                .map(|(d, u)| d * (1.0 - step * (1.0 - u.clamp(SHORTEST_SCALE, 1.0))))
+                .collect();
+            let (before, after) = (durations.iter().sum::<f64>(), next.iter().sum::<f64>());
+            if after > before * (1.0 - RETIME_GAIN) {
+                break; // nothing worth another program
+            }
+            solves += 1;
+            match self.smooth(r, &next, stop) {
+                Ok(c) => {
+                    durations = next;
+                    controls = c;
+                }
+                Err(Error::LimitReached(_)) => break,
+                Err(_) => step *= 0.5,
+            }
+        }
+        (durations, controls, solves)
     }
 
     /// Robot `r` flying legs: it rests where it rests and wherever its route turns.

@@ -216,6 +216,49 @@ pub fn smooth(input: &SmoothInput, stop: &Stop) -> Result<Vec<[[f64; COEFFS]; 3]
     Ok((0..m).map(|k| std::array::from_fn(|a| std::array::from_fn(|i| x[var(k, i, a)]))).collect())
 }
 
+/// Per piece, the least factor its duration could be scaled by and keep the limits as the
+/// program imposes them (the control points of its `SUBDIVISIONS` parts): the largest of
+/// `(bound_r / limit_r)^(1/r)` over speed, acceleration and jerk (scaling a piece's time by
+/// s scales its r-th derivative by s^−r). Below 1 the piece has time to spare.
+pub fn usage(points: &[[[f64; COEFFS]; 3]], durations: &[f64], limits: &Limits) -> Vec<f64> {
+    let parts = restriction_matrices();
+    let bounds = [limits.v_max, limits.a_max, limits.j_max];
+    let h = 1.0 / SUBDIVISIONS as f64;
+    points
+        .iter()
+        .zip(durations)
+        .map(|(p, &d)| {
+            let mut worst = 0.0f64;
+            for part in &parts {
+                // The part's own control points, per axis.
+                let q: [[f64; COEFFS]; 3] = std::array::from_fn(|a| {
+                    std::array::from_fn(|row| (0..COEFFS).map(|c| part[row][c] * p[a][c]).sum())
+                });
+                for (order, &limit) in bounds.iter().enumerate() {
+                    let r = order + 1;
+                    let factor: f64 = (0..r).map(|l| (DEGREE - l) as f64 / (d * h)).product();
+                    for i in 0..COEFFS - r {
+                        let norm = (0..3)
+                            .map(|a| {
+                                let diff: f64 = (0..=r)
+                                    .map(|j| {
+                                        let sign = if (r - j) % 2 == 0 { 1.0 } else { -1.0 };
+                                        sign * binomial(r, j) * q[a][i + j]
+                                    })
+                                    .sum();
+                                (diff * factor).powi(2)
+                            })
+                            .sum::<f64>()
+                            .sqrt();
+                        worst = worst.max((norm / limit).powf(1.0 / r as f64));
+                    }
+                }
+            }
+            worst
+        })
+        .collect()
+}
+
 /// ∫ ‖x'''(t)‖² dt over every piece, as an upper-triangular P (and zero q), scaled so its
 /// largest entry is about 1. Per piece of d seconds: d^{−5} (n!/(n−3)!)² Σ Δ³P_i·Δ³P_j G_ij
 /// with G the Gram matrix of the degree-4 Bernstein basis, C(4,i)C(4,j)/(9 C(8,i+j)).
@@ -282,6 +325,23 @@ mod tests {
             assert!(b.holds(p, 1e-9));
         }
         assert!((out[4][0][7] - 2.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn usage_is_one_at_the_limits_and_scales_with_time() {
+        let (points, durations, boxes, rest) = straight(5, 1.0);
+        let limits = Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 };
+        let input = SmoothInput { points: &points, durations: &durations, boxes: &boxes, rest: &rest, limits: &limits };
+        let out = smooth(&input, &Stop::never()).unwrap();
+        let used = usage(&out, &durations, &limits);
+        // within the limits the program imposed (less its inset), some time to spare
+        assert!(used.iter().all(|&u| u <= 1.0 + 1e-6 && u > 0.0), "{used:?}");
+        // the same control points over twice the time use half the speed: usage halves at
+        // least (the acceleration's and jerk's roots shrink as 1/2 too)
+        let slower: Vec<f64> = durations.iter().map(|d| 2.0 * d).collect();
+        for (a, b) in usage(&out, &slower, &limits).iter().zip(&used) {
+            assert!((a - 0.5 * b).abs() < 1e-9, "{a} {b}");
+        }
     }
 
     #[test]
