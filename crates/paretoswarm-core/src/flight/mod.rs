@@ -49,6 +49,7 @@ pub struct Limits {
 }
 
 /// What to refine and how.
+#[derive(Clone)]
 pub struct Request<'a> {
     pub grid: &'a Grid,
     /// Metres between cell centres, and the centre of cell (0, 0, 0).
@@ -145,8 +146,36 @@ struct Smoothed {
     legs: Vec<(usize, usize, legs::Profile)>,
 }
 
-/// Refines `request` into a certified flight within `stop` (see the module text).
+/// Refines `request` into a certified flight within `stop` (see the module text): as asked,
+/// then — where some route is short enough to be smoothed and time is left — with the
+/// other choice of `tight_trains`; the quicker certified flight is kept (the first on a
+/// tie). Tight trains keep followers close but shrink corridors, so corners are cut less;
+/// which one wins depends on the plan (on the doughnut the loose one, by 5 %).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
+    let first = refine_as(request, stop)?;
+    let short = request
+        .schedules
+        .iter()
+        .enumerate()
+        .any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0 && route.moves() <= SMOOTH_MOVES));
+    if !short || request.max_level == 0 || stop.reason().is_some() || first.stats.stopped.is_some() {
+        return Ok(first);
+    }
+    let mut other = request.clone();
+    other.tight_trains = !request.tight_trains;
+    match refine_as(&other, stop) {
+        Ok(second) if second.stats.stopped.is_none() && duration(&second) < duration(&first) - 1e-9 => Ok(second),
+        _ => Ok(first),
+    }
+}
+
+/// Seconds until the last robot is home.
+fn duration(flight: &Flight) -> f64 {
+    flight.robots.iter().map(|r| r.trajectory.end()).fold(0.0, f64::max)
+}
+
+/// One refinement with the request's own choices.
+fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
     check(request)?;
     let routes: Vec<Route> =
         request.schedules.iter().enumerate().map(|(r, s)| Route::of(s, r)).collect::<Result<_>>()?;
@@ -569,4 +598,62 @@ fn finish(
         bounds,
         stats,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two drones swapping corners of an empty 5 × 5 room, turning on the way; robot 1
+    /// waits two steps at its start (the plan's passing order).
+    fn swap(grid: &Grid, tight_trains: bool) -> Request<'_> {
+        let a: Vec<[i64; 3]> =
+            vec![[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 1, 0], [2, 2, 0], [3, 2, 0], [4, 2, 0], [4, 2, 0]];
+        let b: Vec<[i64; 3]> =
+            vec![[2, 4, 0], [2, 4, 0], [2, 4, 0], [2, 3, 0], [1, 3, 0], [1, 2, 0], [0, 2, 0], [0, 1, 0]];
+        Request {
+            grid,
+            cell: [0.5, 0.5, 0.5],
+            origin: [0.0, 0.0, 1.0],
+            schedules: vec![a, b],
+            radii: [0.2, 0.3],
+            wall: 0.05,
+            limits: Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 },
+            max_level: 1,
+            tight_trains,
+        }
+    }
+
+    #[test]
+    fn the_refinement_keeps_the_quicker_of_tight_and_loose_trains_and_certifies_it() {
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        for tight in [true, false] {
+            let request = swap(&grid, tight);
+            let best = refine(&request, &Stop::never()).unwrap();
+            let asked = refine_as(&request, &Stop::never()).unwrap();
+            let mut other = request.clone();
+            other.tight_trains = !tight;
+            let other = refine_as(&other, &Stop::never()).unwrap();
+            assert!((duration(&best) - duration(&asked).min(duration(&other))).abs() < 1e-9);
+            assert!(best.clearance.lower >= best.required - 1e-6);
+            for bound in [best.bounds.max[0].0, best.bounds.max[1].0 / 2.0, best.bounds.max[2].0 / 10.0] {
+                assert!(bound <= 1.0 + 1e-6, "{bound}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_smooth_flight_is_quicker_than_its_legs_after_time_scaling_per_move() {
+        // One drone alone on the swap's first route, corridors of whole cells: its smooth
+        // flight cuts the corners and beats its legs (a rest at each of its three turns).
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        let mut request = swap(&grid, true);
+        request.schedules.truncate(1);
+        request.max_level = 3;
+        let flight = refine(&request, &Stop::never()).unwrap();
+        assert!(flight.robots[0].smoothed);
+        let legs_time: f64 =
+            [1.0f64, 0.5, 1.0].iter().map(|&l| legs::Profile::new(l, &request.limits).duration()).sum();
+        assert!(duration(&flight) < legs_time, "{} vs legs {legs_time}", duration(&flight));
+    }
 }
