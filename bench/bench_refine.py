@@ -5,13 +5,23 @@ executed time under delays (speed 0.5-1.5x per node, stalls) with Lighthouse noi
 simulator (`refine/execute.py`), next to the ADG's executed time under the same delay model
 (`execution/delays.py`, kinematic).
 
+Two solo references per instance, for its slowest drone: ``solo_timeoptimal_s``, its
+time-optimal straight legs between turns (stopping at each, ruckig: the dependency graph's
+flight alone), and ``solo_lower_s``, a lower bound of any flight through its own cells with
+corners cut: the shortest path through the cells (less the wall clearance) over the speed
+limit, plus v/a for speeding up and slowing down (the speed along a path obeys |s''| <= a).
+
 Rooms: `paretoswarm.generate.cluttered_room` (12 x 12 x 3 m, 0.2 m cells, pillars, a
-formation swap). Run: ``uv run --locked python bench/bench_refine.py
-[RUNS]`` (writes bench/results/refine.csv; `make bench` runs it too).
+formation swap), seeded with the room's size plus ``--room-seed`` (0: the rooms of the
+earlier figures; another offset: rooms not seen before). Run: ``uv run --locked python
+bench/bench_refine.py [--runs N] [--room-runs N] [--rooms 50,100,200] [--room-seed K]
+[--only NAME]`` (writes bench/results/refine.csv; `make bench` runs it too, with the
+environment's REFINE_RUNS, REFINE_ROOM_RUNS, REFINE_ROOMS, REFINE_ROOM_SEED).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import sys
 import time
@@ -28,6 +38,7 @@ from paretoswarm.execution.trajectory import Limits
 from paretoswarm.generate import cluttered_room
 from paretoswarm.refine import refine
 from paretoswarm.refine.execute import fly
+from scipy.optimize import minimize
 
 sys.path.insert(0, str(Path(__file__).parent))
 from instances import thesis  # noqa: E402
@@ -52,20 +63,61 @@ def solo_time(plan) -> float:
     return worst
 
 
-def instances():
+def shortest_through_cells(plan, robot) -> float:
+    """Metres of the shortest path from the robot's start to its goal through its cells in
+    order (each visit's point inside its cell less the wall clearance; a segment between two
+    adjacent cells stays inside their union, which is convex): a convex problem, L-BFGS-B."""
+    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    wall = max(plan.fleet.margin.total, 0.02 * float(cell.min()))
+    cells = np.array([c for k, c in enumerate(robot.schedule) if k == 0 or c != robot.schedule[k - 1]], dtype=float)
+    if len(cells) < 2:
+        return 0.0
+    centres = origin + cells * cell
+    lo, hi = centres - (cell / 2 - wall), centres + (cell / 2 - wall)
+    lo[0] = hi[0] = centres[0]
+    lo[-1] = hi[-1] = centres[-1]
+
+    def length(x):
+        p = x.reshape(-1, 3)
+        d = np.diff(p, axis=0)
+        n = np.sqrt((d * d).sum(axis=1) + 1e-14)
+        g = np.zeros_like(p)
+        g[1:] += d / n[:, None]
+        g[:-1] -= d / n[:, None]
+        return n.sum(), g.ravel()
+
+    bounds = list(zip(lo.ravel(), hi.ravel(), strict=True))
+    best = minimize(length, centres.ravel(), jac=True, bounds=bounds, method="L-BFGS-B", options={"maxiter": 10000})
+    return float(best.fun)
+
+
+def solo_lower(plan) -> float:
+    """A lower bound of the slowest drone's solo flight through its own cells, corners cut:
+    rest to rest along a path of at least the shortest length L, T >= L / v + v / a (or
+    2 sqrt(L / a) when it never reaches v)."""
+    d = plan.fleet.dynamics
+    v, a = d.speed, d.acceleration
+    worst = 0.0
+    for r in plan.robots:
+        length = shortest_through_cells(plan, r)
+        worst = max(worst, length / v + v / a if length >= v * v / a else 2 * np.sqrt(length / a))
+    return worst
+
+
+def instances(rooms: list[int], room_seed: int):
     yield "doughnut", ps.load_scenario(example_path("doughnut.yaml"))
     yield "oval20 6 envelope", thesis("oval20", 6, 4)
-    for n in [int(x) for x in os.environ.get("REFINE_ROOMS", "50,100,200").split(",") if x]:
-        # formations 3 cells (0.6 m) apart: 2 cells are inside the grown envelope (0.46 m in z)
-        yield f"room {n}", cluttered_room(n, seed=n, spacing=3)
+    for n in rooms:
+        # formations the fewest cells apart that keep every pair outside the grown envelope
+        yield f"room {n} seed {n + room_seed}", cluttered_room(n, seed=n + room_seed)
 
 
 def measure(name: str, scenario, runs: int) -> dict:
     """One instance: plan, refine within 60 s, fly ``runs`` noisy delayed runs of each."""
     plan = ps.plan(scenario, Deadline(60))
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     flight = refine(plan, scenario.world.blocked, deadline=Deadline(60))
-    refine_s = time.perf_counter() - started
+    refine_s, refine_cpu = time.perf_counter() - started, time.process_time() - cpu
     executed, intrusions, contacts = [], 0, 0
     for seed in range(runs):
         r = fly(flight, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
@@ -77,6 +129,7 @@ def measure(name: str, scenario, runs: int) -> dict:
     adg_runs = [run_delayed(plan, "adg", rng, adg=adg).executed for _ in range(runs)]
     median = (lambda xs: round(float(np.median(xs)), 2)) if runs else (lambda xs: None)
     solo = solo_time(plan)
+    lower = solo_lower(plan)
     uploads = flight.uploads()
     return {
         "load_1min": round(os.getloadavg()[0], 2),
@@ -85,8 +138,10 @@ def measure(name: str, scenario, runs: int) -> dict:
         "refined_s": round(flight.duration, 2),
         "solo_timeoptimal_s": round(solo, 2),
         "refined_over_solo": round(flight.duration / solo, 3) if solo else None,
+        "solo_lower_s": round(lower, 2),
         "adg_nominal_s": round(_nominal_adg_time(adg, Limits(), 10.0), 2),
         "refine_s": round(refine_s, 2),
+        "refine_cpu_s": round(refine_cpu, 2),
         "closest_envelope_units": round(flight.certificate.lower, 4),
         "required": round(flight.certificate.required, 4),
         "smoothed": sum(flight.smoothed),
@@ -94,6 +149,7 @@ def measure(name: str, scenario, runs: int) -> dict:
         "uploads": len(uploads),
         "runs": runs,
         "executed_median_s": median(executed),
+        "executed_max_s": round(float(np.max(executed)), 2) if runs else None,
         "runs_with_intrusion": intrusions,
         "runs_with_contact": contacts,
         "adg_delayed_median_s": median(adg_runs),
@@ -101,14 +157,26 @@ def measure(name: str, scenario, runs: int) -> dict:
     }
 
 
-def run(runs: int | None = None):
-    """The table for `bench/run.py` (``make bench``): REFINE_RUNS noisy delayed runs per
-    instance (default 10; rooms REFINE_ROOM_RUNS, default 2, 0 for none: the executor is numpy
-    per tick, minutes a run for 200 drones)."""
-    runs = runs or int(os.environ.get("REFINE_RUNS", "10"))
-    room_runs = int(os.environ.get("REFINE_ROOM_RUNS", "2"))
+def run(
+    runs: int | None = None,
+    room_runs: int | None = None,
+    rooms: list[int] | None = None,
+    room_seed: int | None = None,
+    only: str | None = None,
+):
+    """The table for `bench/run.py` (``make bench``): ``runs`` noisy delayed runs per
+    instance (REFINE_RUNS, default 10; 100 for the targets' figures), ``room_runs`` per room
+    (REFINE_ROOM_RUNS, default 2, 0 for none: a run of 200 drones is about ten seconds of
+    numpy a simulated minute); ``only``: instances whose name contains it."""
+    env = os.environ.get
+    runs = int(env("REFINE_RUNS", "10")) if runs is None else runs
+    room_runs = int(env("REFINE_ROOM_RUNS", "2")) if room_runs is None else room_runs
+    rooms = rooms if rooms is not None else [int(x) for x in env("REFINE_ROOMS", "50,100,200").split(",") if x]
+    room_seed = int(env("REFINE_ROOM_SEED", "0")) if room_seed is None else room_seed
     rows = []
-    for name, scenario in instances():
+    for name, scenario in instances(rooms, room_seed):
+        if only and only not in name:
+            continue
         rows.append(measure(name, scenario, room_runs if name.startswith("room") else runs))
         print(rows[-1], flush=True)
     return rows
@@ -118,8 +186,17 @@ def main() -> None:
     from report import report
     from rich.console import Console
 
-    runs = int(sys.argv[1]) if len(sys.argv) > 1 else None
-    report("refine", run(runs), Console(width=200), machine())
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, help="noisy delayed runs per instance (REFINE_RUNS, default 10)")
+    parser.add_argument("--room-runs", type=int, help="runs per room (REFINE_ROOM_RUNS, default 2)")
+    parser.add_argument("--rooms", help="drones per room, comma-separated (REFINE_ROOMS, default 50,100,200)")
+    parser.add_argument("--room-seed", type=int, help="added to each room's seed (REFINE_ROOM_SEED, default 0)")
+    parser.add_argument("--only", help="only instances whose name contains this")
+    parser.add_argument("--name", default="refine", help="result file stem under bench/results/")
+    a = parser.parse_args()
+    rooms = None if a.rooms is None else [int(x) for x in a.rooms.split(",") if x]
+    rows = run(a.runs, a.room_runs, rooms, a.room_seed, a.only)
+    report(a.name, rows, Console(width=200), machine())
 
 
 if __name__ == "__main__":
