@@ -4,7 +4,8 @@ clock τ (time scaling: the path never changes, only how fast it is followed), a
 delayed robot makes the others slow down or wait, never come closer (docs/flight.md).
 
 Each tick a robot's clock rate approaches its target (the delay model's speed factor of the
-node it is in, 0 while it stalls) at most ``RATE_CHANGE`` per second, and brakes so as to
+straight run of cells it is in — drawn, with a stall, as it begins the run, as the
+dependency graph's executor draws per leg — 0 while it stalls) at most ``RATE_CHANGE`` per second, and brakes so as to
 stop at its limit (the earliest node start it must not pass yet). The setpoint p(τ), with
 velocity p'(τ)·τ̇ and acceleration p''(τ)·τ̇² fed forward, drives the simulator's robots:
 double integrators under a critically damped PD controller on a noisy position reading
