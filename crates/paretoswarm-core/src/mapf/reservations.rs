@@ -71,6 +71,9 @@ pub(crate) fn position(path: &[CellIndex], t: u32) -> CellIndex {
 pub(crate) trait Occupancy {
     /// Calls `f` with every stay in cell `c` of a robot that counts (not replanned now).
     fn for_each_stay(&self, c: CellIndex, f: impl FnMut(Stay));
+    /// Calls `f` with at least every stay of [`Occupancy::for_each_stay`] that holds a
+    /// step of `first..=last` (others may come too).
+    fn for_each_stay_within(&self, c: CellIndex, first: u32, last: u32, f: impl FnMut(Stay));
     /// The robot that counts in cell `c` at step t, with its stay.
     fn occupant(&self, t: u32, c: CellIndex) -> Option<Stay>;
 }
@@ -79,12 +82,19 @@ pub(crate) trait Occupancy {
 pub(crate) struct Reservations {
     pub(crate) paths: Vec<Vec<CellIndex>>,
     cells: Vec<Vec<Stay>>,
+    /// Per cell, whether it has a stay: a byte a cell, so that the many empty cells a
+    /// search looks at around a step are told apart without a look at their lists.
+    occupied: Vec<bool>,
 }
 
 impl Reservations {
     /// The table of `paths` (each from its start to its arrival) on a grid of `cells` cells.
     pub(crate) fn new(cells: usize, paths: Vec<Vec<CellIndex>>) -> Reservations {
-        let mut table = Reservations { paths: vec![Vec::new(); paths.len()], cells: vec![Vec::new(); cells] };
+        let mut table = Reservations {
+            paths: vec![Vec::new(); paths.len()],
+            cells: vec![Vec::new(); cells],
+            occupied: vec![false; cells],
+        };
         for (r, p) in paths.into_iter().enumerate() {
             table.insert(r, p);
         }
@@ -98,6 +108,7 @@ impl Reservations {
             let list = &mut self.cells[c as usize];
             let at = list.partition_point(|s| s.from < stay.from);
             list.insert(at, stay);
+            self.occupied[c as usize] = true;
         }
         self.paths[r] = path;
     }
@@ -110,18 +121,33 @@ impl Reservations {
             if let Some(k) = list.iter().position(|s| *s == stay) {
                 list.remove(k);
             }
+            self.occupied[c as usize] = !list.is_empty();
         }
         path
     }
 
     /// Stays of cell c, sorted by their first step.
+    #[inline]
     pub(crate) fn stays(&self, c: CellIndex) -> &[Stay] {
+        if !self.occupied[c as usize] {
+            return &[];
+        }
         &self.cells[c as usize]
+    }
+
+    /// Stays of cell c that hold a step of `first..=last` (the stays of a cell do not
+    /// overlap: their last steps are sorted as their first ones are).
+    #[inline]
+    pub(crate) fn stays_within(&self, c: CellIndex, first: u32, last: u32) -> &[Stay] {
+        let list = self.stays(c);
+        let lo = list.partition_point(|s| s.to < first);
+        let hi = lo + list[lo..].partition_point(|s| s.from <= last);
+        &list[lo..hi]
     }
 
     /// The stay of cell c that holds step t, of any robot.
     pub(crate) fn stay_at(&self, t: u32, c: CellIndex) -> Option<Stay> {
-        let list = &self.cells[c as usize];
+        let list = self.stays(c);
         let k = list.partition_point(|s| s.from <= t);
         (k > 0 && list[k - 1].to >= t).then(|| list[k - 1])
     }
@@ -143,6 +169,17 @@ pub(crate) struct View<'a> {
 impl Occupancy for View<'_> {
     fn for_each_stay(&self, c: CellIndex, mut f: impl FnMut(Stay)) {
         for s in self.base.stays(c) {
+            if !self.in_group[s.robot as usize] {
+                f(*s);
+            }
+        }
+        if let Some(list) = self.overlay.cells.get(&c) {
+            list.iter().copied().for_each(f);
+        }
+    }
+
+    fn for_each_stay_within(&self, c: CellIndex, first: u32, last: u32, mut f: impl FnMut(Stay)) {
+        for s in self.base.stays_within(c, first, last) {
             if !self.in_group[s.robot as usize] {
                 f(*s);
             }

@@ -59,9 +59,10 @@ struct Interval {
     end: u32,
 }
 
-/// The order of the open list: least arrival plus distance first, then the latest
-/// arrival (the deepest state), then the first queued.
-type Key = (u32, Reverse<u32>, u32);
+/// The order of the open list: least bound on the arrival at the goal first, then the
+/// least distance left (the deepest state when the bound is arrival plus distance), then
+/// the first queued.
+type Key = (u32, u32, u32);
 
 /// Scratch state, reused from search to search.
 #[derive(Default)]
@@ -72,8 +73,10 @@ pub(crate) struct Sipp {
     /// Per interval (a state): earliest arrival, parent state.
     arrival: Vec<u32>,
     parent: Vec<u32>,
-    open: BinaryHeap<(Reverse<Key>, u32)>,
+    /// (key, state, arrival in the state).
+    open: BinaryHeap<(Reverse<Key>, u32, u32)>,
     unsafe_steps: Vec<(u32, u32)>,
+    blocked: Vec<(u32, u32)>,
     /// Expansions of the last search.
     pub(crate) expansions: usize,
 }
@@ -89,6 +92,44 @@ pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex,
         }
         None => true,
     })
+}
+
+/// The first departure d of `lo..=hi` (the step from d to d + 1) at which the step (u, v)
+/// conflicts with no robot of `occ`: the first that [`step_free`] would accept, trying
+/// them in turn. The stays near v that hold a step of `lo + 1..=hi + 1` are walked once
+/// instead, each ruling out the step into its cell (at its first step) and its waits
+/// there; `blocked` is scratch.
+fn first_free_departure(
+    world: &World,
+    occ: &impl Occupancy,
+    (u, v): (CellIndex, CellIndex),
+    (lo, hi): (u32, u32),
+    blocked: &mut Vec<(u32, u32)>,
+) -> Option<u32> {
+    blocked.clear();
+    let model = world.model;
+    world.reach.around_step(u, v, |w| {
+        let mut wait_conflicts: Option<bool> = None;
+        occ.for_each_stay_within(w, lo + 1, hi.saturating_add(1), |s| {
+            // A stay from step 0 is not entered during any step.
+            if s.from > lo && s.from - 1 <= hi && model.steps_conflict((u, v), (s.came, w)) {
+                blocked.push((s.from - 1, s.from - 1));
+            }
+            if s.to > s.from && *wait_conflicts.get_or_insert_with(|| model.steps_conflict((u, v), (w, w))) {
+                blocked.push((s.from, s.to - 1));
+            }
+        });
+        true
+    });
+    blocked.sort_unstable();
+    let mut d = lo;
+    for &(a, b) in blocked.iter() {
+        if a > d {
+            break;
+        }
+        d = d.max(b.checked_add(1)?);
+    }
+    (d <= hi).then_some(d)
 }
 
 impl Sipp {
@@ -165,15 +206,28 @@ impl Sipp {
         if h0 == UNREACHABLE || h0 > max_arrival {
             return Outcome::NotFound;
         }
+        // The robot stays at its goal from the start of the goal's last safe interval on,
+        // if it has one without end: no arrival is earlier, and waiting for it near the
+        // goal costs nothing more (the bound of a state is the later of arrival plus
+        // distance and that step, an admissible and consistent bound).
+        let (goal_first, goal_count) = self.intervals_of(world, occ, goal);
+        let last = (goal_count > 0).then(|| self.intervals[(goal_first + goal_count - 1) as usize]);
+        let Some(settle) = last.filter(|i| i.end == FOREVER).map(|i| i.start) else {
+            return Outcome::NotFound;
+        };
+        if settle > max_arrival {
+            return Outcome::NotFound;
+        }
         let (first, count) = self.intervals_of(world, occ, start);
         if count == 0 || self.intervals[first as usize].start > 0 {
             return Outcome::NotFound;
         }
         self.arrival[first as usize] = 0;
         let mut seq = 0u32;
-        self.open.push((Reverse((h0, Reverse(0), seq)), first));
+        let bound = |t: u32, h: u32| (t + h).max(settle);
+        self.open.push((Reverse((bound(0, h0), h0, seq)), first, 0));
         let mut out = [0; 6];
-        while let Some((Reverse((_, Reverse(t), _)), s)) = self.open.pop() {
+        while let Some((_, s, t)) = self.open.pop() {
             if t > self.arrival[s as usize] {
                 continue;
             }
@@ -207,7 +261,9 @@ impl Sipp {
                     // move conflicts with no one; after `quiet_from` nothing changes.
                     let lo = t.max(there.start.saturating_sub(1));
                     let hi = here.end.min(there.end.saturating_sub(1)).min(quiet_from.max(lo));
-                    let Some(leave) = (lo..=hi).find(|&d| step_free(world, occ, (here.cell, v), d)) else {
+                    let leave = first_free_departure(world, occ, (here.cell, v), (lo, hi), &mut self.blocked);
+                    debug_assert_eq!(leave, (lo..=hi).find(|&d| step_free(world, occ, (here.cell, v), d)));
+                    let Some(leave) = leave else {
                         continue;
                     };
                     let arrive = leave + 1;
@@ -217,7 +273,7 @@ impl Sipp {
                     self.arrival[k as usize] = arrive;
                     self.parent[k as usize] = s;
                     seq += 1;
-                    self.open.push((Reverse((arrive + h, Reverse(arrive), seq)), k));
+                    self.open.push((Reverse((bound(arrive, h), h, seq)), k, arrive));
                 }
             }
         }
