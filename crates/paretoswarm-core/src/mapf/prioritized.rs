@@ -2,21 +2,26 @@
 //! with SIPP as the initial solver of MAPF-LNS2, Li et al., AAAI-22): robots are planned
 //! one after the other, each around the paths of the robots planned before it (resting
 //! at their goals after their arrival). The robots not planned yet rest at their starts,
-//! so that no earlier path runs through a formation that has not left yet; where that
-//! finds no plan (a robot's goal is another's start), the orders are tried again without
-//! them, and a robot planned later must leave its start before an earlier one comes.
-//! A robot that finds no path with the starts held, but one through the starts of robots
-//! not planned yet, has those robots planned before it in the next order; a robot found
-//! in the way a second time (two robots each in the other's way) is let go instead: its
-//! start is no longer held, and it leaves it in time or finds no path.
+//! so that no earlier path runs through a formation that has not left yet.
+//!
+//! The order is repaired as it goes, not tried again from the start: a robot that finds
+//! no path with the starts held, but one through the starts of robots not planned yet,
+//! has those robots planned right before it (the robots planned so far keep their paths:
+//! the order up to here is the same, so planning them again would give the same paths).
+//! A robot found in the way while it waits for robots in its own way (a cycle, each in
+//! the other's way, as when two drones swap places) is let go instead: its start is no
+//! longer held, and it leaves it in time or finds no path.
 //!
 //! The search's fallback for a first plan where PIBT stalls: under a large envelope two
 //! drones facing each other pass only by a detour that PIBT's greedy steps do not take,
 //! and a formation of drones packed at the envelope's spacing leaves PIBT's pushes no
 //! room; a safe-interval search finds such detours and waits. Incomplete: a robot may
-//! find no path around the others; it then goes to the front of the order (the others
-//! keeping their relative order) and the new order is tried, as long as the stop allows
-//! and at most [`RESTARTS`] times.
+//! find no path around the robots planned before it; it then goes to the front of the
+//! order (the others keeping their relative order) and the new order is tried from the
+//! start, as long as the stop allows and at most [`RESTARTS`] times; then once more
+//! without the starts held.
+
+use std::collections::VecDeque;
 
 use crate::instance::Instance;
 use crate::mapf::reach::ConflictReach;
@@ -28,6 +33,16 @@ use crate::world::grid::CellIndex;
 
 /// Orders tried at most, with the starts held and again without.
 const RESTARTS: usize = 32;
+/// Safe-interval expansions of a search with the starts held: this many, plus
+/// [`EXPANSIONS_PER_STEP`] per step of the robot's distance. A search boxed in by held
+/// starts would otherwise visit every interval of the map before it gives up; past the
+/// cap the robots in its way are looked for instead (a search around the planned robots
+/// alone), which is cheap when they exist and finds the path when they do not.
+const EXPANSIONS: usize = 2_000;
+const EXPANSIONS_PER_STEP: usize = 40;
+/// Repairs (robots moved before the one in whose way they are) per robot of the fleet
+/// at most in one order; past them the order counts as failed at the robot.
+const REPAIRS_PER_ROBOT: usize = 4;
 
 /// The order first tried: the robots farthest from their goals first (their paths are
 /// the hardest to fit in later), ties by index.
@@ -50,31 +65,12 @@ pub(crate) fn plan(
 ) -> Option<Vec<Vec<CellIndex>>> {
     let first = order.clone();
     let mut starts_held = true;
-    // Per robot: how often its start was in another's way, and whether it is let go
-    // (not held: a robot in the way twice is one of a cycle, each in the other's way).
-    let mut in_way = vec![0u32; instance.robots()];
-    let mut released = vec![false; instance.robots()];
     let mut tries = 0;
     while tries < RESTARTS {
         tries += 1;
-        let held = |r: usize| starts_held && !released[r];
-        match one_order(instance, dist, reach, &order, held, stop) {
+        match Pass::new(instance, reach, starts_held, stop).run(dist, &order) {
             Ok(paths) => return Some(paths),
             Err(Failure::Stopped) => return None,
-            Err(Failure::Blocked(failed, blockers)) => {
-                // The robots resting at their starts in its way go first.
-                for &j in &blockers {
-                    in_way[j] += 1;
-                    released[j] |= in_way[j] >= 2;
-                }
-                let blockers: Vec<usize> = blockers.into_iter().filter(|&j| !released[j]).collect();
-                let k = order.iter().position(|&r| r == failed).expect("the robot is in the order");
-                let rest = order[k..].iter().copied().filter(|j| !blockers.contains(j));
-                order = order[..k].iter().copied().chain(blockers.iter().copied()).chain(rest).collect();
-                if tries == RESTARTS {
-                    (starts_held, tries, order) = (false, 0, first.clone());
-                }
-            }
             Err(Failure::NoPath(failed)) => {
                 let changed = reorder(&mut order, failed);
                 if starts_held && (!changed || tries == RESTARTS) {
@@ -101,101 +97,162 @@ fn reorder(order: &mut [usize], failed: usize) -> bool {
 /// Why an order gave no plan.
 enum Failure {
     Stopped,
-    /// The robot found no path.
+    /// The robot found no path, not even through the starts of the robots not planned.
     NoPath(usize),
-    /// The robot found a path only through the starts of these robots not planned yet.
-    Blocked(usize, Vec<usize>),
 }
 
-/// The paths of one order, or why there are none.
-fn one_order(
-    instance: &Instance,
-    dist: &mut DistTables,
-    reach: &ConflictReach,
-    order: &[usize],
-    held: impl Fn(usize) -> bool,
-    stop: &Stop,
-) -> Result<Vec<Vec<CellIndex>>, Failure> {
-    let grid = &instance.grid;
-    let n = instance.robots();
-    // The robots not planned yet rest at their starts, or are not in the table at all.
-    let unplanned = |r: usize| if held(r) { vec![instance.starts[r]] } else { Vec::new() };
-    let mut table = Reservations::new(grid.len(), (0..n).map(unplanned).collect());
-    let mut in_group = vec![false; n];
-    let overlay = Overlay::default();
-    let mut sipp = Sipp::default();
-    let mut poll = Poll::new(stop, 256);
-    let mut quiet = 1u32;
-    for (k, &r) in order.iter().enumerate() {
-        if stop.expired() {
-            return Err(Failure::Stopped);
+/// One pass over an order, repaired as it goes.
+struct Pass<'a> {
+    instance: &'a Instance,
+    reach: &'a ConflictReach,
+    stop: &'a Stop,
+    /// The planned paths, and the starts of the held robots not planned yet.
+    table: Reservations,
+    /// Robots not planned yet (ignored by the search through their starts).
+    unplanned: Vec<bool>,
+    /// Robots whose start is held while they are not planned.
+    held: Vec<bool>,
+    /// The robot being planned (its own held start ignored).
+    planning: Vec<bool>,
+    /// Robots waiting for the robots in their way to be planned.
+    waiting: Vec<bool>,
+    sipp: Sipp,
+}
+
+impl<'a> Pass<'a> {
+    fn new(instance: &'a Instance, reach: &'a ConflictReach, starts_held: bool, stop: &'a Stop) -> Pass<'a> {
+        let n = instance.robots();
+        let rest = |r: usize| if starts_held { vec![instance.starts[r]] } else { Vec::new() };
+        Pass {
+            instance,
+            reach,
+            stop,
+            table: Reservations::new(instance.grid.len(), (0..n).map(rest).collect()),
+            unplanned: vec![true; n],
+            held: vec![starts_held; n],
+            planning: vec![false; n],
+            waiting: vec![false; n],
+            sipp: Sipp::default(),
         }
-        in_group[r] = true;
+    }
+
+    /// Plans every robot, in `order` as repaired on the way.
+    fn run(mut self, dist: &mut DistTables, order: &[usize]) -> Result<Vec<Vec<CellIndex>>, Failure> {
+        let stop = self.stop;
+        let mut poll = Poll::new(stop, 256);
+        let mut queue: VecDeque<usize> = order.iter().copied().collect();
+        let mut repairs = REPAIRS_PER_ROBOT * self.instance.robots();
+        while let Some(r) = queue.pop_front() {
+            if !self.unplanned[r] {
+                continue;
+            }
+            if stop.expired() {
+                return Err(Failure::Stopped);
+            }
+            // A held start at the goal: no search needed to know it is in the way.
+            let at_goal = self.blockers(r, &[self.instance.goals[r]]);
+            if !at_goal.is_empty() && repairs > 0 {
+                repairs -= 1;
+                self.make_way(r, at_goal, &mut queue);
+                continue;
+            }
+            let cap =
+                EXPANSIONS + EXPANSIONS_PER_STEP * dist.get(&self.instance.grid, r, self.instance.starts[r]) as usize;
+            let path = match self.search(dist, r, Seen::Held, cap, &mut poll) {
+                Outcome::Found(path) => path,
+                Outcome::Stopped => return Err(Failure::Stopped),
+                Outcome::NotFound => match self.search(dist, r, Seen::Planned, usize::MAX, &mut poll) {
+                    Outcome::Found(path) => {
+                        let blockers = self.blockers(r, &path);
+                        if blockers.is_empty() {
+                            // Only the cap stopped the first search: this path meets no held start.
+                            path
+                        } else if repairs == 0 {
+                            return Err(Failure::NoPath(r));
+                        } else {
+                            repairs -= 1;
+                            self.make_way(r, blockers, &mut queue);
+                            continue;
+                        }
+                    }
+                    Outcome::NotFound => return Err(Failure::NoPath(r)),
+                    Outcome::Stopped => return Err(Failure::Stopped),
+                },
+            };
+            self.table.remove(r);
+            self.table.insert(r, path);
+            (self.unplanned[r], self.waiting[r]) = (false, false);
+        }
+        Ok(self.table.paths)
+    }
+
+    /// Robot r's earliest path around the planned robots, and the held starts too
+    /// ([`Seen::Held`]) or not.
+    fn search(&mut self, dist: &mut DistTables, r: usize, seen: Seen, cap: usize, poll: &mut Poll) -> Outcome {
+        let instance = self.instance;
+        let quiet = self.table.paths.iter().map(|p| p.len() as u32).max().unwrap_or(1);
         let mut own = dist.take(r);
+        self.planning[r] = true;
         let outcome = {
-            let world = World { grid, model: &instance.collision, reach, layout: dist.layout() };
-            let view = View { base: &table, in_group: &in_group, overlay: &overlay };
+            let world =
+                World { grid: &instance.grid, model: &instance.collision, reach: self.reach, layout: dist.layout() };
+            let ignored = match seen {
+                Seen::Held => &self.planning,
+                Seen::Planned => &self.unplanned,
+            };
+            let overlay = Overlay::default();
+            let view = View { base: &self.table, in_group: ignored, overlay: &overlay };
             let ends = (instance.starts[r], instance.goals[r]);
-            sipp.plan(&world, &view, &mut own, ends, u32::MAX / 2, quiet, usize::MAX, &mut poll)
+            self.sipp.plan(&world, &view, &mut own, ends, u32::MAX / 2, quiet, cap, poll)
         };
+        self.planning[r] = false;
         dist.put_back(r, own);
-        in_group[r] = false;
-        match outcome {
-            Outcome::Found(path) => {
-                quiet = quiet.max(path.len() as u32);
-                table.remove(r);
-                table.insert(r, path);
+        outcome
+    }
+
+    /// The held robots other than r, not planned yet, whose starts `path` meets.
+    fn blockers(&self, r: usize, path: &[CellIndex]) -> Vec<usize> {
+        let (model, starts) = (&self.instance.collision, &self.instance.starts);
+        let mut found: Vec<usize> = Vec::new();
+        for &c in path {
+            self.reach.around_step(c, c, |w| {
+                for j in self.table.robots_in(w) {
+                    if j != r && self.unplanned[j] && self.held[j] && model.cells_conflict(c, starts[j]) {
+                        found.push(j);
+                    }
+                }
+                true
+            });
+        }
+        // In the order the path meets them, each once.
+        let mut seen = vec![false; self.unplanned.len()];
+        found.retain(|&j| !std::mem::replace(&mut seen[j], true));
+        found
+    }
+
+    /// Robot r waits for `blockers` to be planned first; a blocker that is itself waiting
+    /// (r is in its way, directly or not) is let go instead.
+    fn make_way(&mut self, r: usize, blockers: Vec<usize>, queue: &mut VecDeque<usize>) {
+        self.waiting[r] = true;
+        queue.push_front(r);
+        for &j in blockers.iter().rev() {
+            if self.waiting[j] {
+                self.held[j] = false;
+                self.table.remove(j);
+            } else {
+                queue.push_front(j);
             }
-            Outcome::NotFound if order[k..].iter().any(|&j| held(j)) => {
-                return Err(blocked(instance, dist, reach, &table, &order[k..], &mut sipp, &mut poll));
-            }
-            Outcome::NotFound => return Err(Failure::NoPath(r)),
-            Outcome::Stopped => return Err(Failure::Stopped),
         }
     }
-    Ok(table.paths)
 }
 
-/// Robot `left[0]`'s failure with the starts held: the robots of `left` (not planned yet)
-/// whose starts its path around the planned robots alone meets, or no path at all.
-fn blocked(
-    instance: &Instance,
-    dist: &mut DistTables,
-    reach: &ConflictReach,
-    table: &Reservations,
-    left: &[usize],
-    sipp: &mut Sipp,
-    poll: &mut Poll,
-) -> Failure {
-    let r = left[0];
-    let mut ignored = vec![false; instance.robots()];
-    for &j in left {
-        ignored[j] = true;
-    }
-    let overlay = Overlay::default();
-    let mut own = dist.take(r);
-    let outcome = {
-        let world = World { grid: &instance.grid, model: &instance.collision, reach, layout: dist.layout() };
-        let view = View { base: table, in_group: &ignored, overlay: &overlay };
-        let ends = (instance.starts[r], instance.goals[r]);
-        let quiet = table.paths.iter().map(|p| p.len() as u32).max().unwrap_or(1);
-        sipp.plan(&world, &view, &mut own, ends, u32::MAX / 2, quiet, usize::MAX, poll)
-    };
-    dist.put_back(r, own);
-    match outcome {
-        Outcome::Found(path) => {
-            let model = &instance.collision;
-            let meets = |j: usize| path.iter().any(|&c| model.cells_conflict(c, instance.starts[j]));
-            let blockers: Vec<usize> = left[1..].iter().copied().filter(|&j| meets(j)).collect();
-            if blockers.is_empty() {
-                Failure::NoPath(r)
-            } else {
-                Failure::Blocked(r, blockers)
-            }
-        }
-        Outcome::NotFound => Failure::NoPath(r),
-        Outcome::Stopped => Failure::Stopped,
-    }
+/// What a search of [`Pass`] sees besides the planned robots.
+#[derive(Clone, Copy)]
+enum Seen {
+    /// The starts of the held robots not planned yet.
+    Held,
+    /// Nothing else.
+    Planned,
 }
 
 #[cfg(test)]
@@ -274,6 +331,40 @@ mod tests {
             }
         }
         assert!(planned > 10, "{planned} instances planned");
+    }
+
+    /// Plans `order` in one pass (no order tried again), as `plan` would first.
+    fn one_pass(instance: &Instance, order: &[usize]) -> Option<Vec<Vec<CellIndex>>> {
+        let reach = ConflictReach::new(&instance.collision, &instance.grid);
+        let mut dist = DistTables::new(&instance.grid, &instance.goals);
+        let stop = Stop::never();
+        Pass::new(instance, &reach, true, &stop).run(&mut dist, order).ok()
+    }
+
+    #[test]
+    fn a_robot_whose_goal_is_held_has_the_holder_planned_first_in_the_same_pass() {
+        // A row of three robots, each going to the start of the next one: planned in
+        // the given order (the first one first), each waits for the robot at its goal.
+        let grid = Grid::empty([8, 3, 1]).unwrap();
+        let at = |x: u32| grid.index([x, 1, 0]);
+        let (starts, goals) = (vec![at(0), at(2), at(4)], vec![at(2), at(4), at(6)]);
+        let instance = Instance::new(grid, starts, goals, CollisionModel::Cell).unwrap();
+        let paths = one_pass(&instance, &[0, 1, 2]).expect("one pass repairs the order");
+        assert!(valid(&instance, &paths), "{paths:?}");
+        assert_eq!(paths.iter().map(|p| p.len() - 1).sum::<usize>(), 6, "no robot waits: {paths:?}");
+    }
+
+    #[test]
+    fn two_robots_at_each_others_goals_are_planned_in_one_pass() {
+        // Each robot's goal is the other's start, in a room wide enough to pass: one of
+        // them is let go (its start no longer held) and leaves before the other comes.
+        let grid = Grid::empty([6, 3, 1]).unwrap();
+        let (a, b) = (grid.index([0, 1, 0]), grid.index([5, 1, 0]));
+        for model in [CollisionModel::Cell, CollisionModel::Strict] {
+            let instance = Instance::new(grid.clone(), vec![a, b], vec![b, a], model).unwrap();
+            let paths = one_pass(&instance, &[0, 1]).expect("a cycle is broken in the pass");
+            assert!(valid(&instance, &paths), "{paths:?}");
+        }
     }
 
     #[test]
