@@ -287,6 +287,10 @@ def test_solve_mapf_returns_what_the_stub_describes():
     out = _core.solve_mapf(open_grid(), [(0, 0, 0), (7, 0, 0)], [(7, 0, 0), (0, 0, 0)], stop=_core.Stop(10.0))
     assert set(out) == stub_keys("MapfOutput")
     assert set(out["stats"]) == stub_keys("MapfStats")
+    phases = out["stats"]["phases"]
+    assert set(phases) == stub_keys("MapfPhases")
+    assert all(v >= 0.0 for v in phases.values())
+    assert sum(phases.values()) <= out["stats"]["elapsed_s"] + 1e-6, "the phases are parts of the search"
 
 
 # --- pareto_front and min_sum_at_makespan ---------------------------------------------------

@@ -227,6 +227,21 @@ class MapfStats(TypedDict):
     sum_of_costs_optimal: bool
     table_bytes: int
     search_bytes: int
+    phases: MapfPhases
+
+class MapfPhases(TypedDict):
+    """Seconds per phase of the MAPF search."""
+
+    tables: float
+    """Distance tables to every start."""
+    spread: float
+    """Preferred paths spread over the map."""
+    search: float
+    """LaCAM* with PIBT."""
+    prioritized: float
+    """Prioritized planning, when the search had no plan in time (0 otherwise)."""
+    refine: float
+    """Large-neighbourhood refinement."""
 
 class MapfOutput(TypedDict):
     """What ``solve_mapf`` returns."""

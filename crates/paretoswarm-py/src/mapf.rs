@@ -24,6 +24,17 @@ pub(crate) struct StatsOutput {
     sum_of_costs_optimal: bool,
     table_bytes: usize,
     search_bytes: usize,
+    phases: PhasesOutput,
+}
+
+/// Seconds per phase of the search, as a dict.
+#[derive(IntoPyObject)]
+pub(crate) struct PhasesOutput {
+    tables: f64,
+    spread: f64,
+    search: f64,
+    prioritized: f64,
+    refine: f64,
 }
 
 /// The result of `solve_mapf`, as a dict.
@@ -121,6 +132,13 @@ pub(crate) fn solve_mapf(
             sum_of_costs_optimal: s.sum_of_costs_optimal,
             table_bytes: s.table_bytes,
             search_bytes: s.search_bytes,
+            phases: PhasesOutput {
+                tables: s.phases.tables,
+                spread: s.phases.spread,
+                search: s.phases.search,
+                prioritized: s.phases.prioritized,
+                refine: s.phases.refine,
+            },
         },
     })
 }

@@ -31,8 +31,11 @@
 //! inheritance moves a robot out of a cell the next one may not enter in the same step,
 //! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
 //! the envelope model PIBT stalls where robots pass only by detours: prioritized planning
-//! then gives the first plan (200 drones of a generated room); 500 drones of a room are
-//! not planned in 30 s (its orders are tried from scratch, each one a search per robot).
+//! then gives the first plan where LaCAM* has none; 500 drones of a generated room are not
+//! planned in 30 s (bench/bench_rooms.py): spreading their paths takes about a third of
+//! the time, LaCAM* then finds nothing, and prioritized planning, though it now repairs
+//! its order in one pass, spends most of its time on the robots that must wait long near
+//! their goals (a safe-interval search then visits most of the room's intervals).
 //! 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s on an idle machine, far from
 //! the lower bound (about 2x: the spread gets through one round, and the search's first
 //! plan comes late); on a machine loaded by other work, no first plan in 60 s.
@@ -169,6 +172,19 @@ pub struct MapfStats {
     /// Bytes of the distance tables and of the configuration search at the end.
     pub table_bytes: usize,
     pub search_bytes: usize,
+    /// Seconds each phase took: distance tables to the starts, spreading the preferred
+    /// paths, the configuration search, prioritized planning (when it ran), refinement.
+    pub phases: PhaseSeconds,
+}
+
+/// Seconds spent per phase of [`solve`].
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PhaseSeconds {
+    pub tables: f64,
+    pub spread: f64,
+    pub search: f64,
+    pub prioritized: f64,
+    pub refine: f64,
 }
 
 /// The plan, its lower bounds and how it was found.
@@ -251,6 +267,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         lower_bounds.sum_of_costs += d as usize;
         lower_bounds.makespan = lower_bounds.makespan.max(d as usize);
     }
+    let mut phases = PhaseSeconds { tables: clock.elapsed(), ..PhaseSeconds::default() };
     let reach = reach::ConflictReach::new(&instance.collision, grid);
     // The caller's preferred paths, else paths spread over the map (at most a share of
     // the time left; without them PIBT follows the distances alone).
@@ -261,11 +278,13 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             Some(pibt::Guidance::new(&paths))
         }
     };
+    phases.spread = clock.elapsed() - phases.tables;
     let generator =
         pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
     let mut stats = MapfStats::default();
+    let search_started = clock.elapsed();
     let mut best: Option<Solution> = None;
     // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
     // and with a deadline for as long again at most (0.05 to 0.2 s).
@@ -304,8 +323,11 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         }
         if best.is_none() && fallback_at.is_some_and(|t| clock.elapsed() >= t) {
             fallback_at = None;
+            let started = clock.elapsed();
             let order = prioritized::longest_first(&mut dist, instance);
-            if let Some(paths) = prioritized::plan(instance, &mut dist, &reach, order, &options.stop) {
+            let planned = prioritized::plan(instance, &mut dist, &reach, order, &options.stop);
+            phases.prioritized = clock.elapsed() - started;
+            if let Some(paths) = planned {
                 stats.first_solution_s = clock.elapsed();
                 best = Some(Solution::from_cells(paths));
                 break;
@@ -317,10 +339,12 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             break;
         }
     }
+    phases.search = clock.elapsed() - search_started - phases.prioritized;
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();
     search.release();
+    stats.phases = phases;
     let Some(mut solution) = best else {
         return Err(if stats.exhausted {
             Error::NoSolution("no plan exists: the configuration search is exhausted".into())
@@ -335,7 +359,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     };
     let proven = stats.exhausted && options.objective == Objective::Makespan;
     if options.refine && !proven {
+        let started = clock.elapsed();
         refine::improve(instance, &mut dist, &reach, options, &lower_bounds, &mut solution, &mut stats, &mut clock);
+        stats.phases.refine = clock.elapsed() - started;
     }
     stats.makespan_optimal = solution.costs.makespan == lower_bounds.makespan
         || (stats.exhausted && options.objective == Objective::Makespan);
