@@ -8,7 +8,7 @@ the README's generated tables (between ``<!-- bench:NAME -->`` markers).
 ``python bench/run.py NAME...`` runs some of them (the names of ``BENCHMARKS``: seed, seed_hard, astar,
 coordination, force, compare, scale, ...). ``lacam3`` (the MAPF planner beside LaCAM3) needs
 the environment variables of bench/bench_lacam3.py; ``deadline`` (every phase under the
-time limit, per map) the same data folders.
+time limit, per map) the same data folders; ``rooms`` plans generated 3D drone rooms.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ import bench_mapf  # noqa: E402
 import bench_pareto  # noqa: E402
 import bench_refine  # noqa: E402
 import bench_reliability  # noqa: E402
+import bench_rooms  # noqa: E402
 import bench_seed  # noqa: E402
 import bench_seed_hard  # noqa: E402
 import readme_tables  # noqa: E402
@@ -84,6 +85,7 @@ BENCHMARKS = {
     "mapf": bench_mapf.run,
     "lacam3": bench_lacam3.run,
     "deadline": bench_deadline.run,
+    "rooms": bench_rooms.run,
     "flight_envelope": bench_flight.run_envelope,
     "defaults": bench_defaults.run,
     "exports": bench_exports.run,
