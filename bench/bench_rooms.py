@@ -40,6 +40,7 @@ def measure(seed: int, drones: int, limit: float, folder: Path) -> dict:
     if row["solved"]:
         solver = json.loads(plan.read_text())
         row["makespan"] = solver["makespan"]
+        row["first_s"] = round(row["first_s"], 3) if isinstance(row.get("first_s"), float) else row.get("first_s")
         phases = solver["solver"].get("phases") or {}
         for name in ("tables", "spread", "search", "prioritized", "refine"):
             row[f"{name}_s"] = round(phases.get(name, 0.0), 2)
