@@ -242,3 +242,29 @@ def test_plan_writes_the_flight_that_check_certifies_and_simulate_flies(tmp_path
     assert "flight" not in json.loads(bare.read_text())
     refused = run("simulate", str(bare), "--mode", "flight")
     assert refused.returncode == 2 and "carries no refined flight" in refused.stderr
+
+
+def test_a_flight_the_time_left_cannot_hold_is_refused_at_once(doughnut, monkeypatch):
+    # The legs, the timing and the certificate run to the end once started: the command's
+    # time limit holds only if the refinement does not start without the time for them.
+    import paretoswarm.refine.carried as carried
+    from paretoswarm.errors import LimitReachedError
+
+    scenario, plan, _ = doughnut
+    monkeypatch.setattr(carried, "refine", lambda *a, **k: pytest.fail("refined without the time for it"))
+    almost_over = Deadline(carried.flight_seconds(len(plan.robots), plan.makespan + 1) / 2)
+    with pytest.raises(LimitReachedError, match="needs about"):
+        carried.attach(plan, scenario.world.blocked, almost_over)
+
+
+def test_the_time_kept_for_the_flight_grows_with_the_fleet_within_its_shares(doughnut):
+    from paretoswarm.refine import flight_reserve, flight_seconds
+    from paretoswarm.refine.carried import FLIGHT_SHARE, FLIGHT_SHARE_MAX
+
+    scenario = doughnut[0]
+    assert flight_reserve(scenario, 10.0) == pytest.approx(FLIGHT_SHARE * 10.0)  # four drones need little
+    # 400 drones' worth of the doughnut's routes (the reserve reads only the starts and goals)
+    crowd = dataclasses.replace(scenario, robots=tuple(scenario.robots) * 100)
+    longest = max(sum(abs(a - b) for a, b in zip(r.start, r.goal, strict=True)) for r in crowd.robots)
+    assert flight_reserve(crowd, 10.0) == pytest.approx(min(FLIGHT_SHARE_MAX * 10.0, flight_seconds(400, longest + 10)))
+    assert flight_reserve(crowd, 1.0) == pytest.approx(FLIGHT_SHARE_MAX * 1.0)

@@ -354,6 +354,7 @@ def plan(
     """
     from ..budget import process_started
     from ..output import check_output_file
+    from ..refine import flight_reserve
 
     started = process_started()  # the time limit counts from the start: start-up and reading are part of it
 
@@ -372,7 +373,7 @@ def plan(
         time_limit=time_limit,
     )
     refining = smooth and sc.fleet.drones
-    p = run_planner(sc, started, keep=FLIGHT_SHARE if refining else 0.0)
+    p = run_planner(sc, started, keep=flight_reserve(sc, sc.request.time_limit) if refining else 0.0)
     say(fleet_line(p.fleet))
     say(lambda: plan_table(p))
     if refining and not p.interrupted:
@@ -381,10 +382,6 @@ def plan(
     say(f"wrote {output} (validated{', interrupted: the best plan found until then' if p.interrupted else ''})")
     if p.interrupted:
         raise typer.Exit(130)
-
-
-#: Share of the time limit `plan` keeps for refining a drone fleet's flight.
-FLIGHT_SHARE = 0.15
 
 
 def with_flight(p, sc, started: float):
@@ -407,7 +404,7 @@ def with_flight(p, sc, started: float):
 
 def run_planner(sc, started: float, keep: float = 0.0):
     """Plan ``sc`` with the display and Ctrl-C handling; the deadline counts from ``started``,
-    less ``keep`` of it for what follows."""
+    less ``keep`` seconds of it for what follows."""
     import dataclasses
 
     from ..budget import Deadline
@@ -417,7 +414,7 @@ def run_planner(sc, started: float, keep: float = 0.0):
     stop = _Interrupt()
     deadline = Deadline(sc.request.time_limit, started)
     if keep and deadline.limited:
-        deadline = deadline.keeping(keep * deadline.seconds)
+        deadline = deadline.keeping(keep)
     stop.deadline = deadline
     with stop.catching(), planning_display(stop) as show:
         try:

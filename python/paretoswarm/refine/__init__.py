@@ -16,7 +16,7 @@ and certifies the result by Bernstein bounds. A plan carries its flight (`attach
 
 from __future__ import annotations
 
-from .carried import FlightCheck, attach, certify, flight_of
+from .carried import FlightCheck, attach, certify, flight_of, flight_reserve, flight_seconds
 from .flight import FLIGHT_FORMAT, Certificate, Flight, Upload, check_flight, refine
 
 __all__ = [
@@ -29,5 +29,7 @@ __all__ = [
     "certify",
     "check_flight",
     "flight_of",
+    "flight_reserve",
+    "flight_seconds",
     "refine",
 ]

@@ -2,7 +2,9 @@
 ``flight`` field), and what ``check`` certifies again, ``simulate --mode flight`` flies and
 every export uploads (docs/flight.md, "What the plan carries").
 
-- `attach` refines a plan within the command's deadline and returns it with its flight;
+- `attach` refines a plan within the command's deadline and returns it with its flight
+  (or says in one line that the time left cannot hold it; `flight_reserve` is what a
+  command keeps back for it);
 - `flight_of` reads the flight a plan carries, checked against the plan's robots;
 - `certify` checks it independently of how it was made: the least clearance of every pair
   (branch and bound on Bernstein bounds), the fleet's limits, free space, and that each
@@ -18,16 +20,50 @@ import numpy as np
 
 from .._core import Grid, flight_bounds, flight_obstacle_contact
 from ..budget import Deadline
-from ..errors import FormatError
+from ..errors import FormatError, LimitReachedError
 from ..plan import Plan
+from ..scenario import Scenario
 from .flight import Flight, check_flight, evaluate, refine
 
 #: Metres a flight may end off its goal's centre (rounding of its pieces' sums).
 ARRIVAL_TOLERANCE = 1e-6
 
 
+#: Seconds per robot and plan step of what the refinement does to the end once it starts —
+#: the legs, the timing over the passing orders, the certificate — and of turning the
+#: flight into the plan's JSON: 3.2 s for a 200-drone room of 115 steps, measured at load 6
+#: on a 2-core machine (the smoothing itself stops at the deadline and is not counted).
+FLIGHT_SECONDS_PER_ROBOT_STEP = 1.5e-4
+#: Share of the time limit a command keeps for the flight at least, and at most.
+FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
+
+
+def flight_seconds(robots: int, steps: int) -> float:
+    """Seconds the refinement of ``robots`` over ``steps`` plan steps runs without stopping."""
+    return FLIGHT_SECONDS_PER_ROBOT_STEP * robots * steps
+
+
+def flight_reserve(scenario: Scenario, limit: float) -> float:
+    """Seconds of a ``limit`` (s) a command keeps back from the planner for the flight: what
+    `flight_seconds` needs for a plan as long as the longest start-goal distance (in moves:
+    no plan is shorter, and the planner's are near it on the generated rooms), between
+    `FLIGHT_SHARE` and `FLIGHT_SHARE_MAX` of the limit."""
+    longest = max((sum(abs(a - b) for a, b in zip(r.start, r.goal, strict=True)) for r in scenario.robots), default=0)
+    need = flight_seconds(len(scenario.robots), longest + 10)
+    return min(FLIGHT_SHARE_MAX * limit, max(FLIGHT_SHARE * limit, need))
+
+
 def attach(plan: Plan, blocked: np.ndarray, deadline: Deadline | None = None) -> Plan:
-    """``plan`` with its refined flight (see `refine`)."""
+    """``plan`` with its refined flight (see `refine`). Raises `LimitReachedError` at once
+    when what is left of ``deadline`` cannot hold the parts of the refinement that run to
+    the end (`flight_seconds`): the time limit holds for the whole command."""
+    if deadline is not None and deadline.limited:
+        need = flight_seconds(len(plan.robots), plan.makespan + 1)
+        if deadline.left() < need:
+            raise LimitReachedError(
+                f"{max(deadline.left(), 0.0):.1f} s left of the time limit, and a flight of {len(plan.robots)} robots "
+                f"over {plan.makespan + 1} steps needs about {need:.1f} s (a larger --time-limit gives it)"
+            )
     flight = refine(plan, blocked, deadline=deadline)
     return dataclasses.replace(plan, flight=flight.to_json())
 
