@@ -53,10 +53,10 @@ def assert_crazyswarm_reads_the_flight(out, flight):
     upload to within 1e-6 m."""
     data = json.loads((out / "flight.json").read_text())
     for r, name in enumerate(flight.names):
-        for k, segment in enumerate(flight.segments):
+        for k, upload in enumerate(flight.uploads):
             loaded = CrazyswarmTrajectory(out / "trajectories" / f"{data['files'][name]}_{k}.csv")
-            assert loaded.duration == pytest.approx(segment.duration(flight.traj.step), abs=1e-6)
-            start = segment.first * flight.traj.step
+            assert loaded.duration == pytest.approx(upload.end - upload.start, abs=1e-6)
+            start = upload.start
             for t in np.linspace(0, loaded.duration - 1e-9, 23):  # its eval sums the durations one by one
                 want = flight.positions(np.array([start + t]))[r, 0]
                 assert np.abs(loaded.position(t) - want).max() < 1e-6
@@ -67,7 +67,7 @@ def test_crazyswarm2_reads_every_file_of_a_fleet_where_a_drone_never_moves(tmp_p
     plan = plan_of({"zig": zigzag, "still": [(3, 3, 0)], "hop": [(5, 0, 0), (5, 1, 0)]})
     export_plan("crazyswarm2", plan, tmp_path)
     flight = make_flight(plan)
-    assert len(flight.segments) >= 2  # "still" and "hop" have one-piece stretches in each
+    assert len(flight.uploads) >= 2  # "still" and "hop" have one-piece stretches in each
     assert_crazyswarm_reads_the_flight(tmp_path, flight)
 
 
@@ -104,9 +104,9 @@ def test_the_rosbag_replays_what_the_crazyflies_fly_at_their_height(tmp_path, he
     export_plan("rosbag", plan, tmp_path, height)
     flight = make_flight(plan, height=height)
     files = json.loads((tmp_path / "cs" / "flight.json").read_text())["files"]
-    starts = np.cumsum([0.0] + [s.duration(flight.traj.step) for s in flight.segments])
+    starts = np.cumsum([0.0] + [u.end - u.start for u in flight.uploads])
     poses = read_bag(tmp_path / "rosbag")
-    assert len(flight.segments) >= 2
+    assert len(flight.uploads) >= 2
     for name in (r.name for r in plan.robots):
         folder = tmp_path / "cs" / "trajectories"
         uploads = [CrazyswarmTrajectory(folder / f"{files[name]}_{k}.csv") for k in range(len(starts) - 1)]
@@ -189,10 +189,10 @@ def test_the_firmware_flies_the_uploads_in_float32_within_0_1_mm(tmp_path, fixtu
 
     flight = make_flight(Plan.load(fixtures / "oval20-6-cell.plan.json"))
     offset = 0.0
-    for segment in flight.segments:
+    for upload in flight.uploads:
         for r in range(len(flight.names)):
             times, got, start = [], [], 0.0
-            for piece in poly4d_pieces(segment.pieces[r]):
+            for piece in poly4d_pieces(upload.pieces[r]):
                 values = np.array(struct.unpack("<33f", bytes(piece.pack())), dtype=np.float32)
                 coeffs, duration = values[:24].reshape(3, 8), values[32]
                 tau = np.linspace(0, duration, 9, dtype=np.float32)
@@ -204,4 +204,4 @@ def test_the_firmware_flies_the_uploads_in_float32_within_0_1_mm(tmp_path, fixtu
                 start += float(duration)
             want = flight.positions(np.concatenate(times))[r]
             assert np.abs(np.concatenate(got) - want).max() < 1e-4
-        offset += segment.duration(flight.traj.step)
+        offset += upload.end - upload.start

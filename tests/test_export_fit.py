@@ -95,7 +95,7 @@ def test_oval20_cell_model_pieces_keep_the_plans_clearance_and_timing(fixtures):
     plan = Plan.load(fixtures / "oval20-6-cell.plan.json")
     flight = make_flight(plan)
     envelope = Envelope.kept(plan.fleet)
-    pieces = [flight.pieces(r) for r in range(len(plan.robots))]
+    pieces = [[p for u in flight.uploads for p in u.pieces[r]] for r in range(len(plan.robots))]
     assert_keeps_the_plans_clearance(flight.traj, pieces, envelope)
     assert_follows_the_timing(flight.traj, pieces, MAX_LEAD)
     # merging still saves pieces: fewer than one a step

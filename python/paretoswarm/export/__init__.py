@@ -75,10 +75,10 @@ def _drone_export(fmt: str, plan: Plan, out: Path, height: float | None) -> Expo
     notes = []
     if flight.lift:
         notes.append(f"2D plan: flown at {plan.origin[2] + flight.lift:.2f} m (--height)")
-    uploads = len(flight.segments)
+    uploads = len(flight.uploads)
     notes.append(
-        f"{uploads} upload{'s' if uploads > 1 else ''} of at most {FIRMWARE_PIECES} trajectory pieces per drone"
-        + (" (flown one after the other, the fleet hovering between)" if uploads > 1 else "")
+        f"{flight.source}: {uploads} upload{'s' if uploads > 1 else ''} of at most {FIRMWARE_PIECES} trajectory "
+        "pieces per drone" + (" (flown one after the other, the fleet hovering between)" if uploads > 1 else "")
     )
     return ExportReport(paths, notes)
 

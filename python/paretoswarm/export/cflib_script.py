@@ -49,7 +49,7 @@ def write_cflib(
     with atomic_folder(out) as work:
         made = write_crazyswarm2(plan, work, flight=flight)
         written = [p for p in made if p.name not in ("fly.py", "crazyflies.yaml")]
-        uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(flight.traj.names)}
+        uris = {name: f"radio://0/80/2M/E7E7E7E7{k + 1:02X}" for k, name in enumerate(flight.names)}
         script = work / "fly_cflib.py"
         atomic_write(script, FLY_CFLIB.replace("URIS = {}", f"URIS = {uris!r}").replace("# ADG_RUNNER", ADG_RUNNER))
     return relocate([*written, script], work, out)

@@ -46,7 +46,7 @@ def write_crazyswarm2(
 def crazyflies_config(flight: Flight) -> dict:
     """A Crazyswarm2 ``crazyflies.yaml``: each drone on its own take-off spot."""
     robots = {}
-    for k, name in enumerate(flight.traj.names):
+    for k, name in enumerate(flight.names):
         robots[name] = {
             "enabled": True,
             "uri": f"radio://0/80/2M/E7E7E7E7{k + 1:02X}",

@@ -1,9 +1,11 @@
 """What the Crazyflie scripts fly, in one file (``flight.json``) beside the trajectory CSVs.
 
 A flight is: take-off one drone at a time from distinct spots (`takeoff`), then either the
-synchronized trajectories, uploaded segment by segment (`pieces`), or the action dependency
-graph (``--adg``: each drone ``goTo``s its next straight run of cells as soon as the moves it
-depends on are done, `paretoswarm.execution.adg`), then landing one at a time.
+uploads — the plan's refined flight when it carries one (`paretoswarm.refine`, docs/flight.md),
+else its synchronized step trajectories (`pieces`); the one seam is `source` — flown upload
+by upload, or the action dependency graph (``--adg``: each drone ``goTo``s its next
+straight run of cells as soon as the moves it depends on are done,
+`paretoswarm.execution.adg`), then landing one at a time.
 
 A 2D plan (every cell in plane 0, at or below the floor) is flown at ``height`` metres.
 """
@@ -22,7 +24,9 @@ from ..execution.safety import Envelope
 from ..execution.trajectory import Limits, Trajectories, time_parametrize
 from ..output import atomic_write, file_names, inside
 from ..plan import Plan
-from .pieces import FIRMWARE_PIECES, Segment, evaluate, flight_segments
+from ..refine.flight import Upload
+from .pieces import FIRMWARE_PIECES, Piece, evaluate, flight_segments
+from .source import refined_flight, refined_uploads, step_uploads
 from .takeoff import FLOOR, Ground, plan_ground
 
 #: metres: where 2D plans fly unless told otherwise (above a person's reach of a table,
@@ -31,38 +35,63 @@ DEFAULT_HEIGHT = 1.0
 
 CSV_COLUMNS = ["Duration"] + [f"{axis}^{k}" for axis in ("x", "y", "z", "yaw") for k in range(8)]
 CSV_HEADER = ",".join(CSV_COLUMNS)
-CSV_ROW = ",".join(["%.10g"] * len(CSV_COLUMNS))
+#: 17 significant digits: a float64 read back is the very number written, so what the
+#: clearance checks is what the file holds
+CSV_ROW = ",".join(["%.17g"] * len(CSV_COLUMNS))
+
+#: what the uploads fly: `Flight.source`
+REFINED, STEPS = "refined flight", "plan steps"
 
 
 @dataclass(frozen=True)
 class Flight:
-    """What every export of a plan flies: the uploads (``segments``) and, for replay, the
-    same pieces back to back (`pieces`, `positions`)."""
+    """What every export of a plan flies: the ``uploads`` (`refine.flight.Upload`: times in
+    seconds, each drone's pieces from the upload's start) and, for replay, the same uploads
+    back to back (`positions`)."""
 
-    traj: Trajectories  #: the plan's synchronized trajectories (the reference), lifted for 2D plans
-    segments: list[Segment]
+    names: list[str]
+    uploads: list[Upload]
+    #: REFINED (the plan's refined flight) or STEPS (its synchronized step trajectories)
+    source: str
+    #: the plan's step trajectories (lifted for 2D plans): the ADG's limits, the steps' goals
+    traj: Trajectories
     ground: Ground
     lift: float  #: metres added to z (2D plans)
     #: the dependency graph (format paretoswarm.adg/1, cells' positions included), or why
     #: the plan has none (a rotation: robots that each wait for the next)
     adg: dict | str
+    #: per robot (times s, positions (n, 3) m): the plan's cells when the flight is at them
+    #: (every step for step flights; each visit's hold for a refined flight)
+    goals: list[tuple[np.ndarray, np.ndarray]]
+    #: plan steps [first, last] each upload spans (step flights), else None
+    steps: list[tuple[int, int]] | None = None
 
     @property
-    def names(self) -> list[str]:
-        return self.traj.names
+    def refined(self) -> bool:
+        return self.source == REFINED
 
     @property
     def duration(self) -> float:
         """Seconds of trajectory, the uploads back to back (the hovers between not counted)."""
-        return sum(s.duration(self.traj.step) for s in self.segments)
+        return sum(u.end - u.start for u in self.uploads)
 
-    def pieces(self, r: int) -> list[tuple[float, np.ndarray]]:
-        """Robot r's pieces, every upload's back to back, from time 0."""
-        return [p for s in self.segments for p in s.pieces[r]]
+    def pieces(self, r: int, k: int) -> list[Piece]:
+        """Robot r's pieces in upload k."""
+        return self.uploads[k].pieces[r]
 
     def positions(self, t: np.ndarray) -> np.ndarray:
-        """Every robot's position (robots, len(t), 3) at times ``t`` of `pieces`."""
-        return np.stack([evaluate(self.pieces(r), t) for r in range(len(self.names))])
+        """Every robot's position (robots, len(t), 3) at times ``t`` (s) of the uploads back
+        to back (a drone holds after its upload's last piece, as the firmware does)."""
+        t = np.asarray(t, dtype=float)
+        ends = np.cumsum([u.end - u.start for u in self.uploads])
+        which = np.minimum(np.searchsorted(ends, t, side="right"), len(self.uploads) - 1)
+        out = np.empty((len(self.names), len(t), 3))
+        for k in np.unique(which):
+            sel = which == k
+            local = t[sel] - (ends[k] - (self.uploads[k].end - self.uploads[k].start))
+            for r in range(len(self.names)):
+                out[r, sel] = evaluate(self.uploads[k].pieces[r], local)
+        return out
 
 
 def is_2d(plan: Plan) -> bool:
@@ -71,13 +100,9 @@ def is_2d(plan: Plan) -> bool:
     return flat and plan.origin[2] <= FLOOR
 
 
-def make_flight(
-    plan: Plan, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
-) -> Flight:
-    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m).
-
-    Every export that flies a plan (crazyswarm2, cflib, rosbag) reads it from here, and
-    only here: the one place the pieces they carry are made."""
+def flight_lift(plan: Plan, height: float | None = None) -> float:
+    """Metres a plan's cells are raised by when flown: a 2D plan to ``height`` (default
+    1.0 m), a 3D plan not at all (a height for it is refused)."""
     if height is not None and not height > 0:
         raise InvalidInputError(f"the flight height must be positive, got {height} m")
     if height is not None and not is_2d(plan):
@@ -85,23 +110,63 @@ def make_flight(
             f"--height is where a 2D plan flies; this plan is 3D (its cells are {plan.origin[2]:.2f} m and up) "
             "and flies where its cells are"
         )
+    return ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
+
+
+def takeoff_plan(plan: Plan, height: float | None = None, envelope: Envelope | None = None) -> Ground:
+    """The take-off spots and legs every export of ``plan`` uses (Gazebo's spawn spots
+    included): `takeoff.plan_ground` on the plan's map, the plan lifted as it flies."""
     envelope = envelope or Envelope.kept(plan.fleet)
-    lift = ((height or DEFAULT_HEIGHT) - plan.origin[2]) if is_2d(plan) else 0.0
+    return plan_ground(plan, _blocked(plan), envelope, flight_lift(plan, height))
+
+
+def make_flight(
+    plan: Plan, limits: Limits | None = None, height: float | None = None, envelope: Envelope | None = None
+) -> Flight:
+    """The checked flight of ``plan``; ``height`` (m) for a 2D plan (default 1.0 m).
+
+    Every export that flies a plan (crazyswarm2, cflib, rosbag) reads it from here, and
+    only here: the one place the pieces they carry are made — the plan's refined flight
+    when it carries one, its steps otherwise (`source`)."""
+    lift = flight_lift(plan, height)
+    envelope = envelope or Envelope.kept(plan.fleet)
     traj = time_parametrize(plan, limits)
     traj = Trajectories(traj.names, traj.step, traj.waypoints + np.array([0.0, 0.0, lift]), traj.limits)
-    blocked = _blocked(plan)
-    ground = plan_ground(plan, blocked, envelope, lift)
-    segments = flight_segments(traj, envelope)
+    ground = plan_ground(plan, _blocked(plan), envelope, lift)
+    refined = refined_flight(plan)
+    if refined is None:
+        steps = flight_segments(traj, envelope)
+        uploads, source = step_uploads(steps, traj.step), STEPS
+        goals = [(traj.times, traj.waypoints[r]) for r in range(len(traj.names))]
+        spans = [(s.first, s.last) for s in steps]
+    else:
+        uploads, source, spans = refined_uploads(refined, lift), REFINED, None
+        goals = _visits(refined, lift)
+    return Flight(traj.names, uploads, source, traj, ground, lift, _adg(plan, lift), goals, spans)
+
+
+def _visits(refined, lift: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Per robot: each visit's hold (a cell centre) and the time the refined flight starts it."""
+    out = []
+    for nodes in refined.nodes:
+        holds = [(s, lo) for kind, _v, s, _e, (lo, _hi) in nodes if kind == "hold"]
+        times = np.array([s for s, _ in holds], dtype=float)
+        out.append((times, np.array([p for _, p in holds], dtype=float).reshape(-1, 3) + np.array([0.0, 0.0, lift])))
+    return out
+
+
+def _adg(plan: Plan, lift: float) -> dict | str:
+    """The dependency graph for ``--adg`` with its cells' positions, or why there is none."""
     adg = build_adg(plan)
     try:
         check_acyclic(adg)
-    except InvalidInputError as e:  # the synchronized flight is still fine; --adg refuses
-        return Flight(traj, segments, ground, lift, str(e))
+    except InvalidInputError as e:  # the uploads are still fine; --adg refuses
+        return str(e)
     data = adg.to_json()
     origin = np.asarray(plan.origin, dtype=float) + np.array([0.0, 0.0, lift])
     for r, robot in enumerate(data["robots"]):
         robot["positions"] = (origin + adg.cells[r] * np.asarray(plan.cell_size)).round(6).tolist()
-    return Flight(traj, segments, ground, lift, data)
+    return data
 
 
 def _blocked(plan: Plan) -> np.ndarray:
@@ -116,17 +181,17 @@ def _blocked(plan: Plan) -> np.ndarray:
 
 
 def write_flight(flight: Flight, out: Path) -> list[Path]:
-    """``trajectories/<robot>_<segment>.csv`` (Crazyswarm2's uav_trajectories format: a
+    """``trajectories/<robot>_<upload>.csv`` (Crazyswarm2's uav_trajectories format: a
     row per piece, the duration then 8 coefficients of x, y, z and yaw, lowest degree
     first) and ``flight.json``."""
     folder = out / "trajectories"
     folder.mkdir(parents=True, exist_ok=True)
-    stems = file_names(flight.traj.names)  # a robot name is never a path as it is
+    stems = file_names(flight.names)  # a robot name is never a path as it is
     written = []
-    for k, seg in enumerate(flight.segments):
-        for name, pieces in zip(flight.traj.names, seg.pieces, strict=True):
-            if len(pieces) > FIRMWARE_PIECES:  # flight_segments guarantees it; never write more
-                raise InvalidInputError(f"{name}: {len(pieces)} pieces in segment {k}, over {FIRMWARE_PIECES}")
+    for k, upload in enumerate(flight.uploads):
+        for name, pieces in zip(flight.names, upload.pieces, strict=True):
+            if not 2 <= len(pieces) <= FIRMWARE_PIECES:  # the sources guarantee it; never write otherwise
+                raise InvalidInputError(f"{name}: {len(pieces)} pieces in upload {k}, not 2 to {FIRMWARE_PIECES}")
             rows = np.zeros((len(pieces), len(CSV_COLUMNS)))
             rows[:, 0] = [d for d, _ in pieces]
             rows[:, 1:25] = np.reshape([c for _, c in pieces], (len(pieces), 24))
@@ -135,18 +200,22 @@ def write_flight(flight: Flight, out: Path) -> list[Path]:
             atomic_write(path, "\n".join(lines) + "\n")
             written.append(path)
     g = flight.ground
+    segments = []
+    for k, u in enumerate(flight.uploads):
+        entry = {"start": u.start, "duration": u.end - u.start, "at_rest": u.at_rest}
+        if flight.steps is not None:
+            entry.update(first_step=flight.steps[k][0], last_step=flight.steps[k][1])
+        segments.append(entry)
     data = {
-        "names": flight.traj.names,
-        "files": {n: stems[n] for n in flight.traj.names},  # trajectories/<file>_<segment>.csv
+        "names": flight.names,
+        "source": flight.source,
+        "files": {n: stems[n] for n in flight.names},  # trajectories/<file>_<upload>.csv
         "lift": flight.lift,
         "limits": {"v_max": flight.traj.limits.v_max, "a_max": flight.traj.limits.a_max},
-        "spots": {n: g.spots[r].round(6).tolist() for r, n in enumerate(flight.traj.names)},
-        "up": {n: g.up[r].round(6).tolist() for r, n in enumerate(flight.traj.names)},
-        "down": {n: g.down[r].round(6).tolist() for r, n in enumerate(flight.traj.names)},
-        "segments": [
-            {"first_step": s.first, "last_step": s.last, "duration": s.duration(flight.traj.step)}
-            for s in flight.segments
-        ],
+        "spots": {n: g.spots[r].round(6).tolist() for r, n in enumerate(flight.names)},
+        "up": {n: g.up[r].round(6).tolist() for r, n in enumerate(flight.names)},
+        "down": {n: g.down[r].round(6).tolist() for r, n in enumerate(flight.names)},
+        "segments": segments,
         "adg": flight.adg,
     }
     path = out / "flight.json"

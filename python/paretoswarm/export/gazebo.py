@@ -21,7 +21,6 @@ from xml.etree import ElementTree as ET
 import numpy as np
 
 from ..errors import InvalidInputError
-from ..execution.safety import Envelope
 from ..formats import load_map
 from ..formats.thesis_map import without_ring
 from ..output import atomic_write
@@ -139,12 +138,9 @@ def write_gazebo(plan: Plan, out: Path) -> list[Path]:
     for r in plan.robots:
         if any(not 0 <= c < n for c, n in zip(r.start, blocked.shape, strict=True)):
             raise InvalidInputError(f"robot {r.name!r} starts at {r.start}, outside the map {plan.map}")
-    from .flight import DEFAULT_HEIGHT, is_2d
-    from .takeoff import plan_ground
+    from .flight import takeoff_plan
 
-    lift = (DEFAULT_HEIGHT - plan.origin[2]) if is_2d(plan) else 0.0
-    envelope = Envelope.kept(plan.fleet)
-    spots = plan_ground(plan, blocked, envelope, lift).spots
+    spots = takeoff_plan(plan).spots  # the spots every other export takes off from
     tree = ET.ElementTree(world_sdf(plan, blocked, spots=spots))
     ET.indent(tree)
     path = out / "world.sdf"

@@ -244,10 +244,11 @@ def fit_bounds(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIE
 
 
 def split_piece(piece: Piece) -> list[Piece]:
-    """The same polynomial as two pieces of half the duration each."""
+    """The same polynomial as two pieces of half the duration each (coefficients in each
+    piece's own seconds: the second is the first Taylor-shifted by half the duration)."""
     duration, coeffs = piece
     half = duration / 2
-    return [(half, shifted(coeffs, 0.0, half)), (duration - half, shifted(coeffs, half, duration - half))]
+    return [(half, np.array(coeffs, dtype=float)), (duration - half, shifted(coeffs, half, 1.0))]
 
 
 def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIECES) -> list[Segment]:
@@ -277,15 +278,15 @@ def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = FIRMWAR
 
 
 def evaluate(pieces: list[Piece], t: np.ndarray) -> np.ndarray:
-    """Positions (len(t), 3) of consecutive pieces from time 0 (held after the end)."""
+    """Positions (len(t), 3) of consecutive pieces from time 0 (held after the end), by
+    Horner's rule on every sample at once (the order of operations of numpy's polyval)."""
     t = np.asarray(t, dtype=float)
     durations = np.array([d for d, _ in pieces])
     ends = np.cumsum(durations)
-    out = np.empty((len(t), 3))
     idx = np.minimum(np.searchsorted(ends, t, side="right"), len(pieces) - 1)
-    starts = ends - durations
-    for i in np.unique(idx):
-        sel = idx == i
-        tau = np.clip(t[sel] - starts[i], 0, pieces[i][0])
-        out[sel] = np.stack([np.polynomial.polynomial.polyval(tau, c) for c in pieces[i][1]], axis=1)
+    coeffs = np.asarray([c for _, c in pieces], dtype=float)[idx]  # (len(t), 3, 8)
+    tau = np.clip(t - (ends - durations)[idx], 0.0, durations[idx])[:, None]
+    out = coeffs[..., -1]
+    for k in range(coeffs.shape[-1] - 2, -1, -1):
+        out = out * tau + coeffs[..., k]
     return out

@@ -36,25 +36,74 @@ def write_rosbag(
     from .flight import make_flight
 
     try:
-        from rosbags.rosbag2 import Writer
         from rosbags.typesys import Stores, get_typestore
     except ImportError:
         raise InvalidInputError("rosbags is not installed: pip install 'paretoswarm[ros]'") from None
     store = get_typestore(getattr(Stores, TYPESTORE))
     msgtype = store.types["geometry_msgs/msg/PoseStamped"].__msgtype__
     flight = make_flight(plan, limits, height)
-    traj = flight.traj
     bag = out / "rosbag"
     times = np.arange(0.0, flight.duration + 1e-9, 1.0 / rate)
     positions = flight.positions(times)
-    with atomic_folder(bag, create=False) as work, Writer(work, version=BAG_VERSION) as writer:
-        for r, name in enumerate(traj.names):
-            poses = writer.add_connection(f"/{name}/pose", msgtype, typestore=store)
-            goals = writer.add_connection(f"/{name}/goal", msgtype, typestore=store)
-            for connection, stamps, points in ((poses, times, positions[r]), (goals, traj.times, traj.waypoints[r])):
-                for stamp, raw in zip(_nanoseconds(stamps), pose_messages(store, frame, stamps, points), strict=True):
-                    writer.write(connection, stamp, raw)
+    with atomic_folder(bag, create=False) as work, bulk_writer()(work, version=BAG_VERSION) as writer:
+        poses = [writer.add_connection(f"/{name}/pose", msgtype, typestore=store) for name in flight.names]
+        goals = [writer.add_connection(f"/{name}/goal", msgtype, typestore=store) for name in flight.names]
+        for first in range(0, len(times), CHUNK):
+            last = first + CHUNK
+            until = times[last] if last < len(times) else np.inf
+            batch = [(poses[r], times[first:last], positions[r, first:last]) for r in range(len(flight.names))]
+            for r, (stamps, points) in enumerate(flight.goals):
+                inside = (stamps >= times[first]) & (stamps < until) if first else stamps < until
+                batch.append((goals[r], stamps[inside], points[inside]))
+            writer.write_many([(c, _nanoseconds(t), pose_messages(store, frame, t, p)) for c, t, p in batch if len(t)])
     return [bag]
+
+
+#: pose samples written at a time: every topic's messages of a chunk go in stamp order
+CHUNK = 500
+
+
+def bulk_writer():
+    """rosbags' `Writer` with ``write_many``: the messages of many connections (each
+    connection, its stamps in ns, its serialized messages), each connection checked once as
+    the library's `write` checks it, counted as it counts them, and inserted into its sqlite3
+    storage in stamp order (ties in the batch's order; the timestamp index then grows at its
+    end) with one ``executemany``. The library's `write` checks the connection against every
+    connection of the bag (400 topics for 200 drones) and inserts one row per call: most of a
+    big bag's time. The same rows, the same metadata (counts, first and last stamp); without
+    the sqlite3 storage (or with compression) the library's own `write`, message by message."""
+    from rosbags.rosbag2 import Writer, WriterError
+    from rosbags.rosbag2.enums import CompressionMode
+    from rosbags.rosbag2.storage_sqlite3 import Sqlite3Writer
+
+    class BulkWriter(Writer):
+        def write_many(self, batch: list[tuple]) -> None:
+            cursor = getattr(self.storage, "cursor", None)
+            fast = isinstance(self.storage, Sqlite3Writer) and cursor is not None
+            if not fast or self.compression_mode != CompressionMode.NONE:
+                for connection, stamps, messages in batch:
+                    for stamp, raw in zip(stamps, messages, strict=True):
+                        self.write(connection, stamp, raw)
+                return
+            ids, stamps, messages = [], [], []
+            for connection, times, raws in batch:
+                if connection not in self.connections:
+                    raise WriterError(f"Tried to write to unknown connection {connection!r}.")
+                if len(times) != len(raws):
+                    raise WriterError(f"{connection.topic}: {len(times)} stamps for {len(raws)} messages")
+                self.counts[connection.id] += len(raws)
+                self.min_timestamp = min(self.min_timestamp, min(times))
+                self.max_timestamp = max(self.max_timestamp, max(times))
+                ids.extend([connection.id] * len(raws))
+                stamps.extend(times)
+                messages.extend(raws)
+            order = np.argsort(np.array(stamps, dtype=np.int64), kind="stable").tolist()
+            cursor.executemany(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES(?, ?, ?)",
+                [(ids[k], stamps[k], messages[k]) for k in order],
+            )
+
+    return BulkWriter
 
 
 #: values no message carries, to find where the serializer puts each field

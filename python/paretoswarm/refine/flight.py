@@ -300,21 +300,46 @@ def _window(pieces, t0: float, t1: float) -> list[tuple[float, np.ndarray]]:
 
 
 def _shifted(c: np.ndarray, shift: float) -> np.ndarray:
-    """Coefficients (3, 8) of p(t + shift) for p with coefficients ``c``."""
-    out = np.zeros((3, 8))
-    for k in range(3):
-        coef = np.polynomial.polynomial.Polynomial(c[k])(np.polynomial.polynomial.Polynomial([shift, 1.0])).coef
-        out[k, : len(coef)] = coef[:8]
-    return out
+    """Coefficients (3, 8) of p(t + shift) for p with coefficients ``c``: the binomial
+    Taylor shift, coefficient j of the result Σ_{k≥j} C(k, j) shift^(k−j) c_k (one matrix
+    product; composing numpy Polynomials took milliseconds a piece)."""
+    c = np.asarray(c, dtype=float)
+    if shift == 0:
+        return c.copy()
+    return c @ taylor_shift_matrix(shift, c.shape[-1]).T
+
+
+_BINOMIALS = {n: np.array([[math.comb(k, j) for k in range(n)] for j in range(n)], dtype=float) for n in (8,)}
+
+
+def taylor_shift_matrix(shift: float, n: int = 8) -> np.ndarray:
+    """M (n, n) with M[j, k] = C(k, j) shift^(k−j) for k ≥ j: ``c @ M.T`` shifts power
+    coefficients ``c`` (lowest degree first) by ``shift``."""
+    if n not in _BINOMIALS:
+        _BINOMIALS[n] = np.array([[math.comb(k, j) for k in range(n)] for j in range(n)], dtype=float)
+    k = np.arange(n)
+    power = k[None, :] - k[:, None]
+    return np.where(power >= 0, _BINOMIALS[n] * float(shift) ** np.maximum(power, 0), 0.0)
 
 
 def _rest_instants(flight: Flight) -> list[float]:
-    """Instants where every robot holds still (in a hold node or home), sorted."""
+    """Instants where every robot holds still (in a hold node or home), sorted: the
+    candidates are every hold's start and end; a robot holds at t when some span of its
+    with s − 1e-9 ≤ t has e + 1e-9 ≥ t (the spans sorted by start, their ends' running
+    maximum: one search per candidate instead of a scan of every span)."""
     spans = []
     for r, nodes in enumerate(flight.nodes):
         spans.append([(s, e) for kind, _v, s, e, _b in nodes if kind == "hold"] + [(flight.arrival(r), math.inf)])
     candidates = sorted({s for sp in spans for s, _ in sp} | {e for sp in spans for _, e in sp if math.isfinite(e)})
-    return [t for t in candidates if all(any(s - 1e-9 <= t <= e + 1e-9 for s, e in sp) for sp in spans)]
+    times = np.array(candidates, dtype=float)
+    resting = np.ones(len(times), dtype=bool)
+    for sp in spans:
+        ordered = sorted(sp)
+        starts = np.array([s for s, _ in ordered]) - 1e-9
+        reach = np.maximum.accumulate(np.array([e for _, e in ordered])) + 1e-9
+        k = np.searchsorted(starts, times, side="right") - 1
+        resting &= (k >= 0) & (reach[np.maximum(k, 0)] >= times)
+    return [float(t) for t, ok in zip(times, resting, strict=True) if ok]
 
 
 def _all_rest(rests: list[float], t: float) -> bool:
