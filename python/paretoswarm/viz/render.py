@@ -2,8 +2,9 @@
 
 The obstacles are drawn once — a top view for one-plane maps, semi-transparent cubes for
 3D maps (the room's ring of walls left out, downsampled when there are too many) — and every frame moves the robots
-(distinct colours, with trails) along the synchronized trajectory, a few frames per plan
-step, with the time in the title. Frames are rendered with matplotlib's Agg backend and
+(distinct colours, with trails) along the plan's refined flight when it carries one
+(positions from the flight's polynomials), else along its synchronized step trajectory, a
+few frames per plan step's worth of time, with the time and which of the two in the title. Frames are rendered with matplotlib's Agg backend and
 written by pillow (GIF) or by the ffmpeg that imageio-ffmpeg ships (MP4, H.264); long
 plans are capped in frames, and what was capped is said.
 """
@@ -21,6 +22,7 @@ from ..execution.trajectory import time_parametrize
 from ..formats.thesis_map import without_ring
 from ..output import atomic_path
 from ..plan import Plan
+from ..refine import flight_of
 from .backend import pyplot
 
 MAX_VOXELS = 4000  # obstacle cubes drawn at most; more are downsampled
@@ -62,15 +64,23 @@ def render_plan(
     notes: list[str] = []
     traj = time_parametrize(plan)
     steps = traj.waypoints.shape[1] - 1
-    count = steps * frames_per_step + 1
+    flight = flight_of(plan)
+    # a refined flight gets as many frames per plan step's worth of seconds
+    duration = traj.duration if flight is None else flight.duration
+    count = int(np.ceil(duration / traj.step * frames_per_step)) + 1 if flight else steps * frames_per_step + 1
     if count > MAX_FRAMES:
+        notes.append(f"{count - 1} frames ({frames_per_step} a step) capped to {MAX_FRAMES}")
         count = MAX_FRAMES
-        notes.append(f"{steps} steps at {frames_per_step} frames each capped to {MAX_FRAMES} frames")
-    times = np.linspace(0.0, traj.duration, count)
-    labels = [f"t = {t:.1f} s  (step {t / traj.step:.1f} of {steps})" for t in times]
-    return render_positions(
-        traj.positions(times), labels, blocked, plan.cell_size, plan.origin, out, fps, size, progress, notes
-    )
+    times = np.linspace(0.0, duration, count)
+    if flight is None:
+        notes.append("drawn: the plan's steps (it carries no refined flight)")
+        labels = [f"t = {t:.1f} s  (step {t / traj.step:.1f} of {steps})" for t in times]
+        positions = traj.positions(times)
+    else:
+        notes.append(f"drawn: the plan's refined flight ({flight.duration:.1f} s)")
+        labels = [f"t = {t:.1f} s of {flight.duration:.1f} s  (refined flight)" for t in times]
+        positions = flight.sample(times)
+    return render_positions(positions, labels, blocked, plan.cell_size, plan.origin, out, fps, size, progress, notes)
 
 
 def check_animation(out, frames_per_step: int = 1, fps: int = 1) -> Path:

@@ -4,7 +4,8 @@
 One file, no CDN: plotly's JavaScript is embedded. The 3D scene shows the obstacles
 (without the room's ring of walls) and the robots; a one-plane map is shown from the top
 instead (a 2D plot with equal axes that fits the whole map, obstacles as cells); play/pause buttons, speed buttons and
-a timeline slider step through the plan's time steps; clicking a robot in the legend hides
+a timeline slider step through the plan's time steps (or, when the plan carries a refined
+flight, through that flight's frames, sampled from its polynomials: the page says which); clicking a robot in the legend hides
 or shows it (double-click isolates it); a table lists every robot's path length, arrival,
 waits and backs. The page keeps its state in ``window.paretoswarm`` (the plan's positions,
 and the frame the slider is on) for scripts and tests.
@@ -167,15 +168,50 @@ def is_top_view(blocked: np.ndarray) -> bool:
     return blocked.shape[2] == 1
 
 
-def plan_figure(plan: Plan, blocked: np.ndarray, step_seconds: float = STEP_SECONDS, cells: np.ndarray | None = None):
+def plan_figure(
+    plan: Plan,
+    blocked: np.ndarray,
+    step_seconds: float = STEP_SECONDS,
+    cells: np.ndarray | None = None,
+    positions: np.ndarray | None = None,
+    drawn: str = "",
+):
     """The plotly figure and the positions it shows: obstacles (trace 0), one trace per
     robot (1..n; beyond `SEPARATE_TRACES` robots, trace 1 holds them all), the robots at
     step 0; the page makes a frame per time step from the positions (`PLAN_FRAMES_JS`). A
-    top view for a one-plane map. ``cells``: `plan_cells` of the plan, when already made."""
-    pos = plan_positions(plan, cells)
+    top view for a one-plane map. ``cells``: `plan_cells` of the plan, when already made;
+    ``positions`` (robots, frames, 3 m): what to show instead of the cells (a refined
+    flight's frames, ``step_seconds`` apart), said in the title by ``drawn``."""
+    pos = plan_positions(plan, cells) if positions is None else positions
     if is_top_view(blocked):
-        return _top_view(plan, blocked, pos, step_seconds), pos
-    return _scene_3d(plan, blocked, pos, step_seconds), pos
+        fig = _top_view(plan, blocked, pos, step_seconds)
+    else:
+        fig = _scene_3d(plan, blocked, pos, step_seconds)
+    if drawn:
+        fig.update_layout(title=f"{fig.layout.title.text}: {drawn}")
+    return fig, pos
+
+
+#: Seconds between a refined flight's frames in the viewer (played in real time at 1x),
+#: more for a flight whose frames would pass `MAX_VIEW_STEPS` robot-steps.
+FLIGHT_FRAME_SECONDS = 0.1
+#: metres: a refined flight's positions are sent to the page in millimetres (`CELL_POSITIONS_JS`)
+FLIGHT_QUANTUM = 0.001
+
+
+def flight_frames(plan: Plan) -> tuple[np.ndarray, float] | None:
+    """The plan's refined flight as frames: positions (robots, frames, 3 m) every ``dt``
+    seconds from 0 to its end, and ``dt``; None when the plan carries no flight."""
+    from ..refine import flight_of
+
+    flight = flight_of(plan)
+    if flight is None:
+        return None
+    robots = len(flight.names)
+    dt = max(FLIGHT_FRAME_SECONDS, flight.duration * robots / MAX_VIEW_STEPS)
+    count = int(np.ceil(flight.duration / dt - 1e-9)) + 1
+    times = np.minimum(np.arange(count) * dt, flight.duration)
+    return flight.sample(times), dt
 
 
 def scene_title(plan: Plan, top_view: bool) -> str:
@@ -387,7 +423,8 @@ def _table(plan: Plan, cells: np.ndarray) -> str:
 
 PLAN_SCRIPT = """{cell_positions}
 window.paretoswarm = {{
-  positions: cellPositions({cells}, {bits}, {robots}, {steps}, {origin}, {size}), names: {names}, frame: 0
+  positions: cellPositions({cells}, {bits}, {robots}, {steps}, {origin}, {size}), names: {names}, frame: 0,
+  drawn: {drawn}
 }};
 {track_frame}
 {plan_frames}
@@ -399,21 +436,38 @@ window.paretoswarm = {{
 
 
 def write_viewer(plan: Plan, blocked: np.ndarray, out: str | Path) -> Path:
-    """Write the self-contained viewer of ``plan`` to ``out`` (.html)."""
+    """Write the self-contained viewer of ``plan`` to ``out`` (.html): the plan's refined
+    flight when it carries one (frames every `FLIGHT_FRAME_SECONDS`, from its polynomials),
+    else its steps; the page says which (heading, scene title, ``window.paretoswarm.drawn``)."""
     out = check_html_path(out)
     cells = plan_cells(plan)
-    fig, _ = plan_figure(plan, blocked, cells=cells)
+    frames = flight_frames(plan)
+    origin, size = [float(v) for v in plan.origin], [float(v) for v in plan.cell_size]
+    if frames is None:
+        drawn, shown, seconds = "the plan's steps", cells, STEP_SECONDS
+        fig, _ = plan_figure(plan, blocked, cells=cells, drawn=drawn)
+    else:
+        positions, seconds = frames
+        drawn = f"the refined flight, a frame every {seconds:.2f} s"
+        fig, _ = plan_figure(plan, blocked, seconds, positions=positions, drawn=drawn)
+        # millimetres from the origin, decoded by the same script as cells
+        shown = np.rint((positions - np.asarray(origin)) / FLIGHT_QUANTUM).astype(np.int64)
+        size = [FLIGHT_QUANTUM] * 3
     title = f"paretoswarm plan: {Path(plan.map).name if plan.map else 'plan'}"
-    body = f"<h2>{html.escape(title)}</h2>{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(plan, cells)}"
+    body = (
+        f'<h2>{html.escape(title)}</h2><p id="drawn">Drawn: {html.escape(drawn)}.</p>'
+        f"{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(plan, cells)}"
+    )
     script = PLAN_SCRIPT.format(
         cell_positions=CELL_POSITIONS_JS,
-        cells=script_json(cells_base64(cells)),
-        bits=cells_bits(cells),
-        robots=cells.shape[0],
-        steps=cells.shape[1],
-        origin=script_json([float(v) for v in plan.origin]),
-        size=script_json([float(v) for v in plan.cell_size]),
+        cells=script_json(cells_base64(shown)),
+        bits=cells_bits(shown),
+        robots=shown.shape[0],
+        steps=shown.shape[1],
+        origin=script_json(origin),
+        size=script_json(size),
         names=script_json([r.name for r in plan.robots]),
+        drawn=script_json(drawn),
         track_frame=TRACK_FRAME_JS,
         plan_frames=PLAN_FRAMES_JS,
     )
