@@ -4,7 +4,8 @@ The obstacles are drawn once — a top view for one-plane maps, semi-transparent
 3D maps (the room's ring of walls left out, downsampled when there are too many) — and every frame moves the robots
 (distinct colours, with trails) along the plan's refined flight when it carries one
 (positions from the flight's polynomials), else along its synchronized step trajectory, a
-few frames per plan step's worth of time, with the time and which of the two in the title. Frames are rendered with matplotlib's Agg backend and
+few frames per plan step's worth of time, with the time and which of the two in the title.
+Frames are rendered with matplotlib's Agg backend and
 written by pillow (GIF) or by the ffmpeg that imageio-ffmpeg ships (MP4, H.264); long
 plans are capped in frames, and what was capped is said.
 """

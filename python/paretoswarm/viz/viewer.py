@@ -5,7 +5,8 @@ One file, no CDN: plotly's JavaScript is embedded. The 3D scene shows the obstac
 (without the room's ring of walls) and the robots; a one-plane map is shown from the top
 instead (a 2D plot with equal axes that fits the whole map, obstacles as cells); play/pause buttons, speed buttons and
 a timeline slider step through the plan's time steps (or, when the plan carries a refined
-flight, through that flight's frames, sampled from its polynomials: the page says which); clicking a robot in the legend hides
+flight, through that flight's frames, sampled from its polynomials: the page says which);
+clicking a robot in the legend hides
 or shows it (double-click isolates it); a table lists every robot's path length, arrival,
 waits and backs. The page keeps its state in ``window.paretoswarm`` (the plan's positions,
 and the frame the slider is on) for scripts and tests.
