@@ -42,12 +42,13 @@ def simulate(
     ] = None,
     seed: Annotated[int, seed_option("Random seed of the noise.")] = 1,
     mode: Annotated[
-        SimMode,
+        SimMode | None,
         typer.Option(
-            help="Seed's waypoint protocol, trajectory following, the dependency graph, or the plan's refined "
-            "flight under delays (speed 0.5-1.5x per node, stalls)."
+            help="Seed's waypoint protocol, trajectory following, the dependency graph (these three fly the "
+            "plan's steps), or the plan's refined flight under delays (speed 0.5-1.5x per node, stalls).",
+            show_default="flight when the plan carries one, else protocol",
         ),
-    ] = SimMode.protocol,
+    ] = None,
     tolerance: Annotated[
         float | None,
         typer.Option(
@@ -90,6 +91,7 @@ def simulate(
         p, _ = load_plan(source)
         blocked = plan_world(p, source).blocked if p.map else None
     sigma = noise_of(p.fleet, system, noise)
+    mode = _mode_for(p, mode)
     if mode is SimMode.flight:
         _simulate_flight(source, p, sigma, seed, blocked)
         return
@@ -108,6 +110,17 @@ def simulate(
         complain(f"wall contact: {r} at t = {t:.2f} s")
     if result.intrusions or result.obstacle_contacts or not result.completed:
         raise typer.Exit(1)
+
+
+def _mode_for(p, mode: SimMode | None) -> SimMode:
+    """The mode asked, or by default the plan's refined flight when it carries one (else
+    the protocol); a step mode asked of a plan that carries a flight says so in one line."""
+    carries = p.flight is not None
+    if mode is None:
+        return SimMode.flight if carries else SimMode.protocol
+    if carries and mode is not SimMode.flight:
+        say(f"note: --mode {mode.value} flies the plan's steps, not its refined flight (--mode flight, the default)")
+    return mode
 
 
 def _simulate_flight(source: Path, p, sigma: float, seed: int, blocked) -> None:
