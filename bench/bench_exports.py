@@ -1,7 +1,8 @@
 """Every export of big plans: generated Crazyflie rooms (`paretoswarm generate room`) of 50,
 100 and 200 drones, planned with the MAPF planner under the cell model (the rooms put
 drones in formation two cells apart in z, inside each other's envelope), and the 200-drone
-plan flown there and back twice (five times its makespan, for a long flight); each format
+plan flown there and back twice (five times its makespan, for a long flight), each plan as
+planned (its steps) and carrying its refined flight (what ``plan`` makes for drones); each format
 written ``REPEATS`` times through the command line's `export_plan`; the median seconds,
 the files written and, for the Crazyflie formats, the uploads and the most pieces in one.
 
@@ -15,6 +16,7 @@ table). ``EXPORT_REPEATS`` (default 3) is how many times each export runs,
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import shutil
 import statistics
@@ -75,17 +77,26 @@ def there_and_back(plan: Plan, times: int = 2) -> Plan:
     return dataclasses.replace(plan, robots=robots, makespan=makespan, sum_of_costs=sum(r.arrival for r in robots))
 
 
+def refined(plan: Plan) -> Plan:
+    """``plan`` carrying its refined flight (what ``plan`` writes for drones by default)."""
+    from paretoswarm.formats import load_map
+    from paretoswarm.refine import attach
+
+    return Plan.from_json(json.loads(json.dumps(attach(plan, load_map(plan.map).blocked).to_json())))
+
+
 def run() -> list[dict]:
     with tempfile.TemporaryDirectory(prefix="bench-exports-") as folder:
         plans = [room_plan(robots, Path(folder)) for robots in SIZES]
-        return [row for plan in [*plans, there_and_back(plans[-1])] for row in rows_for(plan)]
+        plans = [*plans, there_and_back(plans[-1])]
+        return [row for plan in plans for flown in (plan, refined(plan)) for row in rows_for(flown)]
 
 
 def rows_for(plan: Plan) -> list[dict]:
     """A row per format for ``plan``."""
     flight = make_flight(plan)
-    uploads = len(flight.segments)
-    most = max(len(p) for s in flight.segments for p in s.pieces)
+    uploads = len(flight.uploads)
+    most = max(len(p) for u in flight.uploads for p in u.pieces)
     rows = []
     for fmt in EXPORTERS:
         seconds, cpu, files = time_export(fmt, plan)
@@ -95,6 +106,7 @@ def rows_for(plan: Plan) -> list[dict]:
                 "drones": len(plan.robots),
                 "makespan": plan.makespan,
                 "format": fmt,
+                "flies": flight.source,
                 "median_s": round(seconds, 2),
                 "median_cpu_s": round(cpu, 2),
                 "files": files,
