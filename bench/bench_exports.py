@@ -16,7 +16,6 @@ table). ``EXPORT_REPEATS`` (default 3) is how many times each export runs,
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import shutil
 import statistics
@@ -82,7 +81,9 @@ def refined(plan: Plan) -> Plan:
     from paretoswarm.formats import load_map
     from paretoswarm.refine import attach
 
-    return Plan.from_json(json.loads(json.dumps(attach(plan, load_map(plan.map).blocked).to_json())))
+    path = Path(plan.map).parent / f"refined-{len(plan.robots)}-{plan.makespan}.json"
+    attach(plan, load_map(plan.map).blocked).save(path)  # read back as every command reads it
+    return Plan.load(path)
 
 
 def run() -> list[dict]:
