@@ -873,7 +873,7 @@ def test_the_table_counts_agree_with_the_plans_own():
 
     plan = ps.plan(ps.load_scenario(example_path("doughnut.yaml")))
     assert any(r.waits for r in plan.robots)  # the case worth checking
-    waits, moves = robot_counts(plan, plan_cells(plan))
+    waits, moves = robot_counts([r.arrival for r in plan.robots], plan_cells(plan))
     assert waits.tolist() == [r.waits for r in plan.robots]
     pathless = [dataclasses.replace(r, path=None, path_index=None) for r in plan.robots]
     assert moves.tolist() == [r.length for r in pathless]

@@ -232,15 +232,7 @@ class Plan:
             )
         plan = _Reader(source).plan(data, folder)
         if not header_only:
-            if not plan.robots:
-                raise InvalidPlanError(source, None, "the plan has no robots: there is nothing to fly or check")
-            if plan.map is not None and plan.map_sha256 is None and found in DIGEST_FORMATS:
-                raise InvalidPlanError(
-                    source,
-                    None,
-                    f"map_sha256 is missing: a {found} plan that names a map records its SHA-256 "
-                    "(this one was edited, or not written by paretoswarm)",
-                )
+            refuse_unusable(plan, len(plan.robots), found, source)
         return plan
 
     @staticmethod
@@ -252,6 +244,21 @@ class Plan:
         """Read a plan file (at most `MAX_PLAN_BYTES`, UTF-8 JSON)."""
         path = Path(path)
         return Plan.loads(read_plan_bytes(path), str(path), path.parent)
+
+
+def refuse_unusable(plan: Plan, robots: int, found: str, source: str) -> None:
+    """Raise `InvalidPlanError` for a plan (of format ``found``, with ``robots`` robots)
+    that no command uses: one without robots, or a plan/2 or /3 that names a map but whose
+    ``map_sha256`` was deleted."""
+    if not robots:
+        raise InvalidPlanError(source, None, "the plan has no robots: there is nothing to fly or check")
+    if plan.map is not None and plan.map_sha256 is None and found in DIGEST_FORMATS:
+        raise InvalidPlanError(
+            source,
+            None,
+            f"map_sha256 is missing: a {found} plan that names a map records its SHA-256 "
+            "(this one was edited, or not written by paretoswarm)",
+        )
 
 
 def _all_cells(value: list) -> bool:
@@ -270,9 +277,12 @@ def read_document(text: str | bytes, source: str, read, error: type[FormatError]
     """``read(data)`` of the parsed JSON ``text``. NaN or Infinity is refused after ``read``
     ran, so that a field it checks is the one named; one it never looked at (e.g. a plan's
     ``solver``) still fails, with ``error``."""
+    from .jsonfast import collector_paused
+
     constants: list[str] = []
-    data = parse_json(text, source, constants)
-    result = read(data)
+    with collector_paused():  # a million cells are a million lists: no cycle among them
+        data = parse_json(text, source, constants)
+        result = read(data)
     if constants:
         raise error(source, None, f"the file holds {constants[0]}, which is not a number JSON allows")
     return result
@@ -322,6 +332,11 @@ def parse_json(text: str | bytes, source: str = "<plan>", constants: list[str] |
         return float(name)
 
     if isinstance(text, bytes):
+        from .jsonfast import NOT_READ, loads_exact
+
+        data = loads_exact(text)  # the same document in half the time, or NOT_READ
+        if data is not NOT_READ:
+            return _checked_depth(data, source)
         try:
             text = text.decode("utf-8")
         except UnicodeDecodeError as e:
@@ -334,6 +349,10 @@ def parse_json(text: str | bytes, source: str = "<plan>", constants: list[str] |
         raise FormatError(source, None, f"not valid JSON: {e}") from None
     except RecursionError:
         raise FormatError(source, None, f"JSON nested more than {MAX_JSON_DEPTH} levels deep") from None
+    return _checked_depth(data, source)
+
+
+def _checked_depth(data, source: str):
     depth = _max_depth(data)
     if depth > MAX_JSON_DEPTH:
         raise FormatError(source, None, f"JSON nested {depth} levels deep, more than the limit of {MAX_JSON_DEPTH}")

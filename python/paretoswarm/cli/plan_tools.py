@@ -217,17 +217,18 @@ def view(
     against sum of arrivals), a table of its points, and the scene of the chosen point's
     plan; clicking a point or a row plays its plan."""
     from ..formats import load_map
-    from ..front import Front, load_plan_or_front
+    from ..front import Front
     from ..output import check_output_file
-    from ..viz.viewer import check_view_file
+    from ..viz.viewer import check_view_file, load_viewable
 
     check_output_file(output, (".html", ".htm"))
     check_view_file(source)  # before reading: a plan too big for a page is refused at once
-    shown = load_plan_or_front(source)
+    shown = load_viewable(source)
     kind = "front" if isinstance(shown, Front) else "plan"
-    if shown.map is None:
+    shown_map = shown.map if kind == "front" else shown.header.map
+    if shown_map is None:
         raise FormatError(source, None, f"the {kind} names no map to show")
-    world = load_map(shown.map)
+    world = load_map(shown_map)
     from ..viz import write_front_viewer, write_viewer
 
     write = write_front_viewer if kind == "front" else write_viewer

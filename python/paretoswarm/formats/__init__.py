@@ -1,20 +1,64 @@
 """Map and scenario file formats: the seed's ``.map``, MovingAI 2D ``.map``/``.scen``,
 MovingAI 3D ``.3dmap``/``.3dscen`` and the YAML scenario. Every reader raises `FormatError`
-naming file and line."""
+naming file and line.
+
+The readers are imported when first used (PEP 562): a command that reads a map or a plan
+does not import the scenario reader (pydantic, PyYAML) nor the planning types behind it.
+"""
 
 from __future__ import annotations
 
+import importlib
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import FormatError
 from ..limits import MAX_MAP_BYTES
-from ..world import World
 from ._text import read_bytes
-from .movingai import read_movingai_map, read_movingai_scen, write_movingai_map
-from .plan_input import plan_world, scenario_of_plan
-from .scenario_yaml import load_scenario, scenario_from_movingai, scenario_json_schema
-from .thesis_map import read_thesis_map, write_thesis_map
-from .voxel3d import read_3dmap, read_3dscen, write_3dmap
+
+if TYPE_CHECKING:
+    from ..world import World
+    from .movingai import read_movingai_map, read_movingai_scen, write_movingai_map
+    from .plan_input import plan_world, scenario_of_plan
+    from .scenario_yaml import load_scenario, scenario_from_movingai, scenario_json_schema
+    from .thesis_map import read_thesis_map, write_thesis_map
+    from .voxel3d import read_3dmap, read_3dscen, write_3dmap
+
+#: Where each lazily imported name lives.
+_WHERE = {
+    "read_movingai_map": ".movingai",
+    "read_movingai_scen": ".movingai",
+    "write_movingai_map": ".movingai",
+    "plan_world": ".plan_input",
+    "scenario_of_plan": ".plan_input",
+    "load_scenario": ".scenario_yaml",
+    "scenario_from_movingai": ".scenario_yaml",
+    "scenario_json_schema": ".scenario_yaml",
+    "read_thesis_map": ".thesis_map",
+    "write_thesis_map": ".thesis_map",
+    "read_3dmap": ".voxel3d",
+    "read_3dscen": ".voxel3d",
+    "write_3dmap": ".voxel3d",
+}
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def _named(name: str):
+    """The module's ``name``, imported if it is not yet (a test may have replaced it)."""
+    return globals()[name] if name in globals() else __getattr__(name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
+
 
 __all__ = [
     "detect_map_format",
@@ -54,13 +98,13 @@ def detect_map_format(path: str | Path) -> str:
 def load_map(path: str | Path) -> World:
     """Read any supported map file into a `World`."""
     kind = detect_map_format(path)
-    reader = {"thesis": read_thesis_map, "movingai": read_movingai_map, "3dmap": read_3dmap}[kind]
-    return reader(path)
+    reader = {"thesis": "read_thesis_map", "movingai": "read_movingai_map", "3dmap": "read_3dmap"}[kind]
+    return _named(reader)(path)
 
 
 def save_map(world: World, path: str | Path, fmt: str) -> None:
     """Write ``world`` in format ``fmt`` (one of `MAP_FORMATS`)."""
-    writer = {"thesis": write_thesis_map, "movingai": write_movingai_map, "3dmap": write_3dmap}.get(fmt)
+    writer = {"thesis": "write_thesis_map", "movingai": "write_movingai_map", "3dmap": "write_3dmap"}.get(fmt)
     if writer is None:
         raise FormatError(path, None, f"unknown map format {fmt!r} (expected one of {', '.join(MAP_FORMATS)})")
-    writer(world, path)
+    _named(writer)(world, path)

@@ -14,6 +14,7 @@ that both readings agree; a robot's fields are read by the same rules (names by
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
@@ -27,7 +28,7 @@ import numpy as np
 from ..errors import FormatError
 from ..limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, MAX_STEPS
 from ..names import name_problem, terminal_text
-from ..plan import PLAN_FORMAT, READABLE_FORMATS, InvalidPlanError, Plan
+from ..plan import PLAN_FORMAT, READABLE_FORMATS, InvalidPlanError, Plan, refuse_unusable
 from ._text import read_at_most
 
 #: Cell coordinates are 32-bit integers (the plan reader's rule).
@@ -122,11 +123,10 @@ def _depth(value) -> int:
     return deepest
 
 
-def stream_plan(text: str, source: str, on_robot: Callable[[int, object, bool], None]) -> dict:
+def stream_plan(text: str, source: str, on_robot: Callable[[int, object], None]) -> dict:
     """Walk a plan's JSON ``text``: the fields other than ``robots`` are returned (``robots``
-    is there as the number of robots), and ``on_robot(k, value, maybe_bool)`` is called with
-    each robot as soon as it is parsed (``maybe_bool``: its text holds a ``true`` or a
-    ``false`` somewhere). Raises `FormatError` for invalid JSON (with its line)."""
+    is there as the number of robots), and ``on_robot(k, value)`` is called with each robot
+    as soon as it is parsed. Raises `FormatError` for invalid JSON (with its line)."""
     reader = _Text(text, source)
     header: dict = {}
     reader.skip()
@@ -173,11 +173,7 @@ def _robots(reader: _Text, on_robot) -> int:
             raise InvalidPlanError(
                 reader.source, reader.line(), f"the plan has more than the limit of {MAX_ROBOTS} robots"
             )
-        start = reader.at
-        value = reader.value()
-        # numpy reads true as 1 among integers: say where a true or false may hide
-        maybe_bool = reader.text.find("true", start, reader.at) >= 0 or reader.text.find("false", start, reader.at) >= 0
-        on_robot(k, value, maybe_bool)
+        on_robot(k, reader.value())
         k += 1
         if reader.expect(",]") == "]":
             return k
@@ -215,17 +211,13 @@ class _RobotReader:
             return (value[0], value[1], value[2])
         self.fail(f"{what} must be a cell [x, y, z] of 3 integers, got {_shown(value)}")
 
-    def cells(self, value, what: str, maybe_bool: bool = True) -> np.ndarray:
+    def cells(self, value, what: str) -> np.ndarray:
         if not isinstance(value, list) or not value:
             self.fail(f"{what} must be a non-empty list of cells, got {_shown(value)}")
         if len(value) > MAX_STEPS:
             self.fail(f"{what} has {len(value)} cells, more than the limit of {MAX_STEPS}")
-        try:
-            array = np.array(value)
-        except (ValueError, OverflowError, TypeError):
-            array = None
-        malformed = array is None or array.ndim != 2 or array.shape[1] != 3 or array.dtype.kind not in "iu"
-        if malformed or (maybe_bool and any(type(v) is bool for c in value for v in c)):
+        array = _plain_cells(value)
+        if array is None:
             for k, c in enumerate(value):  # the first bad cell, by the exact rule
                 self.cell(c, f"{what}[{k}]")
             self.fail(f"{what} must be a list of cells [x, y, z] of 3 integers")
@@ -234,7 +226,7 @@ class _RobotReader:
             self.fail(f"{what}[{k}] {_shown(value[k])} is beyond any map (coordinates are 32-bit integers)")
         return array.astype(np.int32)
 
-    def robot(self, k: int, r, maybe_bool: bool = True) -> CompactRobot:
+    def robot(self, k: int, r) -> CompactRobot:
         if not isinstance(r, dict):
             self.fail(f"robots[{k}] must be an object, got {_shown(r)}")
         name = self.get(r, "name", f"robots[{k}]: ")
@@ -258,20 +250,57 @@ class _RobotReader:
             name,
             self.cell(self.get(r, "start", f"{who}: "), f"{who}: start"),
             self.cell(self.get(r, "goal", f"{who}: "), f"{who}: goal"),
-            None if path is None else self.cells(path, f"{who}: path", maybe_bool),
+            None if path is None else self.cells(path, f"{who}: path"),
             None if index is None else self.integer(index, f"{who}: path_index"),
-            self.cells(schedule, f"{who}: schedule", maybe_bool),
+            self.cells(schedule, f"{who}: schedule"),
             self.integer(self.get(r, "arrival", f"{who}: "), f"{who}: arrival"),
         )
 
 
-def read_compact_plan(path: str | Path) -> CompactPlan:
+#: A plan file up to this size may be parsed whole (`read_compact_plan`'s ``whole``): its
+#: Python objects take about 17 bytes of memory per byte of the file, so at most about 550 MB.
+WHOLE_BYTES = 32 << 20
+
+
+#: What a list of cells is, for msgspec's strict check (a boolean or a float is no integer).
+_CELLS = list[tuple[int, int, int]]
+
+
+def _plain_cells(value: list) -> np.ndarray | None:
+    """``value`` as an (n, 3) ``int64`` array when every item is a list of 3 integers (not
+    booleans, which numpy would take for 0 and 1) within 64 bits, else None. msgspec checks
+    the types in C and the array is filled from one flat iterator: a plan of a million cells
+    is read in a fraction of a second, where numpy's own discovery of the shape took longer
+    than the parser."""
+    import msgspec
+
+    try:
+        cells = msgspec.convert(value, _CELLS)
+        return np.fromiter(itertools.chain.from_iterable(cells), dtype=np.int64, count=3 * len(cells)).reshape(-1, 3)
+    except (msgspec.ValidationError, OverflowError):
+        return None
+
+
+def read_compact_plan(path: str | Path, whole: bool = False) -> CompactPlan:
     """The plan file at ``path`` as a `CompactPlan`. Raises `FormatError` for a file that is
     not valid JSON or not readable, `InvalidPlanError` (a `FormatError`) for one that is not
-    a plan, naming the first bad field."""
+    a plan, naming the first bad field.
+
+    ``whole``: a file of at most `WHOLE_BYTES` is parsed at once (msgspec, `paretoswarm.jsonfast`),
+    then its robots are read one by one as in the streaming reading; what the two readings
+    accept and refuse is the same but for a field given twice, which the streaming reading
+    refuses and a whole one, like every reader of a plan but the validator's, reads as its
+    last value. A bigger file, or one the fast parser does not read, is streamed."""
     path = Path(path)
     source = str(path)
     data = _read_plan_bytes(path)
+    if whole and len(data) <= WHOLE_BYTES:
+        from ..jsonfast import loads_exact
+
+        document = loads_exact(data)
+        if isinstance(document, dict):
+            return compact_plan_of(document, path)
+        del document  # NOT_READ, or not an object: the streaming reading names the problem
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -279,8 +308,61 @@ def read_compact_plan(path: str | Path) -> CompactPlan:
     del data
     robots: list[CompactRobot] = []
     reader = _RobotReader(source)
-    header = stream_plan(text, source, lambda k, r, maybe_bool: robots.append(reader.robot(k, r, maybe_bool)))
+    header = stream_plan(text, source, lambda k, r: robots.append(reader.robot(k, r)))
     del text
+    return _compact(header, source, path, robots)
+
+
+def compact_plan_of(document: dict, path: str | Path) -> CompactPlan:
+    """The `CompactPlan` of the parsed plan file ``document`` (read from ``path``): its
+    robots are read one by one as in the streaming reading, each one's lists dropped once it
+    is arrays (the document is changed)."""
+    path = Path(path)
+    source = str(path)
+    robots: list[CompactRobot] = []
+    return _compact(_whole_plan(document, source, _RobotReader(source), robots), source, path, robots)
+
+
+def read_usable_plan(path: str | Path) -> CompactPlan:
+    """The plan file at ``path`` for a command that shows or uses it: read whole when it is
+    small enough (`read_compact_plan`), and refused as every reader of a plan refuses it."""
+    compact = read_compact_plan(path, whole=True)
+    refuse_usable(compact, path)
+    return compact
+
+
+def refuse_usable(compact: CompactPlan, path: str | Path) -> None:
+    """Refuse ``compact`` as every reader of a plan refuses one (no robots, a deleted digest:
+    `paretoswarm.plan.refuse_unusable`)."""
+    refuse_unusable(compact.header, len(compact.robots), compact.format, str(path))
+
+
+def _whole_plan(document: dict, source: str, reader: _RobotReader, robots: list[CompactRobot]) -> dict:
+    """The header of a parsed plan (its robots appended to ``robots``, each list dropped
+    once read)."""
+    from ..jsonfast import collector_paused
+
+    header = {k: v for k, v in document.items() if k != "robots"}
+    if _depth(header) > MAX_JSON_DEPTH:
+        raise FormatError(source, None, f"JSON nested more than {MAX_JSON_DEPTH} levels deep")
+    if "robots" not in document:
+        return header
+    listed = document.pop("robots")
+    if not isinstance(listed, list):
+        header["robots"] = listed
+        return header
+    with collector_paused():
+        for k in range(len(listed)):
+            if k >= MAX_ROBOTS:
+                raise InvalidPlanError(source, None, f"the plan has more than the limit of {MAX_ROBOTS} robots")
+            robots.append(reader.robot(k, listed[k]))
+            listed[k] = None  # its cells are arrays now
+    header["robots"] = len(listed)
+    return header
+
+
+def _compact(header: dict, source: str, path: Path, robots: list[CompactRobot]) -> CompactPlan:
+    """The `CompactPlan` of a walked plan: the header's fields by the plan reader's rules."""
     constants = header.pop("__constants__", [])
     found = header.get("format")
     if found not in READABLE_FORMATS:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import colorsys
 import html
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -118,7 +119,7 @@ def check_view_file(path: str | Path) -> Path:
         return path
     steps = [0]
 
-    def count(_k, robot, _maybe_bool) -> None:
+    def count(_k, robot) -> None:
         if isinstance(robot, dict) and isinstance(robot.get("schedule"), list):
             steps[0] += len(robot["schedule"])
 
@@ -132,6 +133,29 @@ def check_view_file(path: str | Path) -> Path:
     return path
 
 
+def load_viewable(path: str | Path):
+    """The plan (a `CompactPlan`, refused as every reader of a plan refuses one) or the
+    front (a `Front`) in the file at ``path``, by its ``format`` field: a plan of at most
+    `WHOLE_BYTES` that the fast parser reads is parsed once and its schedules become arrays
+    at once (`compact_plan_of`); anything else is read by the readers that name each
+    problem (`check_view_file`, called first, bounds its size)."""
+    from ..formats.plan_compact import WHOLE_BYTES, compact_plan_of, refuse_usable
+    from ..front import load_plan_or_front
+    from ..jsonfast import NOT_READ, loads_exact
+    from ..plan import READABLE_FORMATS, read_plan_bytes
+
+    data = read_plan_bytes(Path(path), "plan or front")
+    document = loads_exact(data) if len(data) <= WHOLE_BYTES else NOT_READ
+    del data
+    found = document.get("format") if isinstance(document, dict) else None
+    if found in READABLE_FORMATS:
+        compact = compact_plan_of(document, path)
+        refuse_usable(compact, path)
+        return compact
+    del document
+    return load_plan_or_front(path)  # a front, or a file the readers must name the problem of
+
+
 def _check_view_steps(steps: int, robots: int) -> None:
     if steps > MAX_VIEW_STEPS:
         raise InvalidInputError(
@@ -140,26 +164,66 @@ def _check_view_steps(steps: int, robots: int) -> None:
         )
 
 
-def plan_cells(plan: Plan) -> np.ndarray:
-    """Every robot's cell at every step: (robots, steps, 3) ``int32``. Raises
-    `InvalidInputError` when the plan has no robots, schedules of different lengths, or
-    more than `MAX_VIEW_STEPS` robot-steps."""
-    if not plan.robots:
+def plan_cells(plan) -> np.ndarray:
+    """Every robot's cell at every step: (robots, steps, 3) ``int32``, of a `Plan` or a
+    `CompactPlan` (whose schedules are arrays already). Raises `InvalidInputError` when the
+    plan has no robots, schedules of different lengths, or more than `MAX_VIEW_STEPS`
+    robot-steps."""
+    robots = plan.robots
+    if not robots:
         raise InvalidInputError("cannot show the plan: it has no robots")
-    _check_view_steps(sum(len(r.schedule) for r in plan.robots), len(plan.robots))
-    lengths = {len(r.schedule) for r in plan.robots}
+    _check_view_steps(sum(len(r.schedule) for r in robots), len(robots))
+    lengths = {len(r.schedule) for r in robots}
     if len(lengths) > 1:
-        short, long = min(plan.robots, key=lambda r: len(r.schedule)), max(plan.robots, key=lambda r: len(r.schedule))
+        short, long = min(robots, key=lambda r: len(r.schedule)), max(robots, key=lambda r: len(r.schedule))
         raise InvalidInputError(
             f"cannot show the plan: the schedule of robot {short.name[:60]!r} has {len(short.schedule)} steps, "
             f"that of {long.name[:60]!r} {len(long.schedule)} (a plan's schedules are all of one length)"
         )
-    return np.array([r.schedule for r in plan.robots], dtype=np.int32)
+    if isinstance(robots[0].schedule, np.ndarray):
+        return np.stack([r.schedule for r in robots]).astype(np.int32, copy=False)
+    return np.array([r.schedule for r in robots], dtype=np.int32)
 
 
-def plan_positions(plan: Plan, cells: np.ndarray | None = None) -> np.ndarray:
-    """Every robot's position (metres) at every step: (robots, steps, 3); raises as
-    `plan_cells` does."""
+@dataclass(frozen=True)
+class Shown:
+    """What a page shows of a plan: its fields (``plan``: map, grid, makespan, sum of
+    costs), the robots' names and every robot's cell at every step (`plan_cells`)."""
+
+    plan: Plan
+    names: list[str]
+    cells: np.ndarray
+    #: per robot: arrival, path length, steps back along its path (None without a path)
+    arrivals: list[int]
+    lengths: list[int]
+    backs: list[int | None]
+
+
+def shown(plan) -> Shown:
+    """The `Shown` of a `Plan` or of a `CompactPlan` (read by `read_compact_plan`: its
+    schedules are arrays, read in a fraction of the time); raises as `plan_cells` does."""
+    cells = plan_cells(plan)
+    header = getattr(plan, "header", plan)
+    waits_moves = robot_counts([r.arrival for r in plan.robots], cells)
+    lengths = [
+        len(r.path) - 1 if r.path is not None else int(m) for r, m in zip(plan.robots, waits_moves[1], strict=True)
+    ]
+    backs = [None if r.path is None else _backs(r.path, r.schedule) for r in plan.robots]
+    return Shown(header, [r.name for r in plan.robots], cells, [r.arrival for r in plan.robots], lengths, backs)
+
+
+def _backs(path, schedule) -> int:
+    """Steps of ``schedule`` back along ``path`` (lists of cells or arrays of them)."""
+    index = {tuple(map(int, c)): i for i, c in enumerate(path)}
+    at = [index[tuple(map(int, c))] for c in schedule]
+    return sum(1 for a, b in zip(at, at[1:], strict=False) if b < a)
+
+
+def plan_positions(plan, cells: np.ndarray | None = None) -> np.ndarray:
+    """Every robot's position (metres) at every step: (robots, steps, 3) of a `Plan` or a
+    `Shown`; raises as `plan_cells` does."""
+    if isinstance(plan, Shown):
+        plan, cells = plan.plan, plan.cells
     cells = plan_cells(plan) if cells is None else cells
     return np.asarray(plan.origin) + cells * np.asarray(plan.cell_size)
 
@@ -170,24 +234,24 @@ def is_top_view(blocked: np.ndarray) -> bool:
 
 
 def plan_figure(
-    plan: Plan,
+    plan,
     blocked: np.ndarray,
     step_seconds: float = STEP_SECONDS,
-    cells: np.ndarray | None = None,
     positions: np.ndarray | None = None,
     drawn: str = "",
 ):
-    """The plotly figure and the positions it shows: obstacles (trace 0), one trace per
-    robot (1..n; beyond `SEPARATE_TRACES` robots, trace 1 holds them all), the robots at
-    step 0; the page makes a frame per time step from the positions (`PLAN_FRAMES_JS`). A
-    top view for a one-plane map. ``cells``: `plan_cells` of the plan, when already made;
-    ``positions`` (robots, frames, 3 m): what to show instead of the cells (a refined
-    flight's frames, ``step_seconds`` apart), said in the title by ``drawn``."""
-    pos = plan_positions(plan, cells) if positions is None else positions
+    """The plotly figure and the positions it shows of a `Plan` or a `Shown`: obstacles
+    (trace 0), one trace per robot (1..n; beyond `SEPARATE_TRACES` robots, trace 1 holds
+    them all), the robots at step 0; the page makes a frame per time step from the
+    positions (`PLAN_FRAMES_JS`). A top view for a one-plane map. ``positions`` (robots,
+    frames, 3 m): what to show instead of the cells (a refined flight's frames,
+    ``step_seconds`` apart), said in the title by ``drawn``."""
+    view = plan if isinstance(plan, Shown) else shown(plan)
+    pos = plan_positions(view) if positions is None else positions
     if is_top_view(blocked):
-        fig = _top_view(plan, blocked, pos, step_seconds)
+        fig = _top_view(view, blocked, pos, step_seconds)
     else:
-        fig = _scene_3d(plan, blocked, pos, step_seconds)
+        fig = _scene_3d(view, blocked, pos, step_seconds)
     if drawn:
         fig.update_layout(title=f"{fig.layout.title.text}: {drawn}")
     return fig, pos
@@ -200,11 +264,17 @@ FLIGHT_FRAME_SECONDS = 0.1
 FLIGHT_QUANTUM = 0.001
 
 
-def flight_frames(plan: Plan) -> tuple[np.ndarray, float] | None:
-    """The plan's refined flight as frames: positions (robots, frames, 3 m) every ``dt``
-    seconds from 0 to its end, and ``dt``; None when the plan carries no flight."""
+def flight_frames(plan) -> tuple[np.ndarray, float] | None:
+    """The refined flight of a `Plan` or a `Shown` as frames: positions (robots, frames,
+    3 m) every ``dt`` seconds from 0 to its end, and ``dt``; None when the plan carries no
+    flight."""
+    from types import SimpleNamespace
+
     from ..refine import flight_of
 
+    if isinstance(plan, Shown):  # the flight and the robots' names are all flight_of reads
+        robots = [SimpleNamespace(name=name) for name in plan.names]
+        plan = SimpleNamespace(flight=plan.plan.flight, robots=robots)
     flight = flight_of(plan)
     if flight is None:
         return None
@@ -215,10 +285,13 @@ def flight_frames(plan: Plan) -> tuple[np.ndarray, float] | None:
     return flight.sample(times), dt
 
 
-def scene_title(plan: Plan, top_view: bool) -> str:
-    """The scene's title (text: plotly reads it as HTML, so no robot name goes in)."""
+def scene_title(plan, top_view: bool) -> str:
+    """The scene's title of a `Plan` or a `Shown` (text: plotly reads it as HTML, so no
+    robot name goes in)."""
+    robots = len(plan.names) if isinstance(plan, Shown) else len(plan.robots)
+    header = plan.plan if isinstance(plan, Shown) else plan
     view = " (top view)" if top_view else ""
-    return f"{len(plan.robots)} robots, makespan {plan.makespan} steps, sum of costs {plan.sum_of_costs}{view}"
+    return f"{robots} robots, makespan {header.makespan} steps, sum of costs {header.sum_of_costs}{view}"
 
 
 #: Frames are redrawn, without a transition between them: in the top view, plotly drops
@@ -261,14 +334,14 @@ def _controls(steps: int, step_seconds: float) -> tuple[dict, dict]:
     return buttons, slider
 
 
-def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: float):
+def _top_view(view: Shown, blocked: np.ndarray, pos: np.ndarray, step_seconds: float):
     """A one-plane map from above: obstacle cells as a heatmap, robots as labelled markers,
     equal axes spanning the whole map (nothing cropped)."""
     import plotly.graph_objects as go
 
-    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    cell, origin = np.asarray(view.plan.cell_size), np.asarray(view.plan.origin)
     nx, ny, _ = blocked.shape
-    colours = palette(len(plan.robots))
+    colours = palette(len(view.names))
     obstacles = go.Heatmap(
         z=blocked[:, :, 0].T.astype(int),
         x=origin[0] + np.arange(nx) * cell[0],
@@ -279,12 +352,12 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
         name="obstacles",
     )
     size = max(5, min(12, 500 // max(nx, ny)))
-    robots = _robots_2d(plan, pos, size, colours)
+    robots = _robots_2d(view.names, pos, size, colours)
     buttons, slider = _controls(pos.shape[1], step_seconds)
     fig = go.Figure(data=[obstacles, *robots])
     half = cell / 2
     fig.update_layout(
-        title=scene_title(plan, top_view=True),
+        title=scene_title(view, top_view=True),
         xaxis={
             "range": [origin[0] - half[0], origin[0] + (nx - 0.5) * cell[0]],
             "title": "x (m)",
@@ -306,55 +379,55 @@ def _top_view(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
     return fig
 
 
-def _robots_2d(plan: Plan, pos: np.ndarray, size: int, colours: list[str]) -> list:
+def _robots_2d(names: list[str], pos: np.ndarray, size: int, colours: list[str]) -> list:
     """The robots of the top view at step 0: a labelled trace each, or one for them all."""
     import plotly.graph_objects as go
 
-    if len(plan.robots) > SEPARATE_TRACES:
+    if len(names) > SEPARATE_TRACES:
         return [
             go.Scatter(
                 x=pos[:, 0, 0].tolist(),  # plain numbers, as the page's frames give them
                 y=pos[:, 0, 1].tolist(),
                 mode="markers",
-                hovertext=[plotly_text(r.name) for r in plan.robots],
+                hovertext=[plotly_text(name) for name in names],
                 hovertemplate="%{hovertext}<extra></extra>",
                 marker={"size": size, "color": colours, "line": {"width": 1}},
-                name=f"{len(plan.robots)} robots",
+                name=f"{len(names)} robots",
                 meta="all robots",
             )
         ]
-    many = len(plan.robots) > 40  # labels would cover the map: names on hover only
+    many = len(names) > 40  # labels would cover the map: names on hover only
     return [
         go.Scatter(
             x=[pos[r, 0, 0]],
             y=[pos[r, 0, 1]],
             mode="markers" if many else "markers+text",
-            text=[plotly_text(robot.name)],
+            text=[plotly_text(name)],
             textposition="top center",
-            hovertemplate=f"{plotly_text(robot.name)}<extra></extra>",
+            hovertemplate=f"{plotly_text(name)}<extra></extra>",
             marker={"size": size, "color": colours[r], "line": {"width": 1}},
-            name=plotly_text(robot.name),
+            name=plotly_text(name),
         )
-        for r, robot in enumerate(plan.robots)
+        for r, name in enumerate(names)
     ]
 
 
-def _robots_3d(plan: Plan, pos: np.ndarray, colours: list[str]) -> list:
+def _robots_3d(names: list[str], pos: np.ndarray, colours: list[str]) -> list:
     """The robots of the 3D scene at step 0: a labelled trace each, or one for them all."""
     import plotly.graph_objects as go
 
     where = "<br>(%{x:.2f}, %{y:.2f}, %{z:.2f}) m<extra></extra>"
-    if len(plan.robots) > SEPARATE_TRACES:
+    if len(names) > SEPARATE_TRACES:
         return [
             go.Scatter3d(
                 x=pos[:, 0, 0].tolist(),
                 y=pos[:, 0, 1].tolist(),
                 z=pos[:, 0, 2].tolist(),
                 mode="markers",
-                hovertext=[plotly_text(r.name) for r in plan.robots],
+                hovertext=[plotly_text(name) for name in names],
                 hovertemplate="%{hovertext}" + where,
                 marker={"size": 4, "color": colours},
-                name=f"{len(plan.robots)} robots",
+                name=f"{len(names)} robots",
                 meta="all robots",
             )
         ]
@@ -366,27 +439,27 @@ def _robots_3d(plan: Plan, pos: np.ndarray, colours: list[str]) -> list:
             mode="markers+text",
             # Drawn on the WebGL canvas, where an HTML entity would show as such: the raw
             # name, kept out of the (HTML) hover label by the template.
-            text=[robot.name],
-            hovertemplate=plotly_text(robot.name) + where,
+            text=[name],
+            hovertemplate=plotly_text(name) + where,
             marker={"size": 7, "color": colours[r]},
-            name=plotly_text(robot.name),
+            name=plotly_text(name),
         )
-        for r, robot in enumerate(plan.robots)
+        for r, name in enumerate(names)
     ]
 
 
-def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: float):
+def _scene_3d(view: Shown, blocked: np.ndarray, pos: np.ndarray, step_seconds: float):
     import plotly.graph_objects as go
 
-    cell, origin = np.asarray(plan.cell_size), np.asarray(plan.origin)
+    cell, origin = np.asarray(view.plan.cell_size), np.asarray(view.plan.origin)
     steps = pos.shape[1]
-    colours = palette(len(plan.robots))
-    robots = _robots_3d(plan, pos, colours)
+    colours = palette(len(view.names))
+    robots = _robots_3d(view.names, pos, colours)
     buttons, slider = _controls(steps, step_seconds)
     extent = origin + (np.array(blocked.shape) - 1) * cell
     fig = go.Figure(data=[_obstacle_trace(blocked, cell, origin), *robots])
     fig.update_layout(
-        title=scene_title(plan, top_view=False),
+        title=scene_title(view, top_view=False),
         scene={
             "xaxis": {"range": [origin[0] - cell[0], extent[0] + cell[0]], "title": "x (m)"},
             "yaxis": {"range": [origin[1] - cell[1], extent[1] + cell[1]], "title": "y (m)"},
@@ -401,22 +474,22 @@ def _scene_3d(plan: Plan, blocked: np.ndarray, pos: np.ndarray, step_seconds: fl
     return fig
 
 
-def robot_counts(plan: Plan, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per robot: its waits (steps before arrival it stays where it is) and its moves (steps
-    in which it changes cell), counted on ``cells`` (`plan_cells`) all at once: the same
-    numbers as `RobotPlan.waits` and, without a path, `RobotPlan.length`."""
+def robot_counts(arrivals, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per robot: its waits (steps before its arrival, of ``arrivals``, in which it stays
+    where it is) and its moves (steps in which it changes cell), counted
+    on ``cells`` (`plan_cells`) all at once: the same numbers as `RobotPlan.waits` and,
+    without a path, `RobotPlan.length`."""
     stays = (cells[:, 1:] == cells[:, :-1]).all(axis=2)  # (robots, steps - 1)
-    arrivals = np.array([r.arrival for r in plan.robots])
-    before = np.arange(stays.shape[1])[None, :] < arrivals[:, None]
+    before = np.arange(stays.shape[1])[None, :] < np.asarray(arrivals)[:, None]
     return (stays & before).sum(axis=1), (~stays).sum(axis=1)
 
 
-def _table(plan: Plan, cells: np.ndarray) -> str:
-    waits, moves = robot_counts(plan, cells)
+def _table(view: Shown) -> str:
+    waits, _ = robot_counts(view.arrivals, view.cells)
     rows = "".join(
-        f"<tr><td>{html.escape(r.name)}</td><td>{r.length if r.path is not None else int(moves[k])}</td>"
-        f"<td>{r.arrival}</td><td>{int(waits[k])}</td><td>{'—' if r.path is None else r.backs}</td></tr>"
-        for k, r in enumerate(plan.robots)
+        f"<tr><td>{html.escape(name)}</td><td>{view.lengths[k]}</td><td>{view.arrivals[k]}</td>"
+        f"<td>{int(waits[k])}</td><td>{'—' if view.backs[k] is None else view.backs[k]}</td></tr>"
+        for k, name in enumerate(view.names)
     )
     head = "<tr><th>robot</th><th>path length</th><th>arrival</th><th>waits</th><th>backs</th></tr>"
     return f'<table id="arrivals">{head}{rows}</table>'
@@ -436,38 +509,40 @@ window.paretoswarm = {{
 }})();"""
 
 
-def write_viewer(plan: Plan, blocked: np.ndarray, out: str | Path) -> Path:
-    """Write the self-contained viewer of ``plan`` to ``out`` (.html): the plan's refined
-    flight when it carries one (frames every `FLIGHT_FRAME_SECONDS`, from its polynomials),
-    else its steps; the page says which (heading, scene title, ``window.paretoswarm.drawn``)."""
+def write_viewer(plan, blocked: np.ndarray, out: str | Path) -> Path:
+    """Write the self-contained viewer of ``plan`` (a `Plan`, or a `CompactPlan` as
+    ``view`` reads it) to ``out`` (.html): the plan's refined flight when it carries one
+    (frames every `FLIGHT_FRAME_SECONDS`, from its polynomials), else its steps; the page
+    says which (heading, scene title, ``window.paretoswarm.drawn``)."""
     out = check_html_path(out)
-    cells = plan_cells(plan)
-    frames = flight_frames(plan)
-    origin, size = [float(v) for v in plan.origin], [float(v) for v in plan.cell_size]
+    view = shown(plan)
+    header = view.plan
+    frames = flight_frames(view)
+    origin, size = [float(v) for v in header.origin], [float(v) for v in header.cell_size]
     if frames is None:
-        drawn, shown, seconds = "the plan's steps", cells, STEP_SECONDS
-        fig, _ = plan_figure(plan, blocked, cells=cells, drawn=drawn)
+        drawn, cells = "the plan's steps", view.cells
+        fig, _ = plan_figure(view, blocked, drawn=drawn)
     else:
         positions, seconds = frames
         drawn = f"the refined flight, a frame every {seconds:.2f} s"
-        fig, _ = plan_figure(plan, blocked, seconds, positions=positions, drawn=drawn)
+        fig, _ = plan_figure(view, blocked, seconds, positions=positions, drawn=drawn)
         # millimetres from the origin, decoded by the same script as cells
-        shown = np.rint((positions - np.asarray(origin)) / FLIGHT_QUANTUM).astype(np.int64)
+        cells = np.rint((positions - np.asarray(origin)) / FLIGHT_QUANTUM).astype(np.int64)
         size = [FLIGHT_QUANTUM] * 3
-    title = f"paretoswarm plan: {Path(plan.map).name if plan.map else 'plan'}"
+    title = f"paretoswarm plan: {Path(header.map).name if header.map else 'plan'}"
     body = (
         f'<h2>{html.escape(title)}</h2><p id="drawn">Drawn: {html.escape(drawn)}.</p>'
-        f"{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(plan, cells)}"
+        f"{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(view)}"
     )
     script = PLAN_SCRIPT.format(
         cell_positions=CELL_POSITIONS_JS,
-        cells=script_json(cells_base64(shown)),
-        bits=cells_bits(shown),
-        robots=shown.shape[0],
-        steps=shown.shape[1],
+        cells=script_json(cells_base64(cells)),
+        bits=cells_bits(cells),
+        robots=cells.shape[0],
+        steps=cells.shape[1],
         origin=script_json(origin),
         size=script_json(size),
-        names=script_json([r.name for r in plan.robots]),
+        names=script_json(view.names),
         drawn=script_json(drawn),
         track_frame=TRACK_FRAME_JS,
         plan_frames=PLAN_FRAMES_JS,
