@@ -323,6 +323,7 @@ PLAIN = (
     "flight_doughnut",
     "flight_build",
     "reliability",
+    "reading",
 )
 _BLOCK = re.compile(r"<!-- bench:([a-z0-9_]+) -->.*?<!-- /bench:\1 -->", re.S)
 

@@ -139,3 +139,23 @@ def test_view_imports_no_scenario_reader_nor_drawing_library(tmp_path, doughnut_
     done = subprocess.run([sys.executable, "-c", probe, *args], capture_output=True, text=True, timeout=120)
     assert (tmp_path / "v.html").is_file(), done.stderr
     assert done.stdout.split("LOADED ", 1)[1].strip() == "[]", done.stdout
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_reading_leaves_the_collector_as_it_found_it(tmp_path, doughnut_plan, enabled):
+    import gc
+
+    from paretoswarm.formats.plan_compact import read_compact_plan
+    from paretoswarm.plan import Plan
+
+    broken = tmp_path / "broken.json"
+    broken.write_text(doughnut_plan.read_text().replace('"schedule"', '"schedule": 1, "x"', 1))
+    (gc.enable if enabled else gc.disable)()
+    try:
+        for read in (Plan.load, read_compact_plan, lambda p: read_compact_plan(p, whole=True)):
+            read(doughnut_plan)
+            with pytest.raises(FormatError):
+                read(broken)
+            assert gc.isenabled() == enabled
+    finally:
+        gc.enable()

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FormatError
+from ..jsonfast import collector_paused, loads_exact
 from ..limits import MAX_JSON_DEPTH, MAX_PLAN_BYTES, MAX_PLAN_CELLS, MAX_ROBOTS, MAX_STEPS
 from ..names import name_problem, terminal_text
 from ..plan import PLAN_FORMAT, READABLE_FORMATS, InvalidPlanError, Plan, refuse_unusable
@@ -295,8 +296,6 @@ def read_compact_plan(path: str | Path, whole: bool = False) -> CompactPlan:
     source = str(path)
     data = _read_plan_bytes(path)
     if whole and len(data) <= WHOLE_BYTES:
-        from ..jsonfast import loads_exact
-
         document = loads_exact(data)
         if isinstance(document, dict):
             return compact_plan_of(document, path)
@@ -308,7 +307,8 @@ def read_compact_plan(path: str | Path, whole: bool = False) -> CompactPlan:
     del data
     robots: list[CompactRobot] = []
     reader = _RobotReader(source)
-    header = stream_plan(text, source, lambda k, r: robots.append(reader.robot(k, r)))
+    with collector_paused():  # each robot's cells are lists without cycles until they are arrays
+        header = stream_plan(text, source, lambda k, r: robots.append(reader.robot(k, r)))
     del text
     return _compact(header, source, path, robots)
 
@@ -340,8 +340,6 @@ def refuse_usable(compact: CompactPlan, path: str | Path) -> None:
 def _whole_plan(document: dict, source: str, reader: _RobotReader, robots: list[CompactRobot]) -> dict:
     """The header of a parsed plan (its robots appended to ``robots``, each list dropped
     once read)."""
-    from ..jsonfast import collector_paused
-
     header = {k: v for k, v in document.items() if k != "robots"}
     if _depth(header) > MAX_JSON_DEPTH:
         raise FormatError(source, None, f"JSON nested more than {MAX_JSON_DEPTH} levels deep")

@@ -112,6 +112,7 @@ def check_view_file(path: str | Path) -> Path:
     Raises `FormatError` or `InvalidInputError`, one line."""
     from ..formats._text import read_bytes
     from ..formats.plan_compact import stream_plan
+    from ..jsonfast import collector_paused
 
     path = Path(path)
     data = read_bytes(path, MAX_VIEW_BYTES, "file to view")  # refuses folders, devices, bigger files
@@ -124,7 +125,8 @@ def check_view_file(path: str | Path) -> Path:
             steps[0] += len(robot["schedule"])
 
     try:
-        header = stream_plan(data.decode("utf-8"), str(path), count)
+        with collector_paused():  # a robot's cells are lists without cycles
+            header = stream_plan(data.decode("utf-8"), str(path), count)
     except (UnicodeDecodeError, InvalidInputError):
         return path  # not a plan the counter reads: the reader gives the exact reason
     if str(header.get("format", "")).startswith("paretoswarm.plan/"):
