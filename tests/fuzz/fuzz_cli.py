@@ -63,8 +63,29 @@ NAMES = {
     "blank": "   ",
     "html": "</script><b>x",
     "quote": "r'\"1",
+    # tried again on names not seen before: Rich links, format strings, C1 controls (a CSI a
+    # terminal acts on), separators, invisible format characters, tags, shell and Windows paths
+    "markup-link": "[link=file:///etc/passwd]x[/link]",
+    "format": "{0}%s%n{name!r}",
+    "csi": "r\x9b2J",
+    "nel": "r\x85x",
+    "line-separator": "r\u2028x",
+    "byte-order-mark": "\ufeffr",
+    "soft-hyphen": "r\u00adx",
+    "right-to-left-mark": "r\u200fx",
+    "arabic-letter-mark": "r\u061cx",
+    "tag": "r\U000e0041",
+    "emoji": "robot\U0001f916",
+    "combining": "e\u0301",
+    "dots": "..",
+    "option-like": "--help",
+    "shell": "$(touch /tmp/paretoswarm-pwned)",
+    "windows-path": "..\\..\\x",
 }
 NUMBERS = ["99999999999999999999999", "-1", "0", "nan", "inf", "-inf", "1e309", "0x10", "", "1_0", "5.5", "-0"]
+# tried again on values not seen before: a subnormal, a hex float, Arabic-Indic digits (int()
+# reads them), surrounding space, a 400-digit number, just below the 64-bit range
+NUMBERS += ["1e-320", "0x1p3", "\u0661\u0662", " 5 ", "9" * 400, "-9223372036854775809"]
 OUTPUT_KINDS = [
     "missing-parents",
     "file-as-parent",
@@ -77,9 +98,18 @@ OUTPUT_KINDS = [
     "control-name",
     "long-name",
     "empty",
+    # tried again on targets not seen before
+    "fifo",
+    "trailing-slash",
+    "sys",
+    "parent-dir",
+    "upper-suffix",
 ]
 OK_CODES = {0, 1, 2, 3, 130}
-_RAW = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\x7f\u202a-\u202e\u2066-\u2069\u200b-\u200d]")
+_RAW = re.compile(
+    "[\x00-\x08\x0b\x0c\x0e-\x1f\x7f-\x9f\u202a-\u202e\u2066-\u2069\u200b-\u200f\u061c\u2028\u2029\ufeff"
+    "\U000e0000-\U000e007f]"
+)
 
 
 @dataclass
@@ -182,6 +212,18 @@ class Workspace:
             return str(self.root / f"out\x1b[31m-{k}{suffix}"), None
         if kind == "long-name":
             return str(self.root / ("n" * 300 + suffix)), None
+        if kind == "fifo":  # writing into a named pipe nobody reads would block for ever
+            fifo = self.root / f"fifo-{k}{suffix}"
+            os.mkfifo(fifo)
+            return str(fifo), None
+        if kind == "trailing-slash":
+            return str(self.root / f"slash-{k}{suffix}") + "/", None
+        if kind == "sys":
+            return f"/sys/paretoswarm-fuzz{suffix}", None
+        if kind == "parent-dir":
+            return "..", None
+        if kind == "upper-suffix":
+            return str(self.root / f"upper-{k}{suffix.upper()}"), None
         return "", None
 
 
@@ -314,6 +356,8 @@ FAST_FAMILIES = [
     ("paths", "name:markup"),
     ("plan", "name:escape"),
     ("info", "plain"),
+    ("plan", "output:fifo"),
+    ("validate", "name:csi"),
 ]
 
 

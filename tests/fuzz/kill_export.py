@@ -55,9 +55,10 @@ def prepare(root: Path) -> tuple[Path, dict, dict, float]:
     return root / "new.json", tree(root / "old-export"), tree(root / "new-export"), took
 
 
-def one_try(root: Path, plan: Path, old: dict, new: dict, delay: float) -> str:
+def one_try(root: Path, plan: Path, old: dict, new: dict, delay: float) -> tuple[str, bool]:
     """Kill an export of ``plan`` into a folder holding ``old`` after ``delay`` seconds;
-    what the folder then is: old, new or mixed."""
+    what the folder then is (old, new or mixed), and whether the kill came while the new
+    folder was being written (its temporary folder or file was there beside it)."""
     target = root / "target" / "out"
     shutil.rmtree(target.parent, ignore_errors=True)
     target.parent.mkdir()
@@ -67,7 +68,8 @@ def one_try(root: Path, plan: Path, old: dict, new: dict, delay: float) -> str:
     proc.kill()
     proc.wait()
     found = tree(target)
-    return "old" if found == old else "new" if found == new else "mixed"
+    mid_write = any(p.name != "out" for p in target.parent.iterdir())
+    return ("old" if found == old else "new" if found == new else "mixed"), mid_write
 
 
 def leftovers_after_next_run(root: Path, plan: Path) -> list[str]:
@@ -84,11 +86,14 @@ def run(tries: int, seed: int) -> dict:
         plan, old, new, took = prepare(root)
         outcomes = Counter()
         stray = []
+        mid_write = 0
         for _ in range(tries):
-            outcomes[one_try(root, plan, old, new, rng.uniform(0.0, 1.2 * took))] += 1
+            found, during = one_try(root, plan, old, new, rng.uniform(0.0, 1.2 * took))
+            outcomes[found] += 1
+            mid_write += during
             stray += leftovers_after_next_run(root, plan)
     return {"tries": tries, "export_s": round(took, 2), **{k: outcomes[k] for k in ("old", "new", "mixed")},
-            "leftovers_after_next_run": len(stray)}  # fmt: skip
+            "killed_while_writing": mid_write, "leftovers_after_next_run": len(stray)}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:
