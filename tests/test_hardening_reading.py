@@ -127,18 +127,29 @@ def test_the_page_of_a_compactly_read_plan_is_the_page_of_the_plan(tmp_path, dou
     assert pages[0] == pages[1]
 
 
-def test_view_imports_no_scenario_reader_nor_drawing_library(tmp_path, doughnut_plan):
-    probe = (
-        "import sys\n"
-        "from paretoswarm.cli import main\n"
-        "try:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
-        "print('LOADED', [m for m in ('yaml', 'matplotlib', 'paretoswarm.formats.scenario_yaml', "
-        "'paretoswarm.viz.render', 'paretoswarm.planning') if m in sys.modules])\n"
+_PROBE = (
+    "import sys\n"
+    "from paretoswarm.cli import main\n"
+    "try:\n    main(sys.argv[2:])\nexcept SystemExit:\n    pass\n"
+    "print('LOADED', [m for m in sys.argv[1].split(',') if m in sys.modules])\n"
+)
+
+
+@pytest.mark.parametrize(
+    "command, not_loaded",
+    [
+        (["view", "{plan}", "-o", "{tmp}/v.html", "-q"], "yaml,matplotlib,paretoswarm.formats.scenario_yaml,"
+         "paretoswarm.viz.render,paretoswarm.planning"),
+        (["check", "{plan}", "-q"], "rich,yaml,matplotlib,plotly"),  # a quiet check makes no table
+    ],
+)  # fmt: skip
+def test_a_command_imports_only_what_it_uses(tmp_path, doughnut_plan, command, not_loaded):
+    args = [a.format(plan=doughnut_plan, tmp=tmp_path) for a in command]
+    done = subprocess.run(
+        [sys.executable, "-c", _PROBE, not_loaded, *args], capture_output=True, text=True, timeout=120
     )
-    args = ["view", str(doughnut_plan), "-o", str(tmp_path / "v.html"), "-q"]
-    done = subprocess.run([sys.executable, "-c", probe, *args], capture_output=True, text=True, timeout=120)
-    assert (tmp_path / "v.html").is_file(), done.stderr
-    assert done.stdout.split("LOADED ", 1)[1].strip() == "[]", done.stdout
+    assert done.stdout.split("LOADED ", 1)[1].strip() == "[]", (done.stdout, done.stderr)
+    assert command[0] != "view" or (tmp_path / "v.html").is_file(), done.stderr
 
 
 @pytest.mark.parametrize("enabled", [True, False])

@@ -57,6 +57,20 @@ def invalid(plan_file: Path, problems: list[str]):
     raise typer.Exit(1)
 
 
+def _pairs_table(plan_file: Path, p, report, show: int):
+    """The ``show`` closest pairs of `check`'s report, as a table."""
+    from rich.table import Table
+
+    traj = report.trajectories
+    title = f"{plan_file}: {len(p.robots)} robots, step {traj.step:.3f} s, {traj.duration:.2f} s in all"
+    table = Table(title=plain(title))
+    for column in ("robot", "robot", "clearance", "distance (m)", "at (s)"):
+        table.add_column(column, justify="right")
+    for c in report.pairs[:show]:
+        table.add_row(plain(c.a), plain(c.b), f"{c.clearance:.3f}", f"{c.distance:.3f}", f"{c.time:.2f}")
+    return table
+
+
 @app.command()
 def check(
     plan_file: PlanArgument,
@@ -67,20 +81,12 @@ def check(
     the closest approach of every pair against the body grown by twice the plan's margin
     (each of two robots may be off by it: what the plan keeps clear); exit code 1 on any
     intrusion."""
-    from rich.table import Table
-
     from ..execution.check import check_plan
 
     p, _ = load_plan(plan_file)
     report = check_plan(p)
-    traj, kept = report.trajectories, report.kept
-    title = f"{plan_file}: {len(p.robots)} robots, step {traj.step:.3f} s, {traj.duration:.2f} s in all"
-    table = Table(title=plain(title))
-    for column in ("robot", "robot", "clearance", "distance (m)", "at (s)"):
-        table.add_column(column, justify="right")
-    for c in report.pairs[:show]:
-        table.add_row(plain(c.a), plain(c.b), f"{c.clearance:.3f}", f"{c.distance:.3f}", f"{c.time:.2f}")
-    say(table)
+    kept = report.kept
+    say(lambda: _pairs_table(plan_file, p, report, show))  # made only when shown: rich is slow to import
     body = report.body
     envelope = f"{kept.radius_xy:.3g} m x {kept.radius_z:.3g} m (the body {body.radius_xy:g} x {body.radius_z:g} m"
     envelope += f" grown by {p.fleet.margin.describe()})" if p.margin else ")"
@@ -114,7 +120,7 @@ def _check_flight(plan_file: Path, p) -> None:
     peaks = ", ".join(f"{x:.3g}/{lim:g}" for x, lim in zip(c.peaks, c.limits, strict=True))
     text = f"flight {flight.duration:.2f} s: certified clearance {c.clearance:.3f} (required {c.required:.3f}, "
     text += f"{' and '.join(c.pair)}), speed/acceleration/jerk peaks {peaks}"
-    say(plain(f"{plan_file}: {text}"))
+    say(f"{plan_file}: {text}")
     if not c.holds:
         where = f"; wall contact: {c.wall[0]} at {c.wall[1]:.2f} s" if c.wall else ""
         where += f"; off their start or goal: {', '.join(c.misplaced)}" if c.misplaced else ""
