@@ -3,6 +3,10 @@ holds another plan's export: after every kill the folder must be the old export 
 one, whole (`paretoswarm.output.atomic_folder` swaps it as a unit), and the next export
 must leave no temporary file of the killed one behind.
 
+Every other kill falls in the tens of milliseconds in which the new folder is written (it
+waits for the temporary folder to appear beside the target), the others at any moment of the
+export.
+
 Usage (``make fuzz`` runs it through ``fuzz_cli.py``)::
 
     python tests/fuzz/kill_export.py [--tries 50] [--seed 0] [--report FILE]
@@ -55,20 +59,30 @@ def prepare(root: Path) -> tuple[Path, dict, dict, float]:
     return root / "new.json", tree(root / "old-export"), tree(root / "new-export"), took
 
 
-def one_try(root: Path, plan: Path, old: dict, new: dict, delay: float) -> tuple[str, bool]:
-    """Kill an export of ``plan`` into a folder holding ``old`` after ``delay`` seconds;
-    what the folder then is (old, new or mixed), and whether the kill came while the new
-    folder was being written (its temporary folder or file was there beside it)."""
+def _beside(target: Path) -> bool:
+    """Whether anything but ``target`` is in its folder (the export's temporary folder)."""
+    return any(p.name != target.name for p in target.parent.iterdir())
+
+
+def one_try(root: Path, plan: Path, old: dict, new: dict, delay: float, in_writing: bool) -> tuple[str, bool]:
+    """Kill an export of ``plan`` into a folder holding ``old`` after ``delay`` seconds
+    (``in_writing``: after ``delay`` seconds counted from the moment its temporary folder
+    appears beside the target, watched every millisecond: the folder is written in tens of
+    milliseconds, after a second of start-up and work, so a delay from the start would
+    seldom fall in it); what the folder then is (old, new or mixed), and whether the kill
+    came while the new folder was being written (its temporary folder was there beside it)."""
     target = root / "target" / "out"
     shutil.rmtree(target.parent, ignore_errors=True)
     target.parent.mkdir()
     shutil.copytree(root / "old-export", target)
     proc = subprocess.Popen(cli("export", "crazyswarm2", plan, "--out", target, "-q"))
+    while in_writing and proc.poll() is None and not _beside(target):
+        time.sleep(0.001)
     time.sleep(delay)
     proc.kill()
     proc.wait()
     found = tree(target)
-    mid_write = any(p.name != "out" for p in target.parent.iterdir())
+    mid_write = _beside(target)
     return ("old" if found == old else "new" if found == new else "mixed"), mid_write
 
 
@@ -87,8 +101,11 @@ def run(tries: int, seed: int) -> dict:
         outcomes = Counter()
         stray = []
         mid_write = 0
-        for _ in range(tries):
-            found, during = one_try(root, plan, old, new, rng.uniform(0.0, 1.2 * took))
+        for k in range(tries):
+            # every other kill while the new folder is written, the others at any moment
+            in_writing = k % 2 == 1
+            delay = rng.uniform(0.0, 0.05) if in_writing else rng.uniform(0.0, 1.2 * took)
+            found, during = one_try(root, plan, old, new, delay, in_writing)
             outcomes[found] += 1
             mid_write += during
             stray += leftovers_after_next_run(root, plan)
