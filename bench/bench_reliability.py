@@ -3,7 +3,8 @@ commands on a large plan (table ``reading``).
 
 Start-up: the median of 5 runs of ``paretoswarm --help``, ``--version`` and a small plan
 (the fixture ``tests/fixtures/tiny.yaml``), in fresh processes, after one warm-up run that
-lets Python cache the bytecode (an installed package has it precompiled).
+lets Python cache the bytecode (an installed package has it precompiled): wall and CPU
+seconds, and the machine's load when it was measured.
 
 Validator: plans of N robots x T steps that are valid (robots on their own rows of an open
 map), so that every check runs to the end, under each collision model.
@@ -30,16 +31,12 @@ ROOT = Path(__file__).resolve().parents[1]
 REPEATS = 5
 
 
-def _median_run(args: list[str]) -> float:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+def _median_run(args: list[str]) -> tuple[float, float]:
+    """Median wall and CPU seconds of ``REPEATS`` fresh processes, after a warm-up."""
     cmd = [sys.executable, "-m", "paretoswarm.cli", *args]
-    subprocess.run(cmd, capture_output=True, env=env, check=False)  # warm-up: bytecode cache
-    times = []
-    for _ in range(REPEATS):
-        started = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, env=env, check=False)
-        times.append(time.perf_counter() - started)
-    return statistics.median(times)
+    _measured(cmd)  # warm-up: bytecode cache
+    runs = [_measured(cmd) for _ in range(REPEATS)]
+    return statistics.median(r[0] for r in runs), statistics.median(r[1] for r in runs)
 
 
 def startup_rows() -> list[dict]:
@@ -49,7 +46,12 @@ def startup_rows() -> list[dict]:
             "paretoswarm --version": ["--version"],
             "paretoswarm plan tiny.yaml": ["-q", "plan", str(ROOT / "tests/fixtures/tiny.yaml"), "-o", f"{tmp}/p.json"],
         }
-        return [{"benchmark": "start-up", "case": k, "median_s": round(_median_run(v), 3)} for k, v in cases.items()]
+        rows = []
+        for case, args in cases.items():
+            wall, cpu = _median_run(args)
+            rows.append({"benchmark": "start-up", "case": case, "median_s": round(wall, 3), "cpu_s": round(cpu, 3),
+                         "load": round(os.getloadavg()[0], 1)})  # fmt: skip
+        return rows
 
 
 def _row_plan(robots: int, steps: int, collision: str, radius: float):
@@ -76,17 +78,20 @@ def validator_rows() -> list[dict]:
     for robots, steps in ((100, 500), (1000, 500)):
         for collision in ("cell", "strict", "envelope"):
             plan, blocked = _row_plan(robots, steps, collision, 0.45)
-            times = []
+            times, cpu = [], []
             for _ in range(3):
-                started = time.perf_counter()
+                started, started_cpu = time.perf_counter(), time.process_time()
                 problems = validate_plan(plan, blocked)
                 times.append(time.perf_counter() - started)
+                cpu.append(time.process_time() - started_cpu)
             assert problems == [], problems[:1]
             rows.append(
                 {
                     "benchmark": "validator",
                     "case": f"{robots} robots x {steps} steps, {collision}",
                     "median_s": round(statistics.median(times), 3),
+                    "cpu_s": round(statistics.median(cpu), 3),
+                    "load": round(os.getloadavg()[0], 1),
                 }
             )
     return rows
@@ -96,25 +101,35 @@ WAREHOUSE = ROOT / "tests" / "data" / "movingai"
 READ_REPEATS = 3
 
 
-def _measured(cmd: list[str]) -> tuple[float, float, float]:
-    """One fresh process of ``cmd``: wall seconds, CPU seconds (user + system), peak MB."""
+#: GNU time, which reports its child's peak memory: a child of this process would count
+#: this process's own peak too (Linux keeps the larger of the two across fork and exec).
+GNU_TIME = "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
+
+
+def _measured(cmd: list[str]) -> tuple[float, float, float | None]:
+    """One fresh process of ``cmd``: wall seconds, CPU seconds (user + system), peak MB
+    (None without GNU time)."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    started = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    _, status, usage = os.wait4(proc.pid, 0)
-    wall = time.perf_counter() - started
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    if proc.returncode not in (0, 3):
-        raise RuntimeError(f"{' '.join(cmd)} exited {proc.returncode}")
-    return wall, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
+    with tempfile.NamedTemporaryFile("r", suffix=".peak") as peak:
+        wrapped = [GNU_TIME, "-f", "%M", "-o", peak.name, *cmd] if GNU_TIME else cmd
+        started = time.perf_counter()
+        proc = subprocess.Popen(wrapped, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - started
+        code = os.waitstatus_to_exitcode(status)
+        if code not in (0, 3):
+            raise RuntimeError(f"{' '.join(cmd)} exited {code}")
+        kb = peak.read().strip().splitlines()[-1] if GNU_TIME else ""
+    return wall, usage.ru_utime + usage.ru_stime, int(kb) / 1024 if kb.isdigit() else None
 
 
 def _reading_row(case: str, args: list[str]) -> dict:
     cmd = [sys.executable, "-m", "paretoswarm.cli", *args]
     _measured(cmd)  # warm-up: bytecode cache
     runs = [_measured(cmd) for _ in range(READ_REPEATS)]
-    wall, cpu, peak = (statistics.median(r[k] for r in runs) for k in range(3))
-    return {"case": case, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "peak_mb": round(peak),
+    wall, cpu = (statistics.median(r[k] for r in runs) for k in range(2))
+    peak = max((r[2] for r in runs if r[2] is not None), default=None)
+    return {"case": case, "wall_s": round(wall, 2), "cpu_s": round(cpu, 2), "peak_mb": peak and round(peak),
             "load": round(os.getloadavg()[0], 1)}  # fmt: skip
 
 
