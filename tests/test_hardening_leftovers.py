@@ -201,6 +201,7 @@ def _edited(plan_file: Path, folder: Path, edit) -> Path:
     [
         (lambda d: d.update(robots=[]), "has no robots"),
         (lambda d: d.pop("map_sha256"), "map_sha256 is missing"),
+        (lambda d: d["robots"][0]["schedule"].pop(), "schedule has 22 steps, expected makespan + 1 = 23"),
     ],
 )
 def test_every_command_refuses_a_plan_without_robots_or_digest(
@@ -278,3 +279,35 @@ def test_check_never_prints_an_infinite_clearance(capsys, tmp_path):
     summary = out.strip().splitlines()[-1]
     assert "no pair comes inside the envelope" in summary, out
     assert not summary.rstrip().endswith("inf") and "bodies inf" not in summary, summary
+
+
+@pytest.mark.parametrize(
+    "first, words",
+    [
+        ("version 1 extra", "the version line holds 2 values after 'version'"),
+        ("version", "the version line holds no version"),
+        ("version 1.5", "scenario version '1.5' is not one paretoswarm reads"),
+        ("version 1e0", "scenario version text of 3 characters is not one"),
+    ],
+)
+def test_a_scen_version_line_is_refused_in_plain_words(tmp_path, first, words):
+    rows = (DATA / "random-32-32-20-random-1.scen").read_text().splitlines()
+    path = tmp_path / "odd.scen"
+    path.write_text("\n".join([first, *rows[1:3]]) + "\n")
+    with pytest.raises(FormatError, match=":1: " + words.replace("(", r"\(").replace(".", r"\.")) as caught:
+        read_movingai_scen(path, read_movingai_map(DATA / "random-32-32-20.map"))
+    assert "\n" not in str(caught.value)
+
+
+def test_a_plan_whose_schedule_leaves_its_path_is_shown_or_refused_in_one_line(capsys, tmp_path, doughnut_plan_file):
+    def leave(data):
+        data["robots"][0]["schedule"][1] = [50, 50, 0]  # a cell off its fixed path (and the map)
+
+    plan = _edited(doughnut_plan_file, tmp_path, leave)
+    code, _, err = run_cli(capsys, "view", plan, "-o", tmp_path / "v.html", "-q")
+    assert code == 0 and err == "", err
+    assert "<td>—</td></tr>" in (tmp_path / "v.html").read_text()  # its backs are not counted
+    code, _, err = run_cli(capsys, "validate", plan)
+    assert code == 1 and one_line(err), err  # the validator says what is wrong
+    code, _, err = run_cli(capsys, "coordspace", plan, "--pair", "cf1", "cf2", "-o", tmp_path / "c.png")
+    assert code == 2 and one_line(err) and "leaves its route at (50, 50, 0)" in err, err

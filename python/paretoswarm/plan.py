@@ -542,12 +542,14 @@ class _Reader:
         flight = data.get("flight")
         if flight is not None and not isinstance(flight, dict):
             self.fail(f"flight must be an object, got {_shown(flight)}")
+        makespan = self.integer(self.get(data, "makespan"), "makespan")
+        self.same_horizon(robots, makespan)
         return Plan(
             map_name,
             cell_size,
             self.numbers(self.get(data, "origin"), 3, "origin"),
             fleet,
-            self.integer(self.get(data, "makespan"), "makespan"),
+            makespan,
             self.integer(self.get(data, "sum_of_costs"), "sum_of_costs"),
             self.integer(self.get(data, "lower_bound"), "lower_bound"),
             robots,
@@ -560,6 +562,14 @@ class _Reader:
             request,
             flight,
         )
+
+    def same_horizon(self, robots: list[RobotPlan], makespan: int) -> None:
+        """Every schedule has makespan + 1 steps (the validator's rule, checked here too: a
+        flight, a check or an export of schedules of different lengths has no meaning)."""
+        for r in robots:
+            steps = len(r.schedule)
+            if steps != makespan + 1:
+                self.fail(f"robot {r.name[:60]!r}: schedule has {steps} steps, expected makespan + 1 = {makespan + 1}")
 
     def fleet(self, data: dict, cell_size) -> Fleet:
         """The plan's fleet; a plan of format 1 or 2 gets the one its fields describe."""

@@ -1,7 +1,8 @@
 """Hostile and careless use of the ``paretoswarm`` command line, every command, each run in
 its own subprocess: robot names (markup, control characters, bidi, very long, path-like),
 option values (huge integers, negative counts, odd floats), output targets (links, full file
-systems, missing parents, files where folders are expected, virtual file systems).
+systems, missing parents, files where folders are expected, virtual file systems), and plans
+edited by hand (a schedule cut short, a step off the path) read by every command.
 
 Each run is judged by what a user would see:
 
@@ -86,6 +87,17 @@ NUMBERS = ["99999999999999999999999", "-1", "0", "nan", "inf", "-inf", "1e309", 
 # tried again on values not seen before: a subnormal, a hex float, Arabic-Indic digits (int()
 # reads them), surrounding space, a 400-digit number, just below the 64-bit range
 NUMBERS += ["1e-320", "0x1p3", "\u0661\u0662", " 5 ", "9" * 400, "-9223372036854775809"]
+#: Plans edited the way a careless hand would (each still JSON, each read by every command
+#: that reads a plan): a schedule cut short, a step off the robot's path and the map, two
+#: robots on one schedule, a goal moved, a makespan too small, a wrong digest.
+PLAN_EDITS = {
+    "short-schedule": lambda d: d["robots"][0]["schedule"].pop(),
+    "off-the-path": lambda d: d["robots"][0]["schedule"].__setitem__(1, [50, 50, 0]),
+    "same-schedule": lambda d: d["robots"][1].update(schedule=d["robots"][0]["schedule"]),
+    "goal-moved": lambda d: d["robots"][0].update(goal=[0, 0, 0]),
+    "makespan-short": lambda d: d.update(makespan=d["makespan"] - 1),
+    "digest-upper": lambda d: d.update(map_sha256=d["map_sha256"].upper()),
+}
 OUTPUT_KINDS = [
     "missing-parents",
     "file-as-parent",
@@ -157,6 +169,14 @@ def _plan_with_name(folder: Path, base: dict, name: str, file: str) -> Path:
     return path
 
 
+def _edited_plan(folder: Path, base: dict, edit, file: str) -> Path:
+    data = json.loads(json.dumps(base))
+    edit(data)
+    path = folder / file
+    path.write_text(json.dumps(data))
+    return path
+
+
 class Workspace:
     """A folder with the fixture maps, a scenario and a plan per hostile name, a valid plan
     and front, and the targets of every output kind."""
@@ -174,6 +194,7 @@ class Workspace:
         base = json.loads(self.plan.read_text())
         self.named_scenarios = {k: _scenario(root, n, f"s-{k}.yaml") for k, n in NAMES.items()}
         self.named_plans = {k: _plan_with_name(root, base, n, f"p-{k}.json") for k, n in NAMES.items()}
+        self.edited_plans = {k: _edited_plan(root, base, edit, f"e-{k}.json") for k, edit in PLAN_EDITS.items()}
         (root / "a-file").write_text("a file, not a folder")
         (root / "elsewhere").mkdir()
         (root / "elsewhere" / "precious.txt").write_text("do not touch")
@@ -331,6 +352,15 @@ def all_cases(ws: Workspace) -> list[Case]:
             else:
                 full = [str(path), *_fill(args, ws, k=k, name=NAMES[key])]
             cases.append(Case(command, full, f"name:{key}"))
+    for key, path in ws.edited_plans.items():
+        for command, args in PLAN_READERS:
+            k += 1
+            name = json.loads(path.read_text())["robots"][0]["name"]
+            if command == "export":
+                full = [args[0], str(path), *_fill(args[1:], ws, k=k, name=name)]
+            else:
+                full = [str(path), *_fill(args, ws, k=k, name=name)]
+            cases.append(Case(command, full, f"edited:{key}"))
     for key, path in ws.named_scenarios.items():
         for command, args in SCENARIO_READERS:
             k += 1
@@ -358,6 +388,7 @@ FAST_FAMILIES = [
     ("info", "plain"),
     ("plan", "output:fifo"),
     ("validate", "name:csi"),
+    ("check", "edited:short-schedule"),
 ]
 
 

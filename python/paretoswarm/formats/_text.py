@@ -134,8 +134,11 @@ def check_scenario_version(path, first_line: str | None) -> None:
     first = first_line.split() if first_line is not None else []
     if first[:1] != ["version"]:
         raise FormatError(path, 1, "expected a 'version 1' first line")
-    if len(first) != 2 or first[1] not in SCENARIO_VERSIONS:
-        found = describe_token(first[1]) if len(first) == 2 else f"{len(first) - 1} values"
+    if len(first) != 2:
+        found = "no version" if len(first) == 1 else f"{len(first) - 1} values after 'version'"
+        raise FormatError(path, 1, f"the version line holds {found} (MovingAI's files say 'version 1')")
+    if first[1] not in SCENARIO_VERSIONS:
+        found = describe_token(first[1])
         raise FormatError(
             path, 1, f"scenario version {found} is not one paretoswarm reads (MovingAI's files say 'version 1')"
         )

@@ -333,8 +333,16 @@ def read_usable_plan(path: str | Path) -> CompactPlan:
 
 def refuse_usable(compact: CompactPlan, path: str | Path) -> None:
     """Refuse ``compact`` as every reader of a plan refuses one (no robots, a deleted digest:
-    `paretoswarm.plan.refuse_unusable`)."""
+    `paretoswarm.plan.refuse_unusable`; a schedule not of makespan + 1 steps)."""
     refuse_unusable(compact.header, len(compact.robots), compact.format, str(path))
+    horizon = compact.header.makespan + 1
+    for r in compact.robots:
+        if len(r.schedule) != horizon:  # as the plan reader refuses it
+            raise InvalidPlanError(
+                str(path),
+                None,
+                f"robot {r.name[:60]!r}: schedule has {len(r.schedule)} steps, expected makespan + 1 = {horizon}",
+            )
 
 
 def _whole_plan(document: dict, source: str, reader: _RobotReader, robots: list[CompactRobot]) -> dict:

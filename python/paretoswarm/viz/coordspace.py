@@ -35,8 +35,16 @@ def robot_index(plan: Plan, key: str) -> int:
 
 
 def coordination(plan: Plan, robots: list[int]) -> np.ndarray:
-    """The plan's path indices of ``robots`` at every time step: shape (steps, robots)."""
-    return np.array([plan.robots[r].indices for r in robots]).T
+    """The plan's path indices of ``robots`` at every time step: shape (steps, robots).
+    Raises `InvalidInputError` when a schedule leaves its robot's route (an invalid plan:
+    there is no coordination of it to draw)."""
+    indices = []
+    for r in robots:
+        try:
+            indices.append(plan.robots[r].indices)
+        except ValueError as e:  # RobotPlan.indices: a cell off the route
+            raise InvalidInputError(f"cannot draw the coordination space: {e} (validate tells what is wrong)") from None
+    return np.array(indices).T
 
 
 def coordspace_figure(plan: Plan, grid, a_key: str, b_key: str, out: str | Path, size=(6.0, 6.0)) -> Path:

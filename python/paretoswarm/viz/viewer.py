@@ -214,10 +214,13 @@ def shown(plan) -> Shown:
     return Shown(header, [r.name for r in plan.robots], cells, [r.arrival for r in plan.robots], lengths, backs)
 
 
-def _backs(path, schedule) -> int:
-    """Steps of ``schedule`` back along ``path`` (lists of cells or arrays of them)."""
+def _backs(path, schedule) -> int | None:
+    """Steps of ``schedule`` back along ``path`` (lists of cells or arrays of them); None
+    when the schedule leaves its path (an invalid plan, shown as it is: validate says why)."""
     index = {tuple(map(int, c)): i for i, c in enumerate(path)}
-    at = [index[tuple(map(int, c))] for c in schedule]
+    at = [index.get(tuple(map(int, c))) for c in schedule]
+    if None in at:
+        return None
     return sum(1 for a, b in zip(at, at[1:], strict=False) if b < a)
 
 
