@@ -586,7 +586,9 @@ def test_only_movingai_scenario_versions_are_read(tmp_path, first, ok):
         if ok:
             read()
         else:
-            with pytest.raises(FormatError, match="is not one paretoswarm reads|'version 1' first line") as e:
+            with pytest.raises(
+                FormatError, match="is not one paretoswarm reads|'version 1' first line|version line"
+            ) as e:
                 read()
             assert e.value.line == 1
 

@@ -183,7 +183,7 @@ def test_view_refuses_a_plan_whose_schedules_differ_in_length_in_one_line(tmp_pa
     torn.write_text(json.dumps(data))
     cmd = [sys.executable, "-m", "paretoswarm.cli", "view", str(torn), "-o", str(tmp_path / "v.html")]
     result = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert_one_line_error(result, 2, "the schedule of robot 'cf2' has 5 steps")
+    assert_one_line_error(result, 2, "robot 'cf2': schedule has 5 steps, expected makespan + 1")
 
 
 def test_view_serve_answers_on_localhost(tmp_path, doughnut):
