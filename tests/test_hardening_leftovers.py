@@ -311,3 +311,26 @@ def test_a_plan_whose_schedule_leaves_its_path_is_shown_or_refused_in_one_line(c
     assert code == 1 and one_line(err), err  # the validator says what is wrong
     code, _, err = run_cli(capsys, "coordspace", plan, "--pair", "cf1", "cf2", "-o", tmp_path / "c.png")
     assert code == 2 and one_line(err) and "leaves its route at (50, 50, 0)" in err, err
+
+
+def _log_an_error_as_dask_does() -> bool:
+    import logging
+
+    try:
+        raise ConnectionError("Stream is closed")
+    except ConnectionError:
+        logging.getLogger("distributed.worker").error("heartbeat failed", exc_info=True)
+    return True
+
+
+def test_dask_errors_logged_in_a_sweep_reach_no_terminal(capfd):
+    """A worker's heartbeat that races the closing scheduler logs a traceback at ERROR after
+    a command that succeeded (compare, once in 1,301 runs of the fuzz harness): the sweep's
+    cluster keeps Dask's logs to CRITICAL, since a run's failure comes back as its row."""
+    from paretoswarm.sweep.runner import dask_client
+
+    with dask_client(workers=1) as client:
+        assert client.submit(_log_an_error_as_dask_does, pure=False).result(timeout=60)
+        _log_an_error_as_dask_does()  # and in this process
+    err = capfd.readouterr().err
+    assert "Traceback" not in err and "heartbeat failed" not in err, err

@@ -54,9 +54,12 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             yield client
         return
     n = workers or os.cpu_count() or 1
+    # Dask's own logs stay quiet up to CRITICAL: a run's failure comes back as its row (crash,
+    # memory, timeout), and at shutdown a worker's heartbeat racing the closing scheduler logs
+    # a CommClosedError traceback at ERROR, after a command that succeeded.
     with (
         LocalCluster(
-            n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.ERROR, dashboard_address=":0"
+            n_workers=n, threads_per_worker=1, processes=True, silence_logs=logging.CRITICAL, dashboard_address=":0"
         ) as cluster,
         Client(cluster) as client,
     ):
