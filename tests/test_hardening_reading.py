@@ -112,16 +112,20 @@ def test_a_plan_read_whole_is_refused_as_the_plan_streamed(tmp_path, doughnut_pl
     assert messages[0] == messages[1]
 
 
-def test_the_page_of_a_compactly_read_plan_is_the_page_of_the_plan(tmp_path, doughnut_plan):
+@pytest.mark.parametrize("refined", [False, True])
+def test_the_page_of_a_compactly_read_plan_is_the_page_of_the_plan(tmp_path, doughnut_plan, refined):
+    from conftest import FIXTURES
     from paretoswarm.formats import load_map
     from paretoswarm.plan import Plan
     from paretoswarm.viz import write_viewer
     from paretoswarm.viz.viewer import load_viewable
 
-    plan = Plan.load(doughnut_plan)
-    assert any(r.backs is not None for r in plan.robots)  # the table's backs are compared too
+    path = FIXTURES / "tiny-2d-refined.plan.json" if refined else doughnut_plan
+    plan = Plan.load(path)
+    # the table's backs are compared too, and a refined flight's frames
+    assert plan.flight is not None if refined else any(r.backs is not None for r in plan.robots)
     blocked = load_map(plan.map).blocked
-    compact = load_viewable(doughnut_plan)
+    compact = load_viewable(path)
     assert compact.header.map == plan.map
     pages = [write_viewer(p, blocked, tmp_path / f"{k}.html").read_bytes() for k, p in enumerate((plan, compact))]
     assert pages[0] == pages[1]
