@@ -268,3 +268,4 @@ def test_the_time_kept_for_the_flight_grows_with_the_fleet_within_its_shares(dou
     longest = max(sum(abs(a - b) for a, b in zip(r.start, r.goal, strict=True)) for r in crowd.robots)
     assert flight_reserve(crowd, 10.0) == pytest.approx(min(FLIGHT_SHARE_MAX * 10.0, flight_seconds(400, longest + 10)))
     assert flight_reserve(crowd, 1.0) == pytest.approx(FLIGHT_SHARE_MAX * 1.0)
+    assert flight_reserve(crowd, None) == 0.0  # no limit: nothing to keep back

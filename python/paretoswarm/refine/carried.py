@@ -14,6 +14,7 @@ every export uploads (docs/flight.md, "What the plan carries").
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,11 +44,13 @@ def flight_seconds(robots: int, steps: int) -> float:
     return FLIGHT_SECONDS_PER_ROBOT_STEP * robots * steps
 
 
-def flight_reserve(scenario: Scenario, limit: float) -> float:
-    """Seconds of a ``limit`` (s) a command keeps back from the planner for the flight: what
-    `flight_seconds` needs for a plan as long as the longest start-goal distance (in moves:
-    no plan is shorter, and the planner's are near it on the generated rooms), between
-    `FLIGHT_SHARE` and `FLIGHT_SHARE_MAX` of the limit."""
+def flight_reserve(scenario: Scenario, limit: float | None) -> float:
+    """Seconds of a ``limit`` (s; None: no limit, nothing kept) a command keeps back from the
+    planner for the flight: what `flight_seconds` needs for a plan as long as the longest
+    start-goal distance (in moves: no plan is shorter, and the planner's are near it on the
+    generated rooms), between `FLIGHT_SHARE` and `FLIGHT_SHARE_MAX` of the limit."""
+    if limit is None or math.isinf(limit):
+        return 0.0
     longest = max((sum(abs(a - b) for a, b in zip(r.start, r.goal, strict=True)) for r in scenario.robots), default=0)
     need = flight_seconds(len(scenario.robots), longest + 10)
     return min(FLIGHT_SHARE_MAX * limit, max(FLIGHT_SHARE * limit, need))
