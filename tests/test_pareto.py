@@ -197,6 +197,7 @@ def test_the_pareto_command(tmp_path):
 
 def test_an_interrupt_stops_the_search_and_keeps_its_result():
     import _thread
+    import signal
     import threading
     import time
 
@@ -208,8 +209,14 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
             time.sleep(0.01)
         return {"stopped_by_flag": stop.cancelled}
 
-    threading.Timer(0.2, _thread.interrupt_main).start()
-    assert _interruptible(search, stop=Deadline(None).stop) == {"stopped_by_flag": True}
+    # Ctrl-C is Python's KeyboardInterrupt here, whatever handler an earlier test of the
+    # session left installed (the suite's order must not decide this test).
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        threading.Timer(0.2, _thread.interrupt_main).start()
+        assert _interruptible(search, stop=Deadline(None).stop) == {"stopped_by_flag": True}
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_plan_chooses_the_front_point_asked_for():
