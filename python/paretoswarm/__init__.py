@@ -12,13 +12,13 @@ with the modules that need them.
 
 from __future__ import annotations
 
-import importlib
 from typing import TYPE_CHECKING
 
 # The submodule ``paretoswarm.plan`` (light: no numpy) is imported first, so that binding
 # the name ``plan`` to the planning function below is not undone later, when the import
 # system sets the submodule as an attribute of the package.
 from . import plan as _plan_module  # noqa: F401
+from ._lazy import lazy_attributes
 
 _WHERE = {
     "__version__": "._core",
@@ -77,17 +77,7 @@ def plan(scenario, *args, **kwargs):
     return run(scenario, *args, **kwargs)
 
 
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module 'paretoswarm' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())
 
 
 if TYPE_CHECKING:

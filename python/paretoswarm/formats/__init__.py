@@ -8,10 +8,10 @@ does not import the scenario reader (pydantic, PyYAML) nor the planning types be
 
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._lazy import lazy_attributes
 from ..errors import FormatError
 from ..limits import MAX_MAP_BYTES
 from ._text import read_bytes
@@ -42,22 +42,12 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str):
-    module = _WHERE.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(module, __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_attributes(__name__, _WHERE, globals())
 
 
 def _named(name: str):
     """The module's ``name``, imported if it is not yet (a test may have replaced it)."""
     return globals()[name] if name in globals() else __getattr__(name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
 
 
 __all__ = [
