@@ -234,3 +234,27 @@ fn candidate_paths_stop_for_the_whole_call() {
     let found = candidate_paths(&small, &[(0, 35)], &options, None, &Stop::never()).unwrap();
     assert!(found[0].as_ref().is_ok_and(|p| p.len() == 8), "a stop that never says stop changes nothing");
 }
+
+#[test]
+fn a_refinement_that_finds_nothing_better_ends_long_before_its_deadline() {
+    // Four robots on a 5 x 4 floor, two swapping past each other's goals: the first plan
+    // cannot be improved to its lower bound, so only the refinement's patience ends it.
+    // Row x of `rows` is the cells (x, 0..4).
+    let rows = ["..#.", "....", ".#..", ".#..", "#..."];
+    let mut blocked = vec![false; 20];
+    for (x, row) in rows.iter().enumerate() {
+        for (y, c) in row.chars().enumerate() {
+            blocked[x + 5 * y] = c == '#';
+        }
+    }
+    let grid = Grid::new([5, 4, 1], blocked).unwrap();
+    let cell = |x: u32, y: u32| grid.index([x, y, 0]);
+    let starts = vec![cell(0, 0), cell(4, 3), cell(1, 3), cell(0, 3)];
+    let goals = vec![cell(0, 1), cell(1, 3), cell(1, 1), cell(3, 3)];
+    let instance = Instance::new(grid, starts, goals, CollisionModel::Cell).unwrap();
+    let options = MapfOptions { stop: Stop::after(Duration::from_secs(60)), ..MapfOptions::default() };
+    let result = solve(&instance, &options).unwrap();
+    let stats = &result.stats;
+    assert!(stats.refinements_tried >= 2_000 && stats.refinements_tried < 2_100, "{}", stats.refinements_tried);
+    assert!(stats.elapsed_s < 30.0, "the refinement ran to its deadline: {} s", stats.elapsed_s);
+}

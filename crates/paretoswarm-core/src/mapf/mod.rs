@@ -16,7 +16,8 @@
 //!    envelope do);
 //! 4. with `refine`, large-neighbourhood search ([`refine`]: groups from [`neighbourhood`]
 //!    replanned by safe-interval search, [`sipp`], against the table of stays of the
-//!    others, [`reservations`], on both cores) until the deadline or an optimal plan.
+//!    others, [`reservations`], on both cores) until the deadline, an optimal plan, or
+//!    `refine::patience` replans in a row that found nothing better.
 //!
 //! Where two robots' steps can conflict comes from the collision model once ([`reach`]);
 //! every phase then asks the model about the robots found there, never the model's kind.

@@ -168,12 +168,22 @@ impl Task {
     }
 }
 
-/// Replans in a row without an improvement after which a search without a deadline ends.
-const UNLIMITED_PATIENCE: u64 = 2_000;
+/// Replans in a row without an improvement after which the search ends, at least, and per
+/// robot (`patience`).
+const PATIENCE_MIN: u64 = 2_000;
+const PATIENCE_PER_ROBOT: u64 = 100;
 
-/// Improves `solution` until the clock stops it (or, without a deadline, until
-/// `UNLIMITED_PATIENCE` replans in a row found nothing better: a search with no time limit
-/// must still end).
+/// Replans in a row that found nothing better after which the refinement of `n` robots ends,
+/// deadline or not: a search with no time limit must still end, and a small instance (four
+/// robots on twenty cells make about 50,000 replans a second) must not spend the whole limit
+/// replanning a plan it cannot improve. Large fleets make far fewer replans a second, so
+/// there the deadline ends the search first.
+fn patience(n: usize) -> u64 {
+    PATIENCE_MIN.max(PATIENCE_PER_ROBOT * n as u64)
+}
+
+/// Improves `solution` until the clock stops it, the plan meets its lower bound, or
+/// [`patience`] replans in a row found nothing better.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn improve(
     instance: &Instance,
@@ -201,7 +211,7 @@ pub(crate) fn improve(
         .map(|_| Scratch { sipp: Sipp::default(), in_group: vec![false; n], overlay: Overlay::default() })
         .collect();
     let mut taken = vec![false; n];
-    let unlimited = options.stop.deadline().is_none();
+    let patience = patience(n);
     let mut best = makespan_and_sum(&table);
     let mut fruitless = 0u64;
     for _round in 0..options.refine_rounds.unwrap_or(u64::MAX) {
@@ -210,7 +220,7 @@ pub(crate) fn improve(
             best = (makespan, soc);
             fruitless = 0;
         }
-        if unlimited && options.refine_rounds.is_none() && fruitless >= UNLIMITED_PATIENCE {
+        if options.refine_rounds.is_none() && fruitless >= patience {
             break;
         }
         if clock.expired(|t| progress("improve", t, 0, stats.refinements_tried, Some((makespan, soc)))) {
