@@ -346,14 +346,15 @@ def whole_version(target: Path, files: int) -> str:
 
 
 def test_kill_9_during_a_folder_write_leaves_the_old_or_the_new_folder_whole(tmp_path):
-    """50 writers of a 200-file (4 MB) folder, each killed at a random moment."""
+    """20 writers of a 200-file (4 MB) folder, each killed at a random moment (`make fuzz`
+    kills an export 50 times, tests/fuzz/kill_export.py)."""
     target, files = tmp_path / "out", 200
     first = FOLDER_WRITER.replace("while True", "while k < 1")
     subprocess.run([sys.executable, "-c", first, str(target), str(files)], check=True, capture_output=True)
     seen = set()
     # A folder takes about 0.1 s to write and 0.6 s to remove the old one after it (this
     # disk discards on delete): kills land in both.
-    for _ in _kill_at_random([FOLDER_WRITER, str(target), str(files)], random.Random(11), 50, longest=1.0):
+    for _ in _kill_at_random([FOLDER_WRITER, str(target), str(files)], random.Random(11), 20, longest=0.8):
         seen.add(whole_version(target, files))
         assert all(p.name == "out" or ".paretoswarm-" in p.name for p in tmp_path.iterdir())
     assert len(seen) > 1  # some writers got as far as swapping in their folder
