@@ -33,3 +33,24 @@ def test_a_plan_without_a_flight_flies_its_steps_by_default(capsys, tmp_path):
     code, out, err = run_cli(capsys, "simulate", bare, "--noise", "0")
     assert code == 0, err
     assert "protocol" in out and "note:" not in out
+
+
+def test_a_one_robot_plan_names_no_pair(tmp_path, capsys):
+    """A plan of one drone has no closest pair: check and simulate say so, instead of naming
+    the drone with itself, an empty pair or an infinite distance."""
+    import yaml
+    from cli_run import run_cli
+    from paretoswarm.examples import example_path
+
+    scenario = yaml.safe_load(example_path("doughnut.yaml").read_text())
+    scenario["map"] = str(example_path("doughnut.map"))
+    scenario["robots"] = scenario["robots"][:1]
+    (tmp_path / "one.yaml").write_text(yaml.safe_dump(scenario))
+    plan = tmp_path / "plan.json"
+    assert run_cli(capsys, "plan", tmp_path / "one.yaml", "-o", plan, "-q")[0] == 0
+    name = scenario["robots"][0]["name"]
+    for args in (["check", plan], ["simulate", plan], ["simulate", plan, "--mode", "adg"]):
+        code, out, err = run_cli(capsys, *args)
+        assert code == 0, err
+        assert "one robot, no pair" in out, out
+        assert f"{name} and {name}" not in out and "( and )" not in out and " inf" not in out, out

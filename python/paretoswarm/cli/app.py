@@ -94,6 +94,13 @@ def warn(message: str) -> None:
     state.err.print(safe(f"paretoswarm: warning: {message}"), markup=False, soft_wrap=True)
 
 
+def pair_text(pair) -> str:
+    """Two robots' names as "a and b", or "no pair" when there is none to name (a plan of one
+    robot: its measures of the closest pair are empty or the robot with itself)."""
+    a, b = (tuple(pair) + ("", ""))[:2]
+    return f"{a} and {b}" if a and b and a != b else "no pair"
+
+
 def complain(message: str) -> None:
     """A line on stderr about the result (an intrusion, an invalid plan), shown even when quiet."""
     state.err.print(safe(f"paretoswarm: {message}"), markup=False, soft_wrap=True)

@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-from .app import LocalizationSystem, Quiet, app, complain, metres, say, seed_option
+from .app import LocalizationSystem, Quiet, app, complain, metres, pair_text, say, seed_option
 from .plan_tools import PlanArgument, load_plan
 
 
@@ -99,8 +99,7 @@ def simulate(
     state_text = f"completed in {result.completion_time:.2f} s" if result.completed else "did not complete"
     say(
         f"{source}: {mode.value}, noise {sigma:g} m: {state_text} ({result.advances} waypoint advances); "
-        f"closest {result.min_separation:.3f} m ({' and '.join(result.min_separation_pair)}), "
-        f"clearance of the bodies {result.min_clearance:.2f}"
+        f"{_closest(result.min_separation, result.min_separation_pair, result.min_clearance)}"
     )
     if sigma > p.fleet.margin.noise and p.fleet.margin.given is None:
         say(f"note: noise {sigma:g} m is more than the plan's margin allows for ({p.fleet.margin.describe()})")
@@ -110,6 +109,14 @@ def simulate(
         complain(f"wall contact: {r} at t = {t:.2f} s")
     if result.intrusions or result.obstacle_contacts or not result.completed:
         raise typer.Exit(1)
+
+
+def _closest(distance: float | None, pair, clearance: float) -> str:
+    """The closest pair of a simulated flight, or that one robot has none."""
+    if pair_text(pair) == "no pair":
+        return "one robot, no pair"
+    metres_apart = f"closest {distance:.3f} m, " if distance is not None else ""
+    return f"{metres_apart}clearance of the bodies {clearance:.2f} ({pair_text(pair)})"
 
 
 def _mode_for(p, mode: SimMode | None) -> SimMode:
@@ -136,8 +143,7 @@ def _simulate_flight(source: Path, p, sigma: float, seed: int, blocked) -> None:
     state_text = f"completed in {run.completion_time:.2f} s" if run.completed else "did not complete"
     say(
         f"{source}: flight under delays, noise {sigma:g} m: {state_text} (planned {flight.duration:.2f} s, "
-        f"{run.waits} ticks waiting for the order); clearance of the bodies {run.min_clearance:.2f} "
-        f"({' and '.join(run.min_pair)})"
+        f"{run.waits} ticks waiting for the order); {_closest(None, run.min_pair, run.min_clearance)}"
     )
     if run.intrusions:
         complain(f"intrusion: {run.intrusions} pairs came inside their bodies")

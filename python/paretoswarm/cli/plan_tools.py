@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from ..errors import FormatError
-from .app import Quiet, app, complain, live_display, plain, say, state
+from .app import Quiet, app, complain, live_display, pair_text, plain, say, state
 
 PlanArgument = Annotated[Path, typer.Argument(metavar="PLAN", help="Plan JSON.")]
 
@@ -86,7 +86,8 @@ def check(
     p, _ = load_plan(plan_file)
     report = check_plan(p)
     kept = report.kept
-    say(lambda: _pairs_table(plan_file, p, report, show))  # made only when shown: rich is slow to import
+    if report.pairs and show:
+        say(lambda: _pairs_table(plan_file, p, report, show))  # made only when shown: rich is slow to import
     body = report.body
     envelope = f"{kept.radius_xy:.3g} m x {kept.radius_z:.3g} m (the body {body.radius_xy:g} x {body.radius_z:g} m"
     envelope += f" grown by {p.fleet.margin.describe()})" if p.margin else ")"
@@ -118,8 +119,10 @@ def _check_flight(plan_file: Path, p) -> None:
     flight = flight_of(p, str(plan_file))
     c = certify(p, flight, plan_world(p, plan_file).blocked if p.map else None)
     peaks = ", ".join(f"{x:.3g}/{lim:g}" for x, lim in zip(c.peaks, c.limits, strict=True))
-    text = f"flight {flight.duration:.2f} s: certified clearance {c.clearance:.3f} (required {c.required:.3f}, "
-    text += f"{' and '.join(c.pair)}), speed/acceleration/jerk peaks {peaks}"
+    pair = pair_text(c.pair)
+    clearance = f"certified clearance {c.clearance:.3f} (required {c.required:.3f}, {pair})"
+    text = f"flight {flight.duration:.2f} s: {clearance if pair != 'no pair' else 'one robot, no pair'}"
+    text += f", speed/acceleration/jerk peaks {peaks}"
     say(f"{plan_file}: {text}")
     if not c.holds:
         where = f"; wall contact: {c.wall[0]} at {c.wall[1]:.2f} s" if c.wall else ""
