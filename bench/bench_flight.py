@@ -33,6 +33,7 @@ from paretoswarm.execution.safety import Envelope
 from paretoswarm.execution.sim import simulate
 from paretoswarm.execution.trajectory import time_parametrize
 from paretoswarm.export.flight import make_flight
+from paretoswarm.export.pieces import UPLOAD_PIECES
 from paretoswarm.fleet import LOCALIZATION as SYSTEMS
 from paretoswarm.plan import Plan, RobotPlan
 from paretoswarm.request import Request
@@ -99,9 +100,9 @@ def uploads(plans: dict[str, Plan]) -> list[dict]:
             {
                 "plan": name,
                 "pieces_per_step_max": max(len(traj.pieces(n)) for n in traj.names),
-                "pieces_per_upload_max": max(len(p) for s in flight.segments for p in s.pieces),
-                "uploads": len(flight.segments),
-                "firmware_limit": 31,
+                "pieces_per_upload_max": max(len(p) for u in flight.uploads for p in u.pieces),
+                "uploads": len(flight.uploads),
+                "upload_limit": UPLOAD_PIECES,  # half the firmware's 31: the next is written while one flies
                 "distinct_spots": len({tuple(s) for s in spots.round(6)}) == len(spots),
                 "export_s": round(time.perf_counter() - started, 2),
             }

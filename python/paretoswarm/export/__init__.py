@@ -68,7 +68,7 @@ def export_plan(fmt: str, plan: Plan, out: Path, height: float | None = None) ->
 
 def _drone_export(fmt: str, plan: Plan, out: Path, height: float | None) -> ExportReport:
     from .flight import make_flight
-    from .pieces import FIRMWARE_PIECES
+    from .pieces import UPLOAD_PIECES
 
     flight = make_flight(plan, height=height)
     paths = EXPORTERS[fmt](plan, out, flight=flight)
@@ -77,8 +77,8 @@ def _drone_export(fmt: str, plan: Plan, out: Path, height: float | None) -> Expo
         notes.append(f"2D plan: flown at {plan.origin[2] + flight.lift:.2f} m (--height)")
     uploads = len(flight.uploads)
     notes.append(
-        f"{flight.source}: {uploads} upload{'s' if uploads > 1 else ''} of at most {FIRMWARE_PIECES} trajectory "
-        "pieces per drone" + (" (flown one after the other, the fleet hovering between)" if uploads > 1 else "")
+        f"{flight.source}: {uploads} upload{'s' if uploads > 1 else ''} of at most {UPLOAD_PIECES} trajectory "
+        "pieces per drone" + (" (flown back to back, each written while the one before flies)" if uploads > 1 else "")
     )
     return ExportReport(paths, notes)
 

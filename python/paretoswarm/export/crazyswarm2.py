@@ -2,10 +2,11 @@
 file per upload segment), ``flight.json`` (`flight`), a ``crazyflies.yaml`` whose initial
 positions are the drones' distinct take-off spots, and ``fly.py`` for crazyflie_py.
 
-``fly.py`` takes the drones off one at a time along their checked legs, then flies the
-synchronized trajectories — each segment uploaded (at most 31 pieces, what the firmware's
-4 KB trajectory memory holds) and started with one broadcast while the fleet hovers — or,
-with ``--adg``, the action dependency graph with ``goTo``; then lands them one at a time.
+``fly.py`` writes the first upload, takes the drones off one at a time along their checked
+legs, then flies the synchronized trajectories back to back — uploads of at most 15 pieces,
+half of what the firmware's 4 KB trajectory memory holds, each written into the other half
+while the one before flies and started with one broadcast when it ends (`flight.UPLOAD_RUNNER`)
+— or, with ``--adg``, the action dependency graph with ``goTo``; then lands them one at a time.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from ..execution.safety import Envelope
 from ..execution.trajectory import Limits
 from ..output import atomic_folder, atomic_write, relocate
 from ..plan import Plan
-from .flight import ADG_RUNNER, Flight, make_flight, write_flight
+from .flight import ADG_RUNNER, UPLOAD_RUNNER, Flight, make_flight, write_flight
 from .pieces import FIRMWARE_PIECES
 
 __all__ = ["FIRMWARE_PIECES", "crazyflies_config", "write_crazyswarm2"]
@@ -39,7 +40,7 @@ def write_crazyswarm2(
         config = work / "crazyflies.yaml"
         atomic_write(config, yaml.safe_dump(crazyflies_config(flight), sort_keys=False))
         script = work / "fly.py"
-        atomic_write(script, FLY_PY.replace("# ADG_RUNNER", ADG_RUNNER))
+        atomic_write(script, FLY_PY.replace("# ADG_RUNNER", ADG_RUNNER).replace("# UPLOAD_RUNNER", UPLOAD_RUNNER))
     return relocate([*written, config, script], work, out)
 
 
@@ -73,7 +74,7 @@ def crazyflies_config(flight: Flight) -> dict:
 FLY_PY = '''#!/usr/bin/env python3
 """Fly a paretoswarm plan with Crazyswarm2 (written by `paretoswarm export crazyswarm2`).
 
-    python fly.py          the synchronized trajectories, uploaded segment by segment
+    python fly.py          the synchronized trajectories, uploads flown back to back
     python fly.py --adg    the action dependency graph: each drone goTo's its next cells as
                            soon as the drones it depends on have passed
 
@@ -98,11 +99,22 @@ def leg_time(a, b):
     return max(1.0, float(np.linalg.norm(np.subtract(b, a))) / SPEED)
 
 # ADG_RUNNER
+# UPLOAD_RUNNER
+
+def upload_to(cfs, k, trajectory_id, first_piece):
+    for name in FLIGHT["names"]:
+        traj = Trajectory()
+        traj.loadcsv(HERE / "trajectories" / f"{FLIGHT['files'][name]}_{k}.csv")
+        cfs[name].uploadTrajectory(trajectory_id, first_piece, traj)
+
 
 def main():
     swarm = Crazyswarm()
     th = swarm.timeHelper
     cfs = swarm.allcfs.crazyfliesByName
+    adg = "--adg" in sys.argv
+    if not adg:  # written while the drones take off (Crazyswarm2 uploads asynchronously)
+        upload_to(cfs, 0, *FLIGHT["slots"][0])
     for name in FLIGHT["names"]:  # one at a time: up, then along free cells to the start
         path = FLIGHT["up"][name]
         cfs[name].takeoff(targetHeight=path[1][2], duration=leg_time(path[0], path[1]))
@@ -110,16 +122,19 @@ def main():
         for a, b in zip(path[1:], path[2:]):
             cfs[name].goTo(np.array(b), 0.0, leg_time(a, b))
             th.sleep(leg_time(a, b) + 0.5)
-    if "--adg" in sys.argv:
+    if adg:
         run_adg(FLIGHT, lambda n, p, d: cfs[n].goTo(np.array(p), 0.0, d), th.time, th.sleep)
     else:
-        for k, segment in enumerate(FLIGHT["segments"]):
-            for name in FLIGHT["names"]:
-                traj = Trajectory()
-                traj.loadcsv(HERE / "trajectories" / f"{FLIGHT['files'][name]}_{k}.csv")
-                cfs[name].uploadTrajectory(0, 0, traj)
-            swarm.allcfs.startTrajectory(0, timescale=1.0)
-            th.sleep(segment["duration"] + 1.0)  # then the fleet hovers at a plan state
+        late = run_uploads(
+            FLIGHT,
+            lambda k, i, first: upload_to(cfs, k, i, first),
+            lambda i: swarm.allcfs.startTrajectory(i, timescale=1.0, relative=False),
+            th.time,
+            th.sleep,
+        )
+        if any(x > 0.05 for x in late):
+            print(f"uploads started up to {max(late):.2f} s late: the fleet waited for them")
+        th.sleep(0.5)  # the fleet holds the last setpoint, at its goals
     for name in FLIGHT["names"]:  # one at a time: along free cells to the spot, then down
         path = FLIGHT["down"][name]
         for a, b in zip(path[:-2], path[1:-1]):

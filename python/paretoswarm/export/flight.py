@@ -25,7 +25,7 @@ from ..execution.trajectory import Limits, Trajectories, time_parametrize
 from ..output import atomic_write, file_names, inside
 from ..plan import Plan
 from ..refine.flight import Upload
-from .pieces import FIRMWARE_PIECES, Piece, evaluate, flight_segments
+from .pieces import SLOTS, UPLOAD_PIECES, Piece, evaluate, flight_segments
 from .source import refined_flight, refined_uploads, step_uploads
 from .takeoff import FLOOR, Ground, plan_ground
 
@@ -135,12 +135,12 @@ def make_flight(
     ground = plan_ground(plan, _blocked(plan), envelope, lift)
     refined = refined_flight(plan)
     if refined is None:
-        steps = flight_segments(traj, envelope)
+        steps = flight_segments(traj, envelope, UPLOAD_PIECES)
         uploads, source = step_uploads(steps, traj.step), STEPS
         goals = [(traj.times, traj.waypoints[r]) for r in range(len(traj.names))]
         spans = [(s.first, s.last) for s in steps]
     else:
-        uploads, source, spans = refined_uploads(refined, lift), REFINED, None
+        uploads, source, spans = refined_uploads(refined, lift, UPLOAD_PIECES), REFINED, None
         goals = _visits(refined, lift)
     return Flight(traj.names, uploads, source, traj, ground, lift, _adg(plan, lift), goals, spans)
 
@@ -190,8 +190,8 @@ def write_flight(flight: Flight, out: Path) -> list[Path]:
     written = []
     for k, upload in enumerate(flight.uploads):
         for name, pieces in zip(flight.names, upload.pieces, strict=True):
-            if not 2 <= len(pieces) <= FIRMWARE_PIECES:  # the sources guarantee it; never write otherwise
-                raise InvalidInputError(f"{name}: {len(pieces)} pieces in upload {k}, not 2 to {FIRMWARE_PIECES}")
+            if not 2 <= len(pieces) <= UPLOAD_PIECES:  # the sources guarantee it; never write otherwise
+                raise InvalidInputError(f"{name}: {len(pieces)} pieces in upload {k}, not 2 to {UPLOAD_PIECES}")
             rows = np.zeros((len(pieces), len(CSV_COLUMNS)))
             rows[:, 0] = [d for d, _ in pieces]
             rows[:, 1:25] = np.reshape([c for _, c in pieces], (len(pieces), 24))
@@ -216,6 +216,7 @@ def write_flight(flight: Flight, out: Path) -> list[Path]:
         "up": {n: g.up[r].round(6).tolist() for r, n in enumerate(flight.names)},
         "down": {n: g.down[r].round(6).tolist() for r, n in enumerate(flight.names)},
         "segments": segments,
+        "slots": [list(slot) for slot in SLOTS],  # (trajectory id, first piece) of uploads 0, 1, 2, ... in turn
         "adg": flight.adg,
     }
     path = out / "flight.json"
@@ -284,4 +285,32 @@ def run_adg(flight, go_to, now, sleep, tick=0.02):
             n = end - k
             passes[r] = [t + duration * passing_fraction(j / n) for j in range(1, n + 1)]
         sleep(tick)
+'''
+
+
+# The upload runner the scripts carry: uploads flown back to back from the two halves of the
+# trajectory memory (`pieces.SLOTS`). A trajectory is started in absolute coordinates: the
+# firmware's relative start (Crazyswarm2's default) would shift every upload by the drone's
+# tracking error at its start, and the errors of successive uploads would add up.
+UPLOAD_RUNNER = '''
+def run_uploads(flight, upload, start, now, sleep):
+    """Fly the uploads back to back. Upload 0 must be written (into slot 0) before; upload
+    k + 1 is written into the other slot while upload k flies and started the moment upload
+    k ends. ``upload(k, trajectory_id, first_piece)`` writes upload k of every drone,
+    ``start(trajectory_id)`` starts it for the whole fleet. An upload written late starts
+    late: the fleet waits where the last one ended (at a plan state, or stopped along its
+    paths at one instant of the flight, which keeps every pair's clearance). Returns how late
+    each upload after the first started, in seconds."""
+    slots, segments = flight["slots"], flight["segments"]
+    late, ends = [], None
+    for k, segment in enumerate(segments):
+        if ends is not None:
+            late.append(max(0.0, now() - ends))
+            sleep(max(0.0, ends - now()))
+        start(slots[k % 2][0])
+        ends = now() + segment["duration"]
+        if k + 1 < len(segments):
+            upload(k + 1, *slots[(k + 1) % 2])
+    sleep(max(0.0, ends - now()))
+    return late
 '''

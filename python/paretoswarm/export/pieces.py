@@ -19,9 +19,9 @@ every drone near it with the conservative continuous bound of `clearance`: the p
 keep min(1, the reference's clearance on that window) envelope units. A run that does not
 is flown step by step (the reference), and the check repeats until none is left.
 
-When a drone still needs more than 31 pieces, the flight is cut into *segments* at plan
-steps (every drone rests at a cell centre then, a state of the plan): each segment is
-uploaded and started in turn while the fleet hovers. A segment of one piece is written as
+When a drone still needs more than `UPLOAD_PIECES` (15: half the memory, so the next
+upload is written while one flies) pieces, the flight is cut into *segments* at plan steps
+(every drone rests at a cell centre then, a state of the plan), flown back to back. A segment of one piece is written as
 two (the same polynomial cut in half): Crazyswarm2's CSV loader reads a one-row file as a
 vector and fails.
 """
@@ -40,6 +40,12 @@ from .clearance import bernstein, keeps, near_pairs, shifted
 FIRMWARE_BYTES = 4096
 PIECE_BYTES = 132
 FIRMWARE_PIECES = FIRMWARE_BYTES // PIECE_BYTES  # 31
+#: Pieces an upload holds: half the memory, so that the next upload is written into the
+#: other half while one flies and starts the moment it ends (`SLOTS`; the scripts' runner,
+#: `flight.UPLOAD_RUNNER`), instead of stopping the fleet to write it.
+UPLOAD_PIECES = FIRMWARE_PIECES // 2  # 15
+#: (trajectory id, first piece) of the two halves the uploads take in turn.
+SLOTS = ((0, 0), (1, UPLOAD_PIECES))
 #: steps: the most a merged run may lead or lag the reference (`timing_offset_bound`)
 MAX_LEAD = 1.0
 #: the longest straight run flown as one piece: timing_offset_bound(5) = 0.974 steps,

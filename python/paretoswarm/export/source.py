@@ -6,9 +6,10 @@ the plan's refined flight when it carries one (`refined_uploads`), else of its o
 reads one form and never asks which.
 
 What a refined upload is when written:
-- at most 31 pieces per drone (`refine.flight.Flight.uploads` cuts them), at least two
-  (Crazyswarm2's CSV loader reads a one-row file as a vector and fails: a lone piece is
-  written as its two halves, the same polynomial);
+- at most `pieces.UPLOAD_PIECES` (15, half the memory) pieces per drone
+  (`refine.flight.Flight.uploads` cuts them), at least two (Crazyswarm2's CSV loader reads a
+  one-row file as a vector and fails: a lone piece is written as its two halves, the same
+  polynomial);
 - no piece of zero duration (the timing's rounding leaves some; they fly nothing);
 - a 2D plan's flight raised by the lift (the flight height less the plan's plane);
 - checked, as written, with the conservative bound of `clearance`: every pair keeps what
