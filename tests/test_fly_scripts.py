@@ -201,6 +201,16 @@ def fake_cflib(clock: Clock, uris: dict[str, str], monkeypatch) -> dict[str, Fir
     return firmware
 
 
+def fly_with_crazyswarm(script, names: list[str], monkeypatch) -> dict[str, Firmware]:
+    """Runs ``script`` (an exported fly.py) against the fake crazyflie_py; its firmware."""
+    modules = fake_crazyswarm(Clock(), names)
+    for name, module in modules.items():
+        monkeypatch.setitem(sys.modules, name, module)
+    monkeypatch.setattr(sys, "argv", ["fly.py"])
+    runpy.run_path(str(script), run_name="__main__")
+    return modules["crazyflie_py"].firmware
+
+
 def assert_flown_as_exported(flight, firmware: dict[str, Firmware]) -> None:
     """Every drone flies every upload, started the moment the one before ends, from the
     pieces the export wrote (float32 for cflib: 1e-4 m)."""
@@ -219,13 +229,7 @@ def test_fly_py_flies_the_uploads_back_to_back_from_both_halves_of_the_memory(tm
     assert all(2 <= len(p) <= UPLOAD_PIECES for u in flight.uploads for p in u.pieces)
     export_plan("crazyswarm2", refined, tmp_path)
     assert json.loads((tmp_path / "flight.json").read_text())["slots"] == [list(s) for s in SLOTS]
-    clock = Clock()
-    modules = fake_crazyswarm(clock, flight.names)
-    for name, module in modules.items():
-        monkeypatch.setitem(sys.modules, name, module)
-    monkeypatch.setattr(sys, "argv", ["fly.py"])
-    runpy.run_path(str(tmp_path / "fly.py"), run_name="__main__")
-    assert_flown_as_exported(flight, modules["crazyflie_py"].firmware)
+    assert_flown_as_exported(flight, fly_with_crazyswarm(tmp_path / "fly.py", flight.names, monkeypatch))
 
 
 def test_fly_cflib_writes_each_upload_at_its_half_and_defines_it_in_bytes(tmp_path, refined, monkeypatch):
@@ -265,10 +269,4 @@ def test_a_plan_without_a_flight_flies_its_step_segments_the_same_way(tmp_path, 
     plain = dataclasses.replace(refined, flight=None)
     flight = make_flight(plain)
     export_plan("crazyswarm2", plain, tmp_path)
-    clock = Clock()
-    modules = fake_crazyswarm(clock, flight.names)
-    for name, module in modules.items():
-        monkeypatch.setitem(sys.modules, name, module)
-    monkeypatch.setattr(sys, "argv", ["fly.py"])
-    runpy.run_path(str(tmp_path / "fly.py"), run_name="__main__")
-    assert_flown_as_exported(flight, modules["crazyflie_py"].firmware)
+    assert_flown_as_exported(flight, fly_with_crazyswarm(tmp_path / "fly.py", flight.names, monkeypatch))
