@@ -34,6 +34,12 @@ def test_the_viewer_plays_the_refined_flight_from_its_polynomials(tmp_path):
     times = np.minimum(np.arange(positions.shape[1]) * FLIGHT_FRAME_SECONDS, flight.duration)
     assert times[-1] == flight.duration
     assert np.abs(positions - flight.sample(times)).max() <= 0.0006  # millimetres, rounded
+    # the table gives each drone's arrival in the flight beside its arrival step
+    rows = re.findall(r"<tr><td>([^<]*)</td><td>\d+</td><td>(\d+)</td><td>([0-9.]+)</td>", text)
+    assert "arrival (s of the flight)" in text and len(rows) == len(plan.robots)
+    for (name, step, seconds), r in zip(rows, plan.robots, strict=True):
+        assert (name, int(step)) == (r.name, r.arrival)
+        assert float(seconds) == round(flight.arrival(flight.names.index(r.name)), 2)
 
 
 def test_the_viewer_of_a_plan_without_a_flight_plays_its_steps(tmp_path):
@@ -42,6 +48,7 @@ def test_the_viewer_of_a_plan_without_a_flight_plays_its_steps(tmp_path):
     assert "Drawn: the plan&#x27;s steps" in text or "Drawn: the plan's steps" in text
     positions, size = page_positions(text)
     assert size == list(plan.cell_size) and positions.shape[1] == plan.makespan + 1
+    assert "arrival (step)" in text and "of the flight" not in text
 
 
 def test_render_draws_the_refined_flight_and_says_so(tmp_path):

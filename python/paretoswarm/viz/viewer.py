@@ -269,10 +269,8 @@ FLIGHT_FRAME_SECONDS = 0.1
 FLIGHT_QUANTUM = 0.001
 
 
-def flight_frames(plan) -> tuple[np.ndarray, float] | None:
-    """The refined flight of a `Plan` or a `Shown` as frames: positions (robots, frames,
-    3 m) every ``dt`` seconds from 0 to its end, and ``dt``; None when the plan carries no
-    flight."""
+def carried_flight(plan):
+    """The refined flight (`refine.flight.Flight`) of a `Plan` or a `Shown`, or None."""
     from types import SimpleNamespace
 
     from ..refine import flight_of
@@ -280,7 +278,14 @@ def flight_frames(plan) -> tuple[np.ndarray, float] | None:
     if isinstance(plan, Shown):  # the flight and the robots' names are all flight_of reads
         robots = [SimpleNamespace(name=name) for name in plan.names]
         plan = SimpleNamespace(flight=plan.plan.flight, robots=robots)
-    flight = flight_of(plan)
+    return flight_of(plan)
+
+
+def flight_frames(plan, flight=None) -> tuple[np.ndarray, float] | None:
+    """The refined flight of a `Plan` or a `Shown` (or ``flight``, when read already) as
+    frames: positions (robots, frames, 3 m) every ``dt`` seconds from 0 to its end, and
+    ``dt``; None when the plan carries no flight."""
+    flight = flight or carried_flight(plan)
     if flight is None:
         return None
     robots = len(flight.names)
@@ -489,14 +494,18 @@ def robot_counts(arrivals, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return (stays & before).sum(axis=1), (~stays).sum(axis=1)
 
 
-def _table(view: Shown) -> str:
+def _table(view: Shown, seconds: list[float] | None = None) -> str:
+    """Every robot's path length, arrival step, waits and steps back; with ``seconds``
+    (a refined flight's arrivals) its arrival in the flight too."""
     waits, _ = robot_counts(view.arrivals, view.cells)
+    flown = (lambda k: f"<td>{seconds[k]:.2f}</td>") if seconds is not None else (lambda k: "")
     rows = "".join(
-        f"<tr><td>{html.escape(name)}</td><td>{view.lengths[k]}</td><td>{view.arrivals[k]}</td>"
+        f"<tr><td>{html.escape(name)}</td><td>{view.lengths[k]}</td><td>{view.arrivals[k]}</td>{flown(k)}"
         f"<td>{int(waits[k])}</td><td>{'—' if view.backs[k] is None else view.backs[k]}</td></tr>"
         for k, name in enumerate(view.names)
     )
-    head = "<tr><th>robot</th><th>path length</th><th>arrival</th><th>waits</th><th>backs</th></tr>"
+    in_flight = "<th>arrival (s of the flight)</th>" if seconds is not None else ""
+    head = f"<tr><th>robot</th><th>path length</th><th>arrival (step)</th>{in_flight}<th>waits</th><th>backs</th></tr>"
     return f'<table id="arrivals">{head}{rows}</table>'
 
 
@@ -522,7 +531,9 @@ def write_viewer(plan, blocked: np.ndarray, out: str | Path) -> Path:
     out = check_html_path(out)
     view = shown(plan)
     header = view.plan
-    frames = flight_frames(view)
+    flight = carried_flight(view)
+    frames = flight_frames(view, flight)
+    flown = None if flight is None else [flight.arrival(flight.names.index(n)) for n in view.names]
     origin, size = [float(v) for v in header.origin], [float(v) for v in header.cell_size]
     if frames is None:
         drawn, cells = "the plan's steps", view.cells
@@ -537,7 +548,7 @@ def write_viewer(plan, blocked: np.ndarray, out: str | Path) -> Path:
     title = f"paretoswarm plan: {Path(header.map).name if header.map else 'plan'}"
     body = (
         f'<h2>{html.escape(title)}</h2><p id="drawn">Drawn: {html.escape(drawn)}.</p>'
-        f"{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(view)}"
+        f"{figure_html(fig, 'scene', with_plotlyjs=True)}{_table(view, flown)}"
     )
     script = PLAN_SCRIPT.format(
         cell_positions=CELL_POSITIONS_JS,
