@@ -45,6 +45,42 @@ def test_plan_json_round_trip(tmp_path, doughnut):
     assert loaded == dataclasses.replace(p, map_sha256=loaded.map_sha256)
 
 
+_CELL_VALUES = st.one_of(
+    st.integers(-(1 << 40), 1 << 40),
+    st.booleans(),
+    st.floats(allow_nan=True),
+    st.integers(0, 9).map(np.int64),
+    st.text(max_size=2),
+)
+_CELLS = st.one_of(
+    st.tuples(st.integers(-50, 50), st.integers(-50, 50), st.integers(0, 3)),
+    st.lists(_CELL_VALUES, max_size=4),
+    st.lists(st.lists(st.integers(0, 9), max_size=2), max_size=2).map(tuple),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    name=st.text(max_size=6),
+    schedule=st.lists(_CELLS, max_size=5),
+    path=st.none() | st.lists(_CELLS, max_size=3),
+    arrival=st.integers(0, 9) | st.floats(allow_nan=True),
+)
+def test_a_robots_line_is_the_standard_librarys_compact_text(name, schedule, path, arrival):
+    # The fast writer against the standard library, on good cells and on everything a
+    # hand-made plan may hold: non-ASCII names, floats, NaN, booleans, numpy integers.
+    from paretoswarm.plan import RobotPlan, _robot_json, _robot_line
+
+    r = RobotPlan(name, (1, 2, 0), (3, 4, 0), path, None if path is None else 0, schedule, arrival)
+    try:
+        expected = json.dumps(_robot_json(r), separators=(",", ":"), allow_nan=False)
+    except (TypeError, ValueError) as e:
+        with pytest.raises(type(e)):
+            _robot_line(r)
+        return
+    assert _robot_line(r) == expected
+
+
 def _with_robot(p: Plan, k: int, **changes) -> Plan:
     robots = list(p.robots)
     robots[k] = dataclasses.replace(robots[k], **changes)
@@ -71,6 +107,21 @@ def test_validator_catches_injected_faults(doughnut):
     # a path through an obstacle
     wall = tuple(int(v) for v in np.argwhere(blocked)[0])
     assert validate_plan(_with_robot(p, 0, path=[r0.path[0], wall, *r0.path[1:]]), blocked)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 6), st.integers(1, 5), st.integers(1, 40), st.integers(-3, 3), st.randoms())
+def test_the_validators_count_of_cells_per_step_finds_every_repeat(robots, steps, span, shift, rnd):
+    # The linear check that lets a plan without vertex conflicts skip the sort, against a
+    # set per step (cells from a narrow or a wide range: the count, or the sort's fallback).
+    from paretoswarm.validate import _repeats_in_a_step
+
+    scale = rnd.choice([1, 1000, 1 << 20])
+    ids = np.array([[rnd.randrange(span) * scale + shift for _ in range(steps)] for _ in range(robots)])
+    repeated = any(len(set(ids[:, t])) < robots for t in range(steps))
+    assert _repeats_in_a_step(ids) or not repeated
+    if scale == 1:
+        assert _repeats_in_a_step(ids) == repeated
 
 
 def test_validator_catches_a_swap_and_a_following_conflict():

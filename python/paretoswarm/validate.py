@@ -95,12 +95,17 @@ def validate_rows(plan, robots, rows: list[np.ndarray | None], blocked, map_sha2
 
 
 class _Schedules:
-    """The robots' schedules, read one window of steps at a time (module text)."""
+    """The robots' schedules, read one window of steps at a time (module text): gathered
+    once into one (robots, steps, 3) array of 32-bit cells (the shape and the coordinates
+    are checked before), so that a window is a slice of it — stacking every robot's row
+    anew for each window took a second per pass on a plan of 10,000 robots."""
 
     def __init__(self, rows: list[np.ndarray]):
-        self.rows = rows
         self.robots = len(rows)
         self.steps = len(rows[0])
+        self.cells = np.empty((self.robots, self.steps, 3), dtype=np.int32)
+        for k, row in enumerate(rows):
+            self.cells[k] = row
         self.span = max(1, CHUNK_CELLS // self.robots)
 
     def windows(self, moves: bool = False):
@@ -109,14 +114,18 @@ class _Schedules:
         last = self.steps - 1 if moves else self.steps
         for first in range(0, max(last, 0), self.span):
             end = min(self.steps, first + self.span + (1 if moves else 0))
-            yield first, np.stack([row[first:end] for row in self.rows]).astype(np.int64, copy=False)
+            yield first, self.cells[:, first:end].astype(np.int64)
+
+    def row(self, robot: int) -> np.ndarray:
+        """One robot's schedule, (steps, 3) int64."""
+        return self.cells[robot].astype(np.int64)
 
     def cell(self, robot: int, t: int) -> tuple[int, ...]:
-        return tuple(int(v) for v in self.rows[robot][t])
+        return tuple(int(v) for v in self.cells[robot, t])
 
     def ends(self, k: int) -> np.ndarray:
         """Every robot's cell at step ``k`` (0 or -1)."""
-        return np.stack([row[k] for row in self.rows]).astype(np.int64)
+        return self.cells[:, k].astype(np.int64)
 
 
 def _finite_positive(values) -> bool:
@@ -280,7 +289,7 @@ def _along_path(who: str, path, schedules: _Schedules, robot: int, shape) -> lis
     nx, ny, _ = shape
     ids = np.array([x + nx * (y + ny * z) for x, y, z in path], dtype=np.int64)
     order = np.argsort(ids)
-    cells = schedules.rows[robot].astype(np.int64)
+    cells = schedules.row(robot)
     found = cells[:, 0] + nx * (cells[:, 1] + ny * cells[:, 2])
     slot = np.minimum(np.searchsorted(ids[order], found), len(ids) - 1)
     on_path = ids[order][slot] == found
@@ -350,6 +359,8 @@ def _conflicts(plan, robots, schedules: _Schedules, shape) -> list[str]:
 
 
 def _vertex_conflicts(robots, schedules: _Schedules, ids, first: int) -> list[str]:
+    if not _repeats_in_a_step(ids):
+        return []
     order = np.argsort(ids, axis=0, kind="stable")
     ranked = np.take_along_axis(ids, order, axis=0)
     same = ranked[1:] == ranked[:-1]  # (n-1, steps)
@@ -361,6 +372,18 @@ def _vertex_conflicts(robots, schedules: _Schedules, ids, first: int) -> list[st
         step = first + int(t)
         out.append(f"t={step}: {robots[i].name!r} and {robots[j].name!r} are both in {schedules.cell(i, step)}")
     return out
+
+
+def _repeats_in_a_step(ids) -> bool:
+    """True when some step (column) of ``ids`` holds a cell twice: one count of the
+    (step, cell) pairs, linear where the sort that names the robots is not (the check of a
+    plan without conflicts, the common case, does only this)."""
+    low = int(ids.min(initial=0))
+    span = int(ids.max(initial=0)) - low + 1
+    if ids.size == 0 or span * ids.shape[1] > 8 * ids.size + (1 << 16):
+        return True  # sparse cells: the sort decides
+    keys = (ids - low) + span * np.arange(ids.shape[1])[None, :]
+    return bool((np.bincount(keys.ravel(), minlength=span * ids.shape[1]) > 1).any())
 
 
 def _swap_conflicts(robots, schedules: _Schedules, ids, first: int) -> list[str]:

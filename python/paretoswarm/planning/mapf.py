@@ -17,6 +17,7 @@ import numpy as np
 
 from .._core import solve_mapf
 from ..budget import Deadline
+from ..jsonfast import collector_paused
 from ..plan import Plan
 from ..scenario import Scenario
 from .document import plan_document
@@ -24,10 +25,13 @@ from .document import plan_document
 #: Robot-steps of the measuring workload (about 2 ms on an idle core).
 PROBE_CELLS = 2_000
 #: What the work after the search costs per robot-step, as a multiple of the measuring
-#: workload's cost per cell (measured: conversion, document, validator, file and table of
-#: a warehouse-10-20-10-2-1 plan of 1,000 robots took 14 times the probe's time per cell,
-#: on a loaded machine).
-FINISHING_FACTOR = 15.0
+#: workload's cost per cell. Measured on warehouse-20-40-10-2-2 (474-485 steps; 2 cores at
+#: load 7, the probe at 0.32 us a cell): the document, the validator, the table and the
+#: file took 2.7 times the probe's time per cell for 10,000 robots (4.2 s), 2.9 for 2,000,
+#: 4.4 for 1,000 (fixed costs, which `planner.finishing_reserve` covers too). It was 15
+#: while the file was written by the standard library and the validator stacked every
+#: robot's row anew per window of steps.
+FINISHING_FACTOR = 5.0
 
 
 def seconds_per_cell() -> float:
@@ -64,20 +68,23 @@ def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str) -> Pla
         return progress is not None and bool(progress(f"mapf: {phase}", nodes, makespan, deadline.elapsed()))
 
     started = deadline.elapsed()
-    out = solve_mapf(
-        scenario.world.grid,
-        [r.start for r in scenario.robots],
-        [r.goal for r in scenario.robots],
-        collision=fleet.collision,
-        envelope=fleet.core_envelope(scenario.world.cell_size),
-        stop=deadline.stop,
-        seed=request.seed,
-        objective="soc" if request.objective == "sum_of_costs" else "makespan",
-        progress=show if progress is not None or deadline.limited else None,
-    )
+    # The plan comes back as millions of (x, y, z) tuples (the schedules as they are kept),
+    # none in a cycle: the cyclic collector would traverse them again and again meanwhile.
+    with collector_paused():
+        out = solve_mapf(
+            scenario.world.grid,
+            [r.start for r in scenario.robots],
+            [r.goal for r in scenario.robots],
+            collision=fleet.collision,
+            envelope=fleet.core_envelope(scenario.world.cell_size),
+            stop=deadline.stop,
+            seed=request.seed,
+            objective="soc" if request.objective == "sum_of_costs" else "makespan",
+            progress=show if progress is not None or deadline.limited else None,
+        )
     elapsed = deadline.elapsed() - started
     robots = [
-        (r, None, None, [tuple(c) for c in cells], arrival)
+        (r, None, None, cells, arrival)
         for r, cells, arrival in zip(scenario.robots, out["cells"], out["arrivals"], strict=True)
     ]
     stats = dict(out["stats"])
