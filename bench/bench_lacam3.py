@@ -21,7 +21,9 @@ too), makespan, wall (s, the whole process), peak memory (MB, the child's max RS
 1-minute load average before the run (the machine is shared).
 
 ``python bench/bench_lacam3.py [--repeat K] [--solvers auto,mapf] [FILTER...]`` prints the
-table and writes bench/results/lacam3.csv and lacam3.md (medians over the K runs of a row);
+table and writes bench/results/lacam3.csv and lacam3.md (medians over the K runs of a row;
+with a FILTER the rows measured replace the stored ones of the same row and planner, the
+others stay);
 ``run()`` returns the rows for bench/run.py.
 """
 
@@ -146,7 +148,7 @@ def measure(map_name: str, scen_name: str, agents: int, limit: int, solvers: lis
                 rows.append({**base, "planner": name, "solved": False, "note": "skipped: LaCAM3 plans on 2D maps"})
                 continue
             if not binary:
-                rows.append({**base, "planner": name, "solved": False, "note": "skipped: LACAM3 is not set"})
+                rows.append({**base, "planner": name, "solved": False, "note": UNSET})
                 continue
             r = lacam3(binary, map_path, scen, agents, limit, work)
             lb = r.pop("lb")
@@ -212,15 +214,48 @@ def run(repeat: int = 1, solvers: tuple[str, ...] = ("auto", "mapf"), only: tupl
     return table
 
 
-def write(rows: list[dict], repeat: int) -> None:
+UNSET = "skipped: LACAM3 is not set"
+
+
+def row_key(row: dict) -> tuple[str, str, str, str]:
+    return tuple(str(row.get(k)) for k in ("map", "N", "limit_s", "planner"))
+
+
+def merged(stored: list[dict], rows: list[dict]) -> list[dict]:
+    """``stored`` rows (as read from lacam3.csv) with ``rows`` in place of those of the same
+    map, N, limit and planner, and after them those that are new: a run of a few rows (a
+    filter) keeps the others' measurements. A LaCAM3 row skipped because LACAM3 is unset
+    keeps the stored measurement."""
+    fresh = {row_key(r): r for r in rows if not (r.get("note") == UNSET)}
+    out = [fresh.pop(row_key(r), r) for r in stored]
+    known = {row_key(r) for r in out}
+    return out + [r for r in rows if row_key(r) in fresh or row_key(r) not in known]
+
+
+def stored_rows() -> list[dict]:
+    """The rows of bench/results/lacam3.csv (empty when there is none)."""
+    import csv
+
+    path = RESULTS / "lacam3.csv"
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return [{k: v for k, v in r.items() if k != "machine"} for r in csv.DictReader(f)]
+
+
+def write(rows: list[dict], repeat: int, partial: bool = False) -> None:
     """bench/results/lacam3.csv (the machine in every row, as bench/run.py writes it) and
-    lacam3.md, the table with the machine and the number of runs above it."""
+    lacam3.md, the table with the machine and the number of runs above it; ``partial`` (a
+    filtered run): merged into the stored rows (`merged`)."""
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
     from report import write_csv_and_markdown
 
     keys = [*COLUMNS, "load_1m", "runs", "note"]
     caption = f"medians of {repeat} run(s) per row, one run at a time."
+    if partial:
+        rows = merged(stored_rows(), rows)
+        caption = "medians of the runs per row (runs), one run at a time; rows measured in separate runs (load_1m)."
     write_csv_and_markdown("lacam3", rows, keys, machine(), caption)
 
 
@@ -235,7 +270,7 @@ def main(argv: list[str]) -> None:
         else:
             only.append(a)
     rows = run(repeat, solvers, tuple(only))
-    write(rows, repeat)
+    write(rows, repeat, partial=bool(only))
 
 
 if __name__ == "__main__":

@@ -62,3 +62,23 @@ def test_medians_count_solved_runs_for_quality_and_every_run_for_time(bench):
     row = bench.median_row(runs)
     assert row["solved"] and row["runs"] == 3
     assert row["soc_lb"] == pytest.approx(1.3) and row["wall_s"] == 11.0 and row["peak_mb"] == 200
+
+
+def test_a_filtered_run_replaces_its_rows_and_keeps_the_others(bench):
+    stored = [
+        {"map": "m", "N": "10", "limit_s": "10", "planner": "lacam3", "soc_lb": "1.1"},
+        {"map": "m", "N": "10", "limit_s": "10", "planner": "paretoswarm mapf", "soc_lb": "1.3"},
+        {"map": "w", "N": "20", "limit_s": "10", "planner": "paretoswarm mapf", "soc_lb": "2.0"},
+    ]
+    rows = [
+        {"map": "m", "N": 10, "limit_s": 10, "planner": "lacam3", "solved": False, "note": bench.UNSET},
+        {"map": "m", "N": 10, "limit_s": 10, "planner": "paretoswarm mapf", "soc_lb": 1.2},
+        {"map": "z", "N": 5, "limit_s": 10, "planner": "paretoswarm mapf", "soc_lb": 1.0},
+    ]
+    out = bench.merged(stored, rows)
+    assert [(r["map"], r["planner"], r["soc_lb"]) for r in out] == [
+        ("m", "lacam3", "1.1"),  # LACAM3 unset: the stored measurement stays
+        ("m", "paretoswarm mapf", 1.2),
+        ("w", "paretoswarm mapf", "2.0"),
+        ("z", "paretoswarm mapf", 1.0),
+    ]
