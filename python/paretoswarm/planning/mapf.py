@@ -54,16 +54,18 @@ def finishing_seconds(robots: int, makespan: int, per_cell: float) -> float:
     return FINISHING_FACTOR * per_cell * robots * (makespan + 1)
 
 
-def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str) -> Plan:
+def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str, kept: float = 0.0) -> Plan:
     """Plan every robot on the whole grid under the fleet's collision model, seeded by the
-    request's seed, its improvement minimising the request's objective, within ``deadline``."""
+    request's seed, its improvement minimising the request's objective, within ``deadline``;
+    ``kept``: seconds after ``deadline`` the caller keeps for finishing the plan (set aside
+    before the plan's size is known: part of the finishing estimate, not more of it)."""
     fleet = scenario.fleet
     request = scenario.request
     robots = len(scenario.robots)
     per_cell = seconds_per_cell() if deadline.limited else 0.0
 
     def show(phase: str, elapsed: float, nodes: int, makespan: int | None, _soc: int | None) -> bool:
-        if makespan is not None and deadline.left() < finishing_seconds(robots, makespan, per_cell):
+        if makespan is not None and deadline.left() + kept < finishing_seconds(robots, makespan, per_cell):
             return True  # the rest of the time is the plan's: stop with the best so far
         return progress is not None and bool(progress(f"mapf: {phase}", nodes, makespan, deadline.elapsed()))
 

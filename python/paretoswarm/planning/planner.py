@@ -89,25 +89,27 @@ def plan(
     request = scenario.request
     deadline = deadline or Deadline(request.time_limit)
     n = len(scenario.robots)
-    work = deadline.keeping(finishing_reserve(n, deadline))
-    result = _search(scenario, work, progress)
+    kept = finishing_reserve(n, deadline)
+    work = deadline.keeping(kept)
+    result = _search(scenario, work, progress, kept)
     if choose:
         result = _pareto_step(scenario, result, work)
     require_valid(result, scenario)
     return result
 
 
-def _search(scenario: Scenario, work: Deadline, progress) -> Plan:
-    """The planner the request names, or ``auto``'s choice."""
+def _search(scenario: Scenario, work: Deadline, progress, kept: float = 0.0) -> Plan:
+    """The planner the request names, or ``auto``'s choice; ``kept``: the seconds after
+    ``work`` kept for finishing the plan."""
     solver = scenario.request.solver
     n = len(scenario.robots)
     if solver == "mapf":
-        return plan_mapf(scenario, work, progress, "asked for")
+        return plan_mapf(scenario, work, progress, "asked for", kept)
     if solver in COORDINATION_SOLVERS:
         return plan_coordination(scenario, solver, work, progress, "asked for")
     if n > AUTO_COORDINATION_MAX_ROBOTS:
         why = f"{n} robots: more than {AUTO_COORDINATION_MAX_ROBOTS}, the MAPF planner's size"
-        return plan_mapf(scenario, work, progress, why)
+        return plan_mapf(scenario, work, progress, why, kept)
     why = f"{n} robots: at most {AUTO_COORDINATION_MAX_ROBOTS}, the fixed-path coordination's size"
     try:
         return plan_coordination(scenario, "auto", work.share(AUTO_COORDINATION_SHARE), progress, why)
@@ -116,7 +118,7 @@ def _search(scenario: Scenario, work: Deadline, progress) -> Plan:
             raise
         why = f"the fixed paths gave no plan ({failed}); the MAPF planner searches the whole grid"
         try:
-            return plan_mapf(scenario, work, progress, why)
+            return plan_mapf(scenario, work, progress, why, kept)
         except NoSolutionError as none:
             raise NoSolutionError(f"{failed}; and over the whole grid: {none}") from None
 
