@@ -67,6 +67,21 @@ const SPREAD_SHARE: f64 = 0.3;
 /// Share of the time left when the configuration search starts after which, without a
 /// first plan, prioritized planning is tried instead ([`prioritized`]).
 const FALLBACK_AFTER: f64 = 0.25;
+/// ... and once LaCAM* has run this many iterations per step of the makespan's lower bound
+/// (plus [`FALLBACK_SLACK`]): where PIBT does not stall it reaches the goal in about one
+/// iteration per step (warehouse-20-40-10-2-2, 4,000 robots: the first plan at iteration
+/// 474 for a bound of 473), so a search short of this is slow — a machine loaded by other
+/// work — not stalled, and prioritized planning (far more work per robot) would only take
+/// the rest of the time from it.
+const FALLBACK_ITERATIONS_PER_STEP: u64 = 2;
+const FALLBACK_SLACK: u64 = 100;
+
+/// True when prioritized planning is due in place of the configuration search: past `at`
+/// (seconds of the clock) and past the iterations above.
+fn fallback_due(elapsed: f64, at: Option<f64>, iterations: u64, bound_makespan: usize) -> bool {
+    let descended = iterations >= FALLBACK_ITERATIONS_PER_STEP * bound_makespan as u64 + FALLBACK_SLACK;
+    at.is_some_and(|t| elapsed >= t) && descended
+}
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -321,7 +336,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if clock.expired(|t| progress(phase, t, nodes, iterations, costs)) {
             break;
         }
-        if best.is_none() && fallback_at.is_some_and(|t| clock.elapsed() >= t) {
+        if best.is_none() && fallback_due(clock.elapsed(), fallback_at, search.iterations, lower_bounds.makespan) {
             fallback_at = None;
             let started = clock.elapsed();
             let order = prioritized::longest_first(&mut dist, instance);
@@ -379,4 +394,19 @@ pub(crate) fn progress(
     costs: Option<(usize, usize)>,
 ) -> MapfProgress {
     MapfProgress { phase, elapsed_s, nodes, iterations, makespan: costs.map(|c| c.0), sum_of_costs: costs.map(|c| c.1) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prioritized_planning_waits_for_the_time_and_for_a_search_that_has_descended() {
+        let bound = 400;
+        let enough = FALLBACK_ITERATIONS_PER_STEP * bound as u64 + FALLBACK_SLACK;
+        assert!(fallback_due(3.0, Some(2.5), enough, bound));
+        assert!(!fallback_due(2.0, Some(2.5), enough, bound), "before its time");
+        assert!(!fallback_due(3.0, Some(2.5), enough - 1, bound), "a slow search, not a stalled one");
+        assert!(!fallback_due(3.0, None, 10 * enough, bound), "tried once already, or no deadline");
+    }
 }
