@@ -240,7 +240,7 @@ def stored_rows() -> list[dict]:
     if not path.is_file():
         return []
     with path.open(newline="") as f:
-        return [{k: v for k, v in r.items() if k != "machine"} for r in csv.DictReader(f)]
+        return list(csv.DictReader(f))  # each row keeps the machine it was measured on
 
 
 def write(rows: list[dict], repeat: int, partial: bool = False) -> None:
@@ -255,7 +255,10 @@ def write(rows: list[dict], repeat: int, partial: bool = False) -> None:
     caption = f"medians of {repeat} run(s) per row, one run at a time."
     if partial:
         rows = merged(stored_rows(), rows)
-        caption = "medians of the runs per row (runs), one run at a time; rows measured in separate runs (load_1m)."
+        caption = (
+            "medians of the runs per row (runs), one run at a time; rows measured in separate runs "
+            "(load_1m; the CSV names each row's machine)."
+        )
     write_csv_and_markdown("lacam3", rows, keys, machine(), caption)
 
 
