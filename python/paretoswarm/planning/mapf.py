@@ -6,7 +6,10 @@ turning the plan into Python data, the independent validator and writing the fil
 in proportion to the plan's cells (robots x steps). How long a cell takes is measured when
 the planner starts (`seconds_per_cell`: a few milliseconds of the same kinds of work), so
 that on a loaded machine the search leaves more time; once the search knows its plan's
-makespan (its progress reports), it stops when the time left would not cover that plan."""
+makespan (its progress reports), it stops when the time left — with what the planner kept
+back for finishing before the plan's size was known — would not cover that plan. On
+warehouse-20-40-10-2-2 the finishing of 10,000 robots x 485 steps takes about 4 s (2 cores,
+load 7), the validator about half of it."""
 
 from __future__ import annotations
 

@@ -10,10 +10,10 @@
 //!    plan, and on for as many iterations again (with a deadline: for as long again at
 //!    most, 0.05 to 0.2 s; on a small instance it empties its open list: the plan is then
 //!    optimal for its edge cost); without `refine`, until the deadline or an empty open
-//!    list. With a deadline, when it has no plan after a quarter of the time left,
-//!    prioritized planning by safe-interval search ([`prioritized`]) is tried once in its
-//!    place (PIBT stalls where robots pass only by detours, as drones under a large
-//!    envelope do);
+//!    list. With a deadline, when it has no plan after a quarter of the time left and
+//!    about twice the makespan's bound in iterations, prioritized planning by
+//!    safe-interval search ([`prioritized`]) is tried once in its place (PIBT stalls where
+//!    robots pass only by detours, as drones under a large envelope do);
 //! 4. with `refine`, large-neighbourhood search ([`refine`]: groups from [`neighbourhood`]
 //!    replanned by safe-interval search, [`sipp`], against the table of stays of the
 //!    others, [`reservations`], on both cores) until the deadline or an optimal plan.
@@ -36,9 +36,11 @@
 //! the time, LaCAM* then finds nothing, and prioritized planning, though it now repairs
 //! its order in one pass, spends most of its time on the robots that must wait long near
 //! their goals (a safe-interval search then visits most of the room's intervals).
-//! 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s on an idle machine, far from
-//! the lower bound (about 2x: the spread gets through one round, and the search's first
-//! plan comes late); on a machine loaded by other work, no first plan in 60 s.
+//! 10,000 robots on warehouse-20-40-10-2-2: planned in 56 s of a 60 s limit (load 7 on 2
+//! cores, 1.3 GB), far from the lower bound (2.2x: the spread gets through one round, and
+//! the search's first plan comes at 23 s); the phases' CPU seconds are in docs/mapf.md
+//! ("Very large fleets"). Below about a third of a core the first plan of 4,000 robots
+//! does not come within 10 s at all.
 
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
