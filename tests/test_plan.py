@@ -87,7 +87,12 @@ def _with_robot(p: Plan, k: int, **changes) -> Plan:
     return dataclasses.replace(p, robots=robots)
 
 
-def test_validator_catches_injected_faults(doughnut):
+@pytest.mark.parametrize("gathered", [True, False], ids=["schedules gathered", "rows kept"])
+def test_validator_catches_injected_faults(doughnut, gathered, monkeypatch):
+    import paretoswarm.validate
+
+    if not gathered:  # a plan too large to gather is read row by row
+        monkeypatch.setattr(paretoswarm.validate, "GATHER_CELLS", 0)
     sc, p = doughnut
     blocked = sc.world.blocked
     r0, r1 = p.robots[0], p.robots[1]

@@ -50,6 +50,9 @@ OBJECTIVES = ("makespan", "sum_of_costs")
 EXACT_BOUND_WORK = 400_000
 #: Robot-steps per window of the checks (bounds their memory: about 100 bytes each, 25 MB).
 CHUNK_CELLS = 250_000
+#: Robot-steps up to which the schedules are gathered into one array of 12 bytes a cell
+#: (`_Schedules`): 96 MB at most, beside the rows themselves.
+GATHER_CELLS = 8_000_000
 #: Robot-steps per chunk of the envelope check (bounds its memory).
 ENVELOPE_CHUNK = 200_000
 #: Problems of one kind listed at most.
@@ -95,18 +98,23 @@ def validate_rows(plan, robots, rows: list[np.ndarray | None], blocked, map_sha2
 
 
 class _Schedules:
-    """The robots' schedules, read one window of steps at a time (module text): gathered
-    once into one (robots, steps, 3) array of 32-bit cells (the shape and the coordinates
-    are checked before), so that a window is a slice of it — stacking every robot's row
-    anew for each window took a second per pass on a plan of 10,000 robots."""
+    """The robots' schedules, read one window of steps at a time (module text). A plan of
+    at most `GATHER_CELLS` robot-steps is first gathered into one (robots, steps, 3) array
+    of 32-bit cells (the shape and the coordinates are checked before), so that a window is
+    a slice of it: stacking every robot's row anew for each window took a second per pass
+    on a plan of 10,000 robots. A larger plan (at most a few hundred robots of very long
+    schedules, by `paretoswarm.limits`) keeps its rows and its memory."""
 
     def __init__(self, rows: list[np.ndarray]):
         self.robots = len(rows)
         self.steps = len(rows[0])
-        self.cells = np.empty((self.robots, self.steps, 3), dtype=np.int32)
-        for k, row in enumerate(rows):
-            self.cells[k] = row
         self.span = max(1, CHUNK_CELLS // self.robots)
+        self.rows = rows
+        self.cells = None
+        if self.robots * self.steps <= GATHER_CELLS:
+            self.cells = np.empty((self.robots, self.steps, 3), dtype=np.int32)
+            for k, row in enumerate(rows):
+                self.cells[k] = row
 
     def windows(self, moves: bool = False):
         """(first step, (robots, steps of the window, 3) int64 cells) over the plan; with
@@ -114,18 +122,23 @@ class _Schedules:
         last = self.steps - 1 if moves else self.steps
         for first in range(0, max(last, 0), self.span):
             end = min(self.steps, first + self.span + (1 if moves else 0))
-            yield first, self.cells[:, first:end].astype(np.int64)
+            yield first, self._slice(first, end)
+
+    def _slice(self, first: int, end: int) -> np.ndarray:
+        if self.cells is not None:
+            return self.cells[:, first:end].astype(np.int64)
+        return np.stack([row[first:end] for row in self.rows]).astype(np.int64, copy=False)
 
     def row(self, robot: int) -> np.ndarray:
         """One robot's schedule, (steps, 3) int64."""
-        return self.cells[robot].astype(np.int64)
+        return np.asarray(self.rows[robot]).astype(np.int64)
 
     def cell(self, robot: int, t: int) -> tuple[int, ...]:
-        return tuple(int(v) for v in self.cells[robot, t])
+        return tuple(int(v) for v in self.rows[robot][t])
 
     def ends(self, k: int) -> np.ndarray:
         """Every robot's cell at step ``k`` (0 or -1)."""
-        return self.cells[:, k].astype(np.int64)
+        return self._slice(k % self.steps, k % self.steps + 1)[:, 0]
 
 
 def _finite_positive(values) -> bool:
