@@ -203,7 +203,7 @@ class Plan:
     def dumps(self, folder: str | Path | None = None) -> str:
         """The plan as JSON text: one robot per line, so big plans stay compact. The robots'
         lines are the standard library's compact text, their cells encoded by msgspec (a
-        plan of 10,000 robots x 485 steps: 0.4 s instead of 5 s, see `_robot_line`)."""
+        plan of 10,000 robots x 485 steps: 0.6 s instead of 2.1 s, see `_robot_line`)."""
         data = self.to_json(folder, robots=False)
         flight = data.pop("flight", None)
         head = json.dumps(data, indent=1, allow_nan=False)
