@@ -6,7 +6,10 @@ turning the plan into Python data, the independent validator and writing the fil
 in proportion to the plan's cells (robots x steps). How long a cell takes is measured when
 the planner starts (`seconds_per_cell`: a few milliseconds of the same kinds of work), so
 that on a loaded machine the search leaves more time; once the search knows its plan's
-makespan (its progress reports), it stops when the time left would not cover that plan."""
+makespan (its progress reports), it stops when the time left — with what the planner kept
+back for finishing before the plan's size was known — would not cover that plan. On
+warehouse-20-40-10-2-2 the finishing of 10,000 robots x 485 steps takes about 4 s (2 cores,
+load 7), the validator about half of it."""
 
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ import numpy as np
 
 from .._core import solve_mapf
 from ..budget import Deadline
+from ..jsonfast import collector_paused
 from ..plan import Plan
 from ..scenario import Scenario
 from .document import plan_document
@@ -24,10 +28,13 @@ from .document import plan_document
 #: Robot-steps of the measuring workload (about 2 ms on an idle core).
 PROBE_CELLS = 2_000
 #: What the work after the search costs per robot-step, as a multiple of the measuring
-#: workload's cost per cell (measured: conversion, document, validator, file and table of
-#: a warehouse-10-20-10-2-1 plan of 1,000 robots took 14 times the probe's time per cell,
-#: on a loaded machine).
-FINISHING_FACTOR = 15.0
+#: workload's cost per cell. Measured on warehouse-20-40-10-2-2 (474-485 steps; 2 cores at
+#: load 7, the probe at 0.32 us a cell): the document, the validator, the table and the
+#: file took 2.7 times the probe's time per cell for 10,000 robots (4.2 s), 2.9 for 2,000,
+#: 4.4 for 1,000 (fixed costs, which `planner.finishing_reserve` covers too). It was 15
+#: while the file was written by the standard library and the validator stacked every
+#: robot's row anew per window of steps.
+FINISHING_FACTOR = 5.0
 
 
 def seconds_per_cell() -> float:
@@ -50,34 +57,39 @@ def finishing_seconds(robots: int, makespan: int, per_cell: float) -> float:
     return FINISHING_FACTOR * per_cell * robots * (makespan + 1)
 
 
-def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str) -> Plan:
+def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str, kept: float = 0.0) -> Plan:
     """Plan every robot on the whole grid under the fleet's collision model, seeded by the
-    request's seed, its improvement minimising the request's objective, within ``deadline``."""
+    request's seed, its improvement minimising the request's objective, within ``deadline``;
+    ``kept``: seconds after ``deadline`` the caller keeps for finishing the plan (set aside
+    before the plan's size is known: part of the finishing estimate, not more of it)."""
     fleet = scenario.fleet
     request = scenario.request
     robots = len(scenario.robots)
     per_cell = seconds_per_cell() if deadline.limited else 0.0
 
     def show(phase: str, elapsed: float, nodes: int, makespan: int | None, _soc: int | None) -> bool:
-        if makespan is not None and deadline.left() < finishing_seconds(robots, makespan, per_cell):
+        if makespan is not None and deadline.left() + kept < finishing_seconds(robots, makespan, per_cell):
             return True  # the rest of the time is the plan's: stop with the best so far
         return progress is not None and bool(progress(f"mapf: {phase}", nodes, makespan, deadline.elapsed()))
 
     started = deadline.elapsed()
-    out = solve_mapf(
-        scenario.world.grid,
-        [r.start for r in scenario.robots],
-        [r.goal for r in scenario.robots],
-        collision=fleet.collision,
-        envelope=fleet.core_envelope(scenario.world.cell_size),
-        stop=deadline.stop,
-        seed=request.seed,
-        objective="soc" if request.objective == "sum_of_costs" else "makespan",
-        progress=show if progress is not None or deadline.limited else None,
-    )
+    # The plan comes back as millions of (x, y, z) tuples (the schedules as they are kept),
+    # none in a cycle: the cyclic collector would traverse them again and again meanwhile.
+    with collector_paused():
+        out = solve_mapf(
+            scenario.world.grid,
+            [r.start for r in scenario.robots],
+            [r.goal for r in scenario.robots],
+            collision=fleet.collision,
+            envelope=fleet.core_envelope(scenario.world.cell_size),
+            stop=deadline.stop,
+            seed=request.seed,
+            objective="soc" if request.objective == "sum_of_costs" else "makespan",
+            progress=show if progress is not None or deadline.limited else None,
+        )
     elapsed = deadline.elapsed() - started
     robots = [
-        (r, None, None, [tuple(c) for c in cells], arrival)
+        (r, None, None, cells, arrival)
         for r, cells, arrival in zip(scenario.robots, out["cells"], out["arrivals"], strict=True)
     ]
     stats = dict(out["stats"])
