@@ -61,7 +61,8 @@ struct Interval {
 
 /// The order of the open list: least bound on the arrival at the goal first, then the
 /// least distance left (the deepest state when the bound is arrival plus distance), then
-/// the first queued.
+/// the last queued (depth first among equals: where a robot must wait for its goal, every
+/// state up to the goal's settling step has the same bound and distance ties abound).
 type Key = (u32, u32, u32);
 
 /// Scratch state, reused from search to search.
@@ -79,6 +80,14 @@ pub(crate) struct Sipp {
     blocked: Vec<(u32, u32)>,
     /// Expansions of the last search.
     pub(crate) expansions: usize,
+    /// The search's bound on the step from which the robot rests at its goal: the last
+    /// search's earliest possible one (see [`Sipp::plan`]).
+    pub(crate) settle: u32,
+    /// The caller's floor on that step (0: none). Above the earliest possible step it
+    /// makes the bound inadmissible: the path found may arrive later than the earliest
+    /// one (and sooner than the floor), never conflict; where the earliest step cannot be
+    /// met, it spares the search the plateau of states bounded by it.
+    pub(crate) settle_floor: u32,
 }
 
 const NO_STATE: u32 = u32::MAX;
@@ -215,6 +224,9 @@ impl Sipp {
         let Some(settle) = last.filter(|i| i.end == FOREVER).map(|i| i.start) else {
             return Outcome::NotFound;
         };
+        let settle = self.first_entry(world, occ, goal, settle, quiet_from);
+        self.settle = settle;
+        let settle = settle.max(self.settle_floor);
         if settle > max_arrival {
             return Outcome::NotFound;
         }
@@ -225,7 +237,7 @@ impl Sipp {
         self.arrival[first as usize] = 0;
         let mut seq = 0u32;
         let bound = |t: u32, h: u32| (t + h).max(settle);
-        self.open.push((Reverse((bound(0, h0), h0, seq)), first, 0));
+        self.open.push((Reverse((bound(0, h0), h0, u32::MAX - seq)), first, 0));
         let mut out = [0; 6];
         while let Some((_, s, t)) = self.open.pop() {
             if t > self.arrival[s as usize] {
@@ -273,11 +285,52 @@ impl Sipp {
                     self.arrival[k as usize] = arrive;
                     self.parent[k as usize] = s;
                     seq += 1;
-                    self.open.push((Reverse((bound(arrive, h), h, seq)), k, arrive));
+                    self.open.push((Reverse((bound(arrive, h), h, u32::MAX - seq)), k, arrive));
                 }
             }
         }
         Outcome::NotFound
+    }
+
+    /// The first step, `settle` or later, at which a robot can enter `goal` in its last safe
+    /// interval (which starts at `settle`) by a step from a neighbour at which it may be
+    /// (a safe interval of the neighbour), or `u32::MAX` when there is none. A robot
+    /// cannot wait into that interval from an earlier one of the goal (intervals are
+    /// maximal), so every path that rests at the goal for ever ends with such a step:
+    /// this is a lower bound on its arrival, tighter than `settle` where the robots that
+    /// leave the goal's surroundings at `settle` still block the steps into it.
+    fn first_entry(
+        &mut self,
+        world: &World,
+        occ: &impl Occupancy,
+        goal: CellIndex,
+        settle: u32,
+        quiet_from: u32,
+    ) -> u32 {
+        if settle == 0 {
+            return 0;
+        }
+        let mut out = [0; 6];
+        let n = world.grid.free_neighbours(goal, &mut out);
+        let mut entry = u32::MAX;
+        for &v in &out[..n] {
+            let (first, count) = self.intervals_of(world, occ, v);
+            for k in first..first + count {
+                let there = self.intervals[k as usize];
+                if there.end != FOREVER && there.end.saturating_add(1) < settle {
+                    continue;
+                }
+                let lo = there.start.max(settle - 1);
+                if lo.saturating_add(1) >= entry {
+                    break;
+                }
+                let hi = there.end.min(quiet_from.max(lo));
+                if let Some(leave) = first_free_departure(world, occ, (v, goal), (lo, hi), &mut self.blocked) {
+                    entry = entry.min(leave + 1);
+                }
+            }
+        }
+        entry
     }
 
     /// True when `path` (from step 0) conflicts with no robot of `occ`, its resting at its
@@ -459,6 +512,15 @@ mod tests {
                             }
                             found += 1;
                             delayed += (t > dist.get(&grid, &layout, s) as usize) as usize;
+                            // A floor on the settling step may delay the arrival, never lose the path.
+                            let mut floored = Sipp { settle_floor: t as u32 + 3, ..Sipp::default() };
+                            let later =
+                                floored.plan(&world, &view, &mut dist, (s, g), 10_000, quiet, 1 << 20, &mut poll);
+                            let Outcome::Found(later) = later else { panic!("{later:?} with a floor") };
+                            assert!(later.len() >= path.len() && later[later.len() - 1] == g);
+                            for k in 0..later.len() - 1 {
+                                assert!(!conflicts(&model, &fleet, (later[k], later[k + 1]), k), "{later:?} at {k}");
+                            }
                         }
                         (Outcome::NotFound, None) => none += 1,
                         (got, truth) => {
