@@ -3,6 +3,11 @@
 //!
 //! [`solve`] runs, under the one [`Stop`] of its options (every phase polls it):
 //! 1. distance tables to every goal, as far as every start ([`crate::search::dist_table`]);
+//!    where robots block more than their own cell (the envelope of a drone: see
+//!    [`reach`]) and a deadline is set, prioritized planning by safe-interval search
+//!    ([`prioritized`]) comes next, with at most [`PRIORITIZED_SHARE`] of the time left;
+//!    its plan goes on to step 4, and steps 2 and 3 run only when it found none (without
+//!    spreading);
 //! 2. preferred paths spread over the map ([`spread`], LaCAM3's space utilisation
 //!    optimisation), at most [`SPREAD_SHARE`] of the time left, unless the caller gives
 //!    its own guidance;
@@ -30,15 +35,16 @@
 //! bench/bench_deadline.py): the strict model (no following) hampers PIBT: priority
 //! inheritance moves a robot out of a cell the next one may not enter in the same step,
 //! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
-//! the envelope model PIBT stalls where robots pass only by detours: prioritized planning
-//! then gives the first plan where LaCAM* has none; 500 drones of a generated room are not
-//! planned in 30 s (bench/bench_rooms.py): spreading their paths takes about a third of
-//! the time, LaCAM* then finds nothing, and prioritized planning, though it now repairs
-//! its order in one pass, spends most of its time on the robots that must wait long near
-//! their goals (a safe-interval search then visits most of the room's intervals).
-//! 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s on an idle machine, far from
-//! the lower bound (about 2x: the spread gets through one round, and the search's first
-//! plan comes late); on a machine loaded by other work, no first plan in 60 s.
+//! the envelope model PIBT stalls where robots pass only by detours, hence prioritized
+//! planning first there. Generated Crazyflie rooms (bench/bench_rooms.py, seeds 5 and 6,
+//! not looked at while tuning on 0 to 3; a machine loaded 7 to 10 by other work): 200
+//! drones planned by prioritized planning in 0.5 to 1.5 s, 500 drones in 10 to 17 s,
+//! both refined to within 10 % of the lower bound; what is left to the 500 is how long
+//! the single searches take on a loaded machine (a few milliseconds each, a few hundred
+//! of them repaired or delayed). 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s
+//! on an idle machine, far from the lower bound (about 2x: the spread gets through one
+//! round, and the search's first plan comes late); on a machine loaded by other work, no
+//! first plan in 60 s.
 
 pub(crate) mod lacam;
 pub(crate) mod neighbourhood;
@@ -67,6 +73,9 @@ const SPREAD_SHARE: f64 = 0.3;
 /// Share of the time left when the configuration search starts after which, without a
 /// first plan, prioritized planning is tried instead ([`prioritized`]).
 const FALLBACK_AFTER: f64 = 0.25;
+/// Share of the time left that prioritized planning may take where it goes first (robots
+/// that block their neighbours' cells); the configuration search then has the rest.
+const PRIORITIZED_SHARE: f64 = 0.9;
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -269,28 +278,48 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     }
     let mut phases = PhaseSeconds { tables: clock.elapsed(), ..PhaseSeconds::default() };
     let reach = reach::ConflictReach::new(&instance.collision, grid);
+    let mut stats = MapfStats::default();
+    let mut best: Option<Solution> = None;
+    // Robots whose bodies block their neighbours' cells pass each other only by detours
+    // and waits that PIBT's greedy steps do not take: safe-interval search goes first.
+    let safe_intervals_first = reach.blocks_neighbours() && options.stop.deadline().is_some();
+    if safe_intervals_first {
+        let started = clock.elapsed();
+        let order = prioritized::least_crowding_first(&mut dist, instance, &reach);
+        let planned = prioritized::plan(instance, &mut dist, &reach, order, &options.stop.share(PRIORITIZED_SHARE));
+        phases.prioritized = clock.elapsed() - started;
+        if let Some(paths) = planned {
+            stats.first_solution_s = clock.elapsed();
+            best = Some(Solution::from_cells(paths));
+        }
+    }
     // The caller's preferred paths, else paths spread over the map (at most a share of
     // the time left; without them PIBT follows the distances alone).
     let guidance = match &options.guidance {
         Some(g) => Some(pibt::Guidance::new(g)),
+        None if safe_intervals_first => None,
         None => {
             let paths = spread::spread(instance, &reach, &mut dist, options.seed, &options.stop.share(SPREAD_SHARE));
             Some(pibt::Guidance::new(&paths))
         }
     };
-    phases.spread = clock.elapsed() - phases.tables;
+    phases.spread = clock.elapsed() - phases.tables - phases.prioritized;
     let generator =
         pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
-    let mut stats = MapfStats::default();
-    let search_started = clock.elapsed();
-    let mut best: Option<Solution> = None;
+    let (search_started, prioritized_before) = (clock.elapsed(), phases.prioritized);
     // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
     // and with a deadline for as long again at most (0.05 to 0.2 s).
     let mut lacam_until: Option<(u64, f64)> = None;
     let mut fallback_at = options.stop.remaining().map(|left| clock.elapsed() + FALLBACK_AFTER * left.as_secs_f64());
+    if safe_intervals_first {
+        fallback_at = None;
+    }
     loop {
+        if best.is_some() && safe_intervals_first {
+            break;
+        }
         let step = search.step(&mut dist);
         if search.improved {
             search.improved = false;
@@ -324,9 +353,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if best.is_none() && fallback_at.is_some_and(|t| clock.elapsed() >= t) {
             fallback_at = None;
             let started = clock.elapsed();
-            let order = prioritized::longest_first(&mut dist, instance);
+            let order = prioritized::least_crowding_first(&mut dist, instance, &reach);
             let planned = prioritized::plan(instance, &mut dist, &reach, order, &options.stop);
-            phases.prioritized = clock.elapsed() - started;
+            phases.prioritized += clock.elapsed() - started;
             if let Some(paths) = planned {
                 stats.first_solution_s = clock.elapsed();
                 best = Some(Solution::from_cells(paths));
@@ -339,7 +368,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             break;
         }
     }
-    phases.search = clock.elapsed() - search_started - phases.prioritized;
+    phases.search = clock.elapsed() - search_started - (phases.prioritized - prioritized_before);
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();

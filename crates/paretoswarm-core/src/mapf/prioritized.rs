@@ -4,21 +4,35 @@
 //! at their goals after their arrival). The robots not planned yet rest at their starts,
 //! so that no earlier path runs through a formation that has not left yet.
 //!
+//! The order first tried is that of least crowding ([`least_crowding_first`]): robots
+//! whose starts lie on many others' ways early, those whose goals do late, so that in a
+//! formation swap the front of the leaving formation goes first and the back of the
+//! arriving one fills first.
+//!
 //! The order is repaired as it goes, not tried again from the start: a robot that finds
 //! no path with the starts held, but one through the starts of robots not planned yet,
 //! has those robots planned right before it (the robots planned so far keep their paths:
 //! the order up to here is the same, so planning them again would give the same paths).
 //! A robot found in the way while it waits for robots in its own way (a cycle, each in
 //! the other's way, as when two drones swap places) is let go instead: its start is no
-//! longer held, and it leaves it in time or finds no path.
+//! longer held, and it leaves it in time or finds no path. A robot that finds no path
+//! even around the planned robots alone goes before the planned robots in its way
+//! ([`Pass::in_the_way`]: those near its start before it could leave, those resting on
+//! its shortest way), which are planned again right after it.
 //!
-//! The search's fallback for a first plan where PIBT stalls: under a large envelope two
-//! drones facing each other pass only by a detour that PIBT's greedy steps do not take,
-//! and a formation of drones packed at the envelope's spacing leaves PIBT's pushes no
-//! room; a safe-interval search finds such detours and waits. Incomplete: a robot may
-//! find no path around the robots planned before it; it then goes to the front of the
-//! order (the others keeping their relative order) and the new order is tried from the
-//! start, as long as the stop allows and at most [`RESTARTS`] times; then once more
+//! A robot that must wait for its goal (robots planned before it pass there late) has
+//! every state up to the goal's settling step at one bound; where that step cannot be
+//! met, A* would visit most of the map's safe intervals before a later one: a search
+//! that meets its cap settles a few steps later instead ([`Pass::around_planned`]).
+//!
+//! Where it runs: first, where robots block more than their cell (see mapf/mod.rs):
+//! under a large envelope two drones facing each other pass only by a detour that PIBT's
+//! greedy steps do not take, and a formation of drones packed at the envelope's spacing
+//! leaves PIBT's pushes no room; a safe-interval search finds such detours and waits.
+//! Elsewhere, the search's fallback where LaCAM* has no first plan. Incomplete: a robot
+//! may find no path around the robots planned before it; it then goes to the front of
+//! the order (the others keeping their relative order) and the new order is tried from
+//! the start, as long as the stop allows and at most [`RESTARTS`] times; then once more
 //! without the starts held.
 
 use std::collections::VecDeque;
@@ -37,20 +51,56 @@ const RESTARTS: usize = 32;
 /// [`EXPANSIONS_PER_STEP`] per step of the robot's distance. A search boxed in by held
 /// starts would otherwise visit every interval of the map before it gives up; past the
 /// cap the robots in its way are looked for instead (a search around the planned robots
-/// alone), which is cheap when they exist and finds the path when they do not.
-const EXPANSIONS: usize = 2_000;
-const EXPANSIONS_PER_STEP: usize = 40;
+/// alone), which is cheap when they exist and finds the path when they do not. A robot
+/// that does not wait needs about one expansion per step; measured on generated rooms of
+/// 500 drones, a quarter of the former 2,000 + 40 per step planned a fleet in 11 s where
+/// the former took 17 s (the capped searches that fail cost the most).
+const EXPANSIONS: usize = 500;
+const EXPANSIONS_PER_STEP: usize = 10;
 /// Repairs (robots moved before the one in whose way they are) per robot of the fleet
 /// at most in one order; past them the order counts as failed at the robot.
 const REPAIRS_PER_ROBOT: usize = 4;
+/// Steps after the earliest step a goal allows at which a search that met its cap tries
+/// to settle there instead ([`Pass::around_planned`]).
+const SETTLE_DELAYS: [u32; 6] = [1, 2, 4, 8, 16, 32];
 
-/// The order first tried: the robots farthest from their goals first (their paths are
-/// the hardest to fit in later), ties by index.
-pub(crate) fn longest_first(dist: &mut DistTables, instance: &Instance) -> Vec<usize> {
+/// The order of least crowding (the order of Silver's cooperative A* matters most where
+/// robots rest on each other's ways, as in a formation swap): a robot whose start lies on
+/// many other robots' ways goes early (it must leave before they pass), one whose goal
+/// lies on many goes late (resting there, it would close their way); ties longest first.
+///
+/// A robot's way is approximated by the box its start and goal span (every shortest path
+/// on an open grid lies in it), widened by the model's resting reach, and weighted by how
+/// much of the box one path fills: cheap for thousands of robots (no search), and blind to
+/// walls, which only makes it an ordering heuristic.
+pub(crate) fn least_crowding_first(dist: &mut DistTables, instance: &Instance, reach: &ConflictReach) -> Vec<usize> {
     let grid = &instance.grid;
-    let mut order: Vec<usize> = (0..instance.robots()).collect();
-    let far: Vec<u32> = order.iter().map(|&r| dist.get(grid, r, instance.starts[r])).collect();
-    order.sort_by_key(|&r| (std::cmp::Reverse(far[r]), r));
+    let n = instance.robots();
+    let extent = reach.resting_extent();
+    let coords = |c: CellIndex| grid.cell(c).map(|x| x as i64);
+    let boxes: Vec<([i64; 3], [i64; 3], f64)> = (0..n)
+        .map(|r| {
+            let (s, g) = (coords(instance.starts[r]), coords(instance.goals[r]));
+            let lo: [i64; 3] = std::array::from_fn(|k| s[k].min(g[k]) - extent[k] as i64);
+            let hi: [i64; 3] = std::array::from_fn(|k| s[k].max(g[k]) + extent[k] as i64);
+            let cells: i64 = (0..3).map(|k| hi[k] - lo[k] + 1).product();
+            let steps: i64 = (0..3).map(|k| (s[k] - g[k]).abs()).sum();
+            (lo, hi, (steps + 1) as f64 / cells as f64)
+        })
+        .collect();
+    let crowding = |r: usize, c: CellIndex| -> f64 {
+        let p = coords(c);
+        boxes
+            .iter()
+            .enumerate()
+            .filter(|&(j, (lo, hi, _))| j != r && (0..3).all(|k| lo[k] <= p[k] && p[k] <= hi[k]))
+            .map(|(_, b)| b.2)
+            .sum()
+    };
+    let key: Vec<f64> = (0..n).map(|r| crowding(r, instance.goals[r]) - crowding(r, instance.starts[r])).collect();
+    let far: Vec<u32> = (0..n).map(|r| dist.get(grid, r, instance.starts[r])).collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| key[a].total_cmp(&key[b]).then(far[b].cmp(&far[a])).then(a.cmp(&b)));
     order
 }
 
@@ -92,6 +142,25 @@ fn reorder(order: &mut [usize], failed: usize) -> bool {
     let k = order.iter().position(|&r| r == failed).expect("the robot is in the order");
     order[..=k].rotate_right(1);
     k > 0
+}
+
+/// One of robot r's shortest ways from its start to its goal, down its distance table
+/// (ties to the first neighbour of least distance: deterministic).
+fn shortest_way(dist: &mut DistTables, instance: &Instance, r: usize) -> Vec<CellIndex> {
+    let grid = &instance.grid;
+    let mut way = vec![instance.starts[r]];
+    let mut out = [0; 6];
+    let mut at = instance.starts[r];
+    while at != instance.goals[r] {
+        let n = grid.free_neighbours(at, &mut out);
+        let Some(next) = out[..n].iter().copied().min_by_key(|&v| dist.get(grid, r, v)) else { break };
+        if dist.get(grid, r, next) >= dist.get(grid, r, at) {
+            break;
+        }
+        at = next;
+        way.push(at);
+    }
+    way
 }
 
 /// Why an order gave no plan.
@@ -158,10 +227,10 @@ impl<'a> Pass<'a> {
             }
             let cap =
                 EXPANSIONS + EXPANSIONS_PER_STEP * dist.get(&self.instance.grid, r, self.instance.starts[r]) as usize;
-            let path = match self.search(dist, r, Seen::Held, cap, &mut poll) {
+            let path = match self.search(dist, r, Seen::Held, cap, 0, &mut poll) {
                 Outcome::Found(path) => path,
                 Outcome::Stopped => return Err(Failure::Stopped),
-                Outcome::NotFound => match self.search(dist, r, Seen::Planned, usize::MAX, &mut poll) {
+                Outcome::NotFound => match self.around_planned(dist, r, cap, &mut poll) {
                     Outcome::Found(path) => {
                         let blockers = self.blockers(r, &path);
                         if blockers.is_empty() {
@@ -175,7 +244,15 @@ impl<'a> Pass<'a> {
                             continue;
                         }
                     }
-                    Outcome::NotFound => return Err(Failure::NoPath(r)),
+                    Outcome::NotFound => {
+                        let early = if repairs == 0 { Vec::new() } else { self.in_the_way(dist, r) };
+                        if early.is_empty() {
+                            return Err(Failure::NoPath(r));
+                        }
+                        repairs -= 1;
+                        self.go_first(r, early, &mut queue);
+                        continue;
+                    }
                     Outcome::Stopped => return Err(Failure::Stopped),
                 },
             };
@@ -186,9 +263,40 @@ impl<'a> Pass<'a> {
         Ok(self.table.paths)
     }
 
+    /// Robot r's path around the planned robots alone: the earliest, or, where the search
+    /// for it meets its cap of `cap` expansions, one that settles at the goal a few steps
+    /// after the earliest step the goal allows ([`SETTLE_DELAYS`]), then the earliest with
+    /// no cap. Where the earliest settling step cannot be met (the robots leaving the
+    /// goal's surroundings then still block every way in), A* must exhaust every state
+    /// whose bound is that step, most of the map's safe intervals up to it, before it
+    /// tries a later one; with a later floor the first state of its plateau to reach the
+    /// goal ends the search.
+    fn around_planned(&mut self, dist: &mut DistTables, r: usize, cap: usize, poll: &mut Poll) -> Outcome {
+        let outcome = self.search(dist, r, Seen::Planned, cap, 0, poll);
+        if !matches!(outcome, Outcome::NotFound) || self.sipp.expansions <= cap {
+            return outcome;
+        }
+        let earliest = self.sipp.settle;
+        for delay in SETTLE_DELAYS {
+            let outcome = self.search(dist, r, Seen::Planned, cap, earliest.saturating_add(delay), poll);
+            if !matches!(outcome, Outcome::NotFound) || self.sipp.expansions <= cap {
+                return outcome;
+            }
+        }
+        self.search(dist, r, Seen::Planned, usize::MAX, 0, poll)
+    }
+
     /// Robot r's earliest path around the planned robots, and the held starts too
-    /// ([`Seen::Held`]) or not.
-    fn search(&mut self, dist: &mut DistTables, r: usize, seen: Seen, cap: usize, poll: &mut Poll) -> Outcome {
+    /// ([`Seen::Held`]) or not, settling at its goal at step `floor` or later.
+    fn search(
+        &mut self,
+        dist: &mut DistTables,
+        r: usize,
+        seen: Seen,
+        cap: usize,
+        floor: u32,
+        poll: &mut Poll,
+    ) -> Outcome {
         let instance = self.instance;
         let quiet = self.table.paths.iter().map(|p| p.len() as u32).max().unwrap_or(1);
         let mut own = dist.take(r);
@@ -203,6 +311,7 @@ impl<'a> Pass<'a> {
             let overlay = Overlay::default();
             let view = View { base: &self.table, in_group: ignored, overlay: &overlay };
             let ends = (instance.starts[r], instance.goals[r]);
+            self.sipp.settle_floor = floor;
             self.sipp.plan(&world, &view, &mut own, ends, u32::MAX / 2, quiet, cap, poll)
         };
         self.planning[r] = false;
@@ -228,6 +337,68 @@ impl<'a> Pass<'a> {
         let mut seen = vec![false; self.unplanned.len()];
         found.retain(|&j| !std::mem::replace(&mut seen[j], true));
         found
+    }
+
+    /// The planned robots to plan again after robot r, which found no path around them:
+    /// those near its start before it could leave ([`Pass::early_at_start`]) and those
+    /// resting for ever on a shortest way of r's (their goals in reach of it).
+    fn in_the_way(&self, dist: &mut DistTables, r: usize) -> Vec<usize> {
+        let mut found = self.early_at_start(r);
+        let way = shortest_way(dist, self.instance, r);
+        let (model, goals) = (&self.instance.collision, &self.instance.goals);
+        for (j, &goal) in goals.iter().enumerate() {
+            if j != r && !self.unplanned[j] && way.iter().any(|&c| model.cells_conflict(c, goal)) {
+                found.push(j);
+            }
+        }
+        found.sort_unstable();
+        found.dedup();
+        found
+    }
+
+    /// The planned robots that come near robot r's start (within reach of a step from it)
+    /// before r could have left: up to the first step at which another robot's step
+    /// conflicts with r resting there, one step more.
+    fn early_at_start(&self, r: usize) -> Vec<usize> {
+        let (grid, start) = (&self.instance.grid, self.instance.starts[r]);
+        let mut out = [0; 6];
+        let n = grid.free_neighbours(start, &mut out);
+        let model = &self.instance.collision;
+        let mut first = u32::MAX;
+        self.reach.around_step(start, start, |w| {
+            for s in self.table.stays(w) {
+                if s.robot as usize != r && model.steps_conflict((start, start), (s.came, w)) {
+                    first = first.min(s.from);
+                }
+            }
+            true
+        });
+        let mut found: Vec<usize> = Vec::new();
+        for &v in out[..n].iter().chain(std::iter::once(&start)) {
+            self.reach.around_step(start, v, |w| {
+                for s in self.table.stays(w) {
+                    let j = s.robot as usize;
+                    if j != r && !self.unplanned[j] && s.from <= first.saturating_add(1) {
+                        found.push(j);
+                    }
+                }
+                true
+            });
+        }
+        found.sort_unstable();
+        found.dedup();
+        found
+    }
+
+    /// Robot r is planned before the planned robots `early` (their paths taken out: they
+    /// are planned again right after it).
+    fn go_first(&mut self, r: usize, early: Vec<usize>, queue: &mut VecDeque<usize>) {
+        for &j in early.iter().rev() {
+            self.table.remove(j);
+            self.unplanned[j] = true;
+            queue.push_front(j);
+        }
+        queue.push_front(r);
     }
 
     /// Robot r waits for `blockers` to be planned first; a blocker that is itself waiting
@@ -266,7 +437,7 @@ mod tests {
     fn solve(instance: &Instance) -> Option<Vec<Vec<CellIndex>>> {
         let reach = ConflictReach::new(&instance.collision, &instance.grid);
         let mut dist = DistTables::new(&instance.grid, &instance.goals);
-        let order = longest_first(&mut dist, instance);
+        let order = least_crowding_first(&mut dist, instance, &reach);
         plan(instance, &mut dist, &reach, order, &Stop::never())
     }
 
@@ -299,6 +470,50 @@ mod tests {
     }
 
     #[test]
+    fn a_robot_on_anothers_way_leaves_first_and_one_parking_on_it_arrives_last() {
+        let grid = Grid::empty([11, 6, 1]).unwrap();
+        let at = |x, y| grid.index([x, y, 0]);
+        let order_of = |starts: Vec<CellIndex>, goals: Vec<CellIndex>| {
+            let instance = Instance::new(grid.clone(), starts, goals, CollisionModel::Cell).unwrap();
+            let reach = ConflictReach::new(&instance.collision, &instance.grid);
+            let mut dist = DistTables::new(&instance.grid, &instance.goals);
+            least_crowding_first(&mut dist, &instance, &reach)
+        };
+        // Robot 1 starts on robot 0's row: it goes first though robot 0 goes farther.
+        assert_eq!(order_of(vec![at(0, 0), at(1, 0)], vec![at(10, 0), at(1, 5)]), vec![1, 0]);
+        // Robot 0 parks on robot 1's row: it goes last though it goes farther.
+        assert_eq!(order_of(vec![at(5, 5), at(0, 0)], vec![at(5, 0), at(10, 0)]), vec![1, 0]);
+    }
+
+    #[test]
+    fn two_formations_of_drones_swap_sides_under_the_envelope() {
+        // Two slabs of eight drones each, at the envelope's spacing (2 x 2 x 3 cells for
+        // 0.31 m x 0.46 m at 0.2 m), two layers deep, at either end of a 12 x 5 x 5 room:
+        // each formation goes to the other's places, the back of one to the front of the
+        // other, so that robots resting early would close the way of the later ones.
+        let dims = [12, 5, 5];
+        let grid = Grid::empty(dims).unwrap();
+        let envelope = Envelope::new(dims, [0.2; 3], [0.31, 0.31, 0.46]).unwrap();
+        let slab = |xs: [u32; 2]| -> Vec<CellIndex> {
+            let mut cells = Vec::new();
+            for x in xs {
+                for y in [0, 2] {
+                    for z in [0, 3] {
+                        cells.push(grid.index([x, y, z]));
+                    }
+                }
+            }
+            cells
+        };
+        let (left, right) = (slab([0, 2]), slab([11, 9]));
+        let starts: Vec<CellIndex> = left.iter().chain(&right).copied().collect();
+        let goals: Vec<CellIndex> = right.iter().rev().chain(left.iter().rev()).copied().collect();
+        let instance = Instance::new(grid, starts, goals, CollisionModel::Envelope(envelope)).unwrap();
+        let paths = solve(&instance).expect("the formations swap");
+        assert!(valid(&instance, &paths), "{paths:?}");
+    }
+
+    #[test]
     fn random_instances_get_valid_plans_or_none_under_every_model() {
         let mut rng = crate::testutil::XorShift(11);
         let mut planned = 0;
@@ -324,7 +539,7 @@ mod tests {
             if (0..robots).any(|r| dist.get(&instance.grid, r, instance.starts[r]) == u32::MAX) {
                 continue;
             }
-            let order = longest_first(&mut dist, &instance);
+            let order = least_crowding_first(&mut dist, &instance, &reach);
             if let Some(paths) = plan(&instance, &mut dist, &reach, order, &Stop::never()) {
                 assert!(valid(&instance, &paths), "trial {trial}: {paths:?}");
                 planned += 1;

@@ -21,6 +21,10 @@ pub(crate) struct ConflictReach {
     by_move_flat: Vec<Vec<i64>>,
     /// Per cell: every offset stays inside the grid (no coordinates needed then).
     interior: Vec<bool>,
+    /// Two robots resting in different cells can conflict.
+    wide: bool,
+    /// Per axis the farthest offset at which two robots resting conflict.
+    resting: [u32; 3],
 }
 
 impl ConflictReach {
@@ -95,7 +99,26 @@ impl ConflictReach {
                 inside(x, 0) && inside(y, 1) && inside(z, 2)
             })
             .collect();
-        ConflictReach { dims, by_move, by_move_flat, interior }
+        let resting_offsets = model.reach();
+        let wide = resting_offsets.iter().any(|o| o != &[0, 0, 0]);
+        let mut resting = [0u32; 3];
+        for o in &resting_offsets {
+            for k in 0..3 {
+                resting[k] = resting[k].max(o[k].unsigned_abs());
+            }
+        }
+        ConflictReach { dims, by_move, by_move_flat, interior, wide, resting }
+    }
+
+    /// True when a robot resting conflicts with another resting in a cell other than its
+    /// own: its body blocks more than its cell, as a drone's downwash does.
+    pub(crate) fn blocks_neighbours(&self) -> bool {
+        self.wide
+    }
+
+    /// Per axis the farthest offset, in cells, at which two robots resting conflict.
+    pub(crate) fn resting_extent(&self) -> [u32; 3] {
+        self.resting
     }
 
     /// Calls `f` with every in-grid cell at which another robot's next cell can conflict
@@ -212,5 +235,19 @@ mod tests {
         assert!(reach.offsets().contains(&[1, 1, 0]), "a right-angle follow comes close at mid-step");
         assert!(reach.offsets().contains(&[0, 0, 2]), "two robots closing in vertically");
         assert!(!reach.offsets().contains(&[3, 0, 0]));
+        assert!(reach.blocks_neighbours());
+    }
+
+    #[test]
+    fn only_a_body_wider_than_its_cell_blocks_its_neighbours() {
+        let grid = Grid::empty([9, 9, 9]).unwrap();
+        assert!(!ConflictReach::new(&CollisionModel::Cell, &grid).blocks_neighbours());
+        assert!(!ConflictReach::new(&CollisionModel::Strict, &grid).blocks_neighbours());
+        let small = Envelope::new([9, 9, 9], [0.2; 3], [0.1, 0.1, 0.1]).unwrap();
+        assert!(!ConflictReach::new(&CollisionModel::Envelope(small), &grid).blocks_neighbours());
+        let drone = Envelope::new([9, 9, 9], [0.2; 3], [0.31, 0.31, 0.46]).unwrap();
+        let reach = ConflictReach::new(&CollisionModel::Envelope(drone), &grid);
+        assert!(reach.blocks_neighbours());
+        assert_eq!(reach.resting_extent(), [1, 1, 2], "(1, 1, 0) and (0, 0, 2) are inside 1.55 x 2.3 cells");
     }
 }
