@@ -36,12 +36,15 @@
 //! inheritance moves a robot out of a cell the next one may not enter in the same step,
 //! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
 //! the envelope model PIBT stalls where robots pass only by detours, hence prioritized
-//! planning first there. Generated Crazyflie rooms (bench/bench_rooms.py, seeds 5 and 6,
-//! not looked at while tuning on 0 to 3; a machine loaded 7 to 10 by other work): 200
-//! drones planned by prioritized planning in 0.5 to 1.5 s, 500 drones in 10 to 17 s,
-//! both refined to within 10 % of the lower bound; what is left to the 500 is how long
-//! the single searches take on a loaded machine (a few milliseconds each, a few hundred
-//! of them repaired or delayed). 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s
+//! planning first there. Generated Crazyflie rooms (bench/bench_rooms.py, seeds 5 to 8,
+//! not looked at while tuning on 0 to 3; a machine loaded 7.5 to 9.5 by other work): 200
+//! drones planned by prioritized planning in 0.9 to 1.4 s and refined to 1.001 to 1.008
+//! of the lower bound within the 10 s of the command; 500 drones not planned in the
+//! command's 30 s, of which it keeps about 10 s for the flight: prioritized planning took
+//! 11 to 17 s on seeds 0 and 1 (through the binding, 1.05 to 1.07 after refinement) and
+//! did not finish on seed 2; most of that time goes to robots planned more than once
+//! (about four searches a robot: repairs of the order, searches that meet their cap).
+//! 10,000 robots on warehouse-20-40-10-2-2: planned in 60 s
 //! on an idle machine, far from the lower bound (about 2x: the spread gets through one
 //! round, and the search's first plan comes late); on a machine loaded by other work, no
 //! first plan in 60 s.
