@@ -3,8 +3,9 @@ own process (as bench_deadline.py runs it) on generated Crazyflie rooms
 (`paretoswarm.generate.cluttered_room`: 12 x 12 x 3 m, 0.2 m cells, pillars, two formations
 swapping sides, the envelope of the drone fleet a user gets) of 50, 100, 200 and 500 drones.
 The targets: 200 drones in 10 s and 500 in 30 s, sum of arrivals over the lower bound at most
-1.10, on rooms the planner was not tuned on (seeds 0, 1 and 2 were looked at while it was
-built; the rows use others).
+1.10, on rooms the planner was not tuned on (seeds 0 to 3 were looked at while it was
+built, and seed 5's 200 drones while prioritized planning was made to go first; the rows use
+5 to 8).
 
 Per row: solved, wall and CPU seconds of the whole process (the machine is shared: the CPU
 seconds say how much of it the run had), the planner's seconds per phase (distance tables,
@@ -26,7 +27,7 @@ from pathlib import Path
 import bench_deadline
 
 REPO = Path(__file__).resolve().parents[1]
-SEEDS = (5, 6)
+SEEDS = (5, 6, 7, 8)
 # (drones, time limit in seconds)
 SIZES = ((50, 10), (100, 10), (200, 10), (500, 30))
 COLUMNS = ["map", "N", "limit_s", "solved", "wall_s", "cpu_s", "first_s", "soc_lb", "makespan"]
