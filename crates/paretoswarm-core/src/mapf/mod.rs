@@ -3,6 +3,11 @@
 //!
 //! [`solve`] runs, under the one [`Stop`] of its options (every phase polls it):
 //! 1. distance tables to every goal, as far as every start ([`crate::search::dist_table`]);
+//!    where robots block more than their own cell (the envelope of a drone: see
+//!    [`reach`]) and a deadline is set, prioritized planning by safe-interval search
+//!    ([`prioritized`]) comes next, with at most [`PRIORITIZED_SHARE`] of the time left;
+//!    its plan goes on to step 4, and steps 2 and 3 run only when it found none (without
+//!    spreading);
 //! 2. preferred paths spread over the map ([`spread`], LaCAM3's space utilisation
 //!    optimisation), at most [`SPREAD_SHARE`] of the time left, unless the caller gives
 //!    its own guidance;
@@ -31,12 +36,15 @@
 //! bench/bench_deadline.py): the strict model (no following) hampers PIBT: priority
 //! inheritance moves a robot out of a cell the next one may not enter in the same step,
 //! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
-//! the envelope model PIBT stalls where robots pass only by detours: prioritized planning
-//! then gives the first plan where LaCAM* has none; 500 drones of a generated room are not
-//! planned in 30 s (bench/bench_rooms.py): spreading their paths takes about a third of
-//! the time, LaCAM* then finds nothing, and prioritized planning, though it now repairs
-//! its order in one pass, spends most of its time on the robots that must wait long near
-//! their goals (a safe-interval search then visits most of the room's intervals).
+//! the envelope model PIBT stalls where robots pass only by detours, hence prioritized
+//! planning first there. Generated Crazyflie rooms (bench/bench_rooms.py, seeds 5 to 8,
+//! not looked at while tuning on 0 to 3; a machine loaded 7.5 to 9.5 by other work): 200
+//! drones planned by prioritized planning in 0.9 to 1.4 s and refined to 1.001 to 1.008
+//! of the lower bound within the 10 s of the command; 500 drones not planned in the
+//! command's 30 s, of which it keeps about 10 s for the flight: prioritized planning took
+//! 11 to 17 s on seeds 0 and 1 (through the binding, 1.05 to 1.07 after refinement) and
+//! did not finish on seed 2; most of that time goes to robots planned more than once
+//! (about four searches a robot: repairs of the order, searches that meet their cap).
 //! 10,000 robots on warehouse-20-40-10-2-2: planned in 56 s of a 60 s limit (load 7 on 2
 //! cores, 1.3 GB), far from the lower bound (2.2x: the spread gets through one round, and
 //! the search's first plan comes at 23 s); the phases' CPU seconds are in docs/mapf.md
@@ -85,6 +93,9 @@ fn fallback_due(elapsed: f64, at: Option<f64>, iterations: u64, bound_makespan: 
     let descended = iterations >= FALLBACK_ITERATIONS_PER_STEP * bound_makespan as u64 + FALLBACK_SLACK;
     at.is_some_and(|t| elapsed >= t) && descended
 }
+/// Share of the time left that prioritized planning may take where it goes first (robots
+/// that block their neighbours' cells); the configuration search then has the rest.
+const PRIORITIZED_SHARE: f64 = 0.9;
 
 /// What the improvement phase minimises (both costs are always reported).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -287,28 +298,48 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
     }
     let mut phases = PhaseSeconds { tables: clock.elapsed(), ..PhaseSeconds::default() };
     let reach = reach::ConflictReach::new(&instance.collision, grid);
+    let mut stats = MapfStats::default();
+    let mut best: Option<Solution> = None;
+    // Robots whose bodies block their neighbours' cells pass each other only by detours
+    // and waits that PIBT's greedy steps do not take: safe-interval search goes first.
+    let safe_intervals_first = reach.blocks_neighbours() && options.stop.deadline().is_some();
+    if safe_intervals_first {
+        let started = clock.elapsed();
+        let order = prioritized::least_crowding_first(&mut dist, instance, &reach);
+        let planned = prioritized::plan(instance, &mut dist, &reach, order, &options.stop.share(PRIORITIZED_SHARE));
+        phases.prioritized = clock.elapsed() - started;
+        if let Some(paths) = planned {
+            stats.first_solution_s = clock.elapsed();
+            best = Some(Solution::from_cells(paths));
+        }
+    }
     // The caller's preferred paths, else paths spread over the map (at most a share of
     // the time left; without them PIBT follows the distances alone).
     let guidance = match &options.guidance {
         Some(g) => Some(pibt::Guidance::new(g)),
+        None if safe_intervals_first => None,
         None => {
             let paths = spread::spread(instance, &reach, &mut dist, options.seed, &options.stop.share(SPREAD_SHARE));
             Some(pibt::Guidance::new(&paths))
         }
     };
-    phases.spread = clock.elapsed() - phases.tables;
+    phases.spread = clock.elapsed() - phases.tables - phases.prioritized;
     let generator =
         pibt::Pibt::new(grid, &instance.collision, &reach, guidance.as_ref(), &instance.goals, options.seed);
     let mut search =
         lacam::Search::new(instance, generator, &mut dist, options.objective, options.seed, options.memory_limit);
-    let mut stats = MapfStats::default();
-    let search_started = clock.elapsed();
-    let mut best: Option<Solution> = None;
+    let (search_started, prioritized_before) = (clock.elapsed(), phases.prioritized);
     // After its first plan LaCAM* goes on for as many iterations again (1,000 at least),
     // and with a deadline for as long again at most (0.05 to 0.2 s).
     let mut lacam_until: Option<(u64, f64)> = None;
     let mut fallback_at = options.stop.remaining().map(|left| clock.elapsed() + FALLBACK_AFTER * left.as_secs_f64());
+    if safe_intervals_first {
+        fallback_at = None;
+    }
     loop {
+        if best.is_some() && safe_intervals_first {
+            break;
+        }
         let step = search.step(&mut dist);
         if search.improved {
             search.improved = false;
@@ -342,9 +373,9 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
         if best.is_none() && fallback_due(clock.elapsed(), fallback_at, search.iterations, lower_bounds.makespan) {
             fallback_at = None;
             let started = clock.elapsed();
-            let order = prioritized::longest_first(&mut dist, instance);
+            let order = prioritized::least_crowding_first(&mut dist, instance, &reach);
             let planned = prioritized::plan(instance, &mut dist, &reach, order, &options.stop);
-            phases.prioritized = clock.elapsed() - started;
+            phases.prioritized += clock.elapsed() - started;
             if let Some(paths) = planned {
                 stats.first_solution_s = clock.elapsed();
                 best = Some(Solution::from_cells(paths));
@@ -357,7 +388,7 @@ pub fn solve(instance: &Instance, options: &MapfOptions) -> Result<MapfResult> {
             break;
         }
     }
-    phases.search = clock.elapsed() - search_started - phases.prioritized;
+    phases.search = clock.elapsed() - search_started - (phases.prioritized - prioritized_before);
     stats.iterations = search.iterations;
     stats.nodes = search.nodes() as u64;
     stats.search_bytes = search.bytes();
