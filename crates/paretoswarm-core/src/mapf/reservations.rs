@@ -71,9 +71,6 @@ pub(crate) fn position(path: &[CellIndex], t: u32) -> CellIndex {
 pub(crate) trait Occupancy {
     /// Calls `f` with every stay in cell `c` of a robot that counts (not replanned now).
     fn for_each_stay(&self, c: CellIndex, f: impl FnMut(Stay));
-    /// Calls `f` with at least every stay of [`Occupancy::for_each_stay`] that holds a
-    /// step of `first..=last` (others may come too).
-    fn for_each_stay_within(&self, c: CellIndex, first: u32, last: u32, f: impl FnMut(Stay));
     /// The robot that counts in cell `c` at step t, with its stay.
     fn occupant(&self, t: u32, c: CellIndex) -> Option<Stay>;
 }
@@ -135,16 +132,6 @@ impl Reservations {
         &self.cells[c as usize]
     }
 
-    /// Stays of cell c that hold a step of `first..=last` (the stays of a cell do not
-    /// overlap: their last steps are sorted as their first ones are).
-    #[inline]
-    pub(crate) fn stays_within(&self, c: CellIndex, first: u32, last: u32) -> &[Stay] {
-        let list = self.stays(c);
-        let lo = list.partition_point(|s| s.to < first);
-        let hi = lo + list[lo..].partition_point(|s| s.from <= last);
-        &list[lo..hi]
-    }
-
     /// The stay of cell c that holds step t, of any robot.
     pub(crate) fn stay_at(&self, t: u32, c: CellIndex) -> Option<Stay> {
         let list = self.stays(c);
@@ -169,17 +156,6 @@ pub(crate) struct View<'a> {
 impl Occupancy for View<'_> {
     fn for_each_stay(&self, c: CellIndex, mut f: impl FnMut(Stay)) {
         for s in self.base.stays(c) {
-            if !self.in_group[s.robot as usize] {
-                f(*s);
-            }
-        }
-        if let Some(list) = self.overlay.cells.get(&c) {
-            list.iter().copied().for_each(f);
-        }
-    }
-
-    fn for_each_stay_within(&self, c: CellIndex, first: u32, last: u32, mut f: impl FnMut(Stay)) {
-        for s in self.base.stays_within(c, first, last) {
             if !self.in_group[s.robot as usize] {
                 f(*s);
             }

@@ -77,7 +77,6 @@ pub(crate) struct Sipp {
     /// (key, state, arrival in the state).
     open: BinaryHeap<(Reverse<Key>, u32, u32)>,
     unsafe_steps: Vec<(u32, u32)>,
-    blocked: Vec<(u32, u32)>,
     /// Expansions of the last search.
     pub(crate) expansions: usize,
     /// The search's bound on the step from which the robot rests at its goal: the last
@@ -104,41 +103,36 @@ pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex,
 }
 
 /// The first departure d of `lo..=hi` (the step from d to d + 1) at which the step (u, v)
-/// conflicts with no robot of `occ`: the first that [`step_free`] would accept, trying
-/// them in turn. The stays near v that hold a step of `lo + 1..=hi + 1` are walked once
-/// instead, each ruling out the step into its cell (at its first step) and its waits
-/// there; `blocked` is scratch.
+/// conflicts with no robot of `occ`: the first that [`step_free`] accepts. Tried in turn,
+/// but a robot that blocks a departure by waiting near v rules out every departure of its
+/// wait at once, so a search looks at the stays that block it, not at every stay of the
+/// window (a busy corridor cell holds hundreds).
 fn first_free_departure(
     world: &World,
     occ: &impl Occupancy,
     (u, v): (CellIndex, CellIndex),
     (lo, hi): (u32, u32),
-    blocked: &mut Vec<(u32, u32)>,
 ) -> Option<u32> {
-    blocked.clear();
     let model = world.model;
-    world.reach.around_step(u, v, |w| {
-        let mut wait_conflicts: Option<bool> = None;
-        occ.for_each_stay_within(w, lo + 1, hi.saturating_add(1), |s| {
-            // A stay from step 0 is not entered during any step.
-            if s.from > lo && s.from - 1 <= hi && model.steps_conflict((u, v), (s.came, w)) {
-                blocked.push((s.from - 1, s.from - 1));
-            }
-            if s.to > s.from && *wait_conflicts.get_or_insert_with(|| model.steps_conflict((u, v), (w, w))) {
-                blocked.push((s.from, s.to - 1));
-            }
-        });
-        true
-    });
-    blocked.sort_unstable();
     let mut d = lo;
-    for &(a, b) in blocked.iter() {
-        if a > d {
-            break;
-        }
-        d = d.max(b.checked_add(1)?);
+    while d <= hi {
+        let mut next = None;
+        world.reach.around_step(u, v, |w| {
+            let Some(s) = occ.occupant(d + 1, w) else { return true };
+            if !model.steps_conflict((u, v), (s.before(d + 1, w), w)) {
+                return true;
+            }
+            // Blocked at d; at d + 1 too when the robot is still there, waiting, then.
+            let waits_on = s.to > d + 1 && model.steps_conflict((u, v), (w, w));
+            next = Some(if waits_on { s.to } else { d + 1 });
+            false
+        });
+        d = match next {
+            None => return Some(d),
+            Some(n) => n,
+        };
     }
-    (d <= hi).then_some(d)
+    None
 }
 
 impl Sipp {
@@ -273,7 +267,7 @@ impl Sipp {
                     // move conflicts with no one; after `quiet_from` nothing changes.
                     let lo = t.max(there.start.saturating_sub(1));
                     let hi = here.end.min(there.end.saturating_sub(1)).min(quiet_from.max(lo));
-                    let leave = first_free_departure(world, occ, (here.cell, v), (lo, hi), &mut self.blocked);
+                    let leave = first_free_departure(world, occ, (here.cell, v), (lo, hi));
                     debug_assert_eq!(leave, (lo..=hi).find(|&d| step_free(world, occ, (here.cell, v), d)));
                     let Some(leave) = leave else {
                         continue;
@@ -325,7 +319,7 @@ impl Sipp {
                     break;
                 }
                 let hi = there.end.min(quiet_from.max(lo));
-                if let Some(leave) = first_free_departure(world, occ, (v, goal), (lo, hi), &mut self.blocked) {
+                if let Some(leave) = first_free_departure(world, occ, (v, goal), (lo, hi)) {
                     entry = entry.min(leave + 1);
                 }
             }
