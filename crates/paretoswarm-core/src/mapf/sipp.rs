@@ -529,6 +529,40 @@ mod tests {
     }
 
     #[test]
+    fn the_first_free_departure_is_the_first_free_step_tried_in_turn() {
+        let mut rng = XorShift(29);
+        let (mut free_found, mut none) = (0, 0);
+        for dims in [[5, 4, 1], [4, 4, 2], [3, 3, 3]] {
+            for model in models(dims) {
+                let grid = Grid::empty(dims).unwrap();
+                let reach = ConflictReach::new(&model, &grid);
+                let layout = Layout::new(&grid, 1);
+                let world = World { grid: &grid, model: &model, reach: &reach, layout: &layout };
+                for _ in 0..40 {
+                    let robots = 2 + rng.below(4) as usize;
+                    let fleet = random_fleet(&mut rng, &grid, &model, robots);
+                    let table = Reservations::new(grid.len(), fleet.clone());
+                    let (in_group, overlay) = (vec![false; fleet.len()], Overlay::default());
+                    let view = View { base: &table, in_group: &in_group, overlay: &overlay };
+                    for _ in 0..20 {
+                        let u = rng.below(grid.len() as u64) as CellIndex;
+                        let mut out = [0; 6];
+                        let n = grid.free_neighbours(u, &mut out);
+                        let v = if rng.below(4) == 0 { u } else { out[rng.below(n as u64) as usize] };
+                        let lo = rng.below(8) as u32;
+                        let hi = lo + rng.below(10) as u32;
+                        let scanned = (lo..=hi).find(|&d| step_free(&world, &view, (u, v), d));
+                        assert_eq!(first_free_departure(&world, &view, (u, v), (lo, hi)), scanned, "{u}->{v}");
+                        free_found += scanned.is_some() as usize;
+                        none += scanned.is_none() as usize;
+                    }
+                }
+            }
+        }
+        assert!(free_found > 500 && none > 20, "{free_found} free, {none} blocked throughout");
+    }
+
+    #[test]
     fn a_step_against_a_wait_is_against_every_arrival() {
         for dims in [[4, 4, 1], [3, 3, 3]] {
             let cells = dims[0] * dims[1] * dims[2];
