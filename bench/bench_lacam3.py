@@ -11,7 +11,8 @@ times is the figure compared; LaCAM3 minimises its sum of loss, which is close t
 Maps and scenarios are looked up by file name in the folders of the environment variable
 ``PARETOSWARM_BENCH_DATA`` (separated by ``:``), then in tests/data/movingai; a row whose
 files are missing is reported as skipped. The repository carries the 32 x 32 maps and both
-warehouses; den520d, Berlin_1_256 (MovingAI's random-1 scenarios) and the 10,000-agent
+warehouses, and seeded scenarios for den520d and Berlin_1_256 (bench/seeded_scen.py);
+den520d, Berlin_1_256 (their maps and MovingAI's random-1 scenarios) and the 10,000-agent
 warehouse scenario of LaCAM3's experiments (``warehouse-20-40-10-2-2-10000agents-1.scen``)
 come from outside.
 
@@ -50,6 +51,10 @@ ROWS = [
     *[("warehouse-10-20-10-2-1.map", "warehouse-10-20-10-2-1-random-1.scen", n, LIMIT) for n in (200, 500, 1000)],
     *[("den520d.map", "den520d-random-1.scen", n, LIMIT) for n in (200, 500, 1000)],
     *[("Berlin_1_256.map", "Berlin_1_256-random-1.scen", n, LIMIT) for n in (200, 500, 1000)],
+    # The same maps with the seeded scenarios of bench/seeded_scen.py (in tests/data/movingai),
+    # for machines that have the maps but not MovingAI's scenarios.
+    *[("den520d.map", "den520d-seeded-1.scen", n, LIMIT) for n in (200, 500, 1000)],
+    *[("Berlin_1_256.map", "Berlin_1_256-seeded-1.scen", n, LIMIT) for n in (200, 500, 1000)],
     *[("warehouse-20-40-10-2-2.map", WH2040_10K, n, LIMIT) for n in (1000, 2000, 4000)],
     ("warehouse-20-40-10-2-2.map", WH2040_10K, 10_000, 60),
     # 3D (LaCAM3 plans on 2D maps only): the deadline on a 1.46 M-cell voxel map.
