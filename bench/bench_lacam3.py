@@ -138,7 +138,9 @@ def paretoswarm(solver: str, map_path: Path, scen: Path, agents: int, limit: int
 def measure(map_name: str, scen_name: str, agents: int, limit: int, solvers: list[str], work: Path) -> list[dict]:
     """One row per planner, in the order LaCAM3, then each paretoswarm solver."""
     map_path, scen = find(map_name), find(scen_name)
-    base = {"map": Path(map_name).stem, "N": agents, "limit_s": limit}
+    # A seeded scenario's rows are told apart from the map's MovingAI ones.
+    seeded = " (seeded)" if "seeded" in scen_name else ""
+    base = {"map": Path(map_name).stem + seeded, "N": agents, "limit_s": limit}
     if map_path is None or scen is None:
         missing = map_name if map_path is None else scen_name
         return [{**base, "planner": "-", "solved": False, "note": f"skipped: {missing} not found"}]

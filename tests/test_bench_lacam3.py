@@ -82,3 +82,9 @@ def test_a_filtered_run_replaces_its_rows_and_keeps_the_others(bench):
         ("w", "paretoswarm mapf", "2.0"),
         ("z", "paretoswarm mapf", 1.0),
     ]
+
+
+def test_the_rows_of_a_seeded_scenario_are_named_apart(bench, monkeypatch, tmp_path):
+    monkeypatch.setenv("PARETOSWARM_BENCH_DATA", str(tmp_path))
+    rows = bench.measure("den520d.map", "den520d-seeded-1.scen", 10, 1, ["auto"], tmp_path)
+    assert rows[0]["map"] == "den520d (seeded)"
