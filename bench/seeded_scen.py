@@ -58,7 +58,7 @@ def scenario_text(map_path: Path, rows: int, seed: int) -> str:
     starts, goals = rng.sample(cells, rows), rng.sample(cells, rows)
     part = set(cells)
     lines = ["version 1"]
-    for (sx, sy), (gx, gy) in zip(starts, goals):
+    for (sx, sy), (gx, gy) in zip(starts, goals, strict=True):
         d = distances(part, (gx, gy))[(sx, sy)]
         lines.append(f"0\t{map_path.name}\t{width}\t{height}\t{sx}\t{sy}\t{gx}\t{gy}\t{d}")
     return "\n".join(lines) + "\n"

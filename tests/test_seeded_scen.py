@@ -46,6 +46,6 @@ def test_a_seed_gives_one_scenario_of_distinct_reachable_pairs(seeded, tmp_path)
     width = world.blocked.shape[0]
     label = {xy: int(labels[xy[0] + width * xy[1]]) for xy in starts + goals}
     assert len(set(label.values())) == 1 and sizes[next(iter(label.values()))] == max(sizes)
-    paths = candidate_paths(grid, [((*s, 0), (*g, 0)) for s, g in zip(starts, goals)])
-    for line, found in zip(text.splitlines()[1:], paths):
+    paths = candidate_paths(grid, [((*s, 0), (*g, 0)) for s, g in zip(starts, goals, strict=True)])
+    for line, found in zip(text.splitlines()[1:], paths, strict=True):
         assert int(line.split("\t")[-1]) == len(found[0]) - 1

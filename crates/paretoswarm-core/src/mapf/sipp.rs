@@ -549,8 +549,8 @@ mod tests {
                         let mut out = [0; 6];
                         let n = grid.free_neighbours(u, &mut out);
                         let v = if rng.below(4) == 0 { u } else { out[rng.below(n as u64) as usize] };
-                        let lo = rng.below(8) as u32;
-                        let hi = lo + rng.below(10) as u32;
+                        let lo = rng.below(8);
+                        let hi = lo + rng.below(10);
                         let scanned = (lo..=hi).find(|&d| step_free(&world, &view, (u, v), d));
                         assert_eq!(first_free_departure(&world, &view, (u, v), (lo, hi)), scanned, "{u}->{v}");
                         free_found += scanned.is_some() as usize;
