@@ -23,8 +23,9 @@ too), makespan, wall (s, the whole process), peak memory (MB, the child's max RS
 
 ``python bench/bench_lacam3.py [--repeat K] [--solvers auto,mapf] [FILTER...]`` prints the
 table and writes bench/results/lacam3.csv and lacam3.md (medians over the K runs of a row;
-with a FILTER the rows measured replace the stored ones of the same row and planner, the
-others stay);
+a FILTER picks the rows whose ``map:N`` or scenario file name holds it, e.g.
+``maze-32-32-2.map:200`` or ``seeded-1``; the rows measured replace the stored ones of the same
+row and planner, the others stay);
 ``run()`` returns the rows for bench/run.py.
 """
 
@@ -208,7 +209,7 @@ def run(repeat: int = 1, solvers: tuple[str, ...] = ("auto", "mapf"), only: tupl
     table = []
     with tempfile.TemporaryDirectory(prefix="bench-lacam3-") as tmp:
         for map_name, scen, agents, limit in ROWS:
-            if only and not any(o in f"{map_name}:{agents}" for o in only):
+            if only and not any(o in f"{map_name}:{agents}" or o in scen for o in only):
                 continue
             per_planner: dict[str, list[dict]] = {}
             for _ in range(repeat):

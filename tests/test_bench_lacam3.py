@@ -88,3 +88,14 @@ def test_the_rows_of_a_seeded_scenario_are_named_apart(bench, monkeypatch, tmp_p
     monkeypatch.setenv("PARETOSWARM_BENCH_DATA", str(tmp_path))
     rows = bench.measure("den520d.map", "den520d-seeded-1.scen", 10, 1, ["auto"], tmp_path)
     assert rows[0]["map"] == "den520d (seeded)"
+
+
+def test_a_filter_picks_rows_by_map_and_fleet_or_by_scenario(bench, monkeypatch):
+    asked = []
+    monkeypatch.setattr(bench, "measure", lambda m, s, n, *a: asked.append((m, s, n)) or [])
+    bench.run(only=("seeded-1",))
+    assert asked and all("seeded-1" in s for _, s, _ in asked)
+    assert {m for m, _, _ in asked} == {"den520d.map", "Berlin_1_256.map"}
+    asked.clear()
+    bench.run(only=("maze-32-32-2.map:200",))
+    assert asked == [("maze-32-32-2.map", "maze-32-32-2-random-1.scen", 200)]
