@@ -32,13 +32,20 @@ use rayon::prelude::*;
 
 use self::bezier::{bernstein_to_monomial, COEFFS};
 use self::certify::{clearance, derivative_bounds, Aabb, Clearance, DerivativeBounds, Piece, Trajectory};
-use self::route::{order, plan_clearance, Frame, NodeId, NodeKind, OrderInput, Route};
+use self::route::{order, plan_clearance, Frame, NodeId, NodeKind, OrderInput, Ordering, Route};
 use crate::error::{invalid, Error, Result};
 use crate::stop::Stop;
 use crate::world::grid::Grid;
 
 /// Per move of a robot, its Bézier control points (x, y, z × 8).
 type Controls = Vec<[[f64; COEFFS]; 3]>;
+
+/// A smoothed block: its stretch factor, move durations and control points.
+type BlockFlight = (f64, Vec<f64>, Controls);
+
+/// Smoothed blocks by their inputs (robot, block, starting factor, corridors, turn radii as
+/// bits), shared by the rounds and both choices of trains of one refinement.
+type BlockCache = std::sync::Mutex<rustc_hash::FxHashMap<Vec<u64>, Option<BlockFlight>>>;
 
 /// Speed (m/s), acceleration (m/s²) and jerk (m/s³) limits, on the norms.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -118,6 +125,12 @@ pub struct Flight {
 /// much more, this many times; then it flies rest to rest along its cells (its fallback).
 const TRIES: u32 = 6;
 const SLOWER: f64 = 1.15;
+/// A first smooth flight is sought up to this multiple of the legs' time (the time scaling
+/// per move then takes back what its moves do not need; it is kept only where it ends up
+/// quicker than the legs).
+const FIRST_SOLUTION_SHARE: f64 = 1.6;
+/// A block is smoothed only where its flight is at least this share quicker than its legs.
+const MIN_GAIN: f64 = 0.05;
 /// Share of the acceleration limit the solo speed profile uses (its ramps are
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
@@ -128,10 +141,11 @@ const RETIMES: u32 = 8;
 const SHORTEST_SCALE: f64 = 0.5;
 const RETIME_GAIN: f64 = 0.01;
 
-/// Robots of at most this many moves are smoothed by the cone program (corners cut);
-/// longer routes fly their legs (a cone program of hundreds of pieces takes seconds, and
-/// a fleet of them more than a command may wait).
-const SMOOTH_MOVES: usize = 40;
+/// A cone program smooths at most this many moves (a block between two rests); a longer
+/// route rests at turns between blocks (`with_windows`). The programs of a route's blocks
+/// are independent, so its cost grows with its length, not faster, and one block that
+/// has no smooth flight flies its legs without the others doing so.
+const BLOCK_MOVES: usize = 40;
 
 /// One robot's flight before timing: the resting visits it was made for, its move
 /// durations, and either its smooth control points (per move) or its legs.
@@ -141,9 +155,49 @@ struct Smoothed {
     /// How much its solo durations were stretched.
     factor: f64,
     durations: Vec<f64>,
-    controls: Option<Controls>,
-    /// (first visit, last visit, profile) of each leg, when it flies legs.
+    /// Per move its smooth control points; None where its block flies legs.
+    controls: Vec<Option<[[f64; COEFFS]; 3]>>,
+    /// (first visit, last visit, profile) of each leg of the blocks flown as legs.
     legs: Vec<(usize, usize, legs::Profile)>,
+}
+
+impl Smoothed {
+    fn any_smooth(&self) -> bool {
+        self.controls.iter().any(Option::is_some)
+    }
+}
+
+/// The blocks of a route resting at `rest`: (first visit, last visit) between two rests.
+fn blocks(rest: &[bool]) -> Vec<(usize, usize)> {
+    let stops: Vec<usize> = (0..rest.len()).filter(|&k| rest[k] || k == 0 || k + 1 == rest.len()).collect();
+    stops.windows(2).map(|w| (w[0], w[1])).collect()
+}
+
+/// `rest` with more rests where a block would hold more than [`BLOCK_MOVES`] moves: at the
+/// last reversal, else the last turn, in the second half of the window (the flight slows
+/// down there anyway), else at the window's end.
+fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
+    let m = route.moves();
+    let mut out = rest.to_vec();
+    let d = |i: usize| -> [i64; 3] { std::array::from_fn(|x| route.cells[i + 1][x] - route.cells[i][x]) };
+    let dot = |k: usize| -> i64 { (0..3).map(|x| d(k - 1)[x] * d(k)[x]).sum() };
+    let mut a = 0;
+    while a < m {
+        let next = (a + 1..=m).find(|&k| out[k] || k == m).unwrap_or(m);
+        if next - a <= BLOCK_MOVES {
+            a = next;
+            continue;
+        }
+        let window = (a + BLOCK_MOVES / 2..=a + BLOCK_MOVES).rev();
+        let k = window
+            .clone()
+            .find(|&k| dot(k) < 0)
+            .or_else(|| window.clone().find(|&k| dot(k) == 0))
+            .unwrap_or(a + BLOCK_MOVES);
+        out[k] = true;
+        a = k;
+    }
+    out
 }
 
 /// Refines `request` into a certified flight within `stop` (see the module text): as asked,
@@ -152,18 +206,15 @@ struct Smoothed {
 /// tie). Tight trains keep followers close but shrink corridors, so corners are cut less;
 /// which one wins depends on the plan (on the doughnut the loose one, by 5 %).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
-    let first = refine_as(request, stop)?;
-    let short = request
-        .schedules
-        .iter()
-        .enumerate()
-        .any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0 && route.moves() <= SMOOTH_MOVES));
+    let cache = BlockCache::default();
+    let first = refine_as(request, stop, &cache)?;
+    let short = request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
     if !short || request.max_level == 0 || stop.reason().is_some() || first.stats.stopped.is_some() {
         return Ok(first);
     }
     let mut other = request.clone();
     other.tight_trains = !request.tight_trains;
-    match refine_as(&other, stop) {
+    match refine_as(&other, stop, &cache) {
         Ok(second) if second.stats.stopped.is_none() && duration(&second) < duration(&first) - 1e-9 => Ok(second),
         _ => Ok(first),
     }
@@ -175,7 +226,7 @@ fn duration(flight: &Flight) -> f64 {
 }
 
 /// One refinement with the request's own choices.
-fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
+fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache) -> Result<Flight> {
     check(request)?;
     let routes: Vec<Route> =
         request.schedules.iter().enumerate().map(|(r, s)| Route::of(s, r)).collect::<Result<_>>()?;
@@ -187,8 +238,8 @@ fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
     }
     let required = plan_cl.min(1.0);
     // A robot that flies legs flies on the segments between cell centres: its regions are
-    // those (level 0), which keeps others' orders with it as tight as the plan's. Long
-    // routes always fly legs; the others until their smoothing says otherwise.
+    // those (level 0), which keeps others' orders with it as tight as the plan's. Every
+    // robot is taken to be smoothed until its smoothing says otherwise.
     let mut input = OrderInput {
         routes: &routes,
         frame,
@@ -196,7 +247,7 @@ fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
         wall: request.wall,
         radii,
         required,
-        max_level: routes.iter().map(|r| if r.moves() > SMOOTH_MOVES { 0 } else { request.max_level }).collect(),
+        max_level: vec![request.max_level; routes.len()],
         tight_trains: request.tight_trains,
     };
     let mut ordering = order(&input)?;
@@ -217,13 +268,13 @@ fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
         let expired = main.reason().map(|r| r.name());
         stats.stopped = stats.stopped.or(expired);
         let results: Vec<(usize, Result<(Smoothed, u32)>)> =
-            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, expired.is_none()))).collect();
+            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, expired.is_none(), cache))).collect();
         for (r, result) in results {
             let (done, solves) = result?;
             stats.smoothing_solves += solves;
             state.slower[r] = done.factor;
             state.rest[r].clone_from(&done.rest);
-            if done.controls.is_none() && input.max_level[r] > 0 {
+            if !done.any_smooth() && input.max_level[r] > 0 {
                 input.max_level[r] = 0;
                 reorder = true;
             }
@@ -237,10 +288,12 @@ fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
             // Should a corridor have shrunk after all, that robot is smoothed again.
             let mut outside = false;
             for (r, s) in smoothed.iter_mut().enumerate() {
-                let leaves = s
-                    .as_ref()
-                    .and_then(|s| s.controls.as_ref())
-                    .is_some_and(|c| c.iter().enumerate().any(|(k, p)| !state.regions[r][2 * k + 1].holds(p, 1e-9)));
+                let leaves = s.as_ref().is_some_and(|s| {
+                    s.controls
+                        .iter()
+                        .enumerate()
+                        .any(|(k, p)| p.as_ref().is_some_and(|p| !state.regions[r][2 * k + 1].holds(p, 1e-9)))
+                });
                 if leaves {
                     *s = None;
                     outside = true;
@@ -252,13 +305,20 @@ fn refine_as(request: &Request, stop: &Stop) -> Result<Flight> {
         }
         let moves: Vec<Vec<f64>> =
             smoothed.iter().map(|s| s.as_ref().map_or(vec![], |s| s.durations.clone())).collect();
+        // The order is made again on where the flights go, not where they may go: a node's
+        // region shrinks to the box of its piece's control points (the curve lies in their
+        // convex hull), or of its segment for a leg, so fewer nodes conflict than the
+        // corridors would have.
+        let flown =
+            Ordering { regions: flown_regions(&state, &smoothed), levels: ordering.levels.clone(), edges: vec![] };
+        let flown = Ordering { edges: route::ordered_edges(&input, &flown.regions)?, ..flown };
         stats.timing_solves += 1;
         // The timing is not stopped: it takes milliseconds and a bounded number of sweeps,
         // and without it there is no flight at all (the smoothing has stopped by now).
-        match timing::earliest(&routes, &moves, &state.rest, &ordering.edges, &key, &Stop::never())? {
+        match timing::earliest(&routes, &moves, &state.rest, &flown.edges, &key, &Stop::never())? {
             timing::Outcome::Timed(t) => {
                 let smooth: Vec<Smoothed> = smoothed.into_iter().map(|s| s.expect("every robot smoothed")).collect();
-                return finish(request, &routes, &ordering, &state, &t, &smooth, required, plan_cl, stats, stop);
+                return finish(request, &routes, &flown, &state, &t, &smooth, required, plan_cl, stats, stop);
             }
             timing::Outcome::Split(visits) => {
                 for (r, k) in visits {
@@ -359,52 +419,151 @@ impl<'a> State<'a> {
         }
     }
 
-    /// Robot `r`'s flight for its resting visits: its legs (straight runs between turns
-    /// and rests, each flown rest to rest in the least time), or — for a route of at most
-    /// [`SMOOTH_MOVES`] moves while `smooth` — the cone program's smooth flight at its solo
-    /// durations stretched until it has a solution, where that is quicker than the legs.
+    /// Robot `r`'s flight for its resting visits, block by block (a block: the moves
+    /// between two resting visits; a route longer than [`BLOCK_MOVES`] rests at turns
+    /// chosen by [`with_windows`] so that every block fits): while `smooth`, each block's
+    /// cone program at its solo durations stretched until it has a solution, where that is
+    /// quicker than the block's legs; otherwise the block's legs (straight runs between
+    /// turns and rests, each flown rest to rest in the least time). A leg lies on its
+    /// segments, inside every corridor, so blocks of either kind mix in one flight.
     /// Returns the flight and the cone programs solved.
-    fn smooth_robot(&self, r: usize, stop: &Stop, smooth: bool) -> Result<(Smoothed, u32)> {
+    fn smooth_robot(&self, r: usize, stop: &Stop, smooth: bool, cache: &BlockCache) -> Result<(Smoothed, u32)> {
         let route = &self.routes[r];
-        let legs = self.legs(r);
-        let mut factor = self.slower[r];
+        let m = route.moves();
+        let mut rest = if smooth { with_windows(route, &self.rest[r]) } else { self.rest[r].clone() };
+        let mut flight = Smoothed {
+            rest: vec![],
+            factor: self.slower[r],
+            durations: vec![0.0; m],
+            controls: vec![None; m],
+            legs: vec![],
+        };
         let mut solves = 0;
-        if smooth && route.moves() > 0 && route.moves() <= SMOOTH_MOVES {
-            let quickest: f64 = legs.durations.iter().sum();
-            for _ in 0..TRIES {
-                let durations = timing::solo_durations(
-                    route,
-                    &self.lengths[r],
-                    &self.radius[r],
-                    &self.rest[r],
-                    &self.limits,
-                    ACCEL_SHARE,
-                    factor,
-                );
-                if durations.iter().sum::<f64>() >= quickest {
-                    break; // the legs are quicker than any smooth flight still to try
+        let mut factor = f64::INFINITY;
+        for (a, b) in blocks(&rest) {
+            let done = if smooth { self.cached_block(r, (a, b), &rest, stop, &mut solves, cache)? } else { None };
+            match done {
+                Some((f, durations, controls)) => {
+                    factor = factor.min(f);
+                    flight.durations[a..b].copy_from_slice(&durations);
+                    for (k, c) in controls.into_iter().enumerate() {
+                        flight.controls[a + k] = Some(c);
+                    }
                 }
-                solves += 1;
-                match self.smooth(r, &durations, stop) {
-                    Ok(controls) => {
-                        let (durations, controls, more) = self.retime(r, durations, controls, stop);
-                        solves += more;
-                        let rest = self.rest[r].clone();
-                        let flight = Smoothed { rest, factor, durations, controls: Some(controls), legs: vec![] };
-                        return Ok((flight, solves));
+                None => {
+                    let (turns, durations, legs) = self.legs(r, (a, b), &rest);
+                    for k in turns {
+                        rest[k] = true;
                     }
-                    Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
-                    Err(Error::LimitReached(_)) => break,
-                    Err(Error::NoSolution(e)) => {
-                        if std::env::var("PS_DEBUG").is_ok() {
-                            eprintln!("robot {r} at {factor:.3}: {e}");
-                        }
-                        factor *= SLOWER;
-                    }
+                    flight.durations[a..b].copy_from_slice(&durations);
+                    flight.legs.extend(legs);
                 }
             }
         }
-        Ok((legs, solves))
+        if factor.is_finite() {
+            flight.factor = factor;
+        }
+        flight.rest = rest;
+        Ok((flight, solves))
+    }
+
+    /// [`State::smooth_block`], or what it gave before for the same inputs (another round, or
+    /// the other choice of trains, often leaves a block's corridors as they were).
+    fn cached_block(
+        &self,
+        r: usize,
+        (a, b): (usize, usize),
+        rest: &[bool],
+        stop: &Stop,
+        solves: &mut u32,
+        cache: &BlockCache,
+    ) -> Result<Option<BlockFlight>> {
+        let boxes = (a..b).flat_map(|k| {
+            let region = self.regions[r][2 * k + 1];
+            region.lo.into_iter().chain(region.hi)
+        });
+        let key: Vec<u64> = [r as f64, a as f64, b as f64, self.slower[r]]
+            .into_iter()
+            .chain(boxes)
+            .chain(self.radius[r][a..=b].iter().copied())
+            .map(f64::to_bits)
+            .collect();
+        if let Some(done) = cache.lock().expect("no panics while locked").get(&key) {
+            return Ok(done.clone());
+        }
+        let before = *solves;
+        let done = self.smooth_block(r, (a, b), rest, stop, solves)?;
+        // A block cut short by the deadline is not kept: it might have had a flight.
+        if stop.reason().is_none() || *solves == before {
+            cache.lock().expect("no panics while locked").insert(key, done.clone());
+        }
+        Ok(done)
+    }
+
+    /// Block `(a, b)` of robot `r` (visits a to b, resting at both) smoothed: (stretch
+    /// factor, durations, control points per move), or None where its legs are quicker
+    /// than any smooth flight found.
+    fn smooth_block(
+        &self,
+        r: usize,
+        (a, b): (usize, usize),
+        rest: &[bool],
+        stop: &Stop,
+        solves: &mut u32,
+    ) -> Result<Option<BlockFlight>> {
+        let route = &self.routes[r];
+        let quickest: f64 = self.legs(r, (a, b), rest).1.iter().sum();
+        let solo = |factor: f64| -> Vec<f64> {
+            let all = timing::solo_durations(
+                route,
+                &self.lengths[r],
+                &self.radius[r],
+                rest,
+                &self.limits,
+                ACCEL_SHARE,
+                factor,
+            );
+            all[a..b].to_vec()
+        };
+        // Worth no program where even the solo profile, which is optimistic, gains little.
+        if solo(1.0).iter().sum::<f64>() > (1.0 - MIN_GAIN) * quickest {
+            return Ok(None);
+        }
+        let mut factor = self.slower[r];
+        for _ in 0..TRIES {
+            let durations = solo(factor);
+            if durations.iter().sum::<f64>() >= FIRST_SOLUTION_SHARE * quickest {
+                break; // too slow to be cut below the legs by the time scaling per move
+            }
+            *solves += 1;
+            match self.smooth(r, (a, b), &durations, stop) {
+                Ok(controls) => {
+                    let (durations, controls, more) = self.retime(r, (a, b), durations, controls, stop);
+                    *solves += more;
+                    if std::env::var("PS_DEBUG").is_ok() {
+                        eprintln!(
+                            "robot {r} block {a}..{b} at {factor:.3}: {:.3} s, legs {quickest:.3} s",
+                            durations.iter().sum::<f64>()
+                        );
+                    }
+                    if durations.iter().sum::<f64>() > (1.0 - MIN_GAIN) * quickest {
+                        // Barely quicker than its legs: the legs may wait at every turn,
+                        // a smooth block only before it starts, so the legs are kept.
+                        return Ok(None);
+                    }
+                    return Ok(Some((factor, durations, controls)));
+                }
+                Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
+                Err(Error::LimitReached(_)) => break,
+                Err(Error::NoSolution(e)) => {
+                    if std::env::var("PS_DEBUG").is_ok() {
+                        eprintln!("robot {r} block {a}..{b} at {factor:.3}: {e}");
+                    }
+                    factor *= SLOWER;
+                }
+            }
+        }
+        Ok(None)
     }
 
     /// Time scaling per move: each piece of a smooth flight is given the time its own
@@ -417,6 +576,7 @@ impl<'a> State<'a> {
     fn retime(
         &self,
         r: usize,
+        block: (usize, usize),
         mut durations: Vec<f64>,
         mut controls: Controls,
         stop: &Stop,
@@ -435,7 +595,7 @@ impl<'a> State<'a> {
                 break; // nothing worth another program
             }
             solves += 1;
-            match self.smooth(r, &next, stop) {
+            match self.smooth(r, block, &next, stop) {
                 Ok(c) => {
                     durations = next;
                     controls = c;
@@ -447,24 +607,25 @@ impl<'a> State<'a> {
         (durations, controls, solves)
     }
 
-    /// Robot `r` flying legs: it rests where it rests and wherever its route turns.
-    fn legs(&self, r: usize) -> Smoothed {
+    /// Block `(a, b)` of robot `r` flown as legs: it rests where `rest` says and wherever
+    /// its route turns. Returns the visits where it turns (new rests), the move
+    /// durations of the block and its legs (first visit, last visit, profile).
+    #[allow(clippy::type_complexity)]
+    fn legs(
+        &self,
+        r: usize,
+        (a, b): (usize, usize),
+        rest: &[bool],
+    ) -> (Vec<usize>, Vec<f64>, Vec<(usize, usize, legs::Profile)>) {
         let route = &self.routes[r];
-        let m = route.moves();
-        let rest: Vec<bool> = (0..=m)
-            .map(|k| {
-                self.rest[r][k] || k == 0 || k == m || {
-                    let d =
-                        |i: usize| -> [i64; 3] { std::array::from_fn(|x| route.cells[i + 1][x] - route.cells[i][x]) };
-                    d(k - 1) != d(k)
-                }
-            })
-            .collect();
-        let mut durations = Vec::with_capacity(m);
+        let d = |i: usize| -> [i64; 3] { std::array::from_fn(|x| route.cells[i + 1][x] - route.cells[i][x]) };
+        let turns: Vec<usize> = (a + 1..b).filter(|&k| !rest[k] && d(k - 1) != d(k)).collect();
+        let stops = |k: usize| k == b || rest[k] || turns.binary_search(&k).is_ok();
+        let mut durations = Vec::with_capacity(b - a);
         let mut legs = Vec::new();
-        let mut first = 0;
-        for k in 1..=m {
-            if !rest[k] {
+        let mut first = a;
+        for k in a + 1..=b {
+            if !stops(k) {
                 continue;
             }
             let along: Vec<f64> = std::iter::once(0.0)
@@ -479,17 +640,17 @@ impl<'a> State<'a> {
             legs.push((first, k, profile));
             first = k;
         }
-        Smoothed { rest, factor: self.slower[r], durations, controls: None, legs }
+        (turns, durations, legs)
     }
 
-    fn smooth(&self, r: usize, durations: &[f64], stop: &Stop) -> Result<Controls> {
-        let route = &self.routes[r];
-        let boxes: Vec<Aabb> = (0..route.moves()).map(|k| self.regions[r][2 * k + 1]).collect();
+    fn smooth(&self, r: usize, (a, b): (usize, usize), durations: &[f64], stop: &Stop) -> Result<Controls> {
+        let boxes: Vec<Aabb> = (a..b).map(|k| self.regions[r][2 * k + 1]).collect();
+        let rest: Vec<bool> = (a..=b).map(|k| k == a || k == b).collect();
         let input = smooth::SmoothInput {
-            points: &self.points[r],
+            points: &self.points[r][a..=b],
             durations,
             boxes: &boxes,
-            rest: &self.rest[r],
+            rest: &rest,
             limits: &self.limits,
         };
         let mut points = smooth::smooth(&input, stop)?;
@@ -524,6 +685,34 @@ impl<'a> State<'a> {
             )))
         }
     }
+}
+
+/// Per robot, per node, the box its flight stays in: a hold's point, a smooth move's
+/// control points' box, a leg's segment.
+fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>> {
+    state
+        .routes
+        .iter()
+        .enumerate()
+        .map(|(r, route)| {
+            let p = &state.points[r];
+            (0..route.nodes())
+                .map(|n| match route.kind(n) {
+                    NodeKind::Hold(k) => route::point(p[k]),
+                    NodeKind::Move(k) => match smoothed[r].as_ref().and_then(|s| s.controls[k].as_ref()) {
+                        Some(c) => Aabb {
+                            lo: std::array::from_fn(|a| c[a].iter().copied().fold(f64::INFINITY, f64::min)),
+                            hi: std::array::from_fn(|a| c[a].iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+                        },
+                        None => Aabb {
+                            lo: std::array::from_fn(|a| p[k][a].min(p[k + 1][a])),
+                            hi: std::array::from_fn(|a| p[k][a].max(p[k + 1][a])),
+                        },
+                    },
+                })
+                .collect()
+        })
+        .collect()
 }
 
 fn to_pieces(points: &[[[f64; COEFFS]; 3]], durations: &[f64]) -> Vec<Piece> {
@@ -561,8 +750,8 @@ fn finish(
                     pieces.push(Piece::hold(state.points[r][k], end - start));
                 }
                 NodeKind::Hold(_) => {}
-                NodeKind::Move(k) => match &smoothed[r].controls {
-                    Some(p) => pieces.push(to_pieces(&[p[k]], &[end - start]).remove(0)),
+                NodeKind::Move(k) => match &smoothed[r].controls[k] {
+                    Some(p) => pieces.push(to_pieces(&[*p], &[end - start]).remove(0)),
                     None => {
                         // A leg's pieces, at its first move (the leg is one rigid stretch).
                         if let Some((a, b, profile)) = smoothed[r].legs.iter().find(|l| l.0 == k) {
@@ -575,7 +764,7 @@ fn finish(
         if pieces.is_empty() {
             pieces.push(Piece::hold(state.points[r][0], 0.0));
         }
-        let smooth = smoothed[r].controls.is_some() && route.moves() > 0;
+        let smooth = smoothed[r].any_smooth();
         robots.push(RobotFlight { trajectory: Trajectory { start: 0.0, pieces }, nodes, smoothed: smooth });
     }
     stats.smoothed = robots.iter().filter(|r| r.smoothed).count();
@@ -630,10 +819,10 @@ mod tests {
         for tight in [true, false] {
             let request = swap(&grid, tight);
             let best = refine(&request, &Stop::never()).unwrap();
-            let asked = refine_as(&request, &Stop::never()).unwrap();
+            let asked = refine_as(&request, &Stop::never(), &BlockCache::default()).unwrap();
             let mut other = request.clone();
             other.tight_trains = !tight;
-            let other = refine_as(&other, &Stop::never()).unwrap();
+            let other = refine_as(&other, &Stop::never(), &BlockCache::default()).unwrap();
             assert!((duration(&best) - duration(&asked).min(duration(&other))).abs() < 1e-9);
             assert!(best.clearance.lower >= best.required - 1e-6);
             for bound in [best.bounds.max[0].0, best.bounds.max[1].0 / 2.0, best.bounds.max[2].0 / 10.0] {
@@ -655,5 +844,106 @@ mod tests {
         let legs_time: f64 =
             [1.0f64, 0.5, 1.0].iter().map(|&l| legs::Profile::new(l, &request.limits).duration()).sum();
         assert!(duration(&flight) < legs_time, "{} vs legs {legs_time}", duration(&flight));
+    }
+
+    /// A zigzag of `moves` moves through an empty room: two cells along x, one along y.
+    fn zigzag(moves: usize) -> Vec<[i64; 3]> {
+        let mut cells = vec![[0i64, 0, 0]];
+        for k in 0..moves {
+            let mut c = *cells.last().unwrap();
+            if k % 3 == 2 {
+                c[1] += 1;
+            } else {
+                c[0] += if (k / 3) % 2 == 0 { 1 } else { -1 };
+            }
+            cells.push(c);
+        }
+        cells.push(*cells.last().unwrap());
+        cells
+    }
+
+    #[test]
+    fn windows_split_a_long_route_into_blocks_that_fit_resting_at_turns() {
+        let route = Route::of(&zigzag(100), 0).unwrap();
+        let rest: Vec<bool> = (0..=100).map(|k| k == 0 || k == 100).collect();
+        let windowed = with_windows(&route, &rest);
+        let blocks = blocks(&windowed);
+        assert_eq!(blocks.first().unwrap().0, 0);
+        assert_eq!(blocks.last().unwrap().1, 100);
+        for (a, b) in &blocks {
+            assert!(b - a <= BLOCK_MOVES, "{a}..{b}");
+        }
+        for &(_, b) in &blocks[..blocks.len() - 1] {
+            let d = |i: usize| -> [i64; 3] { std::array::from_fn(|x| route.cells[i + 1][x] - route.cells[i][x]) };
+            assert_ne!(d(b - 1), d(b), "the rest at visit {b} is not at a turn");
+        }
+        // Idempotent: a route that already fits gets no more rests.
+        assert_eq!(with_windows(&route, &windowed), windowed);
+    }
+
+    #[test]
+    fn a_route_longer_than_a_block_is_smoothed_and_certified() {
+        let grid = Grid::empty([40, 40, 1]).unwrap();
+        let moves = BLOCK_MOVES + 20;
+        let request = Request {
+            grid: &grid,
+            cell: [0.5, 0.5, 0.5],
+            origin: [0.0, 0.0, 1.0],
+            schedules: vec![zigzag(moves)],
+            radii: [0.2, 0.3],
+            wall: 0.05,
+            limits: Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 },
+            max_level: 3,
+            tight_trains: true,
+        };
+        let flight = refine(&request, &Stop::never()).unwrap();
+        assert!(flight.robots[0].smoothed);
+        let route = Route::of(&request.schedules[0], 0).unwrap();
+        let state_points: Vec<[f64; 3]> =
+            route.cells.iter().map(|&c| Frame { cell: request.cell, origin: request.origin }.centre(c)).collect();
+        let lengths: Vec<f64> =
+            state_points.windows(2).map(|w| (0..3).map(|a| (w[1][a] - w[0][a]).powi(2)).sum::<f64>().sqrt()).collect();
+        // Its legs: a rest at every turn, runs of 1 m and 0.5 m.
+        let legs_time: f64 = {
+            let (mut total, mut run, mut k) = (0.0, 0.0, 0);
+            while k < moves {
+                run += lengths[k];
+                let turns = k + 1 == moves || (k % 3 == 1) || (k % 3 == 2);
+                if turns {
+                    total += legs::Profile::new(run, &request.limits).duration();
+                    run = 0.0;
+                }
+                k += 1;
+            }
+            total
+        };
+        assert!(duration(&flight) < legs_time, "{} vs legs {legs_time}", duration(&flight));
+        for bound in [flight.bounds.max[0].0, flight.bounds.max[1].0 / 2.0, flight.bounds.max[2].0 / 10.0] {
+            assert!(bound <= 1.0 + 1e-6, "{bound}");
+        }
+    }
+
+    #[test]
+    fn every_robot_stays_in_the_flown_region_of_the_node_it_is_in() {
+        // The order is made on these regions: the flight must lie in them (sampled densely,
+        // the boxes held to 1e-9 m), for smooth moves and legs alike. A visit flown through
+        // lasts no time: its instant lies in both moves' regions, which cover it.
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        for level in [0, 1, 3] {
+            let mut request = swap(&grid, true);
+            request.max_level = level;
+            let flight = refine(&request, &Stop::never()).unwrap();
+            for robot in &flight.robots {
+                for node in robot.nodes.iter().filter(|n| n.end.is_finite() && n.end > n.start) {
+                    for i in 0..=50 {
+                        let t = node.start + (node.end - node.start) * i as f64 / 50.0;
+                        let p = robot.trajectory.at(t);
+                        let inside =
+                            (0..3).all(|a| node.region.lo[a] - 1e-9 <= p[a] && p[a] <= node.region.hi[a] + 1e-9);
+                        assert!(inside, "level {level}: {p:?} at {t} outside {:?}", node.region);
+                    }
+                }
+            }
+        }
     }
 }

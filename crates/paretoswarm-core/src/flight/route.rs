@@ -360,7 +360,7 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
 /// The order key of a node: twice the middle of its plan interval (the goal hold last),
 /// then for moves of one step a rank that lets the one whose flight keeps clear of the
 /// other's resting points go first.
-fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(NodeId, NodeId)>> {
+pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(NodeId, NodeId)>> {
     let OrderInput { routes, radii, required, frame, .. } = *input;
     let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
     let bucket = [0, 1, 2].map(|a| (2.0 * frame.cell[a]).max(reach[a]).max(1e-6));
