@@ -99,14 +99,16 @@ def leg_starts(flight: Flight, r: int) -> np.ndarray:
     after a rest, a move that turns): where the delay model draws, as the dependency
     graph's executor draws once per leg it flies."""
     nodes = flight.nodes[r]
+    holds = [n for n, node in enumerate(nodes) if node[0] == "hold"]
     out = [0.0]
     previous = None
-    for n in range(1, len(nodes), 2):
-        before, after = nodes[n - 1], nodes[n + 1]
+    # a move runs from one hold to the next (in one node or several parts)
+    for i, (h, nxt) in enumerate(zip(holds, holds[1:], strict=False)):
+        before, after = nodes[h], nodes[nxt]
         direction = np.sign(np.round(np.subtract(after[4][0], before[4][0]), 9))
         rested = before[3] - before[2] > 1e-9
-        if n > 1 and (rested or previous is None or not np.array_equal(direction, previous)):
-            out.append(nodes[n][2])
+        if i > 0 and (rested or previous is None or not np.array_equal(direction, previous)):
+            out.append(nodes[h + 1][2])
         previous = direction
     return np.array(out)
 

@@ -201,20 +201,27 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 }
 
 /// Refines `request` into a certified flight within `stop` (see the module text): as asked,
-/// then — where some route is short enough to be smoothed and time is left — with the
-/// other choice of `tight_trains`; the quicker certified flight is kept (the first on a
-/// tie). Tight trains keep followers close but shrink corridors, so corners are cut less;
-/// which one wins depends on the plan (on the doughnut the loose one, by 5 %).
+/// then — where some robot moves and time is left — with the other choice of
+/// `tight_trains`; the quicker certified flight is kept (the first on a tie). Tight trains
+/// keep followers close but shrink corridors, so corners are cut less; which one wins
+/// depends on the plan (on the doughnut the loose one, by 5 %). Moves are split into
+/// [`route::PARTS`] nodes; where rigid stretches of parts cannot be timed (two moves whose
+/// parts interleave in the order, which no rest at a visit resolves) the refinement is
+/// made again on whole moves, which always can (its smoothed blocks mostly cached).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
-    let first = refine_as(request, stop, &cache)?;
-    let short = request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
-    if !short || request.max_level == 0 || stop.reason().is_some() || first.stats.stopped.is_some() {
+    let (first, parts) = match refine_as(request, stop, &cache, route::PARTS) {
+        Err(Error::NoSolution(_)) if route::PARTS > 1 => (refine_as(request, stop, &cache, 1)?, 1),
+        other => (other?, route::PARTS),
+    };
+    let moving =
+        request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
+    if !moving || request.max_level == 0 || stop.reason().is_some() || first.stats.stopped.is_some() {
         return Ok(first);
     }
     let mut other = request.clone();
     other.tight_trains = !request.tight_trains;
-    match refine_as(&other, stop, &cache) {
+    match refine_as(&other, stop, &cache, parts) {
         Ok(second) if second.stats.stopped.is_none() && duration(&second) < duration(&first) - 1e-9 => Ok(second),
         _ => Ok(first),
     }
@@ -225,11 +232,15 @@ fn duration(flight: &Flight) -> f64 {
     flight.robots.iter().map(|r| r.trajectory.end()).fold(0.0, f64::max)
 }
 
-/// One refinement with the request's own choices.
-fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache) -> Result<Flight> {
+/// One refinement with the request's own choices, each move split into `parts` nodes.
+fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache, parts: usize) -> Result<Flight> {
     check(request)?;
-    let routes: Vec<Route> =
-        request.schedules.iter().enumerate().map(|(r, s)| Route::of(s, r)).collect::<Result<_>>()?;
+    let routes: Vec<Route> = request
+        .schedules
+        .iter()
+        .enumerate()
+        .map(|(r, s)| Route::of(s, r).map(|route| Route { parts, ..route }))
+        .collect::<Result<_>>()?;
     let frame = Frame { cell: request.cell, origin: request.origin };
     let radii = [request.radii[0], request.radii[0], request.radii[1]];
     let plan_cl = plan_clearance(&request.schedules, &frame, radii, 2.0);
@@ -289,10 +300,9 @@ fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache) -> Result<Fligh
             let mut outside = false;
             for (r, s) in smoothed.iter_mut().enumerate() {
                 let leaves = s.as_ref().is_some_and(|s| {
-                    s.controls
-                        .iter()
-                        .enumerate()
-                        .any(|(k, p)| p.as_ref().is_some_and(|p| !state.regions[r][2 * k + 1].holds(p, 1e-9)))
+                    s.controls.iter().enumerate().any(|(k, p)| {
+                        p.as_ref().is_some_and(|p| !state.regions[r][routes[r].move_node(k, 0)].holds(p, 1e-9))
+                    })
                 });
                 if leaves {
                     *s = None;
@@ -392,7 +402,10 @@ impl<'a> State<'a> {
                             return 0.0;
                         }
                         let c = points[r][k];
-                        let (b0, b1) = (&ordering.regions[r][2 * k - 1], &ordering.regions[r][2 * k + 1]);
+                        let (b0, b1) = (
+                            &ordering.regions[r][route.move_node(k - 1, 0)],
+                            &ordering.regions[r][route.move_node(k, 0)],
+                        );
                         // The corner may be cut as far as both corridors reach from the centre.
                         let reach = (0..3)
                             .filter(|&a| {
@@ -479,7 +492,7 @@ impl<'a> State<'a> {
         cache: &BlockCache,
     ) -> Result<Option<BlockFlight>> {
         let boxes = (a..b).flat_map(|k| {
-            let region = self.regions[r][2 * k + 1];
+            let region = self.regions[r][self.routes[r].move_node(k, 0)];
             region.lo.into_iter().chain(region.hi)
         });
         let key: Vec<u64> = [r as f64, a as f64, b as f64, self.slower[r]]
@@ -644,7 +657,7 @@ impl<'a> State<'a> {
     }
 
     fn smooth(&self, r: usize, (a, b): (usize, usize), durations: &[f64], stop: &Stop) -> Result<Controls> {
-        let boxes: Vec<Aabb> = (a..b).map(|k| self.regions[r][2 * k + 1]).collect();
+        let boxes: Vec<Aabb> = (a..b).map(|k| self.regions[r][self.routes[r].move_node(k, 0)]).collect();
         let rest: Vec<bool> = (a..=b).map(|k| k == a || k == b).collect();
         let input = smooth::SmoothInput {
             points: &self.points[r][a..=b],
@@ -687,6 +700,8 @@ impl<'a> State<'a> {
     }
 }
 
+const ROUNDING: f64 = 1e-9;
+
 /// Per robot, per node, the box its flight stays in: a hold's point, a smooth move's
 /// control points' box, a leg's segment.
 fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>> {
@@ -700,10 +715,23 @@ fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>>
                 .map(|n| match route.kind(n) {
                     NodeKind::Hold(k) => route::point(p[k]),
                     NodeKind::Move(k) => match smoothed[r].as_ref().and_then(|s| s.controls[k].as_ref()) {
-                        Some(c) => Aabb {
-                            lo: std::array::from_fn(|a| c[a].iter().copied().fold(f64::INFINITY, f64::min)),
-                            hi: std::array::from_fn(|a| c[a].iter().copied().fold(f64::NEG_INFINITY, f64::max)),
-                        },
+                        Some(c) => {
+                            // The part's own control points (de Casteljau), their box.
+                            let j = route.part(n) as f64;
+                            let part: [[f64; COEFFS]; 3] = std::array::from_fn(|a| {
+                                restrict_bernstein(&c[a], j / route.parts as f64, (j + 1.0) / route.parts as f64)
+                            });
+                            // Grown by 1e-9 m, far above what the conversions round.
+                            Aabb {
+                                lo: std::array::from_fn(|a| {
+                                    part[a].iter().copied().fold(f64::INFINITY, f64::min) - ROUNDING
+                                }),
+                                hi: std::array::from_fn(|a| {
+                                    part[a].iter().copied().fold(f64::NEG_INFINITY, f64::max) + ROUNDING
+                                }),
+                            }
+                        }
+                        // A leg's move: its segment (where on it each part lies is not used).
                         None => Aabb {
                             lo: std::array::from_fn(|a| p[k][a].min(p[k + 1][a])),
                             hi: std::array::from_fn(|a| p[k][a].max(p[k + 1][a])),
@@ -713,6 +741,12 @@ fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>>
                 .collect()
         })
         .collect()
+}
+
+/// Control points of the part [u0, u1] of a Bézier curve on [0, 1].
+fn restrict_bernstein(b: &[f64; COEFFS], u0: f64, u1: f64) -> [f64; COEFFS] {
+    use self::bezier::{monomial_to_bernstein, restrict_monomial};
+    monomial_to_bernstein(&restrict_monomial(&bernstein_to_monomial(b, 1.0), u0, u1), 1.0)
 }
 
 fn to_pieces(points: &[[[f64; COEFFS]; 3]], durations: &[f64]) -> Vec<Piece> {
@@ -750,8 +784,13 @@ fn finish(
                     pieces.push(Piece::hold(state.points[r][k], end - start));
                 }
                 NodeKind::Hold(_) => {}
+                // A move's pieces at its first part (its parts are shares of the same pieces).
+                NodeKind::Move(_) if route.part(n) > 0 => {}
                 NodeKind::Move(k) => match &smoothed[r].controls[k] {
-                    Some(p) => pieces.push(to_pieces(&[*p], &[end - start]).remove(0)),
+                    Some(p) => {
+                        let arrival = timing.start((r, route.hold_node(k + 1)));
+                        pieces.push(to_pieces(&[*p], &[arrival - start]).remove(0));
+                    }
                     None => {
                         // A leg's pieces, at its first move (the leg is one rigid stretch).
                         if let Some((a, b, profile)) = smoothed[r].legs.iter().find(|l| l.0 == k) {
@@ -819,10 +858,10 @@ mod tests {
         for tight in [true, false] {
             let request = swap(&grid, tight);
             let best = refine(&request, &Stop::never()).unwrap();
-            let asked = refine_as(&request, &Stop::never(), &BlockCache::default()).unwrap();
+            let asked = refine_as(&request, &Stop::never(), &BlockCache::default(), route::PARTS).unwrap();
             let mut other = request.clone();
             other.tight_trains = !tight;
-            let other = refine_as(&other, &Stop::never(), &BlockCache::default()).unwrap();
+            let other = refine_as(&other, &Stop::never(), &BlockCache::default(), route::PARTS).unwrap();
             assert!((duration(&best) - duration(&asked).min(duration(&other))).abs() < 1e-9);
             assert!(best.clearance.lower >= best.required - 1e-6);
             for bound in [best.bounds.max[0].0, best.bounds.max[1].0 / 2.0, best.bounds.max[2].0 / 10.0] {

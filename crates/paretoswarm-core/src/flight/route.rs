@@ -19,6 +19,12 @@ use super::certify::Aabb;
 use crate::error::{invalid, Result};
 use crate::world::grid::Grid;
 
+/// Nodes a move is split into, equal shares of its time: each is ordered on the box its
+/// share of the flight stays in, so a follower may enter a move while the leader still
+/// flies the far end of the one before (sub-segment regions; with whole moves it waits
+/// until the leader has left).
+pub const PARTS: usize = 2;
+
 /// What a node of a robot's chain is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum NodeKind {
@@ -35,6 +41,8 @@ pub struct Route {
     pub cells: Vec<[i64; 3]>,
     pub arrive: Vec<usize>,
     pub leave: Vec<usize>,
+    /// Nodes each move is split into ([`PARTS`] unless the timing needs whole moves).
+    pub parts: usize,
 }
 
 impl Route {
@@ -56,7 +64,7 @@ impl Route {
             }
         }
         leave.push(usize::MAX);
-        Ok(Route { cells, arrive, leave })
+        Ok(Route { cells, arrive, leave, parts: PARTS })
     }
 
     /// Moves of the route.
@@ -64,28 +72,46 @@ impl Route {
         self.cells.len() - 1
     }
 
-    /// Nodes of the chain: 2 · moves + 1.
+    /// Nodes of the chain: a hold per visit, [`self.parts`] per move.
     pub fn nodes(&self) -> usize {
-        2 * self.moves() + 1
+        (self.parts + 1) * self.moves() + 1
     }
 
     pub fn kind(&self, node: usize) -> NodeKind {
-        if node % 2 == 0 {
-            NodeKind::Hold(node / 2)
+        if node % (self.parts + 1) == 0 {
+            NodeKind::Hold(node / (self.parts + 1))
         } else {
-            NodeKind::Move(node / 2)
+            NodeKind::Move(node / (self.parts + 1))
         }
     }
 
+    /// Which part of its move a move node is (0 for a hold).
+    pub fn part(&self, node: usize) -> usize {
+        (node % (self.parts + 1)).saturating_sub(1)
+    }
+
+    /// The node of the hold at visit `k`.
+    pub fn hold_node(&self, k: usize) -> usize {
+        (self.parts + 1) * k
+    }
+
+    /// The node of part `j` of move `k`.
+    pub fn move_node(&self, k: usize, j: usize) -> usize {
+        (self.parts + 1) * k + 1 + j
+    }
+
     /// The plan-time interval of a node, in steps: a hold from arrival to departure (the
-    /// goal's hold never ends), a move over its step.
+    /// goal's hold never ends), a move's part over its share of the step.
     pub fn plan_interval(&self, node: usize) -> (f64, f64) {
         match self.kind(node) {
             NodeKind::Hold(k) => {
                 let end = if self.leave[k] == usize::MAX { f64::INFINITY } else { self.leave[k] as f64 };
                 (self.arrive[k] as f64, end)
             }
-            NodeKind::Move(k) => (self.leave[k] as f64, self.leave[k] as f64 + 1.0),
+            NodeKind::Move(k) => {
+                let (j, share) = (self.part(node) as f64, 1.0 / self.parts as f64);
+                (self.leave[k] as f64 + j * share, self.leave[k] as f64 + (j + 1.0) * share)
+            }
         }
     }
 }
@@ -257,9 +283,9 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
     let mut hold_buckets = Buckets::new(bucket);
     for (r, route) in routes.iter().enumerate() {
         for k in 0..route.cells.len() {
-            let (s, e) = route.plan_interval(2 * k);
+            let (s, e) = route.plan_interval(route.hold_node(k));
             if e > s {
-                hold_buckets.insert(&holds[r][k], (r, 2 * k));
+                hold_buckets.insert(&holds[r][k], (r, route.hold_node(k)));
             }
         }
     }
@@ -280,11 +306,11 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                 if levels[r][k] == 0 {
                     continue;
                 }
-                let when = route.plan_interval(2 * k + 1);
+                let when = (route.leave[k] as f64, route.leave[k] as f64 + 1.0);
                 let hit = hold_buckets.near(&boxes[r][k], reach).into_iter().any(|(o, n)| {
                     o != r
                         && overlaps(when, routes[o].plan_interval(n))
-                        && gap(&boxes[r][k], &holds[o][n / 2], radii) < required
+                        && gap(&boxes[r][k], &holds[o][n / (routes[o].parts + 1)], radii) < required
                 });
                 if hit {
                     if std::env::var("PS_DEBUG_SHRINK").is_ok() {
@@ -417,25 +443,33 @@ fn same_step_ranks(
     let mut members: std::collections::BTreeMap<usize, Vec<NodeId>> = std::collections::BTreeMap::new();
     for (r, route) in routes.iter().enumerate() {
         for k in 0..route.moves() {
-            members.entry(route.leave[k]).or_default().push((r, 2 * k + 1));
+            members.entry(route.leave[k]).or_default().push((r, route.move_node(k, 0)));
         }
     }
+    // A move as a whole (its parts' boxes joined), named by its first part.
+    let whole = |(r, n): NodeId| -> Aabb {
+        (n..n + routes[r].parts).map(|p| regions[r][p]).reduce(|a, b| join(&a, &b)).expect("a move has parts")
+    };
     for (r, route) in routes.iter().enumerate() {
         for k in 0..route.moves() {
-            let a = (r, 2 * k + 1);
-            for (o, m) in all.near(&regions[r][a.1], reach) {
-                if o <= r || m % 2 == 0 || routes[o].leave[m / 2] != route.leave[k] {
+            let a = (r, route.move_node(k, 0));
+            for (o, m) in all.near(&whole(a), reach) {
+                let first = m - routes[o].part(m);
+                if o <= r
+                    || routes[o].kind(m) != NodeKind::Move(first / (routes[o].parts + 1))
+                    || routes[o].leave[first / (routes[o].parts + 1)] != route.leave[k]
+                {
                     continue;
                 }
-                let b = (o, m);
-                if gap(&regions[r][a.1], &regions[o][m], radii) >= required {
+                let b = (o, first);
+                if gap(&whole(a), &whole(b), radii) >= required {
                     continue;
                 }
                 // `x` first: the other waits at its start while x flies, then x rests at its
                 // end while the other flies.
                 let fits = |x: NodeId, y: NodeId| {
-                    gap(&regions[x.0][x.1], &regions[y.0][y.1 - 1], radii) >= required
-                        && gap(&regions[y.0][y.1], &regions[x.0][x.1 + 1], radii) >= required
+                    gap(&whole(x), &regions[y.0][y.1 - 1], radii) >= required
+                        && gap(&whole(y), &regions[x.0][x.1 + routes[x.0].parts], radii) >= required
                 };
                 match (fits(a, b), fits(b, a)) {
                     (true, false) => before.entry(b).or_default().push(a),
@@ -477,7 +511,19 @@ fn same_step_ranks(
             next += 1;
         }
     }
+    // Every part of a move has its move's rank.
+    let firsts: Vec<(NodeId, usize)> = rank.iter().map(|(&n, &k)| (n, k)).collect();
+    for ((r, n), k) in firsts {
+        for p in 1..routes[r].parts {
+            rank.insert((r, n + p), k);
+        }
+    }
     rank
+}
+
+/// The least box holding both.
+pub fn join(a: &Aabb, b: &Aabb) -> Aabb {
+    Aabb { lo: std::array::from_fn(|i| a.lo[i].min(b.lo[i])), hi: std::array::from_fn(|i| a.hi[i].max(b.hi[i])) }
 }
 
 /// The least clearance (envelope units) of the plan flown the way `execution/trajectory.py`

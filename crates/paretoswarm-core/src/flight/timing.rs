@@ -18,7 +18,7 @@
 //! stretch splits, the robot may wait there) and the caller smooths those robots again.
 //! With every visit a rest the network is the nodes' own order, which has no cycle.
 
-use super::route::{NodeId, Route};
+use super::route::{NodeId, NodeKind, Route};
 use super::Limits;
 use crate::error::{Error, Result};
 use crate::stop::{Poll, Stop};
@@ -140,7 +140,10 @@ fn chain(route: &Route, moves: &[f64], rest: &[bool], first: usize) -> Chain {
             offset = 0.0;
         }
         let stretch = Some(stretches.last().map_or(first, |s| s.0));
-        starts.push(Anchor { stretch, offset }); // move k
+        for j in 0..route.parts {
+            // part j of move k: its share of the move's time
+            starts.push(Anchor { stretch, offset: offset + moves[k] * j as f64 / route.parts as f64 });
+        }
         offset += moves[k];
         starts.push(Anchor { stretch, offset }); // the hold at visit k + 1 (its arrival)
     }
@@ -244,7 +247,10 @@ pub fn earliest(
         .filter_map(|&i| constraints[i].node)
         // Rest before the move that starts the node: a move's own first visit, for a hold
         // (whose start is its arrival) the visit the move into it departs from.
-        .map(|(r, n)| (r, (n - 1) / 2))
+        .map(|(r, n)| match routes[r].kind(n) {
+            NodeKind::Move(k) => (r, k),
+            NodeKind::Hold(k) => (r, k - 1),
+        })
         .filter(|&(r, k)| !rest[r][k])
         .collect();
     splits.sort_unstable();
@@ -277,31 +283,43 @@ mod tests {
         }
     }
 
+    /// Start of the hold at each visit and of each move (its first part), per robot.
+    fn visits_and_moves(t: &Timing, route: &Route, r: usize) -> (Vec<f64>, Vec<f64>) {
+        let holds = (0..route.cells.len()).map(|k| t.start((r, route.hold_node(k)))).collect();
+        let moves = (0..route.moves()).map(|k| t.start((r, route.move_node(k, 0)))).collect();
+        (holds, moves)
+    }
+
     #[test]
-    fn a_robot_alone_flies_its_moves_back_to_back() {
+    fn a_robot_alone_flies_its_moves_back_to_back_its_parts_in_equal_shares() {
         let routes = vec![line(&[[0, 0, 0], [1, 0, 0], [2, 0, 0]])];
         let moves = vec![vec![1.0, 2.0]];
         let rest = vec![vec![true, false, true]];
         let Outcome::Timed(t) = earliest(&routes, &moves, &rest, &[], &key_of(&routes), &Stop::never()).unwrap() else {
             panic!("split")
         };
-        assert_eq!(t.times[0], vec![0.0, 0.0, 1.0, 1.0, 3.0]);
+        assert_eq!(visits_and_moves(&t, &routes[0], 0), (vec![0.0, 1.0, 3.0], vec![0.0, 1.0]));
+        let parts = routes[0].parts;
+        for j in 0..parts {
+            assert!((t.start((0, routes[0].move_node(1, j))) - (1.0 + 2.0 * j as f64 / parts as f64)).abs() < 1e-12);
+        }
     }
 
     #[test]
     fn an_order_into_the_middle_of_a_stretch_delays_its_start_not_a_stop() {
-        // Robot 1's second move (node 3) may start only once robot 0's first move (node 1)
-        // has ended at 5 s: robot 1 leaves later and flies through its middle visit.
+        // Robot 1's second move may start only once robot 0's first move has ended at 5 s:
+        // robot 1 leaves later and flies through its middle visit.
         let routes = vec![line(&[[0, 0, 0], [1, 0, 0]]), line(&[[0, 5, 0], [1, 5, 0], [2, 5, 0]])];
         let moves = vec![vec![5.0], vec![1.0, 1.0]];
         let rest = vec![vec![true, true], vec![true, false, true]];
-        let edges = vec![((0, 1), (1, 3))];
+        let (last, first) = ((0, routes[0].move_node(0, routes[0].parts - 1)), (1, routes[1].move_node(1, 0)));
+        let edges = vec![(last, first)];
         let Outcome::Timed(t) = earliest(&routes, &moves, &rest, &edges, &key_of(&routes), &Stop::never()).unwrap()
         else {
             panic!("split")
         };
-        assert_eq!(t.times[1], vec![0.0, 4.0, 5.0, 5.0, 6.0]);
-        assert!(t.end((0, 1)) <= t.start((1, 3)));
+        assert_eq!(visits_and_moves(&t, &routes[1], 1), (vec![0.0, 5.0, 6.0], vec![4.0, 5.0]));
+        assert!(t.end(last) <= t.start(first));
     }
 
     #[test]
@@ -312,7 +330,9 @@ mod tests {
         let routes = vec![line(&[[0, 0, 0], [1, 0, 0], [2, 0, 0]]), line(&[[0, 5, 0], [1, 5, 0], [2, 5, 0]])];
         let moves = vec![vec![3.0, 1.0], vec![3.0, 1.0]];
         let mut rest = vec![vec![true, false, true], vec![true, false, true]];
-        let edges = vec![((1, 1), (0, 3)), ((0, 3), (1, 3))];
+        let (first, last) =
+            (|k: usize| routes[0].move_node(k, 0), |k: usize| routes[0].move_node(k, routes[0].parts - 1));
+        let edges = vec![((1, last(0)), (0, first(1))), ((0, last(1)), (1, first(1)))];
         let key = key_of(&routes);
         let got = earliest(&routes, &moves, &rest, &edges, &key, &Stop::never()).unwrap();
         let Outcome::Split(splits) = got else { panic!("timed a positive cycle") };
@@ -323,7 +343,7 @@ mod tests {
         let Outcome::Timed(t) = earliest(&routes, &moves, &rest, &edges, &key, &Stop::never()).unwrap() else {
             panic!("split again")
         };
-        assert_eq!(t.times[0], vec![0.0, 0.0, 3.0, 3.0, 4.0]);
-        assert_eq!(t.times[1], vec![0.0, 0.0, 3.0, 4.0, 5.0]);
+        assert_eq!(visits_and_moves(&t, &routes[0], 0), (vec![0.0, 3.0, 4.0], vec![0.0, 3.0]));
+        assert_eq!(visits_and_moves(&t, &routes[1], 1), (vec![0.0, 3.0, 5.0], vec![0.0, 4.0]));
     }
 }
