@@ -200,31 +200,46 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
     out
 }
 
-/// Refines `request` into a certified flight within `stop` (see the module text): as asked,
-/// then — where some robot moves and time is left — with the other choice of
-/// `tight_trains`; the quicker certified flight is kept (the first on a tie). Tight trains
-/// keep followers close but shrink corridors, so corners are cut less; which one wins
-/// depends on the plan (on the doughnut the loose one, by 5 %). Moves are split into
-/// [`route::PARTS`] nodes; where rigid stretches of parts cannot be timed (two moves whose
-/// parts interleave in the order, which no rest at a visit resolves) the refinement is
+/// Refines `request` into a certified flight within `stop` (see the module text): every
+/// robot on its legs first (milliseconds; the flight to beat, and what is left when time
+/// runs out), then smoothed as asked and — while time is left — with the other choice of
+/// `tight_trains`; the quickest certified flight is kept (the earlier on a tie; a smoothed
+/// attempt that fails leaves the legs). Tight trains keep followers close but shrink
+/// corridors, so corners are cut less; which one wins depends on the plan. Moves are split
+/// into [`route::PARTS`] nodes; where rigid stretches of parts cannot be timed (two moves
+/// whose parts interleave in the order, which no rest at a visit resolves) the attempt is
 /// made again on whole moves, which always can (its smoothed blocks mostly cached).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
-    let (first, parts) = match refine_as(request, stop, &cache, route::PARTS) {
-        Err(Error::NoSolution(_)) if route::PARTS > 1 => (refine_as(request, stop, &cache, 1)?, 1),
+    let attempt = |request: &Request, smooth: bool, parts: usize| refine_as(request, stop, &cache, smooth, parts);
+    // Every robot on its legs first: milliseconds, and the flight to beat.
+    let (legs, parts) = match attempt(request, false, route::PARTS) {
+        Err(Error::NoSolution(_)) if route::PARTS > 1 => (attempt(request, false, 1)?, 1),
         other => (other?, route::PARTS),
     };
     let moving =
         request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
-    if !moving || request.max_level == 0 || stop.reason().is_some() || first.stats.stopped.is_some() {
-        return Ok(first);
+    if !moving || request.max_level == 0 || stop.reason().is_some() {
+        return Ok(legs);
     }
+    let mut best = legs;
     let mut other = request.clone();
     other.tight_trains = !request.tight_trains;
-    match refine_as(&other, stop, &cache, parts) {
-        Ok(second) if second.stats.stopped.is_none() && duration(&second) < duration(&first) - 1e-9 => Ok(second),
-        _ => Ok(first),
+    for request in [request, &other] {
+        let flight = match attempt(request, true, parts) {
+            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, true, 1),
+            other => other,
+        };
+        let Ok(flight) = flight else { break };
+        let cut = flight.stats.stopped.is_some();
+        if duration(&flight) < duration(&best) - 1e-9 {
+            best = flight;
+        }
+        if cut || stop.reason().is_some() {
+            break;
+        }
     }
+    Ok(best)
 }
 
 /// Seconds until the last robot is home.
@@ -232,8 +247,9 @@ fn duration(flight: &Flight) -> f64 {
     flight.robots.iter().map(|r| r.trajectory.end()).fold(0.0, f64::max)
 }
 
-/// One refinement with the request's own choices, each move split into `parts` nodes.
-fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache, parts: usize) -> Result<Flight> {
+/// One refinement with the request's own choices, each move split into `parts` nodes;
+/// without `smooth` every robot flies its legs.
+fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache, smooth: bool, parts: usize) -> Result<Flight> {
     check(request)?;
     let routes: Vec<Route> = request
         .schedules
@@ -279,7 +295,7 @@ fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache, parts: usize) -
         let expired = main.reason().map(|r| r.name());
         stats.stopped = stats.stopped.or(expired);
         let results: Vec<(usize, Result<(Smoothed, u32)>)> =
-            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, expired.is_none(), cache))).collect();
+            todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, smooth && expired.is_none(), cache))).collect();
         for (r, result) in results {
             let (done, solves) = result?;
             stats.smoothing_solves += solves;
@@ -853,16 +869,19 @@ mod tests {
     }
 
     #[test]
-    fn the_refinement_keeps_the_quicker_of_tight_and_loose_trains_and_certifies_it() {
+    fn the_refinement_keeps_the_quickest_of_legs_tight_and_loose_trains_and_certifies_it() {
         let grid = Grid::empty([5, 5, 1]).unwrap();
         for tight in [true, false] {
             let request = swap(&grid, tight);
             let best = refine(&request, &Stop::never()).unwrap();
-            let asked = refine_as(&request, &Stop::never(), &BlockCache::default(), route::PARTS).unwrap();
+            let asked = refine_as(&request, &Stop::never(), &BlockCache::default(), true, route::PARTS).unwrap();
             let mut other = request.clone();
             other.tight_trains = !tight;
-            let other = refine_as(&other, &Stop::never(), &BlockCache::default(), route::PARTS).unwrap();
-            assert!((duration(&best) - duration(&asked).min(duration(&other))).abs() < 1e-9);
+            let other = refine_as(&other, &Stop::never(), &BlockCache::default(), true, route::PARTS).unwrap();
+            let legs = refine_as(&request, &Stop::never(), &BlockCache::default(), false, route::PARTS).unwrap();
+            assert!(legs.robots.iter().all(|r| !r.smoothed));
+            let quickest = duration(&asked).min(duration(&other)).min(duration(&legs));
+            assert!((duration(&best) - quickest).abs() < 1e-9);
             assert!(best.clearance.lower >= best.required - 1e-6);
             for bound in [best.bounds.max[0].0, best.bounds.max[1].0 / 2.0, best.bounds.max[2].0 / 10.0] {
                 assert!(bound <= 1.0 + 1e-6, "{bound}");
@@ -980,6 +999,60 @@ mod tests {
                         let inside =
                             (0..3).all(|a| node.region.lo[a] - 1e-9 <= p[a] && p[a] <= node.region.hi[a] + 1e-9);
                         assert!(inside, "level {level}: {p:?} at {t} outside {:?}", node.region);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Two robots in a train along a staircase (`ups`: per step up or right), `gap` moves
+    /// apart: the follower flies the cells the leader has just left.
+    fn train(ups: &[bool], gap: usize) -> Vec<Vec<[i64; 3]>> {
+        let mut walk = vec![[0i64, 0, 0]];
+        for &up in ups {
+            let mut c = *walk.last().unwrap();
+            c[usize::from(up)] += 1;
+            walk.push(c);
+        }
+        let n = walk.len() - 1;
+        let leader = (0..=n - gap).map(|t| walk[t + gap]).collect();
+        let follower = (0..=n - gap).map(|t| walk[t]).collect();
+        vec![leader, follower]
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4))]
+        #[test]
+        fn any_train_is_refined_into_a_certified_flight_inside_its_regions(
+            ups in proptest::collection::vec(proptest::bool::ANY, 20..60),
+            gap in 1usize..3,
+        ) {
+            let grid = Grid::empty([64, 64, 1]).unwrap();
+            let request = Request {
+                grid: &grid,
+                cell: [0.5, 0.5, 0.5],
+                origin: [0.0, 0.0, 1.0],
+                schedules: train(&ups, gap),
+                radii: [0.2, 0.3],
+                wall: 0.05,
+                limits: Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 },
+                max_level: 1,
+                tight_trains: true,
+            };
+            let flight = refine(&request, &Stop::never()).unwrap();
+            proptest::prop_assert!(flight.clearance.lower >= flight.required - 1e-6);
+            for bound in [flight.bounds.max[0].0, flight.bounds.max[1].0 / 2.0, flight.bounds.max[2].0 / 10.0] {
+                proptest::prop_assert!(bound <= 1.0 + 1e-6, "{}", bound);
+            }
+            let frame = Frame { cell: request.cell, origin: request.origin };
+            for (r, robot) in flight.robots.iter().enumerate() {
+                let goal = frame.centre(*request.schedules[r].last().unwrap());
+                let end = robot.trajectory.at(robot.trajectory.end());
+                proptest::prop_assert!((0..3).all(|a| (end[a] - goal[a]).abs() < 1e-6));
+                for node in robot.nodes.iter().filter(|n| n.end.is_finite() && n.end > n.start) {
+                    for i in 0..=8 {
+                        let p = robot.trajectory.at(node.start + (node.end - node.start) * i as f64 / 8.0);
+                        proptest::prop_assert!((0..3).all(|a| node.region.lo[a] - 1e-9 <= p[a] && p[a] <= node.region.hi[a] + 1e-9));
                     }
                 }
             }

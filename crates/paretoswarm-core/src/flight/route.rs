@@ -101,17 +101,17 @@ impl Route {
     }
 
     /// The plan-time interval of a node, in steps: a hold from arrival to departure (the
-    /// goal's hold never ends), a move's part over its share of the step.
+    /// goal's hold never ends), a move (every part of it) over its step. The parts of a
+    /// move share its interval, so they follow one another in the order: were they keyed
+    /// by their shares, two moves of one step would interleave (a's first half, b's, a's
+    /// second, b's), which rigid moves cannot fly.
     pub fn plan_interval(&self, node: usize) -> (f64, f64) {
         match self.kind(node) {
             NodeKind::Hold(k) => {
                 let end = if self.leave[k] == usize::MAX { f64::INFINITY } else { self.leave[k] as f64 };
                 (self.arrive[k] as f64, end)
             }
-            NodeKind::Move(k) => {
-                let (j, share) = (self.part(node) as f64, 1.0 / self.parts as f64);
-                (self.leave[k] as f64 + j * share, self.leave[k] as f64 + (j + 1.0) * share)
-            }
+            NodeKind::Move(k) => (self.leave[k] as f64, self.leave[k] as f64 + 1.0),
         }
     }
 }
