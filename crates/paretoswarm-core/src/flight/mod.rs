@@ -2,13 +2,15 @@
 //! (docs/flight.md).
 //!
 //! 1. [`route`]: each robot's schedule becomes a chain of nodes — holds at cell centres and
-//!    moves inside box corridors grown into free space — and every pair of conflicting nodes
-//!    of two robots is ordered as the plan orders them.
+//!    moves (in [`route::PARTS`] nodes each) inside box corridors grown into free space —
+//!    and every pair of conflicting nodes of two robots is ordered as the plan orders them;
+//!    once the robots are smoothed, again on the boxes their flights keep to.
 //! 2. [`smooth`]: per robot, in parallel (a robot's smoothing depends only on its own
-//!    route and where it rests), a cone program gives degree-7 pieces inside the corridors
-//!    within the speed, acceleration and jerk limits, for its solo time-optimal durations
-//!    (stretched until a solution exists); a robot without one flies rest to rest along its
-//!    cells (its fallback), always possible. It rests only at its start and goal at first.
+//!    route and where it rests), block by block between rests, a cone program gives
+//!    degree-7 pieces inside the corridors within the speed, acceleration and jerk limits,
+//!    for its solo time-optimal durations (stretched until a solution exists); a block
+//!    without one flies rest to rest along its cells (its legs), always possible. A robot
+//!    rests only at its start and goal at first, and between blocks of a long route.
 //! 3. [`timing`]: the earliest start of every stretch between rests by longest paths over
 //!    the order (a simple temporal network); the flight waits only where it rests. Where
 //!    rigid stretches cannot be timed, visits become rests and those robots go back to 2.
@@ -211,27 +213,36 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 /// made again on whole moves, which always can (its smoothed blocks mostly cached).
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
-    let attempt = |request: &Request, smooth: bool, parts: usize| refine_as(request, stop, &cache, smooth, parts);
+    let started = std::time::Instant::now();
+    let legs_attempt = |parts: usize| refine_as(request, stop, &cache, false, parts, std::time::Duration::ZERO);
     // Every robot on its legs first: milliseconds, and the flight to beat.
-    let (legs, parts) = match attempt(request, false, route::PARTS) {
-        Err(Error::NoSolution(_)) if route::PARTS > 1 => (attempt(request, false, 1)?, 1),
+    let (legs, parts) = match legs_attempt(route::PARTS) {
+        Err(Error::NoSolution(_)) if route::PARTS > 1 => (legs_attempt(1)?, 1),
         other => (other?, route::PARTS),
     };
+    // A smoothed attempt ends with what the legs took once more (its order, timing and
+    // certificate): that much, and half again for the load, is kept from its smoothing,
+    // and it is not begun without time for as much smoothing as well.
+    let keep = started.elapsed().mul_f64(1.5);
+    let attempt = |request: &Request, parts: usize| refine_as(request, stop, &cache, true, parts, keep);
     let moving =
         request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
-    if !moving || request.max_level == 0 || stop.reason().is_some() {
+    let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
+    if !moving || request.max_level == 0 || stop.reason().is_some() || no_time {
         return Ok(legs);
     }
     let mut best = legs;
     let mut other = request.clone();
     other.tight_trains = !request.tight_trains;
     for request in [request, &other] {
-        let flight = match attempt(request, true, parts) {
-            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, true, 1),
+        let flight = match attempt(request, parts) {
+            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, 1),
             other => other,
         };
         let Ok(flight) = flight else { break };
-        let cut = flight.stats.stopped.is_some();
+        // Cut by the deadline, or nothing smoothed (narrow corridors): the other choice of
+        // trains would fare no better.
+        let cut = flight.stats.stopped.is_some() || flight.stats.smoothed == 0;
         if duration(&flight) < duration(&best) - 1e-9 {
             best = flight;
         }
@@ -249,7 +260,14 @@ fn duration(flight: &Flight) -> f64 {
 
 /// One refinement with the request's own choices, each move split into `parts` nodes;
 /// without `smooth` every robot flies its legs.
-fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache, smooth: bool, parts: usize) -> Result<Flight> {
+fn refine_as(
+    request: &Request,
+    stop: &Stop,
+    cache: &BlockCache,
+    smooth: bool,
+    parts: usize,
+    keep: std::time::Duration,
+) -> Result<Flight> {
     check(request)?;
     let routes: Vec<Route> = request
         .schedules
@@ -279,8 +297,8 @@ fn refine_as(request: &Request, stop: &Stop, cache: &BlockCache, smooth: bool, p
     };
     let mut ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
-    // The certificate gets a quarter of what is left; smoothing stops at the rest.
-    let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25)));
+    // The certificate gets a quarter of what is left (at least `keep`); smoothing stops at the rest.
+    let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25).max(keep)));
     let key = |(r, n): NodeId| {
         let (s, e) = routes[r].plan_interval(n);
         (if e.is_infinite() { f64::INFINITY } else { s + e }, n, r)
@@ -560,6 +578,9 @@ impl<'a> State<'a> {
         }
         let mut factor = self.slower[r];
         for _ in 0..TRIES {
+            if stop.reason().is_some() {
+                break; // each program would set up only to find no time left
+            }
             let durations = solo(factor);
             if durations.iter().sum::<f64>() >= FIRST_SOLUTION_SHARE * quickest {
                 break; // too slow to be cut below the legs by the time scaling per move
@@ -620,8 +641,8 @@ impl<'a> State<'a> {
                 .map(|(d, u)| d * (1.0 - step * (1.0 - u.clamp(SHORTEST_SCALE, 1.0))))
                 .collect();
             let (before, after) = (durations.iter().sum::<f64>(), next.iter().sum::<f64>());
-            if after > before * (1.0 - RETIME_GAIN) {
-                break; // nothing worth another program
+            if after > before * (1.0 - RETIME_GAIN) || stop.reason().is_some() {
+                break; // nothing worth another program, or no time for one
             }
             solves += 1;
             match self.smooth(r, block, &next, stop) {
@@ -874,11 +895,35 @@ mod tests {
         for tight in [true, false] {
             let request = swap(&grid, tight);
             let best = refine(&request, &Stop::never()).unwrap();
-            let asked = refine_as(&request, &Stop::never(), &BlockCache::default(), true, route::PARTS).unwrap();
+            let asked = refine_as(
+                &request,
+                &Stop::never(),
+                &BlockCache::default(),
+                true,
+                route::PARTS,
+                std::time::Duration::ZERO,
+            )
+            .unwrap();
             let mut other = request.clone();
             other.tight_trains = !tight;
-            let other = refine_as(&other, &Stop::never(), &BlockCache::default(), true, route::PARTS).unwrap();
-            let legs = refine_as(&request, &Stop::never(), &BlockCache::default(), false, route::PARTS).unwrap();
+            let other = refine_as(
+                &other,
+                &Stop::never(),
+                &BlockCache::default(),
+                true,
+                route::PARTS,
+                std::time::Duration::ZERO,
+            )
+            .unwrap();
+            let legs = refine_as(
+                &request,
+                &Stop::never(),
+                &BlockCache::default(),
+                false,
+                route::PARTS,
+                std::time::Duration::ZERO,
+            )
+            .unwrap();
             assert!(legs.robots.iter().all(|r| !r.smoothed));
             let quickest = duration(&asked).min(duration(&other)).min(duration(&legs));
             assert!((duration(&best) - quickest).abs() < 1e-9);
