@@ -58,12 +58,19 @@ def assert_flight_is_sound(plan, world, flight: Flight) -> None:
     grid = world.grid
     args = [(0.0, [(d, c.tolist()) for d, c in p]) for p in flight.pieces]
     assert _core.flight_obstacle_contact(grid, list(plan.cell_size), list(plan.origin), args, 0.0) is None
-    # the plan's passing orders: every edge of its action dependency graph holds in time
+    # the plan's passing orders: for every edge of its action dependency graph (i's move out
+    # of a cell done before j's move into a cell near it), i has flown the part of its move
+    # next to the cell it leaves before j begins the part of its move next to the cell it
+    # enters (moves are flown in parts, each ordered on its own region)
     adg = build_adg(plan)
+
+    def parts(r: int, k: int) -> list[tuple]:
+        return [n for n in flight.nodes[r] if n[0] == "move" and n[1] == k]
+
     for before, after in adg.edges:
         i, j = int(adg.robot_of(before)), int(adg.robot_of(after))
         k, m = int(before - adg.move_offset[i]), int(after - adg.move_offset[j])
-        assert flight.nodes[i][2 * k + 1][3] <= flight.nodes[j][2 * m + 1][2] + 1e-9
+        assert parts(i, k)[0][3] <= parts(j, m)[-1][2] + 1e-9
     # and every order the flight keeps holds in its own times
     for (a, na), (bb, nb) in flight.order:
         assert flight.nodes[a][na][3] <= flight.nodes[bb][nb][2] + 1e-9
