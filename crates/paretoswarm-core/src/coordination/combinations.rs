@@ -394,6 +394,15 @@ pub fn plan_combinations(candidates: &[Vec<Path>], options: &PlanOptions) -> Res
     search.finish(floor)
 }
 
+/// Frees `value` on a thread of its own, so that the search returns without waiting for it:
+/// after seconds of best-first search the heap of partial choices holds millions of them,
+/// each with its own vector, and freeing them took 0.4 to 0.85 s past the deadline (20
+/// robots of random-32-32-20 with 4 candidate paths each, `lg2` or `pp`, 6 and 10 s
+/// limits). Where no thread can be started, it is freed here.
+fn free_in_background<T: Send + 'static>(value: T) {
+    let _ = std::thread::Builder::new().name("free".into()).spawn(move || drop(value));
+}
+
 impl Search<'_> {
     /// The search's stop says stop (its deadline, or a cancel: the caller's or the
     /// progress sink's).
@@ -527,7 +536,9 @@ impl Search<'_> {
                 break;
             }
         }
-        floor.min(heap.iter().map(|t| t.bound).min().unwrap_or(usize::MAX)).max(self.root_bound)
+        let left = heap.iter().map(|t| t.bound).min().unwrap_or(usize::MAX);
+        free_in_background(heap);
+        floor.min(left).max(self.root_bound)
     }
 
     /// The bound a greedy plan of makespan `makespan` leaves for its combination `p`: no
