@@ -892,38 +892,18 @@ mod tests {
     #[test]
     fn the_refinement_keeps_the_quickest_of_legs_tight_and_loose_trains_and_certifies_it() {
         let grid = Grid::empty([5, 5, 1]).unwrap();
+        let attempt = |request: &Request, smooth: bool| {
+            let cache = BlockCache::default();
+            refine_as(request, &Stop::never(), &cache, smooth, route::PARTS, std::time::Duration::ZERO).unwrap()
+        };
         for tight in [true, false] {
             let request = swap(&grid, tight);
             let best = refine(&request, &Stop::never()).unwrap();
-            let asked = refine_as(
-                &request,
-                &Stop::never(),
-                &BlockCache::default(),
-                true,
-                route::PARTS,
-                std::time::Duration::ZERO,
-            )
-            .unwrap();
+            let asked = attempt(&request, true);
             let mut other = request.clone();
             other.tight_trains = !tight;
-            let other = refine_as(
-                &other,
-                &Stop::never(),
-                &BlockCache::default(),
-                true,
-                route::PARTS,
-                std::time::Duration::ZERO,
-            )
-            .unwrap();
-            let legs = refine_as(
-                &request,
-                &Stop::never(),
-                &BlockCache::default(),
-                false,
-                route::PARTS,
-                std::time::Duration::ZERO,
-            )
-            .unwrap();
+            let other = attempt(&other, true);
+            let legs = attempt(&request, false);
             assert!(legs.robots.iter().all(|r| !r.smoothed));
             let quickest = duration(&asked).min(duration(&other)).min(duration(&legs));
             assert!((duration(&best) - quickest).abs() < 1e-9);
