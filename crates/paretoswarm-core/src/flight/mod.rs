@@ -876,16 +876,21 @@ mod tests {
             vec![[0, 0, 0], [1, 0, 0], [2, 0, 0], [2, 1, 0], [2, 2, 0], [3, 2, 0], [4, 2, 0], [4, 2, 0]];
         let b: Vec<[i64; 3]> =
             vec![[2, 4, 0], [2, 4, 0], [2, 4, 0], [2, 3, 0], [1, 3, 0], [1, 2, 0], [0, 2, 0], [0, 1, 0]];
+        Request { tight_trains, ..request_of(grid, vec![a, b], 1) }
+    }
+
+    /// A request on 0.5 m cells of drones of 0.2 x 0.3 m within the Crazyflie's limits.
+    fn request_of(grid: &Grid, schedules: Vec<Vec<[i64; 3]>>, max_level: u8) -> Request<'_> {
         Request {
             grid,
             cell: [0.5, 0.5, 0.5],
             origin: [0.0, 0.0, 1.0],
-            schedules: vec![a, b],
+            schedules,
             radii: [0.2, 0.3],
             wall: 0.05,
             limits: Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 },
-            max_level: 1,
-            tight_trains,
+            max_level,
+            tight_trains: true,
         }
     }
 
@@ -968,17 +973,7 @@ mod tests {
     fn a_route_longer_than_a_block_is_smoothed_and_certified() {
         let grid = Grid::empty([40, 40, 1]).unwrap();
         let moves = BLOCK_MOVES + 20;
-        let request = Request {
-            grid: &grid,
-            cell: [0.5, 0.5, 0.5],
-            origin: [0.0, 0.0, 1.0],
-            schedules: vec![zigzag(moves)],
-            radii: [0.2, 0.3],
-            wall: 0.05,
-            limits: Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 },
-            max_level: 3,
-            tight_trains: true,
-        };
+        let request = request_of(&grid, vec![zigzag(moves)], 3);
         let flight = refine(&request, &Stop::never()).unwrap();
         assert!(flight.robots[0].smoothed);
         let route = Route::of(&request.schedules[0], 0).unwrap();
@@ -1053,17 +1048,7 @@ mod tests {
             gap in 1usize..3,
         ) {
             let grid = Grid::empty([64, 64, 1]).unwrap();
-            let request = Request {
-                grid: &grid,
-                cell: [0.5, 0.5, 0.5],
-                origin: [0.0, 0.0, 1.0],
-                schedules: train(&ups, gap),
-                radii: [0.2, 0.3],
-                wall: 0.05,
-                limits: Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 },
-                max_level: 1,
-                tight_trains: true,
-            };
+            let request = request_of(&grid, train(&ups, gap), 1);
             let flight = refine(&request, &Stop::never()).unwrap();
             proptest::prop_assert!(flight.clearance.lower >= flight.required - 1e-6);
             for bound in [flight.bounds.max[0].0, flight.bounds.max[1].0 / 2.0, flight.bounds.max[2].0 / 10.0] {
