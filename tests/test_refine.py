@@ -9,7 +9,7 @@ import json
 import numpy as np
 import paretoswarm as ps
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from paretoswarm import _core
 from paretoswarm.budget import Deadline
@@ -184,6 +184,7 @@ def small_scenarios(draw):
     goals = draw(st.lists(st.sampled_from(free), min_size=n, max_size=n, unique=True))
     size = draw(st.sampled_from([0.3, 0.5]))
     world = World(blocked, cell_size=(size, size, size))
+    assume(all(world.connected(s, g) for s, g in zip(starts, goals, strict=True)))  # four blocks can cut a floor
     model = draw(st.sampled_from(["cell", "strict", "envelope"]))
     robot = draw(st.sampled_from(["crazyflie", "point"]))
     margin = draw(st.sampled_from([None, 0.0, 0.03]))
