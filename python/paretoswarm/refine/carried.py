@@ -30,18 +30,22 @@ from .flight import Flight, check_flight, evaluate, refine
 ARRIVAL_TOLERANCE = 1e-6
 
 
-#: Seconds per robot and plan step of what the refinement does to the end once it starts —
-#: the legs, the timing over the passing orders, the certificate — and of turning the
-#: flight into the plan's JSON: 3.2 s for a 200-drone room of 115 steps, measured at load 6
-#: on a 2-core machine (the smoothing itself stops at the deadline and is not counted).
-FLIGHT_SECONDS_PER_ROBOT_STEP = 1.5e-4
+#: What the refinement does to the end once it starts — the legs, the timing over the
+#: passing orders, the certificate — and turning the flight into the plan's JSON grows as
+#: robots x robots x steps (the orders and the certificate are of pairs): measured on
+#: generated rooms with a deadline too short for any smoothing (which stops at the
+#: deadline and is not counted), 1.68 s for 200 drones over 117 steps and 10.8 s for 500
+#: over 127 at load 1 on a 2-core machine, about twice that at load 6. Seconds per robot
+#: and plan step, and per robot, robot and plan step, about twice the unloaded figures:
+FLIGHT_SECONDS_PER_ROBOT_STEP = 6e-5
+FLIGHT_SECONDS_PER_PAIR_STEP = 5e-7
 #: Share of the time limit a command keeps for the flight at least, and at most.
 FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
 
 
 def flight_seconds(robots: int, steps: int) -> float:
     """Seconds the refinement of ``robots`` over ``steps`` plan steps runs without stopping."""
-    return FLIGHT_SECONDS_PER_ROBOT_STEP * robots * steps
+    return (FLIGHT_SECONDS_PER_ROBOT_STEP + FLIGHT_SECONDS_PER_PAIR_STEP * robots) * robots * steps
 
 
 def flight_reserve(scenario: Scenario, limit: float | None) -> float:
