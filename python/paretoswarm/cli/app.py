@@ -94,11 +94,11 @@ def warn(message: str) -> None:
     state.err.print(safe(f"paretoswarm: warning: {message}"), markup=False, soft_wrap=True)
 
 
-def pair_text(pair) -> str:
-    """Two robots' names as "a and b", or "no pair" when there is none to name (a plan of one
+def pair_text(pair) -> str | None:
+    """Two robots' names as "a and b", or None when there is no pair to name (a plan of one
     robot: its measures of the closest pair are empty or the robot with itself)."""
     a, b = (tuple(pair) + ("", ""))[:2]
-    return f"{a} and {b}" if a and b and a != b else "no pair"
+    return f"{a} and {b}" if a and b and a != b else None
 
 
 def complain(message: str) -> None:

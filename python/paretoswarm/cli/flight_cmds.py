@@ -113,10 +113,11 @@ def simulate(
 
 def _closest(distance: float | None, pair, clearance: float) -> str:
     """The closest pair of a simulated flight, or that one robot has none."""
-    if pair_text(pair) == "no pair":
+    named = pair_text(pair)
+    if named is None:
         return "one robot, no pair"
     metres_apart = f"closest {distance:.3f} m, " if distance is not None else ""
-    return f"{metres_apart}clearance of the bodies {clearance:.2f} ({pair_text(pair)})"
+    return f"{metres_apart}clearance of the bodies {clearance:.2f} ({named})"
 
 
 def _mode_for(p, mode: SimMode | None) -> SimMode:

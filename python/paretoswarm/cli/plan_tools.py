@@ -121,7 +121,7 @@ def _check_flight(plan_file: Path, p) -> None:
     peaks = ", ".join(f"{x:.3g}/{lim:g}" for x, lim in zip(c.peaks, c.limits, strict=True))
     pair = pair_text(c.pair)
     clearance = f"certified clearance {c.clearance:.3f} (required {c.required:.3f}, {pair})"
-    text = f"flight {flight.duration:.2f} s: {clearance if pair != 'no pair' else 'one robot, no pair'}"
+    text = f"flight {flight.duration:.2f} s: {clearance if pair else 'one robot, no pair'}"
     text += f", speed/acceleration/jerk peaks {peaks}"
     say(f"{plan_file}: {text}")
     if not c.holds:
