@@ -590,12 +590,6 @@ impl<'a> State<'a> {
                 Ok(controls) => {
                     let (durations, controls, more) = self.retime(r, (a, b), durations, controls, stop);
                     *solves += more;
-                    if std::env::var("PS_DEBUG").is_ok() {
-                        eprintln!(
-                            "robot {r} block {a}..{b} at {factor:.3}: {:.3} s, legs {quickest:.3} s",
-                            durations.iter().sum::<f64>()
-                        );
-                    }
                     if durations.iter().sum::<f64>() > (1.0 - MIN_GAIN) * quickest {
                         // Barely quicker than its legs: the legs may wait at every turn,
                         // a smooth block only before it starts, so the legs are kept.
@@ -605,10 +599,7 @@ impl<'a> State<'a> {
                 }
                 Err(Error::InvalidInput(m)) => return Err(Error::InvalidInput(m)),
                 Err(Error::LimitReached(_)) => break,
-                Err(Error::NoSolution(e)) => {
-                    if std::env::var("PS_DEBUG").is_ok() {
-                        eprintln!("robot {r} block {a}..{b} at {factor:.3}: {e}");
-                    }
+                Err(Error::NoSolution(_)) => {
                     factor *= SLOWER;
                 }
             }

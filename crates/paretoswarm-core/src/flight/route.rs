@@ -313,9 +313,6 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                         && gap(&boxes[r][k], &holds[o][n / (routes[o].parts + 1)], radii) < required
                 });
                 if hit {
-                    if std::env::var("PS_DEBUG_SHRINK").is_ok() {
-                        eprintln!("hold-rule robot {r} move {k} level {}", levels[r][k]);
-                    }
                     shrink.push((r, k));
                 }
             }
@@ -346,12 +343,6 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                             && gap(&boxes[y][ky], &holds[x][kx + 1], radii) >= required
                     };
                     if (input.tight_trains && growth_only) || !(fits((r, k), (o, l)) || fits((o, l), (r, k))) {
-                        if std::env::var("PS_DEBUG_SHRINK").is_ok() {
-                            eprintln!(
-                                "pair-rule robots {r}/{o} moves {k}/{l} levels {}/{} growth_only {growth_only}",
-                                levels[r][k], levels[o][l]
-                            );
-                        }
                         shrink.push((r, k));
                         shrink.push((o, l));
                     }
