@@ -17,7 +17,7 @@ from paretoswarm.errors import InvalidInputError
 from paretoswarm.execution.safety import Envelope
 from paretoswarm.export import export_plan
 from paretoswarm.export.flight import REFINED, STEPS, make_flight
-from paretoswarm.export.pieces import UPLOAD_PIECES, evaluate, flight_segments, split_piece
+from paretoswarm.export.pieces import evaluate, flight_segments, split_piece
 from paretoswarm.export.source import closest_windows, step_uploads
 from paretoswarm.plan import Plan
 from paretoswarm.refine import flight_of
@@ -135,7 +135,7 @@ def test_a_plan_without_a_flight_exports_its_steps_as_before(tmp_path, refined):
     plain = dataclasses.replace(refined, flight=None)
     flight = make_flight(plain)
     assert flight.source == STEPS
-    steps = step_uploads(flight_segments(flight.traj, Envelope.kept(plain.fleet), UPLOAD_PIECES), flight.traj.step)
+    steps = step_uploads(flight_segments(flight.traj, Envelope.kept(plain.fleet)), flight.traj.step)
     assert [(u.start, u.end) for u in flight.uploads] == [(u.start, u.end) for u in steps]
     for ours, theirs in zip(flight.uploads, steps, strict=True):
         for a, b in zip(ours.pieces, theirs.pieces, strict=True):

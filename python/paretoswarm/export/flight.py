@@ -135,12 +135,12 @@ def make_flight(
     ground = plan_ground(plan, _blocked(plan), envelope, lift)
     refined = refined_flight(plan)
     if refined is None:
-        steps = flight_segments(traj, envelope, UPLOAD_PIECES)
+        steps = flight_segments(traj, envelope)
         uploads, source = step_uploads(steps, traj.step), STEPS
         goals = [(traj.times, traj.waypoints[r]) for r in range(len(traj.names))]
         spans = [(s.first, s.last) for s in steps]
     else:
-        uploads, source, spans = refined_uploads(refined, lift, UPLOAD_PIECES), REFINED, None
+        uploads, source, spans = refined_uploads(refined, lift), REFINED, None
         goals = _visits(refined, lift)
     return Flight(traj.names, uploads, source, traj, ground, lift, _adg(plan, lift), goals, spans)
 

@@ -221,7 +221,7 @@ def _segment_breaks(bounds: np.ndarray, waiting: np.ndarray, limit: int) -> list
         first = last
 
 
-def fit_bounds(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIECES) -> tuple[np.ndarray, list]:
+def fit_bounds(traj: Trajectories, envelope: Envelope, limit: int = UPLOAD_PIECES) -> tuple[np.ndarray, list]:
     """The piece boundaries (robots, steps + 1) of the checked flight, segment cuts included,
     and the cuts. A pair's windows are checked again only when a piece of it changed."""
     w = traj.waypoints
@@ -257,7 +257,7 @@ def split_piece(piece: Piece) -> list[Piece]:
     return [(half, np.array(coeffs, dtype=float)), (duration - half, shifted(coeffs, half, 1.0))]
 
 
-def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = FIRMWARE_PIECES) -> list[Segment]:
+def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = UPLOAD_PIECES) -> list[Segment]:
     """The flight in uploads of at most ``limit`` (≥ 2) pieces per drone; see the module."""
     if limit < 2:
         raise InvalidInputError(f"an upload must hold at least 2 pieces (Crazyswarm2 reads no fewer), got {limit}")

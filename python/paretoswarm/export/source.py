@@ -25,10 +25,10 @@ import numpy as np
 
 from ..errors import InvalidInputError
 from ..plan import Plan
-from ..refine.flight import FIRMWARE_PIECES, Upload
 from ..refine.flight import Flight as RefinedFlight
+from ..refine.flight import Upload
 from .clearance import bernstein, keeps, shifted
-from .pieces import Piece, Segment, split_piece
+from .pieces import UPLOAD_PIECES, Piece, Segment, split_piece
 
 #: seconds: pieces at most this long fly nothing and are not written
 EMPTY_PIECE = 1e-9
@@ -48,7 +48,7 @@ def refined_flight(plan: Plan) -> RefinedFlight | None:
 
 
 def refined_uploads(
-    flight: RefinedFlight, lift: float = 0.0, limit: int = FIRMWARE_PIECES, check: bool = True
+    flight: RefinedFlight, lift: float = 0.0, limit: int = UPLOAD_PIECES, check: bool = True
 ) -> list[Upload]:
     """``flight`` in uploads of at most ``limit`` pieces per drone, as written (see the
     module), checked unless ``check`` is False."""
