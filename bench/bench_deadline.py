@@ -20,7 +20,7 @@ skipped (the MovingAI 3D maps DA1 and Complex are not among the data here: Simpl
 1.46 M cells, is the 3D row).
 
 ``python bench/bench_deadline.py [FILTER...]`` prints the table and writes
-bench/results/deadline.csv and deadline.md; ``run()`` returns the rows for bench/run.py.
+bench/results/deadline.csv and deadline.md (a filtered run merges its rows into them); ``run()`` returns the rows for bench/run.py.
 """
 
 from __future__ import annotations
@@ -48,6 +48,10 @@ ROWS = [
     ("warehouse-10-20-10-2-1", "warehouse-10-20-10-2-1.map", "warehouse-10-20-10-2-1-random-1.scen", 1000, 10),
     ("den520d", "den520d.map", "den520d-random-1.scen", 1000, 10),
     ("Berlin_1_256", "Berlin_1_256.map", "Berlin_1_256-random-1.scen", 1000, 10),
+    # MovingAI's random scenarios of the two large maps may be absent; the seeded ones of
+    # bench/seeded_scen.py (in tests/data/movingai) always are there.
+    ("den520d (seeded)", "den520d.map", "den520d-seeded-1.scen", 1000, 10),
+    ("Berlin_1_256 (seeded)", "Berlin_1_256.map", "Berlin_1_256-seeded-1.scen", 1000, 10),
     ("warehouse-20-40-10-2-2", "warehouse-20-40-10-2-2.map", WH2040_10K, 4000, 10),
     ("warehouse-20-40-10-2-2", "warehouse-20-40-10-2-2.map", WH2040_10K, 10_000, 60),
     ("Simple (3D)", "3d/Simple.3dmap", "3d/Simple-mapf-1.3dscen", 500, 10),
@@ -143,7 +147,8 @@ def run(only: tuple[str, ...] = ()) -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-deadline-") as tmp:
         for label, map_name, scen, agents, limit in ROWS:
-            if only and not any(o in f"{label}:{agents}" for o in only):
+            name = f"{label} seed {scen}" if map_name == "room" else label
+            if only and not any(o in f"{name}:{agents}" for o in only):
                 continue
             row = measure(label, map_name, scen, agents, limit, Path(tmp))
             if isinstance(row.get("first_s"), float):
@@ -155,14 +160,19 @@ def run(only: tuple[str, ...] = ()) -> list[dict]:
     return rows
 
 
-def write(rows: list[dict]) -> None:
+def write(rows: list[dict], partial: bool = False) -> None:
+    """bench/results/deadline.csv and .md; ``partial`` (a filtered run): the rows measured
+    replace the stored ones of the same map, N and limit, the others are kept."""
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
-    from report import write_csv_and_markdown
+    from report import merged, stored_rows, write_csv_and_markdown
 
     caption = f"one run per row, one at a time; target: wall <= limit + {SLACK_S} s."
+    if partial:
+        rows = merged(stored_rows("deadline"), rows, ("map", "N", "limit_s"))
+        caption += " Rows measured in separate runs (load_1m; the CSV names each row's machine)."
     write_csv_and_markdown("deadline", rows, COLUMNS, machine(), caption)
 
 
 if __name__ == "__main__":
-    write(run(tuple(sys.argv[1:])))
+    write(run(tuple(sys.argv[1:])), partial=len(sys.argv) > 1)

@@ -223,32 +223,16 @@ def run(repeat: int = 1, solvers: tuple[str, ...] = ("auto", "mapf"), only: tupl
 
 
 UNSET = "skipped: LACAM3 is not set"
-
-
-def row_key(row: dict) -> tuple[str, str, str, str]:
-    return tuple(str(row.get(k)) for k in ("map", "N", "limit_s", "planner"))
+ROW_KEY = ("map", "N", "limit_s", "planner")
 
 
 def merged(stored: list[dict], rows: list[dict]) -> list[dict]:
     """``stored`` rows (as read from lacam3.csv) with ``rows`` in place of those of the same
-    map, N, limit and planner, and after them those that are new: a run of a few rows (a
-    filter) keeps the others' measurements. A LaCAM3 row skipped because LACAM3 is unset
-    keeps the stored measurement."""
-    fresh = {row_key(r): r for r in rows if not (r.get("note") == UNSET)}
-    out = [fresh.pop(row_key(r), r) for r in stored]
-    known = {row_key(r) for r in out}
-    return out + [r for r in rows if row_key(r) in fresh or row_key(r) not in known]
+    map, N, limit and planner (`report.merged`); a LaCAM3 row skipped because LACAM3 is
+    unset keeps the stored measurement."""
+    from report import merged as merged_rows
 
-
-def stored_rows() -> list[dict]:
-    """The rows of bench/results/lacam3.csv (empty when there is none)."""
-    import csv
-
-    path = RESULTS / "lacam3.csv"
-    if not path.is_file():
-        return []
-    with path.open(newline="") as f:
-        return list(csv.DictReader(f))  # each row keeps the machine it was measured on
+    return merged_rows(stored, rows, ROW_KEY, fresh=lambda r: r.get("note") != UNSET)
 
 
 def write(rows: list[dict], repeat: int, partial: bool = False) -> None:
@@ -257,12 +241,12 @@ def write(rows: list[dict], repeat: int, partial: bool = False) -> None:
     filtered run): merged into the stored rows (`merged`)."""
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
-    from report import write_csv_and_markdown
+    from report import stored_rows, write_csv_and_markdown
 
     keys = [*COLUMNS, "load_1m", "runs", "note"]
     caption = f"medians of {repeat} run(s) per row, one run at a time."
     if partial:
-        rows = merged(stored_rows(), rows)
+        rows = merged(stored_rows("lacam3"), rows)
         caption = (
             "medians of the runs per row (runs), one run at a time; rows measured in separate runs "
             "(load_1m; the CSV names each row's machine)."

@@ -44,3 +44,27 @@ def write_csv_and_markdown(name: str, rows: list[dict], keys: list[str], host: s
     lines += ["| " + " | ".join("" if r.get(k) is None else str(r.get(k)) for k in keys) + " |" for r in rows]
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {RESULTS / f'{name}.csv'} and {RESULTS / f'{name}.md'}")
+
+
+def stored_rows(name: str) -> list[dict]:
+    """The rows of bench/results/NAME.csv, each with the machine it was measured on (empty
+    when there is none)."""
+    path = RESULTS / f"{name}.csv"
+    if not path.is_file():
+        return []
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def merged(stored: list[dict], rows: list[dict], key: tuple[str, ...], fresh=lambda row: True) -> list[dict]:
+    """``stored`` rows with ``rows`` in place of those of the same ``key`` fields, and after
+    them those that are new: a run of a few rows (a filter) keeps the others' measurements.
+    A row for which ``fresh`` is false (e.g. a tool that was not there) keeps the stored one."""
+
+    def key_of(row: dict) -> tuple[str, ...]:
+        return tuple(str(row.get(k)) for k in key)
+
+    new = {key_of(r): r for r in rows if fresh(r)}
+    out = [new.pop(key_of(r), r) for r in stored]
+    known = {key_of(r) for r in out}
+    return out + [r for r in rows if key_of(r) in new or key_of(r) not in known]

@@ -99,3 +99,15 @@ def test_a_filter_picks_rows_by_map_and_fleet_or_by_scenario(bench, monkeypatch)
     asked.clear()
     bench.run(only=("maze-32-32-2.map:200",))
     assert asked == [("maze-32-32-2.map", "maze-32-32-2-random-1.scen", 200)]
+
+
+def test_a_filtered_deadline_run_keeps_the_rows_it_did_not_measure(bench, monkeypatch, tmp_path):
+    report = importlib.import_module("report")
+    deadline = importlib.import_module("bench_deadline")
+    monkeypatch.setattr(report, "RESULTS", tmp_path)
+    row = {"map": "m", "N": 10, "limit_s": 10, "solved": True, "wall_s": 9.0, "load_1m": 1.0}
+    deadline.write([row, {**row, "map": "w"}])
+    deadline.write([{**row, "wall_s": 8.0}, {**row, "map": "z"}], partial=True)
+    rows = report.stored_rows("deadline")
+    assert [(r["map"], r["wall_s"]) for r in rows] == [("m", "8.0"), ("w", "9.0"), ("z", "9.0")]
+    assert "separate runs" in (tmp_path / "deadline.md").read_text()

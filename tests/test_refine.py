@@ -274,6 +274,10 @@ def test_the_time_kept_for_the_flight_grows_with_the_fleet_within_its_shares(dou
     # 400 drones' worth of the doughnut's routes (the reserve reads only the starts and goals)
     crowd = dataclasses.replace(scenario, robots=tuple(scenario.robots) * 100)
     longest = max(sum(abs(a - b) for a, b in zip(r.start, r.goal, strict=True)) for r in crowd.robots)
-    assert flight_reserve(crowd, 10.0) == pytest.approx(min(FLIGHT_SHARE_MAX * 10.0, flight_seconds(400, longest + 10)))
-    assert flight_reserve(crowd, 1.0) == pytest.approx(FLIGHT_SHARE_MAX * 1.0)
+    need = flight_seconds(400, longest + 10)
+    roomy = 4 * need  # a limit that holds the flight within its shares
+    assert flight_reserve(crowd, roomy) == pytest.approx(max(FLIGHT_SHARE * roomy, need))
+    assert need <= FLIGHT_SHARE_MAX * roomy
+    # A limit too short for the flight keeps nothing back: the planner gets all of it.
+    assert flight_reserve(crowd, 1.9 * need) == 0.0
     assert flight_reserve(crowd, None) == 0.0  # no limit: nothing to keep back

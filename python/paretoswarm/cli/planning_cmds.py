@@ -373,7 +373,7 @@ def plan(
         time_limit=time_limit,
     )
     refining = smooth and sc.fleet.drones
-    p = run_planner(sc, started, keep=flight_reserve(sc, sc.request.time_limit) if refining else 0.0)
+    p = run_planner(sc, started, flight=flight_reserve(sc, sc.request.time_limit) if refining else 0.0)
     say(fleet_line(p.fleet))
     say(lambda: plan_table(p))
     if refining and not p.interrupted:
@@ -402,9 +402,9 @@ def with_flight(p, sc, started: float):
     return p
 
 
-def run_planner(sc, started: float, keep: float = 0.0):
+def run_planner(sc, started: float, flight: float = 0.0):
     """Plan ``sc`` with the display and Ctrl-C handling; the deadline counts from ``started``,
-    less ``keep`` seconds of it for what follows."""
+    and the search leaves its last ``flight`` seconds to the flight once it has a plan."""
     import dataclasses
 
     from ..budget import Deadline
@@ -413,12 +413,10 @@ def run_planner(sc, started: float, keep: float = 0.0):
 
     stop = _Interrupt()
     deadline = Deadline(sc.request.time_limit, started)
-    if keep and deadline.limited:
-        deadline = deadline.keeping(keep)
     stop.deadline = deadline
     with stop.catching(), planning_display(stop) as show:
         try:
-            p = make_plan(sc, deadline=deadline, progress=show)
+            p = make_plan(sc, deadline=deadline, progress=show, after_first=flight)
         except (NoSolutionError, LimitReachedError) as e:
             if stop.requested:
                 raise Interrupted(f"interrupted before any plan was found ({e})") from None

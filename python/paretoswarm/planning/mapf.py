@@ -20,6 +20,7 @@ import numpy as np
 
 from .._core import solve_mapf
 from ..budget import Deadline
+from ..errors import LimitReachedError
 from ..jsonfast import collector_paused
 from ..plan import Plan
 from ..scenario import Scenario
@@ -35,6 +36,8 @@ PROBE_CELLS = 2_000
 #: while the file was written by the standard library and the validator stacked every
 #: robot's row anew per window of steps.
 FINISHING_FACTOR = 5.0
+#: Seconds a command may end past its time limit (the product's promise).
+LIMIT_SLACK_S = 0.5
 
 
 def seconds_per_cell() -> float:
@@ -57,6 +60,24 @@ def finishing_seconds(robots: int, makespan: int, per_cell: float) -> float:
     return FINISHING_FACTOR * per_cell * robots * (makespan + 1)
 
 
+def refuse_if_too_late(deadline: Deadline, kept: float, robots: int, makespan: int, per_cell: float) -> None:
+    """`LimitReachedError` when the plan the search returned came so late, or is so long,
+    that finishing it would end the command more than `LIMIT_SLACK_S` past its limit (a
+    first plan found near the deadline with a makespan of thousands of steps: the search
+    stops at once, but the plan's millions of robot-steps must still be checked and
+    written). Not asked of a search its caller stopped (Ctrl-C asks for the best so far)."""
+    if not deadline.limited:
+        return
+    need = finishing_seconds(robots, makespan, per_cell)
+    left = deadline.left() + kept
+    if need > left + LIMIT_SLACK_S:
+        raise LimitReachedError(
+            f"the best plan was found {deadline.elapsed():.1f} s in, and checking and writing its "
+            f"{robots * (makespan + 1):,} robot-steps needs about {need:.1f} s, more than the {left:.1f} s the time "
+            "limit leaves (a larger --time-limit gives it)"
+        )
+
+
 def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str, kept: float = 0.0) -> Plan:
     """Plan every robot on the whole grid under the fleet's collision model, seeded by the
     request's seed, its improvement minimising the request's objective, within ``deadline``;
@@ -67,8 +88,11 @@ def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str, kept: 
     robots = len(scenario.robots)
     per_cell = seconds_per_cell() if deadline.limited else 0.0
 
+    out_of_time = []  # set when the search is stopped for the finishing (its cancel is not the caller's)
+
     def show(phase: str, elapsed: float, nodes: int, makespan: int | None, _soc: int | None) -> bool:
         if makespan is not None and deadline.left() + kept < finishing_seconds(robots, makespan, per_cell):
+            out_of_time.append(makespan)
             return True  # the rest of the time is the plan's: stop with the best so far
         return progress is not None and bool(progress(f"mapf: {phase}", nodes, makespan, deadline.elapsed()))
 
@@ -88,6 +112,8 @@ def plan_mapf(scenario: Scenario, deadline: Deadline, progress, why: str, kept: 
             progress=show if progress is not None or deadline.limited else None,
         )
     elapsed = deadline.elapsed() - started
+    if out_of_time or not deadline.cancelled:
+        refuse_if_too_late(deadline, kept, robots, out["makespan"], per_cell)
     robots = [
         (r, None, None, cells, arrival)
         for r, cells, arrival in zip(scenario.robots, out["cells"], out["arrivals"], strict=True)

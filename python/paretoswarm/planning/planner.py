@@ -57,6 +57,7 @@ def plan(
     progress: ProgressFn | None = None,
     *,
     choose: bool = True,
+    after_first: float = 0.0,
     **request_options,
 ) -> Plan:
     """Plan ``scenario`` under its fleet and request and return a plan that passed the
@@ -70,7 +71,10 @@ def plan(
 
     ``deadline`` (default: the request's time limit from now) holds for the whole call,
     candidate paths, distance tables and validation included; at it the best plan so far is
-    returned, or `LimitReachedError` raised when there is none.
+    returned, or `LimitReachedError` raised when there is none. ``after_first``: seconds at
+    the end of ``deadline`` that the search leaves, once it has a plan, for what the caller
+    does next (the refined flight); a first plan may use them, as a plan without its
+    flight is worth more than none.
 
     The request's objective: ``makespan`` (the default), ``sum_of_costs`` or
     ``lexicographic``; its ``priority`` and ``weights`` choose among the trade-offs instead.
@@ -91,11 +95,25 @@ def plan(
     n = len(scenario.robots)
     kept = finishing_reserve(n, deadline)
     work = deadline.keeping(kept)
-    result = _search(scenario, work, progress, kept)
+    result = _search(scenario, work, leaving(after_first, work, progress), kept)
     if choose:
-        result = _pareto_step(scenario, result, work)
+        result = _pareto_step(scenario, result, work.keeping(after_first))
     require_valid(result, scenario)
     return result
+
+
+def leaving(seconds: float, work: Deadline, progress: ProgressFn | None) -> ProgressFn | None:
+    """``progress`` that also stops the search once it has a plan and at most ``seconds``
+    of ``work`` are left (``progress`` itself without such seconds)."""
+    if seconds <= 0 or not work.limited:
+        return progress
+
+    def stop_with_a_plan(phase: str, evaluated: int, best: int | None, elapsed: float) -> bool:
+        if best is not None and work.left() <= seconds:
+            return True
+        return progress is not None and bool(progress(phase, evaluated, best, elapsed))
+
+    return stop_with_a_plan
 
 
 def _search(scenario: Scenario, work: Deadline, progress, kept: float = 0.0) -> Plan:

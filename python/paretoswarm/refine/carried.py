@@ -52,12 +52,14 @@ def flight_reserve(scenario: Scenario, limit: float | None) -> float:
     """Seconds of a ``limit`` (s; None: no limit, nothing kept) a command keeps back from the
     planner for the flight: what `flight_seconds` needs for a plan as long as the longest
     start-goal distance (in moves: no plan is shorter, and the planner's are near it on the
-    generated rooms), between `FLIGHT_SHARE` and `FLIGHT_SHARE_MAX` of the limit."""
+    generated rooms), at least `FLIGHT_SHARE` of the limit. Nothing when that is more than
+    `FLIGHT_SHARE_MAX` of it: such a flight would not fit, and the planner gets the whole
+    limit (the command says in one line that the flight needs more)."""
     if limit is None or math.isinf(limit):
         return 0.0
     longest = max((sum(abs(a - b) for a, b in zip(r.start, r.goal, strict=True)) for r in scenario.robots), default=0)
     need = flight_seconds(len(scenario.robots), longest + 10)
-    return min(FLIGHT_SHARE_MAX * limit, max(FLIGHT_SHARE * limit, need))
+    return 0.0 if need > FLIGHT_SHARE_MAX * limit else max(FLIGHT_SHARE * limit, need)
 
 
 def attach(plan: Plan, blocked: np.ndarray, deadline: Deadline | None = None) -> Plan:
