@@ -20,7 +20,8 @@ skipped (the MovingAI 3D maps DA1 and Complex are not among the data here: Simpl
 1.46 M cells, is the 3D row).
 
 ``python bench/bench_deadline.py [FILTER...]`` prints the table and writes
-bench/results/deadline.csv and deadline.md (a filtered run merges its rows into them); ``run()`` returns the rows for bench/run.py.
+bench/results/deadline.csv and deadline.md (a filtered run merges its rows into them);
+``run()`` returns the rows for bench/run.py.
 """
 
 from __future__ import annotations
