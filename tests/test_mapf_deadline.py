@@ -120,6 +120,17 @@ def test_a_search_stopped_by_its_caller_keeps_its_plan_and_one_stopped_for_time_
     world = World(np.zeros((side, side, 1), dtype=bool))
     cells = [(int(c) % side, int(c) // side, 0) for c in rng.choice(side * side, 2 * robots, replace=False)]
     sc = make_scenario(world, [Robot(f"r{k}", cells[k], cells[robots + k]) for k in range(robots)])
+    # A search so short that it may end before any progress report: one more report of
+    # its plan after it, as the core makes them (a true answer cancels the stop).
+    solve = mapf.solve_mapf
+
+    def solve_and_report(*args, **kwargs):
+        out = solve(*args, **kwargs)
+        if not kwargs["stop"].cancelled and kwargs["progress"]("improve", 0.0, 1, out["makespan"], None):
+            kwargs["stop"].cancel()
+        return out
+
+    monkeypatch.setattr(mapf, "solve_mapf", solve_and_report)
     # Ctrl-C (the caller's progress says stop) at the first plan, from when on every plan
     # seems to need forever to finish: the best plan so far is kept.
     monkeypatch.setattr(mapf, "FINISHING_FACTOR", 0.0)
