@@ -771,7 +771,7 @@ def test_ctrl_c_saves_the_best_plan_marked_interrupted(tmp_path, capsys, monkeyp
     real_plan = planning.plan
     asked_to_stop = []
 
-    def search(sc, deadline=None, progress=None):
+    def search(sc, deadline=None, progress=None, after_first=0.0):
         for k in range(200):
             if k == 3:
                 os.kill(os.getpid(), signal.SIGINT)
@@ -794,7 +794,7 @@ def test_ctrl_c_before_any_plan_says_so(tmp_path, capsys, monkeypatch):
     import paretoswarm.planning as planning
     from paretoswarm.errors import LimitReachedError
 
-    def search(sc, deadline=None, progress=None):
+    def search(sc, deadline=None, progress=None, after_first=0.0):
         os.kill(os.getpid(), signal.SIGINT)
         while not progress("candidate paths", 0, None, 0.0):
             time.sleep(0.01)

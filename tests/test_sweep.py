@@ -156,7 +156,12 @@ def test_resume_runs_only_the_missing_runs(tmp_path):
 
 
 def test_a_worker_killed_mid_sweep_loses_no_finished_run(tmp_path, cluster):
-    spec = write_spec(tmp_path, agents=[10, 20], seeds=3)
+    # Solvers that end by themselves, long before the limit: lg2 and pp run their branch
+    # and bound to it, and on a loaded machine (the two workers share the cores with
+    # whatever else runs) a run at its limit may be killed as a timeout after it, which
+    # is not what this test is about (the hanging run of the test above is).
+    solvers = [{"solver": "auto"}, {"solver": "mapf"}]
+    spec = write_spec(tmp_path, agents=[10, 20], seeds=3, solvers=solvers)
     results = tmp_path / "results"
     killed = []
 
@@ -169,7 +174,8 @@ def test_a_worker_killed_mid_sweep_loses_no_finished_run(tmp_path, cluster):
     assert killed and outcome.total == 12
     ids = {r["run_id"] for r in expand(load_spec(spec), base=tmp_path)}
     assert finished_ids(results) == ids  # the killed worker's run was given to another
-    assert all(r["status"] == "ok" for r in read_table(results).to_pylist())
+    failed = [r for r in read_table(results).to_pylist() if r["status"] != "ok"]
+    assert not failed, [(r["agents"], r["solver"], r["status"], r.get("message")) for r in failed]
 
 
 def test_bad_specs_are_one_clear_error(tmp_path):
