@@ -234,6 +234,42 @@ def _mapf_rows(results: Path) -> list[list]:
     ]
 
 
+#: (family in deadline.csv, how the headline names it): the largest fleets of each kind
+SCALE_FAMILIES = (
+    ("warehouse-20-40-10-2-2", "warehouse-20-40-10-2-2, {n} robots"),
+    ("Simple (3D)", "Simple.3dmap (3D, cell model), {n} robots"),
+    ("room (drones)", "generated 3D rooms, {n} Crazyflies under the downwash envelope"),
+)
+
+
+def _scale_rows(results: Path) -> list[list]:
+    """Per kind of map, the largest fleet solved in the time-limit benchmark (deadline.csv:
+    the whole command in its own process), its worst room where there are several."""
+    rows = [r for r in read_rows(results, "deadline") if r.get("wall_s")]
+    out = []
+    for family, name in SCALE_FAMILIES:
+        runs = [r for r in rows if re.sub(r" seed \d+$", "", r["map"]) == family]
+        solved = [r for r in runs if r["solved"] == "True"]
+        if not solved:
+            continue
+        n = max(int(r["N"]) for r in solved)
+        tried = [r for r in runs if int(r["N"]) == n]
+        done = [r for r in tried if r["solved"] == "True"]
+        rooms = f" ({len(done)} of {len(tried)} rooms)" if len(tried) > 1 else ""
+        worst = max(float(r["soc_lb"]) for r in done)
+        slowest = max(done, key=lambda r: float(r["wall_s"]))
+        out.append(
+            [
+                "mapf",
+                name.format(n=f"{n:,}"),
+                f"solved{rooms}, SoC {worst:g} × the bound",
+                f"{float(slowest['wall_s']):.1f} s of a {float(slowest['limit_s']):g} s limit, {slowest['peak_mb']} MB",
+                "deadline.csv",
+            ]
+        )
+    return out
+
+
 def _astar_rows(results: Path) -> list[list]:
     r = _find(read_rows(results, "astar"), map="Simple.3dmap")
     if r is None:
@@ -284,6 +320,7 @@ HEADLINE_PARTS = (
     ("seed", _seed_rows),
     ("pareto", _pareto_rows),
     ("lacam3", _mapf_rows),
+    ("deadline", _scale_rows),
     ("astar", _astar_rows),
     ("flight_delays", _flight_rows),
     ("compare", _compare_rows),
