@@ -1,5 +1,7 @@
-"""The seed's drone instances with the default planner, as a user runs them: ``plan`` with
-``auto`` (time limit 20 s) on oval20 and random20, drones S[k] -> G[k], m = 4. Per
+"""The seed's drone instances with the default planner: ``plan`` with ``auto`` (time limit
+20 s) on oval20 and random20, drones S[k] -> G[k], m = 4, under the seed's cell model (the
+model of the thesis's code, so that the times compare; the envelope a user's drones get by
+default is in bench_seed_hard.py, where some of these starts are too close for it). Per
 instance the median of 5 runs of the time to the first plan and of the coordination search
 (``solver.time_s``, its proof attempt included), and the whole ``plan`` call (candidate
 paths, search, Pareto retime, validation). The original code's times are the thesis code's
@@ -24,7 +26,7 @@ REPEATS = 5
 
 
 def case_row(name: str, n: int) -> dict:
-    sc = thesis(name, n, 4)
+    sc = thesis(name, n, 4, collision="cell")
     runs = []
     for _ in range(REPEATS):
         t0 = time.perf_counter()
