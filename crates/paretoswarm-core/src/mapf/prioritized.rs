@@ -18,7 +18,11 @@
 //! longer held, and it leaves it in time or finds no path. A robot that finds no path
 //! even around the planned robots alone goes before the planned robots in its way
 //! ([`Pass::in_the_way`]: those near its start before it could leave, those resting on
-//! its shortest way), which are planned again right after it.
+//! its shortest way), which are planned again right after it, at most [`GOES_FIRST`]
+//! times; past them, or where no planned robot is found in its way, it is planned around
+//! the held starts alone and the planned robots its path meets are planned again after
+//! it ([`Pass::force`], the collision repair of MAPF-LNS2 for one robot). A robot taken
+//! out of the plan rests at its start again until it is planned.
 //!
 //! A robot that must wait for its goal (robots planned before it pass there late) has
 //! every state up to the goal's settling step at one bound; where that step cannot be
@@ -60,6 +64,12 @@ const EXPANSIONS_PER_STEP: usize = 10;
 /// Repairs (robots moved before the one in whose way they are) per robot of the fleet
 /// at most in one order; past them the order counts as failed at the robot.
 const REPAIRS_PER_ROBOT: usize = 4;
+/// Times one robot may go before the planned robots in its way in one order; past them
+/// the order counts as failed at the robot. Two robots let go (their starts not held)
+/// that each pass the other's start before it could leave would otherwise take turns
+/// going first until the repairs run out (a generated room of 500 drones: 776 of its
+/// 1,133 such repairs, 40 s).
+const GOES_FIRST: u32 = 2;
 /// Steps after the earliest step a goal allows at which a search that met its cap tries
 /// to settle there instead ([`Pass::around_planned`]).
 const SETTLE_DELAYS: [u32; 6] = [1, 2, 4, 8, 16, 32];
@@ -181,10 +191,14 @@ struct Pass<'a> {
     unplanned: Vec<bool>,
     /// Robots whose start is held while they are not planned.
     held: Vec<bool>,
+    /// The pass holds the starts of the robots not planned (else it never does).
+    starts_held: bool,
     /// The robot being planned (its own held start ignored).
     planning: Vec<bool>,
     /// Robots waiting for the robots in their way to be planned.
     waiting: Vec<bool>,
+    /// Per robot, the times it went before planned robots ([`Pass::go_first`]).
+    went_first: Vec<u32>,
     sipp: Sipp,
 }
 
@@ -199,8 +213,10 @@ impl<'a> Pass<'a> {
             table: Reservations::new(instance.grid.len(), (0..n).map(rest).collect()),
             unplanned: vec![true; n],
             held: vec![starts_held; n],
+            starts_held,
             planning: vec![false; n],
             waiting: vec![false; n],
+            went_first: vec![0; n],
             sipp: Sipp::default(),
         }
     }
@@ -245,9 +261,20 @@ impl<'a> Pass<'a> {
                         }
                     }
                     Outcome::NotFound => {
-                        let early = if repairs == 0 { Vec::new() } else { self.in_the_way(dist, r) };
+                        let early = if repairs == 0 || self.went_first[r] >= GOES_FIRST {
+                            Vec::new()
+                        } else {
+                            self.in_the_way(dist, r)
+                        };
                         if early.is_empty() {
-                            return Err(Failure::NoPath(r));
+                            if repairs == 0 {
+                                return Err(Failure::NoPath(r));
+                            }
+                            repairs -= 1;
+                            match self.force(dist, r, cap, &mut poll, &mut queue) {
+                                Outcome::Stopped => return Err(Failure::Stopped),
+                                _ => continue,
+                            }
                         }
                         repairs -= 1;
                         self.go_first(r, early, &mut queue);
@@ -261,6 +288,53 @@ impl<'a> Pass<'a> {
             (self.unplanned[r], self.waiting[r]) = (false, false);
         }
         Ok(self.table.paths)
+    }
+
+    /// Robot r, which found no path around the planned robots, is planned around the held
+    /// starts alone (else along a shortest way of its own), and the planned robots its
+    /// path conflicts with are planned again after it: the repair of MAPF-LNS2 (Li et al.,
+    /// AAAI-22, section 4) for the one robot, where planning every robot again in a new
+    /// order would cost a whole pass. The planned paths stay conflict-free among
+    /// themselves: the robots in the way of the new path leave the table.
+    fn force(
+        &mut self,
+        dist: &mut DistTables,
+        r: usize,
+        cap: usize,
+        poll: &mut Poll,
+        queue: &mut VecDeque<usize>,
+    ) -> Outcome {
+        let path = match self.search(dist, r, Seen::Starts, cap, 0, poll) {
+            Outcome::Found(path) => path,
+            Outcome::Stopped => return Outcome::Stopped,
+            Outcome::NotFound => shortest_way(dist, self.instance, r),
+        };
+        let victims = self.in_conflict_with(r, &path);
+        for &j in victims.iter().rev() {
+            self.table.remove(j);
+            self.hold(j);
+            queue.push_front(j);
+        }
+        self.table.remove(r);
+        self.table.insert(r, path.clone());
+        (self.unplanned[r], self.waiting[r]) = (false, false);
+        Outcome::Found(path)
+    }
+
+    /// The planned robots other than r whose paths conflict with `path` (resting at
+    /// either's goal for ever included), in the order of their robot numbers.
+    fn in_conflict_with(&self, r: usize, path: &[CellIndex]) -> Vec<usize> {
+        let model = &self.instance.collision;
+        let at = |p: &[CellIndex], t: usize| p[t.min(p.len() - 1)];
+        (0..self.unplanned.len())
+            .filter(|&j| j != r && !self.unplanned[j])
+            .filter(|&j| {
+                let other = &self.table.paths[j];
+                let horizon = path.len().max(other.len());
+                (0..horizon)
+                    .any(|t| model.steps_conflict((at(path, t), at(path, t + 1)), (at(other, t), at(other, t + 1))))
+            })
+            .collect()
     }
 
     /// Robot r's path around the planned robots alone: the earliest, or, where the search
@@ -304,9 +378,14 @@ impl<'a> Pass<'a> {
         let outcome = {
             let world =
                 World { grid: &instance.grid, model: &instance.collision, reach: self.reach, layout: dist.layout() };
+            let starts_only: Vec<bool>;
             let ignored = match seen {
                 Seen::Held => &self.planning,
                 Seen::Planned => &self.unplanned,
+                Seen::Starts => {
+                    starts_only = (0..self.unplanned.len()).map(|j| self.planning[j] || !self.unplanned[j]).collect();
+                    &starts_only
+                }
             };
             let overlay = Overlay::default();
             let view = View { base: &self.table, in_group: ignored, overlay: &overlay };
@@ -393,12 +472,25 @@ impl<'a> Pass<'a> {
     /// Robot r is planned before the planned robots `early` (their paths taken out: they
     /// are planned again right after it).
     fn go_first(&mut self, r: usize, early: Vec<usize>, queue: &mut VecDeque<usize>) {
+        self.went_first[r] += 1;
         for &j in early.iter().rev() {
             self.table.remove(j);
-            self.unplanned[j] = true;
+            self.hold(j);
             queue.push_front(j);
         }
         queue.push_front(r);
+    }
+
+    /// Robot j, its path taken out, is not planned any more and rests at its start until
+    /// it is planned again, held as at the start of the pass, even where it had been let
+    /// go ([`Pass::make_way`]): two robots let go, each passing by the other's start
+    /// before that one could leave, would otherwise take turns going first.
+    fn hold(&mut self, j: usize) {
+        self.unplanned[j] = true;
+        if self.starts_held {
+            self.held[j] = true;
+            self.table.insert(j, vec![self.instance.starts[j]]);
+        }
     }
 
     /// Robot r waits for `blockers` to be planned first; a blocker that is itself waiting
@@ -424,6 +516,8 @@ enum Seen {
     Held,
     /// Nothing else.
     Planned,
+    /// The held starts alone, not the planned robots.
+    Starts,
 }
 
 #[cfg(test)]
@@ -580,6 +674,33 @@ mod tests {
             let paths = one_pass(&instance, &[0, 1]).expect("a cycle is broken in the pass");
             assert!(valid(&instance, &paths), "{paths:?}");
         }
+    }
+
+    #[test]
+    fn a_forced_robot_takes_the_planned_robots_in_its_way_out_of_the_plan() {
+        // A 9 x 3 room: robot 0 (planned) rests at the middle of the middle row, on robot
+        // 1's only shortest way; robot 2 (planned) keeps to the top row and stays out of it.
+        let grid = Grid::empty([9, 3, 1]).unwrap();
+        let at = |x: u32, y: u32| grid.index([x, y, 0]);
+        let starts = vec![at(4, 0), at(0, 1), at(8, 2)];
+        let goals = vec![at(4, 1), at(8, 1), at(0, 2)];
+        let instance = Instance::new(grid.clone(), starts, goals, CollisionModel::Cell).unwrap();
+        let reach = ConflictReach::new(&instance.collision, &instance.grid);
+        let mut dist = DistTables::new(&instance.grid, &instance.goals);
+        let stop = Stop::never();
+        let mut pass = Pass::new(&instance, &reach, true, &stop);
+        for (r, path) in [(0, vec![at(4, 0), at(4, 1)]), (2, (0..9).rev().map(|x| at(x, 2)).collect())] {
+            pass.table.remove(r);
+            pass.table.insert(r, path);
+            pass.unplanned[r] = false;
+        }
+        let (mut queue, mut poll) = (VecDeque::new(), Poll::new(&stop, 1));
+        let Outcome::Found(path) = pass.force(&mut dist, 1, 1_000, &mut poll, &mut queue) else { panic!("no path") };
+        assert_eq!(path, (0..9).map(|x| at(x, 1)).collect::<Vec<_>>(), "the shortest way, through robot 0's goal");
+        assert_eq!(Vec::from(queue), vec![0], "robot 0 is planned again next");
+        assert!(pass.unplanned[0] && !pass.unplanned[1] && !pass.unplanned[2]);
+        assert_eq!(pass.table.stay_at(50, at(4, 0)).map(|s| s.robot), Some(0), "robot 0 rests at its start again");
+        assert!(pass.in_conflict_with(1, &path).is_empty(), "the planned paths are free of each other");
     }
 
     #[test]
