@@ -13,12 +13,14 @@ spreading the preferred paths, LaCAM*, prioritized planning, refinement; from th
 ``solver.phases``), first plan, SoC/LB, makespan, peak memory, and the 1-minute load before
 the run.
 
-``python bench/bench_rooms.py [SEED...]`` prints the table and writes bench/results/rooms.csv
-and rooms.md; ``run()`` returns the rows for bench/run.py.
+``python bench/bench_rooms.py [SEED...] [--drones N...]`` prints the table and writes
+bench/results/rooms.csv and rooms.md (``--drones`` picks sizes of the table below);
+``run()`` returns the rows for bench/run.py.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import tempfile
@@ -48,12 +50,12 @@ def measure(seed: int, drones: int, limit: float, folder: Path) -> dict:
     return row
 
 
-def run(seeds: tuple[int, ...] = SEEDS) -> list[dict]:
+def run(seeds: tuple[int, ...] = SEEDS, sizes: tuple[tuple[int, int], ...] = SIZES) -> list[dict]:
     bench_deadline.warm_up()
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-rooms-") as tmp:
         for seed in seeds:
-            for drones, limit in SIZES:
+            for drones, limit in sizes:
                 row = measure(seed, drones, limit, Path(tmp))
                 print(row, flush=True)
                 rows.append(row)
@@ -69,5 +71,15 @@ def write(rows: list[dict]) -> None:
     write_csv_and_markdown("rooms", rows, COLUMNS, machine(), caption)
 
 
+def main() -> None:
+    parser = argparse.ArgumentParser(description="Generated Crazyflie rooms under the downwash envelope.")
+    parser.add_argument("seeds", nargs="*", type=int, help=f"rooms' seeds (default {' '.join(map(str, SEEDS))})")
+    known = [d for d, _ in SIZES]
+    parser.add_argument("--drones", nargs="+", type=int, choices=known, help="sizes to run (default all)")
+    args = parser.parse_args()
+    sizes = tuple(s for s in SIZES if not args.drones or s[0] in args.drones)
+    write(run(tuple(args.seeds) or SEEDS, sizes))
+
+
 if __name__ == "__main__":
-    write(run(tuple(int(s) for s in sys.argv[1:]) or SEEDS))
+    main()
