@@ -350,9 +350,13 @@ impl<'a> Pass<'a> {
         if !matches!(outcome, Outcome::NotFound) || self.sipp.expansions <= cap {
             return outcome;
         }
-        let earliest = self.sipp.settle;
-        for delay in SETTLE_DELAYS {
-            let outcome = self.search(dist, r, Seen::Planned, cap, earliest.saturating_add(delay), poll);
+        // Every state's bound is at least the distance from the start (the heuristic is
+        // consistent): a floor up to it changes no bound, and the search would be the
+        // one that just met its cap again (the earliest settling step is far below the
+        // distance for most robots that meet it: they detour or wait on the way).
+        let (earliest, far) = (self.sipp.settle, dist.get(&self.instance.grid, r, self.instance.starts[r]));
+        for floor in SETTLE_DELAYS.map(|delay| earliest.saturating_add(delay)).into_iter().filter(|&f| f > far) {
+            let outcome = self.search(dist, r, Seen::Planned, cap, floor, poll);
             if !matches!(outcome, Outcome::NotFound) || self.sipp.expansions <= cap {
                 return outcome;
             }
