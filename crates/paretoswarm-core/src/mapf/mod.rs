@@ -38,13 +38,13 @@
 //! so beyond a few dozen robots on a 32 x 32 map the first plan is long or missing. Under
 //! the envelope model PIBT stalls where robots pass only by detours, hence prioritized
 //! planning first there. Generated Crazyflie rooms (bench/bench_rooms.py, seeds 5 to 8,
-//! not looked at while tuning on 0 to 3; a machine loaded 7.5 to 9.5 by other work): 200
-//! drones planned by prioritized planning in 0.9 to 1.4 s and refined to 1.001 to 1.008
-//! of the lower bound within the 10 s of the command; 500 drones not planned in the
-//! command's 30 s, of which it keeps about 10 s for the flight: prioritized planning took
-//! 11 to 17 s on seeds 0 and 1 (through the binding, 1.05 to 1.07 after refinement) and
-//! did not finish on seed 2; most of that time goes to robots planned more than once
-//! (about four searches a robot: repairs of the order, searches that meet their cap).
+//! not looked at while tuning on 0 to 3; a machine loaded 5 to 6 by other work): 200
+//! drones planned by prioritized planning in 0.3 to 0.4 s and refined to 1.000 to 1.001
+//! of the lower bound within the 10 s of the command; 500 drones planned on three of the
+//! four rooms (1.046 to 1.059 after refinement) in the 13 s the command's 30 s leave the
+//! planner (it keeps the rest for the flight), not on the fourth: prioritized planning
+//! takes 4 to 8 CPU seconds for 500 drones (18 other rooms), most of it in the searches of
+//! robots that must detour or wait (a few thousand expansions each).
 //! 10,000 robots on warehouse-20-40-10-2-2: planned in 56 s of a 60 s limit (load 7 on 2
 //! cores, 1.3 GB), far from the lower bound (2.2x: the spread gets through one round, and
 //! the search's first plan comes at 23 s); the phases' CPU seconds are in docs/mapf.md
