@@ -355,11 +355,18 @@ impl<'a> Pass<'a> {
         // one that just met its cap again (the earliest settling step is far below the
         // distance for most robots that meet it: they detour or wait on the way).
         let (earliest, far) = (self.sipp.settle, dist.get(&self.instance.grid, r, self.instance.starts[r]));
-        for floor in SETTLE_DELAYS.map(|delay| earliest.saturating_add(delay)).into_iter().filter(|&f| f > far) {
+        let floors = SETTLE_DELAYS.map(|delay| earliest.saturating_add(delay)).into_iter().filter(|&f| f > far);
+        let mut resumable = true;
+        for floor in floors {
+            resumable = false;
             let outcome = self.search(dist, r, Seen::Planned, cap, floor, poll);
             if !matches!(outcome, Outcome::NotFound) || self.sipp.expansions <= cap {
                 return outcome;
             }
+        }
+        if resumable {
+            // The search without a cap is the first one gone on with.
+            return self.search_on(dist, r, Seen::Planned, poll);
         }
         self.search(dist, r, Seen::Planned, usize::MAX, 0, poll)
     }
@@ -374,6 +381,37 @@ impl<'a> Pass<'a> {
         cap: usize,
         floor: u32,
         poll: &mut Poll,
+    ) -> Outcome {
+        self.sipp.settle_floor = floor;
+        self.search_with(dist, r, seen, poll, |sipp, world, view, own, ends, quiet, poll| {
+            sipp.plan(world, view, own, ends, u32::MAX / 2, quiet, cap, poll)
+        })
+    }
+
+    /// The last search of robot r, which met its cap, gone on with and no cap: the
+    /// search of [`Pass::search`] without a cap, its first expansions not done again.
+    fn search_on(&mut self, dist: &mut DistTables, r: usize, seen: Seen, poll: &mut Poll) -> Outcome {
+        self.search_with(dist, r, seen, poll, |sipp, world, view, own, _, _, poll| {
+            sipp.resume(world, view, own, usize::MAX, poll)
+        })
+    }
+
+    /// Runs `run` on robot r's search state and the table as `seen` shows it.
+    fn search_with(
+        &mut self,
+        dist: &mut DistTables,
+        r: usize,
+        seen: Seen,
+        poll: &mut Poll,
+        run: impl FnOnce(
+            &mut Sipp,
+            &World,
+            &View,
+            &mut crate::search::dist_table::DistTable,
+            (CellIndex, CellIndex),
+            u32,
+            &mut Poll,
+        ) -> Outcome,
     ) -> Outcome {
         let instance = self.instance;
         let quiet = self.table.paths.iter().map(|p| p.len() as u32).max().unwrap_or(1);
@@ -394,8 +432,7 @@ impl<'a> Pass<'a> {
             let overlay = Overlay::default();
             let view = View { base: &self.table, in_group: ignored, overlay: &overlay };
             let ends = (instance.starts[r], instance.goals[r]);
-            self.sipp.settle_floor = floor;
-            self.sipp.plan(&world, &view, &mut own, ends, u32::MAX / 2, quiet, cap, poll)
+            run(&mut self.sipp, &world, &view, &mut own, ends, quiet, poll)
         };
         self.planning[r] = false;
         dist.put_back(r, own);

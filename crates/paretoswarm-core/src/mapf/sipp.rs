@@ -82,6 +82,10 @@ pub(crate) struct Sipp {
     /// The search's bound on the step from which the robot rests at its goal: the last
     /// search's earliest possible one (see [`Sipp::plan`]).
     pub(crate) settle: u32,
+    /// The last search of [`Sipp::plan`], to resume where it met its cap.
+    search: Option<Searched>,
+    /// The last search stopped at its cap ([`Sipp::resume`] can go on with it).
+    capped: bool,
     /// The caller's floor on that step (0: none). Above the earliest possible step it
     /// makes the bound inadmissible: the path found may arrive later than the earliest
     /// one (and sooner than the floor), never conflict; where the earliest step cannot be
@@ -90,6 +94,17 @@ pub(crate) struct Sipp {
 }
 
 const NO_STATE: u32 = u32::MAX;
+
+/// What a search of [`Sipp::plan`] needs to go on after its cap: its goal, bound on the
+/// arrival, quiet step, settling step and the count of states queued.
+#[derive(Clone, Copy)]
+struct Searched {
+    goal: CellIndex,
+    max_arrival: u32,
+    quiet_from: u32,
+    settle: u32,
+    seq: u32,
+}
 
 /// True when robot a stepping `a` conflicts with no robot at the cells the model reaches.
 pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex, CellIndex), t: u32) -> bool {
@@ -181,6 +196,8 @@ impl Sipp {
     }
 
     fn clear(&mut self) {
+        self.search = None;
+        self.capped = false;
         self.of_cell.clear();
         self.intervals.clear();
         self.arrival.clear();
@@ -229,11 +246,46 @@ impl Sipp {
             return Outcome::NotFound;
         }
         self.arrival[first as usize] = 0;
-        let mut seq = 0u32;
+        self.search = Some(Searched { goal, max_arrival, quiet_from, settle, seq: 0 });
+        self.open.push((Reverse((settle.max(h0), h0, u32::MAX)), first, 0));
+        self.expand(world, occ, dist, cap, poll)
+    }
+
+    /// Goes on with the last search of [`Sipp::plan`], which met its cap, for at most
+    /// `cap` expansions in all: the outcome of that search with this cap, without its
+    /// first expansions done again. NotFound when the last search did not meet its cap.
+    pub(crate) fn resume(
+        &mut self,
+        world: &World,
+        occ: &impl Occupancy,
+        dist: &mut DistTable,
+        cap: usize,
+        poll: &mut Poll,
+    ) -> Outcome {
+        if !self.capped {
+            return Outcome::NotFound;
+        }
+        self.expansions -= 1;
+        self.expand(world, occ, dist, cap, poll)
+    }
+
+    /// The A* loop of [`Sipp::plan`], from the open list as it is.
+    fn expand(
+        &mut self,
+        world: &World,
+        occ: &impl Occupancy,
+        dist: &mut DistTable,
+        cap: usize,
+        poll: &mut Poll,
+    ) -> Outcome {
+        self.capped = false;
+        let Some(Searched { goal, max_arrival, quiet_from, settle, mut seq }) = self.search else {
+            return Outcome::NotFound;
+        };
         let bound = |t: u32, h: u32| (t + h).max(settle);
-        self.open.push((Reverse((bound(0, h0), h0, u32::MAX - seq)), first, 0));
         let mut out = [0; 6];
-        while let Some((_, s, t)) = self.open.pop() {
+        while let Some(entry) = self.open.pop() {
+            let (_, s, t) = entry;
             if t > self.arrival[s as usize] {
                 continue;
             }
@@ -246,6 +298,12 @@ impl Sipp {
             }
             self.expansions += 1;
             if self.expansions > cap {
+                // Put back: the state is the first one a resumed search expands.
+                self.open.push(entry);
+                self.capped = true;
+                if let Some(search) = self.search.as_mut() {
+                    search.seq = seq;
+                }
                 return Outcome::NotFound;
             }
             let n = world.grid.free_neighbours(here.cell, &mut out);
@@ -457,7 +515,7 @@ mod tests {
     #[test]
     fn safe_intervals_agree_with_a_space_time_search_under_every_model() {
         let mut rng = XorShift(17);
-        let (mut found, mut delayed, mut none) = (0, 0, 0);
+        let (mut found, mut delayed, mut none, mut resumed) = (0, 0, 0, 0);
         for dims in [[5, 4, 1], [4, 4, 2], [6, 3, 1], [3, 3, 3]] {
             for model in models(dims) {
                 let reach = ConflictReach::new(&model, &Grid::empty(dims).unwrap());
@@ -485,6 +543,15 @@ mod tests {
                     let stop = Stop::never();
                     let mut poll = Poll::new(&stop, 64);
                     let got = Sipp::default().plan(&world, &view, &mut dist, (s, g), 10_000, quiet, 1 << 20, &mut poll);
+                    // A search cut at a small cap and gone on with finds what the whole search finds.
+                    let mut cut = Sipp::default();
+                    let cap = 1 + rng.below(4) as usize;
+                    if cut.plan(&world, &view, &mut dist, (s, g), 10_000, quiet, cap, &mut poll) == Outcome::NotFound
+                        && cut.expansions > cap
+                    {
+                        resumed += 1;
+                        assert_eq!(cut.resume(&world, &view, &mut dist, 1 << 20, &mut poll), got, "resumed {s}->{g}");
+                    }
                     match (got, truth) {
                         (Outcome::Found(path), Some(t)) => {
                             assert_eq!(
@@ -526,6 +593,7 @@ mod tests {
         }
         // Enough of each: paths, paths that must wait or detour, and no path at all.
         assert!(found > 400 && delayed > 60 && none > 20, "{found} found, {delayed} delayed, {none} none");
+        assert!(resumed > 200, "{resumed} searches resumed");
     }
 
     #[test]
