@@ -62,12 +62,17 @@ def run(seeds: tuple[int, ...] = SEEDS, sizes: tuple[tuple[int, int], ...] = SIZ
     return rows
 
 
-def write(rows: list[dict]) -> None:
+def write(rows: list[dict], partial: bool = False) -> None:
+    """bench/results/rooms.csv and .md; ``partial`` (some sizes only): the rows measured
+    replace the stored ones of the same room, size and limit, the others are kept."""
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
-    from report import write_csv_and_markdown
+    from report import merged, stored_rows, write_csv_and_markdown
 
     caption = "one run per row, one at a time; targets: 200 drones in 10 s, 500 in 30 s, SoC/LB <= 1.10."
+    if partial:
+        rows = merged(stored_rows("rooms"), rows, ("map", "N", "limit_s"))
+        caption += " Rows measured in separate runs (load_1m; the CSV names each row's machine)."
     write_csv_and_markdown("rooms", rows, COLUMNS, machine(), caption)
 
 
@@ -78,7 +83,7 @@ def main() -> None:
     parser.add_argument("--drones", nargs="+", type=int, choices=known, help="sizes to run (default all)")
     args = parser.parse_args()
     sizes = tuple(s for s in SIZES if not args.drones or s[0] in args.drones)
-    write(run(tuple(args.seeds) or SEEDS, sizes))
+    write(run(tuple(args.seeds) or SEEDS, sizes), partial=sizes != SIZES)
 
 
 if __name__ == "__main__":

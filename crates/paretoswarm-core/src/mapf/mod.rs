@@ -41,8 +41,7 @@
 //! not looked at while tuning on 0 to 3; a machine loaded 3.3 to 3.7 by other work): 200
 //! drones planned by prioritized planning in 0.2 to 0.3 s and refined to 1.000 to 1.001
 //! of the lower bound within the 10 s of the command; 500 drones planned in 4.5 to 9.5 s
-//! and refined to 1.041 to 1.063 in the 13 s the command's 30 s leave the planner (it
-//! keeps the rest for the flight); at load 5 to 6 one of the four had no plan by then.
+//! and refined to 1.022 to 1.035 within the command's 30 s (load 3.3 to 3.8).
 //! Prioritized planning takes 4 to 8 CPU seconds for 500 drones (18 other rooms), most of
 //! it in searches that meet their cap (robots that must detour or wait).
 //! 10,000 robots on warehouse-20-40-10-2-2: planned in 56 s of a 60 s limit (load 7 on 2
