@@ -133,6 +133,11 @@ const SLOWER: f64 = 1.15;
 const FIRST_SOLUTION_SHARE: f64 = 1.6;
 /// A block is smoothed only where its flight is at least this share quicker than its legs.
 const MIN_GAIN: f64 = 0.05;
+/// How much quicker than the smooth flight the solo profile is at least (its ramps take
+/// no time; measured on generated rooms, the smooth blocks ended 0–8 % slower than it, most
+/// 2–5 %): a block is tried only where its solo profile beats its legs by this and
+/// [`MIN_GAIN`], since the programs that find a block gains less cost as much as the others.
+const SOLO_OPTIMISM: f64 = 0.02;
 /// Share of the acceleration limit the solo speed profile uses (its ramps are
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
@@ -204,8 +209,8 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 
 /// Refines `request` into a certified flight within `stop` (see the module text): every
 /// robot on its legs first (milliseconds; the flight to beat, and what is left when time
-/// runs out), then smoothed as asked and — while time is left — with the other choice of
-/// `tight_trains`; the quickest certified flight is kept (the earlier on a tie; a smoothed
+/// runs out), then smoothed as asked and — while time is left, and where that beat the
+/// legs — with the other choice of `tight_trains`; the quickest certified flight is kept (the earlier on a tie; a smoothed
 /// attempt that fails leaves the legs). Tight trains keep followers close but shrink
 /// corridors, so corners are cut less; which one wins depends on the plan. Moves are split
 /// into [`route::PARTS`] nodes; where rigid stretches of parts cannot be timed (two moves
@@ -240,10 +245,12 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
             other => other,
         };
         let Ok(flight) = flight else { break };
-        // Cut by the deadline, or nothing smoothed (narrow corridors): the other choice of
-        // trains would fare no better.
-        let cut = flight.stats.stopped.is_some() || flight.stats.smoothed == 0;
-        if duration(&flight) < duration(&best) - 1e-9 {
+        // Cut by the deadline, nothing smoothed (narrow corridors), or no quicker than the
+        // legs (rigid smooth blocks that others wait for): the other choice of trains would
+        // fare no better (on the generated rooms it never did).
+        let beaten = duration(&flight) < duration(&best) - 1e-9;
+        let cut = flight.stats.stopped.is_some() || flight.stats.smoothed == 0 || !beaten;
+        if beaten {
             best = flight;
         }
         if cut || stop.reason().is_some() {
@@ -559,7 +566,13 @@ impl<'a> State<'a> {
         solves: &mut u32,
     ) -> Result<Option<BlockFlight>> {
         let route = &self.routes[r];
-        let quickest: f64 = self.legs(r, (a, b), rest).1.iter().sum();
+        let (turns, leg_durations, _) = self.legs(r, (a, b), rest);
+        if turns.is_empty() {
+            // One straight leg, rest to rest: flown in the least time already (any flight's
+            // component along the segment is such a motion, within the same limits).
+            return Ok(None);
+        }
+        let quickest: f64 = leg_durations.iter().sum();
         let solo = |factor: f64| -> Vec<f64> {
             let all = timing::solo_durations(
                 route,
@@ -573,7 +586,7 @@ impl<'a> State<'a> {
             all[a..b].to_vec()
         };
         // Worth no program where even the solo profile, which is optimistic, gains little.
-        if solo(1.0).iter().sum::<f64>() > (1.0 - MIN_GAIN) * quickest {
+        if solo(1.0).iter().sum::<f64>() > (1.0 - MIN_GAIN - SOLO_OPTIMISM) * quickest {
             return Ok(None);
         }
         let mut factor = self.slower[r];
@@ -923,6 +936,20 @@ mod tests {
         let legs_time: f64 =
             [1.0f64, 0.5, 1.0].iter().map(|&l| legs::Profile::new(l, &request.limits).duration()).sum();
         assert!(duration(&flight) < legs_time, "{} vs legs {legs_time}", duration(&flight));
+    }
+
+    #[test]
+    fn a_straight_block_flies_its_leg_without_a_program() {
+        // Rest to rest along one segment the leg is time-optimal: no cone program is solved
+        // for it, even with corridors of whole cells, and the flight takes the leg's time.
+        let grid = Grid::empty([8, 3, 1]).unwrap();
+        let straight: Vec<[i64; 3]> = (0..6).map(|x| [x, 1, 0]).chain(std::iter::once([5, 1, 0])).collect();
+        let request = request_of(&grid, vec![straight], 3);
+        let flight = refine(&request, &Stop::never()).unwrap();
+        assert_eq!(flight.stats.smoothing_solves, 0);
+        assert!(!flight.robots[0].smoothed);
+        let leg = legs::Profile::new(2.5, &request.limits).duration();
+        assert!((duration(&flight) - leg).abs() < 1e-9, "{} vs {leg}", duration(&flight));
     }
 
     /// A zigzag of `moves` moves through an empty room: two cells along x, one along y.

@@ -27,7 +27,8 @@ use crate::stop::Stop;
 const INSET: f64 = 1e-6;
 
 /// Equal parts of a piece on which the limits are imposed (a power of two, so that the
-/// certificate's halvings refine them).
+/// certificate's halvings refine them). The cones are most of the program; 2 parts solve in
+/// less than half the time, but oval20's flight was 12 % slower with them (25.3 s, not 22.6).
 pub const SUBDIVISIONS: usize = 4;
 
 /// Per part j of [0, 1] split in `SUBDIVISIONS`, the matrix taking a degree-7 curve's
