@@ -219,7 +219,7 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
     let started = std::time::Instant::now();
-    let legs_attempt = |parts: usize| refine_as(request, stop, &cache, false, parts, std::time::Duration::ZERO);
+    let legs_attempt = |parts: usize| refine_as(request, stop, &cache, &[], false, parts, std::time::Duration::ZERO);
     // Every robot on its legs first: milliseconds, and the flight to beat.
     let (legs, parts) = match legs_attempt(route::PARTS) {
         Err(Error::NoSolution(_)) if route::PARTS > 1 => (legs_attempt(1)?, 1),
@@ -229,7 +229,8 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     // certificate): that much, and half again for the load, is kept from its smoothing,
     // and it is not begun without time for as much smoothing as well.
     let keep = started.elapsed().mul_f64(1.5);
-    let attempt = |request: &Request, parts: usize| refine_as(request, stop, &cache, true, parts, keep);
+    let waited = waits(&legs);
+    let attempt = |request: &Request, parts: usize| refine_as(request, stop, &cache, &waited, true, parts, keep);
     let moving =
         request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
     let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
@@ -245,11 +246,15 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
             other => other,
         };
         let Ok(flight) = flight else { break };
-        // Cut by the deadline, nothing smoothed (narrow corridors), or no quicker than the
-        // legs (rigid smooth blocks that others wait for): the other choice of trains would
-        // fare no better (on the generated rooms it never did).
+        // Cut by the deadline, nothing smoothed (narrow corridors), no quicker than the
+        // legs (rigid smooth blocks that others wait for: the second would fare no better;
+        // on the generated rooms it never did), or as many programs solved as a second try
+        // is worth (a bound on the work, the same on every machine).
         let beaten = duration(&flight) < duration(&best) - 1e-9;
-        let cut = flight.stats.stopped.is_some() || flight.stats.smoothed == 0 || !beaten;
+        let cut = flight.stats.stopped.is_some()
+            || flight.stats.smoothed == 0
+            || !beaten
+            || flight.stats.smoothing_solves > SECOND_TRY_SOLVES;
         if beaten {
             best = flight;
         }
@@ -260,17 +265,46 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     Ok(best)
 }
 
+/// Cone programs the first smoothed attempt may solve and still be followed by the second:
+/// beyond, the second would double a long refinement (the room of 200 drones: about 50 s
+/// each) for a few per cent.
+const SECOND_TRY_SOLVES: u32 = 1000;
+
+/// Per robot and visit, whether `flight` waits there for others (a hold that lasts, other
+/// than at the start and the goal).
+fn waits(flight: &Flight) -> Vec<Vec<bool>> {
+    flight
+        .robots
+        .iter()
+        .map(|robot| {
+            let visits = robot.nodes.iter().filter(|n| matches!(n.kind, NodeKind::Hold(_))).count();
+            let mut out = vec![false; visits];
+            for node in &robot.nodes {
+                if let NodeKind::Hold(k) = node.kind {
+                    out[k] = k > 0 && node.end.is_finite() && node.end - node.start > WAITED;
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// Seconds a hold lasts at least to count as a wait.
+const WAITED: f64 = 1e-6;
+
 /// Seconds until the last robot is home.
 fn duration(flight: &Flight) -> f64 {
     flight.robots.iter().map(|r| r.trajectory.end()).fold(0.0, f64::max)
 }
 
 /// One refinement with the request's own choices, each move split into `parts` nodes;
-/// without `smooth` every robot flies its legs.
+/// without `smooth` every robot flies its legs. `waited[r][k]`: robot r's legs wait at
+/// visit k for others (empty: no such knowledge), see [`State::smooth_block`].
 fn refine_as(
     request: &Request,
     stop: &Stop,
     cache: &BlockCache,
+    waited: &[Vec<bool>],
     smooth: bool,
     parts: usize,
     keep: std::time::Duration,
@@ -304,6 +338,7 @@ fn refine_as(
     };
     let mut ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
+    state.waited = waited.to_vec();
     // The certificate gets a quarter of what is left (at least `keep`); smoothing stops at the rest.
     let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25).max(keep)));
     let key = |(r, n): NodeId| {
@@ -423,6 +458,8 @@ struct State<'a> {
     rest: Vec<Vec<bool>>,
     slower: Vec<f64>,
     limits: Limits,
+    /// Per robot and visit, whether its legs wait there for others (empty: unknown).
+    waited: Vec<Vec<bool>>,
 }
 
 impl<'a> State<'a> {
@@ -469,6 +506,7 @@ impl<'a> State<'a> {
             radius,
             rest,
             slower: vec![1.0; routes.len()],
+            waited: vec![],
             limits: request.limits,
         }
     }
@@ -484,7 +522,7 @@ impl<'a> State<'a> {
     fn smooth_robot(&self, r: usize, stop: &Stop, smooth: bool, cache: &BlockCache) -> Result<(Smoothed, u32)> {
         let route = &self.routes[r];
         let m = route.moves();
-        let mut rest = if smooth { with_windows(route, &self.rest[r]) } else { self.rest[r].clone() };
+        let mut rest = if smooth { with_windows(route, &self.with_waits(r)) } else { self.rest[r].clone() };
         let mut flight = Smoothed {
             rest: vec![],
             factor: self.slower[r],
@@ -519,6 +557,15 @@ impl<'a> State<'a> {
         }
         flight.rest = rest;
         Ok((flight, solves))
+    }
+
+    /// Robot `r`'s resting visits, and a rest wherever its legs waited for others: a smooth
+    /// block is rigid, so one through such a visit would pass it no earlier than the legs
+    /// left it (the same order holds it back) and start that much later; resting there, the
+    /// moves before and after it are smoothed apart and the robot waits where its legs did.
+    fn with_waits(&self, r: usize) -> Vec<bool> {
+        let waited = self.waited.get(r).map_or(&[][..], Vec::as_slice);
+        self.rest[r].iter().enumerate().map(|(k, &rest)| rest || waited.get(k) == Some(&true)).collect()
     }
 
     /// [`State::smooth_block`], or what it gave before for the same inputs (another round, or
@@ -903,7 +950,7 @@ mod tests {
         let grid = Grid::empty([5, 5, 1]).unwrap();
         let attempt = |request: &Request, smooth: bool| {
             let cache = BlockCache::default();
-            refine_as(request, &Stop::never(), &cache, smooth, route::PARTS, std::time::Duration::ZERO).unwrap()
+            refine_as(request, &Stop::never(), &cache, &[], smooth, route::PARTS, std::time::Duration::ZERO).unwrap()
         };
         for tight in [true, false] {
             let request = swap(&grid, tight);
@@ -950,6 +997,27 @@ mod tests {
         assert!(!flight.robots[0].smoothed);
         let leg = legs::Profile::new(2.5, &request.limits).duration();
         assert!((duration(&flight) - leg).abs() < 1e-9, "{} vs {leg}", duration(&flight));
+    }
+
+    #[test]
+    fn a_smoothed_robot_waits_where_its_legs_waited() {
+        // b turns at (2, 3) and waits there for a to cross (2, 2): its legs wait at that
+        // visit, and so does its smoothed flight (a rest there, not a rigid block begun late).
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        let a: Vec<[i64; 3]> = (0..5).map(|x| [x, 2, 0]).chain([[4, 2, 0]; 4]).collect();
+        let b: Vec<[i64; 3]> =
+            [[1, 3, 0]].into_iter().chain([[2, 3, 0]; 5]).chain((0..3).map(|y| [2, 2 - y, 0])).collect();
+        let request = request_of(&grid, vec![a, b], 3);
+        let cache = BlockCache::default();
+        let none = std::time::Duration::ZERO;
+        let legs = refine_as(&request, &Stop::never(), &cache, &[], false, route::PARTS, none).unwrap();
+        let waited = waits(&legs);
+        assert!(waited[1][1], "{waited:?}");
+        assert!(!waited[0].iter().any(|&w| w) && !waited[1][0]);
+        let flight = refine_as(&request, &Stop::never(), &cache, &waited, true, route::PARTS, none).unwrap();
+        let hold = flight.robots[1].nodes.iter().find(|n| n.kind == NodeKind::Hold(1)).unwrap();
+        assert!(hold.end - hold.start > WAITED, "{hold:?}");
+        assert!(flight.clearance.lower >= flight.required - 1e-6);
     }
 
     /// A zigzag of `moves` moves through an empty room: two cells along x, one along y.
