@@ -15,7 +15,7 @@ Rooms: `paretoswarm.generate.cluttered_room` (12 x 12 x 3 m, 0.2 m cells, pillar
 formation swap), seeded with the room's size plus ``--room-seed`` (0: the rooms of the
 earlier figures; another offset: rooms not seen before). Run: ``uv run --locked python
 bench/bench_refine.py [--runs N] [--room-runs N] [--rooms 50,100,200] [--room-seed K]
-[--only NAME]`` (writes bench/results/refine.csv; `make bench` runs it too, with the
+[--only NAME] [--refine-limit S]`` (writes bench/results/refine.csv; `make bench` runs it too, with the
 environment's REFINE_RUNS, REFINE_ROOM_RUNS, REFINE_ROOMS, REFINE_ROOM_SEED).
 """
 
@@ -112,11 +112,12 @@ def instances(rooms: list[int], room_seed: int):
         yield f"room {n} seed {n + room_seed}", cluttered_room(n, seed=n + room_seed)
 
 
-def measure(name: str, scenario, runs: int) -> dict:
-    """One instance: plan, refine within 60 s, fly ``runs`` noisy delayed runs of each."""
+def measure(name: str, scenario, runs: int, refine_limit: float = 60.0) -> dict:
+    """One instance: plan, refine within ``refine_limit`` s (0: no limit, the refinement's
+    own time), fly ``runs`` noisy delayed runs of each."""
     plan = ps.plan(scenario, Deadline(60))
     started, cpu = time.perf_counter(), time.process_time()
-    flight = refine(plan, scenario.world.blocked, deadline=Deadline(60))
+    flight = refine(plan, scenario.world.blocked, deadline=Deadline(refine_limit) if refine_limit > 0 else None)
     refine_s, refine_cpu = time.perf_counter() - started, time.process_time() - cpu
     executed, intrusions, contacts = [], 0, 0
     for seed in range(runs):
@@ -140,6 +141,7 @@ def measure(name: str, scenario, runs: int) -> dict:
         "refined_over_solo": round(flight.duration / solo, 3) if solo else None,
         "solo_lower_s": round(lower, 2),
         "adg_nominal_s": round(_nominal_adg_time(adg, Limits(), 10.0), 2),
+        "refine_limit_s": refine_limit or None,
         "refine_s": round(refine_s, 2),
         "refine_cpu_s": round(refine_cpu, 2),
         "closest_envelope_units": round(flight.certificate.lower, 4),
@@ -163,11 +165,13 @@ def run(
     rooms: list[int] | None = None,
     room_seed: int | None = None,
     only: str | None = None,
+    refine_limit: float = 60.0,
 ):
     """The table for `bench/run.py` (``make bench``): ``runs`` noisy delayed runs per
     instance (REFINE_RUNS, default 10; 100 for the targets' figures), ``room_runs`` per room
     (REFINE_ROOM_RUNS, default 2, 0 for none: a run of 200 drones is about ten seconds of
-    numpy a simulated minute); ``only``: instances whose name contains it."""
+    numpy a simulated minute); ``only``: instances whose name contains it; ``refine_limit``:
+    seconds the refinement may take (0: no limit)."""
     env = os.environ.get
     runs = int(env("REFINE_RUNS", "10")) if runs is None else runs
     room_runs = int(env("REFINE_ROOM_RUNS", "2")) if room_runs is None else room_runs
@@ -177,7 +181,7 @@ def run(
     for name, scenario in instances(rooms, room_seed):
         if only and only not in name:
             continue
-        rows.append(measure(name, scenario, room_runs if name.startswith("room") else runs))
+        rows.append(measure(name, scenario, room_runs if name.startswith("room") else runs, refine_limit))
         print(rows[-1], flush=True)
     return rows
 
@@ -192,10 +196,11 @@ def main() -> None:
     parser.add_argument("--rooms", help="drones per room, comma-separated (REFINE_ROOMS, default 50,100,200)")
     parser.add_argument("--room-seed", type=int, help="added to each room's seed (REFINE_ROOM_SEED, default 0)")
     parser.add_argument("--only", help="only instances whose name contains this")
+    parser.add_argument("--refine-limit", type=float, default=60.0, help="seconds for the refinement (0: no limit)")
     parser.add_argument("--name", default="refine", help="result file stem under bench/results/")
     a = parser.parse_args()
     rooms = None if a.rooms is None else [int(x) for x in a.rooms.split(",") if x]
-    rows = run(a.runs, a.room_runs, rooms, a.room_seed, a.only)
+    rows = run(a.runs, a.room_runs, rooms, a.room_seed, a.only, a.refine_limit)
     report(a.name, rows, Console(width=200), machine())
 
 
