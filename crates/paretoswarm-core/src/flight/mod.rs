@@ -230,45 +230,62 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     // and it is not begun without time for as much smoothing as well.
     let keep = started.elapsed().mul_f64(1.5);
     let waited = waits(&legs);
-    let attempt = |request: &Request, parts: usize| refine_as(request, stop, &cache, &waited, true, parts, keep);
+    let attempt = |request: &Request, waited: &[Vec<bool>], parts: usize| {
+        refine_as(request, stop, &cache, waited, true, parts, keep)
+    };
     let moving =
         request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
     let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
     if !moving || request.max_level == 0 || stop.reason().is_some() || no_time {
         return Ok(legs);
     }
+    let legs_time = duration(&legs);
     let mut best = legs;
     let mut other = request.clone();
     other.tight_trains = !request.tight_trains;
-    for request in [request, &other] {
-        let flight = match attempt(request, parts) {
-            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, 1),
+    // The other choice of trains, then — for small problems — both without the rests
+    // where the legs waited (`State::with_waits`): where others' smooth flights clear
+    // the way sooner than their legs did, flying through is quicker (the doughnut's hole).
+    let tries = [
+        (request, &waited[..], 0),
+        (&other, &waited[..], SECOND_TRY_SOLVES),
+        (request, &[][..], LATER_TRY_SOLVES),
+        (&other, &[][..], LATER_TRY_SOLVES),
+    ];
+    let (mut solves, mut promising) = (0, true);
+    for (request, waited, budget) in tries {
+        // Stopped by the deadline, more programs solved than another try is worth (a bound
+        // on the work, the same on every machine), or — beyond a small problem's work — a
+        // try before that smoothed nothing (narrow corridors) or was no quicker than the
+        // legs (rigid smooth blocks that others wait for: on the generated rooms another
+        // try never fared better).
+        let small = solves <= LATER_TRY_SOLVES;
+        if solves > budget || stop.reason().is_some() || !(small || promising) {
+            break;
+        }
+        let flight = match attempt(request, waited, parts) {
+            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, waited, 1),
             other => other,
         };
         let Ok(flight) = flight else { break };
-        // Cut by the deadline, nothing smoothed (narrow corridors), no quicker than the
-        // legs (rigid smooth blocks that others wait for: the second would fare no better;
-        // on the generated rooms it never did), or as many programs solved as a second try
-        // is worth (a bound on the work, the same on every machine).
-        let beaten = duration(&flight) < duration(&best) - 1e-9;
-        let cut = flight.stats.stopped.is_some()
-            || flight.stats.smoothed == 0
-            || !beaten
-            || flight.stats.smoothing_solves > SECOND_TRY_SOLVES;
-        if beaten {
+        solves += flight.stats.smoothing_solves;
+        promising = flight.stats.smoothed > 0 && duration(&flight) < legs_time - 1e-9;
+        let cut = flight.stats.stopped.is_some();
+        if duration(&flight) < duration(&best) - 1e-9 {
             best = flight;
         }
-        if cut || stop.reason().is_some() {
+        if cut {
             break;
         }
     }
     Ok(best)
 }
 
-/// Cone programs the first smoothed attempt may solve and still be followed by the second:
-/// beyond, the second would double a long refinement (the room of 200 drones: about 50 s
-/// each) for a few per cent.
+/// Cone programs the attempts before may have solved for the second (each later) to be made:
+/// beyond, another would double a long refinement (the room of 200 drones: about 2000
+/// programs, 50 s at load 3, each) for a few per cent.
 const SECOND_TRY_SOLVES: u32 = 1000;
+const LATER_TRY_SOLVES: u32 = 150;
 
 /// Per robot and visit, whether `flight` waits there for others (a hold that lasts, other
 /// than at the start and the goal).
@@ -1018,6 +1035,16 @@ mod tests {
         let hold = flight.robots[1].nodes.iter().find(|n| n.kind == NodeKind::Hold(1)).unwrap();
         assert!(hold.end - hold.start > WAITED, "{hold:?}");
         assert!(flight.clearance.lower >= flight.required - 1e-6);
+        // A problem this small is smoothed every way: the kept flight is the quickest of
+        // resting where the legs waited and flying through, for both choices of trains.
+        let best = refine(&request, &Stop::never()).unwrap();
+        for tight in [true, false] {
+            let asked = Request { tight_trains: tight, ..request.clone() };
+            for w in [&waited[..], &[][..]] {
+                let f = refine_as(&asked, &Stop::never(), &cache, w, true, route::PARTS, none).unwrap();
+                assert!(duration(&best) <= duration(&f) + 1e-9, "{} vs {}", duration(&best), duration(&f));
+            }
+        }
     }
 
     /// A zigzag of `moves` moves through an empty room: two cells along x, one along y.
