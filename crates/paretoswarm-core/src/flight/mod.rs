@@ -133,6 +133,11 @@ const SLOWER: f64 = 1.15;
 const FIRST_SOLUTION_SHARE: f64 = 1.6;
 /// A block is smoothed only where its flight is at least this share quicker than its legs.
 const MIN_GAIN: f64 = 0.05;
+/// How much quicker than the smooth flight the solo profile is at least (its ramps take
+/// no time; measured on generated rooms, the smooth blocks ended 0–8 % slower than it, most
+/// 2–5 %): a block is tried only where its solo profile beats its legs by this and
+/// [`MIN_GAIN`], since the programs that find a block gains less cost as much as the others.
+const SOLO_OPTIMISM: f64 = 0.02;
 /// Share of the acceleration limit the solo speed profile uses (its ramps are
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
@@ -204,8 +209,8 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 
 /// Refines `request` into a certified flight within `stop` (see the module text): every
 /// robot on its legs first (milliseconds; the flight to beat, and what is left when time
-/// runs out), then smoothed as asked and — while time is left — with the other choice of
-/// `tight_trains`; the quickest certified flight is kept (the earlier on a tie; a smoothed
+/// runs out), then smoothed as asked and — while time is left, and where that beat the
+/// legs — with the other choice of `tight_trains`; the quickest certified flight is kept (the earlier on a tie; a smoothed
 /// attempt that fails leaves the legs). Tight trains keep followers close but shrink
 /// corridors, so corners are cut less; which one wins depends on the plan. Moves are split
 /// into [`route::PARTS`] nodes; where rigid stretches of parts cannot be timed (two moves
@@ -214,7 +219,7 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
     let started = std::time::Instant::now();
-    let legs_attempt = |parts: usize| refine_as(request, stop, &cache, false, parts, std::time::Duration::ZERO);
+    let legs_attempt = |parts: usize| refine_as(request, stop, &cache, &[], false, parts, std::time::Duration::ZERO);
     // Every robot on its legs first: milliseconds, and the flight to beat.
     let (legs, parts) = match legs_attempt(route::PARTS) {
         Err(Error::NoSolution(_)) if route::PARTS > 1 => (legs_attempt(1)?, 1),
@@ -224,34 +229,85 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     // certificate): that much, and half again for the load, is kept from its smoothing,
     // and it is not begun without time for as much smoothing as well.
     let keep = started.elapsed().mul_f64(1.5);
-    let attempt = |request: &Request, parts: usize| refine_as(request, stop, &cache, true, parts, keep);
+    let waited = waits(&legs);
+    let attempt = |request: &Request, waited: &[Vec<bool>], parts: usize| {
+        refine_as(request, stop, &cache, waited, true, parts, keep)
+    };
     let moving =
         request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
     let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
     if !moving || request.max_level == 0 || stop.reason().is_some() || no_time {
         return Ok(legs);
     }
+    let legs_time = duration(&legs);
     let mut best = legs;
     let mut other = request.clone();
     other.tight_trains = !request.tight_trains;
-    for request in [request, &other] {
-        let flight = match attempt(request, parts) {
-            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, 1),
+    // The other choice of trains, then — for small problems — both without the rests
+    // where the legs waited (`State::with_waits`): where others' smooth flights clear
+    // the way sooner than their legs did, flying through is quicker (the doughnut's hole).
+    let tries = [
+        (request, &waited[..], 0),
+        (&other, &waited[..], SECOND_TRY_SOLVES),
+        (request, &[][..], LATER_TRY_SOLVES),
+        (&other, &[][..], LATER_TRY_SOLVES),
+    ];
+    let (mut solves, mut promising) = (0, true);
+    for (request, waited, budget) in tries {
+        // Stopped by the deadline, more programs solved than another try is worth (a bound
+        // on the work, the same on every machine), or — beyond a small problem's work — a
+        // try before that smoothed nothing (narrow corridors) or was no quicker than the
+        // legs (rigid smooth blocks that others wait for: on the generated rooms another
+        // try never fared better).
+        let small = solves <= LATER_TRY_SOLVES;
+        if solves > budget || stop.reason().is_some() || !(small || promising) {
+            break;
+        }
+        let flight = match attempt(request, waited, parts) {
+            Err(Error::NoSolution(_)) if parts > 1 => attempt(request, waited, 1),
             other => other,
         };
         let Ok(flight) = flight else { break };
-        // Cut by the deadline, or nothing smoothed (narrow corridors): the other choice of
-        // trains would fare no better.
-        let cut = flight.stats.stopped.is_some() || flight.stats.smoothed == 0;
+        solves += flight.stats.smoothing_solves;
+        promising = flight.stats.smoothed > 0 && duration(&flight) < legs_time - 1e-9;
+        let cut = flight.stats.stopped.is_some();
         if duration(&flight) < duration(&best) - 1e-9 {
             best = flight;
         }
-        if cut || stop.reason().is_some() {
+        if cut {
             break;
         }
     }
     Ok(best)
 }
+
+/// Cone programs the attempts before may have solved for the second (each later) to be made:
+/// beyond, another would double a long refinement (the room of 200 drones: about 2000
+/// programs, 50 s at load 3, each) for a few per cent.
+const SECOND_TRY_SOLVES: u32 = 1000;
+const LATER_TRY_SOLVES: u32 = 150;
+
+/// Per robot and visit, whether `flight` waits there for others (a hold that lasts, other
+/// than at the start and the goal).
+fn waits(flight: &Flight) -> Vec<Vec<bool>> {
+    flight
+        .robots
+        .iter()
+        .map(|robot| {
+            let visits = robot.nodes.iter().filter(|n| matches!(n.kind, NodeKind::Hold(_))).count();
+            let mut out = vec![false; visits];
+            for node in &robot.nodes {
+                if let NodeKind::Hold(k) = node.kind {
+                    out[k] = k > 0 && node.end.is_finite() && node.end - node.start > WAITED;
+                }
+            }
+            out
+        })
+        .collect()
+}
+
+/// Seconds a hold lasts at least to count as a wait.
+const WAITED: f64 = 1e-6;
 
 /// Seconds until the last robot is home.
 fn duration(flight: &Flight) -> f64 {
@@ -259,11 +315,13 @@ fn duration(flight: &Flight) -> f64 {
 }
 
 /// One refinement with the request's own choices, each move split into `parts` nodes;
-/// without `smooth` every robot flies its legs.
+/// without `smooth` every robot flies its legs. `waited[r][k]`: robot r's legs wait at
+/// visit k for others (empty: no such knowledge), see [`State::smooth_block`].
 fn refine_as(
     request: &Request,
     stop: &Stop,
     cache: &BlockCache,
+    waited: &[Vec<bool>],
     smooth: bool,
     parts: usize,
     keep: std::time::Duration,
@@ -297,6 +355,7 @@ fn refine_as(
     };
     let mut ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
+    state.waited = waited.to_vec();
     // The certificate gets a quarter of what is left (at least `keep`); smoothing stops at the rest.
     let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25).max(keep)));
     let key = |(r, n): NodeId| {
@@ -416,6 +475,8 @@ struct State<'a> {
     rest: Vec<Vec<bool>>,
     slower: Vec<f64>,
     limits: Limits,
+    /// Per robot and visit, whether its legs wait there for others (empty: unknown).
+    waited: Vec<Vec<bool>>,
 }
 
 impl<'a> State<'a> {
@@ -462,6 +523,7 @@ impl<'a> State<'a> {
             radius,
             rest,
             slower: vec![1.0; routes.len()],
+            waited: vec![],
             limits: request.limits,
         }
     }
@@ -477,7 +539,7 @@ impl<'a> State<'a> {
     fn smooth_robot(&self, r: usize, stop: &Stop, smooth: bool, cache: &BlockCache) -> Result<(Smoothed, u32)> {
         let route = &self.routes[r];
         let m = route.moves();
-        let mut rest = if smooth { with_windows(route, &self.rest[r]) } else { self.rest[r].clone() };
+        let mut rest = if smooth { with_windows(route, &self.with_waits(r)) } else { self.rest[r].clone() };
         let mut flight = Smoothed {
             rest: vec![],
             factor: self.slower[r],
@@ -512,6 +574,15 @@ impl<'a> State<'a> {
         }
         flight.rest = rest;
         Ok((flight, solves))
+    }
+
+    /// Robot `r`'s resting visits, and a rest wherever its legs waited for others: a smooth
+    /// block is rigid, so one through such a visit would pass it no earlier than the legs
+    /// left it (the same order holds it back) and start that much later; resting there, the
+    /// moves before and after it are smoothed apart and the robot waits where its legs did.
+    fn with_waits(&self, r: usize) -> Vec<bool> {
+        let waited = self.waited.get(r).map_or(&[][..], Vec::as_slice);
+        self.rest[r].iter().enumerate().map(|(k, &rest)| rest || waited.get(k) == Some(&true)).collect()
     }
 
     /// [`State::smooth_block`], or what it gave before for the same inputs (another round, or
@@ -559,7 +630,13 @@ impl<'a> State<'a> {
         solves: &mut u32,
     ) -> Result<Option<BlockFlight>> {
         let route = &self.routes[r];
-        let quickest: f64 = self.legs(r, (a, b), rest).1.iter().sum();
+        let (turns, leg_durations, _) = self.legs(r, (a, b), rest);
+        if turns.is_empty() {
+            // One straight leg, rest to rest: flown in the least time already (any flight's
+            // component along the segment is such a motion, within the same limits).
+            return Ok(None);
+        }
+        let quickest: f64 = leg_durations.iter().sum();
         let solo = |factor: f64| -> Vec<f64> {
             let all = timing::solo_durations(
                 route,
@@ -573,7 +650,7 @@ impl<'a> State<'a> {
             all[a..b].to_vec()
         };
         // Worth no program where even the solo profile, which is optimistic, gains little.
-        if solo(1.0).iter().sum::<f64>() > (1.0 - MIN_GAIN) * quickest {
+        if solo(1.0).iter().sum::<f64>() > (1.0 - MIN_GAIN - SOLO_OPTIMISM) * quickest {
             return Ok(None);
         }
         let mut factor = self.slower[r];
@@ -890,7 +967,7 @@ mod tests {
         let grid = Grid::empty([5, 5, 1]).unwrap();
         let attempt = |request: &Request, smooth: bool| {
             let cache = BlockCache::default();
-            refine_as(request, &Stop::never(), &cache, smooth, route::PARTS, std::time::Duration::ZERO).unwrap()
+            refine_as(request, &Stop::never(), &cache, &[], smooth, route::PARTS, std::time::Duration::ZERO).unwrap()
         };
         for tight in [true, false] {
             let request = swap(&grid, tight);
@@ -923,6 +1000,51 @@ mod tests {
         let legs_time: f64 =
             [1.0f64, 0.5, 1.0].iter().map(|&l| legs::Profile::new(l, &request.limits).duration()).sum();
         assert!(duration(&flight) < legs_time, "{} vs legs {legs_time}", duration(&flight));
+    }
+
+    #[test]
+    fn a_straight_block_flies_its_leg_without_a_program() {
+        // Rest to rest along one segment the leg is time-optimal: no cone program is solved
+        // for it, even with corridors of whole cells, and the flight takes the leg's time.
+        let grid = Grid::empty([8, 3, 1]).unwrap();
+        let straight: Vec<[i64; 3]> = (0..6).map(|x| [x, 1, 0]).chain(std::iter::once([5, 1, 0])).collect();
+        let request = request_of(&grid, vec![straight], 3);
+        let flight = refine(&request, &Stop::never()).unwrap();
+        assert_eq!(flight.stats.smoothing_solves, 0);
+        assert!(!flight.robots[0].smoothed);
+        let leg = legs::Profile::new(2.5, &request.limits).duration();
+        assert!((duration(&flight) - leg).abs() < 1e-9, "{} vs {leg}", duration(&flight));
+    }
+
+    #[test]
+    fn a_smoothed_robot_waits_where_its_legs_waited() {
+        // b turns at (2, 3) and waits there for a to cross (2, 2): its legs wait at that
+        // visit, and so does its smoothed flight (a rest there, not a rigid block begun late).
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        let a: Vec<[i64; 3]> = (0..5).map(|x| [x, 2, 0]).chain([[4, 2, 0]; 4]).collect();
+        let b: Vec<[i64; 3]> =
+            [[1, 3, 0]].into_iter().chain([[2, 3, 0]; 5]).chain((0..3).map(|y| [2, 2 - y, 0])).collect();
+        let request = request_of(&grid, vec![a, b], 3);
+        let cache = BlockCache::default();
+        let none = std::time::Duration::ZERO;
+        let legs = refine_as(&request, &Stop::never(), &cache, &[], false, route::PARTS, none).unwrap();
+        let waited = waits(&legs);
+        assert!(waited[1][1], "{waited:?}");
+        assert!(!waited[0].iter().any(|&w| w) && !waited[1][0]);
+        let flight = refine_as(&request, &Stop::never(), &cache, &waited, true, route::PARTS, none).unwrap();
+        let hold = flight.robots[1].nodes.iter().find(|n| n.kind == NodeKind::Hold(1)).unwrap();
+        assert!(hold.end - hold.start > WAITED, "{hold:?}");
+        assert!(flight.clearance.lower >= flight.required - 1e-6);
+        // A problem this small is smoothed every way: the kept flight is the quickest of
+        // resting where the legs waited and flying through, for both choices of trains.
+        let best = refine(&request, &Stop::never()).unwrap();
+        for tight in [true, false] {
+            let asked = Request { tight_trains: tight, ..request.clone() };
+            for w in [&waited[..], &[][..]] {
+                let f = refine_as(&asked, &Stop::never(), &cache, w, true, route::PARTS, none).unwrap();
+                assert!(duration(&best) <= duration(&f) + 1e-9, "{} vs {}", duration(&best), duration(&f));
+            }
+        }
     }
 
     /// A zigzag of `moves` moves through an empty room: two cells along x, one along y.
