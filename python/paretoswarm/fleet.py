@@ -93,6 +93,15 @@ class Body:
 CRAZYFLIE = Body("crazyflie", 0.15, 0.30)
 ROBOT_KINDS = ("crazyflie", "point")
 
+#: The Crazyflie's trajectory memory (the firmware's high-level commander): 4096 bytes, a
+#: poly4d piece of degree 7 in 132 of them, so 31 pieces. An upload takes at most half of
+#: it, so that the next one is written into the other half while one flies and starts the
+#: moment it ends (export.pieces.SLOTS), instead of stopping the fleet to write it.
+TRAJECTORY_MEMORY_BYTES = 4096
+PIECE_BYTES = 132
+MEMORY_PIECES = TRAJECTORY_MEMORY_BYTES // PIECE_BYTES  # 31
+UPLOAD_PIECES = MEMORY_PIECES // 2  # 15
+
 
 def point_body(cell_size) -> Body:
     """A robot that is not a drone: half the smallest cell on every axis."""

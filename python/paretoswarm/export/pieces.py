@@ -35,15 +35,13 @@ import numpy as np
 from ..errors import InvalidInputError
 from ..execution.safety import Envelope
 from ..execution.trajectory import PROFILE, Trajectories, profile
+from ..fleet import MEMORY_PIECES, PIECE_BYTES, TRAJECTORY_MEMORY_BYTES, UPLOAD_PIECES
 from .clearance import bernstein, keeps, near_pairs, shifted
 
-FIRMWARE_BYTES = 4096
-PIECE_BYTES = 132
-FIRMWARE_PIECES = FIRMWARE_BYTES // PIECE_BYTES  # 31
-#: Pieces an upload holds: half the memory, so that the next upload is written into the
-#: other half while one flies and starts the moment it ends (`SLOTS`; the scripts' runner,
-#: `flight.UPLOAD_RUNNER`), instead of stopping the fleet to write it.
-UPLOAD_PIECES = FIRMWARE_PIECES // 2  # 15
+#: The Crazyflie's trajectory memory and what an upload takes of it (`fleet`); the scripts'
+#: runner, `flight.UPLOAD_RUNNER`, writes the uploads into the two halves in turn.
+FIRMWARE_BYTES = TRAJECTORY_MEMORY_BYTES
+FIRMWARE_PIECES = MEMORY_PIECES  # 31
 #: (trajectory id, first piece) of the two halves the uploads take in turn.
 SLOTS = ((0, 0), (1, UPLOAD_PIECES))
 #: steps: the most a merged run may lead or lag the reference (`timing_offset_bound`)

@@ -4,7 +4,7 @@
     flight = refine(plan, world.blocked, deadline=Deadline(10))
     flight.certificate        # least clearance (envelope units), the pair and when, method
     flight.sample(2.5)        # every robot's position at 2.5 s
-    flight.uploads()          # uploads of at most 31 pieces per drone
+    flight.uploads()          # uploads of at most 15 pieces per drone (half the memory)
     fly(flight, seed=1)       # the PD simulator, delays and Lighthouse noise
 
 The core (``paretoswarm._core.refine_flight``) orders the regions every robot flies

@@ -19,11 +19,10 @@ import numpy as np
 from .._core import Grid, flight_clearance, refine_flight
 from ..budget import Deadline
 from ..errors import FormatError, InvalidInputError
+from ..fleet import UPLOAD_PIECES
 from ..plan import Plan, parse_json
 
 FLIGHT_FORMAT = "paretoswarm.flight/1"
-#: Pieces one Crazyflie upload holds (4096 bytes of trajectory memory, 132 per piece).
-FIRMWARE_PIECES = 31
 
 
 @dataclass(frozen=True)
@@ -95,7 +94,7 @@ class Flight:
         """(first robot, its node, then robot, its node) for every ordered pair."""
         return [(self.names[a], na, self.names[b], nb) for (a, na), (b, nb) in self.order]
 
-    def uploads(self, limit: int = FIRMWARE_PIECES) -> list[Upload]:
+    def uploads(self, limit: int = UPLOAD_PIECES) -> list[Upload]:
         """The flight in uploads of at most ``limit`` pieces per drone, cut at instants where
         every drone rests where there is one, else at an instant where the drones fly on
         (the pieces there are split exactly; the next upload must start on time, which is
