@@ -18,6 +18,15 @@ from paretoswarm.validate import validate_plan
 from paretoswarm.world import World
 
 
+def open_floor(side: int, robots: int, seed: int):
+    """A ``side`` x ``side`` floor without obstacles and ``robots`` robots at random
+    distinct starts and goals."""
+    rng = np.random.default_rng(seed)
+    world = World(np.zeros((side, side, 1), dtype=bool))
+    cells = [(int(c) % side, int(c) // side, 0) for c in rng.choice(side * side, 2 * robots, replace=False)]
+    return world, make_scenario(world, [Robot(f"r{k}", cells[k], cells[robots + k]) for k in range(robots)])
+
+
 def test_process_started_counts_a_commands_start_up_and_not_a_test_process_age():
     # Inside this test process (not the command line) the time counts from now.
     before = time.perf_counter()
@@ -41,11 +50,7 @@ def test_finishing_time_grows_with_the_plan_and_the_measured_cost():
 
 
 def test_a_search_whose_plan_would_not_leave_time_to_finish_stops_at_its_first_plan(monkeypatch):
-    rng = np.random.default_rng(4)
-    side, robots = 20, 60
-    world = World(np.zeros((side, side, 1), dtype=bool))
-    cells = [(int(c) % side, int(c) // side, 0) for c in rng.choice(side * side, 2 * robots, replace=False)]
-    sc = make_scenario(world, [Robot(f"r{k}", cells[k], cells[robots + k]) for k in range(robots)])
+    world, sc = open_floor(20, 60, seed=4)
     # Every plan seems to need more time than the 30 s limit leaves: the search returns
     # with its first plan instead of refining for 30 s.
     # (The plan is written however late: the test is of the search's stop.)
@@ -86,11 +91,7 @@ def test_the_seconds_left_for_the_flight_stop_a_search_only_once_it_has_a_plan()
 
 
 def test_a_first_plan_may_use_the_seconds_kept_for_the_flight():
-    rng = np.random.default_rng(5)
-    side, robots = 16, 40
-    world = World(np.zeros((side, side, 1), dtype=bool))
-    cells = [(int(c) % side, int(c) // side, 0) for c in rng.choice(side * side, 2 * robots, replace=False)]
-    sc = make_scenario(world, [Robot(f"r{k}", cells[k], cells[robots + k]) for k in range(robots)])
+    world, sc = open_floor(16, 40, seed=5)
     # More seconds asked for the flight than the limit has: the first plan is still
     # searched for and written, and no improvement runs past it.
     p = ps.plan(sc, solver="mapf", time_limit=30, after_first=60.0)
@@ -115,11 +116,7 @@ def test_a_search_stopped_by_its_caller_keeps_its_plan_and_one_stopped_for_time_
     from paretoswarm.budget import Deadline
     from paretoswarm.errors import LimitReachedError
 
-    rng = np.random.default_rng(6)
-    side, robots = 12, 20
-    world = World(np.zeros((side, side, 1), dtype=bool))
-    cells = [(int(c) % side, int(c) // side, 0) for c in rng.choice(side * side, 2 * robots, replace=False)]
-    sc = make_scenario(world, [Robot(f"r{k}", cells[k], cells[robots + k]) for k in range(robots)])
+    world, sc = open_floor(12, 20, seed=6)
     # A search so short that it may end before any progress report: one more report of
     # its plan after it, as the core makes them (a true answer cancels the stop).
     solve = mapf.solve_mapf
