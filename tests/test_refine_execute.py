@@ -8,7 +8,7 @@ import paretoswarm as ps
 import pytest
 from paretoswarm.budget import Deadline
 from paretoswarm.refine import refine
-from paretoswarm.refine.execute import RATE_CHANGE, _Clocks, _Stacked, fly, leg_starts
+from paretoswarm.refine.execute import _Clocks, _Stacked, fly, leg_starts
 from paretoswarm.refine.flight import evaluate
 from paretoswarm.scenario import Robot, make_scenario
 from paretoswarm.world import World
@@ -79,39 +79,3 @@ def test_on_time_without_noise_the_flight_takes_its_nominal_time(crossing):
     )
     assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0
     assert flight.duration - 0.05 <= run.completion_time <= flight.duration + 1.0
-
-
-def test_orders_not_braked_for_are_met_before_the_second_robot_can_arrive(crossing):
-    """Oracle: for every unmet order the executor does not brake for, the worst case — the
-    first clock braking as hard as a clock may, the second speeding up to the top rate as
-    fast as it may — simulated finely, has the first end its node before the second
-    reaches its start."""
-    _, _, flight = crossing
-    clocks = _Clocks(flight)
-    rng = np.random.default_rng(2)
-    top, dt, fine, relaxed = 1.5, 0.01, 1e-4, 0
-    for _ in range(300):
-        tau = rng.uniform(0, flight.duration, len(flight.names))
-        rate = rng.uniform(0, top, len(flight.names))
-        binding = clocks.binding(tau, rate, top, dt)
-        for e in np.flatnonzero((tau[clocks.before] < clocks.end - 1e-9) & ~binding):
-            relaxed += 1
-            first, second = tau[clocks.before[e]], tau[clocks.after[e]]
-            r_first, r_second = rate[clocks.before[e]], rate[clocks.after[e]]
-            while first < clocks.end[e]:
-                assert r_first > 0, "the first robot could stop short of its node's end"
-                first += r_first * fine
-                second += r_second * fine
-                r_first = max(r_first - RATE_CHANGE * fine, 0.0)
-                r_second = min(r_second + RATE_CHANGE * fine, top)
-            assert second < clocks.start[e]
-        limits = clocks.braking_limits(tau, rate, top, dt)
-        assert np.all(limits >= clocks.limits(tau))
-    assert relaxed > 0, "some orders must be sure to be met in time"
-
-
-def test_a_flight_on_time_is_not_held_by_orders_its_timing_meets(crossing):
-    scenario, plan, flight = crossing
-    run = fly(flight, delays=None, noise=0.0)
-    assert run.completed and run.intrusions == 0
-    assert run.waits == 0

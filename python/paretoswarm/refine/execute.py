@@ -60,32 +60,6 @@ class _Clocks:
         np.minimum.at(out, self.after[unmet], self.start[unmet])
         return out
 
-    def braking_limits(self, tau: np.ndarray, rate: np.ndarray, top: float, dt: float) -> np.ndarray:
-        """Per robot the earliest node start it must brake for (inf: none)."""
-        binding = self.binding(tau, rate, top, dt)
-        out = np.full(self.robots, np.inf)
-        np.minimum.at(out, self.after[binding], self.start[binding])
-        return out
-
-    def binding(self, tau: np.ndarray, rate: np.ndarray, top: float, dt: float) -> np.ndarray:
-        """Per order whether its second robot must brake for it: unmet, and its first robot
-        might not have ended its node by the time the second could reach its start. Sure not to: the first robot, braking as hard as a clock may
-        (``RATE_CHANGE``) from now, still ends its node within s seconds, while the second,
-        speeding up as fast as it may to the highest rate ``top``, cannot cover the clock
-        left to its start in s (a tick of slack on both). That stays so as time passes, so a
-        robot approaching such a start at speed never has to stop short there."""
-        unmet = tau[self.before] < self.end - 1e-9
-        first = rate[self.before]
-        gap = np.maximum(self.end - tau[self.before], 0.0)
-        # first robot's worst case: tau + first s - RATE_CHANGE s² / 2 reaches the end?
-        disc = first * first - 2 * RATE_CHANGE * gap
-        sure = disc >= 0
-        s = np.where(sure, (first - np.sqrt(np.maximum(disc, 0.0))) / RATE_CHANGE, 0.0) + dt
-        second = rate[self.after]
-        ramp = np.minimum(s, np.maximum(top - second, 0.0) / RATE_CHANGE)
-        reach = second * ramp + RATE_CHANGE * ramp * ramp / 2 + top * (s - ramp) + top * dt
-        return unmet & ~(sure & (reach < self.start - tau[self.after]))
-
 
 class _Stacked:
     """Every robot's pieces in padded arrays, evaluated for all robots at once (what
@@ -160,7 +134,6 @@ def fly(
     n = len(flight.names)
     v_lim, a_lim, _ = flight.limits
     high = delays.high if delays else 1.0
-    top = max(high, 1.0)  # the highest clock rate any robot may run at
     vehicle = vehicle or (v_lim * high, a_lim * high**2)
     clocks = _Clocks(flight)
     stacked = _Stacked(flight)
@@ -197,11 +170,9 @@ def fly(
         leg_of = np.maximum(leg_of, leg)
         limit = clocks.limits(tau)
         target = np.where(t < stall_until, 0.0, factor)
-        # Brake to stop at the limit: rate² / (2 RATE_CHANGE) of clock left at most — only
-        # for the orders that may still bind when the robot gets there; every unmet order
-        # stays a hard stop (``room``).
+        # Brake to stop at the limit: rate² / (2 RATE_CHANGE) of clock left at most.
         room = np.maximum(limit - tau, 0.0)
-        cap = np.sqrt(2 * RATE_CHANGE * np.maximum(clocks.braking_limits(tau, rate, top, dt) - tau, 0.0))
+        cap = np.sqrt(2 * RATE_CHANGE * room)
         held = cap < target
         waits += int(np.any(held & (tau < arrival)))
         target = np.minimum(target, cap)
