@@ -8,7 +8,7 @@ import paretoswarm as ps
 import pytest
 from paretoswarm.budget import Deadline
 from paretoswarm.refine import refine
-from paretoswarm.refine.execute import _Clocks, _Stacked, fly, leg_starts
+from paretoswarm.refine.execute import _Clocks, _Rests, _Stacked, fly, leg_starts
 from paretoswarm.refine.flight import evaluate
 from paretoswarm.scenario import Robot, make_scenario
 from paretoswarm.world import World
@@ -21,6 +21,18 @@ def crossing():
     blocked[2, 2, 0] = True
     world = World(blocked, cell_size=(0.5, 0.5, 0.5))
     robots = [Robot("a", (0, 0, 0), (5, 5, 0)), Robot("b", (5, 5, 0), (0, 1, 0)), Robot("c", (0, 5, 0), (5, 0, 0))]
+    scenario = make_scenario(world, robots, robot="crazyflie", metric=True)
+    plan = ps.plan(scenario, Deadline(10))
+    return scenario, plan, refine(plan, scenario.world.blocked, deadline=Deadline(20))
+
+
+@pytest.fixture(scope="module")
+def waiting():
+    """Three drones through one crossing between four pillars: one rests at its start."""
+    blocked = np.zeros((5, 5, 1), dtype=bool)
+    blocked[1, 1, 0] = blocked[3, 1, 0] = blocked[1, 3, 0] = blocked[3, 3, 0] = True
+    world = World(blocked, cell_size=(0.5, 0.5, 0.5))
+    robots = [Robot("a", (0, 2, 0), (4, 2, 0)), Robot("b", (2, 0, 0), (2, 4, 0)), Robot("c", (4, 2, 0), (0, 2, 0))]
     scenario = make_scenario(world, robots, robot="crazyflie", metric=True)
     plan = ps.plan(scenario, Deadline(10))
     return scenario, plan, refine(plan, scenario.world.blocked, deadline=Deadline(20))
@@ -79,3 +91,33 @@ def test_on_time_without_noise_the_flight_takes_its_nominal_time(crossing):
     )
     assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0
     assert flight.duration - 0.05 <= run.completion_time <= flight.duration + 1.0
+
+
+def test_skipping_rests_moves_no_robot_and_passes_no_limit(waiting):
+    """Oracle, robot by robot: a clock inside a rest goes to the rest's end or its limit,
+    whichever is first; the position is the same there (a rest is a fixed point)."""
+    _, _, flight = waiting
+    rests, stacked = _Rests(flight), _Stacked(flight)
+    spans = [
+        [(s, e) for kind, _v, s, e, _b in nodes if kind == "hold" and 1e-9 < e - s < np.inf] for nodes in flight.nodes
+    ]
+    assert any(spans), "a drone must rest"
+    rng = np.random.default_rng(3)
+    moved = 0
+    for _ in range(200):
+        tau = rng.uniform(0, flight.duration, len(flight.names))
+        limit = np.where(rng.random(len(tau)) < 0.5, np.inf, tau + rng.uniform(0, 2.0, len(tau)))
+        got = rests.skip(tau, limit)
+        for r, t in enumerate(tau):
+            want = next((max(t, min(e, limit[r])) for s, e in spans[r] if s <= t < e), t)
+            assert got[r] == want
+        moved += int(np.sum(got > tau))
+        assert np.abs(stacked.at(got)[0] - stacked.at(tau)[0]).max() < 1e-9
+    assert moved > 0
+
+
+def test_delayed_flights_skip_rests_and_keep_out_of_the_envelope(waiting):
+    scenario, plan, flight = waiting
+    for seed in range(3):
+        run = fly(flight, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
+        assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0

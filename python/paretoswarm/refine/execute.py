@@ -6,7 +6,10 @@ delayed robot makes the others slow down or wait, never come closer (docs/flight
 Each tick a robot's clock rate approaches its target (the delay model's speed factor of the
 straight run of cells it is in — drawn, with a stall, as it begins the run, as the
 dependency graph's executor draws per leg — 0 while it stalls) at most ``RATE_CHANGE`` per second, and brakes so as to
-stop at its limit (the earliest node start it must not pass yet). The setpoint p(τ), with
+stop at its limit (the earliest node start it must not pass yet). Under delays a robot's
+clock passes its rests at once, as far as the order lets it: they were timed to wait for
+others on time, the order does that waiting under delays, and a rest served on the clock
+after a robot's own delay would add that delay to the wait (docs/flight.md). The setpoint p(τ), with
 velocity p'(τ)·τ̇ and acceleration p''(τ)·τ̇² fed forward, drives the simulator's robots:
 double integrators under a critically damped PD controller on a noisy position reading
 (`execution/sim.py`'s dynamics), clipped to the vehicle's limits. Separation is measured on
@@ -59,6 +62,31 @@ class _Clocks:
         unmet = tau[self.before] < self.end - 1e-9
         np.minimum.at(out, self.after[unmet], self.start[unmet])
         return out
+
+
+class _Rests:
+    """Every robot's resting visits (holds of positive length: its position fixed while its
+    clock runs through them; not the stay at the goal) as padded (start, end) arrays. They were timed to wait for
+    others on time; under delays the order waits for them, so a robot's clock passes a rest
+    at once, as far as the order lets it (a time scaling: its position does not change)."""
+
+    def __init__(self, flight: Flight) -> None:
+        rests = [
+            [(s, e) for kind, _v, s, e, _box in nodes if kind == "hold" and 1e-9 < e - s < np.inf]
+            for nodes in flight.nodes
+        ]
+        count = max(1, max(len(x) for x in rests))
+        self.starts = np.full((len(rests), count), np.inf)
+        self.ends = np.full((len(rests), count), -np.inf)
+        for r, spans in enumerate(rests):
+            for k, (start, end) in enumerate(spans):
+                self.starts[r, k], self.ends[r, k] = start, end
+
+    def skip(self, tau: np.ndarray, limit: np.ndarray) -> np.ndarray:
+        """Clocks moved past the rest each is in, up to its limit."""
+        inside = (self.starts <= tau[:, None]) & (tau[:, None] < self.ends)
+        end = np.where(inside, self.ends, -np.inf).max(axis=1)
+        return np.where(np.isfinite(end), np.maximum(tau, np.minimum(end, limit)), tau)
 
 
 class _Stacked:
@@ -137,6 +165,7 @@ def fly(
     vehicle = vehicle or (v_lim * high, a_lim * high**2)
     clocks = _Clocks(flight)
     stacked = _Stacked(flight)
+    rests = _Rests(flight)
     arrival = np.array([flight.arrival(r) for r in range(n)])
     legs = [leg_starts(flight, r) for r in range(n)]
     leg_table = np.full((n, max(len(x) for x in legs)), np.inf)
@@ -180,6 +209,13 @@ def fly(
         rate = np.maximum(rate, 0.0)
         step = np.minimum(rate * dt, room)
         tau = np.minimum(tau + step, arrival)
+        if delays:
+            skipped = rests.skip(tau, limit)
+            # at rest the setpoint's velocity is 0 whatever the rate: it may drop at once
+            # to what braking for the limit allows from the new clock
+            braked = np.sqrt(2 * RATE_CHANGE * np.maximum(limit - skipped, 0.0))
+            rate = np.where(skipped > tau, np.minimum(rate, braked), rate)
+            tau = skipped
         pos, vel, acc = stacked.at(tau)
         vel = vel * rate[:, None]
         acc = acc * (rate**2)[:, None]
