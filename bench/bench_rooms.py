@@ -63,7 +63,7 @@ def run(seeds: tuple[int, ...] = SEEDS, sizes: tuple[tuple[int, int], ...] = SIZ
 
 
 def write(rows: list[dict], partial: bool = False) -> None:
-    """bench/results/rooms.csv and .md; ``partial`` (some sizes only): the rows measured
+    """bench/results/rooms.csv and .md; ``partial`` (some sizes or rooms only): the rows measured
     replace the stored ones of the same room, size and limit, the others are kept."""
     sys.path.insert(0, str(REPO / "python"))
     from paretoswarm.sweep.machine import machine
@@ -83,7 +83,8 @@ def main() -> None:
     parser.add_argument("--drones", nargs="+", type=int, choices=known, help="sizes to run (default all)")
     args = parser.parse_args()
     sizes = tuple(s for s in SIZES if not args.drones or s[0] in args.drones)
-    write(run(tuple(args.seeds) or SEEDS, sizes), partial=sizes != SIZES)
+    seeds = tuple(args.seeds) or SEEDS
+    write(run(seeds, sizes), partial=sizes != SIZES or seeds != SEEDS)
 
 
 if __name__ == "__main__":

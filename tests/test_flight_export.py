@@ -17,8 +17,9 @@ from paretoswarm.execution.safety import Envelope
 from paretoswarm.execution.trajectory import time_parametrize
 from paretoswarm.export import write_cflib, write_crazyswarm2
 from paretoswarm.export.flight import ADG_RUNNER, make_flight
-from paretoswarm.export.pieces import FIRMWARE_PIECES, MAX_RUN, evaluate, flight_segments
+from paretoswarm.export.pieces import MAX_RUN, evaluate, flight_segments
 from paretoswarm.export.takeoff import SPOT_SPACING, plan_ground
+from paretoswarm.fleet import MEMORY_PIECES
 from paretoswarm.plan import Plan, RobotPlan
 
 
@@ -41,7 +42,7 @@ def csv_pieces(path) -> list[tuple[float, np.ndarray]]:
 
 
 def test_a_straight_run_is_one_piece_and_a_zigzag_is_cut_into_uploads_that_fit(tmp_path):
-    zigzag = [(i % 2, 0, 0) for i in range(2 * FIRMWARE_PIECES + 5)]
+    zigzag = [(i % 2, 0, 0) for i in range(2 * MEMORY_PIECES + 5)]
     straight = [(4, min(i, 40), 0) for i in range(len(zigzag))]
     plan = plan_of({"zig": zigzag, "run": straight})
     write_crazyswarm2(plan, tmp_path)
@@ -52,7 +53,7 @@ def test_a_straight_run_is_one_piece_and_a_zigzag_is_cut_into_uploads_that_fit(t
         start = 0.0
         for k, seg in enumerate(flight["segments"]):
             pieces = csv_pieces(tmp_path / "trajectories" / f"{name}_{k}.csv")
-            assert len(pieces) <= FIRMWARE_PIECES
+            assert len(pieces) <= MEMORY_PIECES
             assert sum(d for d, _ in pieces) == pytest.approx(seg["duration"])
             # each upload ends on the plan's waypoint of its last step (the fleet hovers there)
             end = evaluate(pieces, np.array([seg["duration"]]))[0]

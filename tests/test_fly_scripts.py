@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from paretoswarm.export import export_plan
 from paretoswarm.export.flight import UPLOAD_RUNNER, make_flight
-from paretoswarm.export.pieces import FIRMWARE_PIECES, PIECE_BYTES, SLOTS, UPLOAD_PIECES, evaluate
+from paretoswarm.export.pieces import SLOTS, evaluate
+from paretoswarm.fleet import MEMORY_PIECES, PIECE_BYTES, UPLOAD_PIECES
 from paretoswarm.plan import Plan
 
 
@@ -46,14 +47,14 @@ class Firmware:
 
     def __init__(self, clock: Clock) -> None:
         self.clock = clock
-        self.memory: list = [None] * FIRMWARE_PIECES
+        self.memory: list = [None] * MEMORY_PIECES
         self.defined: dict[int, tuple[int, int]] = {}
         self.flying: tuple[int, int] | None = None  # (first piece, pieces) of the running trajectory
         self.flying_until = -1.0
         self.starts: list[tuple[float, list]] = []  # (time, pieces) of every start
 
     def write(self, first: int, pieces: list) -> None:
-        assert first + len(pieces) <= FIRMWARE_PIECES, "the upload overflows the trajectory memory"
+        assert first + len(pieces) <= MEMORY_PIECES, "the upload overflows the trajectory memory"
         if self.flying is not None and self.clock.t < self.flying_until:
             lo, n = self.flying
             assert first + len(pieces) <= lo or first >= lo + n, "an upload overwrites the trajectory in flight"

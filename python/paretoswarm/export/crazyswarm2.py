@@ -20,9 +20,8 @@ from ..execution.trajectory import Limits
 from ..output import atomic_folder, atomic_write, relocate
 from ..plan import Plan
 from .flight import ADG_RUNNER, UPLOAD_RUNNER, Flight, make_flight, write_flight
-from .pieces import FIRMWARE_PIECES
 
-__all__ = ["FIRMWARE_PIECES", "crazyflies_config", "write_crazyswarm2"]
+__all__ = ["crazyflies_config", "write_crazyswarm2"]
 
 
 def write_crazyswarm2(

@@ -38,10 +38,9 @@ from ..execution.trajectory import PROFILE, Trajectories, profile
 from ..fleet import MEMORY_PIECES, PIECE_BYTES, TRAJECTORY_MEMORY_BYTES, UPLOAD_PIECES
 from .clearance import bernstein, keeps, near_pairs, shifted
 
-#: The Crazyflie's trajectory memory and what an upload takes of it (`fleet`); the scripts'
-#: runner, `flight.UPLOAD_RUNNER`, writes the uploads into the two halves in turn.
-FIRMWARE_BYTES = TRAJECTORY_MEMORY_BYTES
-FIRMWARE_PIECES = MEMORY_PIECES  # 31
+# The Crazyflie's trajectory memory and what an upload takes of it are the fleet's
+# (`fleet.UPLOAD_PIECES`); the scripts' runner, `flight.UPLOAD_RUNNER`, writes the uploads
+# into the two halves in turn.
 #: (trajectory id, first piece) of the two halves the uploads take in turn.
 SLOTS = ((0, 0), (1, UPLOAD_PIECES))
 #: steps: the most a merged run may lead or lag the reference (`timing_offset_bound`)
@@ -273,10 +272,10 @@ def flight_segments(traj: Trajectories, envelope: Envelope, limit: int = UPLOAD_
         segments.append(Segment(int(first), int(last), pieces))
     for seg in segments:
         for r, p in enumerate(seg.pieces):
-            if len(p) * PIECE_BYTES > FIRMWARE_BYTES:
+            if len(p) * PIECE_BYTES > TRAJECTORY_MEMORY_BYTES:
                 raise InvalidInputError(
                     f"{traj.names[r]}: {len(p)} trajectory pieces in one upload, more than the Crazyflie's "
-                    f"{FIRMWARE_BYTES} bytes hold ({FIRMWARE_PIECES} pieces)"
+                    f"{TRAJECTORY_MEMORY_BYTES} bytes hold ({MEMORY_PIECES} pieces)"
                 )
     return segments
 
