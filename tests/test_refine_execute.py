@@ -90,7 +90,9 @@ def test_on_time_without_noise_the_flight_takes_its_nominal_time(crossing):
         flight, delays=None, noise=0.0, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin
     )
     assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0
-    assert flight.duration - 0.05 <= run.completion_time <= flight.duration + 1.0
+    # a clock at rest takes its rate at once, and a limit where the flight rests needs no
+    # braking: on time it is flown in its own time, to the tick
+    assert flight.duration - 0.05 <= run.completion_time <= flight.duration + 0.05
 
 
 def test_skipping_rests_moves_no_robot_and_passes_no_limit(waiting):
@@ -121,3 +123,26 @@ def test_delayed_flights_skip_rests_and_keep_out_of_the_envelope(waiting):
     for seed in range(3):
         run = fly(flight, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
         assert run.completed and run.intrusions == 0 and run.obstacle_contacts == 0
+
+
+def test_limits_to_brake_for_are_those_where_the_flight_moves(crossing):
+    """Oracle, edge by edge: of the limits a robot may not pass yet, it brakes only for the
+    ones where its own flight moves (robot by robot evaluation of the speed there)."""
+    _, _, flight = crossing
+    clocks = _Clocks(flight)
+    speed = {}
+    for (_a, _na), (b, nb) in flight.order:
+        start = flight.nodes[b][nb][2]
+        speed[(b, nb)] = float(np.linalg.norm(evaluate(flight.pieces[b], np.array([start]), 1)[0]))
+    assert any(s > 1e-3 for s in speed.values()) and any(s < 1e-9 for s in speed.values())
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        tau = rng.uniform(0, flight.duration, len(flight.names))
+        want_all, want_moving = np.full(len(tau), np.inf), np.full(len(tau), np.inf)
+        for (a, na), (b, nb) in flight.order:
+            if tau[a] < flight.nodes[a][na][3] - 1e-9:
+                want_all[b] = min(want_all[b], flight.nodes[b][nb][2])
+                if speed[(b, nb)] > 1e-6:
+                    want_moving[b] = min(want_moving[b], flight.nodes[b][nb][2])
+        got_all, got_moving = clocks.both(tau)
+        assert np.array_equal(got_all, want_all) and np.array_equal(got_moving, want_moving)

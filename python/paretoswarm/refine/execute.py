@@ -26,8 +26,12 @@ from ..execution.delays import Delays
 from ..execution.safety import inside_obstacles
 from .flight import Flight
 
-#: How fast (1/s) a robot's clock rate may change: braking from full speed takes 1/RATE_CHANGE s.
+#: How fast (1/s) a robot's clock rate may change where its flight is at full speed:
+#: braking from full speed takes 1/RATE_CHANGE s. Slower, it may change as much faster as
+#: keeps the setpoint's extra acceleration, speed times rate change, as low (at rest at once).
 RATE_CHANGE = 1.5
+#: Metres per second below which a flight is at rest.
+AT_REST = 1e-6
 _DEFAULT_DELAYS = Delays()
 
 
@@ -45,9 +49,11 @@ class FlightRun:
 
 class _Clocks:
     """The order as clock limits: robot b may not pass the start of node nb until robot a's
-    clock has reached the end of node na (arrays over every ordered pair, one pass a tick)."""
+    clock has reached the end of node na (arrays over every ordered pair, one pass a tick).
+    A limit where b's flight is at rest (a leg's end, a hold's start after a stop) needs no
+    braking: the flight stops there by itself."""
 
-    def __init__(self, flight: Flight) -> None:
+    def __init__(self, flight: Flight, stacked: _Stacked | None = None) -> None:
         edges = [(b, flight.nodes[b][nb][2], a, flight.nodes[a][na][3]) for (a, na), (b, nb) in flight.order]
         table = np.array(edges, dtype=float).reshape(-1, 4)
         self.after = table[:, 0].astype(int)
@@ -55,13 +61,23 @@ class _Clocks:
         self.before = table[:, 2].astype(int)
         self.end = table[:, 3]
         self.robots = len(flight.names)
+        stacked = stacked or _Stacked(flight)
+        speed = np.linalg.norm(stacked.at_rows(self.after, self.start)[1], axis=1) if len(edges) else np.zeros(0)
+        self.moving = speed > AT_REST
 
     def limits(self, tau: np.ndarray) -> np.ndarray:
         """Per robot the earliest node start it may not pass yet (inf: none)."""
-        out = np.full(self.robots, np.inf)
+        return self.both(tau)[0]
+
+    def both(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per robot the earliest node start it may not pass yet, and the earliest of those
+        where its flight moves (the one to brake for); inf: none."""
+        out, moving = np.full(self.robots, np.inf), np.full(self.robots, np.inf)
         unmet = tau[self.before] < self.end - 1e-9
         np.minimum.at(out, self.after[unmet], self.start[unmet])
-        return out
+        braked = unmet & self.moving
+        np.minimum.at(moving, self.after[braked], self.start[braked])
+        return out, moving
 
 
 class _Rests:
@@ -111,9 +127,13 @@ class _Stacked:
 
     def at(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Positions, velocities and accelerations (robots, 3) at clocks ``tau``."""
-        idx = np.minimum((self.ends <= tau[:, None]).sum(axis=1), self.last)
-        local = np.clip(tau - self.starts[self.rows, idx], 0.0, self.durations[self.rows, idx])
-        c = self.coeffs[self.rows, idx]
+        return self.at_rows(self.rows, tau)
+
+    def at_rows(self, rows: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """As `at`, of robot ``rows[i]`` at its clock ``tau[i]``."""
+        idx = np.minimum((self.ends[rows] <= tau[:, None]).sum(axis=1), self.last[rows])
+        local = np.clip(tau - self.starts[rows, idx], 0.0, self.durations[rows, idx])
+        c = self.coeffs[rows, idx]
         powers = local[:, None] ** np.arange(8)[None, :]
         k = np.arange(8)
         pos = np.einsum("rak,rk->ra", c, powers)
@@ -163,8 +183,8 @@ def fly(
     v_lim, a_lim, _ = flight.limits
     high = delays.high if delays else 1.0
     vehicle = vehicle or (v_lim * high, a_lim * high**2)
-    clocks = _Clocks(flight)
     stacked = _Stacked(flight)
+    clocks = _Clocks(flight, stacked)
     rests = _Rests(flight)
     arrival = np.array([flight.arrival(r) for r in range(n)])
     legs = [leg_starts(flight, r) for r in range(n)]
@@ -176,7 +196,7 @@ def fly(
     stall_until = np.zeros(n)
     tau = np.zeros(n)
     rate = np.zeros(n)
-    p = stacked.at(tau)[0]
+    p, speed = stacked.at(tau)[0], np.zeros(n)
     v = np.zeros_like(p)
     goals = stacked.at(arrival)[0]
     body = (flight.radii[0] - 2 * flight.margin, flight.radii[1] - 2 * flight.margin)
@@ -197,15 +217,17 @@ def fly(
                 factor[r], stall = delays.draw(rng)
                 stall_until[r] = t + stall
         leg_of = np.maximum(leg_of, leg)
-        limit = clocks.limits(tau)
+        limit, moving_limit = clocks.both(tau)
         target = np.where(t < stall_until, 0.0, factor)
-        # Brake to stop at the limit: rate² / (2 RATE_CHANGE) of clock left at most.
+        # Brake to stop at a limit where the flight moves: rate² / (2 RATE_CHANGE) of clock
+        # left at most; at one where it rests, the flight stops by itself.
         room = np.maximum(limit - tau, 0.0)
-        cap = np.sqrt(2 * RATE_CHANGE * room)
-        held = cap < target
+        cap = np.sqrt(2 * RATE_CHANGE * np.maximum(moving_limit - tau, 0.0))
+        held = (cap < target) | (room <= 0.0)
         waits += int(np.any(held & (tau < arrival)))
         target = np.minimum(target, cap)
-        rate = np.clip(target, rate - RATE_CHANGE * dt, rate + RATE_CHANGE * dt)
+        change = RATE_CHANGE * dt * np.minimum(v_lim / np.maximum(speed, AT_REST), 1.0 / (RATE_CHANGE * dt))
+        rate = np.clip(target, rate - change, rate + change)
         rate = np.maximum(rate, 0.0)
         step = np.minimum(rate * dt, room)
         tau = np.minimum(tau + step, arrival)
@@ -213,10 +235,11 @@ def fly(
             skipped = rests.skip(tau, limit)
             # at rest the setpoint's velocity is 0 whatever the rate: it may drop at once
             # to what braking for the limit allows from the new clock
-            braked = np.sqrt(2 * RATE_CHANGE * np.maximum(limit - skipped, 0.0))
+            braked = np.sqrt(2 * RATE_CHANGE * np.maximum(moving_limit - skipped, 0.0))
             rate = np.where(skipped > tau, np.minimum(rate, braked), rate)
             tau = skipped
         pos, vel, acc = stacked.at(tau)
+        speed = np.linalg.norm(vel, axis=1)
         vel = vel * rate[:, None]
         acc = acc * (rate**2)[:, None]
         measured = p + rng.normal(0.0, noise, p.shape) if noise > 0 else p
