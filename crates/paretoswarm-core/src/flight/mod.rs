@@ -144,7 +144,9 @@ const ACCEL_SHARE: f64 = 0.8;
 
 /// Re-timings of a smooth flight (`State::retime`), the least share of its time a move is
 /// shortened to in one, and the least gain of the whole flight's time worth another one.
-const RETIMES: u32 = 8;
+/// (Eight re-timings gave the same flights of the doughnut, oval20 and a room of 200, with
+/// 3 % more programs.)
+const RETIMES: u32 = 4;
 const SHORTEST_SCALE: f64 = 0.5;
 const RETIME_GAIN: f64 = 0.01;
 
@@ -549,11 +551,17 @@ impl<'a> State<'a> {
         };
         let mut solves = 0;
         let mut factor = f64::INFINITY;
+        // Each block's first solution is sought from the stretch the block before needed
+        // (a robot's blocks are alike: the same corridors and limits), the first from the
+        // robot's own.
+        let mut start = self.slower[r];
         for (a, b) in blocks(&rest) {
-            let done = if smooth { self.cached_block(r, (a, b), &rest, stop, &mut solves, cache)? } else { None };
+            let done =
+                if smooth { self.cached_block(r, (a, b), &rest, start, stop, &mut solves, cache)? } else { None };
             match done {
                 Some((f, durations, controls)) => {
                     factor = factor.min(f);
+                    start = f;
                     flight.durations[a..b].copy_from_slice(&durations);
                     for (k, c) in controls.into_iter().enumerate() {
                         flight.controls[a + k] = Some(c);
@@ -587,11 +595,13 @@ impl<'a> State<'a> {
 
     /// [`State::smooth_block`], or what it gave before for the same inputs (another round, or
     /// the other choice of trains, often leaves a block's corridors as they were).
+    #[allow(clippy::too_many_arguments)]
     fn cached_block(
         &self,
         r: usize,
         (a, b): (usize, usize),
         rest: &[bool],
+        start: f64,
         stop: &Stop,
         solves: &mut u32,
         cache: &BlockCache,
@@ -600,7 +610,7 @@ impl<'a> State<'a> {
             let region = self.regions[r][self.routes[r].move_node(k, 0)];
             region.lo.into_iter().chain(region.hi)
         });
-        let key: Vec<u64> = [r as f64, a as f64, b as f64, self.slower[r]]
+        let key: Vec<u64> = [r as f64, a as f64, b as f64, start]
             .into_iter()
             .chain(boxes)
             .chain(self.radius[r][a..=b].iter().copied())
@@ -610,7 +620,7 @@ impl<'a> State<'a> {
             return Ok(done.clone());
         }
         let before = *solves;
-        let done = self.smooth_block(r, (a, b), rest, stop, solves)?;
+        let done = self.smooth_block(r, (a, b), rest, start, stop, solves)?;
         // A block cut short by the deadline is not kept: it might have had a flight.
         if stop.reason().is_none() || *solves == before {
             cache.lock().expect("no panics while locked").insert(key, done.clone());
@@ -626,6 +636,7 @@ impl<'a> State<'a> {
         r: usize,
         (a, b): (usize, usize),
         rest: &[bool],
+        start: f64,
         stop: &Stop,
         solves: &mut u32,
     ) -> Result<Option<BlockFlight>> {
@@ -653,7 +664,7 @@ impl<'a> State<'a> {
         if solo(1.0).iter().sum::<f64>() > (1.0 - MIN_GAIN - SOLO_OPTIMISM) * quickest {
             return Ok(None);
         }
-        let mut factor = self.slower[r];
+        let mut factor = start;
         for _ in 0..TRIES {
             if stop.reason().is_some() {
                 break; // each program would set up only to find no time left

@@ -22,8 +22,11 @@ use crate::world::grid::Grid;
 /// Nodes a move is split into, equal shares of its time: each is ordered on the box its
 /// share of the flight stays in, so a follower may enter a move while the leader still
 /// flies the far end of the one before (sub-segment regions; with whole moves it waits
-/// until the leader has left).
-pub const PARTS: usize = 2;
+/// until the leader has left). Four: a follower under delays keeps a quarter of a move
+/// behind, not half (at ¼-cell corridors the doughnut flew 17.8 s with two parts, 17.1 s
+/// with four, medians of 30 delayed runs; a room of 50 drones 41.1 s and 37.7 s); eight
+/// gained nothing more on the doughnut and oval20 and made more nodes to order.
+pub const PARTS: usize = 4;
 
 /// What a node of a robot's chain is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
