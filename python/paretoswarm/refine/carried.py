@@ -34,11 +34,12 @@ ARRIVAL_TOLERANCE = 1e-6
 #: passing orders, the certificate — and turning the flight into the plan's JSON grows as
 #: robots x robots x steps (the orders and the certificate are of pairs): measured on
 #: generated rooms with a deadline too short for any smoothing (which stops at the
-#: deadline and is not counted), 1.68 s for 200 drones over 117 steps and 10.8 s for 500
-#: over 127 at load 1 on a 2-core machine, about twice that at load 6. Seconds per robot
-#: and plan step, and per robot, robot and plan step, about twice the unloaded figures:
-FLIGHT_SECONDS_PER_ROBOT_STEP = 6e-5
-FLIGHT_SECONDS_PER_PAIR_STEP = 5e-7
+#: deadline and is not counted), 0.9–1.0 s for 200 drones over 115 steps and 5.5 s for 500
+#: over 124 at load 1 on a 2-core machine (1.68 s and 10.8 s before the legs were ordered
+#: on whole moves, the way their parts order them). Seconds per robot and plan step, and
+#: per robot, robot and plan step, about twice and more the unloaded figures:
+FLIGHT_SECONDS_PER_ROBOT_STEP = 3e-5
+FLIGHT_SECONDS_PER_PAIR_STEP = 3.5e-7
 #: Share of the time limit a command keeps for the flight at least, and at most.
 FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
 

@@ -221,16 +221,15 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
     let started = std::time::Instant::now();
-    let legs_attempt = |parts: usize| refine_as(request, stop, &cache, &[], false, parts, std::time::Duration::ZERO);
-    // Every robot on its legs first: milliseconds, and the flight to beat.
-    let (legs, parts) = match legs_attempt(route::PARTS) {
-        Err(Error::NoSolution(_)) if route::PARTS > 1 => (legs_attempt(1)?, 1),
-        other => (other?, route::PARTS),
-    };
+    // Every robot on its legs first: milliseconds, and the flight to beat. On whole moves:
+    // a leg's parts all lie on its segment, so parts order legs as whole moves do, and
+    // cost nodes (the time a command keeps for this grows with them).
+    let legs = refine_as(request, stop, &cache, &[], false, 1, std::time::Duration::ZERO)?;
+    let parts = route::PARTS;
     // A smoothed attempt ends with what the legs took once more (its order, timing and
-    // certificate): that much, and half again for the load, is kept from its smoothing,
-    // and it is not begun without time for as much smoothing as well.
-    let keep = started.elapsed().mul_f64(1.5);
+    // certificate) on its parts' nodes: that much, and half again for the load, is kept
+    // from its smoothing, and it is not begun without time for as much smoothing as well.
+    let keep = started.elapsed().mul_f64(1.5 * (parts + 1) as f64 / 2.0);
     let waited = waits(&legs);
     let attempt = |request: &Request, waited: &[Vec<bool>], parts: usize| {
         refine_as(request, stop, &cache, waited, true, parts, keep)
@@ -255,6 +254,7 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
         (&other, &[][..], LATER_TRY_SOLVES),
     ];
     let (mut solves, mut promising) = (0, true);
+    let mut took = std::time::Duration::ZERO;
     for (request, waited, budget) in tries {
         // Stopped by the deadline, more programs solved than another try is worth (a bound
         // on the work, the same on every machine), or — beyond a small problem's work — a
@@ -262,13 +262,19 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
         // legs (rigid smooth blocks that others wait for: on the generated rooms another
         // try never fared better).
         let small = solves <= LATER_TRY_SOLVES;
-        if solves > budget || stop.reason().is_some() || !(small || promising) {
+        // Nor without as much time left as the try before took: its orders and timing
+        // alone, which run to the end, could take what is left (a room of 200 drones
+        // overran a 12 s limit by 3 s that way), and it would gain little in less.
+        let late = stop.remaining().is_some_and(|left| left < took);
+        if solves > budget || stop.reason().is_some() || late || !(small || promising) {
             break;
         }
+        let begun = std::time::Instant::now();
         let flight = match attempt(request, waited, parts) {
             Err(Error::NoSolution(_)) if parts > 1 => attempt(request, waited, 1),
             other => other,
         };
+        took = begun.elapsed();
         let Ok(flight) = flight else { break };
         solves += flight.stats.smoothing_solves;
         promising = flight.stats.smoothed > 0 && duration(&flight) < legs_time - 1e-9;
@@ -352,7 +358,8 @@ fn refine_as(
         wall: request.wall,
         radii,
         required,
-        max_level: vec![request.max_level; routes.len()],
+        // Legs alone are ordered on their segments from the start.
+        max_level: vec![if smooth { request.max_level } else { 0 }; routes.len()],
         tight_trains: request.tight_trains,
     };
     let mut ordering = order(&input)?;
