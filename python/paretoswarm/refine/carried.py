@@ -37,9 +37,11 @@ ARRIVAL_TOLERANCE = 1e-6
 #: deadline and is not counted), 0.9–1.0 s for 200 drones over 115 steps and 5.5 s for 500
 #: over 124 at load 1 on a 2-core machine (1.68 s and 10.8 s before the legs were ordered
 #: on whole moves, the way their parts order them). Seconds per robot and plan step, and
-#: per robot, robot and plan step, about twice and more the unloaded figures:
-FLIGHT_SECONDS_PER_ROBOT_STEP = 3e-5
-FLIGHT_SECONDS_PER_PAIR_STEP = 3.5e-7
+#: per robot, robot and plan step, about 1.5 times the unloaded figures (the search gets
+#: the rest; with twice, 500 drones' plan lost a third of its search to a reserve the
+#: flight used less than half of):
+FLIGHT_SECONDS_PER_ROBOT_STEP = 1.5e-5
+FLIGHT_SECONDS_PER_PAIR_STEP = 2.2e-7
 #: Share of the time limit a command keeps for the flight at least, and at most.
 FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
 
