@@ -1171,6 +1171,49 @@ mod tests {
         vec![leader, follower]
     }
 
+    /// Per robot, when it arrives at each visit (its holds' starts).
+    fn arrivals(flight: &Flight) -> Vec<Vec<f64>> {
+        let holds =
+            |r: &RobotFlight| r.nodes.iter().filter(|n| matches!(n.kind, NodeKind::Hold(_))).map(|n| n.start).collect();
+        flight.robots.iter().map(holds).collect()
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
+        #[test]
+        fn legs_are_timed_alike_on_whole_moves_and_on_parts(
+            ups in proptest::collection::vec(proptest::bool::ANY, 4..30),
+            gap in 1usize..3,
+            crossing in proptest::collection::vec(proptest::bool::ANY, 4..30),
+        ) {
+            // A train and a third robot across it: every part of a leg lies on its segment,
+            // so the parts are ordered as the whole move is (the legs are refined on whole
+            // moves for that reason).
+            let grid = Grid::empty([64, 64, 1]).unwrap();
+            let mut schedules = train(&ups, gap);
+            let steps = schedules[0].len();
+            let mut third = vec![[0i64, 6, 0]];
+            for t in 1..steps {
+                let mut c = third[t - 1];
+                if crossing.get(t).copied().unwrap_or(false) {
+                    c[0] += 1;
+                }
+                third.push(c);
+            }
+            schedules.push(third);
+            let request = request_of(&grid, schedules, 1);
+            let cache = BlockCache::default();
+            let none = std::time::Duration::ZERO;
+            let legs = |parts| refine_as(&request, &Stop::never(), &cache, &[], false, parts, none);
+            let (whole, parted) = (legs(1), legs(route::PARTS));
+            proptest::prop_assume!(whole.is_ok() && parted.is_ok());
+            let (whole, parted) = (arrivals(&whole.unwrap()), arrivals(&parted.unwrap()));
+            for (w, p) in whole.iter().zip(&parted) {
+                proptest::prop_assert!(w.iter().zip(p).all(|(a, b)| (a - b).abs() < 1e-9), "{:?} {:?}", w, p);
+            }
+        }
+    }
+
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4))]
         #[test]
