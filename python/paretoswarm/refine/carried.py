@@ -36,12 +36,14 @@ ARRIVAL_TOLERANCE = 1e-6
 #: generated rooms with a deadline too short for any smoothing (which stops at the
 #: deadline and is not counted), 0.9–1.0 s for 200 drones over 115 steps and 5.5 s for 500
 #: over 124 at load 1 on a 2-core machine (1.68 s and 10.8 s before the legs were ordered
-#: on whole moves, the way their parts order them). Seconds per robot and plan step, and
-#: per robot, robot and plan step, about 1.5 times the unloaded figures (the search gets
-#: the rest; with twice, 500 drones' plan lost a third of its search to a reserve the
-#: flight used less than half of):
-FLIGHT_SECONDS_PER_ROBOT_STEP = 1.5e-5
-FLIGHT_SECONDS_PER_PAIR_STEP = 2.2e-7
+#: on whole moves, the way their parts order them). The command also turns the flight
+#: into the plan's JSON, validates and writes it: with a reserve of 1.5 times the
+#: refinement's own figures a 500-drone room overran its 30 s limit by 0.7 s, so the
+#: constants stay at about twice the earlier, higher figures (for 500 drones in 30 s that
+#: is more than half the limit: nothing is kept, the search has it all and the plan's
+#: steps are flown). Seconds per robot and plan step, and per robot, robot and plan step:
+FLIGHT_SECONDS_PER_ROBOT_STEP = 6e-5
+FLIGHT_SECONDS_PER_PAIR_STEP = 5e-7
 #: Share of the time limit a command keeps for the flight at least, and at most.
 FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
 
