@@ -32,6 +32,9 @@ from .flight import Flight
 RATE_CHANGE = 1.5
 #: Metres per second below which a flight is at rest.
 AT_REST = 1e-6
+#: Ordered pairs evaluated at once when the executor starts (memory: this many rows of
+#: the most pieces a robot has).
+_CHUNK = 4096
 _DEFAULT_DELAYS = Delays()
 
 
@@ -62,8 +65,11 @@ class _Clocks:
         self.end = table[:, 3]
         self.robots = len(flight.names)
         stacked = stacked or _Stacked(flight)
-        speed = np.linalg.norm(stacked.at_rows(self.after, self.start)[1], axis=1) if len(edges) else np.zeros(0)
-        self.moving = speed > AT_REST
+        # in chunks: `at_rows` holds a row of every robot's piece ends per edge
+        self.moving = np.zeros(len(edges), dtype=bool)
+        for lo in range(0, len(edges), _CHUNK):
+            rows, starts = self.after[lo : lo + _CHUNK], self.start[lo : lo + _CHUNK]
+            self.moving[lo : lo + _CHUNK] = np.linalg.norm(stacked.at_rows(rows, starts)[1], axis=1) > AT_REST
 
     def limits(self, tau: np.ndarray) -> np.ndarray:
         """Per robot the earliest node start it may not pass yet (inf: none)."""
