@@ -66,7 +66,7 @@ def test_the_order_as_clock_limits_matches_edge_by_edge(crossing):
         for (a, na), (b, nb) in flight.order:
             if tau[a] < flight.nodes[a][na][3] - 1e-9:
                 want[b] = min(want[b], flight.nodes[b][nb][2])
-        assert np.array_equal(clocks.limits(tau), want)
+        assert np.array_equal(clocks.both(tau)[0], want)
 
 
 def test_delays_are_drawn_once_per_straight_run(crossing):

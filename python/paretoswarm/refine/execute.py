@@ -71,10 +71,6 @@ class _Clocks:
             rows, starts = self.after[lo : lo + _CHUNK], self.start[lo : lo + _CHUNK]
             self.moving[lo : lo + _CHUNK] = np.linalg.norm(stacked.at_rows(rows, starts)[1], axis=1) > AT_REST
 
-    def limits(self, tau: np.ndarray) -> np.ndarray:
-        """Per robot the earliest node start it may not pass yet (inf: none)."""
-        return self.both(tau)[0]
-
     def both(self, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per robot the earliest node start it may not pass yet, and the earliest of those
         where its flight moves (the one to brake for); inf: none."""
