@@ -200,6 +200,14 @@ pub fn smooth(input: &SmoothInput, stop: &Stop) -> Result<Vec<[[f64; COEFFS]; 3]
     let mut settings = DefaultSettingsBuilder::default()
         .verbose(false)
         .max_iter(100)
+        // faer's supernodal LDLᵀ, not QDLDL: these programs mix metres with third
+        // differences of 1e-5 m, and with QDLDL a room of 50 drones ended 25 of 339
+        // programs in a numerical error and only one fully solved (faer: none, 57), so
+        // fewer robots were smoothed; rooms refined 7–13 % sooner and 0.3–2 % quicker
+        // flights (docs/flight.md). One thread: the robots are solved in parallel already,
+        // and a sequential factorisation keeps the result the same on every machine.
+        .direct_solve_method("faer".to_string())
+        .max_threads(1)
         .build()
         .map_err(|e| Error::InvalidInput(format!("{e:?}")))?;
     if let Some(left) = stop.remaining() {
@@ -375,5 +383,66 @@ mod corner_tests {
             let out = smooth(&input, &Stop::never());
             assert!(out.is_ok(), "{d}: {out:?}");
         }
+    }
+}
+
+#[cfg(test)]
+mod scale_tests {
+    use super::*;
+
+    /// A staircase of `moves` 0.2 m cells from `at`, in corridors half a cell wider.
+    fn staircase(at: [f64; 3], moves: usize) -> (Vec<[f64; 3]>, Vec<Aabb>) {
+        let mut points = vec![at];
+        for k in 0..moves {
+            let mut p = points[k];
+            p[k % 2] += 0.2;
+            points.push(p);
+        }
+        let boxes = points
+            .windows(2)
+            .map(|w| Aabb {
+                lo: std::array::from_fn(|a| w[0][a].min(w[1][a]) - 0.1),
+                hi: std::array::from_fn(|a| w[0][a].max(w[1][a]) + 0.1),
+            })
+            .collect();
+        (points, boxes)
+    }
+
+    /// In a room's own coordinates the jerk's third differences (1e-5 m) sit beside metres:
+    /// a factorisation that loses them ends such a block in a numerical error (QDLDL did
+    /// here) although it is solved at the origin.
+    #[test]
+    fn a_long_block_is_smoothed_alike_at_the_origin_and_across_a_room() {
+        let limits = Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 };
+        let moves = 40;
+        let durations = vec![0.5; moves];
+        let rest: Vec<bool> = (0..=moves).map(|k| k == 0 || k == moves).collect();
+        let solve = |at: [f64; 3]| {
+            let (points, boxes) = staircase(at, moves);
+            let input =
+                SmoothInput { points: &points, durations: &durations, boxes: &boxes, rest: &rest, limits: &limits };
+            let out = smooth(&input, &Stop::never()).expect("a smooth flight");
+            assert!(out.iter().zip(&boxes).all(|(p, b)| b.holds(p, 1e-9)));
+            assert!(usage(&out, &durations, &limits).iter().all(|&u| u <= 1.0 + 1e-6));
+            out
+        };
+        let (near, far) = (solve([0.1, 0.1, 1.0]), solve([7.1, 3.1, 2.5]));
+        // as smooth (the objective is flat enough that the curves themselves differ by
+        // the solver's tolerance)
+        let var = |k: usize, i: usize, a: usize| (k * COEFFS + i) * 3 + a;
+        let (p, _) = jerk_objective(&durations, moves * COEFFS * 3, var);
+        let jerk = |x: &[[[f64; COEFFS]; 3]]| {
+            let flat: Vec<f64> = (0..moves * COEFFS * 3).map(|v| x[v / 24][v % 3][(v / 3) % COEFFS]).collect();
+            let mut total = 0.0;
+            for c in 0..p.n {
+                for idx in p.colptr[c]..p.colptr[c + 1] {
+                    let r = p.rowval[idx];
+                    total += p.nzval[idx] * flat[r] * flat[c] * if r == c { 1.0 } else { 2.0 };
+                }
+            }
+            total
+        };
+        let (a, b) = (jerk(&near), jerk(&far));
+        assert!((a - b).abs() <= 1e-2 * a, "{a} {b}");
     }
 }
