@@ -204,10 +204,12 @@ pub struct Ordering {
     pub edges: Vec<(NodeId, NodeId)>,
 }
 
-/// Spatial buckets of boxes, for conflict queries.
+/// Spatial buckets of boxes, for conflict queries: each box is listed in every bucket it
+/// touches, with the bucket of its lower corner (which names the one bucket a query
+/// reports it from).
 struct Buckets {
     size: [f64; 3],
-    map: FxHashMap<[i64; 3], Vec<NodeId>>,
+    map: FxHashMap<[i64; 3], Vec<(NodeId, [i64; 3])>>,
 }
 
 impl Buckets {
@@ -215,38 +217,45 @@ impl Buckets {
         Buckets { size, map: FxHashMap::default() }
     }
 
+    fn cell(&self, x: f64, a: usize) -> i64 {
+        (x / self.size[a]).floor() as i64
+    }
+
     fn range(&self, b: &Aabb, grow: [f64; 3]) -> [(i64, i64); 3] {
-        std::array::from_fn(|a| {
-            (((b.lo[a] - grow[a]) / self.size[a]).floor() as i64, ((b.hi[a] + grow[a]) / self.size[a]).floor() as i64)
-        })
+        std::array::from_fn(|a| (self.cell(b.lo[a] - grow[a], a), self.cell(b.hi[a] + grow[a], a)))
     }
 
     fn insert(&mut self, b: &Aabb, id: NodeId) {
         let r = self.range(b, [0.0; 3]);
+        let first = r.map(|(lo, _)| lo);
         for x in r[0].0..=r[0].1 {
             for y in r[1].0..=r[1].1 {
                 for z in r[2].0..=r[2].1 {
-                    self.map.entry([x, y, z]).or_default().push(id);
+                    self.map.entry([x, y, z]).or_default().push((id, first));
                 }
             }
         }
     }
 
-    /// Ids whose boxes may lie within `grow` of `b` (sorted, deduplicated).
+    /// Ids of the boxes sharing a bucket with `b` grown by `grow` (each once: a box is
+    /// reported from the first bucket the two share — on every axis the later of their
+    /// first buckets — so no sort is needed to drop repeats).
     fn near(&self, b: &Aabb, grow: [f64; 3]) -> Vec<NodeId> {
         let r = self.range(b, grow);
         let mut out = Vec::new();
         for x in r[0].0..=r[0].1 {
             for y in r[1].0..=r[1].1 {
                 for z in r[2].0..=r[2].1 {
-                    if let Some(v) = self.map.get(&[x, y, z]) {
-                        out.extend_from_slice(v);
-                    }
+                    let Some(v) = self.map.get(&[x, y, z]) else { continue };
+                    let here = [x, y, z];
+                    out.extend(
+                        v.iter()
+                            .filter(|(_, first)| (0..3).all(|a| first[a].max(r[a].0) == here[a]))
+                            .map(|&(id, _)| id),
+                    );
                 }
             }
         }
-        out.sort_unstable();
-        out.dedup();
         out
     }
 }
@@ -566,4 +575,45 @@ fn segment_origin_distance(d0: [f64; 3], d1: [f64; 3]) -> f64 {
     let den: f64 = dd.iter().map(|x| x * x).sum();
     let s = if den == 0.0 { 0.0 } else { (-(0..3).map(|k| d0[k] * dd[k]).sum::<f64>() / den).clamp(0.0, 1.0) };
     (0..3).map(|k| (d0[k] + s * dd[k]).powi(2)).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod bucket_tests {
+    use super::*;
+
+    fn aabb(lo: [f64; 3], size: [f64; 3]) -> Aabb {
+        Aabb { lo, hi: std::array::from_fn(|a| lo[a] + size[a]) }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        #[test]
+        fn near_lists_each_box_sharing_a_bucket_once(
+            boxes in proptest::collection::vec(
+                (proptest::array::uniform3(-2.0f64..2.0), proptest::array::uniform3(0.0f64..1.0)), 1..40),
+            query in (proptest::array::uniform3(-2.0f64..2.0), proptest::array::uniform3(0.0f64..1.0)),
+            grow in proptest::array::uniform3(0.0f64..0.6),
+        ) {
+            let mut buckets = Buckets::new([0.4, 0.4, 0.5]);
+            let boxes: Vec<Aabb> = boxes.iter().map(|&(lo, size)| aabb(lo, size)).collect();
+            for (k, b) in boxes.iter().enumerate() {
+                buckets.insert(b, (k % 3, k));
+            }
+            let q = aabb(query.0, query.1);
+            let mut got = buckets.near(&q, grow);
+            let count = got.len();
+            got.sort_unstable();
+            got.dedup();
+            proptest::prop_assert_eq!(count, got.len(), "a box listed twice");
+            // the oracle: the boxes whose bucket ranges meet the grown query's on every axis
+            let (qr, ranges) = (buckets.range(&q, grow), boxes.iter().map(|b| buckets.range(b, [0.0; 3])));
+            let mut want: Vec<NodeId> = ranges
+                .enumerate()
+                .filter(|(_, r)| (0..3).all(|a| r[a].0 <= qr[a].1 && qr[a].0 <= r[a].1))
+                .map(|(k, _)| (k % 3, k))
+                .collect();
+            want.sort_unstable();
+            proptest::prop_assert_eq!(got, want);
+        }
+    }
 }
