@@ -20,6 +20,7 @@ from .._core import Grid, flight_clearance, refine_flight
 from ..budget import Deadline
 from ..errors import FormatError, InvalidInputError
 from ..fleet import UPLOAD_PIECES
+from ..jsonfast import collector_paused
 from ..plan import Plan, parse_json
 
 FLIGHT_FORMAT = "paretoswarm.flight/1"
@@ -123,6 +124,10 @@ class Flight:
         return out
 
     def to_json(self) -> dict:
+        with collector_paused():  # hundreds of thousands of small containers, no cycle
+            return self._json()
+
+    def _json(self) -> dict:
         c = self.certificate
         return {
             "format": FLIGHT_FORMAT,
@@ -232,43 +237,46 @@ def refine(
     limits = (fleet.dynamics.speed, fleet.dynamics.acceleration, fleet.dynamics.jerk)
     grid = Grid(tuple(int(d) for d in blocked.shape), np.asfortranarray(blocked).tobytes(order="F"))
     wall = max(margin, 0.02 * min(plan.cell_size))
-    out = refine_flight(
-        grid,
-        list(map(float, plan.cell_size)),
-        list(map(float, plan.origin)),
-        [[list(c) for c in r.schedule] for r in plan.robots],
-        list(grown),
-        wall,
-        *limits,
-        max_level=max_level,
-        tight_trains=tight_trains,
-        stop=None if deadline is None else deadline.stop,
-    )
-    names = [r.name for r in plan.robots]
-    c = out["clearance"]
-    certificate = Certificate(
-        c["lower"],
-        c["upper"],
-        (names[c["pair"][0]], names[c["pair"][1]]),
-        c["time"],
-        out["required"],
-        out["plan_clearance"],
-    )
-    robots = out["robots"]
-    stats = dict(out["stats"])
-    stats["bounds"] = {k: b[0] for k, b in zip(("v", "a", "j"), out["bounds"], strict=True)}
-    return Flight(
-        names,
-        [[(d, np.array(cf)) for d, cf in r["pieces"]] for r in robots],
-        [[(n["kind"], n["visit"], n["start"], n["end"], n["region"]) for n in r["nodes"]] for r in robots],
-        [tuple(map(tuple, e)) for e in out["order"]],
-        certificate,
-        grown,
-        margin,
-        limits,
-        [r["smoothed"] for r in robots],
-        stats,
-    )
+    # the collector paused: the result is hundreds of thousands of small containers (a
+    # room of 500 drones spent a seventh of its refinement collecting them) and no cycle
+    with collector_paused():
+        out = refine_flight(
+            grid,
+            list(map(float, plan.cell_size)),
+            list(map(float, plan.origin)),
+            [[list(c) for c in r.schedule] for r in plan.robots],
+            list(grown),
+            wall,
+            *limits,
+            max_level=max_level,
+            tight_trains=tight_trains,
+            stop=None if deadline is None else deadline.stop,
+        )
+        names = [r.name for r in plan.robots]
+        c = out["clearance"]
+        certificate = Certificate(
+            c["lower"],
+            c["upper"],
+            (names[c["pair"][0]], names[c["pair"][1]]),
+            c["time"],
+            out["required"],
+            out["plan_clearance"],
+        )
+        robots = out["robots"]
+        stats = dict(out["stats"])
+        stats["bounds"] = {k: b[0] for k, b in zip(("v", "a", "j"), out["bounds"], strict=True)}
+        return Flight(
+            names,
+            [[(d, np.array(cf)) for d, cf in r["pieces"]] for r in robots],
+            [[(n["kind"], n["visit"], n["start"], n["end"], n["region"]) for n in r["nodes"]] for r in robots],
+            [tuple(map(tuple, e)) for e in out["order"]],
+            certificate,
+            grown,
+            margin,
+            limits,
+            [r["smoothed"] for r in robots],
+            stats,
+        )
 
 
 def check_flight(pieces: list[list[tuple[float, np.ndarray]]], radii: tuple[float, float], tolerance: float = 1e-4):
