@@ -981,6 +981,24 @@ mod tests {
     }
 
     #[test]
+    fn robots_rotating_round_a_square_in_one_step_are_refused_in_one_line() {
+        // Each moves onto the corner the next one leaves: the synchronized straight moves
+        // keep 1.77 envelope units, but whichever goes first ends on another's start.
+        let grid = Grid::empty([4, 4, 1]).unwrap();
+        let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]];
+        let schedules = (0..4).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
+        let request = request_of(&grid, schedules, 2);
+        match refine(&request, &Stop::never()) {
+            Err(Error::NoSolution(why)) => assert!(why.contains("robots 0, 1, 2, 3") && why.contains("ring"), "{why}"),
+            other => panic!("flown: {:?}", other.map(|f| f.robots.len())),
+        }
+        // one robot fewer is no ring: the one whose corner is free goes first
+        let grid = Grid::empty([4, 4, 1]).unwrap();
+        let schedules = (0..3).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
+        assert!(refine(&request_of(&grid, schedules, 2), &Stop::never()).is_ok());
+    }
+
+    #[test]
     fn the_refinement_keeps_the_quickest_of_legs_tight_and_loose_trains_and_certifies_it() {
         let grid = Grid::empty([5, 5, 1]).unwrap();
         let attempt = |request: &Request, smooth: bool| {

@@ -16,7 +16,7 @@
 use rustc_hash::FxHashMap;
 
 use super::certify::Aabb;
-use crate::error::{invalid, Result};
+use crate::error::{invalid, Error, Result};
 use crate::world::grid::Grid;
 
 /// Nodes a move is split into, equal shares of its time: each is ordered on the box its
@@ -399,7 +399,7 @@ pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(N
             all.insert(b, (r, n));
         }
     }
-    let rank = same_step_ranks(input, regions, &all, reach);
+    let rank = same_step_ranks(input, regions, &all, reach)?;
     let key = |(r, n): NodeId| {
         let (s, e) = routes[r].plan_interval(n);
         let middle = if e.is_infinite() { f64::INFINITY } else { s + e };
@@ -435,12 +435,16 @@ pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(N
 /// Ranks of the moves of each step: where one of two conflicting moves may go first and
 /// the other not (its flight would pass the other's resting start or end point), that one
 /// first; the rest by robot number. Kahn's algorithm per step, smallest robot first.
+///
+/// Robots that each must go before the next, round a ring, rotate in the plan (each moves
+/// to near where the next one leaves, in the same step): their synchronized straight moves
+/// keep clear, but no order of them does, and a flight keeps orders. That is refused.
 fn same_step_ranks(
     input: &OrderInput,
     regions: &[Vec<Aabb>],
     all: &Buckets,
     reach: [f64; 3],
-) -> FxHashMap<NodeId, usize> {
+) -> Result<FxHashMap<NodeId, usize>> {
     let OrderInput { routes, radii, required, .. } = *input;
     let mut before: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
     let mut members: std::collections::BTreeMap<usize, Vec<NodeId>> = std::collections::BTreeMap::new();
@@ -506,12 +510,16 @@ fn same_step_ranks(
                 }
             }
         }
-        // A cycle (robots each wanting the next first): the rest by robot number.
-        let mut left: Vec<NodeId> = nodes.iter().copied().filter(|n| !rank.contains_key(n)).collect();
-        left.sort_unstable();
-        for n in left {
-            rank.insert(n, next);
-            next += 1;
+        let mut left: Vec<usize> = nodes.iter().filter(|n| !rank.contains_key(n)).map(|&(r, _)| r).collect();
+        if !left.is_empty() {
+            left.sort_unstable();
+            return Err(Error::NoSolution(format!(
+                "robots {} (numbered from 0 in the plan's order) move in a ring at step {}: each flies to near \
+                 where the next one leaves, so they can pass only all at once, and a flight passes robots one \
+                 after another",
+                left.iter().map(|r| r.to_string()).collect::<Vec<_>>().join(", "),
+                routes[nodes[0].0].plan_interval(nodes[0].1).0
+            )));
         }
     }
     // Every part of a move has its move's rank.
@@ -521,7 +529,7 @@ fn same_step_ranks(
             rank.insert((r, n + p), k);
         }
     }
-    rank
+    Ok(rank)
 }
 
 /// The least box holding both.
