@@ -69,14 +69,16 @@ def child_env() -> dict:
 
 def run_child(cmd: list[str]) -> dict:
     """Runs `cmd` through a fresh Python that reports the child's wall time, CPU time and
-    max RSS (each measurement needs its own parent: children's figures add up)."""
+    max RSS (each measurement needs its own parent: children's figures add up), and its
+    last line on stderr — or the one saying why a plan has no refined flight."""
     probe = (
         "import resource, subprocess, sys, time, json\n"
         "t = time.perf_counter()\n"
         "p = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)\n"
         "wall = time.perf_counter() - t\n"
         "u = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
-        "err = (p.stderr.strip().splitlines() or [''])[-1]\n"
+        "lines = p.stderr.strip().splitlines() or ['']\n"
+        "err = next((x for x in lines if 'no refined flight' in x), lines[-1])\n"
         "print(json.dumps([p.returncode, wall, u.ru_utime + u.ru_stime, u.ru_maxrss // 1024, err]))\n"
     )
     out = subprocess.run(
@@ -134,13 +136,18 @@ def measure(label: str, map_name: str, scen, agents: int, limit: float, folder: 
         row["soc_lb"] = round(p["sum_of_costs"] / p["lower_bound_sum"], 3)
         row["first_s"] = p["solver"].get("first_plan_s")
         row["search_s"] = p["solver"].get("time_s")
+        if p.get("flight"):  # drones: the refined flight the plan carries (none: its steps are flown)
+            row["flight_s"] = round(max(sum(x["duration"] for x in r["pieces"]) for r in p["flight"]["robots"]), 2)
+            row["smoothed"] = sum(r["smoothed"] for r in p["flight"]["robots"])
+        elif "no refined flight" in r["err"]:
+            row["note"] = r["err"].split("no refined flight: ", 1)[1][:160]
     else:
         row["note"] = f"exit {r['code']}: {r['err']}"
     return row
 
 
 COLUMNS = ["map", "N", "limit_s", "solved", "wall_s", "over_s", "in_time", "cpu_s", "search_s", "first_s"]
-COLUMNS += ["soc_lb", "peak_mb", "load_1m", "note"]
+COLUMNS += ["soc_lb", "flight_s", "smoothed", "peak_mb", "load_1m", "note"]
 
 
 def run(only: tuple[str, ...] = ()) -> list[dict]:

@@ -32,7 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 SEEDS = (5, 6, 7, 8)
 # (drones, time limit in seconds)
 SIZES = ((50, 10), (100, 10), (200, 10), (500, 30))
-COLUMNS = ["map", "N", "limit_s", "solved", "wall_s", "cpu_s", "first_s", "soc_lb", "makespan"]
+COLUMNS = ["map", "N", "limit_s", "solved", "wall_s", "cpu_s", "first_s", "soc_lb", "makespan", "flight_s", "smoothed"]
 COLUMNS += ["tables_s", "spread_s", "search_s", "prioritized_s", "refine_s", "peak_mb", "load_1m", "note"]
 
 

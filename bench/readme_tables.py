@@ -258,11 +258,13 @@ def _scale_rows(results: Path) -> list[list]:
         rooms = f" ({len(done)} of {len(tried)} rooms)" if len(tried) > 1 else ""
         worst = max(float(r["soc_lb"]) for r in done)
         slowest = max(done, key=lambda r: float(r["wall_s"]))
+        flown = [r for r in done if r.get("flight_s")]
+        flights = f", {len(flown)} with a certified flight" if flown else ""
         out.append(
             [
                 "mapf",
                 name.format(n=f"{n:,}"),
-                f"solved{rooms}, SoC {worst:g} × the bound",
+                f"solved{rooms}, SoC {worst:g} × the bound{flights}",
                 f"{float(slowest['wall_s']):.1f} s of a {float(slowest['limit_s']):g} s limit, {slowest['peak_mb']} MB",
                 "deadline.csv",
             ]

@@ -265,6 +265,28 @@ def test_a_flight_the_time_left_cannot_hold_is_refused_at_once(doughnut, monkeyp
         carried.attach(plan, scenario.world.blocked, almost_over)
 
 
+def test_the_refinement_ends_in_time_for_the_flight_to_be_written(doughnut, monkeypatch):
+    # After the refinement the command turns the flight into JSON, validates and writes it
+    # (about a second for 500 drones): the refinement's deadline leaves that time.
+    import paretoswarm.refine.carried as carried
+
+    scenario, plan, _ = doughnut
+    monkeypatch.setattr(carried, "WRITE_SECONDS_PER_ROBOT_STEP", 0.1)
+    seen = {}
+
+    def refine(plan, blocked, deadline=None):
+        seen["left"] = deadline.left()
+        raise KeyboardInterrupt  # nothing more is needed from it
+
+    monkeypatch.setattr(carried, "refine", refine)
+    deadline = Deadline(60.0)
+    with pytest.raises(KeyboardInterrupt):
+        carried.attach(plan, scenario.world.blocked, deadline)
+    writing = carried.write_seconds(len(plan.robots), plan.makespan + 1)
+    assert writing == pytest.approx(0.1 * len(plan.robots) * (plan.makespan + 1))
+    assert deadline.left() - seen["left"] == pytest.approx(writing, abs=0.05)
+
+
 def test_the_time_kept_for_the_flight_grows_with_the_fleet_within_its_shares(doughnut):
     from paretoswarm.refine import flight_reserve, flight_seconds
     from paretoswarm.refine.carried import FLIGHT_SHARE, FLIGHT_SHARE_MAX

@@ -31,26 +31,32 @@ ARRIVAL_TOLERANCE = 1e-6
 
 
 #: What the refinement does to the end once it starts — the legs, the timing over the
-#: passing orders, the certificate — and turning the flight into the plan's JSON grows as
-#: robots x robots x steps (the orders and the certificate are of pairs): measured on
-#: generated rooms with a deadline too short for any smoothing (which stops at the
-#: deadline and is not counted), 0.9–1.0 s for 200 drones over 115 steps and 5.5 s for 500
-#: over 124 at load 1 on a 2-core machine (1.68 s and 10.8 s before the legs were ordered
-#: on whole moves, the way their parts order them). The command also turns the flight
-#: into the plan's JSON, validates and writes it: with a reserve of 1.5 times the
-#: refinement's own figures a 500-drone room overran its 30 s limit by 0.7 s, so the
-#: constants stay at about twice the earlier, higher figures (for 500 drones in 30 s that
-#: is more than half the limit: nothing is kept, the search has it all and the plan's
-#: steps are flown). Seconds per robot and plan step, and per robot, robot and plan step:
-FLIGHT_SECONDS_PER_ROBOT_STEP = 6e-5
-FLIGHT_SECONDS_PER_PAIR_STEP = 5e-7
+#: passing orders, the certificate — grows as robots x robots x steps (the orders and the
+#: certificate are of pairs): measured on generated rooms with a deadline too short for any
+#: smoothing (which stops at the deadline and is not counted), 0.56 s for 200 drones over
+#: 115 steps and 3.2 s for 500 over 124 at load 1.5 on a 2-core machine. Then the command
+#: turns the flight into the plan's JSON, validates and writes it: 0.28 s and 1.2 s. The
+#: constants are twice those figures (a loaded machine), seconds per robot and plan step,
+#: and per robot, robot and plan step, and (writing) per robot and plan step:
+FLIGHT_SECONDS_PER_ROBOT_STEP = 1.2e-5
+FLIGHT_SECONDS_PER_PAIR_STEP = 1.9e-7
+WRITE_SECONDS_PER_ROBOT_STEP = 2.5e-5
 #: Share of the time limit a command keeps for the flight at least, and at most.
 FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
 
 
 def flight_seconds(robots: int, steps: int) -> float:
-    """Seconds the refinement of ``robots`` over ``steps`` plan steps runs without stopping."""
-    return (FLIGHT_SECONDS_PER_ROBOT_STEP + FLIGHT_SECONDS_PER_PAIR_STEP * robots) * robots * steps
+    """Seconds a command needs, once it has a plan of ``robots`` over ``steps`` steps, for
+    the part of its refinement that runs without stopping and for writing the flight
+    (`write_seconds`)."""
+    unstoppable = (FLIGHT_SECONDS_PER_ROBOT_STEP + FLIGHT_SECONDS_PER_PAIR_STEP * robots) * robots * steps
+    return unstoppable + write_seconds(robots, steps)
+
+
+def write_seconds(robots: int, steps: int) -> float:
+    """Seconds kept from the refinement for turning its flight into the plan's JSON,
+    validating and writing it."""
+    return WRITE_SECONDS_PER_ROBOT_STEP * robots * steps
 
 
 def flight_reserve(scenario: Scenario, limit: float | None) -> float:
@@ -68,16 +74,19 @@ def flight_reserve(scenario: Scenario, limit: float | None) -> float:
 
 
 def attach(plan: Plan, blocked: np.ndarray, deadline: Deadline | None = None) -> Plan:
-    """``plan`` with its refined flight (see `refine`). Raises `LimitReachedError` at once
-    when what is left of ``deadline`` cannot hold the parts of the refinement that run to
-    the end (`flight_seconds`): the time limit holds for the whole command."""
+    """``plan`` with its refined flight (see `refine`), made within ``deadline`` less the
+    time its writing takes (`write_seconds`). Raises `LimitReachedError` at once when what
+    is left of ``deadline`` cannot hold the parts of the refinement that run to the end
+    and the writing (`flight_seconds`): the time limit holds for the whole command."""
     if deadline is not None and deadline.limited:
-        need = flight_seconds(len(plan.robots), plan.makespan + 1)
+        robots, steps = len(plan.robots), plan.makespan + 1
+        need = flight_seconds(robots, steps)
         if deadline.left() < need:
             raise LimitReachedError(
-                f"{max(deadline.left(), 0.0):.1f} s left of the time limit, and a flight of {len(plan.robots)} robots "
-                f"over {plan.makespan + 1} steps needs about {need:.1f} s (a larger --time-limit gives it)"
+                f"{max(deadline.left(), 0.0):.1f} s left of the time limit, and a flight of {robots} robots "
+                f"over {steps} steps needs about {need:.1f} s (a larger --time-limit gives it)"
             )
+        deadline = deadline.keeping(write_seconds(robots, steps))
     flight = refine(plan, blocked, deadline=deadline)
     return dataclasses.replace(plan, flight=flight.to_json())
 
