@@ -32,6 +32,13 @@ def sampled_clearance(flight: Flight, radii, steps: int = 4000) -> float:
     return best
 
 
+def region_clearance(a, b, radii) -> float:
+    """Least envelope units between two boxes ((lo, hi) each)."""
+    (alo, ahi), (blo, bhi) = a, b
+    gaps = np.maximum(0.0, np.maximum(np.subtract(blo, ahi), np.subtract(alo, bhi)))
+    return float(np.sqrt(((gaps / np.array([radii[0], radii[0], radii[1]])) ** 2).sum()))
+
+
 def assert_flight_is_sound(plan, world, flight: Flight) -> None:
     c = flight.certificate
     assert c.holds, c
@@ -61,7 +68,9 @@ def assert_flight_is_sound(plan, world, flight: Flight) -> None:
     # the plan's passing orders: for every edge of its action dependency graph (i's move out
     # of a cell done before j's move into a cell near it), i has flown the part of its move
     # next to the cell it leaves before j begins the part of its move next to the cell it
-    # enters (moves are flown in parts, each ordered on its own region)
+    # enters (moves are flown in parts, each ordered on its own region) — or those two parts
+    # keep clear of each other wherever each is flown, so that no order is needed (small
+    # drones in large cells cut a shared corner on opposite sides)
     adg = build_adg(plan)
 
     def parts(r: int, k: int) -> list[tuple]:
@@ -70,7 +79,9 @@ def assert_flight_is_sound(plan, world, flight: Flight) -> None:
     for before, after in adg.edges:
         i, j = int(adg.robot_of(before)), int(adg.robot_of(after))
         k, m = int(before - adg.move_offset[i]), int(after - adg.move_offset[j])
-        assert parts(i, k)[0][3] <= parts(j, m)[-1][2] + 1e-9
+        first, last = parts(i, k)[0], parts(j, m)[-1]
+        ordered = first[3] <= last[2] + 1e-9
+        assert ordered or region_clearance(first[4], last[4], flight.radii) >= flight.certificate.required - 1e-9
     # and every order the flight keeps holds in its own times
     for (a, na), (bb, nb) in flight.order:
         assert flight.nodes[a][na][3] <= flight.nodes[bb][nb][2] + 1e-9
@@ -303,3 +314,41 @@ def test_the_time_kept_for_the_flight_grows_with_the_fleet_within_its_shares(dou
     # A limit too short for the flight keeps nothing back: the planner gets all of it.
     assert flight_reserve(crowd, 1.9 * need) == 0.0
     assert flight_reserve(crowd, None) == 0.0  # no limit: nothing to keep back
+
+
+def test_drones_rotating_round_a_square_are_refused_by_name():
+    # Each flies onto the corner the next one leaves, in one step: their synchronized moves
+    # keep clear, no order of them does (docs/flight.md, "Robots that rotate").
+    from paretoswarm.errors import NoSolutionError
+    from paretoswarm.plan import Plan, RobotPlan
+
+    corners = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+    names = ["sw", "se", "ne", "nw"]
+    robots = [
+        RobotPlan(
+            n,
+            corners[k],
+            corners[(k + 1) % 4],
+            [corners[k], corners[(k + 1) % 4]],
+            0,
+            [corners[k], corners[(k + 1) % 4]],
+            1,
+        )
+        for k, n in enumerate(names)
+    ]
+    plan = Plan(None, (0.5, 0.5, 0.5), (0.0, 0.0, 0.5), "cell", 1, 0, 0, robots)
+    with pytest.raises(NoSolutionError, match=r"^robots sw, se, ne, nw move in a ring at step 0"):
+        refine(plan, np.zeros((2, 2, 1), dtype=bool))
+
+
+def test_the_cores_robot_numbers_become_names():
+    from paretoswarm.refine.flight import with_names
+
+    names = ["cf1", "cf2", "cf3"]
+    assert with_names("robot 2 would pass robot 0 resting (node 4 of robot 2)", names) == (
+        "robot cf3 would pass robot cf1 resting (node 4 of robot cf3)"
+    )
+    assert (
+        with_names("robots 0, 1 and 2 move in a ring at step 3", names)
+        == "robots cf1, cf2, cf3 move in a ring at step 3"
+    )

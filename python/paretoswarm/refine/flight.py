@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from .._core import Grid, flight_clearance, refine_flight
 from ..budget import Deadline
-from ..errors import FormatError, InvalidInputError
+from ..errors import FormatError, InvalidInputError, NoSolutionError
 from ..fleet import UPLOAD_PIECES
 from ..jsonfast import collector_paused
 from ..plan import Plan, parse_json
@@ -239,20 +240,23 @@ def refine(
     wall = max(margin, 0.02 * min(plan.cell_size))
     # the collector paused: the result is hundreds of thousands of small containers (a
     # room of 500 drones spent a seventh of its refinement collecting them) and no cycle
+    names = [r.name for r in plan.robots]
     with collector_paused():
-        out = refine_flight(
-            grid,
-            list(map(float, plan.cell_size)),
-            list(map(float, plan.origin)),
-            [[list(c) for c in r.schedule] for r in plan.robots],
-            list(grown),
-            wall,
-            *limits,
-            max_level=max_level,
-            tight_trains=tight_trains,
-            stop=None if deadline is None else deadline.stop,
-        )
-        names = [r.name for r in plan.robots]
+        try:
+            out = refine_flight(
+                grid,
+                list(map(float, plan.cell_size)),
+                list(map(float, plan.origin)),
+                [[list(c) for c in r.schedule] for r in plan.robots],
+                list(grown),
+                wall,
+                *limits,
+                max_level=max_level,
+                tight_trains=tight_trains,
+                stop=None if deadline is None else deadline.stop,
+            )
+        except (NoSolutionError, InvalidInputError) as e:
+            raise type(e)(with_names(str(e), names)) from None
         c = out["clearance"]
         certificate = Certificate(
             c["lower"],
@@ -277,6 +281,20 @@ def refine(
             [r["smoothed"] for r in robots],
             stats,
         )
+
+
+_NUMBERED = re.compile(r"\b(robots?) (\d+(?:(?:, | and )\d+)*)")
+
+
+def with_names(message: str, names: list[str]) -> str:
+    """A message of the core, which numbers robots from 0 in the plan's order, with the
+    robots' names."""
+
+    def named(m: re.Match) -> str:
+        numbers = re.split(r", | and ", m.group(2))
+        return f"{m.group(1)} " + ", ".join(names[int(k)] if int(k) < len(names) else k for k in numbers)
+
+    return _NUMBERED.sub(named, message)
 
 
 def check_flight(pieces: list[list[tuple[float, np.ndarray]]], radii: tuple[float, float], tolerance: float = 1e-4):

@@ -514,7 +514,7 @@ fn same_step_ranks(
         if !left.is_empty() {
             left.sort_unstable();
             return Err(Error::NoSolution(format!(
-                "robots {} (numbered from 0 in the plan's order) move in a ring at step {}: each flies to near \
+                "robots {} move in a ring at step {}: each flies to near \
                  where the next one leaves, so they can pass only all at once, and a flight passes robots one \
                  after another",
                 left.iter().map(|r| r.to_string()).collect::<Vec<_>>().join(", "),
