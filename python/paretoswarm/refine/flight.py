@@ -19,7 +19,7 @@ import numpy as np
 
 from .._core import Grid, flight_clearance, refine_flight
 from ..budget import Deadline
-from ..errors import FormatError, InvalidInputError, NoSolutionError
+from ..errors import FormatError, InvalidInputError, ParetoswarmError
 from ..fleet import UPLOAD_PIECES
 from ..jsonfast import collector_paused
 from ..plan import Plan, parse_json
@@ -238,9 +238,9 @@ def refine(
     limits = (fleet.dynamics.speed, fleet.dynamics.acceleration, fleet.dynamics.jerk)
     grid = Grid(tuple(int(d) for d in blocked.shape), np.asfortranarray(blocked).tobytes(order="F"))
     wall = max(margin, 0.02 * min(plan.cell_size))
+    names = [r.name for r in plan.robots]
     # the collector paused: the result is hundreds of thousands of small containers (a
     # room of 500 drones spent a seventh of its refinement collecting them) and no cycle
-    names = [r.name for r in plan.robots]
     with collector_paused():
         try:
             out = refine_flight(
@@ -255,8 +255,9 @@ def refine(
                 tight_trains=tight_trains,
                 stop=None if deadline is None else deadline.stop,
             )
-        except (NoSolutionError, InvalidInputError) as e:
-            raise type(e)(with_names(str(e), names)) from None
+        except ParetoswarmError as e:  # the core's one-line messages, robots by name
+            e.args = (with_names(str(e), names),)
+            raise
         c = out["clearance"]
         certificate = Certificate(
             c["lower"],

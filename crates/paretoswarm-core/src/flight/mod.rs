@@ -993,7 +993,6 @@ mod tests {
             other => panic!("flown: {:?}", other.map(|f| f.robots.len())),
         }
         // one robot fewer is no ring: the one whose corner is free goes first
-        let grid = Grid::empty([4, 4, 1]).unwrap();
         let schedules = (0..3).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
         assert!(refine(&request_of(&grid, schedules, 2), &Stop::never()).is_ok());
     }
