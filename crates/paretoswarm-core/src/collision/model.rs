@@ -82,6 +82,25 @@ impl CollisionModel {
         self.cells_conflict(a.1, b.1) || self.moves_conflict(a, b)
     }
 
+    /// True when robot a's step `a0 → a1`, in a plan flown with its orders kept (the
+    /// dependency graph, a refined flight), must wait for robot b's step `b0 → b1` of the
+    /// same plan step: both move and a ends near where b starts. Planners keep such links
+    /// from closing a ring — robots rotating, each onto where the next leaves, keep clear
+    /// only when they all move at once, and no order of them does. The cell model is
+    /// classic MAPF's, which allows rotations (executors that keep orders refuse them);
+    /// the strict model forbids following outright.
+    pub fn ring_link(&self, (a0, a1): (CellIndex, CellIndex), (b0, b1): (CellIndex, CellIndex)) -> bool {
+        match self {
+            CollisionModel::Cell | CollisionModel::Strict => false,
+            CollisionModel::Envelope(e) => a0 != a1 && b0 != b1 && e.cells_conflict(e.coords(a1), e.coords(b0)),
+        }
+    }
+
+    /// True when some steps can be ring links ([`Self::ring_link`]).
+    pub fn links_rings(&self) -> bool {
+        matches!(self, CollisionModel::Envelope(_))
+    }
+
     /// Offsets (dx, dy, dz) in cells at which a resting robot conflicts with one at the
     /// origin, the zero offset first: one cell for the cell models, the ellipsoid's cells
     /// for the envelope.

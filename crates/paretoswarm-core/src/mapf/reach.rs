@@ -25,6 +25,9 @@ pub(crate) struct ConflictReach {
     wide: bool,
     /// Per axis the farthest offset at which two robots resting conflict.
     resting: [u32; 3],
+    /// The offsets at which two robots resting conflict, and as flat steps.
+    resting_offsets: Vec<[i32; 3]>,
+    resting_flat: Vec<i64>,
 }
 
 impl ConflictReach {
@@ -107,7 +110,8 @@ impl ConflictReach {
                 resting[k] = resting[k].max(o[k].unsigned_abs());
             }
         }
-        ConflictReach { dims, by_move, by_move_flat, interior, wide, resting }
+        let resting_flat = resting_offsets.iter().map(flat).collect();
+        ConflictReach { dims, by_move, by_move_flat, interior, wide, resting, resting_offsets, resting_flat }
     }
 
     /// True when a robot resting conflicts with another resting in a cell other than its
@@ -131,6 +135,17 @@ impl ConflictReach {
             return self.by_move_flat[k].iter().all(|&d| f((v as i64 + d) as CellIndex));
         }
         self.visit(&self.by_move[k], v, f)
+    }
+
+    /// Calls `f` with every in-grid cell in which a robot resting conflicts with one
+    /// resting at `c` (the model's reach, `c` first), until `f` returns false; returns
+    /// false then.
+    #[inline]
+    pub(crate) fn around_cell(&self, c: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
+        if self.interior[c as usize] {
+            return self.resting_flat.iter().all(|&d| f((c as i64 + d) as CellIndex));
+        }
+        self.visit(&self.resting_offsets, c, f)
     }
 
     /// The move's index in `by_move`: wait, +x, -x, +y, -y, +z, -z.
@@ -223,6 +238,26 @@ mod tests {
                     });
                     assert_eq!(fast, slow, "{} step {u}->{v}", model.name());
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn around_a_cell_are_the_cells_a_resting_robot_conflicts_with() {
+        let grid = Grid::empty([7, 6, 7]).unwrap();
+        let e = Envelope::new([7, 6, 7], [0.2; 3], [0.31, 0.31, 0.46]).unwrap();
+        for model in [CollisionModel::Cell, CollisionModel::Envelope(e)] {
+            let reach = ConflictReach::new(&model, &grid);
+            for c in 0..grid.len() as u32 {
+                let mut seen = Vec::new();
+                reach.around_cell(c, |w| {
+                    seen.push(w);
+                    true
+                });
+                let want: Vec<u32> = (0..grid.len() as u32).filter(|&w| model.cells_conflict(c, w)).collect();
+                assert_eq!(seen[0], c);
+                seen.sort_unstable();
+                assert_eq!(seen, want, "{} around {c}", model.name());
             }
         }
     }

@@ -341,9 +341,18 @@ fn merge(
         for &r in &task.robots {
             scratch.in_group[r] = true;
         }
-        let empty = Overlay::default();
-        let view = View { base: table, in_group: &scratch.in_group, overlay: &empty };
-        let free = paths.iter().all(|p| scratch.sipp.path_free(&world, &view, p));
+        // Each path against the table and the group's paths before it, as it was planned:
+        // a ring may pass through two of the group and a group accepted before in the round.
+        let mut seen = Overlay::default();
+        let mut free = true;
+        for (&r, p) in task.robots.iter().zip(&paths) {
+            let view = View { base: table, in_group: &scratch.in_group, overlay: &seen };
+            free = scratch.sipp.path_free(&world, &view, p);
+            if !free {
+                break;
+            }
+            seen.insert(r, p.clone());
+        }
         for &r in &task.robots {
             scratch.in_group[r] = false;
         }

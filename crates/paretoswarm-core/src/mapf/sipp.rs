@@ -106,7 +106,8 @@ struct Searched {
     seq: u32,
 }
 
-/// True when robot a stepping `a` conflicts with no robot at the cells the model reaches.
+/// True when robot a stepping `a` conflicts with no robot at the cells the model reaches
+/// and closes no ring with them ([`closes_ring`]).
 pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex, CellIndex), t: u32) -> bool {
     world.reach.around_step(u, v, |w| match occ.occupant(t + 1, w) {
         Some(s) => {
@@ -114,7 +115,43 @@ pub(crate) fn step_free(world: &World, occ: &impl Occupancy, (u, v): (CellIndex,
             !world.model.steps_conflict((u, v), (from, w))
         }
         None => true,
-    })
+    }) && !closes_ring(world, occ, (u, v), t)
+}
+
+/// True when the step `step` from t to t + 1 would close a ring of the model's links
+/// ([`CollisionModel::ring_link`]) with the robots of `occ`: a robot that this step follows
+/// is reached backwards from it, through robots that each follow the next. The robots of
+/// `occ` close no ring among themselves (each was planned so), so a ring would pass
+/// through this step. Followers are found among the robots arriving at t + 1 near where
+/// a step starts, so in open space (no one following) it costs one look around.
+pub(crate) fn closes_ring(world: &World, occ: &impl Occupancy, step: (CellIndex, CellIndex), t: u32) -> bool {
+    let model = world.model;
+    if step.0 == step.1 || !model.links_rings() {
+        return false;
+    }
+    let mut chain: Vec<(CellIndex, CellIndex)> = vec![step];
+    let mut seen: Vec<u32> = Vec::new();
+    let mut k = 0;
+    while k < chain.len() {
+        let led = chain[k];
+        k += 1;
+        let mut ring = false;
+        world.reach.around_cell(led.0, |w| {
+            let Some(s) = occ.occupant(t + 1, w) else { return true };
+            let follower = (s.before(t + 1, w), w);
+            if !model.ring_link(follower, led) || seen.contains(&s.robot) {
+                return true;
+            }
+            seen.push(s.robot);
+            ring = model.ring_link(step, follower);
+            chain.push(follower);
+            !ring
+        });
+        if ring {
+            return true;
+        }
+    }
+    false
 }
 
 /// The first departure d of `lo..=hi` (the step from d to d + 1) at which the step (u, v)
@@ -143,7 +180,8 @@ fn first_free_departure(
             false
         });
         d = match next {
-            None => return Some(d),
+            None if !closes_ring(world, occ, (u, v), d) => return Some(d),
+            None => d + 1,
             Some(n) => n,
         };
     }
@@ -437,11 +475,38 @@ mod tests {
         ]
     }
 
-    /// True when the step (u, v) of one robot and (a, b) of another conflict, the reference
-    /// check: every pair of robots, no reach.
-    fn conflicts(model: &CollisionModel, paths: &[Vec<CellIndex>], (u, v): (CellIndex, CellIndex), t: usize) -> bool {
-        let at = |p: &Vec<CellIndex>, t: usize| p[t.min(p.len() - 1)];
-        paths.iter().any(|p| model.steps_conflict((u, v), (at(p, t), at(p, t + 1))))
+    /// True when the step (u, v) at t conflicts with a step of the fixed paths or closes a
+    /// ring with them, the reference check: every pair of robots, no reach.
+    fn conflicts(model: &CollisionModel, paths: &[Vec<CellIndex>], step: (CellIndex, CellIndex), t: usize) -> bool {
+        collides(model, paths, step, t) || ring_through(model, paths, step, t)
+    }
+
+    fn collides(model: &CollisionModel, paths: &[Vec<CellIndex>], (u, v): (CellIndex, CellIndex), t: usize) -> bool {
+        paths.iter().any(|p| model.steps_conflict((u, v), step_of(p, t)))
+    }
+
+    fn step_of(p: &[CellIndex], t: usize) -> (CellIndex, CellIndex) {
+        (p[t.min(p.len() - 1)], p[(t + 1).min(p.len() - 1)])
+    }
+
+    /// True when following ring links forwards from `step` (to the robots it follows, then
+    /// the ones they follow...) comes back to it.
+    fn ring_through(model: &CollisionModel, paths: &[Vec<CellIndex>], step: (CellIndex, CellIndex), t: usize) -> bool {
+        let steps: Vec<_> = paths.iter().map(|p| step_of(p, t)).collect();
+        let mut seen = vec![false; steps.len()];
+        let mut todo = vec![step];
+        while let Some(x) = todo.pop() {
+            for (k, &y) in steps.iter().enumerate() {
+                if !seen[k] && model.ring_link(x, y) {
+                    if model.ring_link(y, step) {
+                        return true;
+                    }
+                    seen[k] = true;
+                    todo.push(y);
+                }
+            }
+        }
+        false
     }
 
     /// Earliest arrival by breadth-first search over (cell, step) up to a horizon, the
@@ -452,7 +517,11 @@ mod tests {
         paths: &[Vec<CellIndex>],
         s: CellIndex,
         g: CellIndex,
+        rings: bool,
     ) -> Option<usize> {
+        let conflicts = |model: &CollisionModel, paths: &[Vec<CellIndex>], step, t| {
+            collides(model, paths, step, t) || (rings && ring_through(model, paths, step, t))
+        };
         let horizon = paths.iter().map(Vec::len).max().unwrap_or(1) + grid.len() + 2;
         let quiet = paths.iter().map(Vec::len).max().unwrap_or(1);
         let mut seen: HashMap<(CellIndex, usize), ()> = HashMap::new();
@@ -531,7 +600,7 @@ mod tests {
                     if fleet.iter().any(|p| model.cells_conflict(s, p[0])) {
                         continue;
                     }
-                    let truth = brute_force(&grid, &model, &fleet, s, g);
+                    let truth = brute_force(&grid, &model, &fleet, s, g, true);
                     let layout = Layout::new(&grid, 1);
                     let mut dist = DistTable::new(&layout, g);
                     let table = Reservations::new(cells, fleet.clone());
@@ -594,6 +663,109 @@ mod tests {
         // Enough of each: paths, paths that must wait or detour, and no path at all.
         assert!(found > 400 && delayed > 60 && none > 20, "{found} found, {delayed} delayed, {none} none");
         assert!(resumed > 200, "{resumed} searches resumed");
+    }
+
+    #[test]
+    fn a_robot_may_not_close_a_ring_of_robots_rotating_round_a_square() {
+        // Drones wider than a cell (0.25 m, 0.2 m cells) on three corners of a 3 x 3 square
+        // each move one cell along its side at step 0, each ending beside where the next
+        // starts; synchronized they keep clear. The fourth corner's robot moving the same
+        // way would make each wait for the next, round the square: it may not, and it may
+        // not stay either (the last one ends beside it).
+        let dims = [3, 3, 1];
+        let grid = Grid::empty(dims).unwrap();
+        let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
+        let reach = ConflictReach::new(&model, &grid);
+        let layout = Layout::new(&grid, 1);
+        let c = |x: u32, y: u32| grid.index([x, y, 0]);
+        let world = World { grid: &grid, model: &model, reach: &reach, layout: &layout };
+        let rotating = |robots: usize| -> Vec<Vec<CellIndex>> {
+            [vec![c(2, 0), c(2, 1)], vec![c(2, 2), c(1, 2)], vec![c(0, 2), c(0, 1)]][..robots].to_vec()
+        };
+        let stop = Stop::never();
+        let mut poll = Poll::new(&stop, 64);
+        for (robots, ring) in [(3, true), (2, false)] {
+            let fleet = rotating(robots);
+            assert_eq!(ring_through(&model, &fleet, (c(0, 0), c(1, 0)), 0), ring);
+            let table = Reservations::new(grid.len(), fleet.clone());
+            let in_group = vec![false; fleet.len()];
+            let overlay = Overlay::default();
+            let view = View { base: &table, in_group: &in_group, overlay: &overlay };
+            assert_eq!(closes_ring(&world, &view, (c(0, 0), c(1, 0)), 0), ring, "{robots} robots");
+            assert!(!closes_ring(&world, &view, (c(0, 0), c(1, 0)), 1), "they rest from step 1");
+            let mut dist = DistTable::new(&layout, c(1, 0));
+            let got = Sipp::default().plan(&world, &view, &mut dist, (c(0, 0), c(1, 0)), 100, 2, 1 << 20, &mut poll);
+            let want = if ring { Outcome::NotFound } else { Outcome::Found(vec![c(0, 0), c(1, 0)]) };
+            assert_eq!(got, want, "{robots} robots");
+        }
+        assert!(
+            !closes_ring(
+                &world,
+                &View { base: &Reservations::new(9, rotating(3)), in_group: &[false; 3], overlay: &Overlay::default() },
+                (c(0, 0), c(0, 0)),
+                0
+            ),
+            "a wait links nothing"
+        );
+    }
+
+    #[test]
+    fn closing_a_ring_is_found_as_the_forward_search_finds_it() {
+        // Dense random fleets of wide drones: every step of every cell at every step,
+        // the backward search through the table against the forward one over the paths.
+        let mut rng = XorShift(5);
+        let (mut rings, mut tried) = (0, 0);
+        for dims in [[4, 4, 1], [5, 3, 1], [3, 3, 2]] {
+            let grid = Grid::empty(dims).unwrap();
+            let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
+            let reach = ConflictReach::new(&model, &grid);
+            let layout = Layout::new(&grid, 1);
+            let world = World { grid: &grid, model: &model, reach: &reach, layout: &layout };
+            for _ in 0..300 {
+                let fleet = rotations(&mut rng, &grid, &model);
+                let table = Reservations::new(grid.len(), fleet.clone());
+                let in_group = vec![false; fleet.len()];
+                let overlay = Overlay::default();
+                let view = View { base: &table, in_group: &in_group, overlay: &overlay };
+                let steps = fleet.iter().map(Vec::len).max().unwrap_or(1);
+                for t in 0..steps {
+                    for u in 0..grid.len() as u32 {
+                        let mut out = [0; 6];
+                        let n = grid.free_neighbours(u, &mut out);
+                        for &v in &out[..n] {
+                            let want = ring_through(&model, &fleet, (u, v), t);
+                            assert_eq!(
+                                closes_ring(&world, &view, (u, v), t as u32),
+                                want,
+                                "{u}->{v} at {t} in {fleet:?}"
+                            );
+                            rings += want as usize;
+                            tried += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(rings > 50 && tried - rings > 50, "{rings} rings closed of {tried} steps");
+    }
+
+    /// Robots on random cells of a small grid, moving one step each at step 0 where they
+    /// collide with none placed before and close no ring with them (rotations are what
+    /// rings are made of), resting from step 1.
+    fn rotations(rng: &mut XorShift, grid: &Grid, model: &CollisionModel) -> Vec<Vec<CellIndex>> {
+        let mut paths: Vec<Vec<CellIndex>> = Vec::new();
+        for _ in 0..12 {
+            let u = rng.below(grid.len() as u64) as CellIndex;
+            let mut out = [0; 6];
+            let n = grid.free_neighbours(u, &mut out);
+            let v = out[rng.below(n as u64) as usize];
+            let fits = paths.iter().all(|p| !model.cells_conflict(u, p[0]) && !model.cells_conflict(v, p[1]))
+                && !conflicts(model, &paths, (u, v), 0);
+            if fits {
+                paths.push(vec![u, v]);
+            }
+        }
+        paths
     }
 
     #[test]
