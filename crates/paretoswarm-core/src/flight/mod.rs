@@ -361,6 +361,7 @@ fn refine_as(
         // Legs alone are ordered on their segments from the start.
         max_level: vec![if smooth { request.max_level } else { 0 }; routes.len()],
         tight_trains: request.tight_trains,
+        stop,
     };
     let mut ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
@@ -425,9 +426,9 @@ fn refine_as(
             Ordering { regions: flown_regions(&state, &smoothed), levels: ordering.levels.clone(), edges: vec![] };
         let flown = Ordering { edges: route::ordered_edges(&input, &flown.regions)?, ..flown };
         stats.timing_solves += 1;
-        // The timing is not stopped: it takes milliseconds and a bounded number of sweeps,
-        // and without it there is no flight at all (the smoothing has stopped by now).
-        match timing::earliest(&routes, &moves, &state.rest, &flown.edges, &key, &Stop::never())? {
+        // The timing, like the ordering, stops only with the refinement (the smoothing has
+        // stopped by now): without it there is no flight at all.
+        match timing::earliest(&routes, &moves, &state.rest, &flown.edges, &key, stop)? {
             timing::Outcome::Timed(t) => {
                 let smooth: Vec<Smoothed> = smoothed.into_iter().map(|s| s.expect("every robot smoothed")).collect();
                 return finish(request, &routes, &flown, &state, &t, &smooth, required, plan_cl, stats, stop);
@@ -933,6 +934,9 @@ fn finish(
     stats.fallback = robots.iter().filter(|r| !r.smoothed && r.nodes.len() > 1).count();
     let trajectories: Vec<Trajectory> = robots.iter().map(|r| r.trajectory.clone()).collect();
     let cl = clearance(&trajectories, request.radii, 1e-4, 2.0, stop)?;
+    if cl.lower < required - 1e-6 && !cl.converged {
+        stop.check("certifying the flight")?;
+    }
     if cl.lower < required - 1e-6 {
         return Err(Error::NoSolution(format!(
             "internal: the refined flight brings robots {} and {} to {:.4} envelope units at {:.3} s, below the {:.4} required",
@@ -995,6 +999,63 @@ mod tests {
         // one robot fewer is no ring: the one whose corner is free goes first
         let schedules = (0..3).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
         assert!(refine(&request_of(&grid, schedules, 2), &Stop::never()).is_ok());
+    }
+
+    #[test]
+    fn a_refinement_past_its_deadline_says_so_and_one_within_it_flies() {
+        // Even the legs (ordering, timing, certificate) stop at the deadline: a command
+        // then writes its plan without a flight in time, rather than late with one.
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        let request = swap(&grid, true);
+        match refine(&request, &Stop::after(std::time::Duration::ZERO)) {
+            Err(Error::LimitReached(why)) => assert!(why.contains("time limit"), "{why}"),
+            other => panic!("not stopped: {:?}", other.map(|f| f.robots.len())),
+        }
+        let flight = refine(&request, &Stop::after(std::time::Duration::from_secs(60))).expect("time enough");
+        assert_eq!(flight.robots.len(), 2);
+    }
+
+    #[test]
+    fn a_ring_only_grown_corridors_make_is_untied_by_shrinking_them() {
+        // Four Crazyflies (0.23 x 0.38 m with the margin, 0.2 m cells) on two layers, each
+        // turning a corner of a square, as a 500-drone room plan had them: their segments
+        // keep every order clear, but half-cell corridors make each go before the next.
+        let grid = Grid::empty([5, 5, 4]).unwrap();
+        let moves = [([1, 1, 1], [2, 1, 1]), ([3, 3, 1], [2, 3, 1]), ([1, 3, 2], [1, 2, 2]), ([3, 1, 2], [3, 2, 2])];
+        let schedules: Vec<Vec<[i64; 3]>> = moves.iter().map(|&(a, b)| vec![a, b, b]).collect();
+        let request = |max_level| Request {
+            cell: [0.2; 3],
+            radii: [0.23, 0.38],
+            wall: 0.08,
+            ..request_of(&grid, schedules.clone(), max_level)
+        };
+        let routes: Vec<Route> = schedules.iter().enumerate().map(|(r, s)| Route::of(s, r).unwrap()).collect();
+        let frame = Frame { cell: [0.2; 3], origin: [0.0, 0.0, 1.0] };
+        let never = Stop::never();
+        let input = |level: u8| OrderInput {
+            routes: &routes,
+            frame,
+            grid: &grid,
+            wall: 0.08,
+            radii: [0.23, 0.23, 0.38],
+            required: 1.0,
+            max_level: vec![level; 4],
+            tight_trains: false,
+            stop: &never,
+        };
+        let grown: Vec<Vec<Aabb>> = (0..4)
+            .map(|r| {
+                let c = route::corridor(&routes[r], 0, 2, &frame, &grid, 0.08);
+                let p = |k: usize| route::point(frame.centre(routes[r].cells[k]));
+                vec![vec![p(0)], vec![c; route::PARTS], vec![p(1)]].concat()
+            })
+            .collect();
+        let ring = route::ordered_edges(&input(2), &grown).expect_err("half-cell corridors rotate");
+        assert!(ring.to_string().contains("robots 0, 1, 2, 3 move in a ring"), "{ring}");
+        let ordering = order(&input(2)).expect("shrunk until the ring is gone");
+        assert!(ordering.levels.iter().flatten().any(|&l| l < 2), "some corridor shrank: {:?}", ordering.levels);
+        let flight = refine(&request(2), &Stop::never()).expect("flown");
+        assert_eq!(flight.robots.len(), 4);
     }
 
     #[test]

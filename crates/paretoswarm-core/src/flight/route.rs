@@ -17,6 +17,7 @@ use rustc_hash::FxHashMap;
 
 use super::certify::Aabb;
 use crate::error::{invalid, Error, Result};
+use crate::stop::{Poll, Stop};
 use crate::world::grid::Grid;
 
 /// Nodes a move is split into, equal shares of its time: each is ordered on the box its
@@ -260,6 +261,9 @@ impl Buckets {
     }
 }
 
+/// What the ordering says it was doing when it is stopped.
+const ORDERING: &str = "ordering the flight's robots";
+
 /// Inputs of the ordering.
 pub struct OrderInput<'a> {
     pub routes: &'a [Route],
@@ -276,6 +280,9 @@ pub struct OrderInput<'a> {
     /// Shrink corridors whose growth makes two moves of the same step conflict (keeps
     /// trains of robots as tight as the plan has them, at the cost of cut corners).
     pub tight_trains: bool,
+    /// The refinement's stop: the ordering, which grows as robots x robots x steps, ends
+    /// with `LimitReached` when it says stop.
+    pub stop: &'a Stop,
 }
 
 fn overlaps(a: (f64, f64), b: (f64, f64)) -> bool {
@@ -304,7 +311,9 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
     // Shrink to a fixpoint: a corridor may not come near a robot resting, in the plan, while
     // it flies (no order could then be kept), nor (with tight trains) near a move of the
     // same step that its segment keeps clear of.
+    let mut poll = Poll::new(input.stop, 16);
     loop {
+        input.stop.check(ORDERING)?;
         let boxes: Vec<Vec<Aabb>> = routes
             .iter()
             .enumerate()
@@ -314,6 +323,7 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
             .collect();
         let mut shrink: Vec<(usize, usize)> = Vec::new();
         for (r, route) in routes.iter().enumerate() {
+            poll.check(ORDERING)?;
             for k in 0..route.moves() {
                 if levels[r][k] == 0 {
                     continue;
@@ -340,6 +350,7 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
             }
         }
         for (r, route) in routes.iter().enumerate() {
+            poll.check(ORDERING)?;
             for k in 0..route.moves() {
                 for (o, l) in moves.near(&boxes[r][k], reach) {
                     if o <= r || routes[o].leave[l] != route.leave[k] || (levels[r][k] == 0 && levels[o][l] == 0) {
@@ -375,8 +386,23 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                         .collect()
                 })
                 .collect();
-            let edges = ordered_edges(input, &regions)?;
-            return Ok(Ordering { regions, levels, edges });
+            match edges_or_ring(input, &regions)? {
+                Ok(edges) => return Ok(Ordering { regions, levels, edges }),
+                // A ring of grown corridors may vanish on narrower ones (the plan's own
+                // straight moves rotate less often than boxes round them): the grown
+                // moves of every ring shrink a level; a ring of segments is the plan's own.
+                Err(rings) => {
+                    if let Some(flat) = rings.iter().find(|ring| ring.moves.iter().all(|&(r, k)| levels[r][k] == 0)) {
+                        return Err(flat.refusal());
+                    }
+                    for ring in &rings {
+                        for &(r, k) in &ring.moves {
+                            levels[r][k] = levels[r][k].saturating_sub(1);
+                        }
+                    }
+                    continue;
+                }
+            }
         }
         shrink.sort_unstable();
         shrink.dedup();
@@ -390,6 +416,37 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
 /// then for moves of one step a rank that lets the one whose flight keeps clear of the
 /// other's resting points go first.
 pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(NodeId, NodeId)>> {
+    edges_or_ring(input, regions)?.map_err(|rings| rings[0].refusal())
+}
+
+/// Moves that rotate in a ring (see [`same_step_ranks`]): (robot, move) of each, at one step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ring {
+    pub moves: Vec<(usize, usize)>,
+    pub step: usize,
+}
+
+impl Ring {
+    /// The one line a ring that no corridor can untie is refused with.
+    fn refusal(&self) -> Error {
+        let mut robots: Vec<usize> = self.moves.iter().map(|&(r, _)| r).collect();
+        robots.sort_unstable();
+        robots.dedup();
+        Error::NoSolution(format!(
+            "robots {} move in a ring at step {}: each flies to near where the next one leaves, so they can \
+             pass only all at once, and a flight passes robots one after another",
+            robots.iter().map(|r| r.to_string()).collect::<Vec<_>>().join(", "),
+            self.step
+        ))
+    }
+}
+
+/// The ordered edges of [`ordered_edges`], or the rings that leave some moves without an
+/// order (every step's, the earliest first).
+fn edges_or_ring(
+    input: &OrderInput,
+    regions: &[Vec<Aabb>],
+) -> Result<std::result::Result<Vec<(NodeId, NodeId)>, Vec<Ring>>> {
     let OrderInput { routes, radii, required, frame, .. } = *input;
     let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
     let bucket = [0, 1, 2].map(|a| (2.0 * frame.cell[a]).max(reach[a]).max(1e-6));
@@ -399,7 +456,10 @@ pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(N
             all.insert(b, (r, n));
         }
     }
-    let rank = same_step_ranks(input, regions, &all, reach)?;
+    let rank = match same_step_ranks(input, regions, &all, reach) {
+        Ok(rank) => rank,
+        Err(rings) => return Ok(Err(rings)),
+    };
     let key = |(r, n): NodeId| {
         let (s, e) = routes[r].plan_interval(n);
         let middle = if e.is_infinite() { f64::INFINITY } else { s + e };
@@ -407,7 +467,9 @@ pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(N
     };
     // For each node, per other robot, the latest conflicting node ordered before it.
     let mut latest: FxHashMap<(NodeId, usize), usize> = FxHashMap::default();
+    let mut poll = Poll::new(input.stop, 16);
     for (r, nodes) in regions.iter().enumerate() {
+        poll.check(ORDERING)?;
         for (n, b) in nodes.iter().enumerate() {
             for (o, m) in all.near(b, reach) {
                 if o <= r || gap(b, &regions[o][m], radii) >= required {
@@ -429,22 +491,23 @@ pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(N
     }
     let mut edges: Vec<(NodeId, NodeId)> = latest.into_iter().map(|((after, o), n)| ((o, n), after)).collect();
     edges.sort_unstable();
-    Ok(edges)
+    Ok(Ok(edges))
 }
 
 /// Ranks of the moves of each step: where one of two conflicting moves may go first and
 /// the other not (its flight would pass the other's resting start or end point), that one
 /// first; the rest by robot number. Kahn's algorithm per step, smallest robot first.
 ///
-/// Robots that each must go before the next, round a ring, rotate in the plan (each moves
-/// to near where the next one leaves, in the same step): their synchronized straight moves
-/// keep clear, but no order of them does, and a flight keeps orders. That is refused.
+/// Robots that each must go before the next, round a ring, rotate (each moves to near
+/// where the next one leaves, in the same step): their synchronized moves may keep clear,
+/// but no order of them does, and a flight keeps orders. The rings' moves are returned
+/// (those on a cycle of the relation, not the moves only waiting for one), a ring per step.
 fn same_step_ranks(
     input: &OrderInput,
     regions: &[Vec<Aabb>],
     all: &Buckets,
     reach: [f64; 3],
-) -> Result<FxHashMap<NodeId, usize>> {
+) -> std::result::Result<FxHashMap<NodeId, usize>, Vec<Ring>> {
     let OrderInput { routes, radii, required, .. } = *input;
     let mut before: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
     let mut members: std::collections::BTreeMap<usize, Vec<NodeId>> = std::collections::BTreeMap::new();
@@ -487,6 +550,7 @@ fn same_step_ranks(
         }
     }
     let mut rank = FxHashMap::default();
+    let mut rings = Vec::new();
     for nodes in members.values() {
         let mut indegree: FxHashMap<NodeId, usize> = nodes.iter().map(|&n| (n, 0)).collect();
         let mut after: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
@@ -510,17 +574,15 @@ fn same_step_ranks(
                 }
             }
         }
-        let mut left: Vec<usize> = nodes.iter().filter(|n| !rank.contains_key(n)).map(|&(r, _)| r).collect();
+        let left: Vec<NodeId> = nodes.iter().copied().filter(|n| !rank.contains_key(n)).collect();
         if !left.is_empty() {
-            left.sort_unstable();
-            return Err(Error::NoSolution(format!(
-                "robots {} move in a ring at step {}: each flies to near \
-                 where the next one leaves, so they can pass only all at once, and a flight passes robots one \
-                 after another",
-                left.iter().map(|r| r.to_string()).collect::<Vec<_>>().join(", "),
-                routes[nodes[0].0].plan_interval(nodes[0].1).0
-            )));
+            let on_cycle = on_cycles(&left, &after);
+            let moves = on_cycle.iter().map(|&(r, n)| (r, n / (routes[r].parts + 1))).collect();
+            rings.push(Ring { moves, step: routes[nodes[0].0].plan_interval(nodes[0].1).0 as usize });
         }
+    }
+    if !rings.is_empty() {
+        return Err(rings);
     }
     // Every part of a move has its move's rank.
     let firsts: Vec<(NodeId, usize)> = rank.iter().map(|(&n, &k)| (n, k)).collect();
@@ -530,6 +592,23 @@ fn same_step_ranks(
         }
     }
     Ok(rank)
+}
+
+/// The nodes of `left` (each with a predecessor in `left`: what Kahn's algorithm could not
+/// rank) that also have a successor in it, repeatedly: the nodes on the cycles and between
+/// them, without those that only wait for a cycle.
+fn on_cycles(left: &[NodeId], after: &FxHashMap<NodeId, Vec<NodeId>>) -> Vec<NodeId> {
+    let mut keep: std::collections::BTreeSet<NodeId> = left.iter().copied().collect();
+    loop {
+        let leaves: Vec<NodeId> =
+            keep.iter().copied().filter(|n| !after.get(n).into_iter().flatten().any(|s| keep.contains(s))).collect();
+        if leaves.is_empty() {
+            return keep.into_iter().collect();
+        }
+        for n in leaves {
+            keep.remove(&n);
+        }
+    }
 }
 
 /// The least box holding both.
