@@ -780,7 +780,29 @@ impl<'a> State<'a> {
         (turns, durations, legs)
     }
 
-    fn smooth(&self, r: usize, (a, b): (usize, usize), durations: &[f64], stop: &Stop) -> Result<Controls> {
+    /// The smooth block's control points: its program solved loosely first, and again in
+    /// full where that result leaves its corridor or limits (see [`smooth::Refinement`]).
+    fn smooth(&self, r: usize, block: (usize, usize), durations: &[f64], stop: &Stop) -> Result<Controls> {
+        if let Some(controls) = self.smooth_with(block, r, durations, stop, smooth::Refinement::Loose)? {
+            return Ok(controls);
+        }
+        self.smooth_with(block, r, durations, stop, smooth::Refinement::Full)?.ok_or_else(|| {
+            Error::NoSolution(format!(
+                "robot {r}: the smooth flight left its corridor or limits by more than the tolerance"
+            ))
+        })
+    }
+
+    /// The control points of the program solved with `refinement`, None where they leave
+    /// their corridor or limits by more than the tolerance.
+    fn smooth_with(
+        &self,
+        (a, b): (usize, usize),
+        r: usize,
+        durations: &[f64],
+        stop: &Stop,
+        refinement: smooth::Refinement,
+    ) -> Result<Option<Controls>> {
         let boxes: Vec<Aabb> = (a..b).map(|k| self.regions[r][self.routes[r].move_node(k, 0)]).collect();
         let rest: Vec<bool> = (a..=b).map(|k| k == a || k == b).collect();
         let input = smooth::SmoothInput {
@@ -790,7 +812,7 @@ impl<'a> State<'a> {
             rest: &rest,
             limits: &self.limits,
         };
-        let mut points = smooth::smooth(&input, stop)?;
+        let mut points = smooth::smooth(&input, stop, refinement)?;
         // Pieces meet exactly and lie inside their boxes exactly (the solver holds its
         // constraints to its tolerance only): clamp, joints into both boxes.
         for (p, b) in points.iter_mut().zip(&boxes) {
@@ -814,13 +836,7 @@ impl<'a> State<'a> {
         let within = bounds.max[0].0 <= self.limits.v_max * (1.0 + 1e-6)
             && bounds.max[1].0 <= self.limits.a_max * (1.0 + 1e-6)
             && bounds.max[2].0 <= self.limits.j_max * (1.0 + 1e-6);
-        if inside && within {
-            Ok(points)
-        } else {
-            Err(Error::NoSolution(format!(
-                "robot {r}: the smooth flight left its corridor or limits by more than the tolerance"
-            )))
-        }
+        Ok((inside && within).then_some(points))
     }
 }
 
@@ -1047,7 +1063,7 @@ mod tests {
             .map(|r| {
                 let c = route::corridor(&routes[r], 0, 2, &frame, &grid, 0.08);
                 let p = |k: usize| route::point(frame.centre(routes[r].cells[k]));
-                vec![vec![p(0)], vec![c; route::PARTS], vec![p(1)]].concat()
+                [vec![p(0)], vec![c; route::PARTS], vec![p(1)]].concat()
             })
             .collect();
         let ring = route::ordered_edges(&input(2), &grown).expect_err("half-cell corridors rotate");

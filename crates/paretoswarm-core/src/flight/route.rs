@@ -441,12 +441,12 @@ impl Ring {
     }
 }
 
+/// The ordered edges, or the rings that leave some moves without an order.
+type EdgesOrRings = std::result::Result<Vec<(NodeId, NodeId)>, Vec<Ring>>;
+
 /// The ordered edges of [`ordered_edges`], or the rings that leave some moves without an
 /// order (every step's, the earliest first).
-fn edges_or_ring(
-    input: &OrderInput,
-    regions: &[Vec<Aabb>],
-) -> Result<std::result::Result<Vec<(NodeId, NodeId)>, Vec<Ring>>> {
+fn edges_or_ring(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<EdgesOrRings> {
     let OrderInput { routes, radii, required, frame, .. } = *input;
     let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
     let bucket = [0, 1, 2].map(|a| (2.0 * frame.cell[a]).max(reach[a]).max(1e-6));
