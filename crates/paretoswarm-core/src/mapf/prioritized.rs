@@ -309,7 +309,10 @@ impl<'a> Pass<'a> {
             Outcome::Stopped => return Outcome::Stopped,
             Outcome::NotFound => shortest_way(dist, self.instance, r),
         };
-        let victims = self.in_conflict_with(r, &path);
+        let mut victims = self.in_conflict_with(r, &path);
+        victims.extend(self.in_ring_with(r, &path));
+        victims.sort_unstable();
+        victims.dedup();
         for &j in victims.iter().rev() {
             self.table.remove(j);
             self.hold(j);
@@ -335,6 +338,59 @@ impl<'a> Pass<'a> {
                     .any(|t| model.steps_conflict((at(path, t), at(path, t + 1)), (at(other, t), at(other, t + 1))))
             })
             .collect()
+    }
+
+    /// The planned robots that robot r's step must wait for (it ends near where they
+    /// start) at each step where `path` closes a ring of such links with the planned
+    /// robots (see [`crate::collision::CollisionModel::ring_link`]): every ring through r passes one of
+    /// them, so planning them again after r, as the robots it conflicts with, leaves none.
+    fn in_ring_with(&self, r: usize, path: &[CellIndex]) -> Vec<usize> {
+        let model = &self.instance.collision;
+        if !model.links_rings() {
+            return Vec::new();
+        }
+        let dims = self.instance.grid.dims();
+        let at = |p: &[CellIndex], t: usize| p[t.min(p.len() - 1)];
+        // The planned robots leaving a cell near `c` at step t, with their steps.
+        let leaving = |c: CellIndex, t: usize| -> Vec<(usize, (CellIndex, CellIndex))> {
+            model
+                .cells_near(dims, c)
+                .into_iter()
+                .filter_map(|w| {
+                    self.table.stay_at(t as u32, w).filter(|s| s.to == t as u32).map(|s| (s.robot as usize, w))
+                })
+                .filter(|&(j, _)| j != r && !self.unplanned[j])
+                .map(|(j, w)| (j, (w, at(&self.table.paths[j], t + 1))))
+                .collect()
+        };
+        let mut out = Vec::new();
+        for t in 0..path.len().saturating_sub(1) {
+            let step = (path[t], path[t + 1]);
+            if step.0 == step.1 {
+                continue;
+            }
+            let led = leaving(step.1, t);
+            // Forwards from the robots r follows, through the robots each follows, back to r.
+            let mut seen: Vec<usize> = led.iter().map(|&(j, _)| j).collect();
+            let mut todo: Vec<(CellIndex, CellIndex)> = led.iter().map(|&(_, s)| s).collect();
+            let mut ring = false;
+            while let Some(x) = todo.pop() {
+                if model.ring_link(x, step) {
+                    ring = true;
+                    break;
+                }
+                for (j, y) in leaving(x.1, t) {
+                    if !seen.contains(&j) {
+                        seen.push(j);
+                        todo.push(y);
+                    }
+                }
+            }
+            if ring {
+                out.extend(led.iter().map(|&(j, _)| j));
+            }
+        }
+        out
     }
 
     /// Robot r's path around the planned robots alone: the earliest, or, where the search
@@ -576,7 +632,8 @@ mod tests {
         plan(instance, &mut dist, &reach, order, &Stop::never())
     }
 
-    /// True when no two robots' steps conflict at any step, resting at goals included.
+    /// True when no two robots' steps conflict at any step, resting at goals included,
+    /// and no robots' steps close a ring of the model's links.
     fn valid(instance: &Instance, paths: &[Vec<CellIndex>]) -> bool {
         let solution = Solution::from_cells(paths.to_vec());
         let horizon = solution.costs.makespan;
@@ -586,7 +643,57 @@ mod tests {
                 (a + 1..paths.len())
                     .all(|b| !instance.collision.steps_conflict((at(a, t), at(a, t + 1)), (at(b, t), at(b, t + 1))))
             })
+        }) && (0..horizon).all(|t| {
+            let steps: Vec<_> = (0..paths.len()).map(|r| (at(r, t), at(r, t + 1))).collect();
+            !has_ring(&instance.collision, &steps)
         }) && paths.iter().enumerate().all(|(r, p)| p[0] == instance.starts[r] && p[p.len() - 1] == instance.goals[r])
+    }
+
+    /// True when the links between `steps` (of one plan step) have a cycle: depth-first
+    /// search, every pair asked.
+    fn has_ring(model: &CollisionModel, steps: &[(CellIndex, CellIndex)]) -> bool {
+        fn visit(model: &CollisionModel, steps: &[(CellIndex, CellIndex)], x: usize, state: &mut [u8]) -> bool {
+            state[x] = 1;
+            for y in 0..steps.len() {
+                let linked = y != x && model.ring_link(steps[x], steps[y]);
+                if linked && (state[y] == 1 || (state[y] == 0 && visit(model, steps, y, state))) {
+                    return true;
+                }
+            }
+            state[x] = 2;
+            false
+        }
+        let mut state = vec![0u8; steps.len()];
+        (0..steps.len()).any(|x| state[x] == 0 && visit(model, steps, x, &mut state))
+    }
+
+    #[test]
+    fn a_forced_robot_takes_a_robot_of_the_ring_it_would_close_out_of_the_plan() {
+        // Wide drones (0.25 m, 0.2 m cells) on three corners of a 3 x 3 square each move
+        // along its side at step 0, each ending beside where the next starts; robot 3,
+        // forced from the fourth corner the same way, would close the ring.
+        let dims = [3, 3, 1];
+        let grid = Grid::empty(dims).unwrap();
+        let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
+        let c = |x: u32, y: u32| grid.index([x, y, 0]);
+        let paths = [vec![c(2, 0), c(2, 1)], vec![c(2, 2), c(1, 2)], vec![c(0, 2), c(0, 1)], vec![c(0, 0), c(1, 0)]];
+        let starts = paths.iter().map(|p| p[0]).collect();
+        let goals = paths.iter().map(|p| p[1]).collect();
+        let instance = Instance::new(grid.clone(), starts, goals, model).unwrap();
+        let reach = ConflictReach::new(&instance.collision, &instance.grid);
+        let stop = Stop::never();
+        let mut pass = Pass::new(&instance, &reach, false, &stop);
+        for (r, path) in paths[..3].iter().enumerate() {
+            pass.table.remove(r);
+            pass.table.insert(r, path.clone());
+            pass.unplanned[r] = false;
+        }
+        assert!(pass.in_conflict_with(3, &paths[3]).is_empty(), "no conflict: all four move at once");
+        assert_eq!(pass.in_ring_with(3, &paths[3]), vec![0], "robot 3 follows robot 0 round the ring");
+        let two_steps_later = vec![c(0, 0), c(0, 0), c(1, 0)];
+        assert!(pass.in_ring_with(3, &two_steps_later).is_empty(), "the others rest by then");
+        assert!(has_ring(&instance.collision, &paths.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()));
+        assert!(!has_ring(&instance.collision, &paths[..3].iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()));
     }
 
     #[test]
