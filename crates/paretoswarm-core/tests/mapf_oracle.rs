@@ -55,6 +55,29 @@ fn collide(rule: Rule, dims: [u32; 3], (a0, a1): (u32, u32), (b0, b1): (u32, u32
     }
 }
 
+/// True when the robots' joint step (a step per robot) moves some of them round a ring,
+/// each onto where the next one leaves (under the envelope, onto a cell within the
+/// envelope of the next one's start): the planner's plans must have none. Found by
+/// removing, again and again, the movers that follow no one left.
+fn ring(rule: Rule, dims: [u32; 3], steps: &[(u32, u32)]) -> bool {
+    let Rule::Envelope(cell, radii) = rule else { return false };
+    let near = |a: u32, b: u32| {
+        let (p, q) = (xyz(dims, a), xyz(dims, b));
+        (0..3).map(|i| ((p[i] - q[i]) * cell[i] / radii[i]).powi(2)).sum::<f64>() < 1.0 - 1e-9
+    };
+    let follows = |a: (u32, u32), b: (u32, u32)| a.0 != a.1 && b.0 != b.1 && near(a.1, b.0);
+    let mut left: Vec<usize> = (0..steps.len()).collect();
+    loop {
+        let before = left.len();
+        let keep: Vec<usize> =
+            left.iter().copied().filter(|&a| left.iter().any(|&b| b != a && follows(steps[a], steps[b]))).collect();
+        left = keep;
+        if left.len() == before {
+            return !left.is_empty();
+        }
+    }
+}
+
 fn adjacent(dims: [u32; 3], a: u32, b: u32) -> bool {
     let (p, q) = (xyz(dims, a), xyz(dims, b));
     (0..3).map(|i| (p[i] - q[i]).abs()).sum::<f64>() == 1.0
@@ -81,6 +104,8 @@ fn check(grid: &Grid, rule: Rule, starts: &[u32], goals: &[u32], cells: &[Vec<u3
                 assert!(!collide(rule, dims, sa, sb), "robots {a} and {b} collide in step {t}: {sa:?} {sb:?}");
             }
         }
+        let joint: Vec<(u32, u32)> = cells.iter().map(|p| (p[t - 1], p[t])).collect();
+        assert!(!ring(rule, dims, &joint), "robots move in a ring in step {t}: {joint:?}");
     }
     steps - 1
 }
@@ -116,7 +141,8 @@ fn brute_force(grid: &Grid, rule: Rule, starts: &[u32], goals: &[u32]) -> Option
             partial = grown;
         }
         for next in partial {
-            if !seen.contains_key(&next) {
+            let joint: Vec<(u32, u32)> = state.iter().copied().zip(next.iter().copied()).collect();
+            if !seen.contains_key(&next) && !ring(rule, dims, &joint) {
                 seen.insert(next.clone(), depth + 1);
                 queue.push_back(next);
             }

@@ -128,7 +128,7 @@ impl<'a> Pibt<'a> {
                 }
             }
         }
-        ok = ok && !self.broken && self.all_steps_valid();
+        ok = ok && !self.broken && self.all_steps_valid() && !self.has_ring();
         let result = ok.then(|| self.next.clone());
         self.clear();
         result
@@ -414,6 +414,54 @@ impl<'a> Pibt<'a> {
         false
     }
 
+    /// True when the configuration's moves close a ring of the model's links (robots that
+    /// each must wait for the next one, round a ring: see `CollisionModel::ring_link`),
+    /// which no execution keeping orders can fly. Depth-first over the links, found
+    /// through the table of current cells.
+    fn has_ring(&self) -> bool {
+        if !self.model.links_rings() {
+            return false;
+        }
+        let leads = |r: usize| -> Vec<usize> {
+            let step = (self.from[r], self.next[r]);
+            let mut out = Vec::new();
+            self.reach.around_cell(step.1, |w| {
+                let j = self.occ_now[w as usize];
+                let other = j as usize;
+                if j != NONE && other != r && self.model.ring_link(step, (self.from[other], self.next[other])) {
+                    out.push(other);
+                }
+                true
+            });
+            out
+        };
+        // 0: not seen, 1: on the path being searched, 2: done (no ring through it).
+        let mut state = vec![0u8; self.from.len()];
+        for root in 0..self.from.len() {
+            if state[root] != 0 || self.from[root] == self.next[root] {
+                continue;
+            }
+            let mut path: Vec<(usize, Vec<usize>)> = vec![(root, leads(root))];
+            state[root] = 1;
+            while let Some((r, todo)) = path.last_mut() {
+                match todo.pop() {
+                    Some(j) if state[j] == 1 => return true,
+                    Some(j) if state[j] == 0 => {
+                        state[j] = 1;
+                        let next = leads(j);
+                        path.push((j, next));
+                    }
+                    Some(_) => {}
+                    None => {
+                        state[*r] = 2;
+                        path.pop();
+                    }
+                }
+            }
+        }
+        false
+    }
+
     /// Every robot's step against every other's, through the table of next cells.
     fn all_steps_valid(&self) -> bool {
         (0..self.from.len()).all(|r| {
@@ -434,6 +482,30 @@ impl<'a> Pibt<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::collision::envelope::Envelope;
+
+    #[test]
+    fn a_configuration_that_rotates_robots_round_a_ring_is_refused() {
+        // Wide drones (0.25 m, 0.2 m cells) on the corners of a 3 x 3 square, each moving
+        // along its side onto the cell beside where the next one starts: no conflict when
+        // all move at once, but each would wait for the next one, round the square.
+        let dims = [3, 3, 1];
+        let grid = Grid::empty(dims).unwrap();
+        let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
+        let reach = ConflictReach::new(&model, &grid);
+        let c = |x: u32, y: u32| grid.index([x, y, 0]);
+        let moves = [(c(2, 0), c(2, 1)), (c(2, 2), c(1, 2)), (c(0, 2), c(0, 1)), (c(0, 0), c(1, 0))];
+        for robots in [4, 3] {
+            let from: Vec<CellIndex> = moves[..robots].iter().map(|m| m.0).collect();
+            let goals: Vec<CellIndex> = moves[..robots].iter().map(|m| m.1).collect();
+            let forced: Vec<(u32, CellIndex)> = (0..robots).map(|r| (r as u32, goals[r])).collect();
+            let mut dist = DistTables::new(&grid, &goals);
+            let mut pibt = Pibt::new(&grid, &model, &reach, None, &goals, 1);
+            let order: Vec<u32> = (0..robots as u32).collect();
+            let next = pibt.generate(&mut dist, &from, &order, &forced);
+            assert_eq!(next.is_none(), robots == 4, "{robots} robots: {next:?}");
+        }
+    }
 
     #[test]
     fn guidance_goes_on_from_a_cells_first_visit_and_ends_at_the_goal() {
