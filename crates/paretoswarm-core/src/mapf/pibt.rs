@@ -482,19 +482,11 @@ impl<'a> Pibt<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::collision::envelope::Envelope;
 
     #[test]
     fn a_configuration_that_rotates_robots_round_a_ring_is_refused() {
-        // Wide drones (0.25 m, 0.2 m cells) on the corners of a 3 x 3 square, each moving
-        // along its side onto the cell beside where the next one starts: no conflict when
-        // all move at once, but each would wait for the next one, round the square.
-        let dims = [3, 3, 1];
-        let grid = Grid::empty(dims).unwrap();
-        let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
+        let (grid, model, moves) = crate::testutil::rotating_square();
         let reach = ConflictReach::new(&model, &grid);
-        let c = |x: u32, y: u32| grid.index([x, y, 0]);
-        let moves = [(c(2, 0), c(2, 1)), (c(2, 2), c(1, 2)), (c(0, 2), c(0, 1)), (c(0, 0), c(1, 0))];
         for robots in [4, 3] {
             let from: Vec<CellIndex> = moves[..robots].iter().map(|m| m.0).collect();
             let goals: Vec<CellIndex> = moves[..robots].iter().map(|m| m.1).collect();

@@ -669,14 +669,10 @@ mod tests {
 
     #[test]
     fn a_forced_robot_takes_a_robot_of_the_ring_it_would_close_out_of_the_plan() {
-        // Wide drones (0.25 m, 0.2 m cells) on three corners of a 3 x 3 square each move
-        // along its side at step 0, each ending beside where the next starts; robot 3,
-        // forced from the fourth corner the same way, would close the ring.
-        let dims = [3, 3, 1];
-        let grid = Grid::empty(dims).unwrap();
-        let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
-        let c = |x: u32, y: u32| grid.index([x, y, 0]);
-        let paths = [vec![c(2, 0), c(2, 1)], vec![c(2, 2), c(1, 2)], vec![c(0, 2), c(0, 1)], vec![c(0, 0), c(1, 0)]];
+        // Three of the square's four rotating drones planned; robot 3, forced from the
+        // fourth corner the same way, would close the ring.
+        let (grid, model, moves) = crate::testutil::rotating_square();
+        let paths: Vec<Vec<CellIndex>> = moves.iter().map(|&(a, b)| vec![a, b]).collect();
         let starts = paths.iter().map(|p| p[0]).collect();
         let goals = paths.iter().map(|p| p[1]).collect();
         let instance = Instance::new(grid.clone(), starts, goals, model).unwrap();
@@ -690,7 +686,7 @@ mod tests {
         }
         assert!(pass.in_conflict_with(3, &paths[3]).is_empty(), "no conflict: all four move at once");
         assert_eq!(pass.in_ring_with(3, &paths[3]), vec![0], "robot 3 follows robot 0 round the ring");
-        let two_steps_later = vec![c(0, 0), c(0, 0), c(1, 0)];
+        let two_steps_later = vec![moves[3].0, moves[3].0, moves[3].1];
         assert!(pass.in_ring_with(3, &two_steps_later).is_empty(), "the others rest by then");
         assert!(has_ring(&instance.collision, &paths.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()));
         assert!(!has_ring(&instance.collision, &paths[..3].iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()));

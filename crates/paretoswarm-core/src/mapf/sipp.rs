@@ -667,46 +667,33 @@ mod tests {
 
     #[test]
     fn a_robot_may_not_close_a_ring_of_robots_rotating_round_a_square() {
-        // Drones wider than a cell (0.25 m, 0.2 m cells) on three corners of a 3 x 3 square
-        // each move one cell along its side at step 0, each ending beside where the next
-        // starts; synchronized they keep clear. The fourth corner's robot moving the same
-        // way would make each wait for the next, round the square: it may not, and it may
-        // not stay either (the last one ends beside it).
-        let dims = [3, 3, 1];
-        let grid = Grid::empty(dims).unwrap();
-        let model = CollisionModel::Envelope(Envelope::new(dims, [0.2; 3], [0.25, 0.25, 0.3]).unwrap());
+        // Three of the square's four rotating drones move at step 0; the fourth one moving
+        // the same way would close the ring: it may not, and it may not stay either (the
+        // last one ends beside it).
+        let (grid, model, moves) = crate::testutil::rotating_square();
         let reach = ConflictReach::new(&model, &grid);
         let layout = Layout::new(&grid, 1);
-        let c = |x: u32, y: u32| grid.index([x, y, 0]);
         let world = World { grid: &grid, model: &model, reach: &reach, layout: &layout };
-        let rotating = |robots: usize| -> Vec<Vec<CellIndex>> {
-            [vec![c(2, 0), c(2, 1)], vec![c(2, 2), c(1, 2)], vec![c(0, 2), c(0, 1)]][..robots].to_vec()
-        };
+        let (step, rotating) = (moves[3], |robots: usize| -> Vec<Vec<CellIndex>> {
+            moves[..robots].iter().map(|&(a, b)| vec![a, b]).collect()
+        });
         let stop = Stop::never();
         let mut poll = Poll::new(&stop, 64);
         for (robots, ring) in [(3, true), (2, false)] {
             let fleet = rotating(robots);
-            assert_eq!(ring_through(&model, &fleet, (c(0, 0), c(1, 0)), 0), ring);
+            assert_eq!(ring_through(&model, &fleet, step, 0), ring);
             let table = Reservations::new(grid.len(), fleet.clone());
             let in_group = vec![false; fleet.len()];
             let overlay = Overlay::default();
             let view = View { base: &table, in_group: &in_group, overlay: &overlay };
-            assert_eq!(closes_ring(&world, &view, (c(0, 0), c(1, 0)), 0), ring, "{robots} robots");
-            assert!(!closes_ring(&world, &view, (c(0, 0), c(1, 0)), 1), "they rest from step 1");
-            let mut dist = DistTable::new(&layout, c(1, 0));
-            let got = Sipp::default().plan(&world, &view, &mut dist, (c(0, 0), c(1, 0)), 100, 2, 1 << 20, &mut poll);
-            let want = if ring { Outcome::NotFound } else { Outcome::Found(vec![c(0, 0), c(1, 0)]) };
+            assert_eq!(closes_ring(&world, &view, step, 0), ring, "{robots} robots");
+            assert!(!closes_ring(&world, &view, step, 1), "they rest from step 1");
+            assert!(!closes_ring(&world, &view, (step.0, step.0), 0), "a wait links nothing");
+            let mut dist = DistTable::new(&layout, step.1);
+            let got = Sipp::default().plan(&world, &view, &mut dist, step, 100, 2, 1 << 20, &mut poll);
+            let want = if ring { Outcome::NotFound } else { Outcome::Found(vec![step.0, step.1]) };
             assert_eq!(got, want, "{robots} robots");
         }
-        assert!(
-            !closes_ring(
-                &world,
-                &View { base: &Reservations::new(9, rotating(3)), in_group: &[false; 3], overlay: &Overlay::default() },
-                (c(0, 0), c(0, 0)),
-                0
-            ),
-            "a wait links nothing"
-        );
     }
 
     #[test]
