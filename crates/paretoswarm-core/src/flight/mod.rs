@@ -783,26 +783,28 @@ impl<'a> State<'a> {
     /// The smooth block's control points: its program solved loosely first, and again in
     /// full where that result leaves its corridor or limits (see [`smooth::Refinement`]).
     fn smooth(&self, r: usize, block: (usize, usize), durations: &[f64], stop: &Stop) -> Result<Controls> {
-        if let Some(controls) = self.smooth_with(block, r, durations, stop, smooth::Refinement::Loose)? {
-            return Ok(controls);
+        let (mut controls, used) = self.smooth_with(r, block, durations, stop, smooth::Refinement::Loose)?;
+        if controls.is_none() && used == smooth::Refinement::Loose {
+            controls = self.smooth_with(r, block, durations, stop, smooth::Refinement::Full)?.0;
         }
-        self.smooth_with(block, r, durations, stop, smooth::Refinement::Full)?.ok_or_else(|| {
+        controls.ok_or_else(|| {
             Error::NoSolution(format!(
                 "robot {r}: the smooth flight left its corridor or limits by more than the tolerance"
             ))
         })
     }
 
-    /// The control points of the program solved with `refinement`, None where they leave
-    /// their corridor or limits by more than the tolerance.
+    /// The control points of the program solved with `refinement` at first (None where
+    /// they leave their corridor or limits by more than the tolerance), and the
+    /// refinement that solved it.
     fn smooth_with(
         &self,
-        (a, b): (usize, usize),
         r: usize,
+        (a, b): (usize, usize),
         durations: &[f64],
         stop: &Stop,
         refinement: smooth::Refinement,
-    ) -> Result<Option<Controls>> {
+    ) -> Result<(Option<Controls>, smooth::Refinement)> {
         let boxes: Vec<Aabb> = (a..b).map(|k| self.regions[r][self.routes[r].move_node(k, 0)]).collect();
         let rest: Vec<bool> = (a..=b).map(|k| k == a || k == b).collect();
         let input = smooth::SmoothInput {
@@ -812,7 +814,7 @@ impl<'a> State<'a> {
             rest: &rest,
             limits: &self.limits,
         };
-        let mut points = smooth::smooth(&input, stop, refinement)?;
+        let (mut points, used) = smooth::smooth(&input, stop, refinement)?;
         // Pieces meet exactly and lie inside their boxes exactly (the solver holds its
         // constraints to its tolerance only): clamp, joints into both boxes.
         for (p, b) in points.iter_mut().zip(&boxes) {
@@ -836,7 +838,7 @@ impl<'a> State<'a> {
         let within = bounds.max[0].0 <= self.limits.v_max * (1.0 + 1e-6)
             && bounds.max[1].0 <= self.limits.a_max * (1.0 + 1e-6)
             && bounds.max[2].0 <= self.limits.j_max * (1.0 + 1e-6);
-        Ok((inside && within).then_some(points))
+        Ok(((inside && within).then_some(points), used))
     }
 }
 

@@ -66,9 +66,14 @@ pub struct SmoothInput<'a> {
     pub limits: &'a Limits,
 }
 
-/// Per move the Bézier control points (3 axes × 8) of the smooth flight, or why there
-/// are none.
-pub fn smooth(input: &SmoothInput, stop: &Stop, refinement: Refinement) -> Result<Vec<[[f64; COEFFS]; 3]>> {
+/// Per move the Bézier control points (3 axes × 8) of the smooth flight, and the
+/// refinement that solved its program (`refinement`, or `Full` where a loose one stalled);
+/// or why there are none.
+pub fn smooth(
+    input: &SmoothInput,
+    stop: &Stop,
+    refinement: Refinement,
+) -> Result<(Vec<[[f64; COEFFS]; 3]>, Refinement)> {
     let m = input.durations.len();
     let var = |k: usize, i: usize, a: usize| (k * COEFFS + i) * 3 + a;
     let n = m * COEFFS * 3;
@@ -198,8 +203,7 @@ pub fn smooth(input: &SmoothInput, stop: &Stop, refinement: Refinement) -> Resul
     let mut cones: Vec<SupportedConeT<f64>> = vec![ZeroConeT(eq.len()), NonnegativeConeT(ineq.len())];
     cones.extend(std::iter::repeat_n(SecondOrderConeT(4), cones_rows.len()));
     // A loose program that stalls is solved again with full refinement.
-    let mut status = SolverStatus::Unsolved;
-    let mut x = Vec::new();
+    let (mut status, mut x, mut used) = (SolverStatus::Unsolved, Vec::new(), refinement);
     let tries: &[Refinement] = match refinement {
         Refinement::Loose => &[Refinement::Loose, Refinement::Full],
         Refinement::Full => &[Refinement::Full],
@@ -208,7 +212,7 @@ pub fn smooth(input: &SmoothInput, stop: &Stop, refinement: Refinement) -> Resul
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(refinement, stop)?)
             .map_err(|e| Error::InvalidInput(format!("the smoothing program could not be set up: {e:?}")))?;
         solver.solve();
-        status = solver.solution.status;
+        (status, used) = (solver.solution.status, refinement);
         x = std::mem::take(&mut solver.solution.x);
         if !matches!(status, SolverStatus::NumericalError | SolverStatus::InsufficientProgress) {
             break;
@@ -219,14 +223,14 @@ pub fn smooth(input: &SmoothInput, stop: &Stop, refinement: Refinement) -> Resul
         SolverStatus::MaxTime => return Err(Error::LimitReached("smoothing reached the time limit".into())),
         other => return Err(Error::NoSolution(format!("no smooth flight for these durations ({other:?})"))),
     }
-    Ok((0..m).map(|k| std::array::from_fn(|a| std::array::from_fn(|i| x[var(k, i, a)]))).collect())
+    Ok(((0..m).map(|k| std::array::from_fn(|a| std::array::from_fn(|i| x[var(k, i, a)]))).collect(), used))
 }
 
-/// How far each of the solver's KKT solves is refined (iterative refinement). On the
-/// generated rooms half of a program's time went to refining solves to 1e-13; one step
-/// refines them 9-13 % sooner to the same flights, but on oval20 it left one drone in six
-/// outside its jerk limit by more than the tolerance: a loose program whose result fails
-/// its checks, or that stalls, is solved again in full.
+/// How far each of the solver's KKT solves is refined (iterative refinement). On room 50
+/// a third of the solver's time went to refining solves to 1e-13; one step refines the
+/// generated rooms 8-18 % sooner to flights within 0.2 % (which drones end up smoothed
+/// moves with the last digits: docs/flight.md). A loose program that stalls, or whose
+/// result fails its corridor and limit checks, is solved again in full.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Refinement {
     /// One step.
@@ -364,7 +368,7 @@ mod tests {
         let (points, durations, boxes, rest) = straight(5, 1.0);
         let limits = Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 };
         let input = SmoothInput { points: &points, durations: &durations, boxes: &boxes, rest: &rest, limits: &limits };
-        let out = smooth(&input, &Stop::never(), Refinement::Full).unwrap();
+        let out = smooth(&input, &Stop::never(), Refinement::Full).unwrap().0;
         assert_eq!(out.len(), 5);
         for (p, b) in out.iter().zip(&boxes) {
             assert!(b.holds(p, 1e-9));
@@ -377,7 +381,7 @@ mod tests {
         let (points, durations, boxes, rest) = straight(5, 1.0);
         let limits = Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 };
         let input = SmoothInput { points: &points, durations: &durations, boxes: &boxes, rest: &rest, limits: &limits };
-        let out = smooth(&input, &Stop::never(), Refinement::Full).unwrap();
+        let out = smooth(&input, &Stop::never(), Refinement::Full).unwrap().0;
         let used = usage(&out, &durations, &limits);
         // within the limits the program imposed (less its inset), some time to spare
         assert!(used.iter().all(|&u| u <= 1.0 + 1e-6 && u > 0.0), "{used:?}");
@@ -461,7 +465,7 @@ mod scale_tests {
             let (points, boxes) = staircase(at, moves);
             let input =
                 SmoothInput { points: &points, durations: &durations, boxes: &boxes, rest: &rest, limits: &limits };
-            let out = smooth(&input, &Stop::never(), refinement).expect("a smooth flight");
+            let out = smooth(&input, &Stop::never(), refinement).expect("a smooth flight").0;
             assert!(out.iter().zip(&boxes).all(|(p, b)| b.holds(p, 1e-9)));
             assert!(usage(&out, &durations, &limits).iter().all(|&u| u <= 1.0 + 1e-6));
             out

@@ -44,8 +44,8 @@ use std::collections::VecDeque;
 use crate::instance::Instance;
 use crate::mapf::reach::ConflictReach;
 use crate::mapf::reservations::{Overlay, Reservations, View};
-use crate::mapf::sipp::{Outcome, Sipp, World};
-use crate::search::dist_table::DistTables;
+use crate::mapf::sipp::{closes_ring, Outcome, Sipp, World};
+use crate::search::dist_table::{DistTables, Layout};
 use crate::stop::{Poll, Stop};
 use crate::world::grid::CellIndex;
 
@@ -310,7 +310,7 @@ impl<'a> Pass<'a> {
             Outcome::NotFound => shortest_way(dist, self.instance, r),
         };
         let mut victims = self.in_conflict_with(r, &path);
-        victims.extend(self.in_ring_with(r, &path));
+        victims.extend(self.in_ring_with(dist.layout(), r, &path));
         victims.sort_unstable();
         victims.dedup();
         for &j in victims.iter().rev() {
@@ -342,53 +342,27 @@ impl<'a> Pass<'a> {
 
     /// The planned robots that robot r's step must wait for (it ends near where they
     /// start) at each step where `path` closes a ring of such links with the planned
-    /// robots (see [`crate::collision::CollisionModel::ring_link`]): every ring through r passes one of
+    /// robots ([`crate::mapf::sipp::closes_ring`]): every ring through r passes one of
     /// them, so planning them again after r, as the robots it conflicts with, leaves none.
-    fn in_ring_with(&self, r: usize, path: &[CellIndex]) -> Vec<usize> {
+    fn in_ring_with(&self, layout: &Layout, r: usize, path: &[CellIndex]) -> Vec<usize> {
         let model = &self.instance.collision;
-        if !model.links_rings() {
-            return Vec::new();
-        }
-        let dims = self.instance.grid.dims();
-        let at = |p: &[CellIndex], t: usize| p[t.min(p.len() - 1)];
-        // The planned robots leaving a cell near `c` at step t, with their steps.
-        let leaving = |c: CellIndex, t: usize| -> Vec<(usize, (CellIndex, CellIndex))> {
-            model
-                .cells_near(dims, c)
-                .into_iter()
-                .filter_map(|w| {
-                    self.table.stay_at(t as u32, w).filter(|s| s.to == t as u32).map(|s| (s.robot as usize, w))
-                })
-                .filter(|&(j, _)| j != r && !self.unplanned[j])
-                .map(|(j, w)| (j, (w, at(&self.table.paths[j], t + 1))))
-                .collect()
-        };
+        let world = World { grid: &self.instance.grid, model, reach: self.reach, layout };
+        // The planned robots only: r, being planned, is among the unplanned.
+        debug_assert!(self.unplanned[r]);
+        let overlay = Overlay::default();
+        let view = View { base: &self.table, in_group: &self.unplanned, overlay: &overlay };
         let mut out = Vec::new();
-        for t in 0..path.len().saturating_sub(1) {
-            let step = (path[t], path[t + 1]);
-            if step.0 == step.1 {
+        for (t, w) in path.windows(2).enumerate() {
+            let step = (w[0], w[1]);
+            if step.0 == step.1 || !closes_ring(&world, &view, step, t as u32) {
                 continue;
             }
-            let led = leaving(step.1, t);
-            // Forwards from the robots r follows, through the robots each follows, back to r.
-            let mut seen: Vec<usize> = led.iter().map(|&(j, _)| j).collect();
-            let mut todo: Vec<(CellIndex, CellIndex)> = led.iter().map(|&(_, s)| s).collect();
-            let mut ring = false;
-            while let Some(x) = todo.pop() {
-                if model.ring_link(x, step) {
-                    ring = true;
-                    break;
-                }
-                for (j, y) in leaving(x.1, t) {
-                    if !seen.contains(&j) {
-                        seen.push(j);
-                        todo.push(y);
-                    }
-                }
-            }
-            if ring {
-                out.extend(led.iter().map(|&(j, _)| j));
-            }
+            self.reach.around_cell(step.1, |c| {
+                let leaving =
+                    self.table.stay_at(t as u32, c).filter(|s| s.to == t as u32 && !self.unplanned[s.robot as usize]);
+                out.extend(leaving.map(|s| s.robot as usize));
+                true
+            });
         }
         out
     }
@@ -685,9 +659,10 @@ mod tests {
             pass.unplanned[r] = false;
         }
         assert!(pass.in_conflict_with(3, &paths[3]).is_empty(), "no conflict: all four move at once");
-        assert_eq!(pass.in_ring_with(3, &paths[3]), vec![0], "robot 3 follows robot 0 round the ring");
+        let dist = DistTables::new(&instance.grid, &instance.goals);
+        assert_eq!(pass.in_ring_with(dist.layout(), 3, &paths[3]), vec![0], "robot 3 follows robot 0 round the ring");
         let two_steps_later = vec![moves[3].0, moves[3].0, moves[3].1];
-        assert!(pass.in_ring_with(3, &two_steps_later).is_empty(), "the others rest by then");
+        assert!(pass.in_ring_with(dist.layout(), 3, &two_steps_later).is_empty(), "the others rest by then");
         assert!(has_ring(&instance.collision, &paths.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()));
         assert!(!has_ring(&instance.collision, &paths[..3].iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()));
     }
