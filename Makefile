@@ -15,8 +15,10 @@ demo: sync
 
 test: test-rust test-python
 
+# Both crates named, so that the build resolves the host's proc-macro features as maturin's
+# build of the extension does and `sync` reuses every dependency compiled here.
 test-rust:
-	cargo test --locked --release -p paretoswarm-core
+	cargo test --locked --release -p paretoswarm-core -p paretoswarm-py
 
 test-python: sync
 	$(UV) run --locked pytest -q
