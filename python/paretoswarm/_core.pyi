@@ -291,7 +291,7 @@ def refine_flight(
     v_max: float,
     a_max: float,
     j_max: float,
-    max_level: int = 1,
+    max_level: int = 4,
     tight_trains: bool = True,
     stop: Stop | None = None,
 ) -> dict: ...

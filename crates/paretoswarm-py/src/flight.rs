@@ -108,7 +108,7 @@ fn pieces_out(t: &Trajectory) -> Vec<PieceArg> {
 /// (x/y, z) metres already grown by the margin; `wall` metres kept from walls; limits in
 /// m/s, m/s², m/s³; `stop` the command's budget (None: no limit).
 #[pyfunction]
-#[pyo3(signature = (grid, cell_size, origin, schedules, radii, wall, v_max, a_max, j_max, max_level=2, tight_trains=true, stop=None))]
+#[pyo3(signature = (grid, cell_size, origin, schedules, radii, wall, v_max, a_max, j_max, max_level=4, tight_trains=true, stop=None))]
 #[allow(clippy::too_many_arguments)]
 fn refine_flight(
     py: Python<'_>,

@@ -214,7 +214,7 @@ def refine(
     blocked: np.ndarray,
     *,
     deadline: Deadline | None = None,
-    max_level: int = 2,
+    max_level: int = 4,
     tight_trains: bool = True,
 ) -> Flight:
     """The certified smooth flight of ``plan`` on the map ``blocked`` (bool array [x, y, z]),
@@ -225,9 +225,10 @@ def refine(
 
     ``deadline``: the command's (`paretoswarm.budget.Deadline`; None: no limit); at the limit
     robots not yet refined fly their cells rest to rest. ``max_level`` bounds how far
-    corridors reach into free space (0 segments .. 4 a free cell more; 2, half a cell,
-    by default: the doughnut flies 14.5 s under delays with it, 17.1 s with a quarter; on a
-    room of 50 drones, 3 and 4 smoothed none); ``tight_trains``
+    corridors reach into free space (0 segments .. 4 a free cell more): the first tries
+    reach half a cell (2; the doughnut flies 14.5 s under delays with it, 17.1 s with a
+    quarter), small problems then try ``max_level`` too (oval20's six drones plan 18.85 s
+    at 4, 22.85 s at 2) and keep the quicker flight; ``tight_trains``
     keeps robots that follow each other as close as the plan has them."""
     blocked = np.asarray(blocked, dtype=bool)
     if blocked.ndim == 2:

@@ -71,7 +71,8 @@ pub struct Request<'a> {
     /// Metres the robots' centres keep from walls.
     pub wall: f64,
     pub limits: Limits,
-    /// Highest corridor level (see [`route::LEVELS`]).
+    /// Highest corridor level (see [`route::LEVELS`]); the first tries reach at most
+    /// [`FIRST_LEVEL`].
     pub max_level: u8,
     /// See [`route::OrderInput::tight_trains`].
     pub tight_trains: bool,
@@ -211,9 +212,11 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 
 /// Refines `request` into a certified flight within `stop` (see the module text): every
 /// robot on its legs first (milliseconds; the flight to beat, and what is left when time
-/// runs out), then smoothed as asked and — while time is left, and where that beat the
-/// legs — with the other choice of `tight_trains`; the quickest certified flight is kept (the earlier on a tie; a smoothed
-/// attempt that fails leaves the legs). Tight trains keep followers close but shrink
+/// runs out), then smoothed as asked in corridors of [`FIRST_LEVEL`] (or `max_level` where
+/// lower) and — while time is left, and where that beat the legs — with the other choice
+/// of `tight_trains`; small problems also in corridors of `max_level`. The quickest
+/// certified flight is kept (the earlier on a tie; a smoothed attempt that fails leaves
+/// the legs). Tight trains keep followers close but shrink
 /// corridors, so corners are cut less; which one wins depends on the plan. Moves are split
 /// into [`route::PARTS`] nodes; where rigid stretches of parts cannot be timed (two moves
 /// whose parts interleave in the order, which no rest at a visit resolves) the attempt is
@@ -224,7 +227,8 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     // Every robot on its legs first: milliseconds, and the flight to beat. On whole moves:
     // a leg's parts all lie on its segment, so parts order legs as whole moves do, and
     // cost nodes (the time a command keeps for this grows with them).
-    let legs = refine_as(request, stop, &cache, &[], false, 1, std::time::Duration::ZERO)?;
+    let first = Request { max_level: request.max_level.min(FIRST_LEVEL), ..request.clone() };
+    let legs = refine_as(&first, stop, &cache, &[], false, 1, std::time::Duration::ZERO)?;
     let parts = route::PARTS;
     // A smoothed attempt ends with what the legs took once more (its order, timing and
     // certificate) on its parts' nodes: that much, and half again for the load, is kept
@@ -242,17 +246,25 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     }
     let legs_time = duration(&legs);
     let mut best = legs;
-    let mut other = request.clone();
-    other.tight_trains = !request.tight_trains;
+    let other = Request { tight_trains: !request.tight_trains, ..first.clone() };
+    // In the widest corridors asked, trains are loose: tight ones shrink the corridors
+    // whose growth alone makes moves of one step conflict, mostly back to the first
+    // level's (on four plans of the doughnut and oval20's, the widest tight trains never
+    // flew quickest).
+    let wide = Request { max_level: request.max_level, tight_trains: false, ..first.clone() };
     // The other choice of trains, then — for small problems — both without the rests
     // where the legs waited (`State::with_waits`): where others' smooth flights clear
-    // the way sooner than their legs did, flying through is quicker (the doughnut's hole).
-    let tries = [
-        (request, &waited[..], 0),
+    // the way sooner than their legs did, flying through is quicker (the doughnut's
+    // hole); then the widest corridors, with and without those rests, where wider.
+    let mut tries = vec![
+        (&first, &waited[..], 0),
         (&other, &waited[..], SECOND_TRY_SOLVES),
-        (request, &[][..], LATER_TRY_SOLVES),
+        (&first, &[][..], LATER_TRY_SOLVES),
         (&other, &[][..], LATER_TRY_SOLVES),
     ];
+    if wide.max_level > first.max_level {
+        tries.extend([(&wide, &waited[..], LATER_TRY_SOLVES), (&wide, &[][..], LATER_TRY_SOLVES)]);
+    }
     let (mut solves, mut promising) = (0, true);
     let mut took = std::time::Duration::ZERO;
     for (request, waited, budget) in tries {
@@ -288,6 +300,12 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     }
     Ok(best)
 }
+
+/// Corridor level of the first tries (half a cell, see [`route::corridor`]): wider ones
+/// (`Request::max_level`) fly small problems quicker — oval20's six drones 18.85 s
+/// against 22.85 s at level 4 — but cost a room of 50 drones 60 % more time for 3 %, so
+/// they come last, within the small problems' budget of programs.
+pub const FIRST_LEVEL: u8 = 2;
 
 /// Cone programs the attempts before may have solved for the second (each later) to be made:
 /// beyond, another would double a long refinement (the room of 200 drones: about 2000
@@ -1114,6 +1132,39 @@ mod tests {
         let legs_time: f64 =
             [1.0f64, 0.5, 1.0].iter().map(|&l| legs::Profile::new(l, &request.limits).duration()).sum();
         assert!(duration(&flight) < legs_time, "{} vs legs {legs_time}", duration(&flight));
+    }
+
+    #[test]
+    fn a_small_problem_is_flown_in_its_widest_corridors_too_and_the_quicker_flight_kept() {
+        // One drone alone on the swap's first route: corridors a free cell wider let it cut
+        // its corners more, and the refinement asked for them keeps that flight; asked for
+        // the first level, it never leaves those corridors.
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        let mut request = swap(&grid, true);
+        request.schedules.truncate(1);
+        let route = Route::of(&request.schedules[0], 0).unwrap();
+        let frame = Frame { cell: request.cell, origin: request.origin };
+        let at = |level: u8| refine(&Request { max_level: level, ..request.clone() }, &Stop::never()).unwrap();
+        // How far (m) a flight's move regions leave the first level's corridors.
+        let beyond_first = |flight: &Flight| -> f64 {
+            let mut most: f64 = 0.0;
+            for node in &flight.robots[0].nodes {
+                if let NodeKind::Move(k) = node.kind {
+                    let c = route::corridor(&route, k, FIRST_LEVEL, &frame, &grid, request.wall);
+                    for a in 0..3 {
+                        most = most.max(c.lo[a] - node.region.lo[a]).max(node.region.hi[a] - c.hi[a]);
+                    }
+                }
+            }
+            most
+        };
+        let (first, widest) = (at(FIRST_LEVEL), at(4));
+        assert!(beyond_first(&first) <= 1e-6, "{}", beyond_first(&first));
+        assert!(beyond_first(&widest) > 0.01, "{}", beyond_first(&widest));
+        assert!(duration(&widest) < duration(&first) - 0.05, "{} vs {}", duration(&widest), duration(&first));
+        for bound in [widest.bounds.max[0].0, widest.bounds.max[1].0 / 2.0, widest.bounds.max[2].0 / 10.0] {
+            assert!(bound <= 1.0 + 1e-6, "{bound}");
+        }
     }
 
     #[test]
