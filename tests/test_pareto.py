@@ -201,7 +201,7 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
     import threading
     import time
 
-    from paretoswarm.planning.pareto import _interruptible
+    from paretoswarm.budget import interruptible
 
     def search(stop):
         deadline = time.monotonic() + 30
@@ -214,7 +214,8 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
     previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         threading.Timer(0.2, _thread.interrupt_main).start()
-        assert _interruptible(search, stop=Deadline(None).stop) == {"stopped_by_flag": True}
+        stop = Deadline(None).stop
+        assert interruptible(lambda: search(stop), stop, "test") == {"stopped_by_flag": True}
     finally:
         signal.signal(signal.SIGINT, previous)
 

@@ -847,6 +847,29 @@ def test_a_real_sigint_stops_a_long_search_promptly(tmp_path):
         assert "interrupted before any plan was found" in err
 
 
+def test_a_real_sigint_during_the_refinement_keeps_the_plan_with_its_flight_so_far(tmp_path):
+    # A room of 50 drones: planned in about a second, refined for ten or more; the
+    # interrupt comes once the plan's table is out, while the flight is being refined.
+    cli = [sys.executable, "-m", "paretoswarm.cli"]
+    subprocess.run([*cli, "generate", "room", "--robots", "50", "--out", str(tmp_path), "-q"], check=True)
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    cmd = [*cli, "plan", str(tmp_path / "room.yaml"), "-o", str(tmp_path / "p.json"), "--time-limit", "120"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    shown = ""
+    while "robots shown" not in shown and proc.poll() is None:
+        shown = proc.stdout.readline()
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    started = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - started < 10, "the refinement did not stop on Ctrl-C"
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    assert "interrupted: the flight refined until then" in out, out
+    plan = Plan.load(tmp_path / "p.json")
+    assert plan.interrupted and plan.flight is not None
+    assert plan.flight["stats"]["stopped"] == "cancelled"
+
+
 # --- the viewer: one-plane maps from the top, large fleets kept apart -----------------------
 
 

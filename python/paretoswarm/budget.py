@@ -11,12 +11,17 @@ from __future__ import annotations
 
 import math
 import os
+import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import TypeVar
 
 from ._core import Stop
 from .errors import InvalidInputError
 from .limits import MAX_TIME_LIMIT
+
+T = TypeVar("T")
 
 
 class Deadline:
@@ -127,3 +132,32 @@ def _started_as_command() -> bool:
 
     script = Path(sys.argv[0]) if sys.argv and sys.argv[0] else Path()
     return script.name == "paretoswarm" or script.parts[-3:] == ("paretoswarm", "cli", "__main__.py")
+
+
+def interruptible(work: Callable[[], T], stop, name: str) -> T:
+    """``work()`` — a core call polling ``stop`` (a `paretoswarm._core.Stop`) — in a worker
+    thread named ``name``: the main thread stays free to take a Ctrl-C, which cancels
+    ``stop``, and the call returns what it found so far (the core stops at its next poll),
+    so an interrupt keeps the best result so far. A second Ctrl-C while it stops raises
+    `KeyboardInterrupt` at once."""
+    result: dict = {}
+    done = threading.Event()  # not Thread.join: an interrupted join can leave it unusable
+
+    def run():
+        try:
+            result["value"] = work()
+        except BaseException as e:  # re-raised in the caller's thread
+            result["error"] = e
+        finally:
+            done.set()
+
+    threading.Thread(target=run, name=name, daemon=True).start()
+    try:
+        while not done.wait(0.1):
+            pass
+    except KeyboardInterrupt:
+        stop.cancel()
+        done.wait()
+    if "error" in result:
+        raise result["error"]
+    return result["value"]

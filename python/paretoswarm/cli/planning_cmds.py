@@ -377,7 +377,7 @@ def plan(
     say(fleet_line(p.fleet))
     say(lambda: plan_table(p))
     if refining and not p.interrupted:
-        p = with_flight(p, sc, started)
+        p = with_flight(p, sc, started)  # interrupted: the plan with the flight so far
     p.save(output)
     say(f"wrote {output} (validated{', interrupted: the best plan found until then' if p.interrupted else ''})")
     if p.interrupted:
@@ -386,20 +386,28 @@ def plan(
 
 def with_flight(p, sc, started: float):
     """``p`` with its refined flight within what is left of the time limit, or — when the
-    refinement fails — without one, said in one line."""
+    refinement fails — without one, said in one line. A Ctrl-C during the refinement stops
+    it: ``p`` comes back marked interrupted, with the flight refined until then (robots not
+    yet refined on their legs) or, before there was one, without a flight."""
+    import dataclasses
+
     from ..budget import Deadline
     from ..errors import ParetoswarmError
     from ..refine import attach
 
+    deadline = Deadline(sc.request.time_limit, started)
     try:
-        p = attach(p, sc.world.blocked, Deadline(sc.request.time_limit, started))
+        refined = attach(p, sc.world.blocked, deadline)
     except ParetoswarmError as e:
         complain(f"no refined flight: {e}; later commands fly the plan's steps")
-        return p
-    c = p.flight["certificate"]
-    duration = max(sum(x["duration"] for x in r["pieces"]) for r in p.flight["robots"])
-    say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f})")
-    return p
+        refined = None
+    if refined is not None:
+        c = refined.flight["certificate"]
+        duration = max(sum(x["duration"] for x in r["pieces"]) for r in refined.flight["robots"])
+        cut = ", interrupted: the flight refined until then" if deadline.cancelled else ""
+        say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f}){cut}")
+    kept = refined or p
+    return dataclasses.replace(kept, interrupted=True) if deadline.cancelled else kept
 
 
 def run_planner(sc, started: float, flight: float = 0.0):

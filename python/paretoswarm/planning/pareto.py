@@ -14,11 +14,10 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import threading
 
 from .._core import min_sum_at_makespan
 from .._core import pareto_front as core_pareto_front
-from ..budget import Deadline
+from ..budget import Deadline, interruptible
 from ..errors import InvalidInputError, NoSolutionError
 from ..front import Front, FrontPoint
 from ..plan import Plan
@@ -153,17 +152,21 @@ def _search_front(scenario, planned: Plan, deadline: Deadline, max_points, over_
     else:
         candidates = {r.name: {_index(r): r.route} for r in planned.robots}
     search = deadline.keeping(VALIDATION_SHARE * deadline.left()) if deadline.limited else deadline
-    raw = _interruptible(
-        core_pareto_front,
-        tuple(scenario.world.dims),
-        [list(candidates[n].values()) for n in names],
-        model=scenario.fleet.collision,
-        envelope=scenario.fleet.core_envelope(scenario.world.cell_size),
-        backing_up=backing_up,
-        max_points=max_points,
-        stop=search.stop,
-        over_combinations=over_combinations,
-        seed_choice=seed,
+    # the core returns the points found so far, flagged cancelled, on an interrupt
+    raw = interruptible(
+        lambda: core_pareto_front(
+            tuple(scenario.world.dims),
+            [list(candidates[n].values()) for n in names],
+            model=scenario.fleet.collision,
+            envelope=scenario.fleet.core_envelope(scenario.world.cell_size),
+            backing_up=backing_up,
+            max_points=max_points,
+            stop=search.stop,
+            over_combinations=over_combinations,
+            seed_choice=seed,
+        ),
+        search.stop,
+        "paretoswarm-front",
     )
     points = [
         _RawPoint(
@@ -235,33 +238,6 @@ def _coordination_plan(scenario: Scenario, paths: dict, choice, schedules, arriv
     )
     require_valid(plan, scenario, "a point of the front")
     return plan
-
-
-def _interruptible(search, *args, stop, **kwargs) -> dict:
-    """Run the core's front search in a worker thread: an interrupt (Ctrl-C) cancels its
-    stop and the search returns the points found so far, flagged ``cancelled``, so an
-    interrupt keeps the best result so far."""
-    result: dict = {}
-    done = threading.Event()  # not Thread.join: an interrupted join can leave it unusable
-
-    def work():
-        try:
-            result["value"] = search(*args, stop=stop, **kwargs)
-        except BaseException as e:  # re-raised in the caller's thread
-            result["error"] = e
-        finally:
-            done.set()
-
-    threading.Thread(target=work, name="paretoswarm-front", daemon=True).start()
-    try:
-        while not done.wait(0.1):
-            pass
-    except KeyboardInterrupt:
-        stop.cancel()
-        done.wait()
-    if "error" in result:
-        raise result["error"]
-    return result["value"]
 
 
 def _orders(plan: Plan) -> list[tuple[tuple[int, int, int], int, int]]:

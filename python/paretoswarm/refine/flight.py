@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from .._core import Grid, flight_clearance, refine_flight
-from ..budget import Deadline
+from ..budget import Deadline, interruptible
 from ..errors import FormatError, InvalidInputError, ParetoswarmError
 from ..fleet import UPLOAD_PIECES
 from ..jsonfast import collector_paused
@@ -223,8 +223,9 @@ def refine(
     clearance where the plan comes closer; centres keep the margin from walls; the fleet's
     speed, acceleration and jerk limits hold everywhere.
 
-    ``deadline``: the command's (`paretoswarm.budget.Deadline`; None: no limit); at the limit
-    robots not yet refined fly their cells rest to rest. ``max_level`` bounds how far
+    ``deadline``: the command's (`paretoswarm.budget.Deadline`; None: no limit); at the limit,
+    or on a Ctrl-C (which cancels it; ``stats["stopped"]`` then says ``cancelled``), robots
+    not yet refined fly their cells rest to rest. ``max_level`` bounds how far
     corridors reach into free space (0 segments .. 4 a free cell more): the first tries
     reach half a cell (2; the doughnut flies 14.5 s under delays with it, 17.1 s with a
     quarter), small problems then try ``max_level`` too (oval20's six drones plan 18.85 s
@@ -242,19 +243,25 @@ def refine(
     names = [r.name for r in plan.robots]
     # the collector paused: the result is hundreds of thousands of small containers (a
     # room of 500 drones spent a seventh of its refinement collecting them) and no cycle
+    stop = (deadline or Deadline.never()).stop
     with collector_paused():
         try:
-            out = refine_flight(
-                grid,
-                list(map(float, plan.cell_size)),
-                list(map(float, plan.origin)),
-                [[list(c) for c in r.schedule] for r in plan.robots],
-                list(grown),
-                wall,
-                *limits,
-                max_level=max_level,
-                tight_trains=tight_trains,
-                stop=None if deadline is None else deadline.stop,
+            # on an interrupt the core returns the flight refined so far (stats: cancelled)
+            out = interruptible(
+                lambda: refine_flight(
+                    grid,
+                    list(map(float, plan.cell_size)),
+                    list(map(float, plan.origin)),
+                    [[list(c) for c in r.schedule] for r in plan.robots],
+                    list(grown),
+                    wall,
+                    *limits,
+                    max_level=max_level,
+                    tight_trains=tight_trains,
+                    stop=stop,
+                ),
+                stop,
+                "paretoswarm-refine",
             )
         except ParetoswarmError as e:  # the core's one-line messages, robots by name
             e.args = (with_names(str(e), names),)

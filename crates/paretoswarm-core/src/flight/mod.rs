@@ -242,7 +242,7 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
         request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
     let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
     if !moving || request.max_level == 0 || stop.reason().is_some() || no_time {
-        return Ok(legs);
+        return Ok(noting_stop(legs, stop));
     }
     let legs_time = duration(&legs);
     let mut best = legs;
@@ -252,19 +252,17 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     // level's (on four plans of the doughnut and oval20's, the widest tight trains never
     // flew quickest).
     let wide = Request { max_level: request.max_level, tight_trains: false, ..first.clone() };
-    // The other choice of trains, then — for small problems — both without the rests
-    // where the legs waited (`State::with_waits`): where others' smooth flights clear
-    // the way sooner than their legs did, flying through is quicker (the doughnut's
-    // hole); then the widest corridors, with and without those rests, where wider.
-    let mut tries = vec![
-        (&first, &waited[..], 0),
-        (&other, &waited[..], SECOND_TRY_SOLVES),
-        (&first, &[][..], LATER_TRY_SOLVES),
-        (&other, &[][..], LATER_TRY_SOLVES),
-    ];
+    // The other choice of trains, then — for small problems — the widest corridors
+    // where wider, and each without the rests where the legs waited
+    // (`State::with_waits`): where others' smooth flights clear the way sooner than
+    // their legs did, flying through is quicker (the doughnut's hole). The widest come
+    // before the first level's without rests: on the doughnut's and oval20's plans they
+    // won more often, and the budget of programs may not reach the last tries.
+    let mut tries = vec![(&first, &waited[..], 0), (&other, &waited[..], SECOND_TRY_SOLVES)];
     if wide.max_level > first.max_level {
         tries.extend([(&wide, &waited[..], LATER_TRY_SOLVES), (&wide, &[][..], LATER_TRY_SOLVES)]);
     }
+    tries.extend([(&first, &[][..], LATER_TRY_SOLVES), (&other, &[][..], LATER_TRY_SOLVES)]);
     let (mut solves, mut promising) = (0, true);
     let mut took = std::time::Duration::ZERO;
     for (request, waited, budget) in tries {
@@ -298,7 +296,14 @@ pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
             break;
         }
     }
-    Ok(best)
+    Ok(noting_stop(best, stop))
+}
+
+/// `flight` with why the refinement stopped early, where `stop` says it did (a Ctrl-C after
+/// the legs: the flight so far, said to be cut short).
+fn noting_stop(mut flight: Flight, stop: &Stop) -> Flight {
+    flight.stats.stopped = flight.stats.stopped.or(stop.reason().map(|r| r.name()));
+    flight
 }
 
 /// Corridor level of the first tries (half a cell, see [`route::corridor`]): wider ones
