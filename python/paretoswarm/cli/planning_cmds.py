@@ -350,7 +350,8 @@ def plan(
 
     Exit code 3 (with the reason) when no plan exists or the time limit is reached before a
     plan is found. Ctrl-C stops the search and saves the best plan so far, marked
-    interrupted (exit code 130); a second Ctrl-C quits at once.
+    interrupted (exit code 130); during the refinement, the plan with the flight refined
+    until then. A second Ctrl-C quits at once.
     """
     from ..budget import process_started
     from ..output import check_output_file
