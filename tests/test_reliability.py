@@ -827,6 +827,16 @@ def _crowded_scenario(folder: Path, robots: int = 25, seed: int = 1) -> Path:
     return folder / "s.yaml"
 
 
+def _interrupted(proc, what: str) -> tuple[str, str]:
+    """Ctrl-C to ``proc``: its output, once it has exited 130 within seconds, no traceback."""
+    proc.send_signal(signal.SIGINT)
+    started = time.monotonic()
+    out, err = proc.communicate(timeout=60)
+    assert time.monotonic() - started < 10, f"{what} did not stop on Ctrl-C"
+    assert proc.returncode == 130 and "Traceback" not in err, err
+    return out, err
+
+
 def test_a_real_sigint_stops_a_long_search_promptly(tmp_path):
     scenario = _crowded_scenario(tmp_path)
     # exact: the fixed-path proof over 25 robots runs long (auto would hand them to the MAPF
@@ -836,11 +846,7 @@ def test_a_real_sigint_stops_a_long_search_promptly(tmp_path):
         [*cmd, "--solver", "exact", "--time-limit", "120"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     time.sleep(4.0)
-    proc.send_signal(signal.SIGINT)
-    started = time.monotonic()
-    out, err = proc.communicate(timeout=60)
-    assert time.monotonic() - started < 10, "the search did not stop on Ctrl-C"
-    assert proc.returncode == 130 and "Traceback" not in err, err
+    out, err = _interrupted(proc, "the search")
     if (tmp_path / "p.json").exists():  # a plan existed: saved, validated and marked
         assert Plan.load(tmp_path / "p.json").interrupted and "interrupted" in out
     else:
@@ -859,11 +865,7 @@ def test_a_real_sigint_during_the_refinement_keeps_the_plan_with_its_flight_so_f
     while "robots shown" not in shown and proc.poll() is None:
         shown = proc.stdout.readline()
     time.sleep(1.0)
-    proc.send_signal(signal.SIGINT)
-    started = time.monotonic()
-    out, err = proc.communicate(timeout=60)
-    assert time.monotonic() - started < 10, "the refinement did not stop on Ctrl-C"
-    assert proc.returncode == 130 and "Traceback" not in err, err
+    out, err = _interrupted(proc, "the refinement")
     assert "interrupted: the flight refined until then" in out, out
     plan = Plan.load(tmp_path / "p.json")
     assert plan.interrupted and plan.flight is not None
