@@ -143,34 +143,50 @@ pub const LEVELS: u8 = 5;
 pub fn corridor(route: &Route, k: usize, level: u8, frame: &Frame, grid: &Grid, wall: f64) -> Aabb {
     let (a, b) = (route.cells[k], route.cells[k + 1]);
     let flat = grid.dims()[2] == 1;
+    // The cells the box spans, per axis (first, last): the move's two, then at level 4 one
+    // more on either side across the move — axis by axis, each kept only where every cell
+    // of the box stays free (growing across two axes also takes the cells diagonal to the
+    // move, which a side cell's being free says nothing about).
+    let mut span: [(i64, i64); 3] = std::array::from_fn(|axis| (a[axis].min(b[axis]), a[axis].max(b[axis])));
+    if level >= 4 {
+        for axis in 0..3 {
+            if a[axis] != b[axis] || (flat && axis == 2) {
+                continue;
+            }
+            for (side, offset) in [(0, -1), (1, 1)] {
+                let mut grown = span;
+                if side == 0 {
+                    grown[axis].0 += offset;
+                } else {
+                    grown[axis].1 += offset;
+                }
+                if all_free(grid, &grown) {
+                    span = grown;
+                }
+            }
+        }
+    }
+    let share = [0.0, 0.25, 0.5, 1.0, 1.0][level.min(LEVELS - 1) as usize];
     let mut lo = [0.0; 3];
     let mut hi = [0.0; 3];
     for axis in 0..3 {
-        let (c0, c1) = (a[axis].min(b[axis]), a[axis].max(b[axis]));
-        let share = [0.0, 0.25, 0.5, 1.0, 1.0][level.min(LEVELS - 1) as usize];
         let half = if flat && axis == 2 { 0.0 } else { share * (0.5 * frame.cell[axis] - wall).max(0.0) };
-        let mut lo_cells = c0 as f64;
-        let mut hi_cells = c1 as f64;
-        if level >= 4 && c0 == c1 && !(flat && axis == 2) {
-            // Across the move: one more cell where both cells beside the move are free.
-            let free_side = |offset: i64| {
-                [a, b].iter().all(|c| {
-                    let mut n = *c;
-                    n[axis] += offset;
-                    grid.contains(n) && !grid.is_blocked(grid.index([n[0] as u32, n[1] as u32, n[2] as u32]))
-                })
-            };
-            if free_side(-1) {
-                lo_cells -= 1.0;
-            }
-            if free_side(1) {
-                hi_cells += 1.0;
-            }
-        }
-        lo[axis] = frame.origin[axis] + lo_cells * frame.cell[axis] - half;
-        hi[axis] = frame.origin[axis] + hi_cells * frame.cell[axis] + half;
+        lo[axis] = frame.origin[axis] + span[axis].0 as f64 * frame.cell[axis] - half;
+        hi[axis] = frame.origin[axis] + span[axis].1 as f64 * frame.cell[axis] + half;
     }
     Aabb { lo, hi }
+}
+
+/// Whether every cell of the box of cells `span` (per axis first, last) is on the grid and free.
+fn all_free(grid: &Grid, span: &[(i64, i64); 3]) -> bool {
+    (span[0].0..=span[0].1).all(|x| {
+        (span[1].0..=span[1].1).all(|y| {
+            (span[2].0..=span[2].1).all(|z| {
+                let c = [x, y, z];
+                grid.contains(c) && !grid.is_blocked(grid.index([x as u32, y as u32, z as u32]))
+            })
+        })
+    })
 }
 
 /// Scaled least distance between two boxes (envelope units of `radii`, x/y/z).
@@ -702,5 +718,40 @@ mod bucket_tests {
             want.sort_unstable();
             proptest::prop_assert_eq!(got, want);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_widest_corridor_never_takes_a_blocked_cell_diagonal_to_its_move() {
+        // A move along x in a 4 x 4 x 4 room; the cells beside it across y and across z are
+        // free, the one diagonal to it (y + 1, z + 1) is not. Each side alone may grow; both
+        // together would take the blocked cell, so the box must keep out of it.
+        let dims = [4u32, 4, 4];
+        let blocked_cell = [1i64, 2, 2];
+        let mut blocked = vec![false; 64];
+        let probe = Grid::empty(dims).unwrap();
+        blocked[probe.index([1, 2, 2]) as usize] = true;
+        let grid = Grid::new(dims, blocked).unwrap();
+        let route = Route::of(&[[1, 1, 1], [2, 1, 1]], 0).unwrap();
+        let frame = Frame { cell: [0.5; 3], origin: [0.0; 3] };
+        let wall = 0.02;
+        let c = corridor(&route, 0, 4, &frame, &grid, wall);
+        let cell_box = Aabb {
+            lo: std::array::from_fn(|a| (blocked_cell[a] as f64 - 0.5) * 0.5 + wall),
+            hi: std::array::from_fn(|a| (blocked_cell[a] as f64 + 0.5) * 0.5 - wall),
+        };
+        let inside_blocked = (0..3).all(|a| c.lo[a] < cell_box.hi[a] && cell_box.lo[a] < c.hi[a]);
+        assert!(!inside_blocked, "{c:?} reaches into the blocked cell {cell_box:?}");
+        // It still grows a cell on the sides where the box stays free (below, and the y side).
+        let half = 0.5 * 0.5 - wall;
+        assert!((c.lo[1] - (0.0 - half)).abs() < 1e-9 && (c.hi[1] - (1.0 + half)).abs() < 1e-9, "{c:?}");
+        assert!((c.lo[2] - (0.0 - half)).abs() < 1e-9, "{c:?}");
+        // Without the blocked cell both axes grow on both sides.
+        let open = corridor(&route, 0, 4, &frame, &probe, wall);
+        assert!((open.hi[2] - (1.0 + half)).abs() < 1e-9 && (open.hi[1] - (1.0 + half)).abs() < 1e-9, "{open:?}");
     }
 }
