@@ -867,6 +867,12 @@ impl<'a> State<'a> {
 
 const ROUNDING: f64 = 1e-9;
 
+/// Halvings of a piece before its control points' box is said to touch a wall, and the
+/// share of the wall clearance the check forgives (pieces are clamped into their corridors
+/// exactly, so a flight may lie on a corridor's face).
+const WALL_DEPTH: u32 = 12;
+const WALL_ROUNDING: f64 = 1e-6;
+
 /// Per robot, per node, the box its flight stays in: a hold's point, a smooth move's
 /// control points' box, a leg's segment.
 fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>> {
@@ -982,6 +988,19 @@ fn finish(
         return Err(Error::NoSolution(format!(
             "internal: the refined flight brings robots {} and {} to {:.4} envelope units at {:.3} s, below the {:.4} required",
             cl.pair.0, cl.pair.1, cl.lower, cl.time, required
+        )));
+    }
+    // Free space, certified like the rest: the corridors keep `wall` from blocked cells by
+    // construction, and this says so independently of how they were grown.
+    let grid = request.grid;
+    let blocked =
+        |c: [i64; 3]| !grid.contains(c) || grid.is_blocked(grid.index([c[0] as u32, c[1] as u32, c[2] as u32]));
+    let kept = request.wall * (1.0 - WALL_ROUNDING);
+    if let Some((r, _, t)) =
+        certify::obstacle_contact(&trajectories, &blocked, request.cell, request.origin, kept, WALL_DEPTH)?
+    {
+        return Err(Error::NoSolution(format!(
+            "internal: the refined flight of robot {r} may come within {kept:.4} m of a blocked cell at {t:.3} s"
         )));
     }
     let bounds = derivative_bounds(&trajectories)?;
