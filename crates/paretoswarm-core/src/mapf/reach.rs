@@ -21,6 +21,9 @@ pub(crate) struct ConflictReach {
     by_move_flat: Vec<Vec<i64>>,
     /// Per cell: every offset stays inside the grid (no coordinates needed then).
     interior: Vec<bool>,
+    /// The same for the resting offsets: they may reach where no step's do (along an axis
+    /// the grid is one cell thick, which no step's offsets cross).
+    resting_interior: Vec<bool>,
     /// Two robots resting in different cells can conflict.
     wide: bool,
     /// Per axis the farthest offset at which two robots resting conflict.
@@ -95,13 +98,16 @@ impl ConflictReach {
                 reach[k] = reach[k].max(o[k].unsigned_abs());
             }
         }
-        let inside = |x: u32, k: usize| x >= reach[k] && x + reach[k] < dims[k];
-        let interior = (0..grid.len() as u32)
-            .map(|c| {
-                let [x, y, z] = grid.cell(c);
-                inside(x, 0) && inside(y, 1) && inside(z, 2)
-            })
-            .collect();
+        let within = |reach: [u32; 3]| -> Vec<bool> {
+            let inside = |x: u32, k: usize| x >= reach[k] && x + reach[k] < dims[k];
+            (0..grid.len() as u32)
+                .map(|c| {
+                    let [x, y, z] = grid.cell(c);
+                    inside(x, 0) && inside(y, 1) && inside(z, 2)
+                })
+                .collect()
+        };
+        let interior = within(reach);
         let resting_offsets = model.reach();
         let wide = resting_offsets.iter().any(|o| o != &[0, 0, 0]);
         let mut resting = [0u32; 3];
@@ -110,8 +116,19 @@ impl ConflictReach {
                 resting[k] = resting[k].max(o[k].unsigned_abs());
             }
         }
+        let resting_interior = within(resting);
         let resting_flat = resting_offsets.iter().map(flat).collect();
-        ConflictReach { dims, by_move, by_move_flat, interior, wide, resting, resting_offsets, resting_flat }
+        ConflictReach {
+            dims,
+            by_move,
+            by_move_flat,
+            interior,
+            resting_interior,
+            wide,
+            resting,
+            resting_offsets,
+            resting_flat,
+        }
     }
 
     /// True when a robot resting conflicts with another resting in a cell other than its
@@ -142,7 +159,7 @@ impl ConflictReach {
     /// false then.
     #[inline]
     pub(crate) fn around_cell(&self, c: CellIndex, mut f: impl FnMut(CellIndex) -> bool) -> bool {
-        if self.interior[c as usize] {
+        if self.resting_interior[c as usize] {
             return self.resting_flat.iter().all(|&d| f((c as i64 + d) as CellIndex));
         }
         self.visit(&self.resting_offsets, c, f)
@@ -244,10 +261,19 @@ mod tests {
 
     #[test]
     fn around_a_cell_are_the_cells_a_resting_robot_conflicts_with() {
-        let grid = Grid::empty([7, 6, 7]).unwrap();
-        let e = Envelope::new([7, 6, 7], [0.2; 3], [0.31, 0.31, 0.46]).unwrap();
-        for model in [CollisionModel::Cell, CollisionModel::Envelope(e)] {
-            let reach = ConflictReach::new(&model, &grid);
+        // In a room, and on a floor one cell thick under an envelope taller than a cell
+        // (whose resting offsets reach across z, where no step's do).
+        let rooms = [([7, 6, 7], [0.2; 3], [0.31, 0.31, 0.46]), ([6, 5, 1], [0.5; 3], [0.31, 0.31, 0.7])];
+        for (dims, cell, radii) in rooms {
+            let grid = Grid::empty(dims).unwrap();
+            let e = Envelope::new(dims, cell, radii).unwrap();
+            check_around_cell(&grid, &[CollisionModel::Cell, CollisionModel::Envelope(e)]);
+        }
+    }
+
+    fn check_around_cell(grid: &Grid, models: &[CollisionModel]) {
+        for model in models {
+            let reach = ConflictReach::new(model, grid);
             for c in 0..grid.len() as u32 {
                 let mut seen = Vec::new();
                 reach.around_cell(c, |w| {
