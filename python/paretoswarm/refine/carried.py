@@ -37,10 +37,12 @@ ARRIVAL_TOLERANCE = 1e-6
 #: 115 steps and 3.2 s for 500 over 124 at load 1.5 on a 2-core machine. Then the command
 #: turns the flight into the plan's JSON, validates and writes it: 0.28 s and 1.2 s. The
 #: constants are twice those figures (a loaded machine), seconds per robot and plan step,
-#: and per robot, robot and plan step, and (writing) per robot and plan step:
+#: and per robot, robot and plan step; the writing's four times (it cannot stop: on a day
+#: the same machine ran 1.7-2x slower, 500 drones' plans ended 1-2 s past a 30 s limit
+#: with twice), per robot and plan step:
 FLIGHT_SECONDS_PER_ROBOT_STEP = 1.2e-5
 FLIGHT_SECONDS_PER_PAIR_STEP = 1.9e-7
-WRITE_SECONDS_PER_ROBOT_STEP = 2.5e-5
+WRITE_SECONDS_PER_ROBOT_STEP = 5.0e-5
 #: Share of the time limit a command keeps for the flight at least, and at most.
 FLIGHT_SHARE, FLIGHT_SHARE_MAX = 0.15, 0.5
 
