@@ -220,6 +220,6 @@ fn flight_obstacle_contact(
 ) -> BindingResult<Option<(usize, usize, f64)>> {
     let flights = self::trajectories(trajectories);
     let g = &grid.inner;
-    let blocked = |c: [i64; 3]| !g.contains(c) || g.is_blocked(g.index([c[0] as u32, c[1] as u32, c[2] as u32]));
+    let blocked = |c: [i64; 3]| g.blocked_at(c);
     enter(py, || certify::obstacle_contact(&flights, &blocked, cell_size, origin, clearance, depth))
 }

@@ -407,7 +407,7 @@ def with_flight(p, sc, started: float):
         duration = max(sum(x["duration"] for x in r["pieces"]) for r in refined.flight["robots"])
         cut = ", interrupted: the flight refined until then" if deadline.cancelled else ""
         say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f}){cut}")
-    kept = refined or p
+    kept = p if refined is None else refined
     return dataclasses.replace(kept, interrupted=True) if deadline.cancelled else kept
 
 

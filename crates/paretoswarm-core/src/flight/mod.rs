@@ -992,9 +992,7 @@ fn finish(
     }
     // Free space, certified like the rest: the corridors keep `wall` from blocked cells by
     // construction, and this says so independently of how they were grown.
-    let grid = request.grid;
-    let blocked =
-        |c: [i64; 3]| !grid.contains(c) || grid.is_blocked(grid.index([c[0] as u32, c[1] as u32, c[2] as u32]));
+    let blocked = |c: [i64; 3]| request.grid.blocked_at(c);
     let kept = request.wall * (1.0 - WALL_ROUNDING);
     if let Some((r, _, t)) =
         certify::obstacle_contact(&trajectories, &blocked, request.cell, request.origin, kept, WALL_DEPTH)?

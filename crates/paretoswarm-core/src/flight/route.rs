@@ -153,12 +153,12 @@ pub fn corridor(route: &Route, k: usize, level: u8, frame: &Frame, grid: &Grid, 
             if a[axis] != b[axis] || (flat && axis == 2) {
                 continue;
             }
-            for (side, offset) in [(0, -1), (1, 1)] {
+            for low_side in [true, false] {
                 let mut grown = span;
-                if side == 0 {
-                    grown[axis].0 += offset;
+                if low_side {
+                    grown[axis].0 -= 1;
                 } else {
-                    grown[axis].1 += offset;
+                    grown[axis].1 += 1;
                 }
                 if all_free(grid, &grown) {
                     span = grown;
@@ -179,14 +179,8 @@ pub fn corridor(route: &Route, k: usize, level: u8, frame: &Frame, grid: &Grid, 
 
 /// Whether every cell of the box of cells `span` (per axis first, last) is on the grid and free.
 fn all_free(grid: &Grid, span: &[(i64, i64); 3]) -> bool {
-    (span[0].0..=span[0].1).all(|x| {
-        (span[1].0..=span[1].1).all(|y| {
-            (span[2].0..=span[2].1).all(|z| {
-                let c = [x, y, z];
-                grid.contains(c) && !grid.is_blocked(grid.index([x as u32, y as u32, z as u32]))
-            })
-        })
-    })
+    (span[0].0..=span[0].1)
+        .all(|x| (span[1].0..=span[1].1).all(|y| (span[2].0..=span[2].1).all(|z| !grid.blocked_at([x, y, z]))))
 }
 
 /// Scaled least distance between two boxes (envelope units of `radii`, x/y/z).

@@ -97,6 +97,12 @@ impl Grid {
         self.blocked[index as usize]
     }
 
+    /// True when `cell` (signed coordinates) is an obstacle or off the grid: what a flight's
+    /// corridors and certificates treat as not free.
+    pub fn blocked_at(&self, cell: [i64; 3]) -> bool {
+        !self.contains(cell) || self.is_blocked(self.index(cell.map(|c| c as u32)))
+    }
+
     /// The free 6-connected neighbours of `index`, written into `out`; returns how many.
     /// Order is fixed (+x, -x, +y, -y, +z, -z) so that searches break ties the same way every run.
     pub fn free_neighbours(&self, index: CellIndex, out: &mut [CellIndex; 6]) -> usize {
