@@ -20,8 +20,11 @@ test: test-rust test-python
 test-rust:
 	cargo test --locked --release -p paretoswarm-core -p paretoswarm-py
 
+# On as many processes as there are cores, at most four (pytest-xdist): the suite is mostly
+# single-threaded Python, and on CI's two cores one process took 325 s of its 10 minutes, two 205 s.
+PYTEST_WORKERS ?= auto
 test-python: sync
-	$(UV) run --locked pytest -q
+	$(UV) run --locked pytest -q -n $(PYTEST_WORKERS) --maxprocesses=4
 
 # The sweeps of bench/specs/ (paretoswarm sweep), the A* and force-method scripts, then the
 # CSVs under bench/results/ and the README's tables, each naming the machine.
