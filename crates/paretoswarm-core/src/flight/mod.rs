@@ -1117,6 +1117,30 @@ mod tests {
     }
 
     #[test]
+    fn of_two_moves_of_one_step_only_the_one_in_the_way_shrinks() {
+        // b follows a into the cell a leaves (0.25 m cells, bodies 0.2 m apart): a first
+        // fits once a's half-cell box keeps clear of b's start; b's quarter-cell box already
+        // keeps clear of where a ends, so it keeps its width (both shrank before).
+        let grid = Grid::empty([4, 1, 1]).unwrap();
+        let schedules = [vec![[1, 0, 0], [2, 0, 0]], vec![[0, 0, 0], [1, 0, 0]]];
+        let routes: Vec<Route> = schedules.iter().enumerate().map(|(r, s)| Route::of(s, r).unwrap()).collect();
+        let never = Stop::never();
+        let input = OrderInput {
+            routes: &routes,
+            frame: Frame { cell: [0.25; 3], origin: [0.0; 3] },
+            grid: &grid,
+            wall: 0.02,
+            radii: [0.2, 0.2, 0.3],
+            required: 1.0,
+            max_level: vec![2, 1],
+            tight_trains: false,
+            stop: &never,
+        };
+        let ordering = order(&input).expect("ordered");
+        assert_eq!(ordering.levels, vec![vec![1], vec![1]]);
+    }
+
+    #[test]
     fn the_refinement_keeps_the_quickest_of_legs_tight_and_loose_trains_and_certifies_it() {
         let grid = Grid::empty([5, 5, 1]).unwrap();
         let attempt = |request: &Request, smooth: bool| {

@@ -371,13 +371,36 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                     }
                     let seg = |rr: usize, kk: usize| corridor(&routes[rr], kk, 0, &frame, grid, wall);
                     let growth_only = gap(&seg(r, k), &seg(o, l), radii) >= required;
-                    let fits = |(x, kx): (usize, usize), (y, ky): (usize, usize)| {
-                        gap(&boxes[x][kx], &holds[y][ky], radii) >= required
-                            && gap(&boxes[y][ky], &holds[x][kx + 1], radii) >= required
+                    // The moves that keep `x` first from fitting: x's flight comes near where
+                    // y waits before, or y's near where x rests after.
+                    let failing = |(x, kx): (usize, usize), (y, ky): (usize, usize)| {
+                        let mut them = Vec::new();
+                        if gap(&boxes[x][kx], &holds[y][ky], radii) < required {
+                            them.push((x, kx));
+                        }
+                        if gap(&boxes[y][ky], &holds[x][kx + 1], radii) < required {
+                            them.push((y, ky));
+                        }
+                        them
                     };
-                    if (input.tight_trains && growth_only) || !(fits((r, k), (o, l)) || fits((o, l), (r, k))) {
+                    if input.tight_trains && growth_only {
                         shrink.push((r, k));
                         shrink.push((o, l));
+                        continue;
+                    }
+                    let (r_first, o_first) = (failing((r, k), (o, l)), failing((o, l), (r, k)));
+                    if r_first.is_empty() || o_first.is_empty() {
+                        continue;
+                    }
+                    // Neither order fits: shrink only what keeps the likelier one from fitting
+                    // (the one fewer moves stand in the way of), so that a move which need
+                    // not shrink keeps its width; where those are segments already, both.
+                    let fewer = if r_first.len() <= o_first.len() { r_first } else { o_first };
+                    if fewer.iter().all(|&(x, kx)| levels[x][kx] == 0) {
+                        shrink.push((r, k));
+                        shrink.push((o, l));
+                    } else {
+                        shrink.extend(fewer);
                     }
                 }
             }
