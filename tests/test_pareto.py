@@ -220,6 +220,30 @@ def test_an_interrupt_stops_the_search_and_keeps_its_result():
         signal.signal(signal.SIGINT, previous)
 
 
+def test_an_interrupt_after_the_callers_handler_took_the_first_quits_at_once():
+    import _thread
+    import signal
+    import threading
+    import time
+
+    from paretoswarm.budget import interruptible
+
+    def search(stop):  # would run 30 s more: it ignores the flag
+        time.sleep(30)
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        stop = Deadline(None).stop
+        stop.cancel()  # as the command's handler does on the first Ctrl-C
+        threading.Timer(0.2, _thread.interrupt_main).start()
+        started = time.monotonic()
+        with pytest.raises(KeyboardInterrupt):
+            interruptible(lambda: search(stop), stop, "test")
+        assert time.monotonic() - started < 10, "the second Ctrl-C waited for the search"
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def test_plan_chooses_the_front_point_asked_for():
     sc = ps.load_scenario(example_path("doughnut.yaml"))
     default = ps.plan(sc)

@@ -872,6 +872,24 @@ def test_a_real_sigint_during_the_refinement_keeps_the_plan_with_its_flight_so_f
     assert plan.flight["stats"]["stopped"] == "cancelled"
 
 
+def test_a_ctrl_c_once_the_plan_is_refined_still_writes_it_whole(tmp_path, capsys, monkeypatch):
+    # The interrupt comes as the refined, validated plan is being written: the command
+    # writes it whole (not marked interrupted: nothing was cut short) and exits 130.
+    cli_args = ["generate", "room", "--robots", "3", "--out", tmp_path, "-q"]
+    assert run_cli(capsys, *cli_args)[0] == 0
+    save = Plan.save
+
+    def interrupted_save(self, path, *args, **kwargs):
+        signal.raise_signal(signal.SIGINT)
+        return save(self, path, *args, **kwargs)
+
+    monkeypatch.setattr(Plan, "save", interrupted_save)
+    code, out, err = run_cli(capsys, "plan", tmp_path / "room.yaml", "-o", tmp_path / "p.json")
+    assert code == 130 and "Traceback" not in err, err
+    plan = Plan.load(tmp_path / "p.json")
+    assert plan.flight is not None and plan.flight["stats"]["stopped"] is None and not plan.interrupted
+
+
 # --- the viewer: one-plane maps from the top, large fleets kept apart -----------------------
 
 

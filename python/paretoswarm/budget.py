@@ -139,7 +139,8 @@ def interruptible(work: Callable[[], T], stop, name: str) -> T:
     thread named ``name``: the main thread stays free to take a Ctrl-C, which cancels
     ``stop``, and the call returns what it found so far (the core stops at its next poll),
     so an interrupt keeps the best result so far. A second Ctrl-C while it stops raises
-    `KeyboardInterrupt` at once."""
+    `KeyboardInterrupt` at once (as does the first that reaches here once ``stop`` was
+    cancelled: a handler of the caller's took the first)."""
     result: dict = {}
     done = threading.Event()  # not Thread.join: an interrupted join can leave it unusable
 
@@ -156,6 +157,8 @@ def interruptible(work: Callable[[], T], stop, name: str) -> T:
         while not done.wait(0.1):
             pass
     except KeyboardInterrupt:
+        if stop.cancelled:  # a handler of the caller's took the first one: this is the second
+            raise
         stop.cancel()
         done.wait()
     if "error" in result:

@@ -374,18 +374,22 @@ def plan(
         time_limit=time_limit,
     )
     refining = smooth and sc.fleet.drones
-    p = run_planner(sc, started, flight=flight_reserve(sc, sc.request.time_limit) if refining else 0.0)
-    say(fleet_line(p.fleet))
-    say(lambda: plan_table(p))
-    if refining and not p.interrupted:
-        p = with_flight(p, sc, started)  # interrupted: the plan with the flight so far
-    p.save(output)
+    # One Ctrl-C handler from the search to the written file: once there is a plan, an
+    # interrupt at any moment (refining, validating, writing) still writes it.
+    interrupt = _Interrupt()
+    with interrupt.catching():
+        p = run_planner(sc, started, interrupt, flight=flight_reserve(sc, sc.request.time_limit) if refining else 0.0)
+        say(fleet_line(p.fleet))
+        say(lambda: plan_table(p))
+        if refining and not p.interrupted:
+            p = with_flight(p, sc, started, interrupt)  # interrupted: the plan with the flight so far
+        p.save(output)
     say(f"wrote {output} (validated{', interrupted: the best plan found until then' if p.interrupted else ''})")
-    if p.interrupted:
+    if p.interrupted or interrupt.requested:  # the latter: after the plan was whole
         raise typer.Exit(130)
 
 
-def with_flight(p, sc, started: float):
+def with_flight(p, sc, started: float, interrupt: _Interrupt):
     """``p`` with its refined flight within what is left of the time limit, or — when the
     refinement fails — without one, said in one line. A Ctrl-C during the refinement stops
     it: ``p`` comes back marked interrupted, with the flight refined until then (robots not
@@ -396,41 +400,48 @@ def with_flight(p, sc, started: float):
     from ..errors import ParetoswarmError
     from ..refine import attach
 
+    if interrupt.requested:  # between the search and here: no flight
+        return dataclasses.replace(p, interrupted=True)
     deadline = Deadline(sc.request.time_limit, started)
+    interrupt.deadline = deadline
+    if interrupt.requested:
+        deadline.cancel()
     try:
         refined = attach(p, sc.world.blocked, deadline)
     except ParetoswarmError as e:
         complain(f"no refined flight: {e}; later commands fly the plan's steps")
         refined = None
+    # Cut short only where the core says so: an interrupt after it returned costs nothing.
+    cut = deadline.cancelled and (refined is None or refined.flight["stats"].get("stopped") == "cancelled")
     if refined is not None:
         c = refined.flight["certificate"]
         duration = max(sum(x["duration"] for x in r["pieces"]) for r in refined.flight["robots"])
-        cut = ", interrupted: the flight refined until then" if deadline.cancelled else ""
-        say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f}){cut}")
+        note = ", interrupted: the flight refined until then" if cut else ""
+        say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f}){note}")
     kept = p if refined is None else refined
-    return dataclasses.replace(kept, interrupted=True) if deadline.cancelled else kept
+    return dataclasses.replace(kept, interrupted=True) if cut else kept
 
 
-def run_planner(sc, started: float, flight: float = 0.0):
-    """Plan ``sc`` with the display and Ctrl-C handling; the deadline counts from ``started``,
-    and the search leaves its last ``flight`` seconds to the flight once it has a plan."""
+def run_planner(sc, started: float, interrupt: _Interrupt, flight: float = 0.0):
+    """Plan ``sc`` with the display, a Ctrl-C (``interrupt``, whose handler the caller holds)
+    cancelling the search; the deadline counts from ``started``, and the search leaves its
+    last ``flight`` seconds to the flight once it has a plan."""
     import dataclasses
 
     from ..budget import Deadline
     from ..errors import LimitReachedError, NoSolutionError
     from ..planning import plan as make_plan
 
-    stop = _Interrupt()
     deadline = Deadline(sc.request.time_limit, started)
-    stop.deadline = deadline
-    with stop.catching(), planning_display(stop) as show:
+    interrupt.deadline = deadline
+    with planning_display(interrupt) as show:
         try:
             p = make_plan(sc, deadline=deadline, progress=show, after_first=flight)
         except (NoSolutionError, LimitReachedError) as e:
-            if stop.requested:
+            if interrupt.requested:
                 raise Interrupted(f"interrupted before any plan was found ({e})") from None
             raise
-    return dataclasses.replace(p, interrupted=True) if stop.requested else p
+    return dataclasses.replace(p, interrupted=True) if interrupt.requested else p
 
 
 def read_scenario(
