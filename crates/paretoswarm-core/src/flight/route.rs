@@ -144,16 +144,24 @@ pub fn corridor(route: &Route, k: usize, level: u8, frame: &Frame, grid: &Grid, 
     let (a, b) = (route.cells[k], route.cells[k + 1]);
     let flat = grid.dims()[2] == 1;
     // The cells the box spans, per axis (first, last): the move's two, then at level 4 one
-    // more on either side across the move — axis by axis, each kept only where every cell
-    // of the box stays free (growing across two axes also takes the cells diagonal to the
-    // move, which a side cell's being free says nothing about).
+    // more across the move towards each corner it cuts — axis by axis, each kept only where
+    // every cell of the box stays free (growing across two axes also takes the cells
+    // diagonal to the move, which a side cell's being free says nothing about).
     let mut span: [(i64, i64); 3] = std::array::from_fn(|axis| (a[axis].min(b[axis]), a[axis].max(b[axis])));
     if level >= 4 {
         for axis in 0..3 {
             if a[axis] != b[axis] || (flat && axis == 2) {
                 continue;
             }
+            // Only towards the corners the move cuts: the side the previous move came from,
+            // the side the next one goes to (growth elsewhere only comes near others).
+            let came = if k > 0 { (route.cells[k - 1][axis] - a[axis]).signum() } else { 0 };
+            let goes = if k + 2 < route.cells.len() { (route.cells[k + 2][axis] - b[axis]).signum() } else { 0 };
             for low_side in [true, false] {
+                let side = if low_side { -1 } else { 1 };
+                if came != side && goes != side {
+                    continue;
+                }
                 let mut grown = span;
                 if low_side {
                     grown[axis].0 -= 1;
@@ -744,31 +752,32 @@ mod tests {
 
     #[test]
     fn the_widest_corridor_never_takes_a_blocked_cell_diagonal_to_its_move() {
-        // A move along x in a 4 x 4 x 4 room; the cells beside it across y and across z are
-        // free, the one diagonal to it (y + 1, z + 1) is not. Each side alone may grow; both
+        // A move along x in a 4 x 4 x 4 room, coming from low y and going on to high z: its
+        // widest box grows towards those two corners; the cells beside it there are free,
+        // the one diagonal to it (y - 1, z + 1) is not. Each side alone may grow; both
         // together would take the blocked cell, so the box must keep out of it.
         let dims = [4u32, 4, 4];
-        let blocked_cell = [1i64, 2, 2];
+        let blocked_cell = [1i64, 0, 2];
         let mut blocked = vec![false; 64];
         let probe = Grid::empty(dims).unwrap();
-        blocked[probe.index([1, 2, 2]) as usize] = true;
+        blocked[probe.index([1, 0, 2]) as usize] = true;
         let grid = Grid::new(dims, blocked).unwrap();
-        let route = Route::of(&[[1, 1, 1], [2, 1, 1]], 0).unwrap();
+        let route = Route::of(&[[1, 0, 1], [1, 1, 1], [2, 1, 1], [2, 1, 2]], 0).unwrap();
         let frame = Frame { cell: [0.5; 3], origin: [0.0; 3] };
         let wall = 0.02;
-        let c = corridor(&route, 0, 4, &frame, &grid, wall);
+        let c = corridor(&route, 1, 4, &frame, &grid, wall);
         let cell_box = Aabb {
             lo: std::array::from_fn(|a| (blocked_cell[a] as f64 - 0.5) * 0.5 + wall),
             hi: std::array::from_fn(|a| (blocked_cell[a] as f64 + 0.5) * 0.5 - wall),
         };
         let inside_blocked = (0..3).all(|a| c.lo[a] < cell_box.hi[a] && cell_box.lo[a] < c.hi[a]);
         assert!(!inside_blocked, "{c:?} reaches into the blocked cell {cell_box:?}");
-        // It still grows a cell on the sides where the box stays free (below, and the y side).
+        // It still grows a cell where the box stays free (the y side it came from).
         let half = 0.5 * 0.5 - wall;
-        assert!((c.lo[1] - (0.0 - half)).abs() < 1e-9 && (c.hi[1] - (1.0 + half)).abs() < 1e-9, "{c:?}");
-        assert!((c.lo[2] - (0.0 - half)).abs() < 1e-9, "{c:?}");
-        // Without the blocked cell both axes grow on both sides.
-        let open = corridor(&route, 0, 4, &frame, &probe, wall);
-        assert!((open.hi[2] - (1.0 + half)).abs() < 1e-9 && (open.hi[1] - (1.0 + half)).abs() < 1e-9, "{open:?}");
+        assert!((c.lo[1] - (0.0 - half)).abs() < 1e-9 && (c.hi[2] - (0.5 + half)).abs() < 1e-9, "{c:?}");
+        // Without the blocked cell it grows towards both corners, and only towards them.
+        let open = corridor(&route, 1, 4, &frame, &probe, wall);
+        assert!((open.hi[2] - (1.0 + half)).abs() < 1e-9 && (open.lo[1] - (0.0 - half)).abs() < 1e-9, "{open:?}");
+        assert!((open.lo[2] - (0.5 - half)).abs() < 1e-9 && (open.hi[1] - (0.5 + half)).abs() < 1e-9, "{open:?}");
     }
 }
