@@ -135,8 +135,8 @@ impl Frame {
 
 /// How far a move's corridor reaches: 0 is the segment between the two centres, 1 to 3 a
 /// quarter, a half and all of the way to the faces of its two cells (less the wall
-/// clearance), 4 also one free cell on either side across the move where the map has one
-/// (corners are cut wider). Corridors shrink a level at a time where they conflict.
+/// clearance), 4 also one free cell across the move towards each corner it cuts, where the
+/// map has one (corners are cut wider). Corridors shrink a level at a time where they conflict.
 pub const LEVELS: u8 = 5;
 
 /// The corridor of move `k` of `route` at `level`.
