@@ -351,7 +351,7 @@ def plan(
     Exit code 3 (with the reason) when no plan exists or the time limit is reached before a
     plan is found. Ctrl-C stops the search and saves the best plan so far, marked
     interrupted (exit code 130); during the refinement, the plan with the flight refined
-    until then. A second Ctrl-C quits at once.
+    until then; after it, the whole plan. A second Ctrl-C quits at once.
     """
     from ..budget import process_started
     from ..output import check_output_file
@@ -400,12 +400,10 @@ def with_flight(p, sc, started: float, interrupt: _Interrupt):
     from ..errors import ParetoswarmError
     from ..refine import attach
 
+    deadline = Deadline(sc.request.time_limit, started)
+    interrupt.deadline = deadline  # from here a Ctrl-C cancels the refinement
     if interrupt.requested:  # between the search and here: no flight
         return dataclasses.replace(p, interrupted=True)
-    deadline = Deadline(sc.request.time_limit, started)
-    interrupt.deadline = deadline
-    if interrupt.requested:
-        deadline.cancel()
     try:
         refined = attach(p, sc.world.blocked, deadline)
     except ParetoswarmError as e:

@@ -307,8 +307,8 @@ fn noting_stop(mut flight: Flight, stop: &Stop) -> Flight {
 }
 
 /// Corridor level of the first tries (half a cell, see [`route::corridor`]): wider ones
-/// (`Request::max_level`) fly small problems quicker — oval20's six drones 18.85 s
-/// against 22.85 s at level 4 — but cost a room of 50 drones 60 % more time for 3 %, so
+/// (`Request::max_level`) fly small problems quicker — oval20's six drones 17.91 s
+/// against 22.79 s at level 4 — but cost a room of 50 drones 60 % more time for 3 %, so
 /// they come last, within the small problems' budget of programs.
 pub const FIRST_LEVEL: u8 = 2;
 
