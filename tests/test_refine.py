@@ -316,17 +316,46 @@ def test_the_time_kept_for_the_flight_grows_with_the_fleet_within_its_shares(dou
     assert flight_reserve(crowd, None) == 0.0  # no limit: nothing to keep back
 
 
-def test_drones_rotating_round_a_square_are_refused_by_name():
+def test_robots_rotating_round_a_square_fly_together_and_keep_clear_under_delays():
     # Each flies onto the corner the next one leaves, in one step: their synchronized moves
-    # keep clear, no order of them does (docs/flight.md, "Robots that rotate").
-    from paretoswarm.errors import NoSolutionError
+    # keep clear, no order of them does (docs/flight.md, "Robots that rotate"). sw comes in
+    # while the others wait; the flight carries the ring, the executor flies it on one clock.
+
     from paretoswarm.plan import Plan, RobotPlan
+    from paretoswarm.refine.execute import fly
+    from paretoswarm.refine.flight import Flight
+
+    corners = [(1, 1, 0), (2, 1, 0), (2, 2, 0), (1, 2, 0)]
+    names = ["sw", "se", "ne", "nw"]
+    schedules = [[corners[k]] * 3 + [corners[(k + 1) % 4]] * 2 for k in range(4)]
+    schedules[0] = [(0, 0, 0), (0, 1, 0), (1, 1, 0), (2, 1, 0), (2, 1, 0)]
+    robots = [RobotPlan(n, s[0], s[-1], s, 0, s, len(s)) for n, s in zip(names, schedules, strict=True)]
+    plan = Plan(None, (0.5, 0.5, 0.5), (0.0, 0.0, 1.0), "cell", 1, 0, 0, robots)
+    flight = refine(plan, np.zeros((4, 4, 1), dtype=bool))
+    assert [sorted(r for r, _ in ring) for ring in flight.rings] == [[0, 1, 2, 3]]
+    assert flight.certificate.lower >= flight.certificate.required - 1e-6
+    # the plan file's flight carries the ring
+    assert Flight.from_json(json.loads(json.dumps(flight.to_json()))).rings == flight.rings
+    for seed in range(5):
+        run = fly(flight, seed=seed)
+        assert run.completed and run.intrusions == 0, (seed, run)
+        assert run.min_clearance > 1.3, (seed, run)  # 1.41 flown on one clock, less the noise
+    # Without the ring the robots fly their ring moves on their own clocks and collide: the
+    # executor's ring is what keeps them apart.
+    unsynchronized = dataclasses.replace(flight, rings=[])
+    assert any(fly(unsynchronized, seed=seed).intrusions > 0 for seed in range(5))
+
+
+def test_a_flight_whose_ring_does_not_start_together_is_refused_in_one_line():
+
+    from paretoswarm.errors import FormatError
+    from paretoswarm.plan import Plan, RobotPlan
+    from paretoswarm.refine.flight import Flight
 
     corners = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
-    names = ["sw", "se", "ne", "nw"]
     robots = [
         RobotPlan(
-            n,
+            f"d{k}",
             corners[k],
             corners[(k + 1) % 4],
             [corners[k], corners[(k + 1) % 4]],
@@ -334,11 +363,19 @@ def test_drones_rotating_round_a_square_are_refused_by_name():
             [corners[k], corners[(k + 1) % 4]],
             1,
         )
-        for k, n in enumerate(names)
+        for k in range(4)
     ]
-    plan = Plan(None, (0.5, 0.5, 0.5), (0.0, 0.0, 0.5), "cell", 1, 0, 0, robots)
-    with pytest.raises(NoSolutionError, match=r"^robots sw, se, ne, nw move in a ring at step 0"):
-        refine(plan, np.zeros((2, 2, 1), dtype=bool))
+    plan = Plan(None, (0.5, 0.5, 0.5), (0.0, 0.0, 1.0), "cell", 1, 0, 0, robots)
+    data = json.loads(json.dumps(refine(plan, np.zeros((2, 2, 1), dtype=bool)).to_json()))
+    assert len(data["rings"]) == 1
+    first = data["rings"][0][0]
+    data["robots"][first[0]]["nodes"][first[1]]["start"] += 0.5
+    data["robots"][first[0]]["nodes"][first[1]]["end"] += 0.5
+    with pytest.raises(FormatError, match=r"rings\[0\]: its moves do not start together$"):
+        Flight.from_json(data, "p.json: flight")
+    data["rings"][0] = [first]
+    with pytest.raises(FormatError, match=r"rings\[0\] must list two moves at least$"):
+        Flight.from_json(data, "p.json: flight")
 
 
 def test_the_cores_robot_numbers_become_names():

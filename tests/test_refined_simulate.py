@@ -5,6 +5,7 @@ flight says in one line what it flies."""
 from __future__ import annotations
 
 import dataclasses
+import json
 
 from cli_run import run_cli
 from conftest import FIXTURES
@@ -54,3 +55,31 @@ def test_a_one_robot_plan_names_no_pair(tmp_path, capsys):
         assert code == 0, err
         assert "one robot, no pair" in out, out
         assert f"{name} and {name}" not in out and "( and )" not in out and " inf" not in out, out
+
+
+def test_drones_the_coordination_rotates_in_one_step_get_a_flight_every_command_flies(tmp_path, capsys):
+    """The seed's fixed-path coordination moves four drones round a square in one step (each
+    onto the corner the next one leaves: makespan 1). No order of them fits; the flight
+    flies them together on one clock, and check, simulate and export read that flight."""
+    (tmp_path / "sq.map").write_text("1,1,1,1,1,1\n" + "1,0,0,0,0,1\n" * 4 + "1,1,1,1,1,1\n")
+    corners = [(2, 2), (3, 2), (3, 3), (2, 3)]
+    robots = "".join(
+        f"  - {{name: {n}, start: [{a[0]}, {a[1]}, 0], goal: [{b[0]}, {b[1]}, 0]}}\n"
+        for n, a, b in zip(("sw", "se", "ne", "nw"), corners, corners[1:] + corners[:1], strict=True)
+    )
+    (tmp_path / "s.yaml").write_text("map: sq.map\nrobots:\n" + robots)
+    plan = tmp_path / "p.json"
+    code, out, err = run_cli(capsys, "plan", tmp_path / "s.yaml", "--robot", "crazyflie", "-o", plan)
+    assert code == 0, err
+    assert "makespan 1" in out and "sw, se, ne, nw rotate in one step: flown together" in out, out
+    assert "no refined flight" not in err, err
+    flight = Plan.load(plan).flight
+    assert flight is not None and len(flight["rings"]) == 1
+    code, out, err = run_cli(capsys, "check", plan)
+    assert code == 0, err
+    for seed in ("1", "2", "3"):
+        code, out, err = run_cli(capsys, "simulate", plan, "--seed", seed)
+        assert code == 0 and "flight under delays" in out and "completed" in out, (out, err)
+    code, out, err = run_cli(capsys, "export", "crazyswarm2", plan, "--out", tmp_path / "cs2")
+    assert code == 0, err
+    assert json.loads((tmp_path / "cs2" / "flight.json").read_text())["source"] == "refined flight"

@@ -71,6 +71,8 @@ struct FlightOutput {
     robots: Vec<RobotOutput>,
     /// ((robot, node), (robot, node)): the second starts only once the first has ended.
     order: Vec<((usize, usize), (usize, usize))>,
+    /// Per ring, its moves' first parts (robot, node): flown together, on one clock.
+    rings: Vec<Vec<(usize, usize)>>,
     clearance: ClearanceOutput,
     required: f64,
     plan_clearance: f64,
@@ -162,6 +164,7 @@ fn refine_flight(
     Ok(FlightOutput {
         robots,
         order: f.order.clone(),
+        rings: f.rings.clone(),
         clearance: clearance_output(&f.clearance),
         required: f.required,
         plan_clearance: f.plan_clearance,

@@ -416,6 +416,9 @@ def with_flight(p, sc, started: float, interrupt: _Interrupt):
         duration = max(sum(x["duration"] for x in r["pieces"]) for r in refined.flight["robots"])
         note = ", interrupted: the flight refined until then" if cut else ""
         say(f"flight: {duration:.2f} s, certified clearance {c['lower']:.3f} (required {c['required']:.3f}){note}")
+        for ring in refined.flight.get("rings", []):
+            names = ", ".join(p.robots[r].name for r, _ in ring)
+            say(f"  {names} rotate in one step: flown together, on one clock")
     kept = p if refined is None else refined
     return dataclasses.replace(kept, interrupted=True) if cut else kept
 

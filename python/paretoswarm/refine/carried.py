@@ -28,6 +28,9 @@ from .flight import Flight, check_flight, evaluate, refine
 
 #: Metres a flight may end off its goal's centre (rounding of its pieces' sums).
 ARRIVAL_TOLERANCE = 1e-6
+#: Envelope units to which the certificate resolves the least clearance (the core's
+#: ``CLEARANCE_RESOLUTION``): a flight keeps 1, or the plan's own clearance less this.
+CLEARANCE_RESOLUTION = 1e-4
 
 
 #: What the refinement does to the end once it starts — the legs, the timing over the
@@ -129,12 +132,14 @@ class FlightCheck:
 def certify(plan: Plan, flight: Flight, blocked: np.ndarray | None) -> FlightCheck:
     """The independent certificate of ``flight`` for ``plan`` (see the module text);
     ``blocked`` None skips free space (a plan without its map). The clearance required is
-    the plan's own: 1, or what its synchronized steps keep where that is less (`check`)."""
+    the plan's own: 1, or what its synchronized steps keep where that is less, less the
+    certificate's resolution (`CLEARANCE_RESOLUTION`; `check`)."""
     from ..execution.check import check_plan
 
     pairs = check_plan(plan).pairs
-    required = min(1.0, pairs[0].clearance) if pairs else 1.0
-    c = check_flight(flight.pieces, plan.fleet.grown)
+    # the plan's own, less what the certificate resolves: a ring flies as close as the plan
+    required = min(1.0, pairs[0].clearance - CLEARANCE_RESOLUTION) if pairs else 1.0
+    c = check_flight(flight.pieces, plan.fleet.grown, CLEARANCE_RESOLUTION)
     args = [(0.0, [(float(d), np.asarray(cf, dtype=float).tolist()) for d, cf in p]) for p in flight.pieces]
     peaks = tuple(b[0] for b in flight_bounds(args))
     fleet = plan.fleet.dynamics

@@ -9,7 +9,10 @@ dependency graph's executor draws per leg — 0 while it stalls) at most ``RATE_
 stop at its limit (the earliest node start it must not pass yet). Under delays a robot's
 clock passes its rests at once, as far as the order lets it: they were timed to wait for
 others on time, the order does that waiting under delays, and a rest served on the clock
-after a robot's own delay would add that delay to the wait (docs/flight.md). The setpoint p(τ), with
+after a robot's own delay would add that delay to the wait (docs/flight.md). The moves of a
+ring (robots that rotate in one step, each to near where the next one leaves) are flown
+together: each robot waits at its ring move's start until all are there, then their clocks
+run as one, the slowest setting the pace. The setpoint p(τ), with
 velocity p'(τ)·τ̇ and acceleration p''(τ)·τ̇² fed forward, drives the simulator's robots:
 double integrators under a critically damped PD controller on a noisy position reading
 (`execution/sim.py`'s dynamics), clipped to the vehicle's limits. Separation is measured on
@@ -107,6 +110,56 @@ class _Rests:
         return np.where(np.isfinite(end), np.maximum(tau, np.minimum(end, limit)), tau)
 
 
+class _Rings:
+    """The flight's rings as clock limits: a member may not begin its ring move before every
+    member has reached the start of its own (they were timed to start at one instant), and
+    inside it their clocks are one — the least of theirs — so each has flown the same share
+    of its segment, as the plan's synchronized steps have them (docs/flight.md, "Robots that
+    rotate")."""
+
+    def __init__(self, flight: Flight) -> None:
+        self.members: list[np.ndarray] = []
+        self.starts: list[np.ndarray] = []
+        self.ends: list[np.ndarray] = []
+        for ring in flight.rings:
+            robots, starts, ends = [], [], []
+            for r, n in ring:
+                nodes = flight.nodes[r]
+                after = next(k for k in range(n + 1, len(nodes)) if nodes[k][0] == "hold")
+                robots.append(r)
+                starts.append(nodes[n][2])
+                ends.append(nodes[after][2])
+            self.members.append(np.array(robots, dtype=int))
+            self.starts.append(np.array(starts))
+            self.ends.append(np.array(ends))
+
+    def _inside(self, tau: np.ndarray, g: int) -> tuple[bool, bool]:
+        """Whether every member of ring g has reached its move, and whether some has not ended it."""
+        at = tau[self.members[g]]
+        return bool(np.all(at >= self.starts[g] - 1e-9)), bool(np.any(at < self.ends[g] - 1e-9))
+
+    def hold(self, tau: np.ndarray, limit: np.ndarray) -> np.ndarray:
+        """``limit`` with every member of a ring not all have reached held at its start."""
+        out = limit.copy()
+        for g, robots in enumerate(self.members):
+            ready, _ = self._inside(tau, g)
+            if not ready:
+                waiting = tau[robots] < self.ends[g]
+                out[robots[waiting]] = np.minimum(out[robots[waiting]], self.starts[g][waiting])
+        return out
+
+    def together(self, tau: np.ndarray, rate: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Clocks and rates with each ring under way at the least of its members'."""
+        tau, rate = tau.copy(), rate.copy()
+        for g, robots in enumerate(self.members):
+            ready, flying = self._inside(tau, g)
+            if ready and flying:
+                share = np.clip(tau[robots] - self.starts[g], 0.0, None)
+                tau[robots] = self.starts[g] + share.min()
+                rate[robots] = rate[robots].min()
+        return tau, rate
+
+
 class _Stacked:
     """Every robot's pieces in padded arrays, evaluated for all robots at once (what
     `flight.evaluate` gives robot by robot: clamped to the flight's ends)."""
@@ -188,6 +241,7 @@ def fly(
     stacked = _Stacked(flight)
     clocks = _Clocks(flight, stacked)
     rests = _Rests(flight)
+    rings = _Rings(flight)
     arrival = np.array([flight.arrival(r) for r in range(n)])
     legs = [leg_starts(flight, r) for r in range(n)]
     leg_table = np.full((n, max(len(x) for x in legs)), np.inf)
@@ -220,6 +274,8 @@ def fly(
                 stall_until[r] = t + stall
         leg_of = np.maximum(leg_of, leg)
         limit, moving_limit = clocks.both(tau)
+        # a ring move starts at rest: its start needs no braking
+        limit = rings.hold(tau, limit)
         target = np.where(t < stall_until, 0.0, factor)
         # Brake to stop at a limit where the flight moves: rate² / (2 RATE_CHANGE) of clock
         # left at most; at one where it rests, the flight stops by itself.
@@ -240,6 +296,7 @@ def fly(
             braked = np.sqrt(2 * RATE_CHANGE * np.maximum(moving_limit - skipped, 0.0))
             rate = np.where(skipped > tau, np.minimum(rate, braked), rate)
             tau = skipped
+        tau, rate = rings.together(tau, rate)
         pos, vel, acc = stacked.at(tau)
         speed = np.linalg.norm(vel, axis=1)
         vel = vel * rate[:, None]

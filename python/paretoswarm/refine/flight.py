@@ -31,7 +31,8 @@ FLIGHT_FORMAT = "paretoswarm.flight/1"
 class Certificate:
     """No two robots come closer than ``lower`` envelope units (certified); robots ``pair``
     are ``upper`` apart at ``time`` s (attained). ``required`` is what the refinement had
-    to keep: 1, or the plan's own clearance ``plan`` where that is less."""
+    to keep: 1, or the plan's own clearance ``plan`` less the certificate's resolution
+    (1e-4) where that is less (a ring flies as close as the plan)."""
 
     lower: float
     upper: float
@@ -62,7 +63,10 @@ class Flight:
     """Robots ``names`` fly ``pieces[r]`` (duration s, coefficients (3, 8)) back to back from
     time 0. ``nodes[r]``: (kind, visit, start, end, (lo, hi)) of robot r's holds and moves;
     ``order``: ((robot, node), (robot, node)) — the second may start only once the first
-    has ended (what a delayed robot's followers wait for)."""
+    has ended (what a delayed robot's followers wait for); ``rings``: per ring the first
+    node (robot, node) of each of its moves — moves of the plan that rotate in one step,
+    flown together on one clock and not ordered among themselves (docs/flight.md,
+    "Robots that rotate")."""
 
     names: list[str]
     pieces: list[list[tuple[float, np.ndarray]]]
@@ -76,6 +80,7 @@ class Flight:
     limits: tuple[float, float, float]
     smoothed: list[bool]
     stats: dict = field(default_factory=dict)
+    rings: list[list[tuple[int, int]]] = field(default_factory=list)
 
     @property
     def duration(self) -> float:
@@ -146,6 +151,7 @@ class Flight:
             },
             "stats": self.stats,
             "order": [[a, na, b, nb] for (a, na), (b, nb) in self.order],
+            "rings": [[[r, n] for r, n in ring] for ring in self.rings],
             "robots": [
                 {
                     "name": name,
@@ -220,8 +226,9 @@ def refine(
     """The certified smooth flight of ``plan`` on the map ``blocked`` (bool array [x, y, z]),
     for the plan's own fleet: every pair keeps at least 1 unit of the body grown by twice
     the margin (`paretoswarm.fleet.Fleet.grown`) at every instant, or the plan's own
-    clearance where the plan comes closer; centres keep the margin from walls; the fleet's
-    speed, acceleration and jerk limits hold everywhere.
+    clearance (less the certificate's resolution, 1e-4) where the plan comes closer;
+    centres keep the margin from walls; the fleet's speed, acceleration and jerk limits
+    hold everywhere.
 
     ``deadline``: the command's (`paretoswarm.budget.Deadline`; None: no limit); at the limit,
     or on a Ctrl-C (which cancels it; ``stats["stopped"]`` then says ``cancelled``), robots
@@ -289,6 +296,7 @@ def refine(
             limits,
             [r["smoothed"] for r in robots],
             stats,
+            [[tuple(m) for m in ring] for ring in out["rings"]],
         )
 
 
@@ -469,7 +477,32 @@ class _Reader:
         stats = data.get("stats", {})
         if not isinstance(stats, dict):
             self.fail("stats must be an object")
-        return Flight(names, pieces, nodes, order, cert, tuple(radii), margin, limits, smoothed, stats)
+        rings = self.rings(data.get("rings", []), nodes)
+        return Flight(names, pieces, nodes, order, cert, tuple(radii), margin, limits, smoothed, stats, rings)
+
+    def rings(self, data, nodes: list[list[tuple]]) -> list[list[tuple[int, int]]]:
+        """Rings of moves flown together: each of two robots at least, every member a move
+        node of its robot, all starting at one instant."""
+        if not isinstance(data, list):
+            self.fail("rings must be a list")
+        out = []
+        for i, ring in enumerate(data):
+            if not isinstance(ring, list) or len(ring) < 2:
+                self.fail(f"rings[{i}] must list two moves at least")
+            members = []
+            for m in ring:
+                if not (isinstance(m, list) and len(m) == 2 and all(type(v) is int and v >= 0 for v in m)):
+                    self.fail(f"rings[{i}] must be a list of [robot, node] pairs of integers")
+                if m[0] >= len(nodes) or m[1] >= len(nodes[m[0]]) or nodes[m[0]][m[1]][0] != "move":
+                    self.fail(f"rings[{i}] names a move node the flight does not have")
+                members.append((m[0], m[1]))
+            if len({r for r, _ in members}) != len(members):
+                self.fail(f"rings[{i}] names a robot twice")
+            starts = [nodes[r][n][2] for r, n in members]
+            if max(starts) - min(starts) > 1e-6:
+                self.fail(f"rings[{i}]: its moves do not start together")
+            out.append(members)
+        return out
 
     def piece(self, p, what: str) -> tuple[float, np.ndarray]:
         d = self.number(self.get(p, "duration", f"{what}: "), f"{what}.duration", low=0.0)

@@ -115,8 +115,13 @@ pub struct Flight {
     pub robots: Vec<RobotFlight>,
     /// (before, after): node `after` may start only once node `before` has ended.
     pub order: Vec<(NodeId, NodeId)>,
+    /// Moves flown together (see [`route::Ring`]), each by its first part's node: they
+    /// start at one instant and keep one progress along their segments, and no order is
+    /// kept between them.
+    pub rings: Vec<Vec<NodeId>>,
     pub clearance: Clearance,
-    /// Clearance the refinement had to keep: 1, or the plan's own where that is less.
+    /// Clearance the refinement had to keep: 1, or the plan's own where that is less (less
+    /// [`CLEARANCE_RESOLUTION`]).
     pub required: f64,
     /// The plan's own least clearance, flown straight on one clock (capped at 2).
     pub plan_clearance: f64,
@@ -370,7 +375,10 @@ fn refine_as(
     if plan_cl <= 1e-9 {
         return invalid("the plan brings two robots to the same place at the same time");
     }
-    let required = plan_cl.min(1.0);
+    // A ring is flown as the plan flies it, so its flight may come exactly as close as the
+    // plan: its own clearance, where less than 1, is kept to within what the certificate
+    // resolves.
+    let required = (plan_cl - CLEARANCE_RESOLUTION).min(1.0);
     // A robot that flies legs flies on the segments between cell centres: its regions are
     // those (level 0), which keeps others' orders with it as tight as the plan's. Every
     // robot is taken to be smoothed until its smoothing says otherwise.
@@ -388,6 +396,7 @@ fn refine_as(
     };
     let mut ordering = order(&input)?;
     let mut state = State::new(&routes, &ordering, &frame, request);
+    state.take_rings(&ordering.rings);
     state.waited = waited.to_vec();
     // The certificate gets a quarter of what is left (at least `keep`); smoothing stops at the rest.
     let main = stop.keeping(stop.remaining().map_or(std::time::Duration::ZERO, |left| left.mul_f64(0.25).max(keep)));
@@ -422,8 +431,9 @@ fn refine_as(
             // before (their smooth pieces stay inside), and the order is made again.
             ordering = order(&input)?;
             state.regions.clone_from(&ordering.regions);
-            // Should a corridor have shrunk after all, that robot is smoothed again.
-            let mut outside = false;
+            // Should a corridor have shrunk after all, or a ring have appeared (its moves
+            // rest on both sides), that robot is smoothed again.
+            let mut outside = state.take_rings(&ordering.rings);
             for (r, s) in smoothed.iter_mut().enumerate() {
                 let leaves = s.as_ref().is_some_and(|s| {
                     s.controls.iter().enumerate().any(|(k, p)| {
@@ -445,13 +455,15 @@ fn refine_as(
         // region shrinks to the box of its piece's control points (the curve lies in their
         // convex hull), or of its segment for a leg, so fewer nodes conflict than the
         // corridors would have.
-        let flown =
-            Ordering { regions: flown_regions(&state, &smoothed), levels: ordering.levels.clone(), edges: vec![] };
-        let flown = Ordering { edges: route::ordered_edges(&input, &flown.regions)?, ..flown };
+        let regions = flown_regions(&state, &smoothed);
+        let edges = route::ordered_edges(&input, &regions, &ordering.rings)?;
+        let flown = Ordering { regions, levels: ordering.levels.clone(), edges, rings: ordering.rings.clone() };
         stats.timing_solves += 1;
         // The timing, like the ordering, stops only with the refinement (the smoothing has
-        // stopped by now): without it there is no flight at all.
-        match timing::earliest(&routes, &moves, &state.rest, &flown.edges, &key, stop)? {
+        // stopped by now): without it there is no flight at all. A ring's moves start at
+        // one instant.
+        let timed = [flown.edges.clone(), ring_starts(&routes, &flown.rings)].concat();
+        match timing::earliest(&routes, &moves, &state.rest, &timed, &key, stop)? {
             timing::Outcome::Timed(t) => {
                 let smooth: Vec<Smoothed> = smoothed.into_iter().map(|s| s.expect("every robot smoothed")).collect();
                 return finish(request, &routes, &flown, &state, &t, &smooth, required, plan_cl, stats, stop);
@@ -463,6 +475,20 @@ fn refine_as(
             }
         }
     }
+}
+
+/// Both ways between every two moves of a ring: one starts no earlier than the other (the
+/// hold before a move ends as the move starts), so the timing starts them at one instant.
+fn ring_starts(routes: &[Route], rings: &[route::Ring]) -> Vec<(NodeId, NodeId)> {
+    let mut out = Vec::new();
+    for ring in rings {
+        for &(x, kx) in &ring.moves {
+            for &(y, ky) in ring.moves.iter().filter(|m| m.0 != x) {
+                out.push(((x, routes[x].hold_node(kx)), (y, routes[y].move_node(ky, 0))));
+            }
+        }
+    }
+    out
 }
 
 fn check(request: &Request) -> Result<()> {
@@ -510,6 +536,9 @@ struct State<'a> {
     limits: Limits,
     /// Per robot and visit, whether its legs wait there for others (empty: unknown).
     waited: Vec<Vec<bool>>,
+    /// (robot, move) of every ring move, with the length of its ring's longest move: it
+    /// is flown as that one's leg, scaled onto its own segment (one progress for all).
+    together: rustc_hash::FxHashMap<(usize, usize), f64>,
 }
 
 impl<'a> State<'a> {
@@ -558,7 +587,27 @@ impl<'a> State<'a> {
             slower: vec![1.0; routes.len()],
             waited: vec![],
             limits: request.limits,
+            together: rustc_hash::FxHashMap::default(),
         }
+    }
+
+    /// The moves of `rings` flown together: each rests before and after its ring move and
+    /// flies it as the leg of its ring's longest move, scaled onto its own segment — one
+    /// progress along their segments for all, as the plan's synchronized steps have them,
+    /// whose clearance the plan's own is. Returns whether anything changed.
+    fn take_rings(&mut self, rings: &[route::Ring]) -> bool {
+        let mut changed = false;
+        for ring in rings {
+            let longest = ring.moves.iter().map(|&(r, k)| self.lengths[r][k]).fold(0.0, f64::max);
+            for &(r, k) in &ring.moves {
+                changed |= self.together.insert((r, k), longest) != Some(longest);
+                for visit in [k, k + 1] {
+                    changed |= !self.rest[r][visit];
+                    self.rest[r][visit] = true;
+                }
+            }
+        }
+        changed
     }
 
     /// Robot `r`'s flight for its resting visits, block by block (a block: the moves
@@ -794,8 +843,20 @@ impl<'a> State<'a> {
                     Some(*sum)
                 }))
                 .collect();
-            let profile = legs::Profile::new(along[along.len() - 1], &self.limits);
-            let times: Vec<f64> = along.iter().map(|&d| profile.time_at(d)).collect();
+            // A ring move (a leg of its own: it rests on both sides) flies its ring's
+            // longest move's profile, its progress the same share of its own segment.
+            let (profile, times) = match self.together.get(&(r, first)) {
+                Some(&longest) => {
+                    let profile = legs::Profile::new(longest, &self.limits);
+                    let times = vec![0.0, profile.duration()];
+                    (profile, times)
+                }
+                None => {
+                    let profile = legs::Profile::new(along[along.len() - 1], &self.limits);
+                    let times: Vec<f64> = along.iter().map(|&d| profile.time_at(d)).collect();
+                    (profile, times)
+                }
+            };
             durations.extend(times.windows(2).map(|w| w[1] - w[0]));
             legs.push((first, k, profile));
             first = k;
@@ -866,6 +927,11 @@ impl<'a> State<'a> {
 }
 
 const ROUNDING: f64 = 1e-9;
+
+/// Envelope units to which the certificate resolves the least clearance (its branch and
+/// bound stops within them): a flight must keep 1, or the plan's own clearance less this
+/// where that is below 1.
+pub const CLEARANCE_RESOLUTION: f64 = 1e-4;
 
 /// Halvings of a piece before its control points' box is said to touch a wall, and the
 /// share of the wall clearance the check forgives (pieces are clamped into their corridors
@@ -980,7 +1046,7 @@ fn finish(
     stats.smoothed = robots.iter().filter(|r| r.smoothed).count();
     stats.fallback = robots.iter().filter(|r| !r.smoothed && r.nodes.len() > 1).count();
     let trajectories: Vec<Trajectory> = robots.iter().map(|r| r.trajectory.clone()).collect();
-    let cl = clearance(&trajectories, request.radii, 1e-4, 2.0, stop)?;
+    let cl = clearance(&trajectories, request.radii, CLEARANCE_RESOLUTION, 2.0, stop)?;
     if cl.lower < required - 1e-6 && !cl.converged {
         stop.check("certifying the flight")?;
     }
@@ -1002,9 +1068,15 @@ fn finish(
         )));
     }
     let bounds = derivative_bounds(&trajectories)?;
+    let rings = ordering
+        .rings
+        .iter()
+        .map(|ring| ring.moves.iter().map(|&(r, k)| (r, routes[r].move_node(k, 0))).collect())
+        .collect();
     Ok(Flight {
         robots,
         order: ordering.edges.clone(),
+        rings,
         clearance: cl,
         required,
         plan_clearance: plan_cl,
@@ -1042,21 +1114,96 @@ mod tests {
         }
     }
 
+    /// When the move whose first node is `(r, n)` starts and ends (its parts are nodes up
+    /// to the next hold).
+    fn move_span(flight: &Flight, (r, n): NodeId) -> (f64, f64) {
+        let nodes = &flight.robots[r].nodes;
+        let hold = (n..nodes.len()).find(|&k| matches!(nodes[k].kind, NodeKind::Hold(_))).expect("a hold after");
+        (nodes[n].start, nodes[hold].start)
+    }
+
     #[test]
-    fn robots_rotating_round_a_square_in_one_step_are_refused_in_one_line() {
+    fn robots_rotating_round_a_square_in_one_step_fly_their_ring_together() {
         // Each moves onto the corner the next one leaves: the synchronized straight moves
-        // keep 1.77 envelope units, but whichever goes first ends on another's start.
-        let grid = Grid::empty([4, 4, 1]).unwrap();
-        let corners = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]];
-        let schedules = (0..4).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
-        let request = request_of(&grid, schedules, 2);
-        match refine(&request, &Stop::never()) {
-            Err(Error::NoSolution(why)) => assert!(why.contains("robots 0, 1, 2, 3") && why.contains("ring"), "{why}"),
-            other => panic!("flown: {:?}", other.map(|f| f.robots.len())),
+        // keep 1.77 envelope units, but whichever goes first ends on another's start, so
+        // no order of them fits. Robot 0 comes in from (0, 0) while the others wait: the
+        // ring is flown together all the same — one start, one duration, one progress.
+        let grid = Grid::empty([5, 5, 1]).unwrap();
+        let corners = [[1, 1, 0], [2, 1, 0], [2, 2, 0], [1, 2, 0]];
+        let mut schedules: Vec<Vec<[i64; 3]>> = (0..4)
+            .map(|r| vec![corners[r], corners[r], corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]])
+            .collect();
+        schedules[0][0] = [0, 0, 0];
+        schedules[0][1] = [0, 1, 0];
+        let flight = refine(&request_of(&grid, schedules.clone(), 2), &Stop::never()).expect("flown together");
+        assert_eq!(flight.rings.len(), 1, "{:?}", flight.rings);
+        let ring = &flight.rings[0];
+        assert_eq!(ring.iter().map(|m| m.0).collect::<Vec<_>>(), vec![0, 1, 2, 3]);
+        let span = |&m: &NodeId| move_span(&flight, m);
+        let (start, end) = span(&ring[0]);
+        assert!(start > 1.0, "robot 0 comes in first: {start}");
+        for m in ring {
+            let (s, e) = span(m);
+            assert!((s - start).abs() < 1e-9 && (e - end).abs() < 1e-9, "{m:?}: {s}..{e} against {start}..{end}");
+        }
+        // No order between the ring's moves; the clearance certified is the plan's own.
+        let in_ring = |(r, n): NodeId| {
+            ring.iter().any(|&(x, first)| {
+                x == r
+                    && n >= first
+                    && flight.robots[r].nodes[first..=n].iter().all(|node| matches!(node.kind, NodeKind::Move(_)))
+            })
+        };
+        assert!(!flight.order.iter().any(|&(a, b)| in_ring(a) && in_ring(b)), "{:?}", flight.order);
+        assert!(flight.clearance.lower >= flight.required - 1e-6 && flight.required > 0.5, "{:?}", flight.clearance);
+        // At any instant of the ring, every robot has flown the same share of its move.
+        let frame = Frame { cell: [0.5; 3], origin: [0.0, 0.0, 1.0] };
+        let share = |r: usize, t: f64| {
+            let (a, b) = (frame.centre(corners[r]), frame.centre(corners[(r + 1) % 4]));
+            let p = flight.robots[r].trajectory.at(t);
+            let axis = if a[0] != b[0] { 0 } else { 1 };
+            (p[axis] - a[axis]) / (b[axis] - a[axis])
+        };
+        for i in 0..=20 {
+            let t = start + (end - start) * i as f64 / 20.0;
+            let shares: Vec<f64> = (0..4).map(|r| share(r, t)).collect();
+            assert!(shares.iter().all(|x| (x - shares[0]).abs() < 1e-9), "at {t}: {shares:?}");
         }
         // one robot fewer is no ring: the one whose corner is free goes first
         let schedules = (0..3).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
-        assert!(refine(&request_of(&grid, schedules, 2), &Stop::never()).is_ok());
+        let three = refine(&request_of(&grid, schedules, 2), &Stop::never()).expect("ordered");
+        assert!(three.rings.is_empty());
+    }
+
+    #[test]
+    fn a_ring_of_moves_of_different_lengths_keeps_one_progress() {
+        // Four drones round a square standing in x-z, on cells 0.5 m wide and 0.3 m high:
+        // two of the ring's moves are 0.5 m, two 0.3 m. Each flies the longest one's leg
+        // scaled onto its own segment, so all have flown the same share at every instant
+        // (the plan's synchronized steps, whose clearance the flight keeps).
+        let grid = Grid::empty([4, 1, 4]).unwrap();
+        let corners = [[1, 0, 1], [2, 0, 1], [2, 0, 2], [1, 0, 2]];
+        let schedules = (0..4).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
+        let request = Request { cell: [0.5, 0.5, 0.3], ..request_of(&grid, schedules, 2) };
+        let flight = refine(&request, &Stop::never()).expect("flown together");
+        assert_eq!(flight.rings.len(), 1, "{:?}", flight.rings);
+        assert!(flight.clearance.lower >= flight.required - 1e-6, "{:?}", flight.clearance);
+        let frame = Frame { cell: request.cell, origin: request.origin };
+        let (start, end) = move_span(&flight, flight.rings[0][0]);
+        let share = |r: usize, t: f64| {
+            let (a, b) = (frame.centre(corners[r]), frame.centre(corners[(r + 1) % 4]));
+            let p = flight.robots[r].trajectory.at(t);
+            let axis = if a[0] != b[0] { 0 } else { 2 };
+            (p[axis] - a[axis]) / (b[axis] - a[axis])
+        };
+        for i in 0..=20 {
+            let t = start + (end - start) * i as f64 / 20.0;
+            let shares: Vec<f64> = (0..4).map(|r| share(r, t)).collect();
+            assert!(shares.iter().all(|x| (x - shares[0]).abs() < 1e-9), "at {t}: {shares:?}");
+        }
+        // the short moves take as long as the long ones: their own legs would be quicker
+        let alone = legs::Profile::new(0.3, &request.limits).duration();
+        assert!(end - start > alone + 0.05, "{} against {alone}", end - start);
     }
 
     #[test]
@@ -1108,9 +1255,10 @@ mod tests {
                 [vec![p(0)], vec![c; route::PARTS], vec![p(1)]].concat()
             })
             .collect();
-        let ring = route::ordered_edges(&input(2), &grown).expect_err("half-cell corridors rotate");
+        let ring = route::ordered_edges(&input(2), &grown, &[]).expect_err("half-cell corridors rotate");
         assert!(ring.to_string().contains("robots 0, 1, 2, 3 move in a ring"), "{ring}");
         let ordering = order(&input(2)).expect("shrunk until the ring is gone");
+        assert!(ordering.rings.is_empty(), "{:?}", ordering.rings);
         assert!(ordering.levels.iter().flatten().any(|&l| l < 2), "some corridor shrank: {:?}", ordering.levels);
         let flight = refine(&request(2), &Stop::never()).expect("flown");
         assert_eq!(flight.robots.len(), 4);

@@ -210,6 +210,9 @@ pub fn point(p: [f64; 3]) -> Aabb {
 /// Node `n` of robot `r`: (robot, node).
 pub type NodeId = (usize, usize);
 
+/// (before, after): `after` starts only once `before` has ended.
+pub type Edge = (NodeId, NodeId);
+
 /// Every node's region and the ordered conflicting pairs.
 #[derive(Debug, Clone)]
 pub struct Ordering {
@@ -221,6 +224,10 @@ pub struct Ordering {
     /// conflicting node of each other robot is kept per node (the rest is implied by the
     /// chains).
     pub edges: Vec<(NodeId, NodeId)>,
+    /// Moves of the plan that rotate in a ring (each flies to near where the next one
+    /// leaves, in one step) on their segments: flown together, on one clock, and not
+    /// ordered among themselves (see [`Ring`]).
+    pub rings: Vec<Ring>,
 }
 
 /// Spatial buckets of boxes, for conflict queries: each box is listed in every bucket it
@@ -427,23 +434,22 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                         .collect()
                 })
                 .collect();
-            match edges_or_ring(input, &regions)? {
-                Ok(edges) => return Ok(Ordering { regions, levels, edges }),
-                // A ring of grown corridors may vanish on narrower ones (the plan's own
-                // straight moves rotate less often than boxes round them): the grown
-                // moves of every ring shrink a level; a ring of segments is the plan's own.
-                Err(rings) => {
-                    if let Some(flat) = rings.iter().find(|ring| ring.moves.iter().all(|&(r, k)| levels[r][k] == 0)) {
-                        return Err(flat.refusal());
-                    }
-                    for ring in &rings {
-                        for &(r, k) in &ring.moves {
-                            levels[r][k] = levels[r][k].saturating_sub(1);
-                        }
-                    }
-                    continue;
+            let (edges, rings) = edges_and_rings(input, &regions)?;
+            // A ring of grown corridors may vanish on narrower ones (the plan's own straight
+            // moves rotate less often than boxes round them): the moves of every ring with
+            // a grown one shrink a level; a ring of segments is the plan's own, flown
+            // together.
+            let grown: Vec<&Ring> =
+                rings.iter().filter(|ring| ring.moves.iter().any(|&(r, k)| levels[r][k] > 0)).collect();
+            if grown.is_empty() {
+                return Ok(Ordering { regions, levels, edges, rings });
+            }
+            for ring in grown {
+                for &(r, k) in &ring.moves {
+                    levels[r][k] = levels[r][k].saturating_sub(1);
                 }
             }
+            continue;
         }
         shrink.sort_unstable();
         shrink.dedup();
@@ -453,14 +459,22 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
     }
 }
 
-/// The order key of a node: twice the middle of its plan interval (the goal hold last),
-/// then for moves of one step a rank that lets the one whose flight keeps clear of the
-/// other's resting points go first.
-pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<Vec<(NodeId, NodeId)>> {
-    edges_or_ring(input, regions)?.map_err(|rings| rings[0].refusal())
+/// The ordered edges of `regions` where their rings are `rings` (those of the corridors'
+/// ordering, which the flight was made for: its ring moves fly together); a ring they do
+/// not name is refused (see [`Ring::refusal`]).
+pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>], rings: &[Ring]) -> Result<Vec<(NodeId, NodeId)>> {
+    let (edges, found) = edges_and_rings(input, regions)?;
+    match found.iter().find(|ring| !rings.contains(ring)) {
+        Some(other) => Err(other.refusal()),
+        None => Ok(edges),
+    }
 }
 
-/// Moves that rotate in a ring (see [`same_step_ranks`]): (robot, move) of each, at one step.
+/// Moves that rotate in a ring (see [`same_step_ranks`]): (robot, move) of each, at one
+/// step, in robot order. Their synchronized straight moves keep clear (the plan flies them
+/// so), but no order of them does: they are flown together, starting at one instant and
+/// keeping one progress along their segments, and the executor holds each at its ring
+/// move's start until all are there, then runs their clocks as one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ring {
     pub moves: Vec<(usize, usize)>,
@@ -468,26 +482,25 @@ pub struct Ring {
 }
 
 impl Ring {
-    /// The one line a ring that no corridor can untie is refused with.
-    fn refusal(&self) -> Error {
+    /// The one line a ring that the flight was not made for is refused with.
+    pub fn refusal(&self) -> Error {
         let mut robots: Vec<usize> = self.moves.iter().map(|&(r, _)| r).collect();
         robots.sort_unstable();
         robots.dedup();
         Error::NoSolution(format!(
             "robots {} move in a ring at step {}: each flies to near where the next one leaves, so they can \
-             pass only all at once, and a flight passes robots one after another",
+             pass only all at once, and this flight was not made to fly them together",
             robots.iter().map(|r| r.to_string()).collect::<Vec<_>>().join(", "),
             self.step
         ))
     }
 }
 
-/// The ordered edges, or the rings that leave some moves without an order.
-type EdgesOrRings = std::result::Result<Vec<(NodeId, NodeId)>, Vec<Ring>>;
-
-/// The ordered edges of [`ordered_edges`], or the rings that leave some moves without an
-/// order (every step's, the earliest first).
-fn edges_or_ring(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<EdgesOrRings> {
+/// The ordered edges, the rings (every step's, the earliest first) whose moves are not
+/// ordered among themselves. The order key of a node: twice the middle of its plan interval
+/// (the goal hold last), then for moves of one step a rank that lets the one whose flight
+/// keeps clear of the other's resting points go first (a ring's moves share one).
+fn edges_and_rings(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<(Vec<Edge>, Vec<Ring>)> {
     let OrderInput { routes, radii, required, frame, .. } = *input;
     let reach: [f64; 3] = std::array::from_fn(|a| radii[a] * required);
     let bucket = [0, 1, 2].map(|a| (2.0 * frame.cell[a]).max(reach[a]).max(1e-6));
@@ -497,9 +510,13 @@ fn edges_or_ring(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<EdgesOrRin
             all.insert(b, (r, n));
         }
     }
-    let rank = match same_step_ranks(input, regions, &all, reach) {
-        Ok(rank) => rank,
-        Err(rings) => return Ok(Err(rings)),
+    let (rank, rings) = same_step_ranks(input, regions, &all, reach);
+    // A ring's moves fly on one clock: no order between their parts.
+    let ring_of: FxHashMap<(usize, usize), usize> =
+        rings.iter().enumerate().flat_map(|(i, ring)| ring.moves.iter().map(move |&m| (m, i))).collect();
+    let ring_move = |(r, n): NodeId| match routes[r].kind(n) {
+        NodeKind::Move(k) => ring_of.get(&(r, k)).copied(),
+        NodeKind::Hold(_) => None,
     };
     let key = |(r, n): NodeId| {
         let (s, e) = routes[r].plan_interval(n);
@@ -514,6 +531,9 @@ fn edges_or_ring(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<EdgesOrRin
         for (n, b) in nodes.iter().enumerate() {
             for (o, m) in all.near(b, reach) {
                 if o <= r || gap(b, &regions[o][m], radii) >= required {
+                    continue;
+                }
+                if ring_move((r, n)).is_some() && ring_move((r, n)) == ring_move((o, m)) {
                     continue;
                 }
                 let (ka, kb) = (key((r, n)), key((o, m)));
@@ -532,23 +552,24 @@ fn edges_or_ring(input: &OrderInput, regions: &[Vec<Aabb>]) -> Result<EdgesOrRin
     }
     let mut edges: Vec<(NodeId, NodeId)> = latest.into_iter().map(|((after, o), n)| ((o, n), after)).collect();
     edges.sort_unstable();
-    Ok(Ok(edges))
+    Ok((edges, rings))
 }
 
 /// Ranks of the moves of each step: where one of two conflicting moves may go first and
 /// the other not (its flight would pass the other's resting start or end point), that one
-/// first; the rest by robot number. Kahn's algorithm per step, smallest robot first.
+/// first; the rest by robot number. Kahn's algorithm per step over the strongly connected
+/// components of that relation, the one with the smallest robot first.
 ///
 /// Robots that each must go before the next, round a ring, rotate (each moves to near
 /// where the next one leaves, in the same step): their synchronized moves may keep clear,
-/// but no order of them does, and a flight keeps orders. The rings' moves are returned
-/// (those on a cycle of the relation, not the moves only waiting for one), a ring per step.
+/// but no order of them does. A component of more than one move is such a ring: its moves
+/// share a rank, and are returned (a ring per component, the earliest step first).
 fn same_step_ranks(
     input: &OrderInput,
     regions: &[Vec<Aabb>],
     all: &Buckets,
     reach: [f64; 3],
-) -> std::result::Result<FxHashMap<NodeId, usize>, Vec<Ring>> {
+) -> (FxHashMap<NodeId, usize>, Vec<Ring>) {
     let OrderInput { routes, radii, required, .. } = *input;
     let mut before: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
     let mut members: std::collections::BTreeMap<usize, Vec<NodeId>> = std::collections::BTreeMap::new();
@@ -592,38 +613,52 @@ fn same_step_ranks(
     }
     let mut rank = FxHashMap::default();
     let mut rings = Vec::new();
-    for nodes in members.values() {
-        let mut indegree: FxHashMap<NodeId, usize> = nodes.iter().map(|&n| (n, 0)).collect();
+    for (&step, nodes) in &members {
         let mut after: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
         for &n in nodes {
             for &p in before.get(&n).into_iter().flatten() {
-                *indegree.get_mut(&n).unwrap() += 1;
                 after.entry(p).or_default().push(n);
             }
         }
-        let mut ready: std::collections::BTreeSet<NodeId> =
-            nodes.iter().copied().filter(|n| indegree[n] == 0).collect();
-        let mut next = 0;
-        while let Some(n) = ready.pop_first() {
-            rank.insert(n, next);
-            next += 1;
-            for &s in after.get(&n).into_iter().flatten() {
-                let d = indegree.get_mut(&s).unwrap();
-                *d -= 1;
-                if *d == 0 {
-                    ready.insert(s);
+        let component = strong_components(nodes, &after);
+        let count = component.values().copied().max().map_or(0, |c| c + 1);
+        let mut parts: Vec<Vec<NodeId>> = vec![vec![]; count];
+        for &n in nodes {
+            parts[component[&n]].push(n);
+        }
+        let mut indegree = vec![0usize; count];
+        let mut next_of: Vec<Vec<usize>> = vec![vec![]; count];
+        for (&p, succ) in &after {
+            for s in succ {
+                let (cp, cs) = (component[&p], component[s]);
+                if cp != cs {
+                    indegree[cs] += 1;
+                    next_of[cp].push(cs);
                 }
             }
         }
-        let left: Vec<NodeId> = nodes.iter().copied().filter(|n| !rank.contains_key(n)).collect();
-        if !left.is_empty() {
-            let on_cycle = on_cycles(&left, &after);
-            let moves = on_cycle.iter().map(|&(r, n)| (r, n / (routes[r].parts + 1))).collect();
-            rings.push(Ring { moves, step: routes[nodes[0].0].plan_interval(nodes[0].1).0 as usize });
+        // Components by their smallest node: the smallest robot first.
+        let least = |c: usize| *parts[c].iter().min().expect("a component has a node");
+        let mut ready: std::collections::BTreeSet<(NodeId, usize)> =
+            (0..count).filter(|&c| indegree[c] == 0).map(|c| (least(c), c)).collect();
+        let mut next = 0;
+        while let Some((_, c)) = ready.pop_first() {
+            for &n in &parts[c] {
+                rank.insert(n, next);
+            }
+            next += 1;
+            for &s in &next_of[c] {
+                indegree[s] -= 1;
+                if indegree[s] == 0 {
+                    ready.insert((least(s), s));
+                }
+            }
         }
-    }
-    if !rings.is_empty() {
-        return Err(rings);
+        for part in parts.iter().filter(|p| p.len() > 1) {
+            let mut moves: Vec<(usize, usize)> = part.iter().map(|&(r, n)| (r, n / (routes[r].parts + 1))).collect();
+            moves.sort_unstable();
+            rings.push(Ring { moves, step });
+        }
     }
     // Every part of a move has its move's rank.
     let firsts: Vec<(NodeId, usize)> = rank.iter().map(|(&n, &k)| (n, k)).collect();
@@ -632,24 +667,65 @@ fn same_step_ranks(
             rank.insert((r, n + p), k);
         }
     }
-    Ok(rank)
+    (rank, rings)
 }
 
-/// The nodes of `left` (each with a predecessor in `left`: what Kahn's algorithm could not
-/// rank) that also have a successor in it, repeatedly: the nodes on the cycles and between
-/// them, without those that only wait for a cycle.
-fn on_cycles(left: &[NodeId], after: &FxHashMap<NodeId, Vec<NodeId>>) -> Vec<NodeId> {
-    let mut keep: std::collections::BTreeSet<NodeId> = left.iter().copied().collect();
-    loop {
-        let leaves: Vec<NodeId> =
-            keep.iter().copied().filter(|n| !after.get(n).into_iter().flatten().any(|s| keep.contains(s))).collect();
-        if leaves.is_empty() {
-            return keep.into_iter().collect();
+/// The strongly connected components of the graph `after` on `nodes` (Tarjan's algorithm,
+/// iterative): per node its component's number.
+fn strong_components(nodes: &[NodeId], after: &FxHashMap<NodeId, Vec<NodeId>>) -> FxHashMap<NodeId, usize> {
+    let index_of: FxHashMap<NodeId, usize> = nodes.iter().enumerate().map(|(i, &n)| (n, i)).collect();
+    let succ: Vec<Vec<usize>> = nodes
+        .iter()
+        .map(|n| after.get(n).into_iter().flatten().filter_map(|s| index_of.get(s).copied()).collect())
+        .collect();
+    let count = nodes.len();
+    let (mut index, mut low, mut on_stack) = (vec![usize::MAX; count], vec![0; count], vec![false; count]);
+    let mut component = vec![usize::MAX; count];
+    let (mut visited, mut components) = (0, 0);
+    let mut stack = Vec::new();
+    for root in 0..count {
+        if index[root] != usize::MAX {
+            continue;
         }
-        for n in leaves {
-            keep.remove(&n);
+        let mut work: Vec<(usize, usize)> = vec![(root, 0)];
+        index[root] = visited;
+        low[root] = visited;
+        visited += 1;
+        stack.push(root);
+        on_stack[root] = true;
+        while let Some(&(v, i)) = work.last() {
+            if i < succ[v].len() {
+                work.last_mut().expect("not empty").1 += 1;
+                let w = succ[v][i];
+                if index[w] == usize::MAX {
+                    index[w] = visited;
+                    low[w] = visited;
+                    visited += 1;
+                    stack.push(w);
+                    on_stack[w] = true;
+                    work.push((w, 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+                continue;
+            }
+            work.pop();
+            if let Some(&(u, _)) = work.last() {
+                low[u] = low[u].min(low[v]);
+            }
+            if low[v] == index[v] {
+                while let Some(w) = stack.pop() {
+                    on_stack[w] = false;
+                    component[w] = components;
+                    if w == v {
+                        break;
+                    }
+                }
+                components += 1;
+            }
         }
     }
+    nodes.iter().enumerate().map(|(i, &n)| (n, component[i])).collect()
 }
 
 /// The least box holding both.
@@ -742,6 +818,46 @@ mod bucket_tests {
                 .collect();
             want.sort_unstable();
             proptest::prop_assert_eq!(got, want);
+        }
+    }
+}
+
+#[cfg(test)]
+mod component_tests {
+    use super::*;
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(128))]
+        #[test]
+        fn components_are_the_classes_of_mutual_reachability(
+            arcs in proptest::collection::vec((0usize..9, 0usize..9), 0..24),
+        ) {
+            let nodes: Vec<NodeId> = (0..9).map(|k| (k, 5 * k)).collect();
+            let mut after: FxHashMap<NodeId, Vec<NodeId>> = FxHashMap::default();
+            for &(a, b) in &arcs {
+                after.entry(nodes[a]).or_default().push(nodes[b]);
+            }
+            let component = strong_components(&nodes, &after);
+            // the oracle: reachability by repeated relaxation
+            let mut reach = [[false; 9]; 9];
+            for k in 0..9 {
+                reach[k][k] = true;
+            }
+            for _ in 0..9 {
+                for &(a, b) in &arcs {
+                    for k in 0..9 {
+                        if reach[k][a] {
+                            reach[k][b] = true;
+                        }
+                    }
+                }
+            }
+            for a in 0..9 {
+                for b in 0..9 {
+                    let same = component[&nodes[a]] == component[&nodes[b]];
+                    proptest::prop_assert_eq!(same, reach[a][b] && reach[b][a], "{} {}", a, b);
+                }
+            }
         }
     }
 }
