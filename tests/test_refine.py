@@ -76,10 +76,17 @@ def assert_flight_is_sound(plan, world, flight: Flight) -> None:
     def parts(r: int, k: int) -> list[tuple]:
         return [n for n in flight.nodes[r] if n[0] == "move" and n[1] == k]
 
+    # A ring's moves (each onto the cell the next one leaves, in one step) keep no order:
+    # they start and end together, flown on one clock.
+    ring_of = {(r, flight.nodes[r][n][1]): g for g, ring in enumerate(flight.rings) for r, n in ring}
     for before, after in adg.edges:
         i, j = int(adg.robot_of(before)), int(adg.robot_of(after))
         k, m = int(before - adg.move_offset[i]), int(after - adg.move_offset[j])
         first, last = parts(i, k)[0], parts(j, m)[-1]
+        if (i, k) in ring_of and ring_of[(i, k)] == ring_of.get((j, m)):
+            together = abs(first[2] - parts(j, m)[0][2]) < 1e-9 and abs(parts(i, k)[-1][3] - last[3]) < 1e-9
+            assert together, (flight.names[i], k, flight.names[j], m)
+            continue
         ordered = first[3] <= last[2] + 1e-9
         assert ordered or region_clearance(first[4], last[4], flight.radii) >= flight.certificate.required - 1e-9
     # and every order the flight keeps holds in its own times
@@ -344,6 +351,31 @@ def test_robots_rotating_round_a_square_fly_together_and_keep_clear_under_delays
     # executor's ring is what keeps them apart.
     unsynchronized = dataclasses.replace(flight, rings=[])
     assert any(fly(unsynchronized, seed=seed).intrusions > 0 for seed in range(5))
+
+
+@pytest.mark.parametrize("seed", [2, 6, 7])
+def test_dense_cell_model_plans_with_rings_refine_soundly_and_fly_clear(seed):
+    # Six to ten robots on a 4 x 4 floor, planned by the MAPF planner under the cell model
+    # (which keeps classic MAPF's rotations): these instances rotate four robots
+    # in one step, two rings at once in two of them, among robots ordered as usual.
+    from paretoswarm.refine.execute import fly
+
+    rng = np.random.default_rng(seed)
+    cells = [(x, y, 0) for x in range(4) for y in range(4)]
+    n = int(rng.integers(6, 11))
+    starts = [cells[i] for i in rng.permutation(16)[:n]]
+    goals = [cells[i] for i in rng.permutation(16)[:n]]
+    world = World(np.zeros((4, 4, 1), dtype=bool), cell_size=(0.5, 0.5, 0.5))
+    robots = [Robot(f"r{k}", s, g) for k, (s, g) in enumerate(zip(starts, goals, strict=True))]
+    scenario = make_scenario(world, robots, robot="point", collision="cell", margin=0.05, metric=True)
+    scenario = dataclasses.replace(scenario, request=dataclasses.replace(scenario.request, solver="mapf"))
+    plan = ps.plan(scenario, Deadline(5))
+    flight = refine(plan, world.blocked, deadline=Deadline(20))
+    assert flight.rings, "the instance no longer rotates: pick another seed"
+    assert_flight_is_sound(plan, world, flight)
+    for run_seed in range(2):
+        run = fly(flight, seed=run_seed)
+        assert run.completed and run.intrusions == 0, run
 
 
 def test_a_flight_whose_ring_does_not_start_together_is_refused_in_one_line():
