@@ -229,26 +229,37 @@ fn with_windows(route: &Route, rest: &[bool]) -> Vec<bool> {
 pub fn refine(request: &Request, stop: &Stop) -> Result<Flight> {
     let cache = BlockCache::default();
     let started = std::time::Instant::now();
-    // Every robot on its legs first: milliseconds, and the flight to beat. On whole moves:
-    // a leg's parts all lie on its segment, so parts order legs as whole moves do, and
-    // cost nodes (the time a command keeps for this grows with them).
+    // Every robot on its legs first, on whole moves: milliseconds, and what is left when
+    // time runs out (the time a command keeps for this grows with the nodes).
     let first = Request { max_level: request.max_level.min(FIRST_LEVEL), ..request.clone() };
-    let legs = refine_as(&first, stop, &cache, &[], false, 1, std::time::Duration::ZERO)?;
+    let whole = refine_as(&first, stop, &cache, &[], false, 1, std::time::Duration::ZERO)?;
     let parts = route::PARTS;
-    // A smoothed attempt ends with what the legs took once more (its order, timing and
+    // A later attempt ends with what the legs took once more (its order, timing and
     // certificate) on its parts' nodes: that much, and half again for the load, is kept
     // from its smoothing, and it is not begun without time for as much smoothing as well.
     let keep = started.elapsed().mul_f64(1.5 * (parts + 1) as f64 / 2.0);
+    let moving =
+        request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
+    let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
+    if !moving || stop.reason().is_some() || no_time {
+        return Ok(noting_stop(whole, stop));
+    }
+    // Then the legs on parts, the flight to beat: a leg's part lies on the piece of its
+    // segment it flies in its share of the move's time, so a follower may enter a move
+    // while a leader's leg still flies the far end of the one before (a room of 100 drones
+    // on legs plans 29.4 s against 31.4 on whole moves, and flies 40.0 s against 41.0 under
+    // delays); where its rigid stretches cannot be timed, the whole moves' legs stay.
+    let legs = match refine_as(&first, stop, &cache, &[], false, parts, keep) {
+        Ok(on_parts) if duration(&on_parts) < duration(&whole) - 1e-9 => on_parts,
+        _ => whole,
+    };
+    if request.max_level == 0 || stop.reason().is_some() {
+        return Ok(noting_stop(legs, stop));
+    }
     let waited = waits(&legs);
     let attempt = |request: &Request, waited: &[Vec<bool>], parts: usize| {
         refine_as(request, stop, &cache, waited, true, parts, keep)
     };
-    let moving =
-        request.schedules.iter().enumerate().any(|(r, s)| Route::of(s, r).is_ok_and(|route| route.moves() > 0));
-    let no_time = stop.remaining().is_some_and(|left| left < keep.mul_f64(2.0));
-    if !moving || request.max_level == 0 || stop.reason().is_some() || no_time {
-        return Ok(noting_stop(legs, stop));
-    }
     let legs_time = duration(&legs);
     let mut best = legs;
     let other = Request { tight_trains: !request.tight_trains, ..first.clone() };
@@ -968,16 +979,39 @@ fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>>
                                 }),
                             }
                         }
-                        // A leg's move: its segment (where on it each part lies is not used).
-                        None => Aabb {
-                            lo: std::array::from_fn(|a| p[k][a].min(p[k + 1][a])),
-                            hi: std::array::from_fn(|a| p[k][a].max(p[k + 1][a])),
-                        },
+                        // A leg's part: the piece of its segment the leg's profile covers
+                        // in the part's share of the move's time.
+                        None => {
+                            match smoothed[r].as_ref().and_then(|s| leg_part(s, p, k, route.part(n), route.parts)) {
+                                Some((from, to)) => Aabb {
+                                    lo: std::array::from_fn(|a| from[a].min(to[a]) - ROUNDING),
+                                    hi: std::array::from_fn(|a| from[a].max(to[a]) + ROUNDING),
+                                },
+                                None => Aabb {
+                                    lo: std::array::from_fn(|a| p[k][a].min(p[k + 1][a])),
+                                    hi: std::array::from_fn(|a| p[k][a].max(p[k + 1][a])),
+                                },
+                            }
+                        }
                     },
                 })
                 .collect()
         })
         .collect()
+}
+
+/// Where part `j` of `parts` of move `k` begins and ends, flown as its leg (`points`: the
+/// robot's cell centres): the leg's profile at the part's share of the move's time,
+/// scaled onto its segment as its pieces are. None where move k flies no leg.
+fn leg_part(flight: &Smoothed, points: &[[f64; 3]], k: usize, j: usize, parts: usize) -> Option<([f64; 3], [f64; 3])> {
+    let &(a, b, ref profile) = flight.legs.iter().find(|&&(a, b, _)| a <= k && k < b)?;
+    let begun: f64 = flight.durations[a..k].iter().sum();
+    let along = |share: f64| {
+        let s = profile.at(begun + flight.durations[k] * share);
+        let unit = if profile.length > 0.0 { s / profile.length } else { 0.0 };
+        std::array::from_fn(|x| points[a][x] + (points[b][x] - points[a][x]) * unit)
+    };
+    Some((along(j as f64 / parts as f64), along((j + 1) as f64 / parts as f64)))
 }
 
 /// Control points of the part [u0, u1] of a Bézier curve on [0, 1].
@@ -1377,12 +1411,14 @@ mod tests {
 
     #[test]
     fn a_smoothed_robot_waits_where_its_legs_waited() {
-        // b turns at (2, 3) and waits there for a to cross (2, 2): its legs wait at that
-        // visit, and so does its smoothed flight (a rest there, not a rigid block begun late).
+        // b turns at (2, 3) and waits there for a, which comes round a corner from afar,
+        // to cross (2, 2): its legs wait at that visit, and so does its smoothed flight (a
+        // rest there, not a rigid block begun late).
         let grid = Grid::empty([5, 5, 1]).unwrap();
-        let a: Vec<[i64; 3]> = (0..5).map(|x| [x, 2, 0]).chain([[4, 2, 0]; 4]).collect();
+        let a: Vec<[i64; 3]> =
+            [[0, 0, 0], [0, 1, 0]].into_iter().chain((0..5).map(|x| [x, 2, 0])).chain([[4, 2, 0]; 3]).collect();
         let b: Vec<[i64; 3]> =
-            [[1, 3, 0]].into_iter().chain([[2, 3, 0]; 5]).chain((0..3).map(|y| [2, 2 - y, 0])).collect();
+            [[1, 3, 0]].into_iter().chain([[2, 3, 0]; 6]).chain((0..3).map(|y| [2, 2 - y, 0])).collect();
         let request = request_of(&grid, vec![a, b], 3);
         let cache = BlockCache::default();
         let none = std::time::Duration::ZERO;
@@ -1522,14 +1558,15 @@ mod tests {
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(16))]
         #[test]
-        fn legs_are_timed_alike_on_whole_moves_and_on_parts(
+        fn legs_arrive_no_later_on_parts_than_on_whole_moves(
             ups in proptest::collection::vec(proptest::bool::ANY, 4..30),
             gap in 1usize..3,
             crossing in proptest::collection::vec(proptest::bool::ANY, 4..30),
         ) {
-            // A train and a third robot across it: every part of a leg lies on its segment,
-            // so the parts are ordered as the whole move is (the legs are refined on whole
-            // moves for that reason).
+            // A train and a third robot across it: a leg's part lies on the piece of its
+            // segment it flies in its share of the time, inside the whole move's segment, so
+            // every order of parts is implied by the whole moves' and no robot arrives later
+            // on parts.
             let grid = Grid::empty([64, 64, 1]).unwrap();
             let mut schedules = train(&ups, gap);
             let steps = schedules[0].len();
@@ -1550,7 +1587,7 @@ mod tests {
             proptest::prop_assume!(whole.is_ok() && parted.is_ok());
             let (whole, parted) = (arrivals(&whole.unwrap()), arrivals(&parted.unwrap()));
             for (w, p) in whole.iter().zip(&parted) {
-                proptest::prop_assert!(w.iter().zip(p).all(|(a, b)| (a - b).abs() < 1e-9), "{:?} {:?}", w, p);
+                proptest::prop_assert!(w.iter().zip(p).all(|(a, b)| b <= &(a + 1e-9)), "{:?} {:?}", w, p);
             }
         }
     }
