@@ -1156,6 +1156,22 @@ mod tests {
         (nodes[n].start, nodes[hold].start)
     }
 
+    /// Asserts that at 21 instants of `(start, end)` every robot of the ring round `corners`
+    /// (robot r from corner r to the next) has flown the same share of its move.
+    fn assert_one_progress(flight: &Flight, frame: &Frame, corners: &[[i64; 3]; 4], (start, end): (f64, f64)) {
+        let share = |r: usize, t: f64| {
+            let (a, b) = (frame.centre(corners[r]), frame.centre(corners[(r + 1) % 4]));
+            let p = flight.robots[r].trajectory.at(t);
+            let axis = (0..3).find(|&x| a[x] != b[x]).expect("a move");
+            (p[axis] - a[axis]) / (b[axis] - a[axis])
+        };
+        for i in 0..=20 {
+            let t = start + (end - start) * i as f64 / 20.0;
+            let shares: Vec<f64> = (0..4).map(|r| share(r, t)).collect();
+            assert!(shares.iter().all(|x| (x - shares[0]).abs() < 1e-9), "at {t}: {shares:?}");
+        }
+    }
+
     #[test]
     fn robots_rotating_round_a_square_in_one_step_fly_their_ring_together() {
         // Each moves onto the corner the next one leaves: the synchronized straight moves
@@ -1192,17 +1208,7 @@ mod tests {
         assert!(flight.clearance.lower >= flight.required - 1e-6 && flight.required > 0.5, "{:?}", flight.clearance);
         // At any instant of the ring, every robot has flown the same share of its move.
         let frame = Frame { cell: [0.5; 3], origin: [0.0, 0.0, 1.0] };
-        let share = |r: usize, t: f64| {
-            let (a, b) = (frame.centre(corners[r]), frame.centre(corners[(r + 1) % 4]));
-            let p = flight.robots[r].trajectory.at(t);
-            let axis = if a[0] != b[0] { 0 } else { 1 };
-            (p[axis] - a[axis]) / (b[axis] - a[axis])
-        };
-        for i in 0..=20 {
-            let t = start + (end - start) * i as f64 / 20.0;
-            let shares: Vec<f64> = (0..4).map(|r| share(r, t)).collect();
-            assert!(shares.iter().all(|x| (x - shares[0]).abs() < 1e-9), "at {t}: {shares:?}");
-        }
+        assert_one_progress(&flight, &frame, &corners, (start, end));
         // one robot fewer is no ring: the one whose corner is free goes first
         let schedules = (0..3).map(|r| vec![corners[r], corners[(r + 1) % 4], corners[(r + 1) % 4]]).collect();
         let three = refine(&request_of(&grid, schedules, 2), &Stop::never()).expect("ordered");
@@ -1224,17 +1230,7 @@ mod tests {
         assert!(flight.clearance.lower >= flight.required - 1e-6, "{:?}", flight.clearance);
         let frame = Frame { cell: request.cell, origin: request.origin };
         let (start, end) = move_span(&flight, flight.rings[0][0]);
-        let share = |r: usize, t: f64| {
-            let (a, b) = (frame.centre(corners[r]), frame.centre(corners[(r + 1) % 4]));
-            let p = flight.robots[r].trajectory.at(t);
-            let axis = if a[0] != b[0] { 0 } else { 2 };
-            (p[axis] - a[axis]) / (b[axis] - a[axis])
-        };
-        for i in 0..=20 {
-            let t = start + (end - start) * i as f64 / 20.0;
-            let shares: Vec<f64> = (0..4).map(|r| share(r, t)).collect();
-            assert!(shares.iter().all(|x| (x - shares[0]).abs() < 1e-9), "at {t}: {shares:?}");
-        }
+        assert_one_progress(&flight, &frame, &corners, (start, end));
         // the short moves take as long as the long ones: their own legs would be quicker
         let alone = legs::Profile::new(0.3, &request.limits).duration();
         assert!(end - start > alone + 0.05, "{} against {alone}", end - start);
