@@ -8,7 +8,8 @@
 //! all); a move flies inside a box around its two cells (a corridor). Two nodes of
 //! different robots *conflict* when their regions come within the required clearance; every
 //! conflicting pair is ordered — the earlier one in the plan first — and a node may start
-//! only once every node ordered before it has ended. Time only ever orders regions, so any
+//! only once every node ordered before it has ended (but the moves of a ring, which rotate
+//! in one step and are flown together on one clock: see [`Ring`]). Time only ever orders regions, so any
 //! timing that respects the order is safe, delays included (Hönig et al., "Persistent and
 //! Robust Execution of MAPF Schedules in Warehouses", RA-L 2019, with regions instead of
 //! cells).
@@ -223,7 +224,7 @@ pub struct Ordering {
     /// (before, after): `after` starts only once `before` has ended. Only the latest
     /// conflicting node of each other robot is kept per node (the rest is implied by the
     /// chains).
-    pub edges: Vec<(NodeId, NodeId)>,
+    pub edges: Vec<Edge>,
     /// Moves of the plan that rotate in a ring (each flies to near where the next one
     /// leaves, in one step) on their segments: flown together, on one clock, and not
     /// ordered among themselves (see [`Ring`]).
