@@ -408,6 +408,13 @@ def test_a_flight_whose_ring_does_not_start_together_is_refused_in_one_line():
     data["rings"][0] = [first]
     with pytest.raises(FormatError, match=r"rings\[0\] must list two moves at least$"):
         Flight.from_json(data, "p.json: flight")
+    # a ring move no hold follows: the executor could not tell where the ring ends
+    data = json.loads(json.dumps(refine(plan, np.zeros((2, 2, 1), dtype=bool)).to_json()))
+    first = data["rings"][0][0]
+    for node in data["robots"][first[0]]["nodes"][first[1] + 1 :]:
+        node["kind"] = "move"
+    with pytest.raises(FormatError, match=r"rings\[0\] names a move no hold follows$"):
+        Flight.from_json(data, "p.json: flight")
 
 
 def test_the_cores_robot_numbers_become_names():

@@ -14,6 +14,9 @@ Xyz = tuple[int, int, int]
 EnvelopeArg = tuple[tuple[float, float, float], tuple[float, float, float]]
 
 __version__: str
+#: Envelope units to which the flight certificate resolves the least clearance: a flight
+#: keeps 1, or the plan's own clearance less this where that is below 1.
+CLEARANCE_RESOLUTION: float
 
 class Stop:
     """The budget of one command: a deadline (or none) and a cancel flag. Every share and

@@ -19,6 +19,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(flight_clearance, m)?)?;
     m.add_function(wrap_pyfunction!(flight_bounds, m)?)?;
     m.add_function(wrap_pyfunction!(flight_obstacle_contact, m)?)?;
+    m.add("CLEARANCE_RESOLUTION", flight::CLEARANCE_RESOLUTION)?;
     Ok(())
 }
 

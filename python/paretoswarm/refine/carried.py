@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._core import Grid, flight_bounds, flight_obstacle_contact
+from .._core import CLEARANCE_RESOLUTION, Grid, flight_bounds, flight_obstacle_contact
 from ..budget import Deadline
 from ..errors import FormatError, LimitReachedError
 from ..plan import Plan
@@ -28,9 +28,6 @@ from .flight import Flight, check_flight, evaluate, refine
 
 #: Metres a flight may end off its goal's centre (rounding of its pieces' sums).
 ARRIVAL_TOLERANCE = 1e-6
-#: Envelope units to which the certificate resolves the least clearance (the core's
-#: ``CLEARANCE_RESOLUTION``): a flight keeps 1, or the plan's own clearance less this.
-CLEARANCE_RESOLUTION = 1e-4
 
 
 #: What the refinement does to the end once it starts — the legs, the timing over the

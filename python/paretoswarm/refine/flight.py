@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._core import Grid, flight_clearance, refine_flight
+from .._core import CLEARANCE_RESOLUTION, Grid, flight_clearance, refine_flight
 from ..budget import Deadline, interruptible
 from ..errors import FormatError, InvalidInputError, ParetoswarmError
 from ..fleet import UPLOAD_PIECES
@@ -314,7 +314,9 @@ def with_names(message: str, names: list[str]) -> str:
     return _NUMBERED.sub(named, message)
 
 
-def check_flight(pieces: list[list[tuple[float, np.ndarray]]], radii: tuple[float, float], tolerance: float = 1e-4):
+def check_flight(
+    pieces: list[list[tuple[float, np.ndarray]]], radii: tuple[float, float], tolerance: float = CLEARANCE_RESOLUTION
+):
     """Certified least clearance of any trajectories (robots' pieces from time 0), envelope
     units of ``radii``: a dict with lower (certified), upper (attained), pair, time."""
     args = [(0.0, [(float(d), np.asarray(c, dtype=float).tolist()) for d, c in p]) for p in pieces]
@@ -495,6 +497,8 @@ class _Reader:
                     self.fail(f"rings[{i}] must be a list of [robot, node] pairs of integers")
                 if m[0] >= len(nodes) or m[1] >= len(nodes[m[0]]) or nodes[m[0]][m[1]][0] != "move":
                     self.fail(f"rings[{i}] names a move node the flight does not have")
+                if not any(n[0] == "hold" for n in nodes[m[0]][m[1] + 1 :]):
+                    self.fail(f"rings[{i}] names a move no hold follows")
                 members.append((m[0], m[1]))
             if len({r for r, _ in members}) != len(members):
                 self.fail(f"rings[{i}] names a robot twice")

@@ -980,17 +980,16 @@ fn flown_regions(state: &State, smoothed: &[Option<Smoothed>]) -> Vec<Vec<Aabb>>
                             }
                         }
                         // A leg's part: the piece of its segment the leg's profile covers
-                        // in the part's share of the move's time.
+                        // in the part's share of the move's time (the whole segment, were
+                        // the move in no leg).
                         None => {
-                            match smoothed[r].as_ref().and_then(|s| leg_part(s, p, k, route.part(n), route.parts)) {
-                                Some((from, to)) => Aabb {
-                                    lo: std::array::from_fn(|a| from[a].min(to[a]) - ROUNDING),
-                                    hi: std::array::from_fn(|a| from[a].max(to[a]) + ROUNDING),
-                                },
-                                None => Aabb {
-                                    lo: std::array::from_fn(|a| p[k][a].min(p[k + 1][a])),
-                                    hi: std::array::from_fn(|a| p[k][a].max(p[k + 1][a])),
-                                },
+                            let (from, to) = smoothed[r]
+                                .as_ref()
+                                .and_then(|s| leg_part(s, p, k, route.part(n), route.parts))
+                                .unwrap_or((p[k], p[k + 1]));
+                            Aabb {
+                                lo: std::array::from_fn(|a| from[a].min(to[a]) - ROUNDING),
+                                hi: std::array::from_fn(|a| from[a].max(to[a]) + ROUNDING),
                             }
                         }
                     },

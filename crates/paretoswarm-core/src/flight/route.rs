@@ -390,14 +390,10 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                     // The moves that keep `x` first from fitting: x's flight comes near where
                     // y waits before, or y's near where x rests after.
                     let failing = |(x, kx): (usize, usize), (y, ky): (usize, usize)| {
-                        let mut them = Vec::new();
-                        if gap(&boxes[x][kx], &holds[y][ky], radii) < required {
-                            them.push((x, kx));
-                        }
-                        if gap(&boxes[y][ky], &holds[x][kx + 1], radii) < required {
-                            them.push((y, ky));
-                        }
-                        them
+                        [
+                            (gap(&boxes[x][kx], &holds[y][ky], radii) < required).then_some((x, kx)),
+                            (gap(&boxes[y][ky], &holds[x][kx + 1], radii) < required).then_some((y, ky)),
+                        ]
                     };
                     if input.tight_trains && growth_only {
                         shrink.push((r, k));
@@ -405,18 +401,19 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
                         continue;
                     }
                     let (r_first, o_first) = (failing((r, k), (o, l)), failing((o, l), (r, k)));
-                    if r_first.is_empty() || o_first.is_empty() {
+                    let count = |f: &[Option<(usize, usize)>; 2]| f.iter().flatten().count();
+                    if count(&r_first) == 0 || count(&o_first) == 0 {
                         continue;
                     }
                     // Neither order fits: shrink only what keeps the likelier one from fitting
                     // (the one fewer moves stand in the way of), so that a move which need
                     // not shrink keeps its width; where those are segments already, both.
-                    let fewer = if r_first.len() <= o_first.len() { r_first } else { o_first };
-                    if fewer.iter().all(|&(x, kx)| levels[x][kx] == 0) {
+                    let fewer = if count(&r_first) <= count(&o_first) { r_first } else { o_first };
+                    if fewer.iter().flatten().all(|&(x, kx)| levels[x][kx] == 0) {
                         shrink.push((r, k));
                         shrink.push((o, l));
                     } else {
-                        shrink.extend(fewer);
+                        shrink.extend(fewer.into_iter().flatten());
                     }
                 }
             }
@@ -463,7 +460,7 @@ pub fn order(input: &OrderInput) -> Result<Ordering> {
 /// The ordered edges of `regions` where their rings are `rings` (those of the corridors'
 /// ordering, which the flight was made for: its ring moves fly together); a ring they do
 /// not name is refused (see [`Ring::refusal`]).
-pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>], rings: &[Ring]) -> Result<Vec<(NodeId, NodeId)>> {
+pub fn ordered_edges(input: &OrderInput, regions: &[Vec<Aabb>], rings: &[Ring]) -> Result<Vec<Edge>> {
     let (edges, found) = edges_and_rings(input, regions)?;
     match found.iter().find(|ring| !rings.contains(ring)) {
         Some(other) => Err(other.refusal()),
