@@ -148,6 +148,10 @@ const SOLO_OPTIMISM: f64 = 0.02;
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
 
+/// Robots whose first blocks are smoothed at most, one after another, to find the stretch
+/// every robot starts from (`State::probe_stretch`).
+const PROBES: usize = 3;
+
 /// Re-timings of a smooth flight (`State::retime`), the least share of its time a move is
 /// shortened to in one, and the least gain of the whole flight's time worth another one.
 /// (Eight re-timings gave the same flights of the doughnut, oval20 and a room of 200, with
@@ -416,6 +420,9 @@ fn refine_as(
         (if e.is_infinite() { f64::INFINITY } else { s + e }, n, r)
     };
     let mut stats = Stats::default();
+    if smooth {
+        stats.smoothing_solves += state.probe_stretch(&main, cache)?;
+    }
     let mut smoothed: Vec<Option<Smoothed>> = vec![None; routes.len()];
     let mut reorder = false;
     loop {
@@ -673,6 +680,40 @@ impl<'a> State<'a> {
         }
         flight.rest = rest;
         Ok((flight, solves))
+    }
+
+    /// Every robot's first stretch of its solo durations taken from one robot's first
+    /// block, smoothed before the others: a fleet's robots share their limits and cells, so
+    /// the stretch one block needs for a first solution is about what every other's needs
+    /// (on the generated rooms every first solution came at 1.15² or more, so starting each
+    /// robot at 1 cost two infeasible programs apiece, a third of all the programs solved).
+    /// The probe is the robot with the most moves; where its first block gets no smooth
+    /// flight, the next, up to [`PROBES`] that solved programs. The probe's own stretch is
+    /// left, so that its smoothing finds the block in `cache`. Returns the programs solved.
+    fn probe_stretch(&mut self, stop: &Stop, cache: &BlockCache) -> Result<u32> {
+        let mut order: Vec<usize> = (0..self.routes.len()).collect();
+        order.sort_by_key(|&r| std::cmp::Reverse(self.routes[r].moves()));
+        let (mut solves, mut probed) = (0, 0);
+        for r in order {
+            if probed == PROBES || stop.reason().is_some() {
+                break;
+            }
+            let rest = with_windows(&self.routes[r], &self.with_waits(r));
+            let Some(&first) = blocks(&rest).first() else { continue };
+            let before = solves;
+            if let Some((factor, _, _)) =
+                self.cached_block(r, first, &rest, self.slower[r], stop, &mut solves, cache)?
+            {
+                for (other, slower) in self.slower.iter_mut().enumerate() {
+                    if other != r {
+                        *slower = factor;
+                    }
+                }
+                break;
+            }
+            probed += usize::from(solves > before);
+        }
+        Ok(solves)
     }
 
     /// Robot `r`'s resting visits, and a rest wherever its legs waited for others: a smooth
@@ -1451,6 +1492,48 @@ mod tests {
         }
         cells.push(*cells.last().unwrap());
         cells
+    }
+
+    #[test]
+    fn robots_alike_start_their_smoothing_from_the_probes_stretch_and_need_no_more() {
+        // Three zigzags alike, far apart (0.2 m cells: the solo profile is optimistic
+        // there, so a first solution needs a stretch above 1).
+        let grid = Grid::empty([12, 40, 1]).unwrap();
+        let schedules: Vec<Vec<[i64; 3]>> =
+            (0..3).map(|r| zigzag(24).into_iter().map(|c| [c[0], c[1] + 12 * r, c[2]]).collect()).collect();
+        let request = Request { cell: [0.2; 3], radii: [0.06, 0.12], wall: 0.03, ..request_of(&grid, schedules, 2) };
+        let routes: Vec<Route> = request.schedules.iter().enumerate().map(|(r, s)| Route::of(s, r).unwrap()).collect();
+        let never = Stop::never();
+        let input = OrderInput {
+            routes: &routes,
+            frame: Frame { cell: request.cell, origin: request.origin },
+            grid: &grid,
+            wall: request.wall,
+            radii: [0.06, 0.06, 0.12],
+            required: 1.0,
+            max_level: vec![2; 3],
+            tight_trains: true,
+            stop: &never,
+        };
+        let ordering = order(&input).unwrap();
+        let cache = BlockCache::default();
+        let mut state = State::new(&routes, &ordering, &input.frame, &request);
+        let probed = state.probe_stretch(&never, &cache).unwrap();
+        // The probe is the first of the longest: robot 0, left at its own start.
+        assert_eq!(state.slower[0], 1.0);
+        let found = state.slower[1];
+        assert!(found > 1.0 && state.slower[2] == found, "{:?}", state.slower);
+        // Its block needed that stretch: programs failed before it, one per SLOWER.
+        let failed = (found.ln() / SLOWER.ln()).round() as u32;
+        assert!(failed >= 1 && probed > failed, "{probed} programs, stretch {found}");
+        // Another robot's first block takes its first solution at that stretch.
+        for r in [1, 2] {
+            let rest = with_windows(&routes[r], &state.with_waits(r));
+            let first = blocks(&rest)[0];
+            let mut solves = 0;
+            let done = state.smooth_block(r, first, &rest, state.slower[r], &never, &mut solves).unwrap();
+            assert_eq!(done.map(|d| d.0), Some(found), "robot {r}");
+        }
     }
 
     #[test]
