@@ -151,7 +151,10 @@ pub fn smooth(
             let r = order + 1;
             let factor: f64 = (0..r).map(|l| (DEGREE - l) as f64 / (d * h)).product();
             for part in &parts {
-                for i in 0..COEFFS - r {
+                // The first point of a part is the derivative where it starts: the one
+                // before's last point (or the piece before's, the derivatives being
+                // continuous there), or zero at a rest, so its cone would be a duplicate.
+                for i in 1..COEFFS - r {
                     // Σ_j (−1)^{r−j} C(r, j) Q_{i+j}, Q_m = Σ_c part[m][c] P_c
                     let mut coeff = [0.0; COEFFS];
                     for j in 0..=r {
@@ -391,6 +394,37 @@ mod tests {
         for (a, b) in usage(&out, &slower, &limits).iter().zip(&used) {
             assert!((a - 0.5 * b).abs() < 1e-9, "{a} {b}");
         }
+    }
+
+    #[test]
+    fn at_the_least_time_it_has_a_solution_for_the_flight_keeps_its_limits_at_every_point() {
+        // The cones of the parts' first points are left out as duplicates: at the least
+        // time a run is feasible in, the limits bind, and every point — those included —
+        // keeps them.
+        let limits = Limits { v_max: 1.0, a_max: 2.0, j_max: 10.0 };
+        let (points, _, _, rest) = straight(4, 1.0);
+        let boxes: Vec<Aabb> = (0..4)
+            .map(|k| Aabb { lo: [0.5 * k as f64 - 0.3, -0.3, 0.7], hi: [0.5 * (k + 1) as f64 + 0.3, 0.3, 1.3] })
+            .collect();
+        let solve = |d: f64| {
+            let durations = vec![d; 4];
+            let input =
+                SmoothInput { points: &points, durations: &durations, boxes: &boxes, rest: &rest, limits: &limits };
+            smooth(&input, &Stop::never(), Refinement::Full).ok().map(|(p, _)| usage(&p, &durations, &limits))
+        };
+        let (mut lo, mut hi) = (0.1, 2.0);
+        assert!(solve(lo).is_none() && solve(hi).is_some());
+        for _ in 0..14 {
+            let mid = 0.5 * (lo + hi);
+            if solve(mid).is_some() {
+                hi = mid
+            } else {
+                lo = mid
+            }
+        }
+        let used = solve(hi).unwrap();
+        let worst = used.iter().cloned().fold(0.0, f64::max);
+        assert!(worst <= 1.0 + 1e-6 && worst > 0.98, "{used:?}");
     }
 
     #[test]
