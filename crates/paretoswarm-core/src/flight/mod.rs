@@ -140,10 +140,14 @@ const FIRST_SOLUTION_SHARE: f64 = 1.6;
 /// A block is smoothed only where its flight is at least this share quicker than its legs.
 const MIN_GAIN: f64 = 0.05;
 /// How much quicker than the smooth flight the solo profile is at least (its ramps take
-/// no time; measured on generated rooms, the smooth blocks ended 0–8 % slower than it, most
+/// no time; on a room of 50 drones the smooth blocks ended 1.6–9.5 % slower than it, most
 /// 2–5 %): a block is tried only where its solo profile beats its legs by this and
 /// [`MIN_GAIN`], since the programs that find a block gains less cost as much as the others.
-const SOLO_OPTIMISM: f64 = 0.02;
+/// At 0.02, of a room of 200's blocks within 0.91–0.93 of their legs 61 of 75 ended barely
+/// quicker than their legs (kept as legs); 0.03 gave the same flights of the doughnut,
+/// oval20 and rooms of 50 and 100 with 7–20 % less CPU on the rooms, 0.04 one drone of
+/// oval20 fewer smoothed (18.19 s, not 17.85).
+const SOLO_OPTIMISM: f64 = 0.03;
 /// Share of the acceleration limit the solo speed profile uses (its ramps are
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
