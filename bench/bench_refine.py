@@ -3,7 +3,9 @@ nominal time, the slowest drone's solo time-optimal time through its own cells (
 stopping at corners), refinement time, certified closest pair, pieces per upload, and
 executed time under delays (speed 0.5-1.5x per node, stalls) with Lighthouse noise in the PD
 simulator (`refine/execute.py`), next to the ADG's executed time under the same delay model
-(`execution/delays.py`, kinematic).
+(`execution/delays.py`, kinematic); and executed on time (no delays: each drone on the
+flight's clock) with the same noise, ``executed_on_time_*`` (the doughnut's target reads
+"executed in the simulator ... over 100 noisy seeds": both readings are reported).
 
 Two solo references per instance, for its slowest drone: ``solo_timeoptimal_s``, its
 time-optimal straight legs between turns (stopping at each, ruckig: the dependency graph's
@@ -15,8 +17,9 @@ Rooms: `paretoswarm.generate.cluttered_room` (12 x 12 x 3 m, 0.2 m cells, pillar
 formation swap), seeded with the room's size plus ``--room-seed`` (0: the rooms of the
 earlier figures; another offset: rooms not seen before). Run: ``uv run --locked python
 bench/bench_refine.py [--runs N] [--room-runs N] [--rooms 50,100,200] [--room-seed K]
-[--only NAME] [--refine-limit S]`` (writes bench/results/refine.csv; `make bench` runs it too, with the
-environment's REFINE_RUNS, REFINE_ROOM_RUNS, REFINE_ROOMS, REFINE_ROOM_SEED).
+[--on-time-runs N] [--only NAME] [--refine-limit S]`` (writes bench/results/refine.csv; `make
+bench` runs it too, with the environment's REFINE_RUNS, REFINE_ROOM_RUNS, REFINE_ON_TIME_RUNS,
+REFINE_ROOMS, REFINE_ROOM_SEED).
 """
 
 from __future__ import annotations
@@ -112,9 +115,9 @@ def instances(rooms: list[int], room_seed: int):
         yield f"room {n} seed {n + room_seed}", cluttered_room(n, seed=n + room_seed)
 
 
-def measure(name: str, scenario, runs: int, refine_limit: float = 60.0) -> dict:
+def measure(name: str, scenario, runs: int, refine_limit: float = 60.0, on_time_runs: int = 0) -> dict:
     """One instance: plan, refine within ``refine_limit`` s (0: no limit, the refinement's
-    own time), fly ``runs`` noisy delayed runs of each."""
+    own time), fly ``runs`` noisy delayed runs of each and ``on_time_runs`` noisy ones on time."""
     plan = ps.plan(scenario, Deadline(60))
     started, cpu = time.perf_counter(), time.process_time()
     flight = refine(plan, scenario.world.blocked, deadline=Deadline(refine_limit) if refine_limit > 0 else None)
@@ -125,6 +128,11 @@ def measure(name: str, scenario, runs: int, refine_limit: float = 60.0) -> dict:
         executed.append(r.completion_time if r.completed else np.inf)
         intrusions += r.intrusions > 0
         contacts += r.obstacle_contacts > 0
+    on_time = [
+        fly(flight, delays=None, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
+        for seed in range(on_time_runs)
+    ]
+    on_time_executed = [r.completion_time if r.completed else np.inf for r in on_time]
     adg = build_adg(plan)
     rng = np.random.default_rng(7)
     adg_runs = [run_delayed(plan, "adg", rng, adg=adg).executed for _ in range(runs)]
@@ -154,6 +162,11 @@ def measure(name: str, scenario, runs: int, refine_limit: float = 60.0) -> dict:
         "executed_max_s": round(float(np.max(executed)), 2) if runs else None,
         "runs_with_intrusion": intrusions,
         "runs_with_contact": contacts,
+        "on_time_runs": on_time_runs,
+        "executed_on_time_median_s": round(float(np.median(on_time_executed)), 2) if on_time else None,
+        "executed_on_time_max_s": round(float(np.max(on_time_executed)), 2) if on_time else None,
+        "on_time_runs_with_intrusion": sum(r.intrusions > 0 for r in on_time),
+        "on_time_runs_with_contact": sum(r.obstacle_contacts > 0 for r in on_time),
         "adg_delayed_median_s": median(adg_runs),
         "executed_over_adg": round(float(np.median(executed) / np.median(adg_runs)), 3) if runs else None,
     }
@@ -166,22 +179,26 @@ def run(
     room_seed: int | None = None,
     only: str | None = None,
     refine_limit: float = 60.0,
+    on_time_runs: int | None = None,
 ):
     """The table for `bench/run.py` (``make bench``): ``runs`` noisy delayed runs per
     instance (REFINE_RUNS, default 10; 100 for the targets' figures), ``room_runs`` per room
     (REFINE_ROOM_RUNS, default 2, 0 for none: a run of 200 drones is about ten seconds of
-    numpy a simulated minute); ``only``: instances whose name contains it; ``refine_limit``:
-    seconds the refinement may take (0: no limit)."""
+    numpy a simulated minute); ``on_time_runs`` noisy runs on time per instance
+    (REFINE_ON_TIME_RUNS, default 2); ``only``: instances whose name contains it;
+    ``refine_limit``: seconds the refinement may take (0: no limit)."""
     env = os.environ.get
     runs = int(env("REFINE_RUNS", "10")) if runs is None else runs
     room_runs = int(env("REFINE_ROOM_RUNS", "2")) if room_runs is None else room_runs
+    on_time_runs = int(env("REFINE_ON_TIME_RUNS", "2")) if on_time_runs is None else on_time_runs
     rooms = rooms if rooms is not None else [int(x) for x in env("REFINE_ROOMS", "50,100,200").split(",") if x]
     room_seed = int(env("REFINE_ROOM_SEED", "0")) if room_seed is None else room_seed
     rows = []
     for name, scenario in instances(rooms, room_seed):
         if only and only not in name:
             continue
-        rows.append(measure(name, scenario, room_runs if name.startswith("room") else runs, refine_limit))
+        own_runs = room_runs if name.startswith("room") else runs
+        rows.append(measure(name, scenario, own_runs, refine_limit, on_time_runs))
         print(rows[-1], flush=True)
     return rows
 
@@ -195,12 +212,13 @@ def main() -> None:
     parser.add_argument("--room-runs", type=int, help="runs per room (REFINE_ROOM_RUNS, default 2)")
     parser.add_argument("--rooms", help="drones per room, comma-separated (REFINE_ROOMS, default 50,100,200)")
     parser.add_argument("--room-seed", type=int, help="added to each room's seed (REFINE_ROOM_SEED, default 0)")
+    parser.add_argument("--on-time-runs", type=int, help="noisy runs on time per instance (REFINE_ON_TIME_RUNS, default 2)")
     parser.add_argument("--only", help="only instances whose name contains this")
     parser.add_argument("--refine-limit", type=float, default=60.0, help="seconds for the refinement (0: no limit)")
     parser.add_argument("--name", default="refine", help="result file stem under bench/results/")
     a = parser.parse_args()
     rooms = None if a.rooms is None else [int(x) for x in a.rooms.split(",") if x]
-    rows = run(a.runs, a.room_runs, rooms, a.room_seed, a.only, a.refine_limit)
+    rows = run(a.runs, a.room_runs, rooms, a.room_seed, a.only, a.refine_limit, a.on_time_runs)
     report(a.name, rows, Console(width=200), machine())
 
 
