@@ -152,9 +152,11 @@ const SOLO_OPTIMISM: f64 = 0.03;
 /// instantaneous: the rest is room for the jerk limit and the corridors' corners).
 const ACCEL_SHARE: f64 = 0.8;
 
-/// Robots whose first blocks are smoothed at most, one after another, to find the stretch
-/// every robot starts from (`State::probe_stretch`).
-const PROBES: usize = 3;
+/// Robots whose first blocks are smoothed at most, and how many at once (a constant, not
+/// the machine's threads: the same probes, so the same flight, on every machine), to find
+/// the stretch every robot starts from (`State::probe_stretch`).
+const PROBES: usize = 4;
+const PROBES_AT_ONCE: usize = 2;
 
 /// Re-timings of a smooth flight (`State::retime`), the least share of its time a move is
 /// shortened to in one, and the least gain of the whole flight's time worth another one.
@@ -691,31 +693,44 @@ impl<'a> State<'a> {
     /// the stretch one block needs for a first solution is about what every other's needs
     /// (on the generated rooms every first solution came at 1.15² or more, so starting each
     /// robot at 1 cost two infeasible programs apiece, a third of all the programs solved).
-    /// The probe is the robot with the most moves; where its first block gets no smooth
-    /// flight, the next, up to [`PROBES`] that solved programs. The probe's own stretch is
-    /// left, so that its smoothing finds the block in `cache`. Returns the programs solved.
+    /// The probes are the robots with the most moves, [`PROBES_AT_ONCE`] at a time (the
+    /// others wait for them); the first of them whose first block gets a smooth flight
+    /// gives its stretch, up to [`PROBES`] that solved programs. The probes' own stretches
+    /// are left, so that their smoothing finds their blocks in `cache`. Returns the
+    /// programs solved.
     fn probe_stretch(&mut self, stop: &Stop, cache: &BlockCache) -> Result<u32> {
         let mut order: Vec<usize> = (0..self.routes.len()).collect();
         order.sort_by_key(|&r| std::cmp::Reverse(self.routes[r].moves()));
         let (mut solves, mut probed) = (0, 0);
-        for r in order {
-            if probed == PROBES || stop.reason().is_some() {
+        for probes in order.chunks(PROBES_AT_ONCE) {
+            if probed >= PROBES || stop.reason().is_some() {
                 break;
             }
-            let rest = with_windows(&self.routes[r], &self.with_waits(r));
-            let Some(&first) = blocks(&rest).first() else { continue };
-            let before = solves;
-            if let Some((factor, _, _)) =
-                self.cached_block(r, first, &rest, self.slower[r], stop, &mut solves, cache)?
-            {
+            let results: Vec<Result<(Option<BlockFlight>, u32)>> = probes
+                .par_iter()
+                .map(|&r| {
+                    let rest = with_windows(&self.routes[r], &self.with_waits(r));
+                    let Some(&first) = blocks(&rest).first() else { return Ok((None, 0)) };
+                    let mut solved = 0;
+                    let done = self.cached_block(r, first, &rest, self.slower[r], stop, &mut solved, cache)?;
+                    Ok((done, solved))
+                })
+                .collect();
+            let mut found = None;
+            for result in results {
+                let (done, solved) = result?;
+                solves += solved;
+                probed += usize::from(solved > 0);
+                found = found.or(done.map(|(factor, _, _)| factor));
+            }
+            if let Some(factor) = found {
                 for (other, slower) in self.slower.iter_mut().enumerate() {
-                    if other != r {
+                    if !probes.contains(&other) {
                         *slower = factor;
                     }
                 }
                 break;
             }
-            probed += usize::from(solves > before);
         }
         Ok(solves)
     }
@@ -1500,11 +1515,11 @@ mod tests {
 
     #[test]
     fn robots_alike_start_their_smoothing_from_the_probes_stretch_and_need_no_more() {
-        // Three zigzags alike, far apart (0.2 m cells: the solo profile is optimistic
+        // Four zigzags alike, far apart (0.2 m cells: the solo profile is optimistic
         // there, so a first solution needs a stretch above 1).
-        let grid = Grid::empty([12, 40, 1]).unwrap();
+        let grid = Grid::empty([12, 52, 1]).unwrap();
         let schedules: Vec<Vec<[i64; 3]>> =
-            (0..3).map(|r| zigzag(24).into_iter().map(|c| [c[0], c[1] + 12 * r, c[2]]).collect()).collect();
+            (0..4).map(|r| zigzag(24).into_iter().map(|c| [c[0], c[1] + 12 * r, c[2]]).collect()).collect();
         let request = Request { cell: [0.2; 3], radii: [0.06, 0.12], wall: 0.03, ..request_of(&grid, schedules, 2) };
         let routes: Vec<Route> = request.schedules.iter().enumerate().map(|(r, s)| Route::of(s, r).unwrap()).collect();
         let never = Stop::never();
@@ -1515,7 +1530,7 @@ mod tests {
             wall: request.wall,
             radii: [0.06, 0.06, 0.12],
             required: 1.0,
-            max_level: vec![2; 3],
+            max_level: vec![2; 4],
             tight_trains: true,
             stop: &never,
         };
@@ -1523,15 +1538,15 @@ mod tests {
         let cache = BlockCache::default();
         let mut state = State::new(&routes, &ordering, &input.frame, &request);
         let probed = state.probe_stretch(&never, &cache).unwrap();
-        // The probe is the first of the longest: robot 0, left at its own start.
-        assert_eq!(state.slower[0], 1.0);
-        let found = state.slower[1];
-        assert!(found > 1.0 && state.slower[2] == found, "{:?}", state.slower);
-        // Its block needed that stretch: programs failed before it, one per SLOWER.
+        // The probes are the first of the longest, robots 0 and 1, left at their own start.
+        assert_eq!(&state.slower[..PROBES_AT_ONCE], &[1.0, 1.0]);
+        let found = state.slower[2];
+        assert!(found > 1.0 && state.slower[3] == found, "{:?}", state.slower);
+        // Their blocks needed that stretch: programs failed before it, one per SLOWER.
         let failed = (found.ln() / SLOWER.ln()).round() as u32;
-        assert!(failed >= 1 && probed > failed, "{probed} programs, stretch {found}");
-        // Another robot's first block takes its first solution at that stretch.
-        for r in [1, 2] {
+        assert!(failed >= 1 && probed > 2 * failed, "{probed} programs, stretch {found}");
+        // The other robots' first blocks take their first solution at that stretch.
+        for r in [2, 3] {
             let rest = with_windows(&routes[r], &state.with_waits(r));
             let first = blocks(&rest)[0];
             let mut solves = 0;
