@@ -433,12 +433,16 @@ fn refine_as(
     let mut reorder = false;
     loop {
         stats.rounds += 1;
-        let todo: Vec<usize> =
+        let mut todo: Vec<usize> =
             (0..routes.len()).filter(|&r| smoothed[r].as_ref().is_none_or(|s| s.rest != state.rest[r])).collect();
+        // The longest routes first, so that no long one is left to one thread at the end
+        // (longest processing time first); the results are taken in robot order.
+        todo.sort_by_key(|&r| std::cmp::Reverse(routes[r].moves()));
         let expired = main.reason().map(|r| r.name());
         stats.stopped = stats.stopped.or(expired);
-        let results: Vec<(usize, Result<(Smoothed, u32)>)> =
+        let mut results: Vec<(usize, Result<(Smoothed, u32)>)> =
             todo.par_iter().map(|&r| (r, state.smooth_robot(r, &main, smooth && expired.is_none(), cache))).collect();
+        results.sort_by_key(|&(r, _)| r);
         for (r, result) in results {
             let (done, solves) = result?;
             stats.smoothing_solves += solves;
