@@ -129,7 +129,9 @@ def measure(name: str, scenario, runs: int, refine_limit: float = 60.0, on_time_
         intrusions += r.intrusions > 0
         contacts += r.obstacle_contacts > 0
     on_time = [
-        fly(flight, delays=None, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin)
+        fly(
+            flight, delays=None, seed=seed, blocked=scenario.world.blocked, cell_size=plan.cell_size, origin=plan.origin
+        )
         for seed in range(on_time_runs)
     ]
     on_time_executed = [r.completion_time if r.completed else np.inf for r in on_time]
@@ -212,7 +214,9 @@ def main() -> None:
     parser.add_argument("--room-runs", type=int, help="runs per room (REFINE_ROOM_RUNS, default 2)")
     parser.add_argument("--rooms", help="drones per room, comma-separated (REFINE_ROOMS, default 50,100,200)")
     parser.add_argument("--room-seed", type=int, help="added to each room's seed (REFINE_ROOM_SEED, default 0)")
-    parser.add_argument("--on-time-runs", type=int, help="noisy runs on time per instance (REFINE_ON_TIME_RUNS, default 2)")
+    parser.add_argument(
+        "--on-time-runs", type=int, help="noisy runs on time per instance (REFINE_ON_TIME_RUNS, default 2)"
+    )
     parser.add_argument("--only", help="only instances whose name contains this")
     parser.add_argument("--refine-limit", type=float, default=60.0, help="seconds for the refinement (0: no limit)")
     parser.add_argument("--name", default="refine", help="result file stem under bench/results/")
