@@ -303,6 +303,39 @@ def _flight_rows(results: Path) -> list[list]:
     ]
 
 
+#: the refinement's benchmark files (bench_refine.py), in the order of their instances
+REFINE_FILES = ("refine_targets", "refine_room100", "refine_rooms_50_200")
+
+
+def _refine_rows(results: Path) -> list[list]:
+    """Per instance of the refinement's benchmarks, smallest fleet first, the refined
+    flight: planned, executed under delays against the slowest drone's solo legs and the
+    dependency graph, on time where measured, and the runs that intruded."""
+    rows = sorted(
+        ((name, r) for name in REFINE_FILES for r in read_rows(results, name)), key=lambda x: int(x[1]["robots"])
+    )
+    out = []
+    for name, r in rows:
+        executed = float(r["executed_median_s"])
+        over_solo = executed / float(r["solo_timeoptimal_s"])
+        on_time = f", {r['executed_on_time_median_s']} s on time" if r.get("executed_on_time_median_s") else ""
+        result = (
+            f"planned {r['refined_s']} s, executed {executed:g} s under delays ({over_solo:.2f}× solo legs, "
+            f"{r['executed_over_adg']}× the ADG){on_time}; {r['runs_with_intrusion']} of {r['runs']} runs intrude"
+        )
+        instance = re.sub(r" seed \d+$", "", r["instance"]).replace(" 6 envelope", "")
+        out.append(
+            [
+                "flight",
+                f"{instance}, {r['robots']} drones, smooth",
+                result,
+                f"refined in {float(r['refine_s']):.1f} s",
+                f"{name}.csv",
+            ]
+        )
+    return out
+
+
 def _compare_rows(results: Path) -> list[list]:
     rows = read_rows(results, "compare")
     out = []
@@ -318,24 +351,26 @@ def _compare_rows(results: Path) -> list[list]:
     return out
 
 
+#: (the CSVs a part reads, the part): the headline's rows in order
 HEADLINE_PARTS = (
-    ("seed", _seed_rows),
-    ("pareto", _pareto_rows),
-    ("lacam3", _mapf_rows),
-    ("deadline", _scale_rows),
-    ("astar", _astar_rows),
-    ("flight_delays", _flight_rows),
-    ("compare", _compare_rows),
+    (("seed",), _seed_rows),
+    (("pareto",), _pareto_rows),
+    (("lacam3",), _mapf_rows),
+    (("deadline",), _scale_rows),
+    (("astar",), _astar_rows),
+    (("flight_delays",), _flight_rows),
+    (REFINE_FILES, _refine_rows),
+    (("compare",), _compare_rows),
 )
 
 
 def headline(results: Path) -> str:
     body, sources = [], []
-    for name, part in HEADLINE_PARTS:
+    for names, part in HEADLINE_PARTS:
         rows = part(results)
         body += rows
         if rows:
-            sources += read_rows(results, name)
+            sources += [row for name in names for row in read_rows(results, name)]
     if not body:
         return ""
     return _machines(sources) + _table(["area", "instance", "result", "time", "CSV"], body)

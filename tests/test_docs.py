@@ -250,6 +250,27 @@ def test_readme_has_the_headline_table():
     assert "| coordination |" in block.group(1) and "Measured on" in block.group(1)
 
 
+def test_the_headline_names_each_refined_flight_against_its_solo_legs(tmp_path):
+    tables = _readme_tables()
+    header = (
+        "instance,robots,refined_s,solo_timeoptimal_s,executed_median_s,executed_over_adg,runs,"
+        "runs_with_intrusion,refine_s"
+    )
+    (tmp_path / "refine_rooms_50_200.csv").write_text(
+        f"# box\n{header}\nroom 200 seed 2200,200,40.0,40.0,60.0,0.9,100,0,51.04\n", encoding="utf-8"
+    )
+    (tmp_path / "refine_targets.csv").write_text(
+        f"# box\n{header}\ndoughnut,4,10.8,15.0,13.5,0.5,100,1,5.0\n", encoding="utf-8"
+    )
+    rows = [line for line in tables.headline(tmp_path).splitlines() if line.startswith("| flight")]
+    assert rows == [
+        "| flight | doughnut, 4 drones, smooth | planned 10.8 s, executed 13.5 s under delays"
+        " (0.90× solo legs, 0.5× the ADG); 1 of 100 runs intrude | refined in 5.0 s | refine_targets.csv |",
+        "| flight | room 200, 200 drones, smooth | planned 40.0 s, executed 60 s under delays"
+        " (1.50× solo legs, 0.9× the ADG); 0 of 100 runs intrude | refined in 51.0 s | refine_rooms_50_200.csv |",
+    ]
+
+
 def test_render_redraws_a_stale_table(tmp_path):
     """The check above can fail: a table edited by hand is put back from its CSV."""
     tables = _readme_tables()
