@@ -695,7 +695,7 @@ impl<'a> State<'a> {
     /// Every robot's first stretch of its solo durations taken from one robot's first
     /// block, smoothed before the others: a fleet's robots share their limits and cells, so
     /// the stretch one block needs for a first solution is about what every other's needs
-    /// (on the generated rooms every first solution came at 1.15² or more, so starting each
+    /// (on a room of 50 drones every first solution came at 1.15² or more, so starting each
     /// robot at 1 cost two infeasible programs apiece, a third of all the programs solved).
     /// The probes are the robots with the most moves, [`PROBES_AT_ONCE`] at a time (the
     /// others wait for them); the first of them whose first block gets a smooth flight
