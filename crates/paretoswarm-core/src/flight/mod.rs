@@ -192,6 +192,12 @@ impl Smoothed {
     }
 }
 
+/// `robots` with the most moves first (ties in robot order: a stable sort).
+fn longest_first(routes: &[Route], mut robots: Vec<usize>) -> Vec<usize> {
+    robots.sort_by_key(|&r| std::cmp::Reverse(routes[r].moves()));
+    robots
+}
+
 /// The blocks of a route resting at `rest`: (first visit, last visit) between two rests.
 fn blocks(rest: &[bool]) -> Vec<(usize, usize)> {
     let stops: Vec<usize> = (0..rest.len()).filter(|&k| rest[k] || k == 0 || k + 1 == rest.len()).collect();
@@ -433,11 +439,12 @@ fn refine_as(
     let mut reorder = false;
     loop {
         stats.rounds += 1;
-        let mut todo: Vec<usize> =
-            (0..routes.len()).filter(|&r| smoothed[r].as_ref().is_none_or(|s| s.rest != state.rest[r])).collect();
         // The longest routes first, so that no long one is left to one thread at the end
         // (longest processing time first); the results are taken in robot order.
-        todo.sort_by_key(|&r| std::cmp::Reverse(routes[r].moves()));
+        let todo = longest_first(
+            &routes,
+            (0..routes.len()).filter(|&r| smoothed[r].as_ref().is_none_or(|s| s.rest != state.rest[r])).collect(),
+        );
         let expired = main.reason().map(|r| r.name());
         stats.stopped = stats.stopped.or(expired);
         let mut results: Vec<(usize, Result<(Smoothed, u32)>)> =
@@ -649,7 +656,7 @@ impl<'a> State<'a> {
     fn smooth_robot(&self, r: usize, stop: &Stop, smooth: bool, cache: &BlockCache) -> Result<(Smoothed, u32)> {
         let route = &self.routes[r];
         let m = route.moves();
-        let mut rest = if smooth { with_windows(route, &self.with_waits(r)) } else { self.rest[r].clone() };
+        let mut rest = if smooth { self.smoothing_rests(r) } else { self.rest[r].clone() };
         let mut flight = Smoothed {
             rest: vec![],
             factor: self.slower[r],
@@ -703,17 +710,15 @@ impl<'a> State<'a> {
     /// are left, so that their smoothing finds their blocks in `cache`. Returns the
     /// programs solved.
     fn probe_stretch(&mut self, stop: &Stop, cache: &BlockCache) -> Result<u32> {
-        let mut order: Vec<usize> = (0..self.routes.len()).collect();
-        order.sort_by_key(|&r| std::cmp::Reverse(self.routes[r].moves()));
         let (mut solves, mut probed) = (0, 0);
-        for probes in order.chunks(PROBES_AT_ONCE) {
+        for probes in longest_first(self.routes, (0..self.routes.len()).collect()).chunks(PROBES_AT_ONCE) {
             if probed >= PROBES || stop.reason().is_some() {
                 break;
             }
             let results: Vec<Result<(Option<BlockFlight>, u32)>> = probes
                 .par_iter()
                 .map(|&r| {
-                    let rest = with_windows(&self.routes[r], &self.with_waits(r));
+                    let rest = self.smoothing_rests(r);
                     let Some(&first) = blocks(&rest).first() else { return Ok((None, 0)) };
                     let mut solved = 0;
                     let done = self.cached_block(r, first, &rest, self.slower[r], stop, &mut solved, cache)?;
@@ -737,6 +742,13 @@ impl<'a> State<'a> {
             }
         }
         Ok(solves)
+    }
+
+    /// Where robot `r`'s smoothing rests: at its resting visits, where its legs waited, and
+    /// where its route is windowed into blocks that fit. The probe and the robot's own
+    /// smoothing make their blocks from this alike, so that the probe's are found cached.
+    fn smoothing_rests(&self, r: usize) -> Vec<bool> {
+        with_windows(&self.routes[r], &self.with_waits(r))
     }
 
     /// Robot `r`'s resting visits, and a rest wherever its legs waited for others: a smooth
@@ -1551,7 +1563,7 @@ mod tests {
         assert!(failed >= 1 && probed > 2 * failed, "{probed} programs, stretch {found}");
         // The other robots' first blocks take their first solution at that stretch.
         for r in [2, 3] {
-            let rest = with_windows(&routes[r], &state.with_waits(r));
+            let rest = state.smoothing_rests(r);
             let first = blocks(&rest)[0];
             let mut solves = 0;
             let done = state.smooth_block(r, first, &rest, state.slower[r], &never, &mut solves).unwrap();
