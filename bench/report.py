@@ -4,8 +4,10 @@ machine named in every row."""
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
+from paretoswarm.output import atomic_write
 from rich.console import Console
 from rich.table import Table
 
@@ -21,28 +23,27 @@ def report(name: str, rows: list[dict], console: Console, host: str) -> None:
     for row in rows:
         table.add_row(*(str(v) for v in row.values()))
     console.print(table)
-    RESULTS.mkdir(exist_ok=True)
-    path = RESULTS / f"{name}.csv"
-    with path.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=["machine", *rows[0]])
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({"machine": host, **row})
+    path = atomic_write(RESULTS / f"{name}.csv", _csv(rows, list(rows[0]), host))
     console.print(f"wrote {path}")
+
+
+def _csv(rows: list[dict], keys: list[str], host: str) -> str:
+    """The rows' ``keys`` as CSV text, the machine first in every row."""
+    text = io.StringIO(newline="")
+    writer = csv.DictWriter(text, fieldnames=["machine", *keys], extrasaction="ignore")
+    writer.writeheader()
+    writer.writerows({"machine": host, **row} for row in rows)
+    return text.getvalue()
 
 
 def write_csv_and_markdown(name: str, rows: list[dict], keys: list[str], host: str, caption: str) -> None:
     """bench/results/NAME.csv (the machine in every row) and NAME.md: the table of ``keys``
     under ``host``; ``caption`` (how the rows were measured)."""
-    RESULTS.mkdir(exist_ok=True)
-    with (RESULTS / f"{name}.csv").open("w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=["machine", *keys], extrasaction="ignore")
-        w.writeheader()
-        w.writerows({"machine": host, **r} for r in rows)
+    atomic_write(RESULTS / f"{name}.csv", _csv(rows, keys, host))
     lines = [f"{host}; {caption}", ""]
     lines += ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
     lines += ["| " + " | ".join("" if r.get(k) is None else str(r.get(k)) for k in keys) + " |" for r in rows]
-    (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
+    atomic_write(RESULTS / f"{name}.md", "\n".join(lines) + "\n")
     print(f"wrote {RESULTS / f'{name}.csv'} and {RESULTS / f'{name}.md'}")
 
 
